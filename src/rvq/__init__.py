@@ -1,0 +1,24 @@
+"""rvq: real-valued Q-learning and cooperative robot learning.
+
+Implements Hwang, Lo and Chen, "Real-Valued Q-learning in Multi-agent Cooperation": the
+SRV and SRRV learning units, the maximum-likelihood action evaluation unit, the FCMAC
+input representation, the RVQ agent and the paper's experiments, plus Gymnasium and
+PettingZoo environments for them.
+"""
+
+__version__ = "0.1.0"
+
+
+def _register_envs() -> None:
+    # Registration only records entry-point strings, so importing rvq stays cheap.
+    from gymnasium.envs.registration import register, registry
+
+    if "rvq/Navigation-v0" not in registry:
+        register(
+            id="rvq/Navigation-v0",
+            entry_point="rvq.envs.navigation:NavigationEnv",
+            max_episode_steps=500,
+        )
+
+
+_register_envs()

@@ -1,0 +1,61 @@
+"""The configuration shared by every command-based agent (Q, SRV-Q, RVQ)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from rvq.config import check_positive, check_unit_interval
+from rvq.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class CommandAgentConfig:
+    """Q-learning over FCMAC-aggregated states with a box action split into commands."""
+
+    grid: tuple[int, ...] = (9, 5)
+    """Cells per observation dimension; the paper's Q-table is 9 x 5 over the 900 x 500 field."""
+    tilings: int = 1
+    """FCMAC tilings, offset along the hyperdiagonal; the paper does not say, 1 reproduces its 9 x 5 table."""
+    obs_low: tuple[float, ...] | None = None
+    """Lower bounds of the aggregated box; None takes the observation space's (which must be finite)."""
+    obs_high: tuple[float, ...] | None = None
+    """Upper bounds of the aggregated box; None takes the observation space's."""
+    commands: int = 4
+    """How many commands Q-learning chooses between (4 headings for the robot, 8 for the slave)."""
+    command_layout: Literal["headings", "grid"] = "headings"
+    """``headings``: a circular 1-D action split into sectors; ``grid``: the box cut along dimension 0."""
+    alpha: float = 0.5
+    """Q-learning rate of eq. (20)."""
+    gamma: float = 0.95
+    """Discount of eq. (20)."""
+    exploration: Literal["epsilon", "boltzmann"] = "epsilon"
+    """How the behaviour policy picks a command."""
+    epsilon: float = 0.1
+    """Exploration rate of the epsilon-greedy command choice."""
+    temperature: float = 0.05
+    """Temperature of the Boltzmann command choice."""
+    target: Literal["greedy", "behaviour"] = "greedy"
+    """V(X) of eqs. (20)-(21) under the greedy policy (Q-learning) or the behaviour policy."""
+    q_init: float = 0.0
+    """Initial Q-values."""
+    q_features: Literal["cell", "fcmac"] = "cell"
+    """``cell``: Q(X, a) is a table over the home cell (the paper); ``fcmac``: Q(x, a) = sum_i b_i Q_i(a)."""
+    q_update: Literal["always", "moved"] = "always"
+    """``moved``: skip the Q update when the observation did not change (the paper's remedy: update Q only when the move took effect)."""
+    greedy_unstick: bool = True
+    """Greedy deadlock remedy: when a greedy step left the observation unchanged, try the next-best command."""
+
+    def __post_init__(self) -> None:
+        if not self.grid or any((not isinstance(c, int)) or c < 1 for c in self.grid):
+            raise ConfigError(f"grid must be a list of positive integers, got {list(self.grid)}")
+        if self.tilings < 1:
+            raise ConfigError(f"tilings must be at least 1, got {self.tilings}")
+        if self.commands < 1:
+            raise ConfigError(f"commands must be at least 1, got {self.commands}")
+        check_unit_interval("alpha", self.alpha)
+        check_unit_interval("gamma", self.gamma)
+        check_unit_interval("epsilon", self.epsilon)
+        check_positive("temperature", self.temperature)
+        if (self.obs_low is None) != (self.obs_high is None):
+            raise ConfigError("obs_low and obs_high must be given together")

@@ -1,0 +1,27 @@
+"""The reinforcement r_s that trains a refinement unit (SRV or SRRV) after a transition.
+
+``paper`` is eq. (21) as written: r_s = sum_i b_i(x') V(X_i), the FCMAC-weighted value of
+the next state. Eq. (21) leaves terminal states open; rvq gives them r_s = r, the
+terminal reward, since a terminal state has no value of its own. ``td`` adds the reward
+and discounts: r + gamma V_hat(x') (0 for V_hat at a terminal state). ``advantage``
+subtracts the value of where the unit acted from: r + gamma V_hat(x') - V_hat(x), so
+trials that start from different points of the same cell are compared fairly.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+Reinforcement = Literal["paper", "td", "advantage"]
+
+
+def unit_reinforcement(kind: str, reward: float, v_next: float, v_here: float, gamma: float, terminated: bool) -> float:
+    """r_s for one transition; ``v_next`` and ``v_here`` are FCMAC-weighted values V_hat."""
+    if kind == "paper":
+        return reward if terminated else v_next
+    td = reward + (0.0 if terminated else gamma * v_next)
+    if kind == "td":
+        return td
+    if kind == "advantage":
+        return td - v_here
+    raise ValueError(f"unknown reinforcement {kind!r}")

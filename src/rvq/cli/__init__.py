@@ -1,0 +1,1 @@
+"""The ``rvq`` command line."""

@@ -1,0 +1,42 @@
+"""Entry point of the ``rvq`` command: dispatches subcommands and reports user errors as one line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from rvq import __version__
+from rvq.errors import RvqError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from rvq.cli import demo, funcmax
+
+    parser = argparse.ArgumentParser(prog="rvq", description="Real-valued Q-learning and cooperative robot learning.")
+    parser.add_argument("--version", action="version", version=f"rvq {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in (funcmax, demo):
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except RvqError as exc:
+        print(f"rvq: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        # the reader of our output went away (| head); nothing left to tell it
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("rvq: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""PettingZoo entry points for the bar-carrying task, named the PettingZoo way.
+
+``parallel_env`` is the native environment (:class:`rvq.envs.bar_carry.BarCarryEnv`);
+``raw_env`` is its AEC view without wrappers and ``env`` the AEC view PettingZoo users
+expect (order enforced). PettingZoo's ``ClipOutOfBoundsWrapper`` is deliberately left
+out: it would turn a NaN action into a bare AssertionError and clip headings, whereas
+the environment reports NaN as an :class:`rvq.errors.ActionError` and lets a heading
+beyond [-1, 1] wrap around.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo import AECEnv
+from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+
+from rvq.envs.bar_carry import BarCarryConfig, BarCarryEnv
+
+__all__ = ["BarCarryConfig", "BarCarryEnv", "env", "parallel_env", "raw_env"]
+
+
+def parallel_env(**kwargs: Any) -> BarCarryEnv:
+    """The parallel environment; keyword arguments as in :class:`BarCarryEnv`."""
+    return BarCarryEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any) -> AECEnv:
+    """The AEC view of the parallel environment, without wrappers."""
+    return parallel_to_aec_wrapper(BarCarryEnv(**kwargs))
+
+
+def env(**kwargs: Any) -> AECEnv:
+    """The AEC environment: robots act in turn (master first), the move happens after the slave's turn."""
+    return parallel_to_aec(BarCarryEnv(**kwargs))

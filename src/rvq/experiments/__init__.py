@@ -1,0 +1,1 @@
+"""The paper's experiments, one module each, each configured by one frozen dataclass."""

@@ -1,0 +1,23 @@
+"""Seeds for runs: every random stream of a run descends from its base seed.
+
+Run ``i`` of a base seed gets ``SeedSequence(base_seed, spawn_key=(i,))``; its children
+seed the environment and the agent. The same run index gets the same streams whatever
+the order, the process or the number of cores that runs it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def run_seed_sequence(base_seed: int, run: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(base_seed, spawn_key=(run,))
+
+
+def run_generator(base_seed: int, run: int) -> np.random.Generator:
+    return np.random.default_rng(run_seed_sequence(base_seed, run))
+
+
+def run_seeds(base_seed: int, run: int, n: int) -> list[int]:
+    """``n`` independent 32-bit integer seeds for run ``run`` (for APIs that take ints, like env.reset)."""
+    return [int(s.generate_state(1)[0]) for s in run_seed_sequence(base_seed, run).spawn(n)]

@@ -1,0 +1,46 @@
+"""The maximum-likelihood action evaluation unit, eqs. (9)-(15) of the paper.
+
+The reinforcement is modelled as r ~ N(mu_r, sigma_r^2): a y-unit predicts the mean
+(eq. 9) and a v-unit the variance through an exponential (eq. 10), so the variance stays
+positive. Both learn by descending the negative log-likelihood (eqs. 12-14) with a step
+size proportional to sigma_r (eq. 15).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def ml_mean(u: np.ndarray, x: np.ndarray) -> float:
+    """mu_r = sum_i u_i x_i, eq. (9)."""
+    return float(np.dot(u, x))
+
+
+def ml_variance(v: np.ndarray, x: np.ndarray, v_th: float) -> float:
+    """sigma_r^2 = exp(sum_i v_i x_i + v_th), eq. (10).
+
+    The exponent is clamped to [-50, 50] so a wild input cannot overflow to inf or
+    underflow to a zero variance that eq. (15) would divide by.
+    """
+    return math.exp(min(50.0, max(-50.0, float(np.dot(v, x)) + v_th)))
+
+
+def ml_update(
+    u: np.ndarray, v: np.ndarray, x: np.ndarray, r: float, v_th: float, eta: float, beta: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """One step of eq. (15) and its companion for the v-unit; returns the new (u, v).
+
+    u <- u + eta (1 / sigma_r) (r - mu_r) x
+    v <- v + beta (1 / sigma_r^2) ((r - mu_r)^2 - sigma_r^2) x
+
+    The second rule is the gradient of the negative log-likelihood (eq. 12) with respect
+    to the exponent of eq. (10), up to a factor 1/2 absorbed in beta.
+    """
+    mu_r = ml_mean(u, x)
+    var_r = ml_variance(v, x, v_th)
+    error = r - mu_r
+    new_u = u + eta * (error / math.sqrt(var_r)) * x
+    new_v = v + beta * ((error * error - var_r) / var_r) * x
+    return new_u, new_v
