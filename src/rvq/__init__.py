@@ -19,6 +19,9 @@ def _register_envs() -> None:
             entry_point="rvq.envs.navigation:NavigationEnv",
             max_episode_steps=500,
         )
+    if "rvq/BarCarryJoint-v0" not in registry:
+        # no max_episode_steps: the environment itself truncates at max_cycles
+        register(id="rvq/BarCarryJoint-v0", entry_point="rvq.envs.bar_joint:BarCarryJointEnv")
 
 
 _register_envs()

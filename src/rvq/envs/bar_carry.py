@@ -20,7 +20,7 @@ from pettingzoo import ParallelEnv
 
 from rvq.config import check_finite, check_non_negative, check_positive, from_mapping
 from rvq.envs.bar_layouts import DEFAULT_LAYOUT, BarLayout, check_team_start, load_bar_layout, scaled_slave_start
-from rvq.envs.geometry import Point
+from rvq.envs.geometry import Point, segment_touches_box
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
 
@@ -119,38 +119,6 @@ def _segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) 
         if segment_touches_box(px, py, qx, qy, x0, y0, x1, y1):
             return True
     return False
-
-
-def segment_touches_box(px: float, py: float, qx: float, qy: float, x0: float, y0: float, x1: float, y1: float) -> bool:
-    """Float-only twin of :func:`rvq.envs.geometry.segment_intersects_rect` (Liang-Barsky).
-
-    Same arithmetic in the same order, without building a Rect per call; a property test
-    keeps the two in agreement.
-    """
-    t0, t1 = 0.0, 1.0
-    dx = qx - px
-    if dx == 0.0:
-        if px < x0 or px > x1:
-            return False
-    else:
-        ta, tb = (x0 - px) / dx, (x1 - px) / dx
-        if ta > tb:
-            ta, tb = tb, ta
-        t0, t1 = max(t0, ta), min(t1, tb)
-        if t0 > t1:
-            return False
-    dy = qy - py
-    if dy == 0.0:
-        if py < y0 or py > y1:
-            return False
-    else:
-        ta, tb = (y0 - py) / dy, (y1 - py) / dy
-        if ta > tb:
-            ta, tb = tb, ta
-        t0, t1 = max(t0, ta), min(t1, tb)
-        if t0 > t1:
-            return False
-    return True
 
 
 def describe_violation(flags: int, agent: str) -> str | None:
@@ -400,7 +368,7 @@ class BarCarryEnv(ParallelEnv):
             self._mx, self._my, self._sx, self._sy, master_heading, slave_heading,
             cfg.master_step, cfg.slave_step, self.bar_min, self.bar_max,
             fx0, fy0, fx1, fy1, self._obstacle_rows,
-        )  # fmt: skip
+        )
         self.num_steps += 1
         if self.render_mode is not None:
             self._trails[0].append((self._mx, self._my))

@@ -204,6 +204,10 @@ def shortest_path(
     A visibility graph over the corners of the obstacles grown by ``clearance`` (corners
     outside the field are dropped), searched with Dijkstra. Returns ``(length, points)``;
     ``(inf, [])`` when the goal cannot be reached.
+
+    Obstacles meeting edge to edge, or flush with the field's border, seal the seam
+    between them (:func:`runs_through_crack`). Two obstacles meeting only at a corner are
+    not sealed: a path may slip diagonally through that point.
     """
     corners, visible = _visibility_graph(start, obstacles, field, clearance)
     nodes = [start, goal, *corners[1:]]

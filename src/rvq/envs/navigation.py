@@ -161,8 +161,9 @@ class NavigationEnv(gym.Env):
         check_positive("step_length", step_length)
         check_non_negative("heading_noise", heading_noise)
         check_non_negative("distance_noise", distance_noise)
-        for name, value in (("goal_reward", goal_reward), ("step_reward", step_reward), ("bump_reward", bump_reward)):
-            check_finite(name, value)
+        check_finite("goal_reward", goal_reward)
+        check_finite("step_reward", step_reward)
+        check_finite("bump_reward", bump_reward)
         if not isinstance(bump_terminates, bool):
             raise ConfigError(f"bump_terminates must be true or false, got {bump_terminates!r}")
         if observation not in OBSERVATIONS:
@@ -324,18 +325,16 @@ class NavigationEnv(gym.Env):
 
 def _heading_fraction(action: Any) -> float:
     """The action as a float in [-1, 1]; malformed actions raise, out-of-range ones are clipped."""
-    try:
-        if type(action) is np.ndarray and action.shape == (1,):
-            value = float(action[0])
-        else:
+    if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+        value = float(action[0])
+    else:
+        try:
             array = np.asarray(action, dtype=np.float64)
-            if array.shape != (1,):
-                raise ActionError(f"action must have shape (1,), got shape {array.shape}")
-            value = float(array[0])
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, ActionError):
-            raise
-        raise ActionError(f"action must be a number in an array of shape (1,), got {action!r}") from None
+        except (TypeError, ValueError):
+            raise ActionError(f"action must be a number in an array of shape (1,), got {action!r}") from None
+        if array.shape != (1,):
+            raise ActionError(f"action must have shape (1,), got shape {array.shape}")
+        value = float(array[0])
     if not math.isfinite(value):
         raise ActionError(f"action must be finite, got {value}")
     return min(max(value, -1.0), 1.0)

@@ -60,10 +60,11 @@ class Canvas:
 
     def rect(self, r: Rect, color: Color, fill: bool = True, width: int = 1) -> None:
         """An axis-aligned rectangle; an outline is drawn ``width`` pixels thick, inside ``r``."""
-        col_lo, row_hi_px = self._to_px((r.x0, r.y0))
-        col_hi, row_lo_px = self._to_px((r.x1, r.y1))
-        c0, c1 = self._pixel_span(col_lo, col_hi, self.width)
-        r0, r1 = self._pixel_span(row_lo_px, row_hi_px, self.height)
+        # The bottom-left field corner is the bottom-left pixel corner, i.e. the largest row.
+        left, bottom = self._to_px((r.x0, r.y0))
+        right, top = self._to_px((r.x1, r.y1))
+        c0, c1 = self._pixel_span(left, right, self.width)
+        r0, r1 = self._pixel_span(top, bottom, self.height)
         if c0 > c1 or r0 > r1:
             return
         rgb = _rgb(color)
