@@ -158,8 +158,10 @@ class CommandAgent:
                 return int(self.rng.integers(q_row.shape[0]))
             best = np.flatnonzero(q_row == q_row.max())
             return int(best[0] if best.shape[0] == 1 else best[self.rng.integers(best.shape[0])])
+        # inverse-CDF draw from one uniform, so a compiled engine can draw the same command
         z = np.exp((q_row - q_row.max()) / cfg.temperature)
-        return int(self.rng.choice(q_row.shape[0], p=z / z.sum()))
+        u = self.rng.random() * z.sum()
+        return int(min(np.searchsorted(np.cumsum(z), u, side="right"), q_row.shape[0] - 1))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """An exploring action: a behaviour-policy command, refined by the subclass's unit."""
@@ -313,6 +315,8 @@ def read_agent_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndar
     for key in ("kind", "config", "obs_low", "obs_high", "act_low", "act_high"):
         if key not in meta:
             raise CheckpointError(f"{path}: agent file lacks '{key}'")
+    if not isinstance(meta["kind"], str):
+        raise CheckpointError(f"{path}: agent kind must be a string, got {meta['kind']!r}")
     return meta, arrays
 
 

@@ -32,7 +32,10 @@ class RVQConfig(CommandAgentConfig):
     v_init: float = 0.0
     """Initial v; sigma = 1 / (1 + exp(v)) is 0.5 of the command's half-width at v = 0."""
     r_max_decay: float = 0.0
-    """Stale-record remedy: a worse trial pulls r_max toward r_s by this fraction (0: the paper)."""
+    """Stale-record remedy 1: a worse trial pulls r_max toward r_s by this fraction (0: the paper)."""
+    r_max_refresh: float = 0.0
+    """Stale-record remedy 2: a worse trial within this distance of the recorded action (in units of
+    the command half-width, max over dimensions) re-measures the record, r_max <- r_s (0: the paper)."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
 
@@ -42,6 +45,7 @@ class RVQConfig(CommandAgentConfig):
         check_non_negative("srrv_beta", self.srrv_beta)
         check_finite("v_init", self.v_init)
         check_unit_interval("r_max_decay", self.r_max_decay)
+        check_non_negative("r_max_refresh", self.r_max_refresh)
         check_unit_interval("sigma_min", self.sigma_min)
 
 
@@ -87,4 +91,7 @@ class RVQAgent(CommandAgent):
             self.srrv_r_max[cell, command] = r_s
         else:
             v += cfg.srrv_alpha * gap
-            self.srrv_r_max[cell, command] = r_max - cfg.r_max_decay * (r_max - r_s)
+            if cfg.r_max_refresh > 0.0 and np.max(np.abs(t.offset - mu)) <= cfg.r_max_refresh:
+                self.srrv_r_max[cell, command] = r_s
+            else:
+                self.srrv_r_max[cell, command] = r_max - cfg.r_max_decay * (r_max - r_s)

@@ -1,0 +1,65 @@
+"""Running episodes of a single-agent Gymnasium environment with an rvq agent.
+
+Environment-agnostic: navigation uses it, and so does ``rvq train gym:ENV_ID``. Metrics
+the environment does not report (``distance_travelled``, ``bumped``) come out as NaN / 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+Mode = Literal["learn", "greedy", "epsilon"]
+
+
+@dataclass(frozen=True)
+class EpisodeStats:
+    steps: int
+    episode_return: float
+    success: bool
+    path_length: float
+    bumps: int
+
+
+def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int | None = None,
+                rng: np.random.Generator | None = None, epsilon: float = 0.05,
+                trace: list | None = None) -> EpisodeStats:
+    """One episode; ``learn`` explores and updates, ``greedy`` and ``epsilon`` only evaluate.
+
+    ``epsilon`` replaces the greedy action by a uniform random one with that probability
+    (drawn from ``rng``), the usual epsilon = 0.05 evaluation policy. ``trace``, when given,
+    collects the positions the environment reports in ``info["position"]``.
+    """
+    obs, info = env.reset(seed=seed)
+    agent.reset()
+    total, bumps, success = 0.0, 0, False
+    low, high = env.action_space.low, env.action_space.high
+    if trace is not None:
+        trace.append(info.get("position"))
+    steps = 0
+    for steps in range(1, max_steps + 1):
+        if mode == "learn":
+            action = agent.act(obs)
+        elif mode == "epsilon" and rng.random() < epsilon:
+            action = rng.uniform(low, high).astype(np.float32)
+        else:
+            action = agent.greedy(obs)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        truncated = truncated or steps == max_steps
+        if mode == "learn":
+            agent.update(obs, action, reward, next_obs, terminated, truncated)
+        total += float(reward)
+        bumps += bool(info.get("bumped", False))
+        if trace is not None:
+            trace.append(info.get("position"))
+        obs = next_obs
+        if terminated:
+            success = bool(info.get("is_success", True))
+            break
+        if truncated:
+            break
+    path = info.get("distance_travelled", math.nan)
+    return EpisodeStats(steps, total, success, float(path), bumps)
