@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from rvq.config import check_positive, check_unit_interval
+from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 
 
@@ -57,5 +57,6 @@ class CommandAgentConfig:
         check_unit_interval("gamma", self.gamma)
         check_unit_interval("epsilon", self.epsilon)
         check_positive("temperature", self.temperature)
+        check_finite("q_init", self.q_init)
         if (self.obs_low is None) != (self.obs_high is None):
             raise ConfigError("obs_low and obs_high must be given together")

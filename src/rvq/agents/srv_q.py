@@ -14,7 +14,7 @@ import numpy as np
 from rvq.agents.base import CommandAgent, Transition, register_kind
 from rvq.agents.config import CommandAgentConfig
 from rvq.agents.reinforcement import Reinforcement, unit_reinforcement
-from rvq.config import check_positive, check_unit_interval
+from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 from rvq.units import map_reward, ml_update, ml_variance, srv_sigma
 
@@ -44,6 +44,8 @@ class SRVQConfig(CommandAgentConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_finite("reward_low", self.reward_low)
+        check_finite("reward_high", self.reward_high)
         if not self.reward_low < self.reward_high:
             raise ConfigError(f"reward_low must be below reward_high, got {self.reward_low} and {self.reward_high}")
         check_positive("srv_alpha", self.srv_alpha)

@@ -53,9 +53,10 @@ class FCMAC:
         self.low = np.asarray(low, dtype=np.float64)
         self.high = np.asarray(high, dtype=np.float64)
         self.cells = np.asarray(cells, dtype=np.int64)
-        n = self.low.shape[0]
+        n = self.low.shape[0] if self.low.ndim == 1 else 0
         if not (self.low.ndim == 1 and self.high.shape == (n,) and self.cells.shape == (n,) and n > 0):
-            raise ConfigError(f"FCMAC needs low, high and cells of one length, got {len(low)}, {len(high)}, {len(cells)}")
+            shapes = ", ".join(str(list(np.shape(a))) for a in (low, high, cells))
+            raise ConfigError(f"FCMAC needs low, high and cells as sequences of one non-zero length, got shapes {shapes}")
         if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high))):
             raise ConfigError("FCMAC bounds must be finite (give bounds for an unbounded observation space)")
         if np.any(self.high <= self.low):
