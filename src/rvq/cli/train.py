@@ -1,0 +1,84 @@
+"""``rvq train TASK``: train agents over many seeds and write metrics, summaries and agents."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rvq.cli.common import add_config_arguments, print_json, resolve_config
+from rvq.errors import ConfigError
+
+TASKS = ("navigation", "bar")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train an agent on a task over many seeds")
+    p.add_argument("task", help="navigation or bar")
+    p.add_argument("--agent", help="navigation: rvq, srv, q4 or q8; bar: rvq, srv or q (default rvq)")
+    p.add_argument("--seeds", type=int, help="independent runs (default 20)")
+    p.add_argument("--episodes", type=int, help="navigation: training episodes per seed (default 1000)")
+    p.add_argument("--trials", type=int, help="bar: training trials per seed (default 600)")
+    p.add_argument("--pretrain-master", type=int, help="bar: trials of the master alone first (default 0)")
+    p.add_argument("--base-seed", type=int, help="base seed (default 0)")
+    p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
+    p.add_argument("--out", type=Path, help="output folder (default results/TASK-AGENT)")
+    p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
+    p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
+                   help="auto takes the compiled engine when numba is installed")
+    p.add_argument("--json", action="store_true", help="print the summary on stdout")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_config_arguments(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.task == "navigation":
+        return _navigation(args)
+    if args.task == "bar":
+        return _bar(args)
+    raise ConfigError(f"unknown task '{args.task}' (known: {', '.join(TASKS)})")
+
+
+def _report(summary: dict, args: argparse.Namespace, out: Path, unit: str) -> None:
+    if args.json:
+        print_json(summary)
+    final = summary["final"]
+    steps = final["greedy_steps"]["median"]
+    print(f"{summary['agent']}: greedy success {final['greedy_success']:.2f} (without unstick "
+          f"{final['greedy_plain_success']:.2f}), median greedy steps {steps if steps is None else round(steps, 1)} "
+          f"(geometric minimum {summary['optimal_steps']}), median first success {unit} "
+          f"{summary['first_success_median']}; wrote {out}", file=sys.stderr)
+
+
+def _navigation(args: argparse.Namespace) -> int:
+    from rvq.experiments import navigation
+
+    if args.trials is not None or args.pretrain_master is not None:
+        raise ConfigError("--trials and --pretrain-master belong to the bar task")
+    explicit = {"agent": args.agent, "seeds": args.seeds, "episodes": args.episodes, "base_seed": args.base_seed}
+    if args.layout:
+        explicit["env"] = {"layout": args.layout}
+    cfg = resolve_config(navigation.NavigationConfig, args, explicit)
+    cfg.env.make()  # a bad layout or env argument fails here, before any worker starts
+    out = args.out or Path("results") / f"navigation-{cfg.agent}"
+    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    _report(summary, args, out, "episode")
+    return 0
+
+
+def _bar(args: argparse.Namespace) -> int:
+    from rvq.experiments import bar
+
+    if args.episodes is not None:
+        raise ConfigError("the bar task counts trials: use --trials")
+    explicit = {"agent": args.agent, "seeds": args.seeds, "trials": args.trials, "base_seed": args.base_seed,
+                "pretrain_master": args.pretrain_master}
+    if args.layout:
+        explicit["env"] = {"layout": args.layout}
+    cfg = resolve_config(bar.BarConfig, args, explicit)
+    cfg.env.make()
+    out = args.out or Path("results") / f"bar-{cfg.agent}"
+    summary = bar.run(cfg, out, workers=args.workers, progress=not args.no_progress)
+    _report(summary, args, out, "trial")
+    return 0

@@ -1,0 +1,44 @@
+"""``rvq transfer DIR``: trained bar teams facing a longer bar, zero-shot and fine-tuned."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rvq.cli.common import print_json
+from rvq.config import check_positive
+from rvq.errors import ConfigError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("transfer", help="evaluate trained bar teams with a longer bar, zero-shot and fine-tuned")
+    p.add_argument("folder", type=Path, help="output folder of 'rvq train bar'")
+    p.add_argument("--bar-scale", type=float, default=1.5, help="multiplies the bar's limits (default 1.5)")
+    p.add_argument("--trials", type=int, default=100, help="fine-tuning trials (default 100; 0: zero-shot only)")
+    p.add_argument("--out", type=Path, help="output folder (default FOLDER/transfer-SCALE)")
+    p.add_argument("--workers", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rvq.experiments import transfer
+
+    check_positive("--bar-scale", args.bar_scale)
+    if args.trials < 0:
+        raise ConfigError(f"--trials must be non-negative, got {args.trials}")
+    out = args.out or args.folder / f"transfer-{args.bar_scale:g}"
+    summary = transfer.run(args.folder, args.bar_scale, args.trials, out, workers=args.workers,
+                           progress=not args.no_progress)
+    if args.json:
+        print_json(summary)
+    z = summary["zero_shot"]
+    line = f"bar x{args.bar_scale:g}: zero-shot greedy {z['greedy_success']:.2f}, epsilon {z['epsilon_success']:.2f}"
+    if args.trials:
+        f = summary["fine_tuned"]
+        line += (f"; after {args.trials} trials greedy {f['greedy_success']:.2f}, steps/trial (last 10, median) "
+                 f"{f['steps_per_trial_last10']['median']:.0f}; fresh team greedy {summary['fresh']['greedy_success']:.2f}")
+    print(line + f"; wrote {out / 'transfer.json'}", file=sys.stderr)
+    return 0

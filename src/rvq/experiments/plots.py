@@ -1,0 +1,131 @@
+"""Figures of training runs: greedy paths on the field (Figs. 4-6) and learning curves (Fig. 7).
+
+Reads only an output folder (``summary.json``, ``episodes.csv``, ``config.toml``, the agents),
+so a run can be plotted long after it trained. matplotlib is imported lazily, with Agg.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rvq.errors import CheckpointError
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def read_summary(folder: Path) -> dict:
+    path = folder / "summary.json"
+    if not path.is_file():
+        raise CheckpointError(f"{folder} holds no summary.json: is it the output folder of 'rvq train'?")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+
+
+def read_episode_column(folder: Path, column: str) -> np.ndarray:
+    """``column`` of episodes.csv as a (seeds, episodes) array."""
+    path = folder / "episodes.csv"
+    if not path.is_file():
+        raise CheckpointError(f"{folder} holds no episodes.csv")
+    rows: dict[int, list[float]] = {}
+    with path.open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            rows.setdefault(int(row["seed"]), []).append(float(row[column]) if row[column] != "" else np.nan)
+    return np.array([rows[s] for s in sorted(rows)], dtype=np.float64)
+
+
+def _smooth(x: np.ndarray, window: int) -> np.ndarray:
+    if window <= 1 or x.shape[-1] < window:
+        return x
+    kernel = np.ones(window) / window
+    return np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="valid"), -1, x)
+
+
+def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks: list[tuple[float, float, str]] | None = None) -> None:
+    """Steps per training episode (median over seeds, IQR band) and greedy steps at checkpoints."""
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
+    for folder in folders:
+        summary = read_summary(folder)
+        label = summary.get("label") or summary["agent"]
+        steps = _smooth(read_episode_column(folder, "steps"), window)
+        x = np.arange(steps.shape[1]) + window
+        q25, med, q75 = np.percentile(steps, [25, 50, 75], axis=0)
+        (line,) = left.plot(x, med, label=label, lw=1.2)
+        left.fill_between(x, q25, q75, color=line.get_color(), alpha=0.2)
+        cps = summary["checkpoints"]
+        xs = [c["episode"] for c in cps]
+        key = "greedy_steps"
+        med_g = [c[key]["median"] if c[key]["median"] is not None else np.nan for c in cps]
+        lo = [c[key]["q25"] if c[key]["q25"] is not None else np.nan for c in cps]
+        hi = [c[key]["q75"] if c[key]["q75"] is not None else np.nan for c in cps]
+        right.plot(xs, med_g, marker="o", ms=3, color=line.get_color(), label=label)
+        right.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2)
+    optimum = read_summary(folders[0]).get("optimal_steps")
+    if optimum:
+        right.axhline(optimum, color="0.5", ls=":", lw=1, label=f"geometric minimum ({optimum})")
+    for x, y, text in marks or []:
+        left.plot([x], [y], marker="x", color="k")
+        left.annotate(text, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    unit = read_summary(folders[0]).get("episode_unit", "episode")
+    left.set(xlabel=unit, ylabel=f"steps per {unit} (median, IQR; {window}-{unit} mean)", yscale="log")
+    right.set(xlabel=unit, ylabel="greedy steps to goal (median, IQR; successful seeds)")
+    left.legend(fontsize=8)
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def draw_field(ax, layout: Any) -> None:
+    """Field border, obstacles, goal and start of a navigation or bar layout."""
+    from matplotlib.patches import Rectangle
+
+    f = layout.field
+    ax.add_patch(Rectangle((f.x0, f.y0), f.x1 - f.x0, f.y1 - f.y0, fill=False, lw=1.2, color="0.2"))
+    for o in layout.obstacles:
+        ax.add_patch(Rectangle((o.x0, o.y0), o.x1 - o.x0, o.y1 - o.y0, color="0.45"))
+    g = layout.goal
+    ax.add_patch(Rectangle((g.x0, g.y0), g.x1 - g.x0, g.y1 - g.y0, color="#b9e4b9", ec="#2e8b57"))
+    ax.set_xlim(f.x0 - 10, f.x1 + 10)
+    ax.set_ylim(f.y0 - 10, f.y1 + 10)
+    ax.set_aspect("equal")
+
+
+def summary_table(folders: list[Path]) -> str:
+    """A Markdown table of the final checkpoint of each run."""
+    head = ("| run | seeds | greedy success | without unstick | eps=0.05 success | greedy steps median [IQR] "
+            "| path / optimum | first success (median) |\n|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for folder in folders:
+        s = read_summary(folder)
+        f = s["final"]
+
+        def spread(key: str, digits: int = 1) -> str:
+            m = f.get(key, {})
+            if not m or m.get("median") is None:
+                return "-"
+            return f"{m['median']:.{digits}f} [{m['q25']:.{digits}f}, {m['q75']:.{digits}f}]"
+
+        lines.append(f"| {s.get('label') or s['agent']} | {s['seeds']} | {f['greedy_success']:.2f} | "
+                     f"{f.get('greedy_plain_success', float('nan')):.2f} | {f['epsilon_success']:.2f} | "
+                     f"{spread('greedy_steps')} | {spread('greedy_path_ratio', 3)} | {s['first_success_median']} |")
+    return "\n".join(lines) + "\n"
+
+
+FIG7_MARKS = [(50, 500, "paper: >500 steps in the first 100 trials"), (150, 200, "paper: ~200 after 100"),
+              (475, 10, "paper: ~10 after 450")]
+"""The paper's Fig. 7 read-outs, drawn on the bar task's learning curve for comparison."""

@@ -1,0 +1,82 @@
+"""The 1.5x bar (Section IV, last demonstration): trained teams facing a longer bar.
+
+For each trained seed: the team evaluated on the long bar as it is (zero-shot), then
+after ``trials`` fine-tuning trials, beside a fresh team trained for the same number of
+trials on the long bar. The slave's observation is normalised by the bar's limits, so
+its policy carries over to a scaled bar without any change of its inputs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from rvq.agents import load_agent
+from rvq.config import from_mapping, load_toml
+from rvq.errors import CheckpointError
+from rvq.experiments.bar import BarConfig, evaluate_team, train_team
+from rvq.experiments.runs import map_seeds, median_iqr
+from rvq.experiments.seeding import run_generator
+
+
+def transfer_seed(folder: Path, bar_scale: float, trials: int, seed: int) -> dict:
+    cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
+    long_env = dataclasses.replace(cfg.env, bar_scale=bar_scale)
+    long_cfg = dataclasses.replace(cfg, env=long_env, trials=max(trials, 1), eval_every=max(trials, 1),
+                                   pretrain_master=cfg.pretrain_master)
+    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz", seed=run_generator(cfg.base_seed + 1, seed))
+    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz", seed=run_generator(cfg.base_seed + 2, seed))
+    from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
+
+    min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
+    env = long_env.make()
+    env.reset(seed=seed)
+    zero_shot = evaluate_team(long_cfg, env, master, slave, min_steps, run_generator(cfg.base_seed + 3, seed))
+    out = {"seed": seed, "zero_shot": zero_shot}
+    if trials > 0:
+        tuned, _, _ = train_team(long_cfg, seed, master=master, slave=slave)
+        out["fine_tuned"] = tuned.checkpoints[-1]
+        out["fine_tune_steps_per_trial"] = tuned.episodes["steps"].tolist()
+        fresh, _, _ = train_team(long_cfg, seed)
+        out["fresh"] = fresh.checkpoints[-1]
+        out["fresh_steps_per_trial"] = fresh.episodes["steps"].tolist()
+    return out
+
+
+def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int = 0, progress: bool = True) -> dict:
+    agents = sorted((folder / "agents").glob("seed_*_master.npz")) if (folder / "agents").is_dir() else []
+    if not (folder / "config.toml").is_file() or not agents:
+        raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or agents)")
+    seeds = [int(p.name.split("_")[1]) for p in agents]
+    rows = map_seeds(transfer_seed, seeds, folder, bar_scale, trials, workers=workers, label="transfer",
+                     progress=progress)
+
+    def rate(part: str, key: str) -> float | None:
+        values = [r[part][key] for r in rows if part in r]
+        return float(np.mean(values)) if values else None
+
+    summary = {
+        "experiment": "transfer",
+        "source": str(folder),
+        "bar_scale": bar_scale,
+        "fine_tune_trials": trials,
+        "seeds": len(rows),
+        "zero_shot": {"greedy_success": rate("zero_shot", "greedy_success"),
+                      "epsilon_success": rate("zero_shot", "epsilon_success"),
+                      "greedy_steps": median_iqr([r["zero_shot"]["greedy_steps"] for r in rows])},
+    }
+    if trials > 0:
+        for part in ("fine_tuned", "fresh"):
+            summary[part] = {"greedy_success": rate(part, "greedy_success"),
+                             "epsilon_success": rate(part, "epsilon_success"),
+                             "greedy_steps": median_iqr([r[part]["greedy_steps"] for r in rows])}
+        last = [np.mean(r["fine_tune_steps_per_trial"][-10:]) for r in rows]
+        summary["fine_tuned"]["steps_per_trial_last10"] = median_iqr(last)
+        fresh_last = [np.mean(r["fresh_steps_per_trial"][-10:]) for r in rows]
+        summary["fresh"]["steps_per_trial_last10"] = median_iqr(fresh_last)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "transfer.json").write_text(json.dumps({"summary": summary, "seeds": rows}, indent=2, default=float))
+    return summary
