@@ -117,13 +117,27 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, prefix: str = "") -> 
     if unknown:
         known = ", ".join(sorted(fields))
         raise ConfigError(f"unknown config key '{prefix}{unknown[0]}' (known keys: {known})")
-    kwargs = {k: _coerce(prefix + k, hints[k], v) for k, v in data.items()}
+    kwargs = {}
+    for key, value in data.items():
+        default = _field_default(fields[key])
+        if dataclasses.is_dataclass(default) and isinstance(value, Mapping):
+            # a table overlays the field's own default (which may differ from its class's defaults)
+            value = merge(to_dict(default), value)
+        kwargs[key] = _coerce(prefix + key, hints[key], value)
     try:
         return cls(**kwargs)
     except ConfigError as exc:
         if prefix and not str(exc).startswith(prefix):
             raise ConfigError(prefix + str(exc)) from None
         raise
+
+
+def _field_default(f: dataclasses.Field) -> Any:
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return None
 
 
 def to_dict(config: Any) -> dict[str, Any]:

@@ -14,7 +14,7 @@ TASKS = ("navigation", "bar")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train an agent on a task over many seeds")
-    p.add_argument("task", help="navigation or bar")
+    p.add_argument("task", help="navigation, bar, or gym:ENV_ID (any Gymnasium environment with box spaces)")
     p.add_argument("--agent", help="navigation: rvq, srv, q4 or q8; bar: rvq, srv or q (default rvq)")
     p.add_argument("--seeds", type=int, help="independent runs (default 20)")
     p.add_argument("--episodes", type=int, help="navigation: training episodes per seed (default 1000)")
@@ -22,6 +22,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pretrain-master", type=int, help="bar: trials of the master alone first (default 0)")
     p.add_argument("--base-seed", type=int, help="base seed (default 0)")
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
+    p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
+    p.add_argument("--commands", type=int, help="gym: commands the action box is split into (default 4)")
     p.add_argument("--out", type=Path, help="output folder (default results/TASK-AGENT)")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
@@ -37,7 +39,40 @@ def run(args: argparse.Namespace) -> int:
         return _navigation(args)
     if args.task == "bar":
         return _bar(args)
-    raise ConfigError(f"unknown task '{args.task}' (known: {', '.join(TASKS)})")
+    if args.task.startswith("gym:"):
+        return _gym(args)
+    raise ConfigError(f"unknown task '{args.task}' (known: {', '.join(TASKS)}, gym:ENV_ID)")
+
+
+def _gym(args: argparse.Namespace) -> int:
+    from rvq.experiments import gym_task
+
+    if args.trials is not None or args.pretrain_master is not None or args.layout:
+        raise ConfigError("--trials, --pretrain-master and --layout do not apply to gym tasks")
+    agent = args.agent or "rvq"
+    explicit: dict = {"env_id": args.task[len("gym:"):], "agent": agent, "seeds": args.seeds,
+                      "episodes": args.episodes, "base_seed": args.base_seed}
+    table: dict = {}
+    if args.grid:
+        try:
+            table["grid"] = [int(n) for n in args.grid.split(",")]
+        except ValueError:
+            raise ConfigError(f"--grid must be N or N,N,..., got '{args.grid}'") from None
+    if args.commands is not None:
+        table["commands"] = args.commands
+    if table:
+        explicit[agent] = table
+    cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
+    out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
+    summary = gym_task.run(cfg, out, workers=args.workers, progress=not args.no_progress)
+    if args.json:
+        print_json(summary)
+    final = summary["final"]
+    ret = final["greedy_return"]["median"]
+    print(f"{cfg.env_id} {cfg.agent}: greedy success {final['greedy_success']:.2f}, median greedy return "
+          f"{ret if ret is None else round(ret, 2)}, median first success {summary['first_success_median']}; "
+          f"wrote {out}", file=sys.stderr)
+    return 0
 
 
 def _report(summary: dict, args: argparse.Namespace, out: Path, unit: str) -> None:

@@ -22,7 +22,7 @@ from rvq import __version__
 from rvq.config import dumps_toml, to_dict
 from rvq.experiments.runs import median_first_success, median_iqr
 
-SPREAD_METRICS = ("greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_plain_steps",
+SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_plain_steps",
                   "greedy_plain_path_ratio", "epsilon_steps")
 RATE_METRICS = ("greedy_success", "greedy_plain_success", "epsilon_success")
 
@@ -42,22 +42,24 @@ def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: i
         checkpoints.append(entry)
     first = [r.first_success for r in runs]
     train_steps = np.stack([r.episodes["steps"] for r in runs])
-    return {
+    # NaN as None here already, so the returned summary (printed by --json) equals summary.json
+    return _finite({
         "experiment": experiment,
         "rvq_version": __version__,
         "agent": cfg.agent,
         "seeds": cfg.seeds,
         "episodes": cfg.episodes,
         "base_seed": cfg.base_seed,
-        "optimal_path_length": optimal_path_length,
+        "optimal_path_length": None if math.isnan(optimal_path_length) else optimal_path_length,
         "optimal_steps": optimal_steps,
         "first_success_median": median_first_success(first),
         "first_success": first,
         "never_succeeded": sum(f is None for f in first),
         "training_steps_total_median": float(np.median(train_steps.sum(axis=1))),
         "final": checkpoints[-1],
+        "final_per_seed": {k: [r.checkpoints[-1][k] for r in runs] for k in runs[0].checkpoints[-1] if k != "episode"},
         "checkpoints": checkpoints,
-    }
+    })
 
 
 def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
@@ -75,7 +77,18 @@ def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
         for r in runs:
             for row in r.checkpoints:
                 writer.writerow([r.seed, *(_cell(row[k]) for k in keys)])
-    _write_text(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False, default=_json_default))
+    _write_text(out / "summary.json", json.dumps(_finite(summary), indent=2, allow_nan=False, default=_json_default))
+
+
+def _finite(value: Any) -> Any:
+    """NaN (a failed seed's steps) as null, so summary.json stays strict JSON."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _cell(value: Any) -> Any:

@@ -1,0 +1,131 @@
+"""rvq's agents on any registered Gymnasium environment with box spaces (``rvq train gym:ENV_ID``).
+
+The observation box is aggregated by the FCMAC grid (give ``obs_low`` / ``obs_high`` in
+the agent config where the environment's bounds are infinite) and the action box is cut
+into ``commands`` sub-boxes along its first dimension.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from rvq.agents import QConfig, RVQConfig, SRVQConfig, make_agent
+from rvq.errors import ConfigError
+from rvq.experiments.episodes import run_episode
+from rvq.experiments.navigation import SeedRun
+from rvq.experiments.seeding import run_seeds
+
+_GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
+
+
+@dataclass(frozen=True)
+class GymTaskConfig:
+    """``rvq train gym:ENV_ID``: an agent on a Gymnasium environment, over seeds."""
+
+    env_id: str = "MountainCarContinuous-v0"
+    agent: Literal["rvq", "srv", "q"] = "rvq"
+    seeds: int = 5
+    episodes: int = 200
+    base_seed: int = 0
+    eval_every: int = 20
+    eval_episodes: int = 5
+    """Greedy evaluation episodes per checkpoint (resets differ, so more than one)."""
+    max_episode_steps: int = 0
+    """0: the environment's own time limit."""
+    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**_GRID_AGENT))
+    srv: SRVQConfig = field(default_factory=lambda: SRVQConfig(**_GRID_AGENT))
+    q: QConfig = field(default_factory=lambda: QConfig(**_GRID_AGENT))
+    """Grids of one entry are repeated over every observation dimension."""
+
+    def __post_init__(self) -> None:
+        for name in ("seeds", "episodes", "eval_every", "eval_episodes"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.max_episode_steps < 0:
+            raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}")
+
+    @property
+    def checkpoints(self) -> list[int]:
+        points = list(range(self.eval_every, self.episodes + 1, self.eval_every))
+        return points if points and points[-1] == self.episodes else points + [self.episodes]
+
+    def make_env(self):
+        import gymnasium as gym
+
+        try:
+            env = gym.make(self.env_id)
+        except gym.error.Error as exc:
+            raise ConfigError(f"cannot make Gymnasium environment '{self.env_id}': {exc}") from None
+        for what, space in (("observation", env.observation_space), ("action", env.action_space)):
+            if not isinstance(space, gym.spaces.Box):
+                raise ConfigError(f"{self.env_id}: the {what} space is {type(space).__name__}, not a Box; "
+                                  "rvq's agents aggregate box spaces only")
+        return env
+
+    def agent_config(self, n_obs: int):
+        cfg = {"rvq": self.rvq, "srv": self.srv, "q": self.q}[self.agent]
+        if len(cfg.grid) == 1 and n_obs > 1:
+            cfg = dataclasses.replace(cfg, grid=cfg.grid * n_obs)
+        return cfg
+
+    def steps_cap(self, env) -> int:
+        if self.max_episode_steps:
+            return self.max_episode_steps
+        spec_limit = env.spec.max_episode_steps if env.spec is not None else None
+        return int(spec_limit or 1000)
+
+
+def train_gym_seed(cfg: GymTaskConfig, agent_dir: Path | None, seed: int) -> SeedRun:
+    env_seed, agent_seed, eval_seed = run_seeds(cfg.base_seed, seed, 3)
+    env, eval_env = cfg.make_env(), cfg.make_env()
+    agent_cfg = cfg.agent_config(env.observation_space.shape[0])
+    agent = make_agent(cfg.agent, env.observation_space, env.action_space, agent_cfg, seed=agent_seed)
+    cap = cfg.steps_cap(env)
+    n = cfg.episodes
+    cols = {k: np.zeros(n, dtype=dtype) for k, dtype in
+            (("steps", np.int64), ("return", np.float64), ("success", np.bool_))}
+    env.reset(seed=env_seed)
+    eval_env.reset(seed=eval_seed)
+    checkpoints, first_success = [], None
+    marks = set(cfg.checkpoints)
+    for ep in range(n):
+        stats = run_episode(env, agent, mode="learn", max_steps=cap)
+        cols["steps"][ep], cols["return"][ep], cols["success"][ep] = stats.steps, stats.episode_return, stats.success
+        if stats.success and first_success is None:
+            first_success = ep + 1
+        if ep + 1 in marks:
+            evals = [run_episode(eval_env, agent, mode="greedy", max_steps=cap) for _ in range(cfg.eval_episodes)]
+            ok = [e.steps for e in evals if e.success]
+            checkpoints.append({
+                "episode": ep + 1,
+                "greedy_success": float(np.mean([e.success for e in evals])),
+                "greedy_return": float(np.mean([e.episode_return for e in evals])),
+                "greedy_steps": float(np.median(ok)) if ok else math.nan,
+            })
+    path = None
+    if agent_dir is not None:
+        agent_dir.mkdir(parents=True, exist_ok=True)
+        path = str(agent_dir / f"seed_{seed:03d}.npz")
+        agent.save(path)
+    return SeedRun(seed, cols, checkpoints, first_success, path)
+
+
+def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, progress: bool = True) -> dict:
+    from rvq.experiments.nav_report import summarise, write_outputs
+    from rvq.experiments.runs import map_seeds
+
+    cfg.make_env()
+    agent_dir = out / "agents" if out is not None else None
+    runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, workers=workers,
+                     label=f"{cfg.env_id} {cfg.agent}", progress=progress)
+    summary = summarise(cfg, runs, math.nan, 0, "gym")
+    summary["env_id"] = cfg.env_id
+    if out is not None:
+        write_outputs(out, cfg, runs, summary)
+    return summary
