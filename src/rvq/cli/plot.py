@@ -25,7 +25,10 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"no such folder: {folder}")
     out = args.out or args.folders[0]
     out.mkdir(parents=True, exist_ok=True)
-    experiment = plots.read_summary(args.folders[0])["experiment"]
+    experiments = {plots.read_summary(f)["experiment"] for f in args.folders}
+    if len(experiments) > 1:
+        raise ConfigError(f"the folders come from different experiments ({', '.join(sorted(experiments))}); plot them apart")
+    experiment = experiments.pop()
     written = []
     if experiment == "navigation":
         from rvq.experiments.nav_plots import greedy_paths

@@ -107,6 +107,8 @@ def _bar(args: argparse.Namespace) -> int:
 
     if args.episodes is not None:
         raise ConfigError("the bar task counts trials: use --trials")
+    if args.engine == "fast":
+        raise ConfigError("the fast engine covers the navigation task; the bar task runs on the reference engine")
     explicit = {"agent": args.agent, "seeds": args.seeds, "trials": args.trials, "base_seed": args.base_seed,
                 "pretrain_master": args.pretrain_master}
     if args.layout:

@@ -209,7 +209,7 @@ def evaluate_team(cfg: BarConfig, env, master, slave, min_steps: int, rng: np.ra
         master.config, slave.config = saved
         out[f"{label}_success"] = float(g.success)
         out[f"{label}_steps"] = float(g.steps) if g.success else math.nan
-        out[f"{label}_path_ratio"] = g.steps / min_steps if g.success else math.nan
+        out[f"{label}_step_ratio"] = g.steps / min_steps if g.success else math.nan
     eps = [run_trial(env, master, slave, mode="epsilon", max_cycles=cfg.env.max_cycles, rng=rng,
                      epsilon=cfg.eval_epsilon) for _ in range(cfg.eval_epsilon_episodes)]
     out["epsilon_success"] = float(np.mean([e.success for e in eps]))

@@ -22,8 +22,9 @@ from rvq import __version__
 from rvq.config import dumps_toml, to_dict
 from rvq.experiments.runs import median_first_success, median_iqr
 
-SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_plain_steps",
-                  "greedy_plain_path_ratio", "epsilon_steps")
+SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_step_ratio",
+                  "greedy_plain_steps", "greedy_plain_path_ratio", "greedy_plain_step_ratio", "epsilon_steps")
+"""Navigation reports path length / optimal length; the bar, greedy steps / geometric minimum steps."""
 RATE_METRICS = ("greedy_success", "greedy_plain_success", "epsilon_success")
 
 

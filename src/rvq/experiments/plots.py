@@ -61,8 +61,10 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
     for folder in folders:
         summary = read_summary(folder)
         label = summary.get("label") or summary["agent"]
-        steps = _smooth(read_episode_column(folder, "steps"), window)
-        x = np.arange(steps.shape[1]) + window
+        raw = read_episode_column(folder, "steps")
+        steps = _smooth(raw, window)
+        # a smoothed point sits at the last episode of its window; unsmoothed runs start at episode 1
+        x = np.arange(steps.shape[1]) + 1 + (raw.shape[1] - steps.shape[1])
         q25, med, q75 = np.percentile(steps, [25, 50, 75], axis=0)
         (line,) = left.plot(x, med, label=label, lw=1.2)
         left.fill_between(x, q25, q75, color=line.get_color(), alpha=0.2)
@@ -105,10 +107,15 @@ def draw_field(ax, layout: Any) -> None:
     ax.set_aspect("equal")
 
 
+def ratio_key(metrics: dict) -> str:
+    """Navigation's path-length ratio, or the bar's step ratio, whichever the run reported."""
+    return "greedy_path_ratio" if "greedy_path_ratio" in metrics else "greedy_step_ratio"
+
+
 def summary_table(folders: list[Path]) -> str:
     """A Markdown table of the final checkpoint of each run."""
     head = ("| run | seeds | greedy success | without unstick | eps=0.05 success | greedy steps median [IQR] "
-            "| path / optimum | first success (median) |\n|---|---|---|---|---|---|---|---|")
+            "| path or steps / optimum | first success (median) |\n|---|---|---|---|---|---|---|---|")
     lines = [head]
     for folder in folders:
         s = read_summary(folder)
@@ -122,7 +129,7 @@ def summary_table(folders: list[Path]) -> str:
 
         lines.append(f"| {s.get('label') or s['agent']} | {s['seeds']} | {f['greedy_success']:.2f} | "
                      f"{f.get('greedy_plain_success', float('nan')):.2f} | {f['epsilon_success']:.2f} | "
-                     f"{spread('greedy_steps')} | {spread('greedy_path_ratio', 3)} | {s['first_success_median']} |")
+                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s['first_success_median']} |")
     return "\n".join(lines) + "\n"
 
 

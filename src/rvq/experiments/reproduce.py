@@ -23,6 +23,7 @@ import numpy as np
 from rvq import __version__
 from rvq.config import from_mapping, merge, to_dict
 from rvq.experiments import bar, funcmax, navigation, transfer
+from rvq.experiments.plots import ratio_key
 from rvq.experiments.report import describe, fmt_stat, write_report
 from rvq.stats import probability_of_improvement
 
@@ -155,11 +156,11 @@ def _stat_row(name: str, s: dict, extra: list | None = None) -> list:
     per = s["final_per_seed"]
     return [name, s["seeds"], f"{s['final']['greedy_success']:.2f}", f"{s['final']['greedy_plain_success']:.2f}",
             f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_steps"])),
-            fmt_stat(describe(per["greedy_path_ratio"]), 3), s["first_success_median"], *(extra or [])]
+            fmt_stat(describe(per[ratio_key(per)]), 3), s["first_success_median"], *(extra or [])]
 
 
 HEADER = ["run", "seeds", "greedy success", "without unstick", "eps=0.05 success", "greedy steps",
-          "path / optimum", "first success (median)"]
+          "path (or steps) / optimum", "first success (median)"]
 
 
 def _improvement(a: dict, b: dict, key: str = "greedy_steps") -> str:
@@ -240,14 +241,14 @@ def _bar_section(out: Path, bars: dict) -> list:
         rows.append(_stat_row(name, s))
         fig7.append([name, _steps_window(s, 0, 100), _steps_window(s, 100, 450), _steps_window(s, 450, 10**9)])
     best = bars["rvq master first"]
-    ratio = describe(best["final_per_seed"]["greedy_path_ratio"])
+    ratio = describe(best["final_per_seed"]["greedy_step_ratio"])
     scratch = bars["rvq from scratch"]["final"]["greedy_success"]
     shared = bars["rvq from scratch, shared violations"]["final"]["greedy_success"]
     return [
         ("h2", "Two robots and a bar (Section IV, Figs. 6-7)"),
         ("p", f"`rvq.envs.bar_carry_v0`, default gate layout; geometric minimum {best['optimal_steps']} master steps. "
               "'master first': the master trains alone on the same field, then is fixed while the slave learns "
-              "(Section V's schedule). 'path / optimum' here is greedy steps / geometric minimum steps."),
+              "(Section V's schedule). The ratio column here is greedy steps / geometric minimum steps."),
         ("table", HEADER, rows),
         ("table", ["run", "median steps per trial, trials 1-100", "trials 101-450", "after 450"],
          [[r[0], *("-" if v is None else f"{v:.0f}" for v in r[1:])] for r in fig7]),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -19,22 +20,26 @@ from rvq.config import from_mapping, load_toml
 from rvq.errors import CheckpointError
 from rvq.experiments.bar import BarConfig, evaluate_team, train_team
 from rvq.experiments.runs import map_seeds, median_iqr
-from rvq.experiments.seeding import run_generator
+
+TRANSFER_STREAM = 1_000_001
+"""Spawn-key entry that keeps the transfer's random streams apart from the training run's."""
 
 
 def transfer_seed(folder: Path, bar_scale: float, trials: int, seed: int) -> dict:
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     long_env = dataclasses.replace(cfg.env, bar_scale=bar_scale)
-    long_cfg = dataclasses.replace(cfg, env=long_env, trials=max(trials, 1), eval_every=max(trials, 1),
-                                   pretrain_master=cfg.pretrain_master)
-    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz", seed=run_generator(cfg.base_seed + 1, seed))
-    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz", seed=run_generator(cfg.base_seed + 2, seed))
+    long_cfg = dataclasses.replace(cfg, env=long_env, trials=max(trials, 1), eval_every=max(trials, 1))
+    # streams of their own, apart from training's: children of (base_seed, seed, TRANSFER_STREAM)
+    master_rng, slave_rng, eval_rng = (np.random.default_rng(s) for s in
+                                       np.random.SeedSequence(cfg.base_seed, spawn_key=(seed, TRANSFER_STREAM)).spawn(3))
+    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz", seed=master_rng)
+    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz", seed=slave_rng)
     from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
     env = long_env.make()
     env.reset(seed=seed)
-    zero_shot = evaluate_team(long_cfg, env, master, slave, min_steps, run_generator(cfg.base_seed + 3, seed))
+    zero_shot = evaluate_team(long_cfg, env, master, slave, min_steps, eval_rng)
     out = {"seed": seed, "zero_shot": zero_shot}
     if trials > 0:
         tuned, _, _ = train_team(long_cfg, seed, master=master, slave=slave)
@@ -78,5 +83,17 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
         fresh_last = [np.mean(r["fresh_steps_per_trial"][-10:]) for r in rows]
         summary["fresh"]["steps_per_trial_last10"] = median_iqr(fresh_last)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "transfer.json").write_text(json.dumps({"summary": summary, "seeds": rows}, indent=2, default=float))
+    payload = _finite({"summary": summary, "seeds": rows})
+    (out / "transfer.json").write_text(json.dumps(payload, indent=2, allow_nan=False, default=float))
     return summary
+
+
+def _finite(value):
+    """NaN (a failed seed's steps) as null, so transfer.json is strict JSON like summary.json."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
