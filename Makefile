@@ -20,7 +20,7 @@ $(STAMP_DEV): pyproject.toml | $(BIN)/python
 	touch $@
 
 demo: $(STAMP_RUN)
-	$(BIN)/rvq demo --out results/demo
+	$(BIN)/rvq reproduce --quick --out results/demo
 
 test: $(STAMP_DEV)
 	$(BIN)/python -m pytest
