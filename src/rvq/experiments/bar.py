@@ -25,6 +25,7 @@ from rvq.agents import QConfig, RVQConfig, SRVQConfig, make_agent
 from rvq.config import check_unit_interval
 from rvq.errors import ConfigError
 from rvq.experiments.navigation import SeedRun
+from rvq.experiments.runs import checkpoint_schedule
 from rvq.experiments.seeding import run_seeds
 
 MASTER, SLAVE = "robot_0", "robot_1"
@@ -129,8 +130,7 @@ class BarConfig:
 
     @property
     def checkpoints(self) -> list[int]:
-        points = list(range(self.eval_every, self.trials + 1, self.eval_every))
-        return points if points and points[-1] == self.trials else points + [self.trials]
+        return checkpoint_schedule(self.trials, self.eval_every)
 
 
 def make_team(cfg: BarConfig, env, agent_seed: int, slave_seed: int):

@@ -7,7 +7,6 @@ SRRV unit's record of the best trial is meant to escape.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ import numpy as np
 
 from rvq.config import check_positive, check_unit_interval, to_dict
 from rvq.errors import ConfigError
+from rvq.files import write_json_atomic
 from rvq.experiments.seeding import run_generator
 from rvq.units import SRRVState, map_reward, srrv_sigma, srrv_update, srv_sigma
 
@@ -222,8 +222,6 @@ def write(results: list[FuncMaxResult], out: Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     summaries = [r.summary() for r in results]
     payload = summaries[0] if len(summaries) == 1 else {"experiment": "funcmax", "runs": summaries}
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(payload, indent=2))
-    tmp.replace(out / "summary.json")
+    write_json_atomic(out / "summary.json", payload)
     plot(results, out / "funcmax.png")
     return payload

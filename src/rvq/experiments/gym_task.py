@@ -19,6 +19,7 @@ from rvq.agents import QConfig, RVQConfig, SRVQConfig, make_agent
 from rvq.errors import ConfigError
 from rvq.experiments.episodes import run_episode
 from rvq.experiments.navigation import SeedRun
+from rvq.experiments.runs import checkpoint_schedule
 from rvq.experiments.seeding import run_seeds
 
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
@@ -52,8 +53,7 @@ class GymTaskConfig:
 
     @property
     def checkpoints(self) -> list[int]:
-        points = list(range(self.eval_every, self.episodes + 1, self.eval_every))
-        return points if points and points[-1] == self.episodes else points + [self.episodes]
+        return checkpoint_schedule(self.episodes, self.eval_every)
 
     def make_env(self):
         import gymnasium as gym

@@ -11,7 +11,6 @@ Layout of an output folder:
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ import numpy as np
 
 from rvq import __version__
 from rvq.config import dumps_toml, to_dict
+from rvq.files import finite_json, write_json_atomic, write_text_atomic
 from rvq.experiments.runs import median_first_success, median_iqr
 
 SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_step_ratio",
@@ -44,7 +44,7 @@ def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: i
     first = [r.first_success for r in runs]
     train_steps = np.stack([r.episodes["steps"] for r in runs])
     # NaN as None here already, so the returned summary (printed by --json) equals summary.json
-    return _finite({
+    return finite_json({
         "experiment": experiment,
         "rvq_version": __version__,
         "agent": cfg.agent,
@@ -65,7 +65,7 @@ def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: i
 
 def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    _write_text(out / "config.toml", dumps_toml(to_dict(cfg)))
+    write_text_atomic(out / "config.toml", dumps_toml(to_dict(cfg)))
     columns = list(runs[0].episodes)
     with _atomic_csv(out / "episodes.csv") as writer:
         writer.writerow(["seed", "episode", *columns])
@@ -78,18 +78,7 @@ def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
         for r in runs:
             for row in r.checkpoints:
                 writer.writerow([r.seed, *(_cell(row[k]) for k in keys)])
-    _write_text(out / "summary.json", json.dumps(_finite(summary), indent=2, allow_nan=False, default=_json_default))
-
-
-def _finite(value: Any) -> Any:
-    """NaN (a failed seed's steps) as null, so summary.json stays strict JSON."""
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+    write_json_atomic(out / "summary.json", summary)
 
 
 def _cell(value: Any) -> Any:
@@ -98,18 +87,6 @@ def _cell(value: Any) -> Any:
     if isinstance(value, float) and math.isnan(value):
         return ""
     return value.item() if isinstance(value, np.generic) else value
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"cannot write {type(value).__name__} as JSON")
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 class _atomic_csv:

@@ -64,6 +64,12 @@ def _as_completed(futures):
     return as_completed(futures)
 
 
+def checkpoint_schedule(total: int, every: int) -> list[int]:
+    """Evaluate every ``every`` episodes and always after the last one."""
+    points = list(range(every, total + 1, every))
+    return points if points and points[-1] == total else points + [total]
+
+
 def median_iqr(values: Sequence[float]) -> dict[str, float | None]:
     """Median and quartiles over seeds, ignoring NaN (a failed seed has no steps to goal)."""
     arr = np.asarray(values, dtype=np.float64)

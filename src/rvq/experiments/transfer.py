@@ -9,8 +9,6 @@ its policy carries over to a scaled bar without any change of its inputs.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,7 @@ import numpy as np
 from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
 from rvq.errors import CheckpointError
+from rvq.files import write_json_atomic
 from rvq.experiments.bar import BarConfig, evaluate_team, train_team
 from rvq.experiments.runs import map_seeds, median_iqr
 
@@ -83,17 +82,5 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
         fresh_last = [np.mean(r["fresh_steps_per_trial"][-10:]) for r in rows]
         summary["fresh"]["steps_per_trial_last10"] = median_iqr(fresh_last)
     out.mkdir(parents=True, exist_ok=True)
-    payload = _finite({"summary": summary, "seeds": rows})
-    (out / "transfer.json").write_text(json.dumps(payload, indent=2, allow_nan=False, default=float))
+    write_json_atomic(out / "transfer.json", {"summary": summary, "seeds": rows})
     return summary
-
-
-def _finite(value):
-    """NaN (a failed seed's steps) as null, so transfer.json is strict JSON like summary.json."""
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

@@ -45,6 +45,9 @@ def _metric_value(record: dict[str, Any], metric: str) -> float:
         available = ", ".join(sorted(result)) or "nothing"
         raise ConfigError(f"metric '{metric}' is not in the result of job {record.get('id')} (it has: {available})")
     value = result[metric]
+    if value is None:
+        # strict JSON writes NaN as null: a seed that never reached the goal has no step count
+        return math.nan
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"metric '{metric}' must be a number, job {record.get('id')} has {value!r}")
     return float(value)
