@@ -112,6 +112,9 @@ class BarConfig:
     """The paper's "master's motivation is fixed": in team trials the master acts greedily and stops learning."""
     master_shares_violations: bool = False
     """Credit remedy: the master is also charged violation_reward for the bar faults the slave caused."""
+    master_skips_team_undo: bool = False
+    """Credit remedy: no master update on a step whose move the bar undid (not the master's own bump),
+    so the master does not learn that its good moves fail because the slave lagged."""
     env: BarEnvConfig = field(default_factory=BarEnvConfig)
     master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults()))
     slave: RobotAgents = field(default_factory=lambda: _robot(_slave_defaults()))
@@ -152,10 +155,11 @@ class TrialStats:
 
 def run_trial(env, master, slave, *, mode: str, max_cycles: int, shares_violations: bool = False,
               violation_reward: float = 0.0, rng: np.random.Generator | None = None, epsilon: float = 0.05,
-              trace: list | None = None, master_fixed: bool = False) -> TrialStats:
+              trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False) -> TrialStats:
     """One trial of the team; ``learn`` explores and updates both, ``greedy``/``epsilon`` evaluate.
 
     ``master_fixed`` (learning mode only): the master acts greedily and does not learn.
+    ``skip_team_undo``: the master does not learn from a step that the bar undid.
     """
     obs, infos = env.reset()
     master.reset()
@@ -181,7 +185,7 @@ def run_trial(env, master, slave, *, mode: str, max_cycles: int, shares_violatio
         slave_fault = infos[SLAVE]["violation"] is not None
         if shares_violations and slave_fault and infos[MASTER]["violation"] is None:
             m_reward += violation_reward
-        if mode == "learn" and not master_fixed:
+        if mode == "learn" and not master_fixed and not (skip_team_undo and _undone_by_bar(infos[MASTER]["violation"])):
             master.update(obs[MASTER], actions[MASTER], m_reward, next_obs[MASTER], terms[MASTER], truncs[MASTER])
         if mode == "learn":
             slave.update(obs[SLAVE], actions[SLAVE], rewards[SLAVE], next_obs[SLAVE], terms[SLAVE], truncs[SLAVE])
@@ -197,6 +201,11 @@ def run_trial(env, master, slave, *, mode: str, max_cycles: int, shares_violatio
         if truncs[MASTER]:
             break
     return TrialStats(steps, m_ret, s_ret, success, violations)
+
+
+def _undone_by_bar(violation: str | None) -> bool:
+    """The master's move was undone by a bar fault, not by its own bump or leaving the field."""
+    return violation is not None and all(v.startswith("bar_") for v in violation.split("+"))
 
 
 def evaluate_team(cfg: BarConfig, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
@@ -251,7 +260,7 @@ def train_team(cfg: BarConfig, seed: int, master=None, slave=None, env_overrides
     for trial in range(n):
         stats = run_trial(env, master, slave, mode="learn", max_cycles=cfg.env.max_cycles,
                           shares_violations=cfg.master_shares_violations, violation_reward=cfg.env.violation_reward,
-                          master_fixed=cfg.freeze_master)
+                          master_fixed=cfg.freeze_master, skip_team_undo=cfg.master_skips_team_undo)
         cols["steps"][trial], cols["return"][trial], cols["slave_return"][trial] = stats.steps, stats.master_return, stats.slave_return
         cols["success"][trial], cols["violations"][trial] = stats.success, stats.violations
         if stats.success and first_success is None:
