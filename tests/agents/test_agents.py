@@ -71,7 +71,8 @@ THERE = np.array([0.5, -0.5])  # x 1.5 / (2/9) = 6.75 -> 6, y 0.5 / 0.4 = 1.25 -
 
 
 def prepared(kind, **config):
-    agent = make_agent(kind, OBS, ACT, config or None, seed=0)
+    # the hand computations below use the paper's Q-table over the home cell
+    agent = make_agent(kind, OBS, ACT, {"q_features": "cell", **config}, seed=0)
     assert agent.fcmac.home(HERE) == 4 * 5 + 3 == 23
     assert agent.fcmac.home(THERE) == 6 * 5 + 1 == 31
     agent.q[31] = [0.2, 1.0, -0.3, 0.4]
@@ -143,8 +144,8 @@ NEXT = np.array([0.5, 0.375])
 
 
 def rvq_case(reinforcement):
-    agent = make_agent("rvq", OBS, ACT, {"grid": [4, 4], "reinforcement": reinforcement,
-                                         "srrv_alpha": 0.5, "srrv_beta": 2.0}, seed=0)
+    agent = make_agent("rvq", OBS, ACT, {"grid": [4, 4], "reinforcement": reinforcement, "q_features": "cell",
+                                         "srrv_alpha": 0.5, "srrv_beta": 2.0, "r_max_refresh": 0.0}, seed=0)
     assert agent.fcmac.home(START) == 0 and agent.fcmac.home(NEXT) == 14
     for cell, value in zip((10, 11, 14, 15), (1.0, 2.0, 3.0, 4.0)):
         agent.q[cell] = [0.0, value, 0.0, 0.0]
@@ -209,7 +210,8 @@ def test_rvq_greedy_acts_at_the_recorded_mean():
 
 
 def test_rvq_r_max_decay_in_the_agent():
-    agent = make_agent("rvq", OBS, ACT, {"grid": [4, 4], "reinforcement": "td", "r_max_decay": 0.5}, seed=0)
+    agent = make_agent("rvq", OBS, ACT, {"grid": [4, 4], "reinforcement": "td", "r_max_decay": 0.5,
+                                         "q_features": "cell", "r_max_refresh": 0.0}, seed=0)
     agent.update(START, command1(0.0), 1.0, NEXT, True, False)  # record r_max = 1
     agent.update(START, command1(0.5), 0.2, NEXT, True, False)  # worse: r_max <- 1 - 0.5 * 0.8 = 0.6
     assert agent.srrv_r_max[0, 1] == pytest.approx(0.6)
@@ -217,7 +219,8 @@ def test_rvq_r_max_decay_in_the_agent():
 
 
 def test_srv_unit_step_hand_computed():
-    agent = make_agent("srv", OBS, ACT, {"grid": [4, 4]}, seed=0)
+    agent = make_agent("srv", OBS, ACT, {"grid": [4, 4], "q_features": "cell", "reinforcement": "td",
+                                         "srv_alpha": 0.1}, seed=0)
     # Q is zero, so r_s = r + 0.95 * 0 = 0.5 (td), mapped from [-1, 1] to 0.75;
     # r_hat = 0, sigma = 1, mu = 0, offset 0.25:
     # w <- 0 + 0.1 * 0.75 * (0.25 - 0) / 1 = 0.01875;  v <- 0 + 0.1 * (0.75 - 0) = 0.075

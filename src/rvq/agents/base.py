@@ -23,6 +23,7 @@ from rvq.agents.config import CommandAgentConfig
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError
 from rvq.features.fcmac import FCMAC, grid_cells
+from rvq.units.numerics import exp, weighted_sum
 
 FORMAT_VERSION = 1
 
@@ -117,13 +118,13 @@ class CommandAgent:
             return best
         if self.config.exploration == "epsilon":
             return (1.0 - self.config.epsilon) * best + self.config.epsilon * rows.mean(axis=-1)
-        z = np.exp((rows - best[..., None]) / self.config.temperature)
+        z = exp((rows - best[..., None]) / self.config.temperature)
         return (z * rows).sum(axis=-1) / z.sum(axis=-1)
 
     def _q_row(self, home: int, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
         if self.config.q_features == "cell":
             return self.q[home]
-        return w @ self.q[idx]
+        return weighted_sum(w, self.q[idx])
 
     def _value_features(self, idx: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The memberships eq. (21) weighs values with: tiling 0 alone when Q lives on home cells."""
@@ -135,7 +136,7 @@ class CommandAgent:
     def interpolated_value(self, idx: np.ndarray, w: np.ndarray) -> float:
         """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21)."""
         vi, vw = self._value_features(idx, w)
-        return float(vw @ self._row_values(self.q[vi]))
+        return float(weighted_sum(vw, self._row_values(self.q[vi])))
 
     def value(self, obs: np.ndarray) -> float:
         """V_hat at an observation (for plots and diagnostics)."""
@@ -159,7 +160,7 @@ class CommandAgent:
             best = np.flatnonzero(q_row == q_row.max())
             return int(best[0] if best.shape[0] == 1 else best[self.rng.integers(best.shape[0])])
         # inverse-CDF draw from one uniform, so a compiled engine can draw the same command
-        z = np.exp((q_row - q_row.max()) / cfg.temperature)
+        z = exp((q_row - q_row.max()) / cfg.temperature)
         u = self.rng.random() * z.sum()
         return int(min(np.searchsorted(np.cumsum(z), u, side="right"), q_row.shape[0] - 1))
 
@@ -237,12 +238,12 @@ class CommandAgent:
             elif cfg.q_features == "cell":
                 v_next = float(self._row_values(self.q[next_home]))
             else:
-                v_next = float(self._row_values(next_w @ self.q[next_idx]))
+                v_next = float(self._row_values(weighted_sum(next_w, self.q[next_idx])))
             target = reward + cfg.gamma * v_next
             if cfg.q_features == "cell":
                 self.q[home, command] += cfg.alpha * (target - self.q[home, command])
             else:
-                error = target - float(w @ self.q[idx, command])
+                error = target - float(weighted_sum(w, self.q[idx, command]))
                 np.add.at(self.q[:, command], idx, cfg.alpha * error * w)
         if self.learn_units:
             self._learn_units(Transition(home, idx, w, command, offset, reward, next_idx, next_w, bool(terminated)))

@@ -39,8 +39,9 @@ class CommandAgentConfig:
     """V(X) of eqs. (20)-(21) under the greedy policy (Q-learning) or the behaviour policy."""
     q_init: float = 0.0
     """Initial Q-values."""
-    q_features: Literal["cell", "fcmac"] = "cell"
-    """``cell``: Q(X, a) is a table over the home cell (the paper); ``fcmac``: Q(x, a) = sum_i b_i Q_i(a)."""
+    q_features: Literal["cell", "fcmac"] = "fcmac"
+    """``fcmac``: Q(x, a) = sum_i b_i Q_i(a) over the memberships; ``cell``: a table over the home cell, the
+    paper's literal Q-table (it learns far more slowly on the robot tasks: docs/reproduction.md)."""
     q_update: Literal["always", "moved"] = "always"
     """``moved``: skip the Q update when the observation did not change (the paper's remedy: update Q only when the move took effect)."""
     greedy_unstick: bool = True

@@ -25,17 +25,19 @@ class RVQConfig(CommandAgentConfig):
 
     reinforcement: Reinforcement = "advantage"
     """Which signal trains the units: ``paper`` (eq. 21), ``td`` or ``advantage`` (see rvq.agents.reinforcement)."""
-    srrv_alpha: float = 1.0
+    srrv_alpha: float = 0.3
     """Convergence rate of eq. (22): v grows by alpha |r_s - r_max| each trial, narrowing the search."""
-    srrv_beta: float = 1.0
+    srrv_beta: float = 3.0
     """Divergence rate of eq. (22): a better trial at distance |a_s - mu| widens the search by beta times it."""
     v_init: float = 0.0
     """Initial v; sigma = 1 / (1 + exp(v)) is 0.5 of the command's half-width at v = 0."""
     r_max_decay: float = 0.0
     """Stale-record remedy 1: a worse trial pulls r_max toward r_s by this fraction (0: the paper)."""
-    r_max_refresh: float = 0.0
+    r_max_refresh: float = 0.05
     """Stale-record remedy 2: a worse trial within this distance of the recorded action (in units of
-    the command half-width, max over dimensions) re-measures the record, r_max <- r_s (0: the paper)."""
+    the command half-width, max over dimensions) re-measures the record, r_max <- r_s (0: the paper).
+    Defaults (advantage, alpha 0.3, beta 3, refresh 0.05) are the best of a navigation sweep on tuning
+    seeds; the paper's literal unit is reinforcement="paper", r_max_refresh=0, q_features="cell"."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
 

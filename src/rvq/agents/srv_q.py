@@ -17,20 +17,21 @@ from rvq.agents.reinforcement import Reinforcement, unit_reinforcement
 from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 from rvq.units import map_reward, ml_update, ml_variance, srv_sigma
+from rvq.units.numerics import weighted_sum
 
 
 @dataclass(frozen=True)
 class SRVQConfig(CommandAgentConfig):
     """Q-learning with SRV units refining each command."""
 
-    reinforcement: Reinforcement = "td"
+    reinforcement: Reinforcement = "advantage"
     """Which signal trains the units: ``paper`` (eq. 21), ``td`` or ``advantage`` (see rvq.agents.reinforcement)."""
     reward_low: float = -1.0
     """r_s at or below this maps to 0 for the SRV unit (whose reinforcement must lie in [0, 1])."""
     reward_high: float = 1.0
     """r_s at or above this maps to 1."""
-    srv_alpha: float = 0.1
-    """Learning rate of the mean weights, eq. (6)."""
+    srv_alpha: float = 0.3
+    """Learning rate of the mean weights, eq. (6); 0.3 with ``advantage`` was the best of a navigation sweep."""
     srv_beta: float = 0.1
     """Learning rate of the predicted reinforcement, eq. (8) (or eta of eq. 15 with the ML critic)."""
     sigma_min: float = 0.05
@@ -77,15 +78,15 @@ class SRVQAgent(CommandAgent):
 
     def _r_hat(self, xi: np.ndarray, xw: np.ndarray, command: int) -> float:
         table = self.ml_u if self.config.critic == "ml" else self.srv_v
-        return min(1.0, max(0.0, float(xw @ table[xi, command])))
+        return min(1.0, max(0.0, float(weighted_sum(xw, table[xi, command]))))
 
     def _mean_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
         xi, xw = self._inputs(home, idx, w)
-        return np.clip(xw @ self.srv_w[xi, command], -1.0, 1.0)
+        return np.clip(weighted_sum(xw, self.srv_w[xi, command]), -1.0, 1.0)
 
     def _explore_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
         xi, xw = self._inputs(home, idx, w)
-        mu = xw @ self.srv_w[xi, command]
+        mu = weighted_sum(xw, self.srv_w[xi, command])
         sigma = srv_sigma(self._r_hat(xi, xw, command), self.config.sigma_min)
         return np.clip(mu + sigma * self.rng.standard_normal(mu.shape[0]), -1.0, 1.0)
 
@@ -97,7 +98,7 @@ class SRVQAgent(CommandAgent):
         r_s = unit_reinforcement(cfg.reinforcement, t.reward, v_next, v_here, cfg.gamma, t.terminated)
         r = map_reward(r_s, cfg.reward_low, cfg.reward_high)
         r_hat = self._r_hat(xi, xw, t.command)
-        mu = xw @ self.srv_w[xi, t.command]
+        mu = weighted_sum(xw, self.srv_w[xi, t.command])
         sigma = srv_sigma(r_hat, cfg.sigma_min)
         # eqs. (6)-(7) on the gathered weights; offsets are in units of the command half-width
         delta_w = (r - r_hat) * (t.offset - mu) / sigma

@@ -18,7 +18,7 @@ import numpy as np
 from rvq.agents import QConfig, RVQConfig, SRVQConfig, make_agent
 from rvq.config import check_unit_interval
 from rvq.errors import ConfigError
-from rvq.experiments.episodes import run_episode
+from rvq.experiments.episodes import EpisodeStats, run_episode
 from rvq.experiments.seeding import run_seeds
 
 AGENTS = ("rvq", "srv", "q4", "q8")
@@ -72,7 +72,9 @@ class NavigationConfig:
     q: QConfig = field(default_factory=QConfig)
     """Q-learning over fixed headings (q4, q8: the commands count is set by the agent name)."""
     srv: SRVQConfig = field(default_factory=SRVQConfig)
-    rvq: RVQConfig = field(default_factory=RVQConfig)
+    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8))
+    """RVQ refines 8 heading sectors by default: the best of the tuning sweep (4 sectors, as in the
+    paper's robot, is ``--set rvq.commands=4``)."""
 
     def __post_init__(self) -> None:
         for name in ("seeds", "episodes", "eval_every", "eval_epsilon_episodes"):
@@ -113,18 +115,28 @@ def evaluate(cfg: NavigationConfig, agent, env, optimal: float, rng: np.random.G
     policy's random actions.
     """
     steps_cap = cfg.env.max_episode_steps
-    out: dict = {}
+    greedy = {}
     unstick = agent.config.greedy_unstick
     for label, flag in (("greedy", True), ("greedy_plain", False)):
         agent.config = dataclasses.replace(agent.config, greedy_unstick=flag)
-        g = run_episode(env, agent, mode="greedy", max_steps=steps_cap)
+        greedy[label] = run_episode(env, agent, mode="greedy", max_steps=steps_cap)
+    agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
+    eps = [run_episode(env, agent, mode="epsilon", max_steps=steps_cap, rng=rng, epsilon=cfg.eval_epsilon)
+           for _ in range(cfg.eval_epsilon_episodes)]
+    return checkpoint_metrics(greedy, eps, optimal)
+
+
+def checkpoint_metrics(greedy: dict[str, EpisodeStats], eps: list[EpisodeStats], optimal: float) -> dict:
+    """A checkpoint's metrics from its greedy episodes (by label) and its epsilon-policy episodes.
+
+    Shared with the compiled engine (rvq.experiments.engines), which runs the same episodes.
+    """
+    out: dict = {}
+    for label, g in greedy.items():
         out[f"{label}_success"] = float(g.success)
         out[f"{label}_steps"] = float(g.steps if g.success else math.nan)
         out[f"{label}_path_length"] = g.path_length if g.success else math.nan
         out[f"{label}_path_ratio"] = g.path_length / optimal if g.success else math.nan
-    agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
-    eps = [run_episode(env, agent, mode="epsilon", max_steps=steps_cap, rng=rng, epsilon=cfg.eval_epsilon)
-           for _ in range(cfg.eval_epsilon_episodes)]
     out["epsilon_success"] = float(np.mean([e.success for e in eps]))
     ok = [e.steps for e in eps if e.success]
     out["epsilon_steps"] = float(np.median(ok)) if ok else math.nan

@@ -12,10 +12,12 @@ import math
 
 import numpy as np
 
+from rvq.units.numerics import weighted_sum
+
 
 def ml_mean(u: np.ndarray, x: np.ndarray) -> float:
     """mu_r = sum_i u_i x_i, eq. (9)."""
-    return float(np.dot(u, x))
+    return float(weighted_sum(x, u))
 
 
 def ml_variance(v: np.ndarray, x: np.ndarray, v_th: float) -> float:
@@ -24,7 +26,7 @@ def ml_variance(v: np.ndarray, x: np.ndarray, v_th: float) -> float:
     The exponent is clamped to [-50, 50] so a wild input cannot overflow to inf or
     underflow to a zero variance that eq. (15) would divide by.
     """
-    return math.exp(min(50.0, max(-50.0, float(np.dot(v, x)) + v_th)))
+    return math.exp(min(50.0, max(-50.0, float(weighted_sum(x, v)) + v_th)))
 
 
 def ml_update(

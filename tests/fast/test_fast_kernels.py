@@ -1,0 +1,93 @@
+"""The compiled engine's building blocks against the reference, beyond what navigation reaches.
+
+Navigation's agents see a 2-D, unhashed FCMAC; the kernels must handle any dimension,
+single-cell dimensions, unnormalised and hashed tables too.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
+
+from rvq.envs.navigation import NavigationEnv  # noqa: E402
+from rvq.fast import kernels  # noqa: E402
+from rvq.features.fcmac import FCMAC  # noqa: E402
+from rvq.units.numerics import weighted_sum  # noqa: E402
+
+K = kernels()
+
+
+@pytest.mark.parametrize("cells, tilings, normalise, max_table_size", [
+    ((9,), 1, True, 1 << 20),
+    ((9, 5), 1, True, 1 << 20),
+    ((9, 5), 3, True, 1 << 20),
+    ((4, 1, 3), 2, False, 1 << 20),
+    ((1, 6), 3, True, 1 << 20),
+    ((5, 4, 3, 2), 2, True, 1 << 20),
+    ((30, 30, 30), 2, True, 997),
+    ((7, 1, 5, 3), 3, False, 101),
+])
+def test_encoding_matches_the_reference_fcmac_features_and_home(cells, tilings, normalise, max_table_size):
+    n = len(cells)
+    low, high = -np.arange(1, n + 1, dtype=float), np.linspace(0.5, 3.0, n)
+    fcmac = FCMAC(low, high, cells, tilings, normalise=normalise, max_table_size=max_table_size)
+    assert fcmac.hashed == (max_table_size < 1 << 20)
+    tables, scratch = K.fcmac_tables(fcmac), K.fcmac_scratch(fcmac)
+    indices, weights = np.zeros(fcmac.n_active, dtype=np.int64), np.zeros(fcmac.n_active)
+    rng = np.random.default_rng(len(cells) * 10 + tilings)
+    points = rng.uniform(low - 0.3, high + 0.3, size=(400, n))
+    points[:20] = low + (high - low) * rng.integers(0, 2, size=(20, n))  # corners of the box
+    for x in points:
+        ref_indices, ref_weights = fcmac.features(x)
+        home = K.encode(tables, x, scratch, indices, weights)
+        np.testing.assert_array_equal(indices, ref_indices)
+        np.testing.assert_array_equal(weights, ref_weights)
+        assert home == fcmac.home(x)
+
+
+def test_hypot_is_cpythons():
+    rng = np.random.default_rng(0)
+    for scale in (20.0, 1.0, 1e-150, 1e150):
+        for x, y in rng.standard_normal((20_000, 2)) * scale * rng.random((20_000, 1)):
+            assert K.hypot(x, y) == math.hypot(x, y)
+    assert K.hypot(0.0, -0.0) == 0.0 and K.hypot(math.inf, math.nan) == math.inf
+    assert math.isnan(K.hypot(math.nan, 1.0))
+
+
+def test_pairwise_sum_is_numpys():
+    rng = np.random.default_rng(1)
+    for n in (0, 1, 7, 8, 9, 15, 16, 17, 128, 129, 1000):
+        values = rng.standard_normal(n) * 10.0 ** rng.integers(-6, 6, n)
+        assert K.pairwise_sum(values, n) == values.sum()
+        weights = rng.random(n)
+        assert K.pairwise_sum(weights * values, n) == weighted_sum(weights, values)
+
+
+@pytest.mark.parametrize("observation", ["cartesian", "polar"])
+def test_step_and_observe_match_the_environment(observation):
+    env = NavigationEnv(layout="cluttered", heading_noise=0.3, distance_noise=0.4, observation=observation)
+    env.reset(seed=5)
+    world, obs = K.world_of(env), np.zeros(2, dtype=np.float32)
+    actions = np.random.default_rng(2).uniform(-1.2, 1.2, size=(3000, 1)).astype(np.float32)
+    bumps = 0
+    for action in actions:
+        x, y = env.position
+        rng = copy.deepcopy(env.np_random)
+        ref_obs, ref_reward, ref_terminated, _, info = env.step(action)
+        nx, ny, reward, terminated, bumped, moved = K.step(world, rng, x, y, action)
+        K.observe(world, nx, ny, obs)
+        assert (nx, ny) == info["position"] and bumped == info["bumped"]
+        assert (reward, terminated) == (ref_reward, ref_terminated)
+        np.testing.assert_array_equal(obs, ref_obs)
+        assert rng.random() == env.np_random.random()  # the same number of draws
+        if not bumped:
+            assert moved == math.hypot(nx - x, ny - y)
+        bumps += bumped
+        if terminated:
+            env.reset()
+    assert bumps > 0
