@@ -18,7 +18,6 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq.agents import QConfig, RVQConfig, SRVQConfig  # noqa: E402
 from rvq.experiments.engines import train_navigation_seed, train_navigation_seeds  # noqa: E402
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig  # noqa: E402
 
@@ -32,44 +31,61 @@ SEED = 3
 
 def config(agent: str, *, env: dict | None = None, q: dict | None = None, srv: dict | None = None,
            rvq: dict | None = None, **run) -> NavigationConfig:
+    """A short run of ``agent``: the navigation defaults with the given fields replaced."""
+    defaults = NavigationConfig()
     return NavigationConfig(
         agent=agent, **{**SHORT, **run}, env=NavigationEnvConfig(**{**SHORT_ENV, **(env or {})}),
-        q=QConfig(**(q or {})), srv=SRVQConfig(**(srv or {})), rvq=RVQConfig(**(rvq or {})))
+        q=dataclasses.replace(defaults.q, **(q or {})), srv=dataclasses.replace(defaults.srv, **(srv or {})),
+        rvq=dataclasses.replace(defaults.rvq, **(rvq or {})))
 
+
+CELL = dict(q_features="cell")  # the paper's Q table over home cells (the default is FCMAC memberships)
+NOISE = dict(heading_noise=0.2, distance_noise=0.3)
 
 CASES = {
-    "q4": config("q4"),
-    "q8": config("q8"),
-    "srv": config("srv"),
-    "rvq": config("rvq"),
-    "q4-fcmac": config("q4", q=dict(q_features="fcmac")),
-    "q8-fcmac-tilings3": config("q8", q=dict(q_features="fcmac", tilings=3)),
-    "q4-cell-tilings3-boltzmann-behaviour": config("q4", q=dict(tilings=3, exploration="boltzmann",
-                                                                 target="behaviour")),
-    "q8-boltzmann": config("q8", q=dict(exploration="boltzmann", temperature=0.02)),
+    # each agent as rvq train navigation runs it; long enough to reach the goal greedily
+    "q4": config("q4", episodes=24),
+    "q8": config("q8", episodes=24),
+    "srv": config("srv", episodes=24),
+    "rvq": config("rvq", episodes=24),
+    # Q on home cells, and the paper's literal RVQ
+    "q4-cell": config("q4", q=CELL),
+    "srv-cell": config("srv", srv=CELL),
+    "rvq-cell": config("rvq", rvq=CELL),
+    "rvq-paper-unit": config("rvq", rvq=dict(CELL, commands=4, reinforcement="paper", r_max_refresh=0.0)),
+    # tilings: weighted rows summed pairwise from 8 terms on, tiling 0 renormalised on cells
+    "q8-tilings3": config("q8", q=dict(tilings=3)),
+    "rvq-tilings3": config("rvq", rvq=dict(tilings=3)),
+    "rvq-cell-tilings3": config("rvq", rvq=dict(CELL, tilings=3)),
+    "rvq-one-command-tilings2": config("rvq", rvq=dict(commands=1, tilings=2)),
+    # exploration and the target policy of V
+    "q8-cell-boltzmann": config("q8", q=dict(CELL, exploration="boltzmann", temperature=0.02)),
     "q8-epsilon-behaviour": config("q8", q=dict(target="behaviour")),
+    "q4-cell-tilings3-boltzmann-behaviour": config("q4", q=dict(CELL, tilings=3, exploration="boltzmann",
+                                                                 target="behaviour")),
+    "rvq-boltzmann-behaviour": config("rvq", rvq=dict(exploration="boltzmann", target="behaviour")),
     "q4-moved-no-unstick": config("q4", q=dict(q_update="moved", greedy_unstick=False)),
+    "rvq-moved": config("rvq", rvq=dict(q_update="moved")),
+    # the units' reinforcement and the stale-record remedies
     "rvq-paper": config("rvq", rvq=dict(reinforcement="paper")),
     "rvq-td": config("rvq", rvq=dict(reinforcement="td")),
-    "rvq-r-max-decay": config("rvq", rvq=dict(r_max_decay=0.1)),
-    "rvq-r-max-refresh": config("rvq", rvq=dict(r_max_refresh=0.3, sigma_min=0.05)),
-    "rvq-boltzmann-behaviour": config("rvq", rvq=dict(exploration="boltzmann", target="behaviour")),
-    "rvq-fcmac-tilings3": config("rvq", rvq=dict(q_features="fcmac", tilings=3)),
-    "rvq-cell-tilings3": config("rvq", rvq=dict(tilings=3)),
-    "rvq-one-command-fcmac-tilings2": config("rvq", rvq=dict(commands=1, q_features="fcmac", tilings=2)),
-    "rvq-noise": config("rvq", env=dict(heading_noise=0.2, distance_noise=0.3)),
-    "rvq-q-first": config("rvq", q_first_episodes=12),
-    "rvq-moved": config("rvq", rvq=dict(q_update="moved")),
+    "rvq-r-max-decay": config("rvq", rvq=dict(r_max_decay=0.1, r_max_refresh=0.0)),
+    "rvq-r-max-refresh-sigma-min": config("rvq", rvq=dict(r_max_refresh=0.3, sigma_min=0.05)),
+    "srv-paper": config("srv", srv=dict(reinforcement="paper")),
+    "srv-td": config("srv", srv=dict(reinforcement="td")),
+    # the SRV critics
+    "srv-ml": config("srv", srv=dict(critic="ml")),
+    "srv-ml-cell": config("srv", srv=dict(CELL, critic="ml")),
+    "srv-ml-tilings3": config("srv", srv=dict(critic="ml", tilings=3)),
+    "srv-tilings3-noise": config("srv", srv=dict(tilings=3), env=NOISE),
+    "srv-cell-boltzmann-q-first": config("srv", srv=dict(CELL, exploration="boltzmann"), q_first_episodes=10),
+    # the environment and the schedule
+    "rvq-noise": config("rvq", env=NOISE),
+    "rvq-cell-noise": config("rvq", rvq=CELL, env=NOISE),
+    "rvq-q-first": config("rvq", q_first_episodes=8),
     "rvq-polar": config("rvq", env=dict(observation="polar")),
     "q4-cluttered-bump-ends": config("q4", env=dict(layout="cluttered", bump_terminates=True)),
     "rvq-default-layout": config("rvq", env=dict(layout="default", step_length=20.0, max_episode_steps=150)),
-    "srv-paper": config("srv", srv=dict(reinforcement="paper")),
-    "srv-advantage": config("srv", srv=dict(reinforcement="advantage")),
-    "srv-ml": config("srv", srv=dict(critic="ml")),
-    "srv-ml-fcmac-tilings3": config("srv", srv=dict(critic="ml", q_features="fcmac", tilings=3)),
-    "srv-lms-fcmac-tilings3-noise": config("srv", srv=dict(q_features="fcmac", tilings=3),
-                                           env=dict(heading_noise=0.1, distance_noise=0.1)),
-    "srv-boltzmann-q-first": config("srv", srv=dict(exploration="boltzmann"), q_first_episodes=10),
 }
 
 
@@ -147,7 +163,7 @@ def test_seeds_do_not_depend_on_the_number_of_threads():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["q4", "q8-fcmac-tilings3", "srv-ml", "rvq", "rvq-noise", "rvq-r-max-refresh"])
+@pytest.mark.parametrize("name", ["q4", "q8-tilings3", "srv-ml", "rvq", "rvq-noise", "rvq-paper-unit"])
 def test_fast_engine_matches_long_runs_on_many_seeds(name, tmp_path):
     # the paper's task at full length: hundreds of steps per episode, values far from their start
     cfg = dataclasses.replace(CASES[name], episodes=150, eval_every=50, eval_epsilon_episodes=10,

@@ -91,3 +91,29 @@ def test_step_and_observe_match_the_environment(observation):
         if terminated:
             env.reset()
     assert bumps > 0
+
+
+def test_a_changed_fingerprint_drops_the_cached_kernels(tmp_path, monkeypatch):
+    # numba keys each cached function on its own file; rvq.fast.cache on all the engine's files
+    import importlib
+    import sys
+
+    from rvq.fast import cache
+
+    (tmp_path / "tiny_kernels.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef one():\n    return 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("tiny_kernels")
+    try:
+        module.one()
+        index = module.one._cache._cache_file
+        stamp = tmp_path / "__pycache__" / cache.FINGERPRINT_FILE
+        assert len(index._load_index()) == 1 and not stamp.exists()
+        cache.drop_stale_caches([module])  # no fingerprint yet: stale
+        assert len(index._load_index()) == 0
+        assert stamp.read_text() == cache.sources_fingerprint()
+        module.one.recompile()
+        module.one()
+        cache.drop_stale_caches([module])  # the same sources: kept
+        assert len(index._load_index()) == 1
+    finally:
+        sys.modules.pop("tiny_kernels", None)

@@ -112,9 +112,10 @@ class BarConfig:
     """The paper's "master's motivation is fixed": in team trials the master acts greedily and stops learning."""
     master_shares_violations: bool = False
     """Credit remedy: the master is also charged violation_reward for the bar faults the slave caused."""
-    master_skips_team_undo: bool = False
+    master_skips_team_undo: bool = True
     """Credit remedy: no master update on a step whose move the bar undid (not the master's own bump),
-    so the master does not learn that its good moves fail because the slave lagged."""
+    so the master does not learn that its good moves fail because the slave lagged. rvq's default;
+    False is the paper's simultaneous learning as written (docs/reproduction.md measures both)."""
     env: BarEnvConfig = field(default_factory=BarEnvConfig)
     master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults()))
     slave: RobotAgents = field(default_factory=lambda: _robot(_slave_defaults()))

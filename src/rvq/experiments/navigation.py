@@ -177,23 +177,16 @@ def train_seed(cfg: NavigationConfig, seed: int, agent_dir: Path | None = None) 
     return SeedRun(seed, cols, checkpoints, first_success, path)
 
 
-def _seed_job(cfg: NavigationConfig, agent_dir: Path | None, engine: str, seed: int) -> SeedRun:
-    if engine == "reference":
-        return train_seed(cfg, seed, agent_dir)
-    from rvq.experiments.engines import train_navigation_seed
-
-    return train_navigation_seed(cfg, seed, agent_dir, engine=engine)
-
-
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
         progress: bool = True) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
+    from rvq.experiments.engines import train_navigation_seeds
     from rvq.experiments.nav_report import summarise, write_outputs
-    from rvq.experiments.runs import map_seeds
 
     agent_dir = out / "agents" if out is not None else None
-    runs = map_seeds(_seed_job, list(range(cfg.seeds)), cfg, agent_dir, engine, workers=workers,
-                     label=f"navigation {cfg.agent}", progress=progress)
+    # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
+    runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
+                                  progress=progress)
     env = cfg.env.make()
     summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
     if out is not None:
