@@ -30,62 +30,92 @@ from rvq.stats import probability_of_improvement
 
 @dataclass(frozen=True)
 class ReproduceConfig:
-    """Budgets of ``rvq reproduce``; ``--quick`` shrinks them to a two-minute smoke run."""
+    """Budgets of ``rvq reproduce``; ``--quick`` shrinks them to a smoke run of a couple of minutes."""
 
     funcmax_seeds: int = 100
     navigation_seeds: int = 20
     navigation_episodes: int = 1000
     fig5_episodes: int = 95
     """The paper's Fig. 5 shows paths 'after 95 times learning cycles'."""
-    bar_seeds: int = 20
-    bar_trials: int = 600
+    bar_seeds: int = 8
+    bar_trials: int = 300
     bar_pretrain: int = 300
-    transfer_trials: int = 100
+    bar_max_cycles: int = 1000
+    bar_checkpoints: int = 10
+    bar_eval_episodes: int = 5
+    """Epsilon-policy trials per checkpoint: the bar runs on the reference engine, and a failing
+    evaluation trial runs to max_cycles, so evaluation dominates the cost early on."""
+    literal_bar_seeds: int = 3
+    """The paper's simultaneous learning rarely passes, so its trials run to max_cycles: fewer seeds."""
+    literal_bar_trials: int = 60
+    transfer_trials: int = 50
     base_seed: int = 0
 
 
 QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
-                        bar_seeds=4, bar_trials=120, bar_pretrain=200, transfer_trials=20)
+                        bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
+                        bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5)
 
-PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper"}
-"""The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21)."""
+PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4}
+"""The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies."""
+
+NAVIGATION_RUNS: dict[str, dict] = {
+    "rvq": {"agent": "rvq"},
+    "rvq (4 sectors)": {"agent": "rvq", "rvq": {"commands": 4}},
+    "rvq-paper": {"agent": "rvq", "rvq": PAPER_LITERAL},
+    "srv": {"agent": "srv"},
+    "srv-paper": {"agent": "srv", "srv": {"q_features": "cell", "reinforcement": "paper", "srv_alpha": 0.1}},
+    "q4": {"agent": "q4"},
+    "q4-paper": {"agent": "q4", "q": {"q_features": "cell"}},
+    "q8": {"agent": "q8"},
+}
+"""The agents of the navigation table: rvq's defaults and the paper's literal methods."""
+
+NAVIGATION_REMEDIES: dict[str, dict] = {
+    "rvq, reinforcement paper": {"agent": "rvq", "rvq": {"reinforcement": "paper"}},
+    "rvq, reinforcement td": {"agent": "rvq", "rvq": {"reinforcement": "td"}},
+    "rvq, no r_max refresh": {"agent": "rvq", "rvq": {"r_max_refresh": 0.0}},
+    "rvq, r_max decay 0.05 (no refresh)": {"agent": "rvq", "rvq": {"r_max_refresh": 0.0, "r_max_decay": 0.05}},
+    "rvq, Q only if moved": {"agent": "rvq", "rvq": {"q_update": "moved"}},
+    "rvq, Q first": {"agent": "rvq", "q_first_episodes": "quarter"},
+    "rvq-paper, Q only if moved": {"agent": "rvq", "rvq": {**PAPER_LITERAL, "q_update": "moved"}},
+    "rvq-paper, Q first": {"agent": "rvq", "rvq": PAPER_LITERAL, "q_first_episodes": "quarter"},
+}
+"""The paper's remedies (Section V) and rvq's, each one change away from a table row.
+``"quarter"`` stands for a quarter of the training budget."""
 
 
 def _nav_runs(rc: ReproduceConfig) -> dict[str, dict]:
     base = {"seeds": rc.navigation_seeds, "episodes": rc.navigation_episodes, "base_seed": rc.base_seed,
             "eval_every": max(rc.navigation_episodes // 20, 1)}
-    half = rc.navigation_episodes // 4
-    return {
-        "rvq": {**base, "agent": "rvq"},
-        "rvq-paper": {**base, "agent": "rvq", "rvq": PAPER_LITERAL},
-        "srv": {**base, "agent": "srv"},
-        "srv-paper": {**base, "agent": "srv", "srv": {"q_features": "cell", "reinforcement": "paper"}},
-        "q4": {**base, "agent": "q4"},
-        "q4-paper": {**base, "agent": "q4", "q": {"q_features": "cell"}},
-        "q8": {**base, "agent": "q8"},
-        "rvq Q-if-moved": {**base, "agent": "rvq", "rvq": {"q_update": "moved"}},
-        f"rvq Q-first {half}": {**base, "agent": "rvq", "q_first_episodes": half},
-        "rvq-paper Q-first": {**base, "agent": "rvq", "rvq": PAPER_LITERAL, "q_first_episodes": half},
-        "rvq r_max decay 0.1": {**base, "agent": "rvq", "rvq": {"r_max_decay": 0.1}},
-        "rvq r_max refresh 0.1": {**base, "agent": "rvq", "rvq": {"r_max_refresh": 0.1}},
-    }
+    runs = {}
+    for name, data in {**NAVIGATION_RUNS, **NAVIGATION_REMEDIES}.items():
+        data = dict(data)
+        if data.get("q_first_episodes") == "quarter":
+            data["q_first_episodes"] = rc.navigation_episodes // 4
+        runs[name] = merge(base, data)
+    return runs
 
 
 def _bar_runs(rc: ReproduceConfig) -> dict[str, dict]:
     base = {"seeds": rc.bar_seeds, "trials": rc.bar_trials, "base_seed": rc.base_seed,
-            "eval_every": max(rc.bar_trials // 12, 1)}
-    trained = {"pretrain_master": rc.bar_pretrain, "freeze_master": True}
+            "eval_every": max(rc.bar_trials // rc.bar_checkpoints, 1), "eval_epsilon_episodes": rc.bar_eval_episodes,
+            "env": {"max_cycles": rc.bar_max_cycles}}
+    first = {**base, "pretrain_master": rc.bar_pretrain}
+    literal = {**base, "seeds": rc.literal_bar_seeds, "trials": rc.literal_bar_trials,
+               "eval_every": max(rc.literal_bar_trials // 2, 1), "master_skips_team_undo": False}
     return {
-        "rvq master first": {**base, **trained, "agent": "rvq"},
-        "srv master first": {**base, **trained, "agent": "srv"},
-        "q master first": {**base, **trained, "agent": "q"},
+        "rvq master first": {**first, "agent": "rvq"},
+        "srv master first": {**first, "agent": "srv"},
+        "q master first": {**first, "agent": "q"},
+        "rvq master first, frozen": {**first, "agent": "rvq", "freeze_master": True},
         "rvq from scratch": {**base, "agent": "rvq"},
-        "rvq from scratch, shared violations": {**base, "agent": "rvq", "master_shares_violations": True},
+        "rvq from scratch, paper (no credit remedy)": literal | {"agent": "rvq"},
     }
 
 
 def _folder(name: str) -> str:
-    return name.replace(" ", "_").replace(",", "")
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name).strip("_").replace("__", "_")
 
 
 def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto", progress: bool = True) -> Path:
@@ -183,8 +213,8 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
     greedy_paths([nav["q4"]["folder"], nav["rvq-paper"]["folder"]], figs / "paths_q4_paper.png")
     learning_curves([nav[k]["folder"] for k in ("rvq", "rvq-paper", "srv", "q4", "q8")], figs / "nav_curves.png")
     rvq, srv, q4 = nav["rvq"], nav["srv"], nav["q4"]
-    main = ["rvq", "rvq-paper", "srv", "srv-paper", "q4", "q4-paper", "q8"]
-    remedies = [k for k in nav if k not in main]
+    main = list(NAVIGATION_RUNS)
+    remedies = list(NAVIGATION_REMEDIES)
     r_med = describe(rvq["final_per_seed"]["greedy_steps"])["median"]
     s_med = describe(srv["final_per_seed"]["greedy_steps"])["median"]
     q_med = describe(q4["final_per_seed"]["greedy_steps"])["median"]
@@ -220,6 +250,7 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
               "rvq's remedies for a record measured against values that have since moved. The greedy-deadlock "
               "remedy is in every row: 'greedy success' uses it, 'without unstick' does not."),
         ("table", HEADER, [_stat_row(k, nav[k]) for k in ["rvq", "rvq-paper", *remedies]]),
+        ("p", "Q-first runs keep the units off for the first quarter of training."),
     ]
 
 
@@ -243,19 +274,21 @@ def _bar_section(out: Path, bars: dict) -> list:
     best = bars["rvq master first"]
     ratio = describe(best["final_per_seed"]["greedy_step_ratio"])
     scratch = bars["rvq from scratch"]["final"]["greedy_success"]
-    shared = bars["rvq from scratch, shared violations"]["final"]["greedy_success"]
+    literal = bars["rvq from scratch, paper (no credit remedy)"]["final"]["greedy_success"]
     return [
         ("h2", "Two robots and a bar (Section IV, Figs. 6-7)"),
         ("p", f"`rvq.envs.bar_carry_v0`, default gate layout; geometric minimum {best['optimal_steps']} master steps. "
-              "'master first': the master trains alone on the same field, then is fixed while the slave learns "
-              "(Section V's schedule). The ratio column here is greedy steps / geometric minimum steps."),
+              "'master first': the master trains alone on the same field first (Section V's schedule); 'frozen': it "
+              "then stops learning while the slave learns. The ratio column here is greedy steps / geometric "
+              "minimum steps."),
         ("table", HEADER, rows),
         ("table", ["run", "median steps per trial, trials 1-100", "trials 101-450", "after 450"],
          [[r[0], *("-" if v is None else f"{v:.0f}" for v in r[1:])] for r in fig7]),
         ("p", "The paper's Fig. 7: more than 500 steps per trial in the first 100 trials, about 200 after 100, "
               f"about 10 after 450 (on its own field and step length, which it does not give). rvq: master-first teams "
               f"pass greedily on {best['final']['greedy_success']:.0%} of seeds in {fmt_stat(ratio, 2)} times the "
-              f"geometric minimum; from scratch {scratch:.0%}, with the shared-violation credit remedy {shared:.0%}."),
+              f"geometric minimum; from scratch with rvq's credit remedy (the master skips its update when the bar "
+              f"undid its move) {scratch:.0%}; the paper's simultaneous learning without it {literal:.0%}."),
         ("img", "figures/fig6_traces.png", "Fig. 6 counterpart: a greedy trial, SRV beside RVQ (master first)"),
         ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's marks"),
     ]
