@@ -29,6 +29,9 @@ test-all: $(STAMP_DEV)
 	$(BIN)/python -m pytest -m 'not baselines'
 
 test-baselines: $(STAMP_DEV)
+	# a CPU torch first: a plain install would pull the multi-GB CUDA build (docs/baselines.md)
+	$(BIN)/python -m pip install --quiet 'torch==2.13.0' || \
+		$(BIN)/python -m pip install --quiet torch --index-url https://download.pytorch.org/whl/cpu
 	$(BIN)/python -m pip install --quiet -e '.[baselines]'
 	$(BIN)/python -m pytest -m baselines
 
