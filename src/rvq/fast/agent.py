@@ -222,7 +222,10 @@ def to_action(p, command, offset, action):
         a = p.centres[command, j] + min(max(offset[j], -1.0), 1.0) * p.half_widths[command, j]
         if j == 0 and p.circular:
             span = p.action_high[0] - p.action_low[0]
-            a = (a - p.action_low[0]) % span + p.action_low[0]
+            r = a - p.action_low[0]
+            if r < 0.0 or r >= span:  # inside [0, span) the modulo is r itself: skip its libm call
+                r %= span
+            a = r + p.action_low[0]
         action[j] = np.float32(min(max(a, p.action_low[j]), p.action_high[j]))
 
 

@@ -15,7 +15,12 @@ from rvq.fast.numerics import copy_into, weighted_rows_gathered, weighted_sum, w
 
 @leaf
 def _srrv_sigma(v):
-    return 1.0 / (1.0 + math.exp(min(700.0, v)))  # rvq.units.srrv.srrv_sigma
+    # rvq.units.srrv.srrv_sigma. Below -40, exp(v) < 2**-54 and 1 + exp(v) rounds to 1.0,
+    # so the answer is 1.0 to the bit; skipping exp there also skips libm's slow path for
+    # results that underflow, which a converged unit's large v hits every step.
+    if v < -40.0:
+        return 1.0
+    return 1.0 / (1.0 + math.exp(min(700.0, v)))
 
 
 @helper
