@@ -1,0 +1,41 @@
+"""rvq bench: the rows it promises, with consistent counts (no timing is asserted)."""
+
+import json
+
+from rvq import bench
+from rvq.cli.main import main
+
+TINY = bench.Budgets(user_steps=40, navigation_reference_episodes=1, navigation_fast_episodes=2,
+                     bar_reference_trials=1, bar_fast_trials=1, fast_seeds_per_core=1, estimate_seeds_per_core=1)
+
+
+def test_bar_rows_count_two_agent_steps_per_environment_step():
+    result = bench.run(TINY, tasks=("bar",))
+    rows = result["rows"]
+    cores = result["machine"]["cores"]
+    expected = [("rvq", "user loop", 1)]
+    for agent in bench.BAR_AGENTS:
+        expected.append((agent, "reference", 1))
+        if bench.bar_fast_available():
+            expected += [(agent, "fast", 1), (agent, "fast", cores)]
+    assert [(r["agent"], r["engine"], r["workers"]) for r in rows] == expected
+    user = rows[0]
+    assert user["steps"] == 2 * (TINY.user_steps // 2)
+    assert user["vs_user_loop"] == 1.0
+    for r in rows:
+        assert r["task"] == "bar" and r["steps"] % 2 == 0 and r["steps"] > 0
+        assert r["steps_per_second"] == r["steps"] / r["seconds"]
+    assert result["train_100_seeds"] == []  # the estimate is navigation's
+
+
+def test_json_keys_are_the_documented_ones(capsys):
+    assert main(["bench", "--json", "--quick", "--task", "bar"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) == {"machine", "rows", "train_100_seeds"}
+    assert set(result["machine"]) == {"cores", "load_average", "python", "numpy", "numba"}
+    for key in ("task", "agent", "engine", "workers", "steps", "seconds", "cpu_seconds", "steps_per_second",
+                "steps_per_cpu_second", "vs_user_loop"):
+        assert all(key in row for row in result["rows"]), key
+    for key in bench.__doc__.split("``rows``")[1].split("``train_100_seeds``")[0].split("``")[1::2]:
+        if key.isidentifier():
+            assert all(key in row for row in result["rows"]), key
