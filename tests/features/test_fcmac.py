@@ -189,3 +189,22 @@ def test_bad_input_is_a_config_error(low, high, cells):
 def test_zero_tilings_is_a_config_error():
     with pytest.raises(ConfigError):
         FCMAC([0.0], [1.0], [3], tilings=0)
+
+
+@SEEDED
+@given(fcmacs(), st.data())
+def test_encode_is_home_and_features_to_the_bit(f, data):
+    """encode()'s plain-float loops give exactly the numpy path's numbers (agents use encode)."""
+    x = points(f, data)
+    home, indices, weights = f.encode(x)
+    want_indices, want_weights = f.features(x)
+    assert home == f.home(x)
+    assert indices.dtype == np.int64 and weights.dtype == np.float64
+    np.testing.assert_array_equal(indices, want_indices)
+    assert weights.tobytes() == want_weights.tobytes()
+
+
+def test_encode_rejects_a_non_finite_input():
+    f = FCMAC([0.0, 0.0], [1.0, 1.0], [3, 3])
+    with pytest.raises(ConfigError, match="finite"):
+        f.encode([0.5, math.nan])

@@ -147,10 +147,18 @@ class CommandAgent:
 
     def _encode(self, obs: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
         x = np.asarray(obs, dtype=np.float64)
-        if x.shape != self.fcmac.low.shape or not np.all(np.isfinite(x)):
-            raise ConfigError(f"observation must be {self.fcmac.low.shape[0]} finite numbers, got {obs!r}")
-        idx, w = self.fcmac.features(x)
-        return self.fcmac.home(x), idx, w
+        key = x.tobytes()
+        # update() encodes next_obs, and the next act() encodes that same observation: keep one
+        if self._last_encoding is not None and self._last_encoding[0] == key:
+            return self._last_encoding[1]
+        try:
+            if x.shape != self.fcmac.low.shape:
+                raise ConfigError("wrong shape")
+            encoding = self.fcmac.encode(x)
+        except ConfigError:
+            raise ConfigError(f"observation must be {self.fcmac.low.shape[0]} finite numbers, got {obs!r}") from None
+        self._last_encoding = (key, encoding)
+        return encoding
 
     def _behaviour_command(self, q_row: np.ndarray) -> int:
         cfg = self.config
@@ -200,6 +208,7 @@ class CommandAgent:
     def reset(self) -> None:
         """Forget the per-episode memory (the last action, the greedy deadlock record)."""
         self._pending = None
+        self._last_encoding: tuple[bytes, tuple[int, np.ndarray, np.ndarray]] | None = None
         self._greedy_last: tuple[np.ndarray, int] | None = None
         self._greedy_tried: set[int] = set()
 

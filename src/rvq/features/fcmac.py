@@ -17,6 +17,7 @@ storage does not grow with the product of cells.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -79,6 +80,18 @@ class FCMAC:
         self._strides = [np.array([int(np.prod(s[d + 1:])) for d in range(n)], dtype=np.int64) for s in self.tiling_sizes]
         self._corners = np.array(list(itertools.product((0, 1), repeat=n)), dtype=np.int64)  # (2^n, n)
         self.n_active = self.tilings * self._corners.shape[0]
+        # plain-float copies for encode(): per-step numpy calls on a handful of numbers cost
+        # far more than the arithmetic (numpy's product of up to 4 factors runs left to right,
+        # as the loops there do, so both give the same bits)
+        self._floats = not self.hashed and n <= 4
+        self._low_f, self._high_f, self._width_f = self.low.tolist(), self.high.tolist(), self.width.tolist()
+        self._cells_i = self.cells.tolist()
+        self._corner_rows = [tuple(c) for c in self._corners.tolist()]
+        self._tiling_plan = [
+            (int(self.tiling_starts[k]), 0.5 - float(self.tiling_offsets[k]), self.tiling_sizes[k].tolist(),
+             self._strides[k].tolist())
+            for k in range(self.tilings)
+        ]
 
     def __repr__(self) -> str:
         return (f"FCMAC(cells={self.cells.tolist()}, tilings={self.tilings}, n_features={self.n_features}"
@@ -124,6 +137,42 @@ class FCMAC:
         if self.normalise:
             weights /= self.tilings
         return indices, weights
+
+    def encode(self, x: Sequence[float]) -> tuple[int, np.ndarray, np.ndarray]:
+        """``(home(x), *features(x))`` in one pass: what an agent needs of each observation."""
+        if not self._floats:
+            return self.home(x), *self.features(x)
+        clipped = [min(max(float(v), lo), hi) for v, lo, hi in zip(x, self._low_f, self._high_f, strict=True)]
+        if not all(map(math.isfinite, clipped)):
+            raise ConfigError(f"FCMAC input must be finite, got {list(x)!r}")
+        cells = [(v - lo) / wd for v, lo, wd in zip(clipped, self._low_f, self._width_f)]
+        home = 0
+        for q, n_cells, stride in zip(cells, self._cells_i, self._tiling_plan[0][3]):
+            home += min(int(q), n_cells - 1) * stride
+        indices, weights = [], []
+        for start, shift, sizes, strides in self._tiling_plan:
+            bases, fracs = [], []
+            for q, n_centres in zip(cells, sizes):
+                u = min(max(q - shift, 0.0), float(n_centres - 1))
+                b = min(math.floor(u), max(n_centres - 2, 0))
+                bases.append(b)
+                fracs.append(u - b)
+            for corner in self._corner_rows:
+                w = None
+                index = start
+                dead = False
+                for c, b, f, n_centres, stride in zip(corner, bases, fracs, sizes, strides):
+                    factor = f if c == 1 else 1.0 - f
+                    w = factor if w is None else w * factor
+                    if n_centres == 1:
+                        dead |= c == 1  # no second neighbour along this dimension
+                    else:
+                        index += (b + c) * stride
+                indices.append(index)
+                weights.append(0.0 if dead else w)
+        if self.normalise:
+            weights = [w / self.tilings for w in weights]
+        return home, np.array(indices, dtype=np.int64), np.array(weights, dtype=np.float64)
 
     def home(self, x: Sequence[float]) -> int:
         """The aggregated state X: the index of the tiling-0 cell that contains ``x``."""
