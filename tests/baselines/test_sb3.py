@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig, PPOConfig, SACConfig
-from rvq.baselines.env_steps import from_output_folder, greedy_success_env_steps
+from rvq.experiments.env_steps import from_output_folder, greedy_success_env_steps
 from rvq.cli.main import main
 from rvq.errors import ConfigError
 

@@ -24,7 +24,7 @@ import gymnasium
 import numpy as np
 
 from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig
-from rvq.baselines.env_steps import greedy_success_env_steps
+from rvq.experiments.env_steps import greedy_success_env_steps
 from rvq.envs.bar_carry import MASTER, SLAVE
 from rvq.errors import ConfigError
 from rvq.experiments.episodes import EpisodeStats, run_episode

@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def compare(args: argparse.Namespace) -> int:
-    from rvq.baselines.env_steps import from_output_folder
+    from rvq.experiments.env_steps import from_output_folder
     from rvq.experiments.plots import ratio_key, read_summary
 
     rows = []
