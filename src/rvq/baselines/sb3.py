@@ -26,7 +26,7 @@ import numpy as np
 from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig
 from rvq.experiments.env_steps import greedy_success_env_steps
 from rvq.envs.bar_carry import MASTER, SLAVE
-from rvq.errors import ConfigError
+from rvq.errors import CheckpointError, ConfigError
 from rvq.experiments.episodes import EpisodeStats, run_episode
 from rvq.experiments.navigation import SeedRun, checkpoint_metrics
 from rvq.experiments.seeding import run_seeds
@@ -361,7 +361,10 @@ def greedy_trace(folder: Path, seed: int = 0) -> tuple[list, EpisodeStats, Basel
     The evaluation environment is seeded with 0, as rvq's own figures do.
     """
     cfg = read_config(folder)
-    policy = load_policy(folder / "agents" / f"seed_{seed:03d}.zip", cfg.algo)
+    model = folder / "agents" / f"seed_{seed:03d}.zip"
+    if not model.is_file():
+        raise CheckpointError(f"{folder} holds no agents/{model.name}: no seed {seed}, or not a baseline's folder")
+    policy = load_policy(model, cfg.algo)
     env = make_env(cfg)
     env.reset(seed=0)
     if cfg.task == "navigation":
@@ -392,3 +395,26 @@ class _TeamPositions(gymnasium.Wrapper):
         out = self.env.step(action)
         self._record(out[-1])
         return out
+
+
+# --- for rvq reproduce --run-baselines ---------------------------------------------------
+
+
+def run_for_report(out: Path, rc: Any, *, progress: bool = True) -> Path:
+    """SAC, TD3 and PPO on both tasks with ``rc``'s small baseline budgets, one folder each under ``out``.
+
+    ``rc`` is a :class:`rvq.experiments.reproduce.ReproduceConfig`; the bar's trials end at its
+    ``bar_max_cycles``, as the report's own bar runs do, so the rows compare like for like.
+    """
+    from rvq.baselines.config import ALGOS
+    from rvq.config import from_mapping
+
+    require_sb3()
+    tasks = {"navigation": (NavigationBaselineConfig, {}),
+             "bar": (BarBaselineConfig, {"max_cycles": rc.bar_max_cycles})}
+    for task, (cls, env) in tasks.items():
+        for algo in ALGOS:
+            cfg = from_mapping(cls, {"algo": algo, "seeds": rc.baseline_seeds, "steps": rc.baseline_steps,
+                                     "eval_every": rc.baseline_eval_every, "base_seed": rc.base_seed, "env": env})
+            run(cfg, out / f"{task}-{algo}", progress=progress)
+    return out

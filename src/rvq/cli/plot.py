@@ -1,4 +1,10 @@
-"""``rvq plot DIR [DIR ...]``: figures and a summary table of training runs."""
+"""``rvq plot DIR [DIR ...]``: figures and a summary table of training runs.
+
+The folders may mix ``rvq train``'s and ``rvq baseline``'s output; then the learning curves
+are drawn against training environment steps, the axis both share. torch and
+Stable-Baselines3 are imported only to replay a baseline's greedy episode, so plotting rvq's
+own folders never needs them, and without them a baseline's panel says so instead.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +17,8 @@ from rvq.errors import ConfigError
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="plot greedy paths, learning curves and a summary table of training runs")
-    p.add_argument("folders", nargs="+", type=Path, help="output folders of 'rvq train' (side by side)")
+    p.add_argument("folders", nargs="+", type=Path,
+                   help="output folders of 'rvq train' or 'rvq baseline' (side by side, on one chart)")
     p.add_argument("--out", type=Path, help="where to write the figures (default: the first folder)")
     p.add_argument("--seed", type=int, default=0, help="whose agent to draw the greedy path of")
     p.set_defaults(handler=run)
@@ -23,28 +30,60 @@ def run(args: argparse.Namespace) -> int:
     for folder in args.folders:
         if not folder.is_dir():
             raise ConfigError(f"no such folder: {folder}")
-    out = args.out or args.folders[0]
-    out.mkdir(parents=True, exist_ok=True)
-    experiments = {plots.read_summary(f)["experiment"] for f in args.folders}
+    summaries = {f: plots.read_summary(f) for f in args.folders}
+    kinds = {f: plots.run_kind(f, s) for f, s in summaries.items()}
+    experiments = {s["experiment"] for s in summaries.values()}
     if len(experiments) > 1:
         raise ConfigError(f"the folders come from different experiments ({', '.join(sorted(experiments))}); plot them apart")
     experiment = experiments.pop()
+    baselines = [f for f, kind in kinds.items() if kind == "baseline"]
+    out = args.out or args.folders[0]
+    out.mkdir(parents=True, exist_ok=True)
     written = []
     if experiment == "navigation":
         from rvq.experiments.nav_plots import greedy_paths
 
-        greedy_paths(args.folders, out / "greedy_paths.png", seed=args.seed)
+        greedy_paths(args.folders, out / "greedy_paths.png", seed=args.seed,
+                     tracers=_baseline_tracers(baselines, "navigation"))
         written.append(out / "greedy_paths.png")
     elif experiment == "bar":
         from rvq.experiments.bar_plots import bar_traces
 
-        bar_traces(args.folders, out / "bar_traces.png", seed=args.seed)
+        bar_traces(args.folders, out / "bar_traces.png", seed=args.seed, tracers=_baseline_tracers(baselines, "bar"))
         written.append(out / "bar_traces.png")
-    plots.learning_curves(args.folders, out / "learning_curves.png",
-                          marks=plots.FIG7_MARKS if experiment == "bar" else None)
+    # rvq counts episodes, the baselines environment steps: a mix shares only the second axis
+    x = "env_steps" if baselines else "episode"
+    plots.learning_curves(args.folders, out / "learning_curves.png", x=x,
+                          marks=plots.FIG7_MARKS if experiment == "bar" and x == "episode" else None)
     written.append(out / "learning_curves.png")
     table = plots.summary_table(args.folders)
     (out / "summary.md").write_text(table)
     sys.stdout.write(table)
     print("wrote " + ", ".join(str(p) for p in written + [out / "summary.md"]), file=sys.stderr)
     return 0
+
+
+def _baseline_tracers(folders: list[Path], experiment: str) -> dict:
+    """Greedy-episode replays of baseline folders, from their SB3 models (imported here, lazily)."""
+    if not folders:
+        return {}
+    from rvq.baselines import sb3
+
+    try:
+        sb3.require_sb3()
+    except ConfigError:
+        # the curves and the table need only the folder's files: draw them, and say what is missing
+        print("rvq: the greedy paths of baseline folders need the extra rvq[baselines] (docs/baselines.md); "
+              "drawing the rest", file=sys.stderr)
+        return {f: (lambda folder, seed: "greedy path needs pip install 'rvq[baselines]'") for f in folders}
+
+    def navigation(folder: Path, seed: int):
+        trace, stats, cfg = sb3.greedy_trace(folder, seed)
+        return trace, stats.success, stats.steps, cfg
+
+    def bar(folder: Path, seed: int):
+        team, stats, cfg = sb3.greedy_trace(folder, seed)
+        return team, stats, cfg.env.make()
+
+    tracer = navigation if experiment == "navigation" else bar
+    return {f: tracer for f in folders}

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -283,9 +284,10 @@ def train_seed(cfg: BarConfig, agent_dir: Path | None, seed: int) -> SeedRun:
 
 def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, progress: bool = True) -> dict:
     from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
-    from rvq.experiments.nav_report import summarise, write_outputs
+    from rvq.experiments.nav_report import summarise, write_outputs, write_timing
     from rvq.experiments.runs import map_seeds
 
+    started = time.perf_counter()
     agent_dir = out / "agents" if out is not None else None
     runs = map_seeds(train_seed, list(range(cfg.seeds)), cfg, agent_dir, workers=workers,
                      label=f"bar {cfg.agent}", progress=progress)
@@ -299,4 +301,5 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, progress: 
     summary["master_shares_violations"] = cfg.master_shares_violations
     if out is not None:
         write_outputs(out, cfg, runs, summary)
+        write_timing(out, time.perf_counter() - started, workers)
     return summary

@@ -66,6 +66,11 @@ def from_output_folder(folder: Path, fraction: float = SUCCESS_FRACTION) -> dict
     steps at a checkpoint are the cumulative ``steps`` of ``episodes.csv`` up to its episode.
     The bar's ``--pretrain-master`` episodes are logged nowhere, so they are not in rvq's count.
     """
+    return greedy_success_env_steps(checkpoint_rows(folder), fraction)
+
+
+def checkpoint_rows(folder: Path) -> dict[int, list[tuple[float, bool]]]:
+    """Each seed's checkpoints as ``(training env steps so far, greedy success)``, in order."""
     checkpoints = _read_csv(folder / "checkpoints.csv")
     cumulative = None if "env_steps" in checkpoints[0] else _cumulative_steps(_read_csv(folder / "episodes.csv"))
     rows: dict[int, list[tuple[float, bool]]] = {}
@@ -79,7 +84,16 @@ def from_output_folder(folder: Path, fraction: float = SUCCESS_FRACTION) -> dict
                 raise CheckpointError(f"{folder}: checkpoint at episode {episode} of seed {seed} is past episodes.csv")
             steps = float(cumulative[seed][episode - 1])
         rows.setdefault(seed, []).append((steps, float(row["greedy_success"]) == 1.0))
-    return greedy_success_env_steps(rows, fraction)
+    return rows
+
+
+def checkpoint_env_steps(folder: Path) -> list[float]:
+    """The training env steps at each checkpoint, the median over seeds (the x of a chart on env steps)."""
+    rows = checkpoint_rows(folder)
+    counts = {len(r) for r in rows.values()}
+    if len(counts) != 1:
+        raise CheckpointError(f"{folder}: seeds have different numbers of checkpoints: {sorted(counts)}")
+    return [float(np.median([rows[s][i][0] for s in rows])) for i in range(counts.pop())]
 
 
 def _cumulative_steps(episodes: list[dict]) -> dict[int, np.ndarray]:

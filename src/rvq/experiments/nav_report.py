@@ -6,11 +6,13 @@ Layout of an output folder:
 - ``checkpoints.csv``: one row per (seed, evaluation checkpoint).
 - ``summary.json``: per checkpoint, medians and IQRs over seeds; success rates; first success.
 - ``agents/seed_NNN.npz``: each seed's trained agent.
+- ``timing.json``: the run's wall clock and worker count, apart so that summary.json repeats exactly.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -19,6 +21,7 @@ import numpy as np
 
 from rvq import __version__
 from rvq.config import dumps_toml, to_dict
+from rvq.errors import CheckpointError
 from rvq.files import finite_json, write_json_atomic, write_text_atomic
 from rvq.experiments.runs import median_first_success, median_iqr
 
@@ -79,6 +82,29 @@ def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
             for row in r.checkpoints:
                 writer.writerow([r.seed, *(_cell(row[k]) for k in keys)])
     write_json_atomic(out / "summary.json", summary)
+
+
+def write_timing(out: Path, wall_clock_s: float, workers: int) -> None:
+    """``timing.json``: the run's seconds, kept out of summary.json, which repeats byte for byte
+    whatever the machine's speed or the number of processes (``workers`` 0: every core)."""
+    write_json_atomic(out / "timing.json", {"wall_clock_s": wall_clock_s, "workers": workers})
+
+
+def read_timing(folder: Path, summary: dict) -> dict:
+    """``wall_clock_s`` (and rvq's ``workers``) of a run: a baseline's summary has it, rvq's timing.json.
+
+    ``{}`` for an rvq folder written before rvq recorded its time.
+    """
+    if "wall_clock_s" in summary:
+        return {"wall_clock_s": summary["wall_clock_s"]}
+    path = folder / "timing.json"
+    if not path.is_file():
+        return {}
+    try:
+        timing = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    return timing if isinstance(timing, dict) else {}
 
 
 def _cell(value: Any) -> Any:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -181,8 +182,9 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
         progress: bool = True) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
     from rvq.experiments.engines import train_navigation_seeds
-    from rvq.experiments.nav_report import summarise, write_outputs
+    from rvq.experiments.nav_report import summarise, write_outputs, write_timing
 
+    started = time.perf_counter()
     agent_dir = out / "agents" if out is not None else None
     # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
     runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
@@ -191,4 +193,5 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
     summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
     if out is not None:
         write_outputs(out, cfg, runs, summary)
+        write_timing(out, time.perf_counter() - started, workers)
     return summary

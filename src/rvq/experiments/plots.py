@@ -2,6 +2,9 @@
 
 Reads only an output folder (``summary.json``, ``episodes.csv``, ``config.toml``, the agents),
 so a run can be plotted long after it trained. matplotlib is imported lazily, with Agg.
+The folders of ``rvq baseline`` have the same layout (their ``summary.json`` adds ``"algo"``):
+the learning curves and the table read them as they read rvq's, and nothing here imports
+torch or Stable-Baselines3 (a baseline's greedy path needs its model: the caller passes a tracer).
 """
 
 from __future__ import annotations
@@ -28,11 +31,39 @@ def _pyplot():
 def read_summary(folder: Path) -> dict:
     path = folder / "summary.json"
     if not path.is_file():
-        raise CheckpointError(f"{folder} holds no summary.json: is it the output folder of 'rvq train'?")
+        raise CheckpointError(f"{folder} holds no summary.json: is it the output folder of 'rvq train' or 'rvq baseline'?")
     try:
-        return json.loads(path.read_text())
+        summary = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(summary, dict):
+        raise CheckpointError(f"{path}: not a summary (a JSON object) of 'rvq train' or 'rvq baseline'")
+    return summary
+
+
+def run_kind(folder: Path, summary: dict | None = None) -> str:
+    """``"baseline"`` for an output folder of ``rvq baseline``, ``"rvq"`` for one of ``rvq train``."""
+    s = read_summary(folder) if summary is None else summary
+    if not {"experiment", "checkpoints", "final"} <= set(s):
+        raise CheckpointError(f"{folder}: summary.json is neither rvq train's nor rvq baseline's "
+                              "(it lacks experiment, checkpoints or final)")
+    if "algo" in s:
+        return "baseline"
+    if "agent" in s:
+        return "rvq"
+    raise CheckpointError(f"{folder}: summary.json is neither rvq train's nor rvq baseline's (no agent or algo)")
+
+
+def run_label(summary: dict) -> str:
+    return summary.get("label") or summary.get("agent") or summary.get("algo", "?")
+
+
+def budget_text(summary: dict) -> str:
+    """What a run trained for: rvq counts episodes (trials), a baseline environment steps."""
+    if "algo" in summary:
+        return f"{summary['steps']} env steps"
+    unit = summary.get("episode_unit", "episode")
+    return f"{summary['episodes']} {unit}s"
 
 
 def read_episode_column(folder: Path, column: str) -> np.ndarray:
@@ -54,13 +85,24 @@ def _smooth(x: np.ndarray, window: int) -> np.ndarray:
     return np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="valid"), -1, x)
 
 
-def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks: list[tuple[float, float, str]] | None = None) -> None:
-    """Steps per training episode (median over seeds, IQR band) and greedy steps at checkpoints."""
+def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks: list[tuple[float, float, str]] | None = None,
+                    x: str = "episode") -> None:
+    """Steps per training episode (median over seeds, IQR band) and greedy steps at checkpoints.
+
+    ``x="env_steps"`` draws them against training environment steps instead, with greedy
+    success beside them: the one axis on which rvq's runs (evaluated every so many episodes)
+    and the baselines (every so many steps) compare. ``marks`` are in episodes: ignored there.
+    """
+    if x == "env_steps":
+        _curves_on_env_steps(folders, path, window)
+        return
+    if x != "episode":
+        raise ValueError(f"x must be 'episode' or 'env_steps', got {x!r}")
     plt = _pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
     for folder in folders:
         summary = read_summary(folder)
-        label = summary.get("label") or summary["agent"]
+        label = run_label(summary)
         raw = read_episode_column(folder, "steps")
         steps = _smooth(raw, window)
         # a smoothed point sits at the last episode of its window; unsmoothed runs start at episode 1
@@ -92,6 +134,59 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
     plt.close(fig)
 
 
+def _spread(entries: list[dict], key: str) -> tuple[list[float], list[float], list[float]]:
+    def value(c: dict, q: str) -> float:
+        v = (c.get(key) or {}).get(q)
+        return np.nan if v is None else v
+
+    return ([value(c, "q25") for c in entries], [value(c, "median") for c in entries],
+            [value(c, "q75") for c in entries])
+
+
+def _curves_on_env_steps(folders: list[Path], path: Path, window: int) -> None:
+    from rvq.experiments.env_steps import SUCCESS_FRACTION, checkpoint_env_steps
+
+    plt = _pyplot()
+    fig, (left, middle, right) = plt.subplots(1, 3, figsize=(16, 4.2))
+    for folder in folders:
+        summary = read_summary(folder)
+        label = run_label(summary)
+        raw = read_episode_column(folder, "steps")
+        smooth = _smooth(raw, window)
+        # an episode's point sits at the training steps taken by its end; seeds end episodes at
+        # different steps, so each seed is interpolated onto one grid before the median
+        ends = np.cumsum(raw, axis=1)[:, raw.shape[1] - smooth.shape[1]:]
+        lo, hi = float(ends[:, 0].max()), float(ends[:, -1].min())
+        grid = np.linspace(lo, max(lo, hi), 200)
+        curves = np.array([np.interp(grid, e, y) for e, y in zip(ends, smooth)])
+        q25, med, q75 = np.percentile(curves, [25, 50, 75], axis=0)
+        (line,) = left.plot(grid, med, label=label, lw=1.2)
+        colour = line.get_color()
+        left.fill_between(grid, q25, q75, color=colour, alpha=0.2)
+        xs = checkpoint_env_steps(folder)
+        cps = summary["checkpoints"]
+        middle.plot(xs, [c["greedy_success"] for c in cps], marker="o", ms=3, color=colour, label=label)
+        q25, med, q75 = _spread(cps, "greedy_steps")
+        right.plot(xs, med, marker="o", ms=3, color=colour, label=label)
+        right.fill_between(xs, q25, q75, color=colour, alpha=0.2)
+    middle.axhline(SUCCESS_FRACTION, color="0.5", ls=":", lw=1, label=f"{SUCCESS_FRACTION:.0%} of seeds")
+    optimum = read_summary(folders[0]).get("optimal_steps")
+    if optimum:
+        right.axhline(optimum, color="0.5", ls=":", lw=1, label=f"geometric minimum ({optimum})")
+    unit = read_summary(folders[0]).get("episode_unit", "episode")
+    left.set(xlabel="training environment steps", ylabel=f"steps per {unit} (median, IQR; {window}-{unit} mean)",
+             yscale="log")
+    middle.set(xlabel="training environment steps (median over seeds)", ylabel="greedy success (fraction of seeds)",
+               ylim=(-0.03, 1.03))
+    right.set(xlabel="training environment steps (median over seeds)",
+              ylabel="greedy steps to goal (median, IQR; successful seeds)")
+    for ax in (left, middle, right):
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def draw_field(ax, layout: Any) -> None:
     """Field border, obstacles, goal and start of a navigation or bar layout."""
     from matplotlib.patches import Rectangle
@@ -113,9 +208,14 @@ def ratio_key(metrics: dict) -> str:
 
 
 def summary_table(folders: list[Path]) -> str:
-    """A Markdown table of the final checkpoint of each run."""
+    """A Markdown table of the final checkpoint of each run, rvq's or a baseline's."""
+    from rvq.experiments.env_steps import from_output_folder
+    from rvq.experiments.nav_report import read_timing
+
     head = ("| run | seeds | greedy success | without unstick | eps=0.05 success | greedy steps median [IQR] "
-            "| path or steps / optimum | first success (median) |\n|---|---|---|---|---|---|---|---|")
+            "| path or steps / optimum | first success (median) | training env steps (median) "
+            "| env steps to greedy success of 95% of seeds (first / held) | wall clock (s) |"
+            "\n|---|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for folder in folders:
         s = read_summary(folder)
@@ -127,9 +227,19 @@ def summary_table(folders: list[Path]) -> str:
                 return "-"
             return f"{m['median']:.{digits}f} [{m['q25']:.{digits}f}, {m['q75']:.{digits}f}]"
 
-        lines.append(f"| {s.get('label') or s['agent']} | {s['seeds']} | {f['greedy_success']:.2f} | "
-                     f"{f.get('greedy_plain_success', float('nan')):.2f} | {f['epsilon_success']:.2f} | "
-                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s['first_success_median']} |")
+        def number(value: float | None, missing: str = "-", digits: int = 0) -> str:
+            return missing if value is None else f"{value:.{digits}f}"
+
+        steps = from_output_folder(folder)
+        # baselines have no deadlock remedy, so no greedy_plain_* (docs/baselines.md)
+        plain = f.get("greedy_plain_success")
+        lines.append(f"| {run_label(s)} | {s['seeds']} | {f['greedy_success']:.2f} | "
+                     f"{number(plain, digits=2)} | {f['epsilon_success']:.2f} | "
+                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s['first_success_median']} | "
+                     f"{number(s.get('training_steps_total_median'))} | "
+                     f"{number(steps['env_steps_to_greedy_success_095'], 'never')} / "
+                     f"{number(steps['env_steps_to_greedy_success_095_held'], 'never')} | "
+                     f"{number(read_timing(folder, s).get('wall_clock_s'), digits=1)} |")
     return "\n".join(lines) + "\n"
 
 
