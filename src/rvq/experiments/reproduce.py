@@ -5,6 +5,8 @@ the bar (Figs. 6-7) and the 1.5x bar, each over many seeds, and writes ``report.
 ``report.html`` with figures, medians, IQMs and 95% bootstrap confidence intervals, the
 paper's claims beside rvq's numbers, and a plain statement wherever a claim is not
 reproduced. Each run's folder is an ordinary ``rvq train`` output (``rvq plot`` works on it).
+A last section sets rvq beside the deep RL baselines of ``rvq baseline`` folders given with
+``baselines`` (:mod:`rvq.experiments.baselines_report`); without them it says none was run.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 
 from rvq import __version__
 from rvq.config import from_mapping, merge, to_dict
-from rvq.experiments import bar, funcmax, navigation, transfer
+from rvq.experiments import bar, baselines_report, funcmax, navigation, transfer
 from rvq.experiments.plots import ratio_key
 from rvq.experiments.report import describe, fmt_stat, write_report
 from rvq.stats import probability_of_improvement
@@ -50,11 +52,16 @@ class ReproduceConfig:
     literal_bar_trials: int = 60
     transfer_trials: int = 50
     base_seed: int = 0
+    baseline_seeds: int = 3
+    baseline_steps: int = 10_000
+    """Environment steps per seed of each SB3 baseline that ``--run-baselines`` trains."""
+    baseline_eval_every: int = 1_000
 
 
 QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
                         bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
-                        bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5)
+                        bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
+                        baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4}
 """The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies."""
@@ -118,7 +125,15 @@ def _folder(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name).strip("_").replace("__", "_")
 
 
-def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto", progress: bool = True) -> Path:
+BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first", "rvq from scratch")}
+"""This report's rvq runs that stand beside the baselines."""
+
+
+def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto", progress: bool = True,
+        baselines: Path | None = None, command: str = "rvq reproduce") -> Path:
+    """Every experiment, then the report; ``baselines``: a folder of ``rvq baseline`` outputs to compare with."""
+    if baselines is not None:
+        baselines_report.find_baselines(baselines)  # a wrong folder fails now, not after an hour of training
     out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
     blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation"),
@@ -138,6 +153,9 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
             for name, cfg in _bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, progress)
+    mine = {"navigation": {k: nav[k] for k in BASELINE_ROWS["navigation"]},
+            "bar": {k: bars[k] for k in BASELINE_ROWS["bar"]}}
+    blocks += baselines_report.section(out, mine, baselines, command)
     blocks.append(("p", f"Total time {time.monotonic() - started:.0f} s on {workers or 'all'} worker(s)."))
     md, page = write_report(out, blocks, "rvq reproduction report")
     return page
