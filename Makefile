@@ -28,10 +28,16 @@ test: $(STAMP_DEV)
 test-all: $(STAMP_DEV)
 	$(BIN)/python -m pytest -m 'not baselines'
 
+# A CPU torch before the extra: PyPI's torch for Linux is the multi-GB CUDA build (docs/baselines.md).
+# The +cpu local version pins the CPU build: PyPI has no such file, so neither install below can fall
+# back to CUDA. The first finds it where pip's own configuration keeps wheels (find-links, as on the
+# project's machines), without asking any other index; the second asks PyTorch's CPU index.
+TORCH_CPU ?= torch==2.13.0+cpu
+TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
+
 test-baselines: $(STAMP_DEV)
-	# a CPU torch first: a plain install would pull the multi-GB CUDA build (docs/baselines.md)
-	$(BIN)/python -m pip install --quiet 'torch==2.13.0' || \
-		$(BIN)/python -m pip install --quiet torch --index-url https://download.pytorch.org/whl/cpu
+	$(BIN)/python -m pip install --quiet '$(TORCH_CPU)' 2>/dev/null || \
+		$(BIN)/python -m pip install --quiet '$(TORCH_CPU)' --extra-index-url $(TORCH_INDEX)
 	$(BIN)/python -m pip install --quiet -e '.[baselines]'
 	$(BIN)/python -m pytest -m baselines
 

@@ -237,3 +237,48 @@ def test_greedy_traces_of_saved_baselines(nav_run, bar_run):
     team, stats, cfg = sb3.greedy_trace(bar_out)
     assert cfg.task == "bar" and len(team) == stats.steps + 1
     assert all(len(master) == len(slave) == 2 for master, slave in team)
+
+
+def test_plot_draws_rvq_and_a_baseline_on_one_chart(nav_run, tmp_path):
+    algo, out, summary = nav_run
+    mine = tmp_path / "q4"
+    code, _, stderr = call(["train", "navigation", "--agent", "q4", "--seeds", "2", "--episodes", "20",
+                            "--set", "eval_every=10", "--set", "env.max_episode_steps=100", "--engine", "reference",
+                            "--workers", "1", "--no-progress", "--out", str(mine)])
+    assert code == 0, stderr
+    code, stdout, stderr = call(["plot", str(mine), str(out), "--out", str(tmp_path / "figs")])
+    assert code == 0, stderr
+    assert "rvq[baselines]" not in stderr  # the baseline's greedy path was replayed from its model
+    for name in ("greedy_paths.png", "learning_curves.png"):
+        assert (tmp_path / "figs" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    row = stdout.strip().splitlines()[3]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[0] == f"{algo.upper()} (SB3)" and cells[8] == "2000"
+    assert cells[10] == f"{summary['wall_clock_s']:.1f}"
+
+
+def test_plot_draws_a_bar_baselines_team(bar_run, tmp_path):
+    out, _ = bar_run
+    code, stdout, stderr = call(["plot", str(out), "--out", str(tmp_path)])
+    assert code == 0, stderr and "rvq[baselines]" not in stderr
+    assert (tmp_path / "bar_traces.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert stdout.strip().splitlines()[2].startswith("| PPO (SB3) | 1 |")
+
+
+def test_run_for_report_trains_every_algorithm_on_both_tasks(tmp_path):
+    import dataclasses
+
+    from rvq.baselines import sb3
+    from rvq.config import load_toml
+    from rvq.experiments import baselines_report
+    from rvq.experiments.reproduce import QUICK
+
+    rc = dataclasses.replace(QUICK, baseline_seeds=1, baseline_steps=300, baseline_eval_every=300, bar_max_cycles=100)
+    sb3.run_for_report(tmp_path, rc, progress=False)
+    found = baselines_report.find_baselines(tmp_path)
+    assert {task: sorted(f.name for f in folders) for task, folders in found.items()} == {
+        "navigation": ["navigation-ppo", "navigation-sac", "navigation-td3"],
+        "bar": ["bar-ppo", "bar-sac", "bar-td3"]}
+    for folder in found["bar"]:
+        assert load_toml(folder / "config.toml")["env"]["max_cycles"] == 100
+        assert strict((folder / "summary.json").read_text())["training_steps_total_median"] == 300

@@ -73,7 +73,8 @@ def test_baseline_folders_stand_beside_the_reports_runs(report_runs, fake_baseli
                                                            figures["env_steps_to_greedy_success_095_held"])]
     q4 = nav_rows[0]
     assert q4[1] == "`navigation/q4`" and q4[4] == " / ".join(shown)
-    assert q4[8].endswith(" (1 worker)") and float(q4[8].split()[0]) > 0
+    assert q4[8].endswith(" (1 worker, reference engine)") and float(q4[8].split()[0]) > 0
+    assert bar_rows[0][8].endswith(" (1 worker)")
     text = to_markdown(blocks)
     assert "`nav-td3`: env.max_episode_steps = 500 (rvq's runs: 100)" in text
     assert "`nav-sac`" not in text.split("**Not the same environment settings**")[1].split("\n")[0]

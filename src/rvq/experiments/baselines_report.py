@@ -73,7 +73,8 @@ def section(out: Path, rvq_runs: dict[str, dict[str, dict]], baselines: Path | N
                         "row's folder), not by this run. Environment steps count training steps only (never "
                         "evaluation); rvq's are the cumulative steps of its training episodes up to each "
                         "checkpoint, the median over seeds. Wall clock: rvq's is the whole run on the worker "
-                        "processes shown, a baseline's the sum of its seeds' seconds (training and evaluations). "
+                        "processes shown (the first run on the fast engine includes compiling or loading its "
+                        "kernels), a baseline's the sum of its seeds' seconds (training and evaluations). "
                         "Greedy success is one deterministic episode per seed and checkpoint; 'held' is the first "
                         "checkpoint from which it stays at or above the fraction."))
     for task in TASKS:
@@ -123,8 +124,11 @@ def _row(name: str, folder: Path, summary: dict, out: Path) -> list:
     clock = timing.get("wall_clock_s")
     if clock is not None and "algo" not in summary:
         workers = timing.get("workers")
-        where = {None: "", 0: " (all cores)", 1: " (1 worker)"}.get(workers, f" ({workers} workers)")
-        clock_text = f"{clock:.1f}{where}"
+        where = [{None: "", 0: "all cores", 1: "1 worker"}.get(workers, f"{workers} workers")]
+        if timing.get("engine"):
+            where.append(f"{timing['engine']} engine")
+        where = [w for w in where if w]
+        clock_text = f"{clock:.1f}" + (f" ({', '.join(where)})" if where else "")
     else:
         clock_text = _number(clock, 1, "-")
     try:

@@ -84,10 +84,14 @@ def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
     write_json_atomic(out / "summary.json", summary)
 
 
-def write_timing(out: Path, wall_clock_s: float, workers: int) -> None:
+def write_timing(out: Path, wall_clock_s: float, workers: int, engine: str | None = None) -> None:
     """``timing.json``: the run's seconds, kept out of summary.json, which repeats byte for byte
-    whatever the machine's speed or the number of processes (``workers`` 0: every core)."""
-    write_json_atomic(out / "timing.json", {"wall_clock_s": wall_clock_s, "workers": workers})
+    whatever the machine's speed or the number of processes (``workers`` 0: every core).
+    ``engine``: navigation's, since the compiled one is far faster (and compiles on first use)."""
+    timing: dict[str, Any] = {"wall_clock_s": wall_clock_s, "workers": workers}
+    if engine is not None:
+        timing["engine"] = engine
+    write_json_atomic(out / "timing.json", timing)
 
 
 def read_timing(folder: Path, summary: dict) -> dict:

@@ -181,7 +181,7 @@ def train_seed(cfg: NavigationConfig, seed: int, agent_dir: Path | None = None) 
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
         progress: bool = True) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
-    from rvq.experiments.engines import train_navigation_seeds
+    from rvq.experiments.engines import resolve_engine, train_navigation_seeds
     from rvq.experiments.nav_report import summarise, write_outputs, write_timing
 
     started = time.perf_counter()
@@ -193,5 +193,5 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
     summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
     if out is not None:
         write_outputs(out, cfg, runs, summary)
-        write_timing(out, time.perf_counter() - started, workers)
+        write_timing(out, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
