@@ -118,3 +118,20 @@ def test_reproduce_rejects_bad_baseline_options_before_training(tmp_path, monkey
     with pytest.raises(SystemExit) as exit_info:
         main(["reproduce", "--baselines", str(tmp_path), "--run-baselines"])
     assert exit_info.value.code == 2
+
+
+def test_the_section_reads_baseline_folders_without_torch(report_runs, fake_baseline, tmp_path):
+    import subprocess
+
+    out, mine = report_runs
+    root = fake_baseline(tmp_path / "b" / "nav-sac").parent
+    folder = mine["navigation"]["q4"]["folder"]
+    code = ("import sys, json; from pathlib import Path;"
+            "from rvq.experiments import baselines_report, reproduce; import rvq.cli.reproduce;"
+            f"s = json.loads(Path({str(folder / 'summary.json')!r}).read_text()); s['folder'] = Path({str(folder)!r});"
+            f"blocks = baselines_report.section(Path({str(out)!r}), {{'navigation': {{'q4': s}}}}, Path({str(root)!r}), 'x');"
+            "assert any(b[0] == 'table' for b in blocks);"
+            "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == "[]"
