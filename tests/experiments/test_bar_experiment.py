@@ -296,7 +296,7 @@ def bar_folder(tmp_path_factory):
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(bar, "train_team", capture)
-        summary = bar.run(CFG, out, workers=1, progress=False)
+        summary = bar.run(CFG, out, workers=1, engine="reference", progress=False)
     return out, summary, trained
 
 

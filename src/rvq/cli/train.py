@@ -107,8 +107,6 @@ def _bar(args: argparse.Namespace) -> int:
 
     if args.episodes is not None:
         raise ConfigError("the bar task counts trials: use --trials")
-    if args.engine == "fast":
-        raise ConfigError("the fast engine covers the navigation task; the bar task runs on the reference engine")
     explicit = {"agent": args.agent, "seeds": args.seeds, "trials": args.trials, "base_seed": args.base_seed,
                 "pretrain_master": args.pretrain_master}
     if args.layout:
@@ -116,6 +114,6 @@ def _bar(args: argparse.Namespace) -> int:
     cfg = resolve_config(bar.BarConfig, args, explicit)
     cfg.env.make()
     out = args.out or Path("results") / f"bar-{cfg.agent}"
-    summary = bar.run(cfg, out, workers=args.workers, progress=not args.no_progress)
+    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
     _report(summary, args, out, "trial")
     return 0

@@ -18,6 +18,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=int, default=100, help="fine-tuning trials (default 100; 0: zero-shot only)")
     p.add_argument("--out", type=Path, help="output folder (default FOLDER/transfer-SCALE)")
     p.add_argument("--workers", type=int, default=0)
+    p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
+                   help="auto takes the compiled engine when numba is installed")
     p.add_argument("--json", action="store_true")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run)
@@ -31,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--trials must be non-negative, got {args.trials}")
     out = args.out or args.folder / f"transfer-{args.bar_scale:g}"
     summary = transfer.run(args.folder, args.bar_scale, args.trials, out, workers=args.workers,
-                           progress=not args.no_progress)
+                           engine=args.engine, progress=not args.no_progress)
     if args.json:
         print_json(summary)
     z = summary["zero_shot"]

@@ -281,14 +281,15 @@ def train_seed(cfg: BarConfig, agent_dir: Path | None, seed: int) -> SeedRun:
     return run
 
 
-def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, progress: bool = True) -> dict:
+def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
+        progress: bool = True) -> dict:
     from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
+    from rvq.experiments.bar_engine import train_bar_seeds
     from rvq.experiments.nav_report import summarise, write_outputs
-    from rvq.experiments.runs import map_seeds
 
     agent_dir = out / "agents" if out is not None else None
-    runs = map_seeds(train_seed, list(range(cfg.seeds)), cfg, agent_dir, workers=workers,
-                     label=f"bar {cfg.agent}", progress=progress)
+    # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
+    runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir, progress=progress)
     layout = load_bar_layout(cfg.env.layout)
     min_steps = master_min_steps(layout, cfg.env.master_step)
     from rvq.envs.bar_layouts import master_shortest_distance

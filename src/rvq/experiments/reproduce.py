@@ -43,8 +43,8 @@ class ReproduceConfig:
     bar_max_cycles: int = 1000
     bar_checkpoints: int = 10
     bar_eval_episodes: int = 5
-    """Epsilon-policy trials per checkpoint: the bar runs on the reference engine, and a failing
-    evaluation trial runs to max_cycles, so evaluation dominates the cost early on."""
+    """Epsilon-policy trials per checkpoint: a failing evaluation trial runs to max_cycles, so
+    evaluation dominates the cost early on (a budget chosen when the bar had the reference engine only)."""
     literal_bar_seeds: int = 3
     """The paper's simultaneous learning rarely passes, so its trials run to max_cycles: fewer seeds."""
     literal_bar_trials: int = 60
@@ -134,21 +134,18 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
                          {**_nav_runs(rc)[name], "episodes": rc.fig5_episodes, "eval_every": rc.fig5_episodes},
                          out / "navigation-fig5" / name, workers, engine, progress) for name in ("srv", "rvq")}
     blocks += _navigation_section(out, nav, fig5)
-    bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / _folder(name), workers, None, progress)
+    bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / _folder(name), workers, engine, progress)
             for name, cfg in _bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
-    blocks += _transfer_section(out, rc, workers, progress)
+    blocks += _transfer_section(out, rc, workers, engine, progress)
     blocks.append(("p", f"Total time {time.monotonic() - started:.0f} s on {workers or 'all'} worker(s)."))
     md, page = write_report(out, blocks, "rvq reproduction report")
     return page
 
 
-def _train(module, cls, data: dict, folder: Path, workers: int, engine: str | None, progress: bool) -> dict:
+def _train(module, cls, data: dict, folder: Path, workers: int, engine: str, progress: bool) -> dict:
     cfg = from_mapping(cls, data)
-    kwargs = {"workers": workers, "progress": progress}
-    if engine is not None:
-        kwargs["engine"] = engine
-    summary = module.run(cfg, folder, **kwargs)
+    summary = module.run(cfg, folder, workers=workers, engine=engine, progress=progress)
     summary["folder"] = folder
     return summary
 
@@ -294,9 +291,9 @@ def _bar_section(out: Path, bars: dict) -> list:
     ]
 
 
-def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, progress: bool) -> list:
+def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str, progress: bool) -> list:
     src = out / "bar" / _folder("rvq master first")
-    s = transfer.run(src, 1.5, rc.transfer_trials, out / "transfer", workers=workers, progress=progress)
+    s = transfer.run(src, 1.5, rc.transfer_trials, out / "transfer", workers=workers, engine=engine, progress=progress)
     z = s["zero_shot"]
     rows = [["zero-shot", f"{z['greedy_success']:.2f}", f"{z['epsilon_success']:.2f}", "-"]]
     for part in ("fine_tuned", "fresh"):

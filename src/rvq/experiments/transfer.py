@@ -17,14 +17,15 @@ from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
 from rvq.errors import CheckpointError
 from rvq.files import write_json_atomic
-from rvq.experiments.bar import BarConfig, evaluate_team, train_team
-from rvq.experiments.runs import map_seeds, median_iqr
+from rvq.experiments.bar import BarConfig
+from rvq.experiments.bar_engine import evaluate_team, map_team_seeds, train_team
+from rvq.experiments.runs import median_iqr
 
 TRANSFER_STREAM = 1_000_001
 """Spawn-key entry that keeps the transfer's random streams apart from the training run's."""
 
 
-def transfer_seed(folder: Path, bar_scale: float, trials: int, seed: int) -> dict:
+def transfer_seed(folder: Path, bar_scale: float, trials: int, engine: str, seed: int) -> dict:
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     long_env = dataclasses.replace(cfg.env, bar_scale=bar_scale)
     long_cfg = dataclasses.replace(cfg, env=long_env, trials=max(trials, 1), eval_every=max(trials, 1))
@@ -38,25 +39,26 @@ def transfer_seed(folder: Path, bar_scale: float, trials: int, seed: int) -> dic
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
     env = long_env.make()
     env.reset(seed=seed)
-    zero_shot = evaluate_team(long_cfg, env, master, slave, min_steps, eval_rng)
+    zero_shot = evaluate_team(long_cfg, env, master, slave, min_steps, eval_rng, engine=engine)
     out = {"seed": seed, "zero_shot": zero_shot}
     if trials > 0:
-        tuned, _, _ = train_team(long_cfg, seed, master=master, slave=slave)
+        tuned, _, _ = train_team(long_cfg, seed, master=master, slave=slave, engine=engine)
         out["fine_tuned"] = tuned.checkpoints[-1]
         out["fine_tune_steps_per_trial"] = tuned.episodes["steps"].tolist()
-        fresh, _, _ = train_team(long_cfg, seed)
+        fresh, _, _ = train_team(long_cfg, seed, engine=engine)
         out["fresh"] = fresh.checkpoints[-1]
         out["fresh_steps_per_trial"] = fresh.episodes["steps"].tolist()
     return out
 
 
-def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int = 0, progress: bool = True) -> dict:
+def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int = 0, engine: str = "auto",
+        progress: bool = True) -> dict:
     agents = sorted((folder / "agents").glob("seed_*_master.npz")) if (folder / "agents").is_dir() else []
     if not (folder / "config.toml").is_file() or not agents:
         raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or agents)")
     seeds = [int(p.name.split("_")[1]) for p in agents]
-    rows = map_seeds(transfer_seed, seeds, folder, bar_scale, trials, workers=workers, label="transfer",
-                     progress=progress)
+    rows = map_team_seeds(transfer_seed, seeds, folder, bar_scale, trials, engine, engine=engine, workers=workers,
+                          label="transfer", progress=progress)
 
     def rate(part: str, key: str) -> float | None:
         values = [r[part][key] for r in rows if part in r]

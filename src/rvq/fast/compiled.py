@@ -1,11 +1,12 @@
 """Every kernel of the compiled engine, in one namespace (what rvq.fast.kernels() returns).
 
-``run_navigation`` is the entry point a training run uses; the smaller kernels are here
+``run_navigation`` is the entry point a navigation run uses, ``run_bar_team`` and
+``evaluate_bar_team`` a bar run's; the smaller kernels are here
 for tests and for engines of other tasks. Importing this module first drops any cached
 compiled code older than the engine's sources (rvq.fast.cache).
 """
 
-from rvq.fast import agent, episodes, fcmac, navigation, numerics, run, units
+from rvq.fast import agent, bar, bar_run, bar_trial, episodes, fcmac, navigation, numerics, run, units
 from rvq.fast.agent import (
     agent_params,
     agent_tables,
@@ -18,6 +19,9 @@ from rvq.fast.agent import (
     to_action,
     workspace,
 )
+from rvq.fast.bar import bar_step, bar_world, transition
+from rvq.fast.bar_run import BarPlan, BarRecord, bar_plan, evaluate_bar_team, run_bar_team
+from rvq.fast.bar_trial import bar_trial, robot
 from rvq.fast.cache import drop_stale_caches
 from rvq.fast.episodes import eval_episode, learn_episode, observations
 from rvq.fast.fcmac import encode, fcmac_scratch, fcmac_tables
@@ -26,10 +30,11 @@ from rvq.fast.numerics import hypot, pairwise_sum
 from rvq.fast.run import RunRecord, run_navigation, train_run
 from rvq.fast.units import explore_offset, learn_units, mean_offset
 
-drop_stale_caches([agent, episodes, fcmac, navigation, numerics, run, units])
+drop_stale_caches([agent, bar, bar_run, bar_trial, episodes, fcmac, navigation, numerics, run, units])
 
 __all__ = [
-    "RunRecord", "agent_params", "agent_tables", "behaviour_command", "encode", "eval_episode",
+    "BarPlan", "BarRecord", "RunRecord", "agent_params", "bar_plan", "bar_step", "bar_trial", "bar_world",
+    "evaluate_bar_team", "robot", "run_bar_team", "transition", "agent_tables", "behaviour_command", "encode", "eval_episode",
     "explore_offset", "fcmac_scratch", "fcmac_tables", "greedy_command", "hypot", "interpolated_value",
     "learn_episode", "learn_q", "learn_units", "mean_offset", "move", "observations", "observe",
     "pairwise_sum", "q_row", "row_value", "run_navigation", "segment_touches_box", "step", "to_action",
