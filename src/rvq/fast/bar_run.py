@@ -1,10 +1,15 @@
-"""A whole bar team's training (rvq.experiments.bar.train_team) and evaluation as numba kernels.
+"""A whole bar team's training (rvq.experiments.bar.train_team) and evaluation on the kernels.
 
 :func:`run_bar_team` takes the reference objects a run is made of (both agents, the
 environments after their seeding reset, the epsilon policy's Generator), trains the
 agents' own arrays in place and returns the raw per-trial and per-checkpoint numbers;
 rvq.experiments.bar_engine turns them into a SeedRun. :func:`evaluate_bar_team` is
-evaluate_team alone (the transfer's zero-shot test). The kernels release the GIL.
+evaluate_team alone (the transfer's zero-shot test).
+
+The loops over trials are Python calling one kernel per trial (and the navigation
+kernel per pretraining episode): a call costs about 0.1 ms beside trials of up to a
+thousand steps, while a kernel calling them would be compiled with their code again.
+The kernels release the GIL, so seeds can run on threads.
 """
 
 from __future__ import annotations
@@ -19,9 +24,8 @@ from rvq.envs.bar_carry import BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.fast.bar import bar_world
-from rvq.fast.bar_trial import EPSILON, GREEDY, LEARN, bar_trial, robot
+from rvq.fast.bar_trial import EPSILON, GREEDY, LEARN, Robot, bar_trial, robot
 from rvq.fast.episodes import learn_episode
-from rvq.fast.jit import kernel
 from rvq.fast.navigation import world_of
 
 
@@ -58,47 +62,6 @@ def bar_record(trials: int, checkpoints: int, eval_trials: int) -> BarRecord:
                      np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.bool_))
 
 
-@kernel
-def evaluate_team(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, plan, record, c):
-    """evaluate_team's trials into row ``c`` of the record's evaluations."""
-    for e in range(2 + plan.eval_epsilon_episodes):
-        if e < 2:  # "greedy" with the deadlock remedy, "greedy_plain" without it
-            mode, unstick = GREEDY, 1 - e
-        else:  # the epsilon policy, each robot with its config's remedy
-            mode, unstick = EPSILON, -1
-        steps, _, _, success, _ = bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, mode,
-                                            plan.max_cycles, plan.eval_epsilon, unstick, False, 0.0, False, False)
-        record.eval_steps[c, e] = steps
-        record.eval_success[c, e] = success
-
-
-@kernel
-def train_team_run(world, eval_world, nav_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng,
-                   eval_policy_rng, pretrain_rng, plan, record):
-    """train_team's loop: the master's pretraining, the team's trials, the evaluations at the checkpoints."""
-    for _ in range(plan.pretrain):
-        learn_episode(master.fc, master.p, master.tables, master.ws, nav_world, master_rng, pretrain_rng,
-                      plan.max_cycles, master.learn_units, master.o)
-    checkpoint = 0
-    for trial in range(plan.trials):
-        steps, m_ret, s_ret, success, violations = bar_trial(
-            world, master, slave, master_rng, slave_rng, env_rng, eval_policy_rng, LEARN, plan.max_cycles, 0.0, -1,
-            plan.shares_violations, plan.shares_reward, plan.master_fixed, plan.skip_team_undo)
-        record.steps[trial], record.master_return[trial], record.slave_return[trial] = steps, m_ret, s_ret
-        record.success[trial], record.violations[trial] = success, violations
-        if checkpoint == plan.checkpoints.shape[0] or plan.checkpoints[checkpoint] != trial + 1:
-            continue
-        evaluate_team(eval_world, master, slave, master_rng, slave_rng, eval_env_rng, eval_policy_rng, plan, record,
-                      checkpoint)
-        checkpoint += 1
-
-
-def _check_learning(*agents: CommandAgent) -> None:
-    for agent in agents:
-        if not agent.learn_q:
-            raise ConfigError("the fast engine trains bar teams with Q-learning on; use --engine reference")
-
-
 def bar_plan(cfg, trials: int, checkpoints: Sequence[int], pretrain: int) -> BarPlan:
     """The plan of a rvq.experiments.bar.BarConfig's run."""
     return BarPlan(int(trials), int(pretrain), int(cfg.env.max_cycles), np.asarray(checkpoints, dtype=np.int64),
@@ -106,14 +69,56 @@ def bar_plan(cfg, trials: int, checkpoints: Sequence[int], pretrain: int) -> Bar
                    float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
 
 
+class _Team(NamedTuple):
+    master: Robot
+    slave: Robot
+    master_rng: np.random.Generator
+    slave_rng: np.random.Generator
+
+
+def _team(master: CommandAgent, slave: CommandAgent) -> _Team:
+    for agent in (master, slave):
+        if not agent.learn_q:
+            raise ConfigError("the fast engine trains bar teams with Q-learning on; use --engine reference")
+    return _Team(robot(master), robot(slave), master.rng, slave.rng)
+
+
+def _evaluate(team: _Team, world, env_rng, policy_rng, plan: BarPlan, record: BarRecord, row: int) -> None:
+    """evaluate_team's trials into ``row`` of the record's evaluations."""
+    for e in range(2 + plan.eval_epsilon_episodes):
+        if e < 2:  # "greedy" with the deadlock remedy, "greedy_plain" without it
+            mode, unstick = GREEDY, 1 - e
+        else:  # the epsilon policy, each robot with its config's remedy
+            mode, unstick = EPSILON, -1
+        steps, _, _, success, _ = bar_trial(world, team.master, team.slave, team.master_rng, team.slave_rng, env_rng,
+                                            policy_rng, mode, plan.max_cycles, plan.eval_epsilon, unstick, False, 0.0,
+                                            False, False)
+        record.eval_steps[row, e] = steps
+        record.eval_success[row, e] = success
+
+
 def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, eval_env: BarCarryEnv,
                  pretrain_env: NavigationEnv, eval_policy_rng: np.random.Generator, plan: BarPlan) -> BarRecord:
-    """Train both agents in place, drawing from the same Generators as the reference run."""
-    _check_learning(master, slave)
+    """train_team's loop on both agents in place, drawing from the same Generators as the reference."""
+    team = _team(master, slave)
+    world, eval_world = bar_world(env), bar_world(eval_env)
+    if plan.pretrain:
+        m, nav = team.master, world_of(pretrain_env)
+        for _ in range(plan.pretrain):
+            learn_episode(m.fc, m.p, m.tables, m.ws, nav, team.master_rng, pretrain_env.np_random, plan.max_cycles,
+                          m.learn_units, m.o)
     record = bar_record(plan.trials, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
-    train_team_run(bar_world(env), bar_world(eval_env), world_of(pretrain_env), robot(master), robot(slave),
-                   master.rng, slave.rng, env.np_random, eval_env.np_random, eval_policy_rng,
-                   pretrain_env.np_random, plan, record)
+    checkpoint = 0
+    for trial in range(plan.trials):
+        steps, m_ret, s_ret, success, violations = bar_trial(
+            world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random, eval_policy_rng, LEARN,
+            plan.max_cycles, 0.0, -1, plan.shares_violations, plan.shares_reward, plan.master_fixed,
+            plan.skip_team_undo)
+        record.steps[trial], record.master_return[trial], record.slave_return[trial] = steps, m_ret, s_ret
+        record.success[trial], record.violations[trial] = success, violations
+        if checkpoint < plan.checkpoints.shape[0] and plan.checkpoints[checkpoint] == trial + 1:
+            _evaluate(team, eval_world, eval_env.np_random, eval_policy_rng, plan, record, checkpoint)
+            checkpoint += 1
     return record
 
 
@@ -121,6 +126,5 @@ def evaluate_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEn
                       plan: BarPlan) -> BarRecord:
     """One evaluation (the record's only checkpoint row) on ``env``, after its seeding reset."""
     record = bar_record(0, 1, 2 + plan.eval_epsilon_episodes)
-    evaluate_team(bar_world(env), robot(master), robot(slave), master.rng, slave.rng, env.np_random, policy_rng,
-                  plan, record, 0)
+    _evaluate(_team(master, slave), bar_world(env), env.np_random, policy_rng, plan, record, 0)
     return record

@@ -78,20 +78,6 @@ def _greedy(r, unstick):
 
 
 @helper
-def _choose(r, learning, rng, home, mode, policy_rng, epsilon, unstick):
-    """The robot's action of run_trial's loop, into r.ws.action; the command when learning."""
-    if learning:
-        return _act(r, rng, home)
-    if mode == EPSILON and policy_rng.random() < epsilon:
-        action = r.ws.action
-        for j in range(action.shape[0]):
-            action[j] = np.float32(policy_rng.uniform(r.action_low[j], r.action_high[j]))
-    else:
-        _greedy(r, unstick)
-    return -1
-
-
-@helper
 def _update(r, home, command, reward, next_home, terminated):
     """CommandAgent.update for the transition from the current to the next observation."""
     o, ws = r.o, r.ws
@@ -113,25 +99,71 @@ def _advance(r, learning):
         copy_into(o.weights, o.next_weights, o.weights.shape[0])
 
 
+@helper
+def _choose(r, learning, rng, home, mode, policy_rng, epsilon, unstick):
+    """The robot's action of run_trial's loop, into r.ws.action; the command when learning."""
+    if learning:
+        return _act(r, rng, home)
+    if mode == EPSILON and policy_rng.random() < epsilon:
+        action = r.ws.action
+        for j in range(action.shape[0]):
+            action[j] = np.float32(policy_rng.uniform(r.action_low[j], r.action_high[j]))
+    else:
+        _greedy(r, unstick)
+    return -1
+
+
+@helper
+def _learn(r, update, home, command, reward, terminated):
+    """After the step: encode the next observation, learn from the transition when ``update``,
+    and make the next observation the current one; returns the next home cell."""
+    o = r.o
+    next_home = fcmac.encode(r.fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
+    if update:
+        _update(r, home, command, reward, next_home, terminated)
+    _advance(r, True)
+    return next_home
+
+
 @kernel
 def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, mode, max_cycles, epsilon,
               unstick, shares_violations, shares_reward, master_fixed, skip_team_undo):
-    """run_trial: ``(steps, master_return, slave_return, success, violations)``."""
+    """run_trial: ``(steps, master_return, slave_return, success, violations)``.
+
+    Master and slave (robots 0 and 1, of one numba type) take turns through one loop body,
+    so that each agent helper is inlined once: a copy per robot doubles the compile
+    time, and so would a kernel per robot action, as numba optimises a callee's code
+    anew inside every caller (which is also why the trials are called from Python).
+    """
     mx, my, sx, sy = world.master_start_x, world.master_start_y, world.slave_start_x, world.slave_start_y
     observe_master(world, mx, my, master.o.obs)
     observe_slave(world, mx, my, sx, sy, slave.o.obs)
-    reset_greedy_memory(master.ws)
-    reset_greedy_memory(slave.ws)
     master_learns = mode == LEARN and not master_fixed
     slave_learns = mode == LEARN
-    m_home = _encode_current(master) if master_learns else 0
-    s_home = _encode_current(slave) if slave_learns else 0
+    m_home, s_home, m_command, s_command = 0, 0, -1, -1
+    for i in range(2):
+        r = master if i == 0 else slave
+        reset_greedy_memory(r.ws)
+        if master_learns if i == 0 else slave_learns:
+            home = _encode_current(r)
+            if i == 0:
+                m_home = home
+            else:
+                s_home = home
     m_ret, s_ret = 0.0, 0.0
     violations, success = 0, False
     steps = 0
     for steps in range(1, max_cycles + 1):
-        m_command = _choose(master, master_learns, master_rng, m_home, mode, policy_rng, epsilon, unstick)
-        s_command = _choose(slave, slave_learns, slave_rng, s_home, mode, policy_rng, epsilon, unstick)
+        for i in range(2):  # one call site per helper: each is inlined once
+            r = master if i == 0 else slave
+            rng = master_rng if i == 0 else slave_rng
+            learning = master_learns if i == 0 else slave_learns
+            home = m_home if i == 0 else s_home
+            command = _choose(r, learning, rng, home, mode, policy_rng, epsilon, unstick)
+            if i == 0:
+                m_command = command
+            else:
+                s_command = command
         mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated = bar_step(
             world, env_rng, mx, my, sx, sy, steps - 1, master.ws.action, slave.ws.action)
         observe_master(world, mx, my, master.o.next_obs)
@@ -140,21 +172,22 @@ def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, 
         slave_fault = (flags & SLAVE_ANSWERS) != 0
         if shares_violations and slave_fault and not master_fault:
             m_reward += shares_reward
-        if master_learns:
-            m_next = fcmac.encode(master.fc, master.o.next_obs, master.o.fcmac, master.o.next_indices,
-                                  master.o.next_weights)
-            # _undone_by_bar: undone by a bar fault, and not refused for the master's own move
-            undone_by_bar = (flags & MASTER_UNDONE) != 0 and (flags & (MASTER_OUT | MASTER_BUMP)) == 0
-            if not (skip_team_undo and undone_by_bar):
-                _update(master, m_home, m_command, m_reward, m_next, terminated)
-            m_home = m_next
-        if slave_learns:
-            s_next = fcmac.encode(slave.fc, slave.o.next_obs, slave.o.fcmac, slave.o.next_indices,
-                                  slave.o.next_weights)
-            _update(slave, s_home, s_command, s_reward, s_next, terminated)
-            s_home = s_next
-        _advance(master, master_learns)
-        _advance(slave, slave_learns)
+        # _undone_by_bar: undone by a bar fault, and not refused for the master's own move
+        undone_by_bar = (flags & MASTER_UNDONE) != 0 and (flags & (MASTER_OUT | MASTER_BUMP)) == 0
+        for i in range(2):
+            r = master if i == 0 else slave
+            if not (master_learns if i == 0 else slave_learns):
+                _advance(r, False)
+                continue
+            if i == 0:
+                update, home, command, reward = not (skip_team_undo and undone_by_bar), m_home, m_command, m_reward
+            else:
+                update, home, command, reward = True, s_home, s_command, s_reward
+            home = _learn(r, update, home, command, reward, terminated)
+            if i == 0:
+                m_home = home
+            else:
+                s_home = home
         m_ret += m_reward
         s_ret += s_reward
         violations += slave_fault or master_fault

@@ -33,10 +33,10 @@ from rvq.fast.units import explore_offset, learn_units, mean_offset
 drop_stale_caches([agent, bar, bar_run, bar_trial, episodes, fcmac, navigation, numerics, run, units])
 
 __all__ = [
-    "BarPlan", "BarRecord", "RunRecord", "agent_params", "bar_plan", "bar_step", "bar_trial", "bar_world",
-    "evaluate_bar_team", "robot", "run_bar_team", "transition", "agent_tables", "behaviour_command", "encode", "eval_episode",
-    "explore_offset", "fcmac_scratch", "fcmac_tables", "greedy_command", "hypot", "interpolated_value",
-    "learn_episode", "learn_q", "learn_units", "mean_offset", "move", "observations", "observe",
-    "pairwise_sum", "q_row", "row_value", "run_navigation", "segment_touches_box", "step", "to_action",
-    "train_run", "workspace", "world_of",
+    "BarPlan", "BarRecord", "RunRecord", "agent_params", "agent_tables", "bar_plan", "bar_step", "bar_trial",
+    "bar_world", "behaviour_command", "encode", "eval_episode", "evaluate_bar_team", "explore_offset",
+    "fcmac_scratch", "fcmac_tables", "greedy_command", "hypot", "interpolated_value", "learn_episode",
+    "learn_q", "learn_units", "mean_offset", "move", "observations", "observe", "pairwise_sum", "q_row",
+    "robot", "row_value", "run_bar_team", "run_navigation", "segment_touches_box", "step", "to_action",
+    "train_run", "transition", "workspace", "world_of",
 ]
