@@ -104,8 +104,10 @@ def _train_team_fast(cfg: BarConfig, seed: int, master=None, slave=None, env_ove
     if master is None:
         master, slave = bar.make_team(cfg, env, agent_seed, slave_seed)
         pretrain = cfg.pretrain_master
-    pretrain_env = cfg.env.master_alone()
-    pretrain_env.reset(seed=pre_seed)
+    pretrain_env = None
+    if pretrain:  # bar.pretrain's environment and seeding
+        pretrain_env = cfg.env.master_alone()
+        pretrain_env.reset(seed=pre_seed)
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
     eval_rng = np.random.default_rng(eval_policy_seed)
     env.reset(seed=env_seed)

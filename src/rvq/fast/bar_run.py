@@ -98,8 +98,11 @@ def _evaluate(team: _Team, world, env_rng, policy_rng, plan: BarPlan, record: Ba
 
 
 def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, eval_env: BarCarryEnv,
-                 pretrain_env: NavigationEnv, eval_policy_rng: np.random.Generator, plan: BarPlan) -> BarRecord:
-    """train_team's loop on both agents in place, drawing from the same Generators as the reference."""
+                 pretrain_env: NavigationEnv | None, eval_policy_rng: np.random.Generator, plan: BarPlan) -> BarRecord:
+    """train_team's loop on both agents in place, drawing from the same Generators as the reference.
+
+    ``pretrain_env``: the master's pretraining environment after its seeding reset (None without pretraining).
+    """
     team = _team(master, slave)
     world, eval_world = bar_world(env), bar_world(eval_env)
     if plan.pretrain:
