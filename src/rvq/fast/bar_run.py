@@ -1,15 +1,14 @@
-"""A whole bar team's training (rvq.experiments.bar.train_team) and evaluation on the kernels.
+"""A whole bar team's training (rvq.experiments.bar.train_team) and evaluation as a numba kernel.
 
 :func:`run_bar_team` takes the reference objects a run is made of (both agents, the
 environments after their seeding reset, the epsilon policy's Generator), trains the
 agents' own arrays in place and returns the raw per-trial and per-checkpoint numbers;
 rvq.experiments.bar_engine turns them into a SeedRun. :func:`evaluate_bar_team` is
-evaluate_team alone (the transfer's zero-shot test).
+evaluate_team alone (the transfer's zero-shot test). Both run :func:`team_run`, which
+releases the GIL, so seeds can run on threads.
 
-The loops over trials are Python calling one kernel per trial (and the navigation
-kernel per pretraining episode): a call costs about 0.1 ms beside trials of up to a
-thousand steps, while a kernel calling them would be compiled with their code again.
-The kernels release the GIL, so seeds can run on threads.
+The master's pretraining episodes are the navigation kernel's, called from Python: a
+call costs about 0.05 ms, while a kernel calling it would be compiled with its code again.
 """
 
 from __future__ import annotations
@@ -26,6 +25,7 @@ from rvq.errors import ConfigError
 from rvq.fast.bar import bar_world
 from rvq.fast.bar_trial import EPSILON, GREEDY, LEARN, Robot, bar_trial, robot
 from rvq.fast.episodes import learn_episode
+from rvq.fast.jit import kernel
 from rvq.fast.navigation import world_of
 
 
@@ -83,18 +83,44 @@ def _team(master: CommandAgent, slave: CommandAgent) -> _Team:
     return _Team(robot(master), robot(slave), master.rng, slave.rng)
 
 
-def _evaluate(team: _Team, world, env_rng, policy_rng, plan: BarPlan, record: BarRecord, row: int) -> None:
-    """evaluate_team's trials into ``row`` of the record's evaluations."""
-    for e in range(2 + plan.eval_epsilon_episodes):
-        if e < 2:  # "greedy" with the deadlock remedy, "greedy_plain" without it
+@kernel
+def team_run(world, eval_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng, eval_policy_rng, plan,
+             record):
+    """train_team's trials, and evaluate_team's whenever ``plan.checkpoints`` names the trials done so far.
+
+    One loop runs every trial, learning or evaluating, so the trial's code is inlined once.
+    """
+    n_eval = 2 + plan.eval_epsilon_episodes
+    trial, checkpoint, e = 0, 0, -1  # e: the evaluation trial under way, -1 when training
+    while True:
+        if e < 0 and checkpoint < plan.checkpoints.shape[0] and plan.checkpoints[checkpoint] == trial:
+            e = 0
+        if e < 0 and trial == plan.trials:
+            break
+        w = world if e < 0 else eval_world
+        rng = env_rng if e < 0 else eval_env_rng
+        if e < 0:
+            mode, unstick = LEARN, -1
+        elif e < 2:  # "greedy" with the deadlock remedy, "greedy_plain" without it
             mode, unstick = GREEDY, 1 - e
         else:  # the epsilon policy, each robot with its config's remedy
             mode, unstick = EPSILON, -1
-        steps, _, _, success, _ = bar_trial(world, team.master, team.slave, team.master_rng, team.slave_rng, env_rng,
-                                            policy_rng, mode, plan.max_cycles, plan.eval_epsilon, unstick, False, 0.0,
-                                            False, False)
-        record.eval_steps[row, e] = steps
-        record.eval_success[row, e] = success
+        learning = e < 0
+        steps, m_ret, s_ret, success, violations = bar_trial(
+            w, master, slave, master_rng, slave_rng, rng, eval_policy_rng, mode, plan.max_cycles, plan.eval_epsilon,
+            unstick, learning and plan.shares_violations, plan.shares_reward, learning and plan.master_fixed,
+            learning and plan.skip_team_undo)
+        if learning:
+            record.steps[trial], record.master_return[trial], record.slave_return[trial] = steps, m_ret, s_ret
+            record.success[trial], record.violations[trial] = success, violations
+            trial += 1
+            continue
+        record.eval_steps[checkpoint, e] = steps
+        record.eval_success[checkpoint, e] = success
+        e += 1
+        if e == n_eval:
+            e = -1
+            checkpoint += 1
 
 
 def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, eval_env: BarCarryEnv,
@@ -111,23 +137,18 @@ def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, ev
             learn_episode(m.fc, m.p, m.tables, m.ws, nav, team.master_rng, pretrain_env.np_random, plan.max_cycles,
                           m.learn_units, m.o)
     record = bar_record(plan.trials, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
-    checkpoint = 0
-    for trial in range(plan.trials):
-        steps, m_ret, s_ret, success, violations = bar_trial(
-            world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random, eval_policy_rng, LEARN,
-            plan.max_cycles, 0.0, -1, plan.shares_violations, plan.shares_reward, plan.master_fixed,
-            plan.skip_team_undo)
-        record.steps[trial], record.master_return[trial], record.slave_return[trial] = steps, m_ret, s_ret
-        record.success[trial], record.violations[trial] = success, violations
-        if checkpoint < plan.checkpoints.shape[0] and plan.checkpoints[checkpoint] == trial + 1:
-            _evaluate(team, eval_world, eval_env.np_random, eval_policy_rng, plan, record, checkpoint)
-            checkpoint += 1
+    team_run(world, eval_world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random,
+             eval_env.np_random, eval_policy_rng, plan, record)
     return record
 
 
 def evaluate_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, policy_rng: np.random.Generator,
                       plan: BarPlan) -> BarRecord:
     """One evaluation (the record's only checkpoint row) on ``env``, after its seeding reset."""
+    team = _team(master, slave)
+    plan = plan._replace(trials=0, checkpoints=np.zeros(1, dtype=np.int64))  # evaluate before any trial
     record = bar_record(0, 1, 2 + plan.eval_epsilon_episodes)
-    _evaluate(_team(master, slave), bar_world(env), env.np_random, policy_rng, plan, record, 0)
+    world = bar_world(env)
+    team_run(world, world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random, env.np_random,
+             policy_rng, plan, record)
     return record

@@ -1,4 +1,4 @@
-"""One trial of the bar team (rvq.experiments.bar.run_trial) as a numba kernel.
+"""One trial of the bar team (rvq.experiments.bar.run_trial) for the numba kernels.
 
 Each robot is a :class:`Robot`: the tuples rvq.fast.agent and rvq.fast.fcmac read, built
 from the reference agent, whose arrays it trains in place. ``act``, ``greedy`` and
@@ -20,7 +20,7 @@ from rvq.fast.agent import (AgentParams, AgentTables, Workspace, agent_params, a
 from rvq.fast.bar import MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step
 from rvq.fast.bar import observe_master, observe_slave
 from rvq.fast.episodes import Observations, _same, observations
-from rvq.fast.jit import helper, kernel
+from rvq.fast.jit import helper
 from rvq.fast.numerics import copy_into
 from rvq.fast.units import explore_offset, learn_units, mean_offset
 
@@ -125,7 +125,7 @@ def _learn(r, update, home, command, reward, terminated):
     return next_home
 
 
-@kernel
+@helper
 def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, mode, max_cycles, epsilon,
               unstick, shares_violations, shares_reward, master_fixed, skip_team_undo):
     """run_trial: ``(steps, master_return, slave_return, success, violations)``.
@@ -133,7 +133,7 @@ def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, 
     Master and slave (robots 0 and 1, of one numba type) take turns through one loop body,
     so that each agent helper is inlined once: a copy per robot doubles the compile
     time, and so would a kernel per robot action, as numba optimises a callee's code
-    anew inside every caller (which is also why the trials are called from Python).
+    anew inside every caller (which is also why rvq.fast.bar_run calls this from one place).
     """
     mx, my, sx, sy = world.master_start_x, world.master_start_y, world.slave_start_x, world.slave_start_y
     observe_master(world, mx, my, master.o.obs)

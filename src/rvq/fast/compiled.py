@@ -20,7 +20,7 @@ from rvq.fast.agent import (
     workspace,
 )
 from rvq.fast.bar import bar_step, bar_world, transition
-from rvq.fast.bar_run import BarPlan, BarRecord, bar_plan, evaluate_bar_team, run_bar_team
+from rvq.fast.bar_run import BarPlan, BarRecord, bar_plan, evaluate_bar_team, run_bar_team, team_run
 from rvq.fast.bar_trial import bar_trial, robot
 from rvq.fast.cache import drop_stale_caches
 from rvq.fast.episodes import eval_episode, learn_episode, observations
@@ -37,6 +37,6 @@ __all__ = [
     "bar_world", "behaviour_command", "encode", "eval_episode", "evaluate_bar_team", "explore_offset",
     "fcmac_scratch", "fcmac_tables", "greedy_command", "hypot", "interpolated_value", "learn_episode",
     "learn_q", "learn_units", "mean_offset", "move", "observations", "observe", "pairwise_sum", "q_row",
-    "robot", "row_value", "run_bar_team", "run_navigation", "segment_touches_box", "step", "to_action",
+    "robot", "row_value", "run_bar_team", "run_navigation", "segment_touches_box", "step", "team_run", "to_action",
     "train_run", "transition", "workspace", "world_of",
 ]
