@@ -186,3 +186,24 @@ def test_start_noise_is_left_to_the_reference():
     run, _, _ = bar_engine.train_team(cfg, 0, env_overrides={"start_noise": 5.0}, engine="auto")
     reference, _, _ = bar.train_team(cfg, 0, env_overrides={"start_noise": 5.0})
     assert_same_run(reference, run)
+
+
+def test_transition_is_bar_transition_for_every_violation():
+    # random teams around the gate of the paper's field, so that every flag comes up
+    from rvq.envs.bar_carry import bar_transition
+    from rvq.fast import kernels
+
+    env = BarEnvConfig().make()
+    obstacles, (fx0, fy0, fx1, fy1) = env.obstacle_array, env._field
+    rng = np.random.default_rng(0)
+    seen = 0
+    for _ in range(3000):
+        mx, my = rng.uniform(300.0, 600.0), rng.uniform(-20.0, 520.0)
+        angle, length = rng.uniform(-np.pi, np.pi), rng.uniform(180.0, 300.0)
+        sx, sy = mx + length * np.cos(angle), my + length * np.sin(angle)
+        args = (float(mx), float(my), float(sx), float(sy), float(rng.uniform(-4, 4)), float(rng.uniform(-4, 4)),
+                20.0, 24.0, env.bar_min, env.bar_max, fx0, fy0, fx1, fy1)
+        expected = bar_transition(*args, obstacles.tolist())
+        assert kernels().transition(*args, obstacles) == expected, args
+        seen |= expected[4]
+    assert seen == 511  # all nine flags
