@@ -21,7 +21,6 @@ import pytest
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
 from rvq.agents import load_agent  # noqa: E402
-from rvq.errors import ConfigError  # noqa: E402
 from rvq.experiments import bar, bar_engine, transfer  # noqa: E402
 from rvq.experiments.bar import BarConfig, BarEnvConfig  # noqa: E402
 from test_fast_equivalence import assert_same_agent_files, assert_same_run  # noqa: E402
@@ -142,7 +141,8 @@ def test_given_agents_with_env_overrides_evaluate_and_fine_tune_alike(runs):
     # violation_reward differs from the one the master's shared charge takes (cfg.env's)
     cfg = dataclasses.replace(CASES["rvq-shares"], trials=5, eval_every=5)
     source = runs("rvq-shares")[1].agent_path
-    overrides = {"bar_scale": 1.5, "max_cycles": 25, "violation_reward": -0.25, "slave_observation": "relative"}
+    overrides = {"bar_scale": 1.5, "max_cycles": 25, "violation_reward": -0.25, "slave_observation": "relative",
+                 "start_noise": 10.0}
     results = {}
     for engine in ("reference", "fast"):
         master = load_agent(source, seed=np.random.default_rng(5))
@@ -179,13 +179,16 @@ def test_seeds_do_not_depend_on_the_number_of_threads():
         assert_same_run(a, b)
 
 
-def test_start_noise_is_left_to_the_reference():
-    cfg = CASES["q"]
-    with pytest.raises(ConfigError, match="start_noise"):
-        bar_engine.train_team(cfg, 0, env_overrides={"start_noise": 5.0}, engine="fast")
-    run, _, _ = bar_engine.train_team(cfg, 0, env_overrides={"start_noise": 5.0}, engine="auto")
-    reference, _, _ = bar.train_team(cfg, 0, env_overrides={"start_noise": 5.0})
-    assert_same_run(reference, run)
+def test_start_noise_override_on_a_fresh_team():
+    # start_noise is a BarCarryEnv argument that only env_overrides reaches
+    cfg = CASES["srv-frozen-shares-no-skip"]
+    overrides = {"start_noise": 30.0, "heading_noise": 0.1}
+    reference, ref_master, ref_slave = bar_engine.train_team(cfg, SEED, env_overrides=overrides, engine="reference")
+    fast, fast_master, fast_slave = bar_engine.train_team(cfg, SEED, env_overrides=overrides, engine="fast")
+    assert_same_run(reference, fast)
+    assert_same_agents((ref_master, ref_slave), (fast_master, fast_slave))
+    plain, _, _ = bar_engine.train_team(cfg, SEED, env_overrides={"heading_noise": 0.1}, engine="fast")
+    assert not np.array_equal(plain.episodes["slave_return"], fast.episodes["slave_return"])
 
 
 def test_transition_is_bar_transition_for_every_violation():
@@ -207,3 +210,15 @@ def test_transition_is_bar_transition_for_every_violation():
         assert kernels().transition(*args, obstacles) == expected, args
         seen |= expected[4]
     assert seen == 511  # all nine flags
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("agent", ["rvq", "srv", "q"])
+def test_fast_engine_matches_the_paper_task_on_several_seeds(agent, tmp_path):
+    # the paper's field at full length: long trials, values far from their start
+    cfg = BarConfig(agent=agent, trials=100, eval_every=50, eval_epsilon_episodes=5, pretrain_master=100)
+    for seed in range(2):
+        reference = bar_engine.train_bar_seed(cfg, seed, tmp_path / f"r{seed}", engine="reference")
+        fast = bar_engine.train_bar_seed(cfg, seed, tmp_path / f"f{seed}", engine="fast")
+        assert_same_run(reference, fast)
+        assert_same_team_files(reference, fast)

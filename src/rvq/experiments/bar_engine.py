@@ -34,10 +34,7 @@ T = TypeVar("T")
 def train_team(cfg: BarConfig, seed: int, master=None, slave=None, env_overrides: dict | None = None,
                engine: Engine = "auto"):
     """bar.train_team on the chosen engine: the same (SeedRun, master, slave) either way."""
-    resolved = resolve_engine(engine)
-    if engine == "auto" and (env_overrides or {}).get("start_noise"):
-        resolved = "reference"  # the kernels start every trial at the layout's starts
-    if resolved == "reference":
+    if resolve_engine(engine) == "reference":
         return bar.train_team(cfg, seed, master, slave, env_overrides)
     return _train_team_fast(cfg, seed, master, slave, env_overrides)
 

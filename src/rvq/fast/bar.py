@@ -3,7 +3,8 @@
 :func:`transition` is ``bar_transition`` line for line; :func:`bar_step` is what
 ``BarCarryEnv.step`` adds around it (heading noise, the violations each robot answers
 for, rewards, termination), and :func:`observe_master` / :func:`observe_slave` are its
-``_observations``. The team's state is four floats held by the caller. Noise comes from
+``_observations``, and :func:`team_start` its ``reset``'s choice of the starts. The
+team's state is four floats held by the caller. Noise comes from
 the environment's own Generator, in the reference's order.
 """
 
@@ -16,7 +17,6 @@ import numpy as np
 
 from rvq.envs import bar_carry as ref
 from rvq.envs.bar_carry import BarCarryEnv
-from rvq.errors import ConfigError
 from rvq.fast.jit import helper, leaf
 from rvq.fast.navigation import segment_touches_box
 from rvq.fast.numerics import hypot
@@ -24,6 +24,7 @@ from rvq.fast.numerics import hypot
 MASTER_OUT, MASTER_BUMP, SLAVE_OUT, SLAVE_BUMP = ref.MASTER_OUT, ref.MASTER_BUMP, ref.SLAVE_OUT, ref.SLAVE_BUMP
 BAR_OBSTACLE, BAR_TOO_SHORT, BAR_TOO_LONG = ref.BAR_OBSTACLE, ref.BAR_TOO_SHORT, ref.BAR_TOO_LONG
 SLAVE_UNDONE, MASTER_UNDONE = ref.SLAVE_UNDONE, ref.MASTER_UNDONE
+START_TRIES = ref._START_TRIES
 # describe_violation(flags, agent) is not None exactly when one of these bits is set: an
 # undone move always comes with the bar fault that undid it
 MASTER_ANSWERS = MASTER_OUT | MASTER_BUMP | MASTER_UNDONE
@@ -48,6 +49,7 @@ class BarWorld(NamedTuple):
     step_reward: float
     violation_reward: float
     max_cycles: int
+    start_noise: float
     heading_noise: float
     full_slave: bool
     x_scale: float
@@ -56,8 +58,6 @@ class BarWorld(NamedTuple):
 
 def bar_world(env: BarCarryEnv) -> BarWorld:
     cfg, layout = env.config, env.layout
-    if cfg.start_noise != 0.0:
-        raise ConfigError("the fast engine starts bar trials at the layout's starts: start_noise needs --engine reference")
     fx0, fy0, fx1, fy1 = env._field
     g = layout.goal
     return BarWorld(
@@ -68,7 +68,7 @@ def bar_world(env: BarCarryEnv) -> BarWorld:
         master_step=float(cfg.master_step), slave_step=float(cfg.slave_step),
         bar_min=float(env.bar_min), bar_max=float(env.bar_max), goal_reward=float(cfg.goal_reward),
         step_reward=float(cfg.step_reward), violation_reward=float(cfg.violation_reward),
-        max_cycles=int(env.max_cycles), heading_noise=float(cfg.heading_noise),
+        max_cycles=int(env.max_cycles), start_noise=float(cfg.start_noise), heading_noise=float(cfg.heading_noise),
         full_slave=cfg.slave_observation == "full",
         # the same Python expressions as _observations, so the scales round alike
         x_scale=2.0 / (fx1 - fx0), y_scale=2.0 / (fy1 - fy0),
@@ -128,6 +128,47 @@ def transition(mx, my, sx, sy, master_heading, slave_heading, master_step, slave
             flags |= fault | MASTER_UNDONE
             nmx, nmy = mx, my
     return nmx, nmy, nsx, nsy, flags
+
+
+@leaf
+def _robot_may_stand(field, obstacles, x, y):
+    # check_robot_position without the error: inside the field, in no obstacle
+    if not (field[0] <= x <= field[2] and field[1] <= y <= field[3]):
+        return False
+    for i in range(obstacles.shape[0]):
+        o = obstacles[i]
+        if o[0] <= x <= o[2] and o[1] <= y <= o[3]:
+            return False
+    return True
+
+
+@leaf
+def _team_may_start(field, obstacles, mx, my, sx, sy, bar_min, bar_max):
+    """check_team_start without the error (math.dist is CPython's hypot of the differences)."""
+    if not (_robot_may_stand(field, obstacles, mx, my) and _robot_may_stand(field, obstacles, sx, sy)):
+        return False
+    if not bar_min <= hypot(mx - sx, my - sy) <= bar_max:
+        return False
+    return not _touches_any(mx, my, sx, sy, obstacles)
+
+
+@helper
+def team_start(world, rng):
+    """BarCarryEnv._start without options: ``(mx, my, sx, sy)``, drawing the start noise from ``rng``."""
+    mx, my, sx, sy = world.master_start_x, world.master_start_y, world.slave_start_x, world.slave_start_y
+    noise = world.start_noise
+    if noise == 0.0:
+        return mx, my, sx, sy
+    for _ in range(START_TRIES):
+        # uniform(-noise, noise, size=4), in the order dmx, dmy, dsx, dsy
+        dmx = rng.uniform(-noise, noise)
+        dmy = rng.uniform(-noise, noise)
+        dsx = rng.uniform(-noise, noise)
+        dsy = rng.uniform(-noise, noise)
+        cmx, cmy, csx, csy = mx + dmx, my + dmy, sx + dsx, sy + dsy
+        if _team_may_start(world.field, world.obstacles, cmx, cmy, csx, csy, world.bar_min, world.bar_max):
+            return cmx, cmy, csx, csy
+    return mx, my, sx, sy
 
 
 @leaf

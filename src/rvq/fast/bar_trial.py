@@ -18,7 +18,7 @@ from rvq.fast import fcmac
 from rvq.fast.agent import (AgentParams, AgentTables, Workspace, agent_params, agent_tables, behaviour_command,
                             greedy_command, learn_q, q_row, reset_greedy_memory, to_action, workspace)
 from rvq.fast.bar import MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step
-from rvq.fast.bar import observe_master, observe_slave
+from rvq.fast.bar import observe_master, observe_slave, team_start
 from rvq.fast.episodes import Observations, _same, observations
 from rvq.fast.jit import helper
 from rvq.fast.numerics import copy_into
@@ -135,7 +135,7 @@ def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, 
     time, and so would a kernel per robot action, as numba optimises a callee's code
     anew inside every caller (which is also why rvq.fast.bar_run calls this from one place).
     """
-    mx, my, sx, sy = world.master_start_x, world.master_start_y, world.slave_start_x, world.slave_start_y
+    mx, my, sx, sy = team_start(world, env_rng)
     observe_master(world, mx, my, master.o.obs)
     observe_slave(world, mx, my, sx, sy, slave.o.obs)
     master_learns = mode == LEARN and not master_fixed
