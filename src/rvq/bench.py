@@ -183,19 +183,13 @@ def bar_reference(agent: str, trials: int) -> tuple[int, Timer]:
 
 
 def bar_fast(agent: str, trials: int, seeds: int, workers: int) -> tuple[int, Timer]:
-    from rvq.experiments.engines import train_bar_seeds
+    from rvq.experiments.bar_engine import train_bar_seeds
 
     cfg = _bar_config(agent, trials)
     train_bar_seeds(cfg, [0], engine="fast", workers=1)
     with Timer() as timer:
         runs = train_bar_seeds(cfg, range(seeds), engine="fast", workers=workers)
     return 2 * sum(int(r.episodes["steps"].sum()) for r in runs), timer
-
-
-def bar_fast_available() -> bool:
-    import rvq.experiments.engines as engines
-
-    return fast.available() and hasattr(engines, "train_bar_seeds")
 
 
 # --- the table ---------------------------------------------------------------------------------
@@ -233,7 +227,7 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
         add("bar", "rvq", "user loop", 1, lambda: bar_user_loop(b.user_steps // 2))
         for agent in BAR_AGENTS:
             add("bar", agent, "reference", 1, lambda: bar_reference(agent, b.bar_reference_trials))
-            if bar_fast_available():
+            if fast.available():
                 for workers in (1, cores):
                     add("bar", agent, "fast", workers, lambda: bar_fast(
                         agent, b.bar_fast_trials, b.fast_seeds_per_core * cores, workers))

@@ -2,7 +2,7 @@
 
 import json
 
-from rvq import bench
+from rvq import bench, fast
 from rvq.cli.main import main
 
 TINY = bench.Budgets(user_steps=40, navigation_reference_episodes=1, navigation_fast_episodes=2,
@@ -16,7 +16,7 @@ def test_bar_rows_count_two_agent_steps_per_environment_step():
     expected = [("rvq", "user loop", 1)]
     for agent in bench.BAR_AGENTS:
         expected.append((agent, "reference", 1))
-        if bench.bar_fast_available():
+        if fast.available():
             expected += [(agent, "fast", 1), (agent, "fast", cores)]
     assert [(r["agent"], r["engine"], r["workers"]) for r in rows] == expected
     user = rows[0]

@@ -87,7 +87,7 @@ def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
 def write_timing(out: Path, wall_clock_s: float, workers: int, engine: str | None = None) -> None:
     """``timing.json``: the run's seconds, kept out of summary.json, which repeats byte for byte
     whatever the machine's speed or the number of processes (``workers`` 0: every core).
-    ``engine``: navigation's, since the compiled one is far faster (and compiles on first use)."""
+    ``engine``: the one the seeds ran on, since the compiled one is far faster (and compiles on first use)."""
     timing: dict[str, Any] = {"wall_clock_s": wall_clock_s, "workers": workers}
     if engine is not None:
         timing["engine"] = engine
