@@ -32,7 +32,7 @@ def report_runs(tmp_path_factory):
     nav["folder"] = out / "navigation" / "q4"
     bar_cfg = BarConfig(agent="rvq", seeds=2, trials=3, eval_every=3, eval_epsilon_episodes=2,
                         pretrain_master=2, env=BarEnvConfig(max_cycles=60))
-    team = bar.run(bar_cfg, out / "bar" / "rvq", workers=1, progress=False)
+    team = bar.run(bar_cfg, out / "bar" / "rvq", workers=1, engine="reference", progress=False)
     team["folder"] = out / "bar" / "rvq"
     return out, {"navigation": {"q4": nav}, "bar": {"rvq master first": team}}
 
@@ -74,7 +74,7 @@ def test_baseline_folders_stand_beside_the_reports_runs(report_runs, fake_baseli
     q4 = nav_rows[0]
     assert q4[1] == "`navigation/q4`" and q4[4] == " / ".join(shown)
     assert q4[8].endswith(" (1 worker, reference engine)") and float(q4[8].split()[0]) > 0
-    assert bar_rows[0][8].endswith(" (1 worker)")
+    assert bar_rows[0][8].endswith(" (1 worker, reference engine)")
     text = to_markdown(blocks)
     assert "`nav-td3`: env.max_episode_steps = 500 (rvq's runs: 100)" in text
     assert "`nav-sac`" not in text.split("**Not the same environment settings**")[1].split("\n")[0]
