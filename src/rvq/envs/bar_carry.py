@@ -149,18 +149,25 @@ class BarCarryConfig:
     """Parameters of :class:`BarCarryEnv`; see its docstring for their meaning."""
 
     layout: str = DEFAULT_LAYOUT
+    """A shipped layout name (``bar_gate``) or a layout TOML file."""
     bar_min: float = 200.0
     bar_max: float = 282.8427
     bar_scale: float = 1.0
+    """Multiplies both bar limits: the paper's transfer test uses 1.5."""
     master_step: float = 20.0
     slave_step: float = 24.0
+    """Slightly above the master's, so the slave can catch up (Section IV)."""
     goal_reward: float = 1.0
     step_reward: float = -0.01
     violation_reward: float = -0.1
     max_cycles: int = 1000
+    """Truncation of a trial."""
     start_noise: float = 0.0
+    """Each robot starts up to this far (uniformly, per coordinate) from its layout start (see reset)."""
     heading_noise: float = 0.0
+    """Standard deviation, in radians, of Gaussian noise added to each heading."""
     slave_observation: Literal["full", "relative"] = "full"
+    """``relative``: own position and the master's relative position (the paper's slave state)."""
 
     def __post_init__(self) -> None:
         for name in ("bar_min", "bar_max", "bar_scale", "master_step", "slave_step"):

@@ -24,6 +24,7 @@ import numpy as np
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig, make_agent
 from rvq.config import check_unit_interval
+from rvq.envs.bar_carry import BarCarryConfig
 from rvq.errors import ConfigError
 from rvq.experiments.navigation import SeedRun
 from rvq.experiments.runs import checkpoint_schedule
@@ -33,30 +34,20 @@ MASTER, SLAVE = "robot_0", "robot_1"
 
 
 @dataclass(frozen=True)
-class BarEnvConfig:
-    """The bar environment's arguments (see rvq.envs.bar_carry.BarCarryEnv)."""
+class BarEnvConfig(BarCarryConfig):
+    """The bar environment's arguments (rvq.envs.bar_carry.BarCarryConfig) as the experiments use them.
 
-    layout: str = "bar_gate"
-    bar_min: float = 200.0
-    bar_max: float = 282.8427
-    bar_scale: float = 1.0
-    """Multiplies both bar limits: the paper's transfer test uses 1.5."""
-    master_step: float = 20.0
-    slave_step: float = 24.0
-    """Slightly above the master's, so the slave can catch up (Section IV)."""
-    goal_reward: float = 1.0
-    step_reward: float = -0.01
-    violation_reward: float = -0.1
-    max_cycles: int = 1000
-    """Truncation of a trial."""
-    heading_noise: float = 0.0
+    The one default that differs is the slave's observation: ``relative`` (its own position
+    and the master's relative position) is the paper's slave state; the environment's own
+    default, ``full``, suits a user who brings another learner.
+    """
+
     slave_observation: Literal["full", "relative"] = "relative"
-    """``relative``: own position and the master's relative position, the paper's slave state."""
 
     def make(self, **overrides):
         from rvq.envs.bar_carry import BarCarryEnv
 
-        return BarCarryEnv(**{**dataclasses.asdict(self), **overrides})
+        return BarCarryEnv(config=self, **overrides)
 
     def master_alone(self):
         """A navigation environment on the same field for the master alone (pretraining)."""
