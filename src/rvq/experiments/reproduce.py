@@ -39,18 +39,18 @@ class ReproduceConfig:
     navigation_episodes: int = 1000
     fig5_episodes: int = 95
     """The paper's Fig. 5 shows paths 'after 95 times learning cycles'."""
-    bar_seeds: int = 8
-    bar_trials: int = 300
+    bar_seeds: int = 20
+    bar_trials: int = 600
     bar_pretrain: int = 300
     bar_max_cycles: int = 1000
-    bar_checkpoints: int = 10
-    bar_eval_episodes: int = 5
-    """Epsilon-policy trials per checkpoint: a failing evaluation trial runs to max_cycles, so
-    evaluation dominates the cost early on (a budget chosen when the bar had the reference engine only)."""
-    literal_bar_seeds: int = 3
-    """The paper's simultaneous learning rarely passes, so its trials run to max_cycles: fewer seeds."""
-    literal_bar_trials: int = 60
-    transfer_trials: int = 50
+    bar_checkpoints: int = 12
+    """Evaluations per run: every 50 trials, as ``rvq train bar`` does."""
+    bar_eval_episodes: int = 10
+    """Epsilon-policy trials per checkpoint."""
+    literal_bar_seeds: int = 5
+    literal_bar_trials: int = 200
+    """The paper's simultaneous learning, without rvq's credit remedy (docs/reproduction.md: 5 x 200)."""
+    transfer_trials: int = 100
     base_seed: int = 0
     baseline_seeds: int = 3
     baseline_steps: int = 10_000
