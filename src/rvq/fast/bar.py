@@ -152,9 +152,13 @@ def _team_may_start(field, obstacles, mx, my, sx, sy, bar_min, bar_max):
     return not _touches_any(mx, my, sx, sy, obstacles)
 
 
-@helper
+@leaf
 def team_start(world, rng):
-    """BarCarryEnv._start without options: ``(mx, my, sx, sy)``, drawing the start noise from ``rng``."""
+    """BarCarryEnv._start without options: ``(mx, my, sx, sy)``, drawing the start noise from ``rng``.
+
+    Not inlined: it runs once a trial, and inlined into the trial it made every step slower
+    (a whole run by about 7%, as measured).
+    """
     mx, my, sx, sy = world.master_start_x, world.master_start_y, world.slave_start_x, world.slave_start_y
     noise = world.start_noise
     if noise == 0.0:
