@@ -23,7 +23,7 @@ from rvq.envs.bar_carry import BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.fast.bar import bar_world
-from rvq.fast.bar_trial import EPSILON, GREEDY, LEARN, Robot, bar_trial, robot
+from rvq.fast.bar_trial import Robot, eval_trial, learn_trial, robot
 from rvq.fast.episodes import learn_episode
 from rvq.fast.jit import kernel
 from rvq.fast.navigation import world_of
@@ -86,41 +86,27 @@ def _team(master: CommandAgent, slave: CommandAgent) -> _Team:
 @kernel
 def team_run(world, eval_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng, eval_policy_rng, plan,
              record):
-    """train_team's trials, and evaluate_team's whenever ``plan.checkpoints`` names the trials done so far.
-
-    One loop runs every trial, learning or evaluating, so the trial's code is inlined once.
-    """
-    n_eval = 2 + plan.eval_epsilon_episodes
-    trial, checkpoint, e = 0, 0, -1  # e: the evaluation trial under way, -1 when training
-    while True:
-        if e < 0 and checkpoint < plan.checkpoints.shape[0] and plan.checkpoints[checkpoint] == trial:
-            e = 0
-        if e < 0 and trial == plan.trials:
-            break
-        w = world if e < 0 else eval_world
-        rng = env_rng if e < 0 else eval_env_rng
-        if e < 0:
-            mode, unstick = LEARN, -1
-        elif e < 2:  # "greedy" with the deadlock remedy, "greedy_plain" without it
-            mode, unstick = GREEDY, 1 - e
-        else:  # the epsilon policy, each robot with its config's remedy
-            mode, unstick = EPSILON, -1
-        learning = e < 0
-        steps, m_ret, s_ret, success, violations = bar_trial(
-            w, master, slave, master_rng, slave_rng, rng, eval_policy_rng, mode, plan.max_cycles, plan.eval_epsilon,
-            unstick, learning and plan.shares_violations, plan.shares_reward, learning and plan.master_fixed,
-            learning and plan.skip_team_undo)
-        if learning:
-            record.steps[trial], record.master_return[trial], record.slave_return[trial] = steps, m_ret, s_ret
-            record.success[trial], record.violations[trial] = success, violations
-            trial += 1
-            continue
-        record.eval_steps[checkpoint, e] = steps
-        record.eval_success[checkpoint, e] = success
-        e += 1
-        if e == n_eval:
-            e = -1
+    """train_team's trials, and evaluate_team's whenever ``plan.checkpoints`` names the trials done so far."""
+    checkpoint = 0
+    for trial in range(plan.trials + 1):
+        if checkpoint < plan.checkpoints.shape[0] and plan.checkpoints[checkpoint] == trial:
+            for e in range(2 + plan.eval_epsilon_episodes):
+                if e < 2:  # "greedy" with the deadlock remedy, "greedy_plain" without it
+                    epsilon, unstick = -1.0, 1 - e
+                else:  # the epsilon policy, each robot with its config's remedy
+                    epsilon, unstick = plan.eval_epsilon, -1
+                steps, success = eval_trial(eval_world, master, slave, eval_env_rng, eval_policy_rng, epsilon,
+                                            unstick, plan.max_cycles)
+                record.eval_steps[checkpoint, e] = steps
+                record.eval_success[checkpoint, e] = success
             checkpoint += 1
+        if trial == plan.trials:
+            break
+        steps, m_ret, s_ret, success, violations = learn_trial(
+            world, master, slave, master_rng, slave_rng, env_rng, plan.max_cycles, plan.shares_violations,
+            plan.shares_reward, plan.master_fixed, plan.skip_team_undo)
+        record.steps[trial], record.master_return[trial], record.slave_return[trial] = steps, m_ret, s_ret
+        record.success[trial], record.violations[trial] = success, violations
 
 
 def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, eval_env: BarCarryEnv,

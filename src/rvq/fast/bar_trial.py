@@ -20,12 +20,9 @@ from rvq.fast.agent import (AgentParams, AgentTables, Workspace, agent_params, a
 from rvq.fast.bar import MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step
 from rvq.fast.bar import observe_master, observe_slave, team_start
 from rvq.fast.episodes import Observations, _same, observations
-from rvq.fast.jit import helper
+from rvq.fast.jit import helper, kernel
 from rvq.fast.numerics import copy_into
 from rvq.fast.units import explore_offset, learn_units, mean_offset
-
-LEARN, GREEDY, EPSILON = 0, 1, 2
-
 
 class Robot(NamedTuple):
     fc: fcmac.FcmacTables
@@ -54,20 +51,6 @@ def _encode_current(r):
 
 
 @helper
-def _act(r, rng, home):
-    """CommandAgent.act on the current observation, encoded as ``home``; returns the command."""
-    o, ws = r.o, r.ws
-    command = behaviour_command(r.p, rng, q_row(r.p, r.tables, home, o.indices, o.weights, ws), ws)
-    if r.learn_units:
-        offset = explore_offset(r.p, r.tables, rng, home, o.indices, o.weights, command, ws)
-    else:
-        offset = ws.offset
-        offset[:] = 0.0
-    to_action(r.p, command, offset, ws.action)
-    return command
-
-
-@helper
 def _greedy(r, unstick):
     """CommandAgent.greedy on the current observation; ``unstick`` < 0 takes the config's remedy."""
     o, ws = r.o, r.ws
@@ -75,18 +58,6 @@ def _greedy(r, unstick):
     row = q_row(r.p, r.tables, home, o.indices, o.weights, ws)
     command = greedy_command(r.p, row, o.obs, ws, r.p.greedy_unstick if unstick < 0 else unstick == 1)
     to_action(r.p, command, mean_offset(r.p, r.tables, home, o.indices, o.weights, command, ws), ws.action)
-
-
-@helper
-def _update(r, home, command, reward, next_home, terminated):
-    """CommandAgent.update for the transition from the current to the next observation."""
-    o, ws = r.o, r.ws
-    if not r.p.update_only_moved or not _same(o.obs, o.next_obs):
-        learn_q(r.p, r.tables, home, o.indices, o.weights, command, reward, next_home, o.next_indices,
-                o.next_weights, terminated, ws)
-    if r.learn_units:
-        learn_units(r.p, r.tables, home, o.indices, o.weights, command, ws.offset, reward, o.next_indices,
-                    o.next_weights, terminated, ws)
 
 
 @helper
@@ -100,52 +71,53 @@ def _advance(r, learning):
 
 
 @helper
-def _choose(r, learning, rng, home, mode, policy_rng, epsilon, unstick):
-    """The robot's action of run_trial's loop, into r.ws.action; the command when learning."""
-    if learning:
-        return _act(r, rng, home)
-    if mode == EPSILON and policy_rng.random() < epsilon:
-        action = r.ws.action
-        for j in range(action.shape[0]):
-            action[j] = np.float32(policy_rng.uniform(r.action_low[j], r.action_high[j]))
-    else:
-        _greedy(r, unstick)
-    return -1
+def _random_action(r, policy_rng):
+    """The epsilon policy's random action, into r.ws.action."""
+    action = r.ws.action
+    for j in range(action.shape[0]):
+        action[j] = np.float32(policy_rng.uniform(r.action_low[j], r.action_high[j]))
 
 
 @helper
-def _learn(r, update, home, command, reward, terminated):
-    """After the step: encode the next observation, learn from the transition when ``update``,
-    and make the next observation the current one; returns the next home cell."""
-    o = r.o
-    next_home = fcmac.encode(r.fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
-    if update:
-        _update(r, home, command, reward, next_home, terminated)
-    _advance(r, True)
-    return next_home
-
-
-@helper
-def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, mode, max_cycles, epsilon,
-              unstick, shares_violations, shares_reward, master_fixed, skip_team_undo):
-    """run_trial: ``(steps, master_return, slave_return, success, violations)``.
-
-    Master and slave (robots 0 and 1, of one numba type) take turns through one loop body,
-    so that each agent helper is inlined once: a copy per robot doubles the compile
-    time, and so would a kernel per robot action, as numba optimises a callee's code
-    anew inside every caller (which is also why rvq.fast.bar_run calls this from one place).
-    """
+def _start(world, master, slave, env_rng):
+    """run_trial's reset: the team's start, both robots' first observations, fresh greedy memories."""
     mx, my, sx, sy = team_start(world, env_rng)
     observe_master(world, mx, my, master.o.obs)
     observe_slave(world, mx, my, sx, sy, slave.o.obs)
-    master_learns = mode == LEARN and not master_fixed
-    slave_learns = mode == LEARN
+    reset_greedy_memory(master.ws)
+    reset_greedy_memory(slave.ws)
+    return mx, my, sx, sy
+
+
+@helper
+def _step(world, master, slave, env_rng, mx, my, sx, sy, step):
+    """The team's step on both robots' actions; both next observations, and who answers for a fault."""
+    mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated = bar_step(
+        world, env_rng, mx, my, sx, sy, step, master.ws.action, slave.ws.action)
+    observe_master(world, mx, my, master.o.next_obs)
+    observe_slave(world, mx, my, sx, sy, slave.o.next_obs)
+    master_fault = (flags & MASTER_ANSWERS) != 0
+    slave_fault = (flags & SLAVE_ANSWERS) != 0
+    return mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault
+
+
+@kernel
+def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles, shares_violations,
+                shares_reward, master_fixed, skip_team_undo):
+    """run_trial with learning on: ``(steps, master_return, slave_return, success, violations)``.
+
+    A fixed master acts greedily and does not learn. Master and slave (robots 0 and 1, of
+    one numba type) take turns through one loop body, so that each agent helper is
+    inlined once. Numba copies a helper's code into every call site, and a helper's
+    helpers into it first, at a cost that grows with the square of the code copied: so
+    the agent's act and update are written out here rather than wrapped in helpers of
+    their own, and learning and evaluation trials are two kernels, not one.
+    """
+    mx, my, sx, sy = _start(world, master, slave, env_rng)
     m_home, s_home, m_command, s_command = 0, 0, -1, -1
     for i in range(2):
-        r = master if i == 0 else slave
-        reset_greedy_memory(r.ws)
-        if master_learns if i == 0 else slave_learns:
-            home = _encode_current(r)
+        if i == 1 or not master_fixed:
+            home = _encode_current(master if i == 0 else slave)
             if i == 0:
                 m_home = home
             else:
@@ -156,34 +128,51 @@ def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, 
     for steps in range(1, max_cycles + 1):
         for i in range(2):  # one call site per helper: each is inlined once
             r = master if i == 0 else slave
+            if i == 0 and master_fixed:
+                _greedy(r, -1)
+                continue
+            # CommandAgent.act on the current observation (encoded as home)
+            o, ws = r.o, r.ws
             rng = master_rng if i == 0 else slave_rng
-            learning = master_learns if i == 0 else slave_learns
             home = m_home if i == 0 else s_home
-            command = _choose(r, learning, rng, home, mode, policy_rng, epsilon, unstick)
+            command = behaviour_command(r.p, rng, q_row(r.p, r.tables, home, o.indices, o.weights, ws), ws)
+            if r.learn_units:
+                offset = explore_offset(r.p, r.tables, rng, home, o.indices, o.weights, command, ws)
+            else:
+                offset = ws.offset
+                offset[:] = 0.0
+            to_action(r.p, command, offset, ws.action)
             if i == 0:
                 m_command = command
             else:
                 s_command = command
-        mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated = bar_step(
-            world, env_rng, mx, my, sx, sy, steps - 1, master.ws.action, slave.ws.action)
-        observe_master(world, mx, my, master.o.next_obs)
-        observe_slave(world, mx, my, sx, sy, slave.o.next_obs)
-        master_fault = (flags & MASTER_ANSWERS) != 0
-        slave_fault = (flags & SLAVE_ANSWERS) != 0
+        mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault = _step(
+            world, master, slave, env_rng, mx, my, sx, sy, steps - 1)
         if shares_violations and slave_fault and not master_fault:
             m_reward += shares_reward
         # _undone_by_bar: undone by a bar fault, and not refused for the master's own move
         undone_by_bar = (flags & MASTER_UNDONE) != 0 and (flags & (MASTER_OUT | MASTER_BUMP)) == 0
         for i in range(2):
             r = master if i == 0 else slave
-            if not (master_learns if i == 0 else slave_learns):
+            if i == 0 and master_fixed:
                 _advance(r, False)
                 continue
             if i == 0:
                 update, home, command, reward = not (skip_team_undo and undone_by_bar), m_home, m_command, m_reward
             else:
                 update, home, command, reward = True, s_home, s_command, s_reward
-            home = _learn(r, update, home, command, reward, terminated)
+            # CommandAgent.update for the transition to the next observation, which becomes the current one
+            o, ws = r.o, r.ws
+            next_home = fcmac.encode(r.fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
+            if update:
+                if not r.p.update_only_moved or not _same(o.obs, o.next_obs):
+                    learn_q(r.p, r.tables, home, o.indices, o.weights, command, reward, next_home, o.next_indices,
+                            o.next_weights, terminated, ws)
+                if r.learn_units:
+                    learn_units(r.p, r.tables, home, o.indices, o.weights, command, ws.offset, reward,
+                                o.next_indices, o.next_weights, terminated, ws)
+            _advance(r, True)
+            home = next_home
             if i == 0:
                 m_home = home
             else:
@@ -197,3 +186,32 @@ def bar_trial(world, master, slave, master_rng, slave_rng, env_rng, policy_rng, 
         if truncated:
             break
     return steps, m_ret, s_ret, success, violations
+
+
+@kernel
+def eval_trial(world, master, slave, env_rng, policy_rng, epsilon, unstick, max_cycles):
+    """run_trial without learning: ``(steps, success)``.
+
+    Each robot acts greedily (``unstick`` < 0 takes its config's remedy), or, with
+    ``epsilon`` >= 0 (the epsilon policy), at random with that probability.
+    """
+    mx, my, sx, sy = _start(world, master, slave, env_rng)
+    success = False
+    steps = 0
+    for steps in range(1, max_cycles + 1):
+        for i in range(2):
+            r = master if i == 0 else slave
+            if epsilon >= 0.0 and policy_rng.random() < epsilon:
+                _random_action(r, policy_rng)
+            else:
+                _greedy(r, unstick)
+        mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault = _step(
+            world, master, slave, env_rng, mx, my, sx, sy, steps - 1)
+        _advance(master, False)
+        _advance(slave, False)
+        if terminated:
+            success = True
+            break
+        if truncated:
+            break
+    return steps, success

@@ -21,7 +21,7 @@ from rvq.fast.agent import (
 )
 from rvq.fast.bar import bar_step, bar_world, transition
 from rvq.fast.bar_run import BarPlan, BarRecord, bar_plan, evaluate_bar_team, run_bar_team, team_run
-from rvq.fast.bar_trial import bar_trial, robot
+from rvq.fast.bar_trial import eval_trial, learn_trial, robot
 from rvq.fast.cache import drop_stale_caches
 from rvq.fast.episodes import eval_episode, learn_episode, observations
 from rvq.fast.fcmac import encode, fcmac_scratch, fcmac_tables
@@ -33,10 +33,10 @@ from rvq.fast.units import explore_offset, learn_units, mean_offset
 drop_stale_caches([agent, bar, bar_run, bar_trial, episodes, fcmac, navigation, numerics, run, units])
 
 __all__ = [
-    "BarPlan", "BarRecord", "RunRecord", "agent_params", "agent_tables", "bar_plan", "bar_step", "bar_trial",
-    "bar_world", "behaviour_command", "encode", "eval_episode", "evaluate_bar_team", "explore_offset",
+    "BarPlan", "BarRecord", "RunRecord", "agent_params", "agent_tables", "bar_plan", "bar_step",
+    "bar_world", "behaviour_command", "encode", "eval_episode", "eval_trial", "evaluate_bar_team", "explore_offset",
     "fcmac_scratch", "fcmac_tables", "greedy_command", "hypot", "interpolated_value", "learn_episode",
-    "learn_q", "learn_units", "mean_offset", "move", "observations", "observe", "pairwise_sum", "q_row",
+    "learn_q", "learn_trial", "learn_units", "mean_offset", "move", "observations", "observe", "pairwise_sum", "q_row",
     "robot", "row_value", "run_bar_team", "run_navigation", "segment_touches_box", "step", "team_run", "to_action",
     "train_run", "transition", "workspace", "world_of",
 ]
