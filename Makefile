@@ -15,8 +15,11 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[fast]'
 	touch $@
 
+# The tests run the fast engine: its kernels compile here, one process per task, instead of
+# one after another inside the test run (rvq.experiments.warmup).
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/rvq compile
 	touch $@
 
 demo: $(STAMP_RUN)

@@ -26,6 +26,7 @@ from rvq.experiments.engines import Engine, resolve_engine
 from rvq.experiments.navigation import SeedRun
 from rvq.experiments.runs import available_cores, map_seeds
 from rvq.experiments.seeding import run_seeds
+from rvq.experiments.warmup import ensure_compiled, to_stderr
 from rvq.progress import ProgressBar
 
 T = TypeVar("T")
@@ -60,18 +61,22 @@ def train_bar_seeds(cfg: BarConfig, seeds: Sequence[int], engine: Engine = "auto
                     agent_dir: Path | None = None, progress: bool = False) -> list[SeedRun]:
     """``[train_bar_seed(cfg, s, agent_dir, engine) for s in seeds]`` on ``workers`` cores (0: all)."""
     fn = bar.train_seed if resolve_engine(engine) == "reference" else _fast_seed
+    kernels = ("bar", "navigation") if cfg.pretrain_master else ("bar",)
     return map_team_seeds(fn, seeds, cfg, agent_dir, engine=engine, workers=workers, label=f"bar {cfg.agent}",
-                          progress=progress)
+                          progress=progress, kernels=kernels)
 
 
 def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: Engine = "auto", workers: int = 0,
-                   label: str = "seeds", progress: bool = False) -> list[T]:
-    """``[fn(*args, seed) for seed in seeds]``: on processes for the reference, on threads for the fast engine."""
+                   label: str = "seeds", progress: bool = False, kernels: Sequence[str] = ("bar",)) -> list[T]:
+    """``[fn(*args, seed) for seed in seeds]``: on processes for the reference, on threads for the fast engine.
+
+    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.experiments.warmup).
+    """
     seeds = list(seeds)
     if resolve_engine(engine) == "reference":
         return map_seeds(fn, seeds, *args, workers=workers, label=label, progress=progress)
     workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
-    fast.kernels()  # load (or compile) the kernels once, before the threads ask for them
+    ensure_compiled(kernels, workers=workers, note=to_stderr if progress else None)
     progress_bar = ProgressBar(len(seeds), enabled=progress, label=label)
     with ThreadPoolExecutor(workers) as pool:
         futures = [pool.submit(fn, *args, seed) for seed in seeds]

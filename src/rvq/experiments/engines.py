@@ -27,6 +27,7 @@ from rvq.experiments.episodes import EpisodeStats
 from rvq.experiments.navigation import NavigationConfig, SeedRun, checkpoint_metrics, train_seed
 from rvq.experiments.runs import available_cores, map_seeds
 from rvq.experiments.seeding import run_seeds
+from rvq.experiments.warmup import ensure_compiled, to_stderr
 from rvq.progress import ProgressBar
 
 Engine = Literal["auto", "reference", "fast"]
@@ -60,7 +61,7 @@ def train_navigation_seeds(cfg: NavigationConfig, seeds: Sequence[int], engine: 
     if resolve_engine(engine) == "reference":
         return map_seeds(_reference_seed, seeds, cfg, agent_dir, workers=workers, label="seeds", progress=progress)
     workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
-    fast.kernels()  # load (or compile) the kernels once, before the threads ask for them
+    ensure_compiled(("navigation",), note=to_stderr if progress else None)
     bar = ProgressBar(len(seeds), enabled=progress, label="seeds")
     with ThreadPoolExecutor(workers) as pool:
         futures = [pool.submit(_train_seed_fast, cfg, seed, agent_dir) for seed in seeds]

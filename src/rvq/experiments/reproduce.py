@@ -25,8 +25,10 @@ import numpy as np
 from rvq import __version__
 from rvq.config import from_mapping, merge, to_dict
 from rvq.experiments import bar, baselines_report, funcmax, navigation, transfer
+from rvq.experiments.engines import resolve_engine
 from rvq.experiments.plots import ratio_key
 from rvq.experiments.report import describe, fmt_stat, write_report
+from rvq.experiments.warmup import ensure_compiled, to_stderr
 from rvq.stats import probability_of_improvement
 
 
@@ -136,6 +138,8 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
         baselines_report.find_baselines(baselines)  # a wrong folder fails now, not after an hour of training
     out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
+    if resolve_engine(engine) == "fast":  # both tasks' kernels side by side, not one after the other
+        ensure_compiled(workers=workers, note=to_stderr if progress else None)
     blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation"),
                     ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
                           f"budgets: `{json.dumps(dataclasses.asdict(rc))}`. Every number below was measured by "

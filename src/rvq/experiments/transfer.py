@@ -57,8 +57,10 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
     if not (folder / "config.toml").is_file() or not agents:
         raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or agents)")
     seeds = [int(p.name.split("_")[1]) for p in agents]
+    pretrains = trials > 0 and from_mapping(BarConfig, load_toml(folder / "config.toml")).pretrain_master > 0
     rows = map_team_seeds(transfer_seed, seeds, folder, bar_scale, trials, engine, engine=engine, workers=workers,
-                          label="transfer", progress=progress)
+                          label="transfer", progress=progress,
+                          kernels=("bar", "navigation") if pretrains else ("bar",))
 
     def rate(part: str, key: str) -> float | None:
         values = [r[part][key] for r in rows if part in r]

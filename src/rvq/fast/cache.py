@@ -47,3 +47,20 @@ def drop_stale_caches(modules: Iterable[ModuleType]) -> None:
         stamp.write_text(fingerprint)
     except OSError:
         pass  # a read-only cache directory: numba does not cache there either
+
+
+def is_compiled(kernel) -> bool:
+    """Whether ``kernel`` has machine code loaded or in the on-disk cache, ready to run without compiling.
+
+    Reads numba's cache index (a private part of numba, as ``_cache`` above is); with the
+    JIT off there is nothing to compile, so the answer is yes.
+    """
+    if not isinstance(kernel, Dispatcher) or kernel.signatures:
+        return True
+    cache = getattr(kernel, "_cache", None)
+    if not getattr(cache, "cache_path", None):
+        return False
+    try:
+        return bool(cache._cache_file._load_index())
+    except Exception:  # an unreadable index is numba's to rebuild; compiling is the safe answer
+        return False

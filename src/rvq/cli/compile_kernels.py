@@ -1,0 +1,26 @@
+"""``rvq compile``: compile the fast engine's kernels now, so no run waits for them later."""
+
+from __future__ import annotations
+
+import argparse
+
+from rvq.errors import ConfigError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("compile", help="compile the fast engine's kernels ahead of the first run (needs rvq[fast])")
+    p.add_argument("--workers", type=int, default=0, help="processes, one per task (default: every core)")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rvq import fast
+
+    if not fast.available():
+        raise ConfigError("the fast engine needs numba: pip install 'rvq[fast]'")
+    from rvq.experiments.warmup import TASKS, ensure_compiled, to_stderr
+
+    seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)
+    for task in TASKS:
+        print(f"{task}: " + (f"compiled in {seconds[task]:.0f} s" if task in seconds else "already compiled"))
+    return 0

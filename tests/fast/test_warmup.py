@@ -1,0 +1,73 @@
+"""Compiling the fast engine ahead of a run: what is cached is known, and compiling fills the cache."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
+
+from rvq import fast  # noqa: E402
+from rvq.cli.main import main  # noqa: E402
+from rvq.experiments import warmup  # noqa: E402
+from rvq.fast.cache import is_compiled  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    for task in warmup.TASKS:
+        warmup.compile_task(task)
+
+
+def test_every_entry_kernel_is_a_kernel_of_the_engine():
+    k = fast.kernels()
+    for names in warmup.KERNELS.values():
+        for name in names:
+            assert callable(getattr(k, name))
+
+
+def test_after_compiling_nothing_is_missing(compiled):
+    assert warmup.missing() == []
+    assert all(is_compiled(getattr(fast.kernels(), n)) for names in warmup.KERNELS.values() for n in names)
+
+
+def test_a_kernel_never_called_is_not_compiled():
+    @__import__("numba").njit(cache=False)
+    def never_called(x):
+        return x
+
+    assert not is_compiled(never_called)
+    never_called(1)
+    assert is_compiled(never_called)
+
+
+def test_nothing_to_compile_is_said_and_done_quietly(compiled):
+    heard = []
+    assert warmup.ensure_compiled(note=heard.append) == {}
+    assert heard == []
+
+
+def test_several_tasks_compile_in_processes_of_their_own(compiled, monkeypatch):
+    # the kernels are cached, so each process only loads them: this checks the processes' plumbing
+    monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
+    monkeypatch.setattr(warmup, "available_cores", lambda: 2)
+    heard = []
+    seconds = warmup.ensure_compiled(note=heard.append)
+    assert sorted(seconds) == sorted(warmup.TASKS)
+    assert all(s > 0 for s in seconds.values())
+    assert len(heard) == 1 and "navigation and bar" in heard[0]
+
+
+def test_one_task_compiles_on_first_call_unless_asked_now(compiled, monkeypatch):
+    monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
+    assert warmup.ensure_compiled(("bar",)) == {}
+    assert list(warmup.ensure_compiled(("bar",), now=True)) == ["bar"]
+
+
+def test_an_unknown_task_is_refused():
+    with pytest.raises(ValueError, match="no fast kernels for task 'gym'"):
+        warmup.compile_task("gym")
+
+
+def test_rvq_compile_says_what_it_did(compiled, capsys):
+    assert main(["compile"]) == 0
+    assert capsys.readouterr().out.splitlines() == ["navigation: already compiled", "bar: already compiled"]
