@@ -1,6 +1,7 @@
 """The bar task (Section IV, second half) and the 1.5x-bar transfer: trials, remedies, output folders."""
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -358,17 +359,32 @@ def test_transfer_zero_shot_fine_tuned_and_fresh(bar_folder, tmp_path):
     data = strict_json(tmp_path / "transfer.json")
     assert data["summary"] == json.loads(json.dumps(summary))
     assert (summary["bar_scale"], summary["fine_tune_trials"], summary["seeds"]) == (1.5, 2, 2)
-    for part in ("zero_shot", "fine_tuned", "fresh"):
+    for part in ("zero_shot", *transfer.PARTS):
         assert {"greedy_success", "epsilon_success", "greedy_steps"} <= set(summary[part]), part
         assert 0.0 <= summary[part]["greedy_success"] <= 1.0
     rows = data["seeds"]
     assert [r["seed"] for r in rows] == [0, 1]
     for r in rows:
-        assert len(r["fine_tune_steps_per_trial"]) == 2 and len(r["fresh_steps_per_trial"]) == 2
-        assert all(1 <= s <= 120 for s in r["fine_tune_steps_per_trial"] + r["fresh_steps_per_trial"])
+        for part in transfer.PARTS:
+            assert len(r[f"{part}_steps_per_trial"]) == 2 and all(1 <= s <= 120 for s in r[f"{part}_steps_per_trial"])
     assert summary["zero_shot"]["greedy_success"] == np.mean([r["zero_shot"]["greedy_success"] for r in rows])
-    last10 = [np.mean(r["fine_tune_steps_per_trial"]) for r in rows]
-    assert summary["fine_tuned"]["steps_per_trial_last10"]["median"] == pytest.approx(np.median(last10))
+    for part in transfer.PARTS:
+        last10 = [np.mean(r[f"{part}_steps_per_trial"]) for r in rows]
+        assert summary[part]["steps_per_trial_last10"]["median"] == pytest.approx(np.median(last10))
+
+
+def test_transfer_fine_tunes_the_same_team_again_with_its_master_frozen(bar_folder, tmp_path):
+    folder, _, _ = bar_folder
+    transfer.run(folder, 1.5, 3, tmp_path, workers=1, progress=False)
+    row = strict_json(tmp_path / "transfer.json")["seeds"][0]
+    cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
+    long_cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, bar_scale=1.5), trials=3, eval_every=3,
+                                   freeze_master=True)
+    master, slave, _ = transfer._trained_team(folder, cfg, 0)
+    before = master.q.copy()
+    run, master, _ = bar.train_team(long_cfg, 0, master=master, slave=slave)
+    assert row["fine_tuned_frozen_steps_per_trial"] == run.episodes["steps"].tolist()
+    assert np.array_equal(master.q, before)  # the frozen master learnt nothing
 
 
 def test_transfer_zero_shot_only_at_the_same_scale_replays_training(bar_folder, tmp_path):

@@ -39,8 +39,10 @@ def run(args: argparse.Namespace) -> int:
     z = summary["zero_shot"]
     line = f"bar x{args.bar_scale:g}: zero-shot greedy {z['greedy_success']:.2f}, epsilon {z['epsilon_success']:.2f}"
     if args.trials:
-        f = summary["fine_tuned"]
+        f, frozen = summary["fine_tuned"], summary["fine_tuned_frozen"]
         line += (f"; after {args.trials} trials greedy {f['greedy_success']:.2f}, steps/trial (last 10, median) "
-                 f"{f['steps_per_trial_last10']['median']:.0f}; fresh team greedy {summary['fresh']['greedy_success']:.2f}")
+                 f"{f['steps_per_trial_last10']['median']:.0f}; with the master frozen "
+                 f"{frozen['greedy_success']:.2f}, {frozen['steps_per_trial_last10']['median']:.0f}; "
+                 f"fresh team greedy {summary['fresh']['greedy_success']:.2f}")
     print(line + f"; wrote {out / 'transfer.json'}", file=sys.stderr)
     return 0

@@ -318,13 +318,17 @@ def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str,
     s = transfer.run(src, 1.5, rc.transfer_trials, out / "transfer", workers=workers, engine=engine, progress=progress)
     z = s["zero_shot"]
     rows = [["zero-shot", f"{z['greedy_success']:.2f}", f"{z['epsilon_success']:.2f}", "-"]]
-    for part in ("fine_tuned", "fresh"):
+    names = {"fine_tuned": "fine-tuned, both learning", "fine_tuned_frozen": "fine-tuned, master frozen",
+             "fresh": "fresh team"}
+    for part in transfer.PARTS:
         if part in s:
             p = s[part]
-            rows.append([f"{part.replace('_', ' ')} ({rc.transfer_trials} trials)", f"{p['greedy_success']:.2f}",
+            rows.append([f"{names[part]} ({rc.transfer_trials} trials)", f"{p['greedy_success']:.2f}",
                          f"{p['epsilon_success']:.2f}", f"{p['steps_per_trial_last10']['median']:.0f}"])
     return [("h2", "The 1.5x bar (Section IV, last demonstration)"),
             ("p", "Teams trained with the normal bar (master first) face a bar 1.5 times longer: as they are, after "
-                  "fine-tuning, and beside a fresh team trained for as many trials on the long bar. The paper shows "
+                  "fine-tuning with both robots learning (the paper's retraining), after fine-tuning with the "
+                  "master frozen while the slave adapts (rvq's remedy, the paper's Section V applied to the "
+                  "retraining), and beside a fresh team trained for as many trials on the long bar. The paper shows "
                   "the long-bar trace without numbers."),
             ("table", ["team", "greedy success", "eps=0.05 success", "steps per trial (last 10, median)"], rows)]

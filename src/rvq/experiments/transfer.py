@@ -4,6 +4,12 @@ For each trained seed: the team evaluated on the long bar as it is (zero-shot), 
 after ``trials`` fine-tuning trials, beside a fresh team trained for the same number of
 trials on the long bar. The slave's observation is normalised by the bar's limits, so
 its policy carries over to a scaled bar without any change of its inputs.
+
+Fine-tuning runs twice from the same trained team and the same random streams: with both
+robots learning (``fine_tuned``, the paper's retraining as written), and with the master
+frozen while the slave adapts (``fine_tuned_frozen``, the paper's Section V remedy applied
+to the retraining). With both learning, the master's path is overwritten while the
+slave's exploring moves on the longer bar keep failing (docs/reproduction.md).
 """
 
 from __future__ import annotations
@@ -25,30 +31,42 @@ TRANSFER_STREAM = 1_000_001
 """Spawn-key entry that keeps the transfer's random streams apart from the training run's."""
 
 
+PARTS = ("fine_tuned", "fine_tuned_frozen", "fresh")
+"""The trained teams of a transfer, beside the zero-shot evaluation."""
+
+
 def transfer_seed(folder: Path, bar_scale: float, trials: int, engine: str, seed: int) -> dict:
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     long_env = dataclasses.replace(cfg.env, bar_scale=bar_scale)
     long_cfg = dataclasses.replace(cfg, env=long_env, trials=max(trials, 1), eval_every=max(trials, 1))
-    # streams of their own, apart from training's: children of (base_seed, seed, TRANSFER_STREAM)
-    master_rng, slave_rng, eval_rng = (np.random.default_rng(s) for s in
-                                       np.random.SeedSequence(cfg.base_seed, spawn_key=(seed, TRANSFER_STREAM)).spawn(3))
-    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz", seed=master_rng)
-    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz", seed=slave_rng)
     from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
+    master, slave, eval_rng = _trained_team(folder, cfg, seed)
     env = long_env.make()
     env.reset(seed=seed)
     zero_shot = evaluate_team(long_cfg, env, master, slave, min_steps, eval_rng, engine=engine)
     out = {"seed": seed, "zero_shot": zero_shot}
     if trials > 0:
         tuned, _, _ = train_team(long_cfg, seed, master=master, slave=slave, engine=engine)
-        out["fine_tuned"] = tuned.checkpoints[-1]
-        out["fine_tune_steps_per_trial"] = tuned.episodes["steps"].tolist()
+        master, slave, _ = _trained_team(folder, cfg, seed)  # the same team again, with the same streams
+        frozen, _, _ = train_team(dataclasses.replace(long_cfg, freeze_master=True), seed, master=master,
+                                  slave=slave, engine=engine)
         fresh, _, _ = train_team(long_cfg, seed, engine=engine)
-        out["fresh"] = fresh.checkpoints[-1]
-        out["fresh_steps_per_trial"] = fresh.episodes["steps"].tolist()
+        for part, run in zip(PARTS, (tuned, frozen, fresh)):
+            out[part] = run.checkpoints[-1]
+            out[f"{part}_steps_per_trial"] = run.episodes["steps"].tolist()
     return out
+
+
+def _trained_team(folder: Path, cfg: BarConfig, seed: int):
+    """The saved master and slave of ``seed``, and the evaluation's Generator."""
+    # streams of their own, apart from training's: children of (base_seed, seed, TRANSFER_STREAM)
+    master_rng, slave_rng, eval_rng = (np.random.default_rng(s) for s in
+                                       np.random.SeedSequence(cfg.base_seed, spawn_key=(seed, TRANSFER_STREAM)).spawn(3))
+    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz", seed=master_rng)
+    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz", seed=slave_rng)
+    return master, slave, eval_rng
 
 
 def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int = 0, engine: str = "auto",
@@ -77,14 +95,12 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
                       "greedy_steps": median_iqr([r["zero_shot"]["greedy_steps"] for r in rows])},
     }
     if trials > 0:
-        for part in ("fine_tuned", "fresh"):
+        for part in PARTS:
             summary[part] = {"greedy_success": rate(part, "greedy_success"),
                              "epsilon_success": rate(part, "epsilon_success"),
-                             "greedy_steps": median_iqr([r[part]["greedy_steps"] for r in rows])}
-        last = [np.mean(r["fine_tune_steps_per_trial"][-10:]) for r in rows]
-        summary["fine_tuned"]["steps_per_trial_last10"] = median_iqr(last)
-        fresh_last = [np.mean(r["fresh_steps_per_trial"][-10:]) for r in rows]
-        summary["fresh"]["steps_per_trial_last10"] = median_iqr(fresh_last)
+                             "greedy_steps": median_iqr([r[part]["greedy_steps"] for r in rows]),
+                             "steps_per_trial_last10": median_iqr([np.mean(r[f"{part}_steps_per_trial"][-10:])
+                                                                   for r in rows])}
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "transfer.json", {"summary": summary, "seeds": rows})
     return summary
