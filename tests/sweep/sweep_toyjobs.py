@@ -74,7 +74,7 @@ def toy_job(params: dict, seed: int) -> dict:
     time.sleep(params.get("sleep", 0))
     curse = params.get("curse_file")
     if curse and params.get("a") == 2 and Path(curse).exists():
-        raise ValueError(f"a = 2 is cursed\nsecond line of the message")
+        raise ValueError("a = 2 is cursed\nsecond line of the message")
     result = {"score": params["a"] * params["b"] + rng.normal(), "draw": rng.integers(1_000_000), "seed": seed}
     _mark_done(params, seed)
     return result

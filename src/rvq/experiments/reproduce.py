@@ -14,16 +14,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import platform
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from rvq import __version__
-from rvq.config import from_mapping, merge, to_dict
+from rvq.config import from_mapping, merge
 from rvq.experiments import bar, baselines_report, funcmax, navigation, transfer
 from rvq.experiments.engines import resolve_engine
 from rvq.experiments.plots import ratio_key
