@@ -61,7 +61,7 @@ class Budgets:
 
     user_steps: int = 20_000
     navigation_reference_episodes: int = 60
-    navigation_fast_episodes: int = 4000
+    navigation_fast_episodes: int = 16_000
     bar_reference_trials: int = 4
     bar_fast_trials: int = 300
     fast_seeds_per_core: int = 4

@@ -17,7 +17,8 @@ from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
 from rvq.agents.base import CommandAgent
 from rvq.fast.jit import helper, leaf
-from rvq.fast.numerics import copy_into, largest, pairwise_sum, weighted_rows_gathered, weighted_sum_gathered
+from rvq.fast.numerics import (copy_into, largest, pairwise_sum, weighted_column_gathered, weighted_rows_gathered,
+                               weighted_sum_gathered)
 
 # agent kinds
 Q, SRV, RVQ = 0, 1, 2
@@ -186,6 +187,18 @@ def q_row(p, tables, home, indices, weights, ws):
 
 
 @helper
+def q_row_after_learn_q(tables, indices, weights, command, ws):
+    """Q(x, .) into ws.q_row, where learn_q left it holding Q(x, .) from before its update.
+
+    The update changed only ``command``'s column, so only that one is summed again: a
+    step's act need not repeat the row its update computed (see learn_q's return).
+    """
+    out = ws.q_row
+    out[command] = weighted_column_gathered(weights, tables.q, indices, indices.shape[0], command)
+    return out
+
+
+@helper
 def interpolated_value(p, tables, indices, weights, ws):
     """V_hat(x) = sum_i b_i(x) V(X_i), eq. (21) (CommandAgent.interpolated_value)."""
     n = indices.shape[0]
@@ -322,7 +335,11 @@ def greedy_command(p, row, obs, ws, unstick):
 @helper
 def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
             terminated, ws):
-    """The Q part of CommandAgent.update."""
+    """The Q part of CommandAgent.update.
+
+    Returns whether ws.q_row holds the next state's Q row as it was before this update,
+    ready for :func:`q_row_after_learn_q` (the FCMAC-weighted Q of more than one command).
+    """
     q = tables.q
     v_next = 0.0
     if not terminated:
@@ -331,9 +348,10 @@ def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_
     target = reward + p.gamma * v_next
     if p.q_on_cells:
         q[home, command] += p.alpha * (target - q[home, command])
-        return
+        return False
     n = indices.shape[0]
     error = target - weighted_sum_gathered(weights, q[:, command], indices, n, ws.products)
     step = p.alpha * error
     for i in range(n):  # np.add.at: duplicate cells accumulate, in order
         q[indices[i], command] += step * weights[i]
+    return not terminated and q.shape[1] > 1  # one column: q_row sums pairwise, not as the column does

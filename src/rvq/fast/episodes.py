@@ -14,7 +14,8 @@ import numpy as np
 
 from rvq.agents.base import CommandAgent
 from rvq.fast import fcmac
-from rvq.fast.agent import behaviour_command, greedy_command, learn_q, q_row, reset_greedy_memory, to_action
+from rvq.fast.agent import (behaviour_command, greedy_command, learn_q, q_row, q_row_after_learn_q,
+                            reset_greedy_memory, to_action)
 from rvq.fast.jit import kernel, leaf
 from rvq.fast.navigation import in_goal, observe, step
 from rvq.fast.units import explore_offset, learn_units, mean_offset
@@ -57,9 +58,13 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
     home = fcmac.encode(fc, obs, o.fcmac, indices, weights)
     reset_greedy_memory(ws)
     total, bumps, success, travelled = 0.0, 0, False, 0.0
-    steps = 0
+    steps, command, row_kept = 0, 0, False
     for steps in range(1, max_steps + 1):
-        command = behaviour_command(p, agent_rng, q_row(p, tables, home, indices, weights, ws), ws)
+        if row_kept:  # the last update computed this row; it changed only the last command's column
+            row = q_row_after_learn_q(tables, indices, weights, command, ws)
+        else:
+            row = q_row(p, tables, home, indices, weights, ws)
+        command = behaviour_command(p, agent_rng, row, ws)
         if units_learn:
             offset = explore_offset(p, tables, agent_rng, home, indices, weights, command, ws)
         else:
@@ -71,9 +76,10 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
             travelled += moved
         observe(world, x, y, next_obs)
         next_home = fcmac.encode(fc, next_obs, o.fcmac, next_indices, next_weights)
+        row_kept = False
         if not p.update_only_moved or not _same(obs, next_obs):
-            learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
-                    terminated, ws)
+            row_kept = learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices,
+                               next_weights, terminated, ws)
         if units_learn:
             learn_units(p, tables, home, indices, weights, command, offset, reward, next_indices, next_weights,
                         terminated, ws)

@@ -117,6 +117,15 @@ def weighted_rows_gathered(weights, table, rows, n, out, products):
             out[k] = out[k] + weights[i] * table[rows[i], k]
 
 
+@helper
+def weighted_column_gathered(weights, table, rows, n, k):
+    """Column ``k`` of :func:`weighted_rows_gathered` for a table wider than one column, to the same bits."""
+    total = weights[0] * table[rows[0], k]
+    for i in range(1, n):
+        total = total + weights[i] * table[rows[i], k]
+    return total
+
+
 @intrinsic
 def _fma(typingctx, x, y, z):
     """x * y + z with one rounding (C's fma, which CPython's dl_mul calls)."""
