@@ -188,6 +188,8 @@ def bar_args(*extra):
     (bar_args("--trials", "1", "--episodes", "5"), ["--trials"]),
     (bar_args("--trials", "1", "--agent", "q4"), ["agent", "'q4'"]),
     (bar_args("--trials", "1", "--layout", "nope"), ["nope"]),
+    (bar_args("--trials", "1", "--set", "env.slave_observation=full"),
+     ["slave.rvq.grid has 4 entries", "observes 5 numbers", "--set slave.rvq.grid=[5,5,5,5,5]"]),
     (["plot", "{empty}"], ["summary.json"]),
     (["plot", "{missing_dir}"], ["no such folder"]),
     (["transfer", "{empty}", "--trials", "0", "--no-progress"], ["rvq train bar"]),

@@ -130,6 +130,14 @@ class BarConfig:
 
 
 def make_team(cfg: BarConfig, env, agent_seed: int, slave_seed: int):
+    for name, robot, agents in (("master", MASTER, cfg.master), ("slave", SLAVE, cfg.slave)):
+        dims = env.observation_space(robot).shape[0]
+        grid = agents.for_kind(cfg.agent).grid
+        if len(grid) != dims:  # the slave's state depends on env.slave_observation: say so, not just the sizes
+            raise ConfigError(
+                f"{name}.{cfg.agent}.grid has {len(grid)} entries but the {name} observes {dims} numbers "
+                f"(env.slave_observation = {cfg.env.slave_observation!r}); give one per number, e.g. "
+                f"--set {name}.{cfg.agent}.grid=[{','.join(['5'] * dims)}]")
     master = make_agent(cfg.agent, env.observation_space(MASTER), env.action_space(MASTER),
                         cfg.master.for_kind(cfg.agent), seed=agent_seed)
     slave = make_agent(cfg.agent, env.observation_space(SLAVE), env.action_space(SLAVE),
