@@ -43,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--baselines {baselines}: no such folder")
     page = reproduce.run(args.out, rc, workers=args.workers, engine=args.engine, progress=not args.no_progress,
                          baselines=baselines, command=_command(args))
+    print((args.out / "summary.txt").read_text(), end="")
     print(f"report: {page}  (and {page.with_suffix('.md')})")
     return 0
 

@@ -1,7 +1,8 @@
 """A small document model rendered to Markdown and HTML, for ``rvq reproduce``'s report.
 
 Blocks are plain tuples so the report reads as data: ("h1"/"h2"/"h3", text), ("p", text),
-("table", header, rows), ("img", relative_path, caption), ("pre", text).
+("table", header, rows), ("img", relative_path, caption), ("pre", text), and
+("summary", text): a line of the summary printed on the terminal, not part of the page.
 """
 
 from __future__ import annotations
@@ -88,6 +89,11 @@ def to_html(blocks: list[Block], title: str) -> str:
              "th{background:#eee}img{max-width:100%}figcaption{font-size:85%;color:#555}code{background:#f3f3f3}")
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+
+
+def summary_lines(blocks: list[Block]) -> list[str]:
+    """The ("summary", text) blocks' texts, in order."""
+    return [block[1] for block in blocks if block[0] == "summary"]
 
 
 def write_report(out: Path, blocks: list[Block], title: str) -> tuple[Path, Path]:

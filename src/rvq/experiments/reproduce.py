@@ -25,8 +25,9 @@ from rvq.config import from_mapping, merge
 from rvq.experiments import bar, baselines_report, funcmax, navigation, transfer
 from rvq.experiments.engines import resolve_engine
 from rvq.experiments.plots import ratio_key
-from rvq.experiments.report import describe, fmt_stat, write_report
+from rvq.experiments.report import describe, fmt_stat, summary_lines, write_report
 from rvq.experiments.warmup import ensure_compiled, to_stderr
+from rvq.files import write_text_atomic
 from rvq.stats import probability_of_improvement
 
 
@@ -160,6 +161,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     blocks += baselines_report.section(out, mine, baselines, command)
     blocks.append(("p", f"Total time {time.monotonic() - started:.0f} s on {workers or 'all'} worker(s)."))
     md, page = write_report(out, blocks, "rvq reproduction report")
+    write_text_atomic(out / "summary.txt", "\n".join(summary_lines(blocks)) + "\n")
     return page
 
 
@@ -192,10 +194,13 @@ def _funcmax_section(out: Path, rc: ReproduceConfig) -> list:
                          f"{s['final_error_median']:.2e}"])
         blocks.append(("img", f"funcmax/eta_{eta:g}/funcmax.png", f"eta = {eta:g}: final means and success rate"))
         srrv, srv = results[0].summary()["success_rate"], results[1].summary()["success_rate"]
-        verdicts.append(f"eta={eta:g}: SRRV {srrv:.2f} vs SRV {srv:.2f}")
+        verdicts.append((srrv > srv, f"eta={eta:g}: SRRV {srrv:.2f} vs SRV {srv:.2f}"))
     blocks.insert(2, ("table", ["eta", "agent", "successes (500 evals)", "rate at 100", "rate at 200",
                                 "median final error"], rows))
-    blocks.append(("p", "**Claim reproduced**: the SRRV unit beats the SRV unit (" + "; ".join(verdicts) + ")."))
+    measured = "; ".join(text for _, text in verdicts)
+    verdict = "reproduced" if all(beats for beats, _ in verdicts) else "not reproduced"
+    blocks.append(("p", f"**Claim {verdict}**: the SRRV unit beats the SRV unit ({measured})."))
+    blocks.append(("summary", f"function maximisation: SRRV beats SRV, {verdict} (success rate {measured})"))
     return blocks
 
 
@@ -254,6 +259,7 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
               "(Q over the FCMAC memberships). Greedy steps and path ratios are over the seeds that reached the goal."),
         ("table", HEADER, [_stat_row(k, nav[k]) for k in main]),
         ("table", ["paper's claim", "rvq measured", "verdict"], claims),
+        *(("summary", f"navigation: {claim}: {verdict.strip('*')} ({measured})") for claim, measured, verdict in claims),
         ("p", f"Probability that RVQ's greedy path is shorter than SRV's over seeds: {_improvement(rvq, srv)}; "
               f"than q4's: {_improvement(rvq, q4)} (failed seeds count as longest; 95% bootstrap CI)."),
         ("img", "figures/fig4_paths.png", f"Fig. 4 counterpart: greedy paths of seed 0 after {rvq['episodes']} episodes, SRV beside RVQ"),
@@ -306,6 +312,9 @@ def _bar_section(out: Path, bars: dict) -> list:
               f"pass greedily on {best['final']['greedy_success']:.0%} of seeds in {fmt_stat(ratio, 2)} times the "
               f"geometric minimum; from scratch with rvq's credit remedy (the master skips its update when the bar "
               f"undid its move) {scratch:.0%}; the paper's simultaneous learning without it {literal:.0%}."),
+        ("summary", f"bar: master first, {best['final']['greedy_success']:.0%} of seeds pass greedily in "
+                    f"{fmt_stat(ratio, 2)} x the minimum (median / IQM [95% CI]); from scratch {scratch:.0%} with rvq's credit remedy, "
+                    f"{literal:.0%} without it (the paper's simultaneous learning)"),
         ("img", "figures/fig6_traces.png", "Fig. 6 counterpart: a greedy trial, SRV beside RVQ (master first)"),
         ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's marks"),
     ]
@@ -329,4 +338,5 @@ def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str,
                   "master frozen while the slave adapts (rvq's remedy, the paper's Section V applied to the "
                   "retraining), and beside a fresh team trained for as many trials on the long bar. The paper shows "
                   "the long-bar trace without numbers."),
-            ("table", ["team", "greedy success", "eps=0.05 success", "steps per trial (last 10, median)"], rows)]
+            ("table", ["team", "greedy success", "eps=0.05 success", "steps per trial (last 10, median)"], rows),
+            ("summary", "bar x1.5: greedy success " + ", ".join(f"{row[0]} {row[1]}" for row in rows))]
