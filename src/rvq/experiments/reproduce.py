@@ -339,4 +339,4 @@ def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str,
                   "retraining), and beside a fresh team trained for as many trials on the long bar. The paper shows "
                   "the long-bar trace without numbers."),
             ("table", ["team", "greedy success", "eps=0.05 success", "steps per trial (last 10, median)"], rows),
-            ("summary", "bar x1.5: greedy success " + ", ".join(f"{row[0]} {row[1]}" for row in rows))]
+            ("summary", "bar x1.5: greedy success " + "; ".join(f"{row[0]} {row[1]}" for row in rows))]

@@ -3,8 +3,9 @@
 Numba compiles a kernel the first time it is called and caches the machine code on disk
 (rvq.fast.cache), so only the first run on a machine waits: about 45 s for the
 navigation kernels and a minute for the bar's, on one core each. A run that needs both
-(``rvq reproduce``, a bar run with a pretrained master) compiles them side by side, so
-on two cores it waits for the longer one only. ``rvq compile`` does it ahead of time.
+(``rvq reproduce``, a bar run with a pretrained master) on more than one worker compiles
+them side by side, so on two cores it waits for the longer one only. ``rvq compile`` does
+it ahead of time.
 """
 
 from __future__ import annotations
