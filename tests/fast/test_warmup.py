@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
+numba = pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
 from rvq import fast  # noqa: E402
 from rvq.cli.main import main  # noqa: E402
@@ -31,7 +31,7 @@ def test_after_compiling_nothing_is_missing(compiled):
 
 
 def test_a_kernel_never_called_is_not_compiled():
-    @__import__("numba").njit(cache=False)
+    @numba.njit(cache=False)
     def never_called(x):
         return x
 

@@ -24,6 +24,7 @@ from rvq.fast.jit import helper, kernel
 from rvq.fast.numerics import copy_into
 from rvq.fast.units import explore_offset, learn_units, mean_offset
 
+
 class Robot(NamedTuple):
     fc: fcmac.FcmacTables
     p: AgentParams
