@@ -13,9 +13,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
 from rvq.agents.base import CommandAgent
+from rvq.units.numerics import draw_index
 from rvq.fast.jit import helper, leaf
 from rvq.fast.numerics import (copy_into, largest, pairwise_sum, weighted_column_gathered, weighted_rows_gathered,
                                weighted_sum_gathered)
@@ -215,18 +215,6 @@ def interpolated_value(p, tables, indices, weights, ws):
 
 
 # --- commands ----------------------------------------------------------------------------
-
-@leaf
-def draw_index(rng, n):
-    """``rng.integers(n)`` for 1 <= n < 2 ** 32, the same draw as numpy's (Lemire's method).
-
-    Numba's own ``integers`` returns its number through a new array, which needs the
-    reference counting the kernels run without.
-    """
-    if n == 1:
-        return 0  # numpy draws nothing for a single value
-    return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))
-
 
 @helper
 def to_action(p, command, offset, action):

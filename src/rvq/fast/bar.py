@@ -17,8 +17,8 @@ import numpy as np
 
 from rvq.envs import bar_carry as ref
 from rvq.envs.bar_carry import BarCarryEnv
+from rvq.envs.geometry import segment_touches_box
 from rvq.fast.jit import helper, leaf
-from rvq.fast.navigation import segment_touches_box
 from rvq.fast.numerics import hypot
 
 MASTER_OUT, MASTER_BUMP, SLAVE_OUT, SLAVE_BUMP = ref.MASTER_OUT, ref.MASTER_BUMP, ref.SLAVE_OUT, ref.SLAVE_BUMP

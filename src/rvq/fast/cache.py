@@ -1,9 +1,10 @@
 """Keeping numba's on-disk cache honest across the engine's files.
 
 Numba keys a cached function on the contents of its own file only, yet a kernel's
-compiled code holds every helper it inlined from the other files: after an edit to
-agent.py, the cached ``train_run`` would still be the old one. So the package's sources
-are fingerprinted as a whole, and when the fingerprint changes, the cache of every
+compiled code holds every helper it inlined from the other files, and every rule of
+rvq.units, rvq.features and rvq.envs it compiled (rvq.fast.rules): after an edit to one
+of them, the cached ``train_run`` would still be the old one. So those sources are
+fingerprinted as a whole, and when the fingerprint changes, the cache of every
 kernel in the package is dropped before any of them loads.
 """
 
@@ -17,12 +18,15 @@ from types import ModuleType
 import numba
 from numba.core.dispatcher import Dispatcher
 
+from rvq.fast.rules import source_files
+
 FINGERPRINT_FILE = "rvq_fast_sources.sha256"
 
 
 def sources_fingerprint() -> str:
+    """A digest of numba's version, rvq.fast's sources and those of the rules it compiles."""
     digest = hashlib.sha256(numba.__version__.encode())
-    for path in sorted(Path(__file__).parent.glob("*.py")):
+    for path in sorted(Path(__file__).parent.glob("*.py")) + source_files():
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 

@@ -12,7 +12,7 @@ of the compile time goes to, so only these are inlined.
 (its buffers come from Python), and with it every array of every tuple handed to a
 helper gets an atomic increment and decrement per call, which was most of a step's cost.
 (``_nrt`` is one of numba's private options, as is the bounded-integer draw that
-rvq.fast.agent.draw_index calls; tests/fast would fail on a numba without them.)
+rvq.fast.numerics.draw_index calls; tests/fast would fail on a numba without them.)
 ``error_model="numpy"`` makes a division by zero give inf or nan, as the reference's
 numpy arithmetic does, instead of raising. ``nogil``: seeds run on threads.
 """

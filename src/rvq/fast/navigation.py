@@ -1,6 +1,7 @@
 """The navigation environment's step (rvq.envs.navigation) as numba kernels.
 
-Line for line the reference's ``move``, ``segment_touches_box`` and ``NavigationEnv.step``,
+Line for line the reference's ``move`` and ``NavigationEnv.step`` (segment-box contact is the
+reference's own rvq.envs.geometry.segment_touches_box, compiled through rvq.fast.rules),
 over a :class:`World` read from a reference environment and a position held by the caller.
 Noise is drawn from the environment's own Generator, in the reference's order.
 """
@@ -12,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rvq.envs.geometry import segment_touches_box
 from rvq.envs.navigation import NavigationEnv
 from rvq.fast.jit import helper, leaf
 from rvq.fast.numerics import hypot
@@ -51,30 +53,6 @@ def world_of(env: NavigationEnv) -> World:
         goal_centre_x=float(env._goal_centre[0]), goal_centre_y=float(env._goal_centre[1]),
         diagonal_scale=env._diagonal_scale,
     )
-
-
-@leaf
-def segment_touches_box(px, py, qx, qy, x0, y0, x1, y1):
-    if max(px, qx) < x0 or min(px, qx) > x1 or max(py, qy) < y0 or min(py, qy) > y1:
-        return False
-    t0, t1 = 0.0, 1.0
-    dx, dy = qx - px, qy - py
-    if dx == 0.0:
-        if px < x0 or px > x1:
-            return False
-    else:
-        ta, tb = (x0 - px) / dx, (x1 - px) / dx
-        if ta > tb:
-            ta, tb = tb, ta
-        t0, t1 = max(t0, ta), min(t1, tb)
-        if t0 > t1:
-            return False
-    if dy == 0.0:
-        return y0 <= py <= y1
-    ta, tb = (y0 - py) / dy, (y1 - py) / dy
-    if ta > tb:
-        ta, tb = tb, ta
-    return max(t0, ta) <= min(t1, tb)
 
 
 @leaf

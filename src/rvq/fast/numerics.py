@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from llvmlite import ir
 from numba.core import types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
+from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
 from rvq.fast.jit import helper, leaf
+from rvq.units import numerics as readable
 
 _PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE
 _DBL_MIN = 2.2250738585072014e-308
@@ -182,3 +185,21 @@ def hypot(x, y):
     if top == 0.0:
         return 0.0
     return _norm2(x0, x1, top)
+
+
+@leaf
+def draw_index(rng, n):
+    """``rng.integers(n)`` for 1 <= n < 2 ** 32, the same draw as numpy's (Lemire's method).
+
+    Numba's own ``integers`` returns its number through a new array, which needs the
+    reference counting the kernels run without.
+    """
+    if n == 1:
+        return 0  # numpy draws nothing for a single value
+    return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))
+
+
+# The readable rules' emulated calls (rvq.units.numerics) compile to the functions above.
+overload(readable.hypot)(lambda x, y: lambda x, y: hypot(x, y))
+overload(readable.pairwise_sum, inline="always")(lambda values, n: lambda values, n: pairwise_sum(values, n))
+overload(readable.draw_index)(lambda rng, n: lambda rng, n: draw_index(rng, n))
