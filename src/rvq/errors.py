@@ -20,3 +20,7 @@ class CheckpointError(RvqError):
 
 class ActionError(RvqError, ValueError):
     """An action given to an environment is malformed (NaN, infinite, wrong shape)."""
+
+
+class NumericError(RvqError, ArithmeticError):
+    """Learning produced a number that is not finite (an overflowing reward or value); the message names the table."""

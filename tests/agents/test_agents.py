@@ -302,7 +302,7 @@ def test_reset_forgets_the_greedy_record():
 
 
 def arrays_of(agent):
-    return {"q": agent.q, **agent._unit_arrays()}
+    return agent.arrays()
 
 
 @pytest.mark.parametrize("kind", KINDS)

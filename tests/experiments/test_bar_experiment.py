@@ -30,7 +30,7 @@ CFG = config()
 
 
 def arrays(agent) -> dict:
-    return {"q": agent.q.copy(), **{k: v.copy() for k, v in agent._unit_arrays().items()}}
+    return {k: v.copy() for k, v in agent.arrays().items()}
 
 
 def same_arrays(a: dict, b: dict) -> bool:

@@ -48,7 +48,7 @@ def same(a, b) -> bool:
 
 
 def agent_arrays(agent) -> dict:
-    return {"q": agent.q.copy(), **{k: v.copy() for k, v in agent._unit_arrays().items()}}
+    return {k: v.copy() for k, v in agent.arrays().items()}
 
 
 def read_csv(path):

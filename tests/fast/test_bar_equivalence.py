@@ -105,8 +105,8 @@ def assert_same_team_files(reference, fast) -> None:
 
 def assert_same_agents(reference: tuple, fast: tuple) -> None:
     for ref_agent, fast_agent in zip(reference, fast):
-        ref_arrays = {"q": ref_agent.q, **ref_agent._unit_arrays()}
-        fast_arrays = {"q": fast_agent.q, **fast_agent._unit_arrays()}
+        ref_arrays = ref_agent.arrays()
+        fast_arrays = fast_agent.arrays()
         assert ref_arrays.keys() == fast_arrays.keys()
         for name, array in ref_arrays.items():
             np.testing.assert_array_equal(fast_arrays[name], array, err_msg=name)

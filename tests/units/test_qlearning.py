@@ -1,4 +1,6 @@
-"""Q-learning, eq. (20), the policies and the state value."""
+"""Q-learning, eq. (20), the target policy's state value and the command choices, against hand-computed steps."""
+
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -6,11 +8,21 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from rvq.units import policy_probabilities, q_update, state_value
+from rvq.units import q_update, row_value
+from rvq.units.learner import workspace
+from rvq.units.qlearning import (BOLTZMANN, CELL, EPSILON, FCMAC, GREEDY_TARGET, BEHAVIOUR_TARGET,
+                                 behaviour_command, greedy_command, interpolated_value, learn_q,
+                                 reset_greedy_memory)
 
 # Hypothesis runs derandomized (the same examples every run), without a deadline (no timed
 # tests) and without writing an example database into the shared checkout.
 SEEDED = settings(derandomize=True, database=None, deadline=None)
+
+
+def params(**fields):
+    base = dict(target=GREEDY_TARGET, exploration=EPSILON, epsilon=0.1, temperature=1.0, q_features=FCMAC,
+                tilings=1, alpha=0.5, gamma=0.9)
+    return SimpleNamespace(**{**base, **fields})
 
 
 def test_q_update_eq20_hand_computed():
@@ -23,35 +35,80 @@ def test_q_update_eq20_hand_computed():
     assert q_update(-1.0, 3.0, 100.0, alpha=0.5, gamma=0.0) == pytest.approx(1.0)
 
 
-def test_epsilon_policy_hand_computed():
-    p = policy_probabilities(np.array([1.0, 3.0, 2.0]), "epsilon", epsilon=0.3)
-    np.testing.assert_allclose(p, [0.1, 0.8, 0.1])
+def test_state_value_under_each_target_hand_computed():
+    ws = workspace(3, 1, 4, 2)
+    row = np.array([1.0, 3.0, 2.0])
+    assert row_value(params(), row, ws) == 3.0  # greedy: the maximum
+    # behaviour, epsilon 0.3: 0.7 * 3 + 0.3 * mean(1, 3, 2) = 2.1 + 0.6 = 2.7
+    assert row_value(params(target=BEHAVIOUR_TARGET, epsilon=0.3), row, ws) == pytest.approx(2.7)
+    # behaviour, Boltzmann at temperature 1 / ln 2: weights 2^(Q - 3) = 1/4, 1, 1/2 -> (0.25 + 3 + 1) / 1.75
+    p = params(target=BEHAVIOUR_TARGET, exploration=BOLTZMANN, temperature=1.0 / np.log(2.0))
+    assert row_value(p, row, ws) == pytest.approx(4.25 / 1.75)
 
 
-def test_ties_share_the_greedy_mass():
-    q = np.array([2.0, 2.0, 0.0, 1.0])
-    np.testing.assert_allclose(policy_probabilities(q, "greedy"), [0.5, 0.5, 0.0, 0.0])
-    # 0.8 * [0.5, 0.5, 0, 0] + 0.2 / 4
-    np.testing.assert_allclose(policy_probabilities(q, "epsilon", epsilon=0.2), [0.45, 0.45, 0.05, 0.05])
-    np.testing.assert_allclose(policy_probabilities(np.zeros(4), "greedy"), [0.25] * 4)
+def test_boltzmann_value_does_not_overflow():
+    ws = workspace(2, 1, 4, 2)
+    p = params(target=BEHAVIOUR_TARGET, exploration=BOLTZMANN, temperature=0.001)
+    assert row_value(p, np.array([1000.0, 1001.0]), ws) == pytest.approx(1001.0)
 
 
-def test_boltzmann_hand_computed():
-    q = np.array([0.0, np.log(2.0)])
-    np.testing.assert_allclose(policy_probabilities(q, "boltzmann", temperature=1.0), [1 / 3, 2 / 3])
-    # temperature 0.5: weights 1 and exp(2 ln 2) = 4
-    np.testing.assert_allclose(policy_probabilities(q, "boltzmann", temperature=0.5), [0.2, 0.8])
+def test_epsilon_greedy_breaks_ties_at_random_and_explores_at_the_rate():
+    ws = workspace(4, 1, 4, 2)
+    row = np.array([2.0, 2.0, 0.0, 1.0])
+    rng = np.random.default_rng(0)
+    picks = np.array([behaviour_command(params(epsilon=0.0), rng, row, ws) for _ in range(400)])
+    assert set(picks) == {0, 1}  # only the tied maximisers, both of them
+    picks = np.array([behaviour_command(params(epsilon=0.4), rng, row, ws) for _ in range(4000)])
+    # each non-greedy command gets epsilon / 4 = 0.1 of the choices
+    assert abs(np.mean(picks == 2) - 0.1) < 0.02 and abs(np.mean(picks == 3) - 0.1) < 0.02
 
 
-def test_boltzmann_does_not_overflow():
-    p = policy_probabilities(np.array([1000.0, 1001.0]), "boltzmann", temperature=0.001)
-    assert np.all(np.isfinite(p))
-    np.testing.assert_allclose(p, [0.0, 1.0], atol=1e-12)
+def test_boltzmann_command_follows_the_weights():
+    ws = workspace(2, 1, 4, 2)
+    rng = np.random.default_rng(1)
+    p = params(exploration=BOLTZMANN, temperature=1.0)
+    picks = np.array([behaviour_command(p, rng, np.array([0.0, np.log(3.0)]), ws) for _ in range(4000)])
+    assert abs(np.mean(picks == 1) - 0.75) < 0.02  # weights 1 and 3
 
 
-def test_unknown_exploration_is_rejected():
-    with pytest.raises(ValueError):
-        policy_probabilities(np.zeros(3), "softmax")
+def test_greedy_command_unsticks_after_a_bump():
+    ws = workspace(3, 1, 4, 2)
+    reset_greedy_memory(ws)
+    obs = np.array([0.1, 0.2])
+    row = np.array([1.0, 3.0, 2.0])
+    assert greedy_command(row.copy(), obs, ws, True) == 1
+    # the same observation again: the greedy step bumped, so the next best is tried
+    assert greedy_command(row.copy(), obs, ws, True) == 2
+    assert greedy_command(row.copy(), obs, ws, True) == 0
+    # every command tried: all but the last are forgotten
+    assert greedy_command(row.copy(), obs, ws, True) == 1
+    # without the remedy the greedy command repeats
+    assert greedy_command(row.copy(), obs, ws, False) == 1
+    assert greedy_command(row.copy(), obs, ws, False) == 1
+
+
+def test_learn_q_on_cells_and_on_memberships_hand_computed():
+    ws = workspace(2, 1, 2, 1)
+    tables = SimpleNamespace(q=np.array([[1.0, 0.0], [2.0, 4.0], [0.0, 0.0]]))
+    idx, w = np.array([0, 1]), np.array([0.75, 0.25])
+    next_idx, next_w = np.array([1, 2]), np.array([0.5, 0.5])
+    # cells: Q(0, 0) <- 1 + 0.5 (0.5 + 0.9 * max Q(1, .) - 1) = 1 + 0.5 (0.5 + 3.6 - 1) = 2.55
+    learn_q(params(q_features=CELL), tables, 0, idx, w, 0, 0.5, 1, next_idx, next_w, False, ws)
+    assert tables.q[0, 0] == pytest.approx(2.55)
+    # memberships: Q(x, 1) = 0.75 * 0 + 0.25 * 4 = 1; V(x') = max(0.5 Q(1) + 0.5 Q(2)) = max(1, 2) = 2
+    # error = 0.5 + 0.9 * 2 - 1 = 1.3; each cell moves by 0.5 * 1.3 * its membership
+    learn_q(params(), tables, 0, idx, w, 1, 0.5, 1, next_idx, next_w, False, ws)
+    assert tables.q[0, 1] == pytest.approx(0.5 * 1.3 * 0.75)
+    assert tables.q[1, 1] == pytest.approx(4.0 + 0.5 * 1.3 * 0.25)
+    # a terminal transition has no next value
+    learn_q(params(q_features=CELL), tables, 2, idx, w, 0, 1.0, 1, next_idx, next_w, True, ws)
+    assert tables.q[2, 0] == pytest.approx(0.5)
+
+
+def test_interpolated_value_weighs_the_cells_values_eq21():
+    ws = workspace(2, 1, 2, 1)
+    tables = SimpleNamespace(q=np.array([[1.0, 0.0], [2.0, 4.0]]))
+    assert interpolated_value(params(), tables, np.array([0, 1]), np.array([0.75, 0.25]), ws) == pytest.approx(1.75)
 
 
 q_rows = arrays(float, st.integers(1, 8), elements=st.floats(-1e3, 1e3, allow_nan=False))
@@ -59,23 +116,9 @@ q_rows = arrays(float, st.integers(1, 8), elements=st.floats(-1e3, 1e3, allow_na
 
 @SEEDED
 @given(q_rows, st.floats(0, 1), st.floats(1e-2, 100))
-def test_policies_are_distributions(q, epsilon, temperature):
-    for p in (
-        policy_probabilities(q, "greedy"),
-        policy_probabilities(q, "epsilon", epsilon=epsilon),
-        policy_probabilities(q, "boltzmann", temperature=temperature),
-    ):
-        assert p.shape == q.shape
-        assert np.all(p >= 0)
-        assert p.sum() == pytest.approx(1.0)
-    # the greedy mass sits on the maximisers only
-    g = policy_probabilities(q, "greedy")
-    assert np.all(g[q < q.max()] == 0)
-
-
-def test_state_value():
-    q = np.array([1.0, 3.0, 2.0])
-    # 0.1 * 1 + 0.8 * 3 + 0.1 * 2 = 2.7
-    assert state_value(q, policy_probabilities(q, "epsilon", epsilon=0.3)) == pytest.approx(2.7)
-    assert state_value(q, policy_probabilities(q, "greedy")) == pytest.approx(3.0)
-    assert state_value(q, np.array([0.5, 0.0, 0.5])) == pytest.approx(1.5)
+def test_state_values_lie_between_the_rows_extremes(q, epsilon, temperature):
+    ws = workspace(q.shape[0], 1, 4, 2)
+    for p in (params(), params(target=BEHAVIOUR_TARGET, epsilon=epsilon),
+              params(target=BEHAVIOUR_TARGET, exploration=BOLTZMANN, temperature=temperature)):
+        value = row_value(p, q, ws)
+        assert q.min() - 1e-9 <= value <= q.max() + 1e-9

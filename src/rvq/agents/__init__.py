@@ -29,17 +29,21 @@ def config_class(kind: str) -> type:
 
 
 def make_agent(kind: str, observation_space: Any, action_space: Any, config: Any = None,
-               *, seed: int | np.random.Generator | None = None) -> CommandAgent:
-    """An agent of ``kind`` (``q``, ``srv`` or ``rvq``); ``config`` a dataclass, a mapping or None."""
+               *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> CommandAgent:
+    """An agent of ``kind`` (``q``, ``srv`` or ``rvq``); ``config`` a dataclass, a mapping or None.
+
+    ``engine``: ``auto`` (compiled steps when numba is importable), ``fast`` or ``reference``.
+    """
     cls = AGENT_KINDS.get(kind)
     if cls is None:
         raise ConfigError(f"unknown agent '{kind}' (known: {', '.join(sorted(AGENT_KINDS))})")
     if isinstance(config, dict):
         config = from_mapping(cls.config_class, config)
-    return cls(observation_space, action_space, config, seed=seed)
+    return cls(observation_space, action_space, config, seed=seed, engine=engine)
 
 
-def load_agent(path: str | Path, *, seed: int | np.random.Generator | None = None) -> CommandAgent:
+def load_agent(path: str | Path, *, seed: int | np.random.Generator | None = None,
+               engine: str = "auto") -> CommandAgent:
     """Read any agent written by ``save``; a corrupt or mismatched file is a CheckpointError."""
     meta, arrays = read_agent_file(path)
-    return build_from_file(None, meta, arrays, path, seed)
+    return build_from_file(None, meta, arrays, path, seed, engine)

@@ -10,20 +10,27 @@ an SRRV unit (RVQ).
 
 from __future__ import annotations
 
+import functools
 import json
+import math
+import typing
 import zipfile
 from pathlib import Path
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar, Literal, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from gymnasium import spaces
 
+from rvq import fast
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
 from rvq.config import from_mapping, to_dict
-from rvq.errors import CheckpointError, ConfigError
-from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.units.numerics import exp, weighted_sum
+from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
+from rvq.features.fcmac import FCMAC, FcmacScratch, FcmacTables, grid_cells
+from rvq.units import learner
+from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, AgentTables, Learner, Workspace,
+                               observations, pending, workspace)
+from rvq.units.qlearning import interpolated_value
 
 FORMAT_VERSION = 1
 
@@ -54,19 +61,25 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
 
 
 class CommandAgent:
-    """Q-learning over aggregated states with commands; subclasses refine the action."""
+    """Q-learning over aggregated states with commands; subclasses add a refinement unit.
+
+    ``engine``: ``auto`` runs act, greedy and update as compiled code over the agent's own
+    arrays when numba is importable (``rvq[fast]``), ``fast`` insists on it, and
+    ``reference`` runs the same rules interpreted. Both give the same numbers to the bit.
+    """
 
     kind: ClassVar[str] = "q"
     config_class: ClassVar[type] = CommandAgentConfig
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
-                 config: Any = None, *, seed: int | np.random.Generator | None = None) -> None:
+                 config: Any = None, *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> None:
         config = self.config_class() if config is None else config
         if isinstance(config, dict):
             config = from_mapping(self.config_class, config)
         if not isinstance(config, self.config_class):
             raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
-        self.config = config
+        self.engine = fast.resolve_engine(engine)
+        self._config = config  # the setter below needs the tables; _init_units needs the config
         self.observation_space = _box(observation_space, "observation")
         self.action_space = _box(action_space, "action")
         low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
@@ -86,177 +99,142 @@ class CommandAgent:
             self.commands = CommandSet.grid(act_low, act_high, splits)
         self.rng = as_generator(seed)
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)
-        self.learn_q = True
-        self.learn_units = True
         self._init_units()
-        self.reset()
+        fc = self.fcmac
+        self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
+        self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
+        self._compiled = None  # the compiled state, built at the first step (rvq.fast)
+        self.config = config
 
-    # --- hooks for subclasses -------------------------------------------------------------
+    # --- what the rules read --------------------------------------------------------------
+
+    @property
+    def config(self) -> Any:
+        return self._config
+
+    @config.setter
+    def config(self, config: Any) -> None:
+        """A new config of the same class (e.g. another greedy_unstick) takes effect at the next step."""
+        if not isinstance(config, self.config_class):
+            raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
+        self._config = config
+        self._params = step_params(self)
+        self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
+                                 self._pend, self.rng)
+        self._compiled = None
 
     def _init_units(self) -> None:
         """Allocate the refinement units' tables."""
 
-    def _unit_arrays(self) -> dict[str, np.ndarray]:
-        """The refinement tables, by name, for saving."""
-        return {}
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every table the agent learns, by name (what save writes): the agent's own arrays, not copies."""
+        return {"q": self.q}
 
-    def _explore_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
-        return np.zeros(self.commands.dims)
+    def params(self) -> AgentParams:
+        """The config's step parameters as plain numbers (rvq.units.learner.AgentParams)."""
+        return self._params
 
-    def _mean_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
-        return np.zeros(self.commands.dims)
+    def tables(self) -> AgentTables:
+        """The agent's own arrays as the rules read them; a kind without a table gets an empty one."""
+        arrays = self.arrays()
+        none2, none3 = np.zeros((0, 0)), np.zeros((0, 0, 0))
+        return AgentTables(q=self.q, srrv_mu=arrays.get("srrv_mu", none3), srrv_v=arrays.get("srrv_v", none3),
+                           srrv_r_max=arrays.get("srrv_r_max", none2), srv_w=arrays.get("srv_w", none3),
+                           srv_v=arrays.get("srv_v", none2), ml_u=arrays.get("ml_u", none2),
+                           ml_v=arrays.get("ml_v", none2))
 
-    def _learn_units(self, t: Transition) -> None:
-        """Update the refinement unit of the transition's (state, command)."""
+    def new_workspace(self) -> Workspace:
+        """Fresh buffers for a loop that runs this agent's steps (a compiled episode, say)."""
+        fc = self.fcmac
+        return workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
+
+    def learner(self) -> Learner:
+        """The agent as a compiled loop runs it: its parameters and own tables, with fresh buffers."""
+        fc, box = self.fcmac, self.action_space
+        return Learner(fc.tables(), self._params, self.tables(), self.new_workspace(),
+                       observations(fc.n_dims, fc.n_active, fc.scratch()), self.learn_units,
+                       box.low.astype(np.float64), box.high.astype(np.float64))
+
+    @property
+    def learn_q(self) -> bool:
+        return bool(self._pend.memory[Q_LEARNS])
+
+    @property
+    def learn_units(self) -> bool:
+        return bool(self._pend.memory[UNITS_LEARN])
+
+    def set_learning(self, *, q: bool = True, units: bool = True) -> None:
+        """Switch Q-learning and the refinement units on or off (the paper's Q-first schedule)."""
+        self._pend.memory[Q_LEARNS], self._pend.memory[UNITS_LEARN] = bool(q), bool(units)
 
     # --- values ---------------------------------------------------------------------------
 
-    def _row_values(self, rows: np.ndarray) -> np.ndarray:
-        """V(X) = sum_a pi(X, a) Q(X, a) for each row of Q, under the target policy."""
-        best = rows.max(axis=-1)
-        if self.config.target == "greedy":
-            return best
-        if self.config.exploration == "epsilon":
-            return (1.0 - self.config.epsilon) * best + self.config.epsilon * rows.mean(axis=-1)
-        z = exp((rows - best[..., None]) / self.config.temperature)
-        return (z * rows).sum(axis=-1) / z.sum(axis=-1)
-
-    def _q_row(self, home: int, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
-        if self.config.q_features == "cell":
-            return self.q[home]
-        return weighted_sum(w, self.q[idx])
-
-    def _value_features(self, idx: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The memberships eq. (21) weighs values with: tiling 0 alone when Q lives on home cells."""
-        if self.config.q_features == "cell" and self.fcmac.tilings > 1:
-            per = idx.shape[0] // self.fcmac.tilings
-            return idx[:per], w[:per] / w[:per].sum()
-        return idx, w
-
-    def interpolated_value(self, idx: np.ndarray, w: np.ndarray) -> float:
-        """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21)."""
-        vi, vw = self._value_features(idx, w)
-        return float(weighted_sum(vw, self._row_values(self.q[vi])))
-
     def value(self, obs: np.ndarray) -> float:
-        """V_hat at an observation (for plots and diagnostics)."""
-        idx, w = self.fcmac.features(obs)
-        return self.interpolated_value(idx, w)
+        """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21) (for plots and diagnostics)."""
+        _, idx, w = self.fcmac.encode(self._observation(obs, "observation"))
+        return float(interpolated_value(self._params, self.tables(), idx, w, self.new_workspace()))
 
-    # --- acting ---------------------------------------------------------------------------
+    # --- acting and learning ----------------------------------------------------------------
 
-    def _encode(self, obs: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
-        x = np.asarray(obs, dtype=np.float64)
-        key = x.tobytes()
-        # update() encodes next_obs, and the next act() encodes that same observation: keep one
-        if self._last_encoding is not None and self._last_encoding[0] == key:
-            return self._last_encoding[1]
+    def _steps(self):
+        """The module whose agent_act / agent_update / agent_reset run, and the state they take."""
+        if self.engine == "reference":
+            return learner, self._state
+        if self._compiled is None:
+            k = fast.kernels()
+            self._compiled = (k, k.agent_state(*self._state))
+        return self._compiled
+
+    def _observation(self, obs: Any, what: str) -> np.ndarray:
         try:
-            if x.shape != self.fcmac.low.shape:
-                raise ConfigError("wrong shape")
-            encoding = self.fcmac.encode(x)
-        except ConfigError:
-            raise ConfigError(f"observation must be {self.fcmac.low.shape[0]} finite numbers, got {obs!r}") from None
-        self._last_encoding = (key, encoding)
-        return encoding
-
-    def _behaviour_command(self, q_row: np.ndarray) -> int:
-        cfg = self.config
-        if cfg.exploration == "epsilon":
-            if self.rng.random() < cfg.epsilon:
-                return int(self.rng.integers(q_row.shape[0]))
-            best = np.flatnonzero(q_row == q_row.max())
-            return int(best[0] if best.shape[0] == 1 else best[self.rng.integers(best.shape[0])])
-        # inverse-CDF draw from one uniform, so a compiled engine can draw the same command
-        z = exp((q_row - q_row.max()) / cfg.temperature)
-        u = self.rng.random() * z.sum()
-        return int(min(np.searchsorted(np.cumsum(z), u, side="right"), q_row.shape[0] - 1))
+            x = np.asarray(obs, dtype=np.float64)
+        except (TypeError, ValueError):
+            x = None
+        if x is None or x.shape != (self.fcmac.n_dims,):
+            raise ConfigError(f"{what} must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+        return x
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """An exploring action: a behaviour-policy command, refined by the subclass's unit."""
-        home, idx, w = self._encode(obs)
-        command = self._behaviour_command(self._q_row(home, idx, w))
-        offset = self._explore_offset(home, idx, w, command) if self.learn_units else np.zeros(self.commands.dims)
-        action = self.commands.to_action(command, offset)
-        self._pending = (np.array(obs, dtype=np.float64), action, command, offset, home, idx, w)
-        return action
+        return self._act(obs, True)
 
     def greedy(self, obs: np.ndarray) -> np.ndarray:
-        """The greedy action: the best command at the unit's recorded/mean action.
+        """The greedy action: the best command at the unit's recorded or mean action.
 
         With ``greedy_unstick``, a greedy step that left the observation unchanged (a bump:
         with aggregated states the same command would repeat forever) marks that command
         as tried here and the next-best untried one is taken instead.
         """
-        home, idx, w = self._encode(obs)
-        q_row = np.array(self._q_row(home, idx, w), dtype=np.float64)
-        x = np.asarray(obs, dtype=np.float64)
-        if self.config.greedy_unstick and self._greedy_last is not None and np.array_equal(self._greedy_last[0], x):
-            self._greedy_tried.add(self._greedy_last[1])
-            if len(self._greedy_tried) >= q_row.shape[0]:
-                self._greedy_tried = {self._greedy_last[1]} if q_row.shape[0] > 1 else set()
-            q_row[list(self._greedy_tried)] = -np.inf
-        else:
-            self._greedy_tried = set()
-        command = int(np.argmax(q_row))
-        self._greedy_last = (x, command)
-        offset = self._mean_offset(home, idx, w, command)
-        action = self.commands.to_action(command, offset)
-        self._pending = (x, action, command, offset, home, idx, w)
-        return action
+        return self._act(obs, False)
 
-    def reset(self) -> None:
-        """Forget the per-episode memory (the last action, the greedy deadlock record)."""
-        self._pending = None
-        self._last_encoding: tuple[bytes, tuple[int, np.ndarray, np.ndarray]] | None = None
-        self._greedy_last: tuple[np.ndarray, int] | None = None
-        self._greedy_tried: set[int] = set()
-
-    def set_learning(self, *, q: bool = True, units: bool = True) -> None:
-        """Switch Q-learning and the refinement units on or off (the paper's Q-first schedule)."""
-        self.learn_q, self.learn_units = bool(q), bool(units)
-
-    # --- learning -------------------------------------------------------------------------
-
-    def _recall(self, obs: np.ndarray, action: np.ndarray) -> tuple[int, np.ndarray, int, np.ndarray, np.ndarray]:
-        """The command and offset behind ``action``: the cached choice, else located in the box."""
-        x = np.asarray(obs, dtype=np.float64)
-        a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
-        p = self._pending
-        if p is not None and np.array_equal(p[0], x) and np.array_equal(p[1], a):
-            return p[2], p[3], p[4], p[5], p[6]
-        if not np.all(np.isfinite(a)):
-            raise ConfigError(f"action must be finite, got {action!r}")
-        command, offset = self.commands.locate(a)
-        home, idx, w = self._encode(x)
-        return command, offset, home, idx, w
+    def _act(self, obs: Any, explore: bool) -> np.ndarray:
+        x = self._observation(obs, "observation")
+        steps, state = self._steps()
+        if steps.agent_act(state, x, explore) < 0:
+            raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+        return self._ws.action.copy()
 
     def update(self, obs: np.ndarray, action: np.ndarray, reward: float, next_obs: np.ndarray,
                terminated: bool, truncated: bool) -> None:
         """Learn from one transition: Q by eq. (20), then the refinement unit."""
-        command, offset, home, idx, w = self._recall(obs, action)
-        next_home, next_idx, next_w = self._encode(next_obs)
-        reward = float(reward)
-        if not np.isfinite(reward):
+        x, nx = self._observation(obs, "observation"), self._observation(next_obs, "next observation")
+        try:
+            a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
+            r = float(reward)
+        except (TypeError, ValueError):
+            raise ConfigError(f"update needs an action of {self.commands.dims} numbers and a numeric reward, "
+                              f"got action {action!r} and reward {reward!r}") from None
+        if not math.isfinite(r):
             raise ConfigError(f"reward must be finite, got {reward!r}")
-        cfg = self.config
-        moved = not np.array_equal(np.asarray(obs, dtype=np.float64), np.asarray(next_obs, dtype=np.float64))
-        if self.learn_q and (cfg.q_update == "always" or moved):
-            if terminated:
-                v_next = 0.0
-            elif cfg.q_features == "cell":
-                v_next = float(self._row_values(self.q[next_home]))
-            else:
-                v_next = float(self._row_values(weighted_sum(next_w, self.q[next_idx])))
-            target = reward + cfg.gamma * v_next
-            if cfg.q_features == "cell":
-                self.q[home, command] += cfg.alpha * (target - self.q[home, command])
-            else:
-                error = target - float(weighted_sum(w, self.q[idx, command]))
-                np.add.at(self.q[:, command], idx, cfg.alpha * error * w)
-        if self.learn_units:
-            self._learn_units(Transition(home, idx, w, command, offset, reward, next_idx, next_w, bool(terminated)))
-        self._pending = None
+        steps, state = self._steps()
+        status = steps.agent_update(state, x, a, r, nx, bool(terminated))
+        if status:
+            raise _update_error(status, obs, action, next_obs, self.kind)
+
+    def reset(self) -> None:
+        """Forget the per-episode memory (the last action, the greedy deadlock record)."""
+        steps, state = self._steps()
+        steps.agent_reset(state)
 
     # --- persistence ----------------------------------------------------------------------
 
@@ -272,30 +250,71 @@ class CommandAgent:
             "act_low": self.action_space.low.tolist(),
             "act_high": self.action_space.high.tolist(),
         }
-        arrays = {"q": self.q, **self._unit_arrays()}
         tmp = path.with_name(path.name + ".tmp")
         with tmp.open("wb") as fh:
-            np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in arrays.items()})
+            np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in self.arrays().items()})
         tmp.replace(path)
 
     @classmethod
-    def load(cls, path: str | Path, *, seed: int | np.random.Generator | None = None) -> CommandAgent:
+    def load(cls, path: str | Path, *, seed: int | np.random.Generator | None = None,
+             engine: str = "auto") -> CommandAgent:
         """Read an agent written by :meth:`save`; anything corrupt or mismatched is a CheckpointError."""
         meta, arrays = read_agent_file(path)
         if meta["kind"] != cls.kind and cls is not CommandAgent:
             raise CheckpointError(f"{path}: holds a '{meta['kind']}' agent, not a '{cls.kind}' agent")
-        return build_from_file(cls if cls.kind == meta["kind"] else None, meta, arrays, path, seed)
+        return build_from_file(cls if cls.kind == meta["kind"] else None, meta, arrays, path, seed, engine)
 
 
-class Transition:
-    """One step as the refinement units see it."""
+def _update_error(status: int, obs: Any, action: Any, next_obs: Any, kind: str) -> RvqError:
+    if status == learner.BAD_OBS:
+        return ConfigError(f"observation must be finite numbers, got {obs!r}")
+    if status == learner.BAD_NEXT_OBS:
+        return ConfigError(f"next observation must be finite numbers, got {next_obs!r}")
+    if status == learner.BAD_ACTION:
+        return ConfigError(f"action must be finite, got {action!r}")
+    table = "Q" if status == learner.Q_NOT_FINITE else {"rvq": "SRRV", "srv": "SRV"}.get(kind, "unit")
+    return NumericError(f"the {table} table is no longer finite after this update (a reward or value overflowed)")
 
-    __slots__ = ("home", "idx", "w", "command", "offset", "reward", "next_idx", "next_w", "terminated")
 
-    def __init__(self, home: int, idx: np.ndarray, w: np.ndarray, command: int, offset: np.ndarray,
-                 reward: float, next_idx: np.ndarray, next_w: np.ndarray, terminated: bool) -> None:
-        self.home, self.idx, self.w, self.command, self.offset = home, idx, w, command, offset
-        self.reward, self.next_idx, self.next_w, self.terminated = reward, next_idx, next_w, terminated
+# --- the config's step parameters, by field name ---------------------------------------------
+
+CONSTRUCTION_FIELDS = frozenset({"grid", "tilings", "obs_low", "obs_high", "commands", "command_layout",
+                                 "q_init", "v_init"})
+"""Config fields that shape the agent when it is built, rather than parameters of its steps."""
+
+_KIND_CODES = {"q": learner.Q, "srv": learner.SRV, "rvq": learner.RVQ}
+
+
+def step_params(agent: CommandAgent) -> AgentParams:
+    """AgentParams from the agent's structure and its config's fields of the same names.
+
+    A Literal field becomes the position of its value among the Literal's values; every
+    other config field that is not a construction field must be an AgentParams field
+    (tests/agents check both, so a new option cannot be forgotten on the way to its rule).
+    """
+    cfg, commands = agent.config, agent.commands
+    values: dict[str, Any] = {
+        "kind": _KIND_CODES[agent.kind], "tilings": int(agent.fcmac.tilings),
+        "centres": np.ascontiguousarray(commands.centres, dtype=np.float64),
+        "half_widths": np.ascontiguousarray(commands.half_widths, dtype=np.float64),
+        "action_low": np.asarray(commands.low, dtype=np.float64),
+        "action_high": np.asarray(commands.high, dtype=np.float64), "circular": bool(commands.circular),
+    }
+    hints = _hints(type(cfg))
+    defaults = AgentParams._field_defaults
+    for name in AgentParams._fields:
+        if name in values or not hasattr(cfg, name):
+            continue
+        value = getattr(cfg, name)
+        if typing.get_origin(hints[name]) is Literal:
+            value = typing.get_args(hints[name]).index(value)
+        values[name] = type(defaults[name])(value)
+    return AgentParams(**values)
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
 
 
 AGENT_KINDS: dict[str, type[CommandAgent]] = {}
@@ -331,7 +350,7 @@ def read_agent_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndar
 
 
 def build_from_file(cls: type[CommandAgent] | None, meta: dict[str, Any], arrays: dict[str, np.ndarray],
-                    path: str | Path, seed: int | np.random.Generator | None) -> CommandAgent:
+                    path: str | Path, seed: int | np.random.Generator | None, engine: str = "auto") -> CommandAgent:
     cls = cls or AGENT_KINDS.get(meta["kind"])
     if cls is None:
         raise CheckpointError(f"{path}: unknown agent kind {meta['kind']!r}")
@@ -339,10 +358,10 @@ def build_from_file(cls: type[CommandAgent] | None, meta: dict[str, Any], arrays
         config = from_mapping(cls.config_class, meta["config"])
         obs_space = spaces.Box(np.array(meta["obs_low"], dtype=np.float32), np.array(meta["obs_high"], dtype=np.float32))
         act_space = spaces.Box(np.array(meta["act_low"], dtype=np.float32), np.array(meta["act_high"], dtype=np.float32))
-        agent = cls(obs_space, act_space, config, seed=seed)
+        agent = cls(obs_space, act_space, config, seed=seed, engine=engine)
     except (ConfigError, ValueError, TypeError) as exc:
         raise CheckpointError(f"{path}: agent file does not describe a valid agent ({exc})") from None
-    expected = {"q": agent.q, **agent._unit_arrays()}
+    expected = agent.arrays()
     if set(arrays) != set(expected):
         raise CheckpointError(f"{path}: agent file has arrays {sorted(arrays)}, expected {sorted(expected)}")
     for name, target in expected.items():

@@ -3,20 +3,19 @@
 Section III.B of the paper: for state X and command a, the unit's recorded mean
 w(X, a) and recursive v(X, a) give the action a_s ~ N(mu, sigma) (eqs. 17-19); Q learns
 by eq. (20) and the unit by eq. (22) with the reinforcement r_s (eq. 21 or a variant).
+The rules are rvq.units.learner's, over the tables this agent allocates.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from rvq.agents.base import CommandAgent, Transition, register_kind
+from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
-from rvq.agents.reinforcement import Reinforcement, unit_reinforcement
 from rvq.config import check_finite, check_non_negative, check_unit_interval
-from rvq.units import srrv_sigma
+from rvq.units.reinforcement import Reinforcement
 
 
 @dataclass(frozen=True)
@@ -24,7 +23,7 @@ class RVQConfig(CommandAgentConfig):
     """Q-learning with SRRV units refining each (cell, command)."""
 
     reinforcement: Reinforcement = "advantage"
-    """Which signal trains the units: ``paper`` (eq. 21), ``td`` or ``advantage`` (see rvq.agents.reinforcement)."""
+    """Which signal trains the units: ``paper`` (eq. 21), ``td`` or ``advantage`` (see rvq.units.reinforcement)."""
     srrv_alpha: float = 0.3
     """Convergence rate of eq. (22): v grows by alpha |r_s - r_max| each trial, narrowing the search."""
     srrv_beta: float = 3.0
@@ -62,38 +61,5 @@ class RVQAgent(CommandAgent):
         self.srrv_v = np.full((rows, k, d), self.config.v_init)
         self.srrv_r_max = np.full((rows, k), -np.inf)
 
-    def _unit_arrays(self) -> dict[str, np.ndarray]:
-        return {"srrv_mu": self.srrv_mu, "srrv_v": self.srrv_v, "srrv_r_max": self.srrv_r_max}
-
-    def _mean_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
-        return self.srrv_mu[home, command]  # eq. (17)
-
-    def _explore_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
-        mu = self.srrv_mu[home, command]
-        sigma = np.array([max(srrv_sigma(v), self.config.sigma_min) for v in self.srrv_v[home, command]])  # eq. (18)
-        return np.clip(mu + sigma * self.rng.standard_normal(mu.shape[0]), -1.0, 1.0)  # eq. (19)
-
-    def _learn_units(self, t: Transition) -> None:
-        cfg = self.config
-        v_next = self.interpolated_value(t.next_idx, t.next_w)
-        v_here = self.interpolated_value(t.idx, t.w) if cfg.reinforcement == "advantage" else 0.0
-        r_s = unit_reinforcement(cfg.reinforcement, t.reward, v_next, v_here, cfg.gamma, t.terminated)
-        cell, command = t.home, t.command
-        r_max = self.srrv_r_max[cell, command]
-        mu, v = self.srrv_mu[cell, command], self.srrv_v[cell, command]
-        # eq. (22), the vector form of rvq.units.srrv.srrv_update (one v per action dimension)
-        if r_max == -math.inf:
-            mu[:] = t.offset
-            self.srrv_r_max[cell, command] = r_s
-            return
-        gap = abs(r_s - r_max)
-        if r_s > r_max:
-            v += cfg.srrv_alpha * gap - cfg.srrv_beta * np.abs(t.offset - mu)
-            mu[:] = t.offset
-            self.srrv_r_max[cell, command] = r_s
-        else:
-            v += cfg.srrv_alpha * gap
-            if cfg.r_max_refresh > 0.0 and np.max(np.abs(t.offset - mu)) <= cfg.r_max_refresh:
-                self.srrv_r_max[cell, command] = r_s
-            else:
-                self.srrv_r_max[cell, command] = r_max - cfg.r_max_decay * (r_max - r_s)
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"q": self.q, "srrv_mu": self.srrv_mu, "srrv_v": self.srrv_v, "srrv_r_max": self.srrv_r_max}

@@ -11,13 +11,13 @@ from typing import Literal
 
 import numpy as np
 
-from rvq.agents.base import CommandAgent, Transition, register_kind
+from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
-from rvq.agents.reinforcement import Reinforcement, unit_reinforcement
 from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
-from rvq.units import map_reward, ml_update, ml_variance, srv_sigma
-from rvq.units.numerics import weighted_sum
+from rvq.units import ml_variance
+from rvq.units.reinforcement import Reinforcement
+from rvq.units.srv import srv_inputs
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class SRVQConfig(CommandAgentConfig):
     """Q-learning with SRV units refining each command."""
 
     reinforcement: Reinforcement = "advantage"
-    """Which signal trains the units: ``paper`` (eq. 21), ``td`` or ``advantage`` (see rvq.agents.reinforcement)."""
+    """Which signal trains the units: ``paper`` (eq. 21), ``td`` or ``advantage`` (see rvq.units.reinforcement)."""
     reward_low: float = -1.0
     """r_s at or below this maps to 0 for the SRV unit (whose reinforcement must lie in [0, 1])."""
     reward_high: float = 1.0
@@ -67,51 +67,12 @@ class SRVQAgent(CommandAgent):
         self.ml_u = np.zeros((rows, k))
         self.ml_v = np.zeros((rows, k))
 
-    def _unit_arrays(self) -> dict[str, np.ndarray]:
-        return {"srv_w": self.srv_w, "srv_v": self.srv_v, "ml_u": self.ml_u, "ml_v": self.ml_v}
-
-    def _inputs(self, home: int, idx: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The unit's input vector: one-hot on the home cell, or the FCMAC memberships."""
-        if self.config.q_features == "cell":
-            return np.array([home]), np.ones(1)
-        return idx, w
-
-    def _r_hat(self, xi: np.ndarray, xw: np.ndarray, command: int) -> float:
-        table = self.ml_u if self.config.critic == "ml" else self.srv_v
-        return min(1.0, max(0.0, float(weighted_sum(xw, table[xi, command]))))
-
-    def _mean_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
-        xi, xw = self._inputs(home, idx, w)
-        return np.clip(weighted_sum(xw, self.srv_w[xi, command]), -1.0, 1.0)
-
-    def _explore_offset(self, home: int, idx: np.ndarray, w: np.ndarray, command: int) -> np.ndarray:
-        xi, xw = self._inputs(home, idx, w)
-        mu = weighted_sum(xw, self.srv_w[xi, command])
-        sigma = srv_sigma(self._r_hat(xi, xw, command), self.config.sigma_min)
-        return np.clip(mu + sigma * self.rng.standard_normal(mu.shape[0]), -1.0, 1.0)
-
-    def _learn_units(self, t: Transition) -> None:
-        cfg = self.config
-        xi, xw = self._inputs(t.home, t.idx, t.w)
-        v_next = self.interpolated_value(t.next_idx, t.next_w)
-        v_here = self.interpolated_value(t.idx, t.w) if cfg.reinforcement == "advantage" else 0.0
-        r_s = unit_reinforcement(cfg.reinforcement, t.reward, v_next, v_here, cfg.gamma, t.terminated)
-        r = map_reward(r_s, cfg.reward_low, cfg.reward_high)
-        r_hat = self._r_hat(xi, xw, t.command)
-        mu = weighted_sum(xw, self.srv_w[xi, t.command])
-        sigma = srv_sigma(r_hat, cfg.sigma_min)
-        # eqs. (6)-(7) on the gathered weights; offsets are in units of the command half-width
-        delta_w = (r - r_hat) * (t.offset - mu) / sigma
-        self.srv_w[xi, t.command] += cfg.srv_alpha * xw[:, None] * delta_w[None, :]
-        if cfg.critic == "lms":
-            self.srv_v[xi, t.command] += cfg.srv_beta * (r - r_hat) * xw  # eq. (8)
-        else:
-            u, v = ml_update(self.ml_u[xi, t.command], self.ml_v[xi, t.command], xw, r, cfg.ml_v_th,
-                             cfg.srv_beta, cfg.ml_beta)
-            self.ml_u[xi, t.command], self.ml_v[xi, t.command] = u, v
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"q": self.q, "srv_w": self.srv_w, "srv_v": self.srv_v, "ml_u": self.ml_u, "ml_v": self.ml_v}
 
     def critic_variance(self, obs: np.ndarray, command: int) -> float:
         """sigma_r^2 of the ML critic at an observation (diagnostics)."""
-        home, idx, w = self._encode(obs)
-        xi, xw = self._inputs(home, idx, w)
-        return ml_variance(self.ml_v[xi, command], xw, self.config.ml_v_th)
+        home, idx, w = self.fcmac.encode(self._observation(obs, "observation"))
+        ws = self.new_workspace()
+        n = srv_inputs(self.params(), home, idx, w, ws)
+        return ml_variance(self.ml_v[ws.unit_rows[:n], command], ws.unit_weights[:n], self.config.ml_v_th)

@@ -20,6 +20,7 @@ from typing import TypeVar
 import numpy as np
 
 from rvq import fast
+from rvq.errors import ConfigError
 from rvq.experiments import bar
 from rvq.experiments.bar import BarConfig
 from rvq.experiments.engines import Engine, resolve_engine
@@ -46,7 +47,9 @@ def evaluate_team(cfg: BarConfig, env, master, slave, min_steps: int, rng: np.ra
     if resolve_engine(engine) == "reference":
         return bar.evaluate_team(cfg, env, master, slave, min_steps, rng)
     k = fast.kernels()
-    record = k.evaluate_bar_team(master, slave, env, rng, k.bar_plan(cfg, 0, [], 0))
+    _check_learning(master, slave)
+    record = k.evaluate_bar_team(master.learner(), slave.learner(), master.rng, slave.rng, k.bar_world(env),
+                                 env.np_random, rng, bar_plan(k, cfg, 0, [], 0))
     return _checkpoint(record, 0, min_steps)
 
 
@@ -116,14 +119,30 @@ def _train_team_fast(cfg: BarConfig, seed: int, master=None, slave=None, env_ove
     eval_env.reset(seed=eval_seed)
     k = fast.kernels()
     checkpoints = cfg.checkpoints
-    record = k.run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng,
-                            k.bar_plan(cfg, cfg.trials, checkpoints, pretrain))
+    _check_learning(master, slave)
+    record = k.run_bar_team(
+        master.learner(), slave.learner(), master.rng, slave.rng, k.bar_world(env), k.bar_world(eval_env),
+        env.np_random, eval_env.np_random, eval_rng, bar_plan(k, cfg, cfg.trials, checkpoints, pretrain),
+        k.world_of(pretrain_env) if pretrain else None, pretrain_env.np_random if pretrain else None)
     cols = {"steps": record.steps, "return": record.master_return, "slave_return": record.slave_return,
             "success": record.success, "violations": record.violations}
     wins = np.flatnonzero(record.success)
     first_success = int(wins[0]) + 1 if wins.size else None
     evaluations = [{"episode": episode, **_checkpoint(record, i, min_steps)} for i, episode in enumerate(checkpoints)]
     return SeedRun(seed, cols, evaluations, first_success), master, slave
+
+
+def bar_plan(k, cfg: BarConfig, trials: int, checkpoints: Sequence[int], pretrain: int):
+    """The compiled engine's plan (rvq.fast.bar_run.BarPlan) of a BarConfig's run."""
+    return k.BarPlan(int(trials), int(pretrain), int(cfg.env.max_cycles), np.asarray(checkpoints, dtype=np.int64),
+                     float(cfg.eval_epsilon), int(cfg.eval_epsilon_episodes), bool(cfg.master_shares_violations),
+                     float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
+
+
+def _check_learning(master, slave) -> None:
+    for agent in (master, slave):
+        if not agent.learn_q:
+            raise ConfigError("the fast engine trains bar teams with Q-learning on; use --engine reference")
 
 
 def _checkpoint(record, i: int, min_steps: int) -> dict:

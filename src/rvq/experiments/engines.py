@@ -85,10 +85,13 @@ def _train_seed_fast(cfg: NavigationConfig, seed: int, agent_dir: Path | None) -
     env.reset(seed=env_seed)
     eval_env.reset(seed=eval_seed)
     checkpoints = cfg.checkpoints
-    record = fast.kernels().run_navigation(
-        agent, env, eval_env, eval_rng, episodes=cfg.episodes, max_steps=cfg.env.max_episode_steps,
-        q_first_episodes=cfg.q_first_episodes, checkpoints=checkpoints, eval_epsilon=cfg.eval_epsilon,
-        eval_epsilon_episodes=cfg.eval_epsilon_episodes)
+    k = fast.kernels()
+    box = env.action_space
+    record = k.run_navigation(
+        agent.learner(), agent.rng, k.world_of(env), env.np_random, eval_env.np_random, eval_rng,
+        episodes=cfg.episodes, max_steps=cfg.env.max_episode_steps, q_first_episodes=cfg.q_first_episodes,
+        checkpoints=checkpoints, eval_epsilon=cfg.eval_epsilon, eval_epsilon_episodes=cfg.eval_epsilon_episodes,
+        random_low=box.low, random_high=box.high)
     episodes = {"steps": record.steps, "return": record.returns, "success": record.success,
                 "path_length": record.path_length, "bumps": record.bumps}
     wins = np.flatnonzero(record.success)

@@ -13,7 +13,11 @@ import importlib.util
 from functools import cache
 from types import ModuleType
 
-__all__ = ["available", "kernels"]
+from rvq.errors import ConfigError
+
+__all__ = ["ENGINES", "available", "kernels", "resolve_engine"]
+
+ENGINES = ("auto", "reference", "fast")
 
 
 @cache
@@ -26,6 +30,17 @@ def available() -> bool:
     except ImportError:
         return False
     return True
+
+
+def resolve_engine(engine: str) -> str:
+    """``reference`` or ``fast``; ``auto`` picks fast when numba is importable, ``fast`` insists on it."""
+    if engine not in ENGINES:
+        raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "auto":
+        return "fast" if available() else "reference"
+    if engine == "fast" and not available():
+        raise ConfigError("the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq")
+    return engine
 
 
 def kernels() -> ModuleType:

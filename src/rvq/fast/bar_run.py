@@ -1,9 +1,9 @@
 """A whole bar team's training (rvq.experiments.bar.train_team) and evaluation as a numba kernel.
 
-:func:`run_bar_team` takes the reference objects a run is made of (both agents, the
-environments after their seeding reset, the epsilon policy's Generator), trains the
-agents' own arrays in place and returns the raw per-trial and per-checkpoint numbers;
-rvq.experiments.bar_engine turns them into a SeedRun. :func:`evaluate_bar_team` is
+:func:`run_bar_team` takes what a run is made of as plain tuples and Generators (both
+agents' parts, the environments' worlds and Generators after their seeding reset, the
+epsilon policy's Generator), trains the agents' own arrays in place and returns the raw
+per-trial and per-checkpoint numbers, which the engine layer turns into a SeedRun. :func:`evaluate_bar_team` is
 evaluate_team alone (the transfer's zero-shot test). Both run :func:`team_run`, which
 releases the GIL, so seeds can run on threads.
 
@@ -18,15 +18,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from rvq.agents.base import CommandAgent
-from rvq.envs.bar_carry import BarCarryEnv
-from rvq.envs.navigation import NavigationEnv
-from rvq.errors import ConfigError
-from rvq.fast.bar import bar_world
-from rvq.fast.bar_trial import Robot, eval_trial, learn_trial, robot
+from rvq.fast.bar_trial import eval_trial, learn_trial
 from rvq.fast.episodes import learn_episode
 from rvq.fast.jit import kernel
-from rvq.fast.navigation import world_of
 
 
 class BarPlan(NamedTuple):
@@ -62,27 +56,6 @@ def bar_record(trials: int, checkpoints: int, eval_trials: int) -> BarRecord:
                      np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.bool_))
 
 
-def bar_plan(cfg, trials: int, checkpoints: Sequence[int], pretrain: int) -> BarPlan:
-    """The plan of a rvq.experiments.bar.BarConfig's run."""
-    return BarPlan(int(trials), int(pretrain), int(cfg.env.max_cycles), np.asarray(checkpoints, dtype=np.int64),
-                   float(cfg.eval_epsilon), int(cfg.eval_epsilon_episodes), bool(cfg.master_shares_violations),
-                   float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
-
-
-class _Team(NamedTuple):
-    master: Robot
-    slave: Robot
-    master_rng: np.random.Generator
-    slave_rng: np.random.Generator
-
-
-def _team(master: CommandAgent, slave: CommandAgent) -> _Team:
-    for agent in (master, slave):
-        if not agent.learn_q:
-            raise ConfigError("the fast engine trains bar teams with Q-learning on; use --engine reference")
-    return _Team(robot(master), robot(slave), master.rng, slave.rng)
-
-
 @kernel
 def team_run(world, eval_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng, eval_policy_rng, plan,
              record):
@@ -109,32 +82,30 @@ def team_run(world, eval_world, master, slave, master_rng, slave_rng, env_rng, e
         record.success[trial], record.violations[trial] = success, violations
 
 
-def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, eval_env: BarCarryEnv,
-                 pretrain_env: NavigationEnv | None, eval_policy_rng: np.random.Generator, plan: BarPlan) -> BarRecord:
-    """train_team's loop on both agents in place, drawing from the same Generators as the reference.
+def run_bar_team(master, slave, master_rng: np.random.Generator, slave_rng: np.random.Generator, world, eval_world,
+                 env_rng: np.random.Generator, eval_env_rng: np.random.Generator, eval_policy_rng: np.random.Generator,
+                 plan: BarPlan, pretrain_world=None, pretrain_rng: np.random.Generator | None = None) -> BarRecord:
+    """train_team's loop on both agents' arrays in place, drawing from the same Generators as the reference.
 
-    ``pretrain_env``: the master's pretraining environment after its seeding reset (None without pretraining).
+    ``master`` and ``slave`` are rvq.units.learner.Learner tuples (CommandAgent.learner()),
+    the worlds the bar environments' (rvq.envs.bar_carry); with ``plan.pretrain`` episodes,
+    ``pretrain_world`` and ``pretrain_rng`` are the master's navigation environment's.
     """
-    team = _team(master, slave)
-    world, eval_world = bar_world(env), bar_world(eval_env)
     if plan.pretrain:
-        m, nav = team.master, world_of(pretrain_env)
+        m = master
         for _ in range(plan.pretrain):
-            learn_episode(m.fc, m.p, m.tables, m.ws, nav, team.master_rng, pretrain_env.np_random, plan.max_cycles,
+            learn_episode(m.fc, m.p, m.tables, m.ws, pretrain_world, master_rng, pretrain_rng, plan.max_cycles,
                           m.learn_units, m.o)
     record = bar_record(plan.trials, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
-    team_run(world, eval_world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random,
-             eval_env.np_random, eval_policy_rng, plan, record)
+    team_run(world, eval_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng, eval_policy_rng, plan,
+             record)
     return record
 
 
-def evaluate_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, policy_rng: np.random.Generator,
-                      plan: BarPlan) -> BarRecord:
-    """One evaluation (the record's only checkpoint row) on ``env``, after its seeding reset."""
-    team = _team(master, slave)
+def evaluate_bar_team(master, slave, master_rng: np.random.Generator, slave_rng: np.random.Generator, world,
+                      env_rng: np.random.Generator, policy_rng: np.random.Generator, plan: BarPlan) -> BarRecord:
+    """One evaluation (the record's only checkpoint row) in ``world``, its Generator after the seeding reset."""
     plan = plan._replace(trials=0, checkpoints=np.zeros(1, dtype=np.int64))  # evaluate before any trial
     record = bar_record(0, 1, 2 + plan.eval_epsilon_episodes)
-    world = bar_world(env)
-    team_run(world, world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random, env.np_random,
-             policy_rng, plan, record)
+    team_run(world, world, master, slave, master_rng, slave_rng, env_rng, env_rng, policy_rng, plan, record)
     return record

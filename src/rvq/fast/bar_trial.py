@@ -1,7 +1,7 @@
 """One trial of the bar team (rvq.experiments.bar.run_trial) for the numba kernels.
 
-Each robot is a :class:`Robot`: the tuples rvq.fast.agent and rvq.fast.fcmac read, built
-from the reference agent, whose arrays it trains in place. ``act``, ``greedy`` and
+Each robot is an rvq.units.learner.Learner (CommandAgent.learner()): the agent's
+parameters and own arrays, which it trains in place, with buffers of its own. ``act``, ``greedy`` and
 ``update`` are the reference agent's; a learning robot's observation is encoded once,
 when observed, and reused by the next act (the reference encodes it twice, to the same
 result).
@@ -13,52 +13,28 @@ from typing import NamedTuple
 
 import numpy as np
 
-from rvq.agents.base import CommandAgent
-from rvq.fast import fcmac
-from rvq.fast.agent import (AgentParams, AgentTables, Workspace, agent_params, agent_tables, behaviour_command,
-                            greedy_command, learn_q, q_row, reset_greedy_memory, to_action, workspace)
 from rvq.fast.bar import MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step
 from rvq.fast.bar import observe_master, observe_slave, team_start
-from rvq.fast.episodes import Observations, _same, observations
 from rvq.fast.jit import helper, kernel
-from rvq.fast.numerics import copy_into
-from rvq.fast.units import explore_offset, learn_units, mean_offset
-
-
-class Robot(NamedTuple):
-    fc: fcmac.FcmacTables
-    p: AgentParams
-    tables: AgentTables
-    ws: Workspace
-    o: Observations
-    learn_units: bool
-    """The agent's own switch (CommandAgent.set_learning); the bar never turns Q-learning off."""
-    action_low: np.ndarray
-    action_high: np.ndarray
-    """The action box the epsilon policy draws its random actions from."""
-
-
-def robot(agent: CommandAgent) -> Robot:
-    box = agent.action_space
-    return Robot(fcmac.fcmac_tables(agent.fcmac), agent_params(agent), agent_tables(agent), workspace(agent),
-                 observations(agent), bool(agent.learn_units), box.low.astype(np.float64),
-                 box.high.astype(np.float64))
+from rvq.features.fcmac import encode_into
+from rvq.units.commands import to_action
+from rvq.units.learner import explore_offset, greedy, learn, same_values
+from rvq.units.numerics import copy_into
+from rvq.units.qlearning import behaviour_command, q_row, reset_greedy_memory
 
 
 @helper
 def _encode_current(r):
     o = r.o
-    return fcmac.encode(r.fc, o.obs, o.fcmac, o.indices, o.weights)
+    return encode_into(r.fc, o.obs, o.fcmac, o.indices, o.weights)
 
 
 @helper
 def _greedy(r, unstick):
     """CommandAgent.greedy on the current observation; ``unstick`` < 0 takes the config's remedy."""
-    o, ws = r.o, r.ws
-    home = _encode_current(r)
-    row = q_row(r.p, r.tables, home, o.indices, o.weights, ws)
-    command = greedy_command(r.p, row, o.obs, ws, r.p.greedy_unstick if unstick < 0 else unstick == 1)
-    to_action(r.p, command, mean_offset(r.p, r.tables, home, o.indices, o.weights, command, ws), ws.action)
+    o = r.o
+    greedy(r.p, r.tables, r.ws, _encode_current(r), o.indices, o.weights, o.obs,
+           r.p.greedy_unstick if unstick < 0 else unstick == 1)
 
 
 @helper
@@ -136,13 +112,14 @@ def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles
             o, ws = r.o, r.ws
             rng = master_rng if i == 0 else slave_rng
             home = m_home if i == 0 else s_home
-            command = behaviour_command(r.p, rng, q_row(r.p, r.tables, home, o.indices, o.weights, ws), ws)
+            q_row(r.p, r.tables, home, o.indices, o.weights, ws)
+            command = behaviour_command(r.p, rng, ws.q_row, ws)
             if r.learn_units:
-                offset = explore_offset(r.p, r.tables, rng, home, o.indices, o.weights, command, ws)
+                explore_offset(r.p, r.tables, rng, home, o.indices, o.weights, command, ws)
             else:
-                offset = ws.offset
-                offset[:] = 0.0
-            to_action(r.p, command, offset, ws.action)
+                ws.offset[:] = 0.0
+            to_action(r.p.centres, r.p.half_widths, r.p.action_low, r.p.action_high, r.p.circular, command,
+                      ws.offset, ws.action)
             if i == 0:
                 m_command = command
             else:
@@ -164,14 +141,11 @@ def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles
                 update, home, command, reward = True, s_home, s_command, s_reward
             # CommandAgent.update for the transition to the next observation, which becomes the current one
             o, ws = r.o, r.ws
-            next_home = fcmac.encode(r.fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
+            next_home = encode_into(r.fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
             if update:
-                if not r.p.update_only_moved or not _same(o.obs, o.next_obs):
-                    learn_q(r.p, r.tables, home, o.indices, o.weights, command, reward, next_home, o.next_indices,
-                            o.next_weights, terminated, ws)
-                if r.learn_units:
-                    learn_units(r.p, r.tables, home, o.indices, o.weights, command, ws.offset, reward,
-                                o.next_indices, o.next_weights, terminated, ws)
+                learn(r.p, r.tables, ws, home, o.indices, o.weights, command, ws.offset, reward, next_home,
+                      o.next_indices, o.next_weights, terminated, not same_values(o.obs, o.next_obs), True,
+                      r.learn_units)
             _advance(r, True)
             home = next_home
             if i == 0:

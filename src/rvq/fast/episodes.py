@@ -8,44 +8,15 @@ and reused by the next act (the reference encodes it twice, to the same result).
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
-from rvq.agents.base import CommandAgent
-from rvq.fast import fcmac
-from rvq.fast.agent import (behaviour_command, greedy_command, learn_q, q_row, q_row_after_learn_q,
-                            reset_greedy_memory, to_action)
-from rvq.fast.jit import kernel, leaf
+from rvq.fast.jit import kernel
 from rvq.fast.navigation import in_goal, observe, step
-from rvq.fast.units import explore_offset, learn_units, mean_offset
-
-
-class Observations(NamedTuple):
-    """The current and next observation and their FCMAC encodings (swapped after each step)."""
-
-    obs: np.ndarray
-    next_obs: np.ndarray
-    indices: np.ndarray
-    weights: np.ndarray
-    next_indices: np.ndarray
-    next_weights: np.ndarray
-    fcmac: fcmac.FcmacScratch
-
-
-def observations(agent: CommandAgent) -> Observations:
-    n_obs, m = agent.fcmac.n_dims, agent.fcmac.n_active
-    return Observations(np.zeros(n_obs, dtype=np.float32), np.zeros(n_obs, dtype=np.float32),
-                        np.zeros(m, dtype=np.int64), np.zeros(m), np.zeros(m, dtype=np.int64), np.zeros(m),
-                        fcmac.fcmac_scratch(agent.fcmac))
-
-
-@leaf
-def _same(a, b):
-    for i in range(a.shape[0]):
-        if a[i] != b[i]:
-            return False
-    return True
+from rvq.features.fcmac import encode_into
+from rvq.units.commands import to_action
+from rvq.units.learner import greedy, learn, same_values
+from rvq.units.qlearning import behaviour_command, q_row, q_row_after_learn_q, reset_greedy_memory
+from rvq.units.learner import explore_offset
 
 
 @kernel
@@ -55,34 +26,29 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
     indices, weights, next_indices, next_weights = o.indices, o.weights, o.next_indices, o.next_weights
     x, y = world.start_x, world.start_y
     observe(world, x, y, obs)
-    home = fcmac.encode(fc, obs, o.fcmac, indices, weights)
+    home = encode_into(fc, obs, o.fcmac, indices, weights)
     reset_greedy_memory(ws)
     total, bumps, success, travelled = 0.0, 0, False, 0.0
     steps, command, row_kept = 0, 0, False
     for steps in range(1, max_steps + 1):
         if row_kept:  # the last update computed this row; it changed only the last command's column
-            row = q_row_after_learn_q(tables, indices, weights, command, ws)
+            q_row_after_learn_q(tables, indices, weights, command, ws)
         else:
-            row = q_row(p, tables, home, indices, weights, ws)
-        command = behaviour_command(p, agent_rng, row, ws)
+            q_row(p, tables, home, indices, weights, ws)
+        command = behaviour_command(p, agent_rng, ws.q_row, ws)  # rvq.units.learner.act, with the row reused
         if units_learn:
-            offset = explore_offset(p, tables, agent_rng, home, indices, weights, command, ws)
+            explore_offset(p, tables, agent_rng, home, indices, weights, command, ws)
         else:
-            offset = ws.offset
-            offset[:] = 0.0
-        to_action(p, command, offset, ws.action)
+            ws.offset[:] = 0.0
+        offset = ws.offset
+        to_action(p.centres, p.half_widths, p.action_low, p.action_high, p.circular, command, offset, ws.action)
         x, y, reward, terminated, bumped, moved = step(world, env_rng, x, y, ws.action)
         if not bumped:
             travelled += moved
         observe(world, x, y, next_obs)
-        next_home = fcmac.encode(fc, next_obs, o.fcmac, next_indices, next_weights)
-        row_kept = False
-        if not p.update_only_moved or not _same(obs, next_obs):
-            row_kept = learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices,
-                               next_weights, terminated, ws)
-        if units_learn:
-            learn_units(p, tables, home, indices, weights, command, offset, reward, next_indices, next_weights,
-                        terminated, ws)
+        next_home = encode_into(fc, next_obs, o.fcmac, next_indices, next_weights)
+        row_kept = learn(p, tables, ws, home, indices, weights, command, offset, reward, next_home, next_indices,
+                         next_weights, terminated, not same_values(obs, next_obs), True, units_learn)
         total += reward
         bumps += bumped
         obs, next_obs = next_obs, obs
@@ -111,10 +77,8 @@ def eval_episode(fc, p, tables, ws, world, env_rng, policy_rng, max_steps, unsti
             for j in range(action.shape[0]):
                 action[j] = np.float32(policy_rng.uniform(random_low[j], random_high[j]))
         else:
-            home = fcmac.encode(fc, obs, o.fcmac, o.indices, o.weights)
-            row = q_row(p, tables, home, o.indices, o.weights, ws)
-            command = greedy_command(p, row, obs, ws, unstick)
-            to_action(p, command, mean_offset(p, tables, home, o.indices, o.weights, command, ws), action)
+            home = encode_into(fc, obs, o.fcmac, o.indices, o.weights)
+            greedy(p, tables, ws, home, o.indices, o.weights, obs, unstick)
         x, y, reward, terminated, bumped, moved = step(world, env_rng, x, y, action)
         if not bumped:
             travelled += moved

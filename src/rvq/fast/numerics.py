@@ -1,12 +1,12 @@
-"""The reference's arithmetic where numpy or CPython fix an order or an algorithm.
+"""The emulated twins of rvq.units.numerics: where numpy or CPython fix an order or an algorithm.
 
-``rvq.units.numerics.weighted_sum`` is a numpy reduction: pairwise summation along the
+``rvq.units.numerics.pairwise_sum`` is a numpy reduction: pairwise summation along the
 contiguous axis (numpy's ``pairwise_sum``: plain left-to-right below 8 terms, 8 running
-partial sums up to 128 terms, halves above that). A 2-D ``(m, K)`` product summed over its
-first axis does not run along the contiguous axis, so numpy adds its rows left to right,
-unless ``K == 1`` and the product is one contiguous column. ``math.hypot`` is CPython's
-own algorithm, not the C library's ``hypot`` (which differs in the last bit about once
-in 200 calls); :func:`hypot` follows it for every result that is not subnormal.
+partial sums up to 128 terms, halves above that). ``math.hypot`` is CPython's own
+algorithm, not the C library's ``hypot`` (which differs in the last bit about once in 200
+calls); :func:`hypot` follows it for every result that is not subnormal. ``draw_index``
+is numpy's bounded integer draw. rvq.fast.rules compiles every rule that calls the
+readable function with these in its place (rvq.fast.rules.EMULATED).
 """
 
 from __future__ import annotations
@@ -16,32 +16,13 @@ import math
 import numpy as np
 from llvmlite import ir
 from numba.core import types
-from numba.extending import intrinsic, overload
+from numba.extending import intrinsic
 from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
 from rvq.fast.jit import helper, leaf
-from rvq.units import numerics as readable
 
 _PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE
 _DBL_MIN = 2.2250738585072014e-308
-
-
-@helper
-def copy_into(target, source, n):
-    """``target[:n] = source[:n]``; numba's slice assignment may copy through a temporary array,
-    which needs the reference counting that the kernels run without (rvq.fast.jit)."""
-    for i in range(n):
-        target[i] = source[i]
-
-
-@helper
-def largest(values, n):
-    """``values[:n].max()``, NaN winning as in numpy (numba's own max needs reference counting)."""
-    best = values[0]
-    for i in range(1, n):
-        if values[i] > best or values[i] != values[i]:
-            best = values[i]
-    return best
 
 
 @helper
@@ -88,45 +69,6 @@ def _pairwise_large(values, n):
     half = n // 2
     half -= half % 8
     return _pairwise_large(values, half) + _pairwise_large(values[half:], n - half)
-
-
-@helper
-def weighted_sum(weights, values, n, products):
-    """``weighted_sum(weights[:n], values[:n])`` for 1-D values: one value, summed pairwise."""
-    for i in range(n):
-        products[i] = weights[i] * values[i]
-    return pairwise_sum(products, n)
-
-
-@helper
-def weighted_sum_gathered(weights, column, rows, n, products):
-    """``weighted_sum(weights[:n], column[rows[:n]])``: one value, summed pairwise."""
-    for i in range(n):
-        products[i] = weights[i] * column[rows[i]]
-    return pairwise_sum(products, n)
-
-
-@helper
-def weighted_rows_gathered(weights, table, rows, n, out, products):
-    """``weighted_sum(weights[:n], table[rows[:n]])`` for a 2-D table, into ``out``."""
-    width = table.shape[1]
-    if width == 1:
-        out[0] = weighted_sum_gathered(weights, table[:, 0], rows, n, products)
-        return
-    for k in range(width):
-        out[k] = weights[0] * table[rows[0], k]
-    for i in range(1, n):
-        for k in range(width):
-            out[k] = out[k] + weights[i] * table[rows[i], k]
-
-
-@helper
-def weighted_column_gathered(weights, table, rows, n, k):
-    """Column ``k`` of :func:`weighted_rows_gathered` for a table wider than one column, to the same bits."""
-    total = weights[0] * table[rows[0], k]
-    for i in range(1, n):
-        total = total + weights[i] * table[rows[i], k]
-    return total
 
 
 @intrinsic
@@ -197,9 +139,3 @@ def draw_index(rng, n):
     if n == 1:
         return 0  # numpy draws nothing for a single value
     return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))
-
-
-# The readable rules' emulated calls (rvq.units.numerics) compile to the functions above.
-overload(readable.hypot)(lambda x, y: lambda x, y: hypot(x, y))
-overload(readable.pairwise_sum, inline="always")(lambda values, n: lambda values, n: pairwise_sum(values, n))
-overload(readable.draw_index)(lambda rng, n: lambda rng, n: draw_index(rng, n))

@@ -1,43 +1,99 @@
-"""The rules the compiled engine shares with the readable path, registered with numba.
+"""The rules the compiled engine shares with the readable path, compiled from the same code.
 
 Every learning rule, encoding and transition is written once, as a plain Python function
 in rvq.units, rvq.features or rvq.envs, in the subset of Python that numba compiles:
 numbers, tuples and NamedTuples of numbers and numpy arrays, loops, no objects and no
-allocation inside a step. The readable path calls those functions as they are. Here each
-is registered with numba (``register_jitable``), so that a kernel calling the function
-compiles that same function object: there is no second copy to keep in step, and the
+allocation inside a step. The readable path calls those functions as they are, and the
 package that holds a rule never imports numba.
+
+Here each rule's code object is compiled: a copy of the function is made over a copy of
+its module's globals in which every other rule is replaced by its compiled version, and
+numba compiles that copy. :func:`bind` does the same to the kernel modules of rvq.fast,
+so a kernel calls a rule by its own name (``from rvq.units.learner import learn``, then
+``learn(...)``; a rule reached as a module attribute would not be replaced).
 
 ``INLINED`` rules take the engine's tuples (parameters, tables, buffers) and are inlined
 by numba itself, as rvq.fast.jit explains for ``helper``; ``CALLED`` rules take numbers
-and arrays and are left to LLVM. Where numba's arithmetic would differ from CPython's or
-numpy's, a rule calls one of rvq.units.numerics' emulated functions, whose compiled
-implementations rvq.fast.numerics registers.
-
-Importing this module registers them; rvq.fast.compiled imports it before any kernel.
+and arrays and are left to LLVM. Where numba's arithmetic differs from CPython's or
+numpy's, the readable rules call one of the functions in :data:`EMULATED`, and compiled
+code runs its twin in rvq.fast.numerics or rvq.fast.fcmac instead.
 """
 
 from __future__ import annotations
 
 import sys
+import types
 from pathlib import Path
 
-from numba.extending import register_jitable
+from numba import njit
 
 from rvq.envs import geometry
-from rvq.fast import numerics  # noqa: F401  (registers the emulated functions' compiled twins)
+from rvq.fast import fcmac, numerics
+from rvq.features import fcmac as features
+from rvq.units import commands, learner, ml_evaluation, qlearning, reinforcement, srrv, srv
 from rvq.units import numerics as emulated
 
-INLINED: tuple = ()
-CALLED: tuple = (geometry.segment_touches_box,)
+INLINED: tuple = (
+    emulated.copy_into, emulated.largest, emulated.weighted_sum_n, emulated.weighted_sum_gathered,
+    emulated.weighted_rows_gathered, emulated.weighted_column_gathered,
+    features.encode_into, commands.to_action,
+    qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
+    qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.boltzmann_command,
+    qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q,
+    srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma, srv.srv_learn,
+    reinforcement.unit_reinforcement, srrv.srrv_learn,
+    learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,
+    learner.learnt_entries_finite, learner.agent_act, learner.agent_update, learner.agent_reset,
+)
+CALLED: tuple = (
+    geometry.segment_touches_box, emulated.all_finite, commands.locate, commands.scaled_offset,
+    qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
+    ml_evaluation.ml_steps, learner.same_values,
+)
+EMULATED: dict = {
+    emulated.hypot: numerics.hypot,
+    emulated.pairwise_sum: numerics.pairwise_sum,
+    emulated.draw_index: numerics.draw_index,
+    features.hashed_index: fcmac.hashed_index,
+}
+"""Each readable function whose arithmetic compiled code must emulate, and its compiled twin."""
 
-for _rule in INLINED:
-    register_jitable(inline="always")(_rule)
-for _rule in CALLED:
-    register_jitable(_rule)
+_COMPILED: dict = dict(EMULATED)
+
+
+def _compile_rules() -> None:
+    namespaces: dict[str, dict] = {}
+    for rule, inline in [(r, "always") for r in INLINED] + [(r, "never") for r in CALLED]:
+        ns = namespaces.setdefault(rule.__module__, dict(rule.__globals__))
+        copy = types.FunctionType(rule.__code__, ns, rule.__name__, rule.__defaults__, rule.__closure__)
+        copy.__qualname__, copy.__doc__ = rule.__qualname__, rule.__doc__
+        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache)
+        options = {"inline": "always"} if inline == "always" else {"_nrt": False}
+        _COMPILED[rule] = njit(error_model="numpy", **options)(copy)
+    for ns in namespaces.values():
+        _replace_rules(ns)
+
+
+def _replace_rules(namespace: dict) -> None:
+    for name, value in list(namespace.items()):
+        if isinstance(value, types.FunctionType) and value in _COMPILED:
+            namespace[name] = _COMPILED[value]
+
+
+def bind(module: types.ModuleType) -> None:
+    """Make a kernel module's own names for the rules (its imports) name the compiled rules."""
+    _replace_rules(vars(module))
+
+
+def compiled(rule):
+    """The compiled version of a rule, to call it from Python (tests compare it with the rule itself)."""
+    return _COMPILED[rule]
 
 
 def source_files() -> list[Path]:
     """The files whose functions the kernels compile besides rvq.fast's own (for rvq.fast.cache)."""
-    modules = {rule.__module__ for rule in INLINED + CALLED} | {emulated.__name__}
+    modules = {rule.__module__ for rule in (*INLINED, *CALLED, *EMULATED)}
     return sorted(Path(sys.modules[name].__file__) for name in modules)
+
+
+_compile_rules()

@@ -1,9 +1,9 @@
 """A whole navigation training run as one numba kernel (rvq.experiments.navigation.train_seed).
 
-:func:`run_navigation` takes the reference objects a run is made of (the agent, the two
-environments after their seeding reset, the epsilon policy's Generator), trains the
-agent's own arrays in place and returns the raw per-episode and per-checkpoint numbers;
-rvq.experiments.engines turns them into a SeedRun. The kernel releases the GIL, so runs
+:func:`run_navigation` takes what a run is made of as plain tuples and Generators (the
+agent's parts, the environment's world, the environments' and the epsilon policy's
+Generators), trains the agent's own arrays in place and returns the raw per-episode and
+per-checkpoint numbers, which the engine layer turns into a SeedRun. The kernel releases the GIL, so runs
 of different seeds can share a process, one thread each.
 """
 
@@ -14,13 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from rvq.agents.base import CommandAgent
-from rvq.envs.navigation import NavigationEnv
-from rvq.fast.agent import agent_params, agent_tables, workspace
-from rvq.fast.episodes import eval_episode, learn_episode, observations
-from rvq.fast.fcmac import fcmac_tables
+from rvq.fast.episodes import eval_episode, learn_episode
 from rvq.fast.jit import kernel
-from rvq.fast.navigation import world_of
 
 
 class RunPlan(NamedTuple):
@@ -83,16 +78,20 @@ def train_run(fc, p, tables, ws, world, agent_rng, env_rng, eval_env_rng, eval_p
         checkpoint += 1
 
 
-def run_navigation(agent: CommandAgent, env: NavigationEnv, eval_env: NavigationEnv,
+def run_navigation(agent, agent_rng: np.random.Generator, world, env_rng: np.random.Generator, eval_env_rng: np.random.Generator,
                    eval_policy_rng: np.random.Generator, *, episodes: int, max_steps: int, q_first_episodes: int,
-                   checkpoints: Sequence[int], eval_epsilon: float, eval_epsilon_episodes: int) -> RunRecord:
-    """Train ``agent`` in place, drawing from the same Generators as the reference run."""
-    box = env.action_space
+                   checkpoints: Sequence[int], eval_epsilon: float, eval_epsilon_episodes: int,
+                   random_low: np.ndarray, random_high: np.ndarray) -> RunRecord:
+    """Train the agent's arrays in place, drawing from the same Generators as the reference run.
+
+    ``agent`` is an rvq.units.learner.Learner (CommandAgent.learner()), ``world`` is the navigation environment's (rvq.envs.navigation), the Generators the
+    environments' after their seeding reset; ``random_low`` / ``random_high`` the action
+    box the epsilon policy draws from.
+    """
     plan = RunPlan(int(episodes), int(max_steps), int(q_first_episodes), np.asarray(checkpoints, dtype=np.int64),
-                   float(eval_epsilon), int(eval_epsilon_episodes), box.low.astype(np.float64),
-                   box.high.astype(np.float64))
+                   float(eval_epsilon), int(eval_epsilon_episodes), np.asarray(random_low, dtype=np.float64),
+                   np.asarray(random_high, dtype=np.float64))
     record = run_record(plan.episodes, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
-    train_run(fcmac_tables(agent.fcmac), agent_params(agent), agent_tables(agent), workspace(agent),
-              world_of(env), agent.rng, env.np_random, eval_env.np_random, eval_policy_rng, plan,
-              observations(agent), record)
+    train_run(agent.fc, agent.p, agent.tables, agent.ws, world, agent_rng, env_rng, eval_env_rng, eval_policy_rng,
+              plan, agent.o, record)
     return record

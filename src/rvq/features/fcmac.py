@@ -17,18 +17,54 @@ storage does not grow with the product of cells.
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from rvq.errors import ConfigError
 
-_HASH_MULTIPLIERS = np.array(
+HASH_MULTIPLIERS = np.array(
     [0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9, 0x27D4EB2F165667C5,
      0x85EBCA77C2B2AE63, 0xFF51AFD7ED558CCD, 0xC4CEB9FE1A85EC53, 0x94D049BB133111EB],
     dtype=np.uint64,
 )
+"""Odd 64-bit constants that spread a hashed table's cell coordinates over its slots."""
+
+
+class FcmacTables(NamedTuple):
+    """An FCMAC's constants as plain arrays and numbers (FCMAC.tables), what encode_into reads."""
+
+    low: np.ndarray
+    high: np.ndarray
+    width: np.ndarray
+    cells: np.ndarray
+    tiling_sizes: np.ndarray
+    """(tilings, n_dims) centres per dimension in each tiling."""
+    tiling_offsets: np.ndarray
+    tiling_starts: np.ndarray
+    strides: np.ndarray
+    """(tilings, n_dims) C-order strides of each tiling's cells."""
+    corners: np.ndarray
+    """(2^n_dims, n_dims) the 0/1 corner offsets."""
+    corner_steps: np.ndarray
+    """(tilings, 2^n_dims) each corner's index minus its base cell's, unhashed."""
+    dead_corners: np.ndarray
+    """(tilings, 2^n_dims) corners beyond a single-centre dimension: weight 0, clamped back."""
+    hashed: bool
+    n_features: int
+    normalise: bool
+    hash_multipliers: np.ndarray
+
+
+class FcmacScratch(NamedTuple):
+    """Per-dimension temporaries of one encoding."""
+
+    cells_from_low: np.ndarray
+    base: np.ndarray
+    frac: np.ndarray
+    rest: np.ndarray
+    coords: np.ndarray
 
 
 class FCMAC:
@@ -80,31 +116,37 @@ class FCMAC:
         self._strides = [np.array([int(np.prod(s[d + 1:])) for d in range(n)], dtype=np.int64) for s in self.tiling_sizes]
         self._corners = np.array(list(itertools.product((0, 1), repeat=n)), dtype=np.int64)  # (2^n, n)
         self.n_active = self.tilings * self._corners.shape[0]
-        # plain-float copies for encode(): per-step numpy calls on a handful of numbers cost
-        # far more than the arithmetic (numpy's product of up to 4 factors runs left to right,
-        # as the loops there do, so both give the same bits)
-        self._floats = not self.hashed and n <= 4
-        self._low_f, self._high_f, self._width_f = self.low.tolist(), self.high.tolist(), self.width.tolist()
-        self._cells_i = self.cells.tolist()
-        self._corner_rows = [tuple(c) for c in self._corners.tolist()]
-        self._tiling_plan = [
-            (int(self.tiling_starts[k]), 0.5 - float(self.tiling_offsets[k]), self.tiling_sizes[k].tolist(),
-             self._strides[k].tolist())
-            for k in range(self.tilings)
-        ]
+        self._tables: FcmacTables | None = None
+        self._scratch: FcmacScratch | None = None
 
     def __repr__(self) -> str:
         return (f"FCMAC(cells={self.cells.tolist()}, tilings={self.tilings}, n_features={self.n_features}"
                 f"{', hashed' if self.hashed else ''})")
 
-    def _index(self, tiling: int, coords: np.ndarray) -> np.ndarray:
-        """Feature indices of integer cell coordinates (shape (..., n)) in one tiling."""
-        if not self.hashed:
-            return self.tiling_starts[tiling] + coords @ self._strides[tiling]
-        key = coords.astype(np.uint64) * _HASH_MULTIPLIERS[np.arange(self.n_dims) % len(_HASH_MULTIPLIERS)]
-        mixed = np.bitwise_xor.reduce(key, axis=-1) ^ np.uint64(tiling * 0x9E3779B1 + 1)
-        mixed ^= mixed >> np.uint64(29)
-        return (mixed % np.uint64(self.n_features)).astype(np.int64)
+    def tables(self) -> FcmacTables:
+        """The encoding's constants as plain arrays, what :func:`encode_into` reads (a fresh copy)."""
+        sizes = np.array(self.tiling_sizes, dtype=np.int64).reshape(self.tilings, self.n_dims)
+        strides = np.array(self._strides, dtype=np.int64).reshape(self.tilings, self.n_dims)
+        corners = np.ascontiguousarray(self._corners, dtype=np.int64)
+        single = sizes == 1
+        # a single-centre dimension clamps its corner-1 cell back to 0: no step along it
+        corner_steps = np.array([[int(np.sum(c * strides[k] * ~single[k])) for c in corners]
+                                 for k in range(self.tilings)], dtype=np.int64).reshape(self.tilings, -1)
+        dead = np.array([[bool(np.any(c[single[k]] == 1)) for c in corners] for k in range(self.tilings)],
+                        dtype=np.bool_).reshape(self.tilings, -1)
+        return FcmacTables(
+            low=self.low.copy(), high=self.high.copy(), width=self.width.copy(), cells=self.cells.copy(),
+            tiling_sizes=sizes, tiling_offsets=np.asarray(self.tiling_offsets, dtype=np.float64),
+            tiling_starts=np.asarray(self.tiling_starts, dtype=np.int64), strides=strides, corners=corners,
+            corner_steps=corner_steps, dead_corners=dead, hashed=bool(self.hashed), n_features=int(self.n_features),
+            normalise=bool(self.normalise), hash_multipliers=HASH_MULTIPLIERS.copy(),
+        )
+
+    def scratch(self) -> FcmacScratch:
+        """Buffers for one encoding's per-dimension temporaries."""
+        n = self.n_dims
+        return FcmacScratch(np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n),
+                            np.zeros(n, dtype=np.int64))
 
     def features(self, x: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """The active cells of ``x`` and their memberships: ``(indices, weights)``.
@@ -113,72 +155,23 @@ class FCMAC:
         weights are non-negative and sum to 1 (or to K without normalisation). Inputs
         outside the box are clamped to it.
         """
-        x = np.clip(np.asarray(x, dtype=np.float64), self.low, self.high)
-        indices = np.empty(self.n_active, dtype=np.int64)
-        weights = np.empty(self.n_active, dtype=np.float64)
-        per = self._corners.shape[0]
-        for k in range(self.tilings):
-            n_centres = self.tiling_sizes[k]
-            # position in units of cells, relative to the first centre of this tiling
-            u = (x - self.low) / self.width - (0.5 - self.tiling_offsets[k])
-            u = np.clip(u, 0.0, n_centres - 1)
-            base = np.minimum(np.floor(u).astype(np.int64), np.maximum(n_centres - 2, 0))
-            frac = u - base
-            coords = base + self._corners  # (2^n, n)
-            dim_w = np.where(self._corners == 1, frac, 1.0 - frac)
-            w = np.prod(dim_w, axis=1)
-            # a dimension with a single centre has no second neighbour: its corner-1 cells get no weight
-            single = n_centres == 1
-            if np.any(single):
-                w = np.where(np.any(self._corners[:, single] == 1, axis=1), 0.0, w)
-                coords = np.minimum(coords, n_centres - 1)
-            indices[k * per:(k + 1) * per] = self._index(k, coords)
-            weights[k * per:(k + 1) * per] = w
-        if self.normalise:
-            weights /= self.tilings
-        return indices, weights
+        return self.encode(x)[1:]
 
     def encode(self, x: Sequence[float]) -> tuple[int, np.ndarray, np.ndarray]:
         """``(home(x), *features(x))`` in one pass: what an agent needs of each observation."""
-        if not self._floats:
-            return self.home(x), *self.features(x)
-        clipped = [min(max(float(v), lo), hi) for v, lo, hi in zip(x, self._low_f, self._high_f, strict=True)]
-        if not all(map(math.isfinite, clipped)):
-            raise ConfigError(f"FCMAC input must be finite, got {list(x)!r}")
-        cells = [(v - lo) / wd for v, lo, wd in zip(clipped, self._low_f, self._width_f)]
-        home = 0
-        for q, n_cells, stride in zip(cells, self._cells_i, self._tiling_plan[0][3]):
-            home += min(int(q), n_cells - 1) * stride
-        indices, weights = [], []
-        for start, shift, sizes, strides in self._tiling_plan:
-            bases, fracs = [], []
-            for q, n_centres in zip(cells, sizes):
-                u = min(max(q - shift, 0.0), float(n_centres - 1))
-                b = min(math.floor(u), max(n_centres - 2, 0))
-                bases.append(b)
-                fracs.append(u - b)
-            for corner in self._corner_rows:
-                w = None
-                index = start
-                dead = False
-                for c, b, f, n_centres, stride in zip(corner, bases, fracs, sizes, strides):
-                    factor = f if c == 1 else 1.0 - f
-                    w = factor if w is None else w * factor
-                    if n_centres == 1:
-                        dead |= c == 1  # no second neighbour along this dimension
-                    else:
-                        index += (b + c) * stride
-                indices.append(index)
-                weights.append(0.0 if dead else w)
-        if self.normalise:
-            weights = [w / self.tilings for w in weights]
-        return home, np.array(indices, dtype=np.int64), np.array(weights, dtype=np.float64)
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.n_dims,) or not np.all(np.isfinite(x)):
+            raise ConfigError(f"FCMAC input must be {self.n_dims} finite numbers, got {x.tolist()!r}")
+        if self._tables is None:
+            self._tables, self._scratch = self.tables(), self.scratch()
+        indices = np.empty(self.n_active, dtype=np.int64)
+        weights = np.empty(self.n_active, dtype=np.float64)
+        home = encode_into(self._tables, x, self._scratch, indices, weights)
+        return int(home), indices, weights
 
     def home(self, x: Sequence[float]) -> int:
         """The aggregated state X: the index of the tiling-0 cell that contains ``x``."""
-        x = np.clip(np.asarray(x, dtype=np.float64), self.low, self.high)
-        coords = np.minimum(((x - self.low) / self.width).astype(np.int64), self.cells - 1)
-        return int(self._index(0, coords))
+        return self.encode(x)[0]
 
     def value(self, table: np.ndarray, x: Sequence[float]) -> np.ndarray | float:
         """The linear approximator p = sum_i w_i b_i(x) over ``table`` (rows are features)."""
@@ -191,6 +184,76 @@ class FCMAC:
             raise ValueError(f"no tiling-0 cell with index {index}")
         coords = np.array(np.unravel_index(index, tuple(self.cells)))
         return self.low + (coords + 0.5) * self.width
+
+
+# --- the encoding, one rule for the readable path and the compiled engine (rvq.fast.rules) ---
+
+
+def hashed_index(multipliers: np.ndarray, n_features: int, tiling: int, coords: np.ndarray) -> int:
+    """The slot of a hashed table's cell at integer ``coords`` in ``tiling``.
+
+    Emulated: Python's integers here, and in compiled code rvq.fast.fcmac.hashed_index,
+    the same arithmetic on 64-bit unsigned integers (numpy's would warn on the overflow
+    that the hash relies on).
+    """
+    mask = (1 << 64) - 1
+    mixed = 0
+    for d in range(coords.shape[0]):
+        mixed ^= (int(coords[d]) * int(multipliers[d % multipliers.shape[0]])) & mask
+    mixed ^= (tiling * 0x9E3779B1 + 1) & mask
+    mixed ^= mixed >> 29
+    return mixed % int(n_features)
+
+
+def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices: np.ndarray,
+                weights: np.ndarray) -> int:
+    """FCMAC memberships of ``obs`` into ``indices`` and ``weights``; returns home(obs).
+
+    Per tiling k and dimension d, the position in cells from the first centre is
+    ``u = (x - low) / width - (0.5 - k / K)``, clamped to the centres; the two centres
+    around it get memberships ``1 - frac`` and ``frac`` (triangles), and a cell's
+    membership is the product over dimensions. Inputs outside the box are clamped to it.
+    """
+    q, base, frac, rest, coords = scratch.cells_from_low, scratch.base, scratch.frac, scratch.rest, scratch.coords
+    n = q.shape[0]
+    home = 0
+    for d in range(n):
+        x = min(max(np.float64(obs[d]), t.low[d]), t.high[d])
+        q[d] = (x - t.low[d]) / t.width[d]
+        coords[d] = min(np.int64(q[d]), t.cells[d] - 1)
+        home += coords[d] * t.strides[0, d]
+    if t.hashed:
+        home = hashed_index(t.hash_multipliers, t.n_features, 0, coords)
+    tilings = t.tiling_sizes.shape[0]
+    per = t.corners.shape[0]
+    for k in range(tilings):
+        shift = 0.5 - t.tiling_offsets[k]
+        first = t.tiling_starts[k]
+        for d in range(n):
+            centres = t.tiling_sizes[k, d]
+            u = min(max(q[d] - shift, 0.0), np.float64(centres - 1))
+            base[d] = min(np.int64(np.floor(u)), max(centres - 2, 0))
+            frac[d] = u - base[d]
+            rest[d] = 1.0 - frac[d]
+            first += base[d] * t.strides[k, d]
+        for c in range(per):
+            w = 1.0
+            for d in range(n):
+                w *= frac[d] if t.corners[c, d] == 1 else rest[d]
+            i = k * per + c
+            weights[i] = 0.0 if t.dead_corners[k, c] else w
+            if not t.hashed:
+                indices[i] = first + t.corner_steps[k, c]
+                continue
+            for d in range(n):
+                coords[d] = base[d] + t.corners[c, d]
+                if t.tiling_sizes[k, d] == 1:
+                    coords[d] = 0
+            indices[i] = hashed_index(t.hash_multipliers, t.n_features, k, coords)
+    if t.normalise:
+        for i in range(tilings * per):
+            weights[i] /= tilings
+    return home
 
 
 def grid_cells(spec: int | Sequence[int], n_dims: int) -> tuple[int, ...]:

@@ -52,3 +52,70 @@ def pairwise_sum(values: np.ndarray, n: int) -> float:
 def draw_index(rng: np.random.Generator, n: int) -> int:
     """``rng.integers(n)`` (compiled: rvq.fast.numerics.draw_index, the same draw)."""
     return int(rng.integers(n))
+
+
+# --- loops over the few active features (one source for both paths) ---------------------
+
+
+def copy_into(target: np.ndarray, source: np.ndarray, n: int) -> None:
+    """``target[:n] = source[:n]`` (a compiled slice assignment may copy through a temporary array)."""
+    for i in range(n):
+        target[i] = source[i]
+
+
+def largest(values: np.ndarray, n: int) -> float:
+    """``values[:n].max()``, NaN winning as in numpy."""
+    best = values[0]
+    for i in range(1, n):
+        if values[i] > best or values[i] != values[i]:
+            best = values[i]
+    return best
+
+
+def weighted_sum_n(weights: np.ndarray, values: np.ndarray, n: int, products: np.ndarray) -> float:
+    """``weighted_sum(weights[:n], values[:n])`` for 1-D values: one number, summed pairwise."""
+    for i in range(n):
+        products[i] = weights[i] * values[i]
+    return pairwise_sum(products, n)
+
+
+def weighted_sum_gathered(weights: np.ndarray, column: np.ndarray, rows: np.ndarray, n: int,
+                          products: np.ndarray) -> float:
+    """``weighted_sum(weights[:n], column[rows[:n]])``: one number, summed pairwise."""
+    for i in range(n):
+        products[i] = weights[i] * column[rows[i]]
+    return pairwise_sum(products, n)
+
+
+def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, out: np.ndarray,
+                           products: np.ndarray) -> None:
+    """``weighted_sum(weights[:n], table[rows[:n]])`` for a 2-D table, into ``out``.
+
+    Numpy sums a 2-D product over its first axis row after row (it is not the contiguous
+    axis), except when the table is one column wide, which it sums pairwise.
+    """
+    width = table.shape[1]
+    if width == 1:
+        out[0] = weighted_sum_gathered(weights, table[:, 0], rows, n, products)
+        return
+    for k in range(width):
+        out[k] = weights[0] * table[rows[0], k]
+    for i in range(1, n):
+        for k in range(width):
+            out[k] = out[k] + weights[i] * table[rows[i], k]
+
+
+def weighted_column_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, k: int) -> float:
+    """Column ``k`` of :func:`weighted_rows_gathered` for a table wider than one column, to the same bits."""
+    total = weights[0] * table[rows[0], k]
+    for i in range(1, n):
+        total = total + weights[i] * table[rows[i], k]
+    return total
+
+
+def all_finite(values: np.ndarray) -> bool:
+    """Whether every entry is a finite number (no NaN, no infinity)."""
+    for i in range(values.shape[0]):
+        if not math.isfinite(values[i]):
+            return False
+    return True

@@ -1,40 +1,214 @@
-"""Q-learning over aggregated states, eq. (20), and the policy-weighted state value.
+"""Q-learning over aggregated states, eq. (20), its state values and its command choices.
 
-Rows of Q are aggregated states (FCMAC cells), columns are commands.
+Rows of Q are FCMAC features (cells), columns are commands. Q(x, .) is the home cell's
+row (the paper's literal table) or the FCMAC-weighted sum of the active cells' rows. The
+functions take the learner's parameters ``p``, tables and workspace as documented in
+rvq.units.learner, and write into the workspace's buffers instead of allocating: the
+readable agents call them as they are and the compiled engine compiles these same
+functions (rvq.fast.rules).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, weighted_column_gathered,
+                                weighted_rows_gathered, weighted_sum_gathered)
+
+# p.exploration, p.target and p.q_features: the positions of the config's Literal values
+EPSILON, BOLTZMANN = 0, 1
+GREEDY_TARGET, BEHAVIOUR_TARGET = 0, 1
+CELL, FCMAC = 0, 1
 
 
 def q_update(q_sa: float, r: float, v_next: float, alpha: float, gamma: float) -> float:
-    """Q(X, a) <- (1 - alpha) Q(X, a) + alpha (r + gamma V(X')), eq. (20)."""
-    return (1.0 - alpha) * q_sa + alpha * (r + gamma * v_next)
+    """Q(X, a) <- (1 - alpha) Q(X, a) + alpha (r + gamma V(X')), eq. (20), as Q + alpha (target - Q)."""
+    return q_sa + alpha * ((r + gamma * v_next) - q_sa)
 
 
-def policy_probabilities(
-    q_row: np.ndarray, exploration: str, epsilon: float = 0.0, temperature: float = 1.0
-) -> np.ndarray:
-    """pi(X, .) for one state: ``greedy``, ``epsilon``-greedy or ``boltzmann``.
+def boltzmann_value(row, best, temperature, z, zq):
+    """sum_a pi(a) Q(a) under the Boltzmann policy, pi(a) ~ exp((Q(a) - best) / temperature)."""
+    k = row.shape[0]
+    for a in range(k):
+        z[a] = math.exp((row[a] - best) / temperature)
+        zq[a] = z[a] * row[a]
+    return pairwise_sum(zq, k) / pairwise_sum(z, k)
 
-    Ties in the greedy choice share the greedy mass equally, so the value of a state whose
-    commands are all untried is their common value.
+
+def row_value(p, row, ws):
+    """V(X) = sum_a pi(X, a) Q(X, a) of one row of Q under the target policy (eqs. 20-21).
+
+    The greedy target is the row's maximum; the behaviour target weighs the row by the
+    epsilon-greedy or Boltzmann policy that explores.
     """
-    n = q_row.shape[0]
-    if exploration == "boltzmann":
-        z = (q_row - q_row.max()) / temperature
-        p = np.exp(z)
-        return p / p.sum()
-    best = q_row == q_row.max()
-    greedy = best / best.sum()
-    if exploration == "greedy":
-        return greedy
-    if exploration == "epsilon":
-        return (1.0 - epsilon) * greedy + epsilon / n
-    raise ValueError(f"unknown exploration {exploration!r}")
+    k = row.shape[0]
+    best = largest(row, k)
+    if p.target == GREEDY_TARGET:
+        return best
+    if p.exploration == EPSILON:
+        return (1.0 - p.epsilon) * best + p.epsilon * (pairwise_sum(row, k) / k)
+    return boltzmann_value(row, best, p.temperature, ws.boltzmann, ws.boltzmann_q)
 
 
-def state_value(q_row: np.ndarray, probabilities: np.ndarray) -> float:
-    """V(X) = sum_a pi(X, a) Q(X, a), the value used in eqs. (20) and (21)."""
-    return float(np.dot(probabilities, q_row))
+def q_row(p, tables, home, indices, weights, ws):
+    """Q(x, .) into ws.q_row: the home cell's row, or the FCMAC-weighted rows.
+
+    (Rules write arrays into the workspace rather than return them: compiled code that
+    runs without reference counting may return only arrays it was given.)
+    """
+    out = ws.q_row
+    if p.q_features == CELL:
+        copy_into(out, tables.q[home], out.shape[0])
+    else:
+        weighted_rows_gathered(weights, tables.q, indices, indices.shape[0], out, ws.products)
+
+
+def q_row_after_learn_q(tables, indices, weights, command, ws):
+    """Q(x, .) into ws.q_row, where :func:`learn_q` left it holding Q(x, .) from before its update.
+
+    The update changed only ``command``'s column, so only that one is summed again.
+    """
+    ws.q_row[command] = weighted_column_gathered(weights, tables.q, indices, indices.shape[0], command)
+
+
+def interpolated_value(p, tables, indices, weights, ws):
+    """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21).
+
+    With Q on home cells and more than one tiling, only tiling 0's cells hold values:
+    their memberships are renormalised to sum to 1.
+    """
+    n = indices.shape[0]
+    renormalise = p.q_features == CELL and p.tilings > 1
+    total = 1.0
+    if renormalise:
+        n //= p.tilings
+        total = pairwise_sum(weights, n)
+    terms = ws.products
+    for i in range(n):
+        b = weights[i] / total if renormalise else weights[i]
+        terms[i] = b * row_value(p, tables.q[indices[i]], ws)
+    return pairwise_sum(terms, n)
+
+
+def behaviour_command(p, rng, row, ws):
+    """The exploring command: epsilon-greedy (ties broken at random) or Boltzmann."""
+    best = largest(row, row.shape[0])
+    if p.exploration == EPSILON:
+        return epsilon_greedy_command(p.epsilon, rng, row, best)
+    return boltzmann_command(p.temperature, rng, row, best, ws.boltzmann)
+
+
+def epsilon_greedy_command(epsilon, rng, row, best):
+    """A uniform command with probability epsilon, else a greedy one; a draw only between ties."""
+    k = row.shape[0]
+    if rng.random() < epsilon:
+        return draw_index(rng, k)
+    ties = 0
+    for a in range(k):
+        ties += row[a] == best
+    pick = 0 if ties == 1 else draw_index(rng, ties)
+    command = 0
+    for a in range(k):
+        if row[a] == best:
+            if pick == 0:
+                command = a
+                break
+            pick -= 1
+    return command
+
+
+def boltzmann_command(temperature, rng, row, best, z):
+    """A command drawn with probability ~ exp((Q - best) / temperature), by one uniform.
+
+    The uniform is compared with the cumulative weights (inverse CDF), so one draw picks
+    the command whatever the number of commands.
+    """
+    k = row.shape[0]
+    for a in range(k):
+        z[a] = math.exp((row[a] - best) / temperature)
+    u = rng.random() * pairwise_sum(z, k)
+    cumulative = 0.0
+    for a in range(k):
+        cumulative += z[a]
+        if cumulative > u:
+            return a
+    return k - 1  # a u that rounding put past the last sum
+
+
+def reset_greedy_memory(ws):
+    """Forget the greedy deadlock remedy's record (a new episode)."""
+    ws.greedy_memory[:] = 0
+    ws.greedy_tried[:] = False
+
+
+def greedy_command(row, obs, ws, unstick):
+    """The greedy command; ``row`` is a scratch copy of Q(x, .) that may be overwritten.
+
+    With ``unstick``, a greedy step that left the observation unchanged (a bump: with
+    aggregated states the same command would repeat forever) marks that command as tried
+    here, and the best untried one is taken instead; when all are tried, all but the last
+    are forgotten. ws.greedy_memory holds [a last greedy step exists, its command, how
+    many commands are marked tried].
+    """
+    k = row.shape[0]
+    memory, tried, last_obs = ws.greedy_memory, ws.greedy_tried, ws.greedy_last_obs
+    same = memory[0] == 1
+    if same:
+        for d in range(obs.shape[0]):
+            same &= last_obs[d] == np.float64(obs[d])
+    if unstick and same:
+        last = memory[1]
+        if not tried[last]:
+            tried[last] = True
+            memory[2] += 1
+        if memory[2] >= k:
+            tried[:] = False
+            memory[2] = 0
+            if k > 1:
+                tried[last] = True
+                memory[2] = 1
+        for a in range(k):
+            if tried[a]:
+                row[a] = -np.inf
+    else:
+        tried[:] = False
+        memory[2] = 0
+    command = 0
+    for a in range(1, k):
+        if row[a] > row[command]:
+            command = a
+    for d in range(obs.shape[0]):
+        last_obs[d] = np.float64(obs[d])
+    memory[0], memory[1] = 1, command
+    return command
+
+
+def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
+            terminated, ws):
+    """Eq. (20) for the transition's (state, command); V(X') is 0 at a terminal state.
+
+    With Q over memberships the error of Q(x, a) is spread over the active cells by their
+    memberships (repeated cells accumulate, in order). Returns whether ws.q_row now holds
+    the next state's Q row as it was before this update, ready for
+    :func:`q_row_after_learn_q`.
+    """
+    q = tables.q
+    v_next = 0.0
+    if not terminated:
+        if p.q_features == CELL:
+            v_next = row_value(p, q[next_home], ws)
+        else:
+            q_row(p, tables, next_home, next_indices, next_weights, ws)
+            v_next = row_value(p, ws.q_row, ws)
+    if p.q_features == CELL:
+        q[home, command] = q_update(q[home, command], reward, v_next, p.alpha, p.gamma)
+        return False
+    target = reward + p.gamma * v_next
+    n = indices.shape[0]
+    error = target - weighted_sum_gathered(weights, q[:, command], indices, n, ws.products)
+    step = p.alpha * error
+    for i in range(n):
+        q[indices[i], command] += step * weights[i]
+    return not terminated and q.shape[1] > 1  # one column: q_row sums pairwise, not as the column does

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 
 class SRRVState(NamedTuple):
     """The recorded triple of one unit: best action, its reinforcement, and v."""
@@ -24,18 +26,23 @@ def srrv_sigma(v: float) -> float:
     """sigma = 1 - 1 / (1 + exp(-v)), eq. (16) (and eq. 18 for the RVQ unit).
 
     Written as 1 / (1 + exp(v)), the same number without the cancellation of 1 - (1 - e)
-    when v is very negative; the exponent is clamped so it cannot overflow.
+    when v is very negative; the exponent is clamped so it cannot overflow. Below -40,
+    exp(v) < 2**-54 and 1 + exp(v) rounds to 1.0, so the answer is 1.0 to the bit without
+    calling exp (whose slow path a converged unit's large v would hit every step).
     """
+    if v < -40.0:
+        return 1.0
     return 1.0 / (1.0 + math.exp(min(700.0, v)))
 
 
-def srrv_update(
-    state: SRRVState, action: float, r: float, alpha: float, beta: float, r_max_decay: float = 0.0
-) -> SRRVState:
-    """One update of the SRRV unit after trying ``action`` and receiving ``r``.
+def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, r: float, alpha: float,
+               beta: float, r_max_decay: float, r_max_refresh: float) -> float:
+    """One update of an SRRV unit after trying ``action`` and receiving ``r``; returns the new r_max.
 
-    Phase 1 (r > r_max, a better solution):
-        v <- v + alpha |r - r_max| - beta |action - mu|;  mu <- action;  r_max <- r
+    ``mu`` and ``v`` hold one entry per action dimension and are updated in place.
+
+    Phase 1 (r > r_max, a better solution), eq. (22):
+        v <- v + (alpha |r - r_max| - beta |action - mu|);  mu <- action;  r_max <- r
     Phase 2 (otherwise):
         v <- v + alpha |r - r_max|
 
@@ -44,14 +51,34 @@ def srrv_update(
     ``r_max = -inf``: its first trial is recorded as the best so far and leaves v as it
     is, since |r - r_max| would be infinite.
 
-    ``r_max_decay`` (0 in the paper) is rvq's remedy for a stale record: when the
-    reinforcement is a moving value estimate, a phase-2 step pulls r_max toward r by this
-    fraction, so a record measured against old values can be beaten again.
+    Two remedies for a stale record, both 0 in the paper, for when the reinforcement is a
+    moving value estimate: ``r_max_decay`` pulls r_max toward a worse r by that fraction;
+    ``r_max_refresh`` re-measures the record, r_max <- r, when the worse trial lies within
+    that distance of the recorded action (the largest over dimensions).
     """
-    mu, r_max, v = state
+    d = action.shape[0]
     if r_max == -math.inf:
-        return SRRVState(action, r, v)
+        for j in range(d):
+            mu[j] = action[j]
+        return r
     gap = abs(r - r_max)
     if r > r_max:
-        return SRRVState(action, r, v + alpha * gap - beta * abs(action - mu))
-    return SRRVState(mu, r_max - r_max_decay * (r_max - r), v + alpha * gap)
+        for j in range(d):
+            v[j] += alpha * gap - beta * abs(action[j] - mu[j])
+            mu[j] = action[j]
+        return r
+    distance = 0.0
+    for j in range(d):
+        v[j] += alpha * gap
+        distance = max(distance, abs(action[j] - mu[j]))
+    if r_max_refresh > 0.0 and distance <= r_max_refresh:
+        return r
+    return r_max - r_max_decay * (r_max - r)
+
+
+def srrv_update(state: SRRVState, action: float, r: float, alpha: float, beta: float, r_max_decay: float = 0.0,
+                r_max_refresh: float = 0.0) -> SRRVState:
+    """:func:`srrv_learn` for a lone unit with a one-dimensional action, as a new state."""
+    mu, v = np.array([state.mu]), np.array([state.v])
+    r_max = srrv_learn(mu, v, state.r_max, np.array([action]), r, alpha, beta, r_max_decay, r_max_refresh)
+    return SRRVState(float(mu[0]), float(r_max), float(v[0]))

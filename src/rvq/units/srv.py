@@ -9,6 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from rvq.units.ml_evaluation import ml_steps
+from rvq.units.numerics import copy_into, weighted_rows_gathered, weighted_sum_gathered
+from rvq.units.qlearning import CELL
+
+LMS, ML = 0, 1
+"""p.critic: the SRV-Q agent's predicted reinforcement, by the delta rule or the ML unit."""
+
 
 def srv_mean(w: np.ndarray, x: np.ndarray) -> float:
     """Mean action mu = sum_i w_i x_i, eq. (3)."""
@@ -37,22 +44,25 @@ def srv_sample(rng: np.random.Generator, mu: float, sigma: float, scale: float, 
     return min(high, max(low, a))
 
 
+def srv_delta_w(r: float, r_hat: float, a: float, mu: float, sigma: float) -> float:
+    """Delta w = (r - r_hat) (a - mu) / sigma, eq. (7): the normalised perturbation, signed by the surprise."""
+    return (r - r_hat) * (a - mu) / sigma
+
+
 def srv_mean_update(
     w: np.ndarray, x: np.ndarray, r: float, r_hat: float, a: float, mu: float, sigma: float, scale: float, alpha: float
 ) -> np.ndarray:
-    """Eqs. (6)-(7): w <- w + alpha (r - r_hat) ((a - mu) / (sigma * scale)) x.
+    """Eqs. (6)-(7): w <- w + alpha Delta w x, for a lone unit. Returns the new weights.
 
     The normalised perturbation (a - mu) / sigma of eq. (7) is measured in the same
-    units as sigma, hence the division by ``sigma * scale`` when actions are scaled.
-    Returns the new weights.
+    units as sigma, hence ``sigma * scale`` when actions are scaled.
     """
-    delta_w = (r - r_hat) * ((a - mu) / (sigma * scale))
-    return w + alpha * delta_w * x
+    return w + (alpha * x) * srv_delta_w(r, r_hat, a, mu, sigma * scale)
 
 
 def srv_critic_update(v: np.ndarray, x: np.ndarray, r: float, r_hat: float, beta: float) -> np.ndarray:
     """Eq. (8): the delta rule v <- v + beta (r - r_hat) x. Returns the new weights."""
-    return v + beta * (r - r_hat) * x
+    return v + (beta * (r - r_hat)) * x
 
 
 def map_reward(r: float, low: float, high: float) -> float:
@@ -62,3 +72,70 @@ def map_reward(r: float, low: float, high: float) -> float:
     rewards live elsewhere declare their range and pass through this map.
     """
     return min(1.0, max(0.0, (r - low) / (high - low)))
+
+
+# --- the SRV-Q agent's units: one per (cell, command), inputs the FCMAC memberships ---------
+
+
+def srv_inputs(p, home, indices, weights, ws):
+    """The unit's input vector into ws.unit_rows / ws.unit_weights: one-hot on the home
+    cell, or the FCMAC memberships. Returns its length."""
+    if p.q_features == CELL:
+        ws.unit_rows[0], ws.unit_weights[0] = home, 1.0
+        return 1
+    copy_into(ws.unit_rows, indices, indices.shape[0])
+    copy_into(ws.unit_weights, weights, weights.shape[0])
+    return indices.shape[0]
+
+
+def srv_unit_mean(tables, n, command, ws):
+    """mu = sum_i w_i x_i, eq. (3), over the n inputs of srv_inputs, per action dimension, into ws.mean."""
+    weighted_rows_gathered(ws.unit_weights, tables.srv_w[:, command, :], ws.unit_rows, n, ws.mean, ws.products)
+
+
+def srv_unit_r_hat(p, tables, n, command, ws):
+    """The predicted reinforcement in [0, 1]: the LMS critic's v . x, or the ML critic's mu_r (eq. 9)."""
+    table = tables.ml_u if p.critic == ML else tables.srv_v
+    return min(1.0, max(0.0, weighted_sum_gathered(ws.unit_weights, table[:, command], ws.unit_rows, n,
+                                                   ws.products)))
+
+
+def srv_learn(p, tables, home, indices, weights, command, offset, r_s, ws):
+    """Eqs. (6)-(8), or the ML critic of eqs. (9)-(15), on the unit of (x, command).
+
+    ``r_s`` is mapped onto [0, 1] by p.reward_low / p.reward_high. Every new weight is
+    computed from the old ones (gathered into ws first): of repeated rows the last write
+    wins, as numpy's fancy-indexed assignment does.
+    """
+    n = srv_inputs(p, home, indices, weights, ws)
+    rows, xw = ws.unit_rows, ws.unit_weights
+    d = offset.shape[0]
+    r = map_reward(r_s, p.reward_low, p.reward_high)
+    r_hat = srv_unit_r_hat(p, tables, n, command, ws)
+    srv_unit_mean(tables, n, command, ws)
+    mu = ws.mean
+    sigma = srv_sigma(r_hat, p.sigma_min)
+    srv_w = tables.srv_w
+    old_w = ws.gathered
+    for i in range(n):
+        for j in range(d):
+            old_w[i, j] = srv_w[rows[i], command, j]
+    for i in range(n):
+        scale = p.srv_alpha * xw[i]
+        for j in range(d):
+            srv_w[rows[i], command, j] = old_w[i, j] + scale * srv_delta_w(r, r_hat, offset[j], mu[j], sigma)
+    old_u, old_v = ws.gathered_v[0], ws.gathered_v[1]
+    if p.critic != ML:
+        step = p.srv_beta * (r - r_hat)  # eq. (8)
+        for i in range(n):
+            old_u[i] = tables.srv_v[rows[i], command]
+        for i in range(n):
+            tables.srv_v[rows[i], command] = old_u[i] + step * xw[i]
+        return
+    for i in range(n):
+        old_u[i] = tables.ml_u[rows[i], command]
+        old_v[i] = tables.ml_v[rows[i], command]
+    step_u, step_v = ml_steps(xw, old_u, old_v, n, r, p.ml_v_th, p.srv_beta, p.ml_beta, ws.products)
+    for i in range(n):
+        tables.ml_u[rows[i], command] = old_u[i] + step_u * xw[i]
+        tables.ml_v[rows[i], command] = old_v[i] + step_v * xw[i]

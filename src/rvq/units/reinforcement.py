@@ -13,15 +13,15 @@ from __future__ import annotations
 from typing import Literal
 
 Reinforcement = Literal["paper", "td", "advantage"]
+PAPER, TD, ADVANTAGE = 0, 1, 2
+"""The kinds as numbers, their positions in :data:`Reinforcement`."""
 
 
-def unit_reinforcement(kind: str, reward: float, v_next: float, v_here: float, gamma: float, terminated: bool) -> float:
+def unit_reinforcement(kind: int, reward: float, v_next: float, v_here: float, gamma: float, terminated: bool) -> float:
     """r_s for one transition; ``v_next`` and ``v_here`` are FCMAC-weighted values V_hat."""
-    if kind == "paper":
+    if kind == PAPER:
         return reward if terminated else v_next
     td = reward + (0.0 if terminated else gamma * v_next)
-    if kind == "td":
+    if kind == TD:
         return td
-    if kind == "advantage":
-        return td - v_here
-    raise ValueError(f"unknown reinforcement {kind!r}")
+    return td - v_here
