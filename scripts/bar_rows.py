@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rvq.experiments.report import describe, fmt_stat
+from rvq.report.document import describe, fmt_stat
 
 if __name__ == "__main__":
     for item in sys.argv[1:]:

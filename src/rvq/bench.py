@@ -49,7 +49,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from rvq import fast
-from rvq.experiments.runs import available_cores
+from rvq.agents import make_agent
+from rvq.engine import bar, navigation
+from rvq.engine.pool import available_cores
+from rvq.engine.runs import train_bar_seeds, train_navigation_seeds
+from rvq.envs import bar_carry_v0
+from rvq.envs.bar_carry import MASTER, SLAVE
+from rvq.experiments.bar import BarConfig
+from rvq.experiments.navigation import NavigationConfig
 
 NAVIGATION_AGENTS = ("rvq", "srv", "q4")
 BAR_AGENTS = ("rvq", "srv", "q")
@@ -88,8 +95,6 @@ class Timer:
 def navigation_user_loop(steps: int) -> tuple[int, Timer]:
     import gymnasium
 
-    from rvq.agents import make_agent
-
     env = gymnasium.make("rvq/Navigation-v0")
     agent = make_agent("rvq", env.observation_space, env.action_space, seed=0)
     obs, _ = env.reset(seed=0)
@@ -106,22 +111,16 @@ def navigation_user_loop(steps: int) -> tuple[int, Timer]:
 
 
 def _navigation_config(agent: str, episodes: int):
-    from rvq.experiments.navigation import NavigationConfig
-
     return NavigationConfig(agent=agent, episodes=episodes, eval_every=episodes)
 
 
 def navigation_reference(agent: str, episodes: int) -> tuple[int, Timer]:
-    from rvq.experiments.navigation import train_seed
-
     with Timer() as timer:
-        run = train_seed(_navigation_config(agent, episodes), 0)
+        run = navigation.train_seed(_navigation_config(agent, episodes), 0)
     return int(run.episodes["steps"].sum()), timer
 
 
 def navigation_fast(agent: str, episodes: int, seeds: int, workers: int) -> tuple[int, Timer]:
-    from rvq.experiments.engines import train_navigation_seeds
-
     cfg = _navigation_config(agent, episodes)
     train_navigation_seeds(cfg, [0], engine="fast", workers=1)  # compile or load before timing
     with Timer() as timer:
@@ -130,9 +129,6 @@ def navigation_fast(agent: str, episodes: int, seeds: int, workers: int) -> tupl
 
 
 def train_100_seeds(agent: str, seeds: int) -> dict:
-    from rvq.experiments.engines import train_navigation_seeds
-    from rvq.experiments.navigation import NavigationConfig
-
     cfg = dataclasses.replace(NavigationConfig(agent=agent, episodes=1000), seeds=100)
     with Timer() as timer:
         train_navigation_seeds(cfg, range(seeds), engine="fast", workers=0)
@@ -146,12 +142,9 @@ def train_100_seeds(agent: str, seeds: int) -> dict:
 
 def bar_user_loop(steps: int) -> tuple[int, Timer]:
     """Two rvq agents on ``bar_carry_v0.parallel_env(...)``; ``steps`` environment steps."""
-    from rvq.envs import bar_carry_v0
-    from rvq.experiments.bar import MASTER, SLAVE, BarConfig, make_team
-
     cfg = BarConfig()
     env = bar_carry_v0.parallel_env(**dataclasses.asdict(cfg.env))  # the experiment's env: the paper's slave state
-    master, slave = make_team(cfg, env, 0, 1)
+    master, slave = bar.make_team(cfg, env, 0, 1)
     team = ((MASTER, master), (SLAVE, slave))
     obs, _ = env.reset(seed=0)
     with Timer() as timer:
@@ -169,22 +162,16 @@ def bar_user_loop(steps: int) -> tuple[int, Timer]:
 
 
 def _bar_config(agent: str, trials: int):
-    from rvq.experiments.bar import BarConfig
-
     return BarConfig(agent=agent, trials=trials, eval_every=trials, eval_epsilon_episodes=1)
 
 
 def bar_reference(agent: str, trials: int) -> tuple[int, Timer]:
-    from rvq.experiments.bar import train_seed
-
     with Timer() as timer:
-        run = train_seed(_bar_config(agent, trials), None, 0)
+        run = bar.train_seed(_bar_config(agent, trials), None, 0)
     return 2 * int(run.episodes["steps"].sum()), timer
 
 
 def bar_fast(agent: str, trials: int, seeds: int, workers: int) -> tuple[int, Timer]:
-    from rvq.experiments.bar_engine import train_bar_seeds
-
     cfg = _bar_config(agent, trials)
     train_bar_seeds(cfg, [0], engine="fast", workers=1)
     with Timer() as timer:

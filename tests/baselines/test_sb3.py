@@ -14,7 +14,7 @@ import sys
 import pytest
 
 from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig, PPOConfig, SACConfig
-from rvq.experiments.env_steps import from_output_folder, greedy_success_env_steps
+from rvq.report.env_steps import from_output_folder, greedy_success_env_steps
 from rvq.cli.main import main
 from rvq.errors import ConfigError
 
@@ -31,7 +31,7 @@ NAV = ["--seeds", "2", "--steps", "2000", "--eval-every", "500", "--set", "eval_
 BAR = ["--seeds", "1", "--steps", "1200", "--eval-every", "600", "--set", "eval_epsilon_episodes=2",
        "--set", "env.max_cycles=200", "--no-progress"]
 SUMMARY_KEYS = {
-    # rvq train's layout (rvq.experiments.nav_report.summarise) ...
+    # rvq train's layout (rvq.report.summary.summarise) ...
     "experiment", "rvq_version", "agent", "seeds", "episodes", "base_seed", "optimal_path_length", "optimal_steps",
     "first_success_median", "first_success", "never_succeeded", "training_steps_total_median", "final",
     "final_per_seed", "checkpoints",
@@ -269,7 +269,7 @@ def test_run_for_report_trains_every_algorithm_on_both_tasks(tmp_path):
 
     from rvq.baselines import sb3
     from rvq.config import load_toml
-    from rvq.experiments import baselines_report
+    from rvq.report import baselines as baselines_report
     from rvq.experiments.reproduce import QUICK
 
     rc = dataclasses.replace(QUICK, baseline_seeds=1, baseline_steps=300, baseline_eval_every=300, bar_max_cycles=100)

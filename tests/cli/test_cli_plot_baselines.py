@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rvq.cli.main import main
-from rvq.experiments.env_steps import checkpoint_env_steps, from_output_folder
+from rvq.report.env_steps import checkpoint_env_steps, from_output_folder
 
 PNG = b"\x89PNG\r\n\x1a\n"
 NAV = ["--seeds", "2", "--episodes", "20", "--set", "eval_every=10", "--set", "env.max_episode_steps=100",

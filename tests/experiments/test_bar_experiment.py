@@ -12,9 +12,11 @@ from gymnasium import spaces
 from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
 from rvq.errors import CheckpointError
-from rvq.experiments import bar, episodes, transfer
-from rvq.experiments.bar import MASTER, SLAVE, BarConfig, run_trial, train_team
-from rvq.experiments.bar_plots import greedy_team_trace
+from rvq.engine import bar as bar_seed
+from rvq.engine import episodes
+from rvq.engine.bar import MASTER, SLAVE, run_trial, train_team
+from rvq.experiments import bar, transfer
+from rvq.experiments.bar import BarConfig, greedy_team_trace
 
 VIOLATION = -0.1
 
@@ -112,16 +114,16 @@ def test_train_team_is_deterministic():
 
 
 def snapshot_after_pretraining(monkeypatch):
-    """Patch bar.pretrain to record the master's arrays when its pretraining ends."""
+    """Patch bar_seed.pretrain to record the master's arrays when its pretraining ends."""
     snaps = []
-    original = bar.pretrain
+    original = bar_seed.pretrain
 
     def pretrain(cfg, master, env_seed):
         snaps.append(("fresh", arrays(master)))
         original(cfg, master, env_seed)
         snaps.append(("pretrained", arrays(master)))
 
-    monkeypatch.setattr(bar, "pretrain", pretrain)
+    monkeypatch.setattr(bar_seed, "pretrain", pretrain)
     return snaps
 
 
@@ -141,7 +143,7 @@ def test_freeze_master_leaves_the_master_unchanged(monkeypatch):
 
 def test_pretrain_master_runs_before_the_team_trains(monkeypatch):
     calls = {"episodes": 0, "first_trial_q": []}
-    original_episode, original_trial = episodes.run_episode, bar.run_trial
+    original_episode, original_trial = episodes.run_episode, bar_seed.run_trial
 
     def run_episode(env, agent, **kwargs):
         assert not calls["first_trial_q"], "pretraining after the team started"
@@ -154,7 +156,7 @@ def test_pretrain_master_runs_before_the_team_trains(monkeypatch):
         return original_trial(env, master, slave, **kwargs)
 
     monkeypatch.setattr(episodes, "run_episode", run_episode)
-    monkeypatch.setattr(bar, "run_trial", run_trial_spy)
+    monkeypatch.setattr(bar_seed, "run_trial", run_trial_spy)
     cfg = config(trials=1, eval_every=1, eval_epsilon_episodes=1, pretrain_master=4)
     train_team(cfg, 0)
     assert calls["episodes"] == 4
@@ -288,7 +290,7 @@ def test_shared_violations_on_the_real_field():
 def bar_folder(tmp_path_factory):
     out = tmp_path_factory.mktemp("bar")
     trained = {}
-    original = bar.train_team
+    original = bar_seed.train_team
 
     def capture(cfg, seed, *args, **kwargs):
         result = original(cfg, seed, *args, **kwargs)
@@ -296,7 +298,7 @@ def bar_folder(tmp_path_factory):
         return result
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(bar, "train_team", capture)
+        mp.setattr(bar_seed, "train_team", capture)
         summary = bar.run(CFG, out, workers=1, engine="reference", progress=False)
     return out, summary, trained
 
@@ -382,7 +384,7 @@ def test_transfer_fine_tunes_the_same_team_again_with_its_master_frozen(bar_fold
                                    freeze_master=True)
     master, slave, _ = transfer._trained_team(folder, cfg, 0)
     before = master.q.copy()
-    run, master, _ = bar.train_team(long_cfg, 0, master=master, slave=slave)
+    run, master, _ = bar_seed.train_team(long_cfg, 0, master=master, slave=slave)
     assert row["fine_tuned_frozen_steps_per_trial"] == run.episodes["steps"].tolist()
     assert np.array_equal(master.q, before)  # the frozen master learnt nothing
 

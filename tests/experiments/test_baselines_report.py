@@ -8,11 +8,12 @@ import pytest
 
 from rvq.cli.main import main
 from rvq.errors import ConfigError
-from rvq.experiments import bar, baselines_report, navigation
+from rvq.experiments import bar, navigation
+from rvq.report import baselines as baselines_report
 from rvq.experiments.bar import BarConfig, BarEnvConfig
-from rvq.experiments.env_steps import from_output_folder
+from rvq.report.env_steps import from_output_folder
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
-from rvq.experiments.report import to_markdown
+from rvq.report.document import to_markdown
 
 
 def call(argv):
@@ -127,7 +128,7 @@ def test_the_section_reads_baseline_folders_without_torch(report_runs, fake_base
     root = fake_baseline(tmp_path / "b" / "nav-sac").parent
     folder = mine["navigation"]["q4"]["folder"]
     code = ("import sys, json; from pathlib import Path;"
-            "from rvq.experiments import baselines_report, reproduce; import rvq.cli.reproduce;"
+            "from rvq.report import baselines as baselines_report; from rvq.experiments import reproduce; import rvq.cli.reproduce;"
             f"s = json.loads(Path({str(folder / 'summary.json')!r}).read_text()); s['folder'] = Path({str(folder)!r});"
             f"blocks = baselines_report.section(Path({str(out)!r}), {{'navigation': {{'q4': s}}}}, Path({str(root)!r}), 'x');"
             "assert any(b[0] == 'table' for b in blocks);"

@@ -9,10 +9,12 @@ import pytest
 
 from rvq.agents import RVQAgent, load_agent
 from rvq.config import from_mapping, load_toml
+from rvq.engine import navigation as seed_run
+from rvq.engine.episodes import SeedRun
+from rvq.engine.navigation import train_seed
 from rvq.experiments import navigation
-from rvq.experiments.nav_plots import greedy_trace
-from rvq.experiments.nav_report import summarise
-from rvq.experiments.navigation import NavigationConfig, SeedRun, train_seed
+from rvq.experiments.navigation import NavigationConfig, greedy_trace
+from rvq.report.summary import summarise
 
 EPISODE_COLUMNS = ["seed", "episode", "steps", "return", "success", "path_length", "bumps"]
 CHECKPOINT_KEYS = ["episode", "greedy_success", "greedy_steps", "greedy_path_length", "greedy_path_ratio",
@@ -64,14 +66,14 @@ def read_csv(path):
 def seed0(tmp_path_factory):
     """train_seed(CFG, 0), saving its agent, plus the trained agent object itself."""
     made = []
-    original = navigation.make_agent
+    original = seed_run.make_agent
 
     def capture(*args, **kwargs):
         made.append(original(*args, **kwargs))
         return made[-1]
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(navigation, "make_agent", capture)
+        mp.setattr(seed_run, "make_agent", capture)
         run = train_seed(CFG, 0, tmp_path_factory.mktemp("seed0"))
     assert len(made) == 1
     return run, made[0]
@@ -386,7 +388,7 @@ def test_without_q_first_the_units_learn_from_the_start(monkeypatch):
 
 @pytest.mark.parametrize("window, first_x, points", [(10, 10, 21), (1, 1, 30), (50, 1, 30)])
 def test_learning_curve_x_is_the_episode(folders, tmp_path, monkeypatch, window, first_x, points):
-    from rvq.experiments import plots
+    from rvq.report import plots
 
     one, _, _ = folders
     plt = plots._pyplot()

@@ -7,7 +7,7 @@ import re
 
 from rvq.cli.main import main
 from rvq.experiments import reproduce
-from rvq.experiments.report import summary_lines, to_html, to_markdown
+from rvq.report.document import summary_lines, to_html, to_markdown
 
 TINY = dataclasses.replace(reproduce.QUICK, funcmax_seeds=3, navigation_seeds=2, navigation_episodes=20,
                            fig5_episodes=5, bar_seeds=2, bar_trials=4, bar_pretrain=3, bar_max_cycles=50,

@@ -9,7 +9,7 @@ import pytest
 
 from rvq import fast
 from rvq.errors import ConfigError
-from rvq.experiments import engines
+from rvq.engine import runs as engines
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
 
 TINY = NavigationConfig(agent="q4", episodes=2, eval_every=1, eval_epsilon_episodes=1,
@@ -17,8 +17,8 @@ TINY = NavigationConfig(agent="q4", episodes=2, eval_every=1, eval_epsilon_episo
 
 
 def test_importing_rvq_and_rvq_fast_does_not_import_numba():
-    code = ("import sys, rvq, rvq.fast, rvq.experiments.engines, rvq.experiments.navigation, "
-            "rvq.experiments.bar_engine, rvq.experiments.transfer; "
+    code = ("import sys, rvq, rvq.fast, rvq.engine.runs, rvq.engine.warmup, rvq.experiments.navigation, "
+            "rvq.experiments.bar, rvq.experiments.transfer, rvq.report.plots; "
             "print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
@@ -35,15 +35,16 @@ def test_without_numba_auto_runs_the_reference_and_fast_is_an_error(monkeypatch)
 
 
 def test_without_numba_the_bar_runs_on_the_reference_and_fast_is_an_error(monkeypatch):
-    from rvq.experiments import bar, bar_engine
+    from rvq.engine import bar
+    from rvq.experiments.bar import BarConfig
 
     monkeypatch.setattr(fast, "available", lambda: False)
     ran = []
     monkeypatch.setattr(bar, "train_seed", lambda cfg, agent_dir, seed: ran.append(seed) or "reference run")
-    assert bar_engine.train_bar_seed(bar.BarConfig(), 7, engine="auto") == "reference run"
+    assert engines.train_bar_seed(BarConfig(), 7, engine="auto") == "reference run"
     assert ran == [7]
     with pytest.raises(ConfigError, match=r"the fast engine needs numba"):
-        bar_engine.train_bar_seed(bar.BarConfig(), 7, engine="fast")
+        engines.train_bar_seed(BarConfig(), 7, engine="fast")
 
 
 def test_an_unknown_engine_is_a_config_error():

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
+
 import pytest
 
 numba = pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
 from rvq import fast  # noqa: E402
 from rvq.cli.main import main  # noqa: E402
-from rvq.experiments import warmup  # noqa: E402
+from rvq.engine import warmup  # noqa: E402
 from rvq.fast.cache import is_compiled  # noqa: E402
 
 
@@ -71,3 +74,22 @@ def test_an_unknown_task_is_refused():
 def test_rvq_compile_says_what_it_did(compiled, capsys):
     assert main(["compile"]) == 0
     assert capsys.readouterr().out.splitlines() == ["navigation: already compiled", "bar: already compiled"]
+
+
+def test_the_smallest_runs_are_the_experiments_defaults():
+    # the engine cannot import the experiments, so it spells their defaults out: keep them in step
+    from rvq.experiments.bar import BarConfig, BarEnvConfig
+    from rvq.envs.navigation import NavigationEnv
+    from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
+
+    assert warmup.NAVIGATION_AGENT == NavigationConfig().rvq and NavigationConfig().agent == "rvq"
+    env_defaults = dataclasses.asdict(NavigationEnvConfig())
+    del env_defaults["max_episode_steps"]
+    signature = inspect.signature(NavigationEnv).parameters
+    assert env_defaults == {name: signature[name].default for name in env_defaults}  # so NavigationEnv() is it
+    bar = BarConfig()
+    assert (warmup.MASTER_AGENT, warmup.SLAVE_AGENT) == (bar.master.rvq, bar.slave.rvq) and bar.agent == "rvq"
+    smallest = warmup.SmallestBar()
+    assert dataclasses.asdict(smallest.env) == dataclasses.asdict(BarEnvConfig(max_cycles=2))
+    for name in ("eval_epsilon", "master_shares_violations", "freeze_master", "master_skips_team_undo"):
+        assert getattr(smallest, name) == getattr(bar, name)

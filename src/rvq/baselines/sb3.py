@@ -1,10 +1,10 @@
 """Stable-Baselines3's SAC, TD3 and PPO trained on rvq's tasks and evaluated with rvq's metrics.
 
 The environments are built from rvq's own configs (``NavigationEnvConfig``, ``BarEnvConfig``)
-and the evaluation runs rvq's :func:`rvq.experiments.episodes.run_episode` on the model's
+and the evaluation runs rvq's :func:`rvq.engine.episodes.run_episode` on the model's
 deterministic policy, so a baseline's checkpoints carry the same metrics as an rvq agent's,
 plus the environment steps and seconds of training behind them. The output folder has the
-layout of ``rvq train`` (see :mod:`rvq.experiments.nav_report`), with ``agents/seed_NNN.zip``
+layout of ``rvq train`` (see :mod:`rvq.engine.outputs`), with ``agents/seed_NNN.zip``
 (SB3 models) and ``monitor/`` (SB3's per-episode logs) in place of rvq's agent files.
 
 stable_baselines3 and torch are imported only when a run starts: ``import rvq`` never
@@ -23,13 +23,20 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig
-from rvq.experiments.env_steps import greedy_success_env_steps
+from rvq.baselines.config import ALGOS, BarBaselineConfig, NavigationBaselineConfig
+from rvq.config import from_mapping, load_toml
+from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode
+from rvq.engine.navigation import checkpoint_metrics
+from rvq.engine.outputs import write_outputs
+from rvq.engine.pool import map_seeds
+from rvq.engine.seeding import run_seeds
 from rvq.envs.bar_carry import MASTER, SLAVE
+from rvq.envs.bar_joint import BarCarryJointEnv
+from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.errors import CheckpointError, ConfigError
-from rvq.experiments.episodes import EpisodeStats, run_episode
-from rvq.experiments.navigation import SeedRun, checkpoint_metrics
-from rvq.experiments.seeding import run_seeds
+from rvq.report.env_steps import greedy_success_env_steps
+from rvq.report.plots import read_summary
+from rvq.report.summary import summarise
 
 MISSING_EXTRA = "deep baselines need the extra: pip install 'rvq[baselines]' (and a CPU torch, see docs/baselines.md)"
 
@@ -56,8 +63,6 @@ def make_env(cfg: BaselineConfig) -> gymnasium.Env:
     """The task's environment as rvq's own experiment builds it, without a time limit."""
     if cfg.task == "navigation":
         return cfg.env.make()
-    from rvq.envs.bar_joint import BarCarryJointEnv
-
     return BarCarryJointEnv(slave_reward_weight=cfg.slave_reward_weight, **dataclasses.asdict(cfg.env))
 
 
@@ -140,8 +145,6 @@ def optimum(cfg: BaselineConfig) -> tuple[float, int]:
     if cfg.task == "navigation":
         env = cfg.env.make()
         return env.optimal_path_length, env.optimal_steps
-    from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
-
     layout = load_bar_layout(cfg.env.layout)
     return master_shortest_distance(layout), master_min_steps(layout, cfg.env.master_step)
 
@@ -159,7 +162,7 @@ def evaluate(cfg: BaselineConfig, policy: DeterministicPolicy, env, rng: np.rand
 
 
 def _bar_greedy_metrics(greedy: EpisodeStats, min_steps: int) -> dict:
-    """The bar reports steps against the geometric minimum, as rvq.experiments.bar.evaluate_team does."""
+    """The bar reports steps against the geometric minimum, as rvq.engine.bar.evaluate_team does."""
     ok = greedy.success
     return {"greedy_success": float(ok), "greedy_steps": float(greedy.steps) if ok else math.nan,
             "greedy_step_ratio": greedy.steps / min_steps if ok else math.nan}
@@ -269,7 +272,7 @@ def train_seed(cfg: BaselineConfig, out: Path | None, seed: int) -> BaselineSeed
 
 @dataclass(frozen=True)
 class _SummaryView:
-    """What :func:`rvq.experiments.nav_report.summarise` reads of a config."""
+    """What :func:`rvq.report.summary.summarise` reads of a config."""
 
     agent: str
     seeds: int
@@ -286,8 +289,6 @@ def _aligned(run: BaselineSeedRun, episodes: int) -> SeedRun:
 
 def summarise_runs(cfg: BaselineConfig, runs: list[BaselineSeedRun]) -> tuple[dict, list[SeedRun]]:
     """The summary.json of ``rvq train`` plus the baseline's fields, and the runs as episodes.csv holds them."""
-    from rvq.experiments.nav_report import summarise
-
     sb3, torch = require_sb3()
     completed = [len(r.episodes["steps"]) for r in runs]
     common = min(completed)
@@ -324,9 +325,6 @@ def summarise_runs(cfg: BaselineConfig, runs: list[BaselineSeedRun]) -> tuple[di
 
 def run(cfg: BaselineConfig, out: Path | None = None, *, workers: int = 1, progress: bool = True) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
-    from rvq.experiments.nav_report import write_outputs
-    from rvq.experiments.runs import map_seeds
-
     require_sb3()
     runs = map_seeds(train_seed, list(range(cfg.seeds)), cfg, out, workers=workers,
                      label=f"{cfg.task} {cfg.algo}", progress=progress)
@@ -347,9 +345,6 @@ def load_policy(path: Path, algo: str) -> DeterministicPolicy:
 
 def read_config(folder: Path) -> BaselineConfig:
     """The configuration a baseline output folder was trained with (its ``config.toml``)."""
-    from rvq.config import from_mapping, load_toml
-    from rvq.experiments.plots import read_summary
-
     cls = BarBaselineConfig if read_summary(folder)["experiment"] == "bar" else NavigationBaselineConfig
     return from_mapping(cls, load_toml(folder / "config.toml"))
 
@@ -406,9 +401,6 @@ def run_for_report(out: Path, rc: Any, *, progress: bool = True) -> Path:
     ``rc`` is a :class:`rvq.experiments.reproduce.ReproduceConfig`; the bar's trials end at its
     ``bar_max_cycles``, as the report's own bar runs do, so the rows compare like for like.
     """
-    from rvq.baselines.config import ALGOS
-    from rvq.config import from_mapping
-
     require_sb3()
     tasks = {"navigation": (NavigationBaselineConfig, {}),
              "bar": (BarBaselineConfig, {"max_cycles": rc.bar_max_cycles})}

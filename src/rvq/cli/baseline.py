@@ -61,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def compare(args: argparse.Namespace) -> int:
-    from rvq.experiments.env_steps import from_output_folder
-    from rvq.experiments.plots import ratio_key, read_summary
+    from rvq.report.env_steps import from_output_folder
+    from rvq.report.plots import ratio_key, read_summary
 
     rows = []
     for folder in args.folders:

@@ -18,7 +18,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not fast.available():
         raise ConfigError("the fast engine needs numba: pip install 'rvq[fast]'")
-    from rvq.experiments.warmup import TASKS, ensure_compiled, to_stderr
+    from rvq.engine.warmup import TASKS, ensure_compiled, to_stderr
 
     seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)
     for task in TASKS:

@@ -25,7 +25,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rvq.experiments import plots
+    from rvq.report import plots
 
     for folder in args.folders:
         if not folder.is_dir():
@@ -41,15 +41,18 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     if experiment == "navigation":
-        from rvq.experiments.nav_plots import greedy_paths
+        from rvq.experiments.navigation import greedy_trace
+        from rvq.report.nav_plots import greedy_paths
 
-        greedy_paths(args.folders, out / "greedy_paths.png", seed=args.seed,
+        greedy_paths(args.folders, out / "greedy_paths.png", greedy_trace, seed=args.seed,
                      tracers=_baseline_tracers(baselines, "navigation"))
         written.append(out / "greedy_paths.png")
     elif experiment == "bar":
-        from rvq.experiments.bar_plots import bar_traces
+        from rvq.experiments.bar import greedy_team_trace
+        from rvq.report.bar_plots import bar_traces
 
-        bar_traces(args.folders, out / "bar_traces.png", seed=args.seed, tracers=_baseline_tracers(baselines, "bar"))
+        bar_traces(args.folders, out / "bar_traces.png", greedy_team_trace, seed=args.seed,
+                   tracers=_baseline_tracers(baselines, "bar"))
         written.append(out / "bar_traces.png")
     # rvq counts episodes, the baselines environment steps: a mix shares only the second axis
     x = "env_steps" if baselines else "episode"

@@ -15,9 +15,9 @@ from typing import Literal
 import numpy as np
 
 from rvq.config import check_positive, check_unit_interval, to_dict
+from rvq.engine.seeding import run_generator
 from rvq.errors import ConfigError
 from rvq.files import write_json_atomic
-from rvq.experiments.seeding import run_generator
 from rvq.units import SRRVState, map_reward, srrv_sigma, srrv_update, srv_sigma
 
 

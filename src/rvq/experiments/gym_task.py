@@ -2,7 +2,7 @@
 
 The observation box is aggregated by the FCMAC grid (give ``obs_low`` / ``obs_high`` in
 the agent config where the environment's bounds are infinite) and the action box is cut
-into ``commands`` sub-boxes along its first dimension.
+into ``commands`` sub-boxes along its first dimension. One seed's run is rvq.engine.gym's.
 """
 
 from __future__ import annotations
@@ -13,14 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-import numpy as np
-
-from rvq.agents import QConfig, RVQConfig, SRVQConfig, make_agent
+from rvq.agents import QConfig, RVQConfig, SRVQConfig
+from rvq.engine.episodes import checkpoint_schedule
+from rvq.engine.gym import train_gym_seed
+from rvq.engine.outputs import write_outputs
+from rvq.engine.pool import map_seeds
 from rvq.errors import ConfigError
-from rvq.experiments.episodes import run_episode
-from rvq.experiments.navigation import SeedRun
-from rvq.experiments.runs import checkpoint_schedule
-from rvq.experiments.seeding import run_seeds
+from rvq.report.summary import summarise
 
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
 
@@ -81,45 +80,7 @@ class GymTaskConfig:
         return int(spec_limit or 1000)
 
 
-def train_gym_seed(cfg: GymTaskConfig, agent_dir: Path | None, seed: int) -> SeedRun:
-    env_seed, agent_seed, eval_seed = run_seeds(cfg.base_seed, seed, 3)
-    env, eval_env = cfg.make_env(), cfg.make_env()
-    agent_cfg = cfg.agent_config(env.observation_space.shape[0])
-    agent = make_agent(cfg.agent, env.observation_space, env.action_space, agent_cfg, seed=agent_seed)
-    cap = cfg.steps_cap(env)
-    n = cfg.episodes
-    cols = {k: np.zeros(n, dtype=dtype) for k, dtype in
-            (("steps", np.int64), ("return", np.float64), ("success", np.bool_))}
-    env.reset(seed=env_seed)
-    eval_env.reset(seed=eval_seed)
-    checkpoints, first_success = [], None
-    marks = set(cfg.checkpoints)
-    for ep in range(n):
-        stats = run_episode(env, agent, mode="learn", max_steps=cap)
-        cols["steps"][ep], cols["return"][ep], cols["success"][ep] = stats.steps, stats.episode_return, stats.success
-        if stats.success and first_success is None:
-            first_success = ep + 1
-        if ep + 1 in marks:
-            evals = [run_episode(eval_env, agent, mode="greedy", max_steps=cap) for _ in range(cfg.eval_episodes)]
-            ok = [e.steps for e in evals if e.success]
-            checkpoints.append({
-                "episode": ep + 1,
-                "greedy_success": float(np.mean([e.success for e in evals])),
-                "greedy_return": float(np.mean([e.episode_return for e in evals])),
-                "greedy_steps": float(np.median(ok)) if ok else math.nan,
-            })
-    path = None
-    if agent_dir is not None:
-        agent_dir.mkdir(parents=True, exist_ok=True)
-        path = str(agent_dir / f"seed_{seed:03d}.npz")
-        agent.save(path)
-    return SeedRun(seed, cols, checkpoints, first_success, path)
-
-
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, progress: bool = True) -> dict:
-    from rvq.experiments.nav_report import summarise, write_outputs
-    from rvq.experiments.runs import map_seeds
-
     cfg.make_env()
     agent_dir = out / "agents" if out is not None else None
     runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, workers=workers,

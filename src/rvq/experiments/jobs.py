@@ -11,6 +11,7 @@ from typing import Any
 
 from rvq.config import from_mapping, merge
 from rvq.errors import ConfigError
+from rvq.experiments import bar, funcmax, navigation
 
 EXPERIMENTS = ("funcmax", "navigation", "bar")
 
@@ -30,11 +31,11 @@ def nested(params: dict[str, Any]) -> dict[str, Any]:
 
 def _config(experiment: str, params: dict[str, Any], seed: int):
     if experiment == "funcmax":
-        from rvq.experiments.funcmax import FuncMaxConfig as cls
+        cls = funcmax.FuncMaxConfig
     elif experiment == "navigation":
-        from rvq.experiments.navigation import NavigationConfig as cls
+        cls = navigation.NavigationConfig
     elif experiment == "bar":
-        from rvq.experiments.bar import BarConfig as cls
+        cls = bar.BarConfig
     else:
         raise ConfigError(f"unknown experiment '{experiment}' (known: {', '.join(EXPERIMENTS)})")
     data = nested(params)
@@ -60,16 +61,10 @@ def _final_metrics(summary: dict) -> dict[str, Any]:
 def run_job(experiment: str, params: dict[str, Any], seed: int) -> dict[str, Any]:
     cfg = _config(experiment, params, seed)
     if experiment == "funcmax":
-        from rvq.experiments import funcmax
-
         res = funcmax.run(cfg)
         return {"success": res.summary()["success_rate"], "final_error": res.summary()["final_error_median"]}
     if experiment == "navigation":
-        from rvq.experiments import navigation
-
         return _final_metrics(navigation.run(cfg, workers=1, progress=False))
-    from rvq.experiments import bar
-
     return _final_metrics(bar.run(cfg, workers=1, progress=False))
 
 

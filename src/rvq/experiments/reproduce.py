@@ -6,7 +6,7 @@ the bar (Figs. 6-7) and the 1.5x bar, each over many seeds, and writes ``report.
 paper's claims beside rvq's numbers, and a plain statement wherever a claim is not
 reproduced. Each run's folder is an ordinary ``rvq train`` output (``rvq plot`` works on it).
 A last section sets rvq beside the deep RL baselines of ``rvq baseline`` folders given with
-``baselines`` (:mod:`rvq.experiments.baselines_report`); without them it says none was run.
+``baselines`` (:mod:`rvq.report.baselines`); without them it says none was run.
 """
 
 from __future__ import annotations
@@ -22,12 +22,15 @@ import numpy as np
 
 from rvq import __version__
 from rvq.config import from_mapping, merge
-from rvq.experiments import bar, baselines_report, funcmax, navigation, transfer
-from rvq.experiments.engines import resolve_engine
-from rvq.experiments.plots import ratio_key
-from rvq.experiments.report import describe, fmt_stat, summary_lines, write_report
-from rvq.experiments.warmup import ensure_compiled, to_stderr
+from rvq.engine.choice import resolve_engine
+from rvq.engine.warmup import ensure_compiled, to_stderr
+from rvq.experiments import bar, funcmax, navigation, transfer
 from rvq.files import write_text_atomic
+from rvq.report import baselines as baselines_report
+from rvq.report.bar_plots import bar_traces
+from rvq.report.document import describe, fmt_stat, summary_lines, write_report
+from rvq.report.nav_plots import greedy_paths
+from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
 from rvq.stats import probability_of_improvement
 
 
@@ -93,7 +96,8 @@ NAVIGATION_REMEDIES: dict[str, dict] = {
 ``"quarter"`` stands for a quarter of the training budget."""
 
 
-def _nav_runs(rc: ReproduceConfig) -> dict[str, dict]:
+def navigation_runs(rc: ReproduceConfig) -> dict[str, dict]:
+    """The report's navigation runs by row name, each a NavigationConfig mapping on ``rc``'s budget."""
     base = {"seeds": rc.navigation_seeds, "episodes": rc.navigation_episodes, "base_seed": rc.base_seed,
             "eval_every": max(rc.navigation_episodes // 20, 1)}
     runs = {}
@@ -105,7 +109,8 @@ def _nav_runs(rc: ReproduceConfig) -> dict[str, dict]:
     return runs
 
 
-def _bar_runs(rc: ReproduceConfig) -> dict[str, dict]:
+def bar_runs(rc: ReproduceConfig) -> dict[str, dict]:
+    """The report's bar runs by row name, each a BarConfig mapping on ``rc``'s budget."""
     base = {"seeds": rc.bar_seeds, "trials": rc.bar_trials, "base_seed": rc.base_seed,
             "eval_every": max(rc.bar_trials // rc.bar_checkpoints, 1), "eval_epsilon_episodes": rc.bar_eval_episodes,
             "env": {"max_cycles": rc.bar_max_cycles}}
@@ -122,7 +127,8 @@ def _bar_runs(rc: ReproduceConfig) -> dict[str, dict]:
     }
 
 
-def _folder(name: str) -> str:
+def folder_name(name: str) -> str:
+    """The folder of a run under its section's folder: the row name with its punctuation dropped."""
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name).strip("_").replace("__", "_")
 
 
@@ -146,14 +152,14 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
                           "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM]; failed seeds are "
                           "left out of step counts and counted in the success rates.")]
     blocks += _funcmax_section(out / "funcmax", rc)
-    nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / _folder(name), workers,
-                        engine, progress) for name, cfg in _nav_runs(rc).items()}
+    nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,
+                        engine, progress) for name, cfg in navigation_runs(rc).items()}
     fig5 = {name: _train(navigation, navigation.NavigationConfig,
-                         {**_nav_runs(rc)[name], "episodes": rc.fig5_episodes, "eval_every": rc.fig5_episodes},
+                         {**navigation_runs(rc)[name], "episodes": rc.fig5_episodes, "eval_every": rc.fig5_episodes},
                          out / "navigation-fig5" / name, workers, engine, progress) for name in ("srv", "rvq")}
     blocks += _navigation_section(out, nav, fig5)
-    bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / _folder(name), workers, engine, progress)
-            for name, cfg in _bar_runs(rc).items()}
+    bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / folder_name(name), workers, engine, progress)
+            for name, cfg in bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, engine, progress)
     mine = {"navigation": {k: nav[k] for k in BASELINE_ROWS["navigation"]},
@@ -225,14 +231,12 @@ def _improvement(a: dict, b: dict, key: str = "greedy_steps") -> str:
 
 
 def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
-    from rvq.experiments.nav_plots import greedy_paths
-    from rvq.experiments.plots import learning_curves
-
     figs = out / "figures"
     figs.mkdir(exist_ok=True)
-    greedy_paths([nav["srv"]["folder"], nav["rvq"]["folder"]], figs / "fig4_paths.png")
-    greedy_paths([fig5["srv"]["folder"], fig5["rvq"]["folder"]], figs / "fig5_paths.png")
-    greedy_paths([nav["q4"]["folder"], nav["rvq-paper"]["folder"]], figs / "paths_q4_paper.png")
+    replay = navigation.greedy_trace
+    greedy_paths([nav["srv"]["folder"], nav["rvq"]["folder"]], figs / "fig4_paths.png", replay)
+    greedy_paths([fig5["srv"]["folder"], fig5["rvq"]["folder"]], figs / "fig5_paths.png", replay)
+    greedy_paths([nav["q4"]["folder"], nav["rvq-paper"]["folder"]], figs / "paths_q4_paper.png", replay)
     learning_curves([nav[k]["folder"] for k in ("rvq", "rvq-paper", "srv", "q4", "q8")], figs / "nav_curves.png")
     rvq, srv, q4 = nav["rvq"], nav["srv"], nav["q4"]
     main = list(NAVIGATION_RUNS)
@@ -284,11 +288,9 @@ def _steps_window(summary: dict, lo: int, hi: int) -> float | None:
 
 
 def _bar_section(out: Path, bars: dict) -> list:
-    from rvq.experiments.bar_plots import bar_traces
-    from rvq.experiments.plots import FIG7_MARKS, learning_curves
-
     figs = out / "figures"
-    bar_traces([bars["srv master first"]["folder"], bars["rvq master first"]["folder"]], figs / "fig6_traces.png")
+    bar_traces([bars["srv master first"]["folder"], bars["rvq master first"]["folder"]], figs / "fig6_traces.png",
+               bar.greedy_team_trace)
     learning_curves([b["folder"] for b in bars.values()], figs / "fig7_steps.png", marks=FIG7_MARKS)
     rows, fig7 = [], []
     for name, s in bars.items():
@@ -321,7 +323,7 @@ def _bar_section(out: Path, bars: dict) -> list:
 
 
 def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str, progress: bool) -> list:
-    src = out / "bar" / _folder("rvq master first")
+    src = out / "bar" / folder_name("rvq master first")
     s = transfer.run(src, 1.5, rc.transfer_trials, out / "transfer", workers=workers, engine=engine, progress=progress)
     z = s["zero_shot"]
     rows = [["zero-shot", f"{z['greedy_success']:.2f}", f"{z['epsilon_success']:.2f}", "-"]]

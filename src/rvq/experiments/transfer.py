@@ -21,11 +21,12 @@ import numpy as np
 
 from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
+from rvq.engine.runs import evaluate_team, map_team_seeds, train_team
+from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import CheckpointError
-from rvq.files import write_json_atomic
 from rvq.experiments.bar import BarConfig
-from rvq.experiments.bar_engine import evaluate_team, map_team_seeds, train_team
-from rvq.experiments.runs import median_iqr
+from rvq.files import write_json_atomic
+from rvq.report.summary import median_iqr
 
 TRANSFER_STREAM = 1_000_001
 """Spawn-key entry that keeps the transfer's random streams apart from the training run's."""
@@ -39,8 +40,6 @@ def transfer_seed(folder: Path, bar_scale: float, trials: int, engine: str, seed
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     long_env = dataclasses.replace(cfg.env, bar_scale=bar_scale)
     long_cfg = dataclasses.replace(cfg, env=long_env, trials=max(trials, 1), eval_every=max(trials, 1))
-    from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
-
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
     master, slave, eval_rng = _trained_team(folder, cfg, seed)
     env = long_env.make()

@@ -1,7 +1,8 @@
-"""Running episodes of a single-agent Gymnasium environment with an rvq agent.
+"""Running episodes of a single-agent Gymnasium environment with an rvq agent, and what a seed's run records.
 
 Environment-agnostic: navigation uses it, and so does ``rvq train gym:ENV_ID``. Metrics
 the environment does not report (``distance_travelled``, ``bumped``) come out as NaN / 0.
+A :class:`SeedRun` is what one seed of any task produced, on either engine.
 """
 
 from __future__ import annotations
@@ -13,6 +14,23 @@ from typing import Any, Literal
 import numpy as np
 
 Mode = Literal["learn", "greedy", "epsilon"]
+
+
+@dataclass
+class SeedRun:
+    """What one seed produced: per-episode arrays and per-checkpoint evaluations."""
+
+    seed: int
+    episodes: dict[str, np.ndarray]
+    checkpoints: list[dict]
+    first_success: int | None
+    agent_path: str | None = None
+
+
+def checkpoint_schedule(total: int, every: int) -> list[int]:
+    """Evaluate every ``every`` episodes and always after the last one."""
+    points = list(range(every, total + 1, every))
+    return points if points and points[-1] == total else points + [total]
 
 
 @dataclass(frozen=True)

@@ -5,38 +5,25 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-from rvq.agents import load_agent
-from rvq.config import from_mapping, load_toml
-from rvq.experiments.bar import BarConfig, run_trial
-from rvq.experiments.nav_plots import _no_trace
-from rvq.experiments.plots import _pyplot, budget_text, draw_field, read_summary, run_label
+from rvq.report.nav_plots import _no_trace
+from rvq.report.plots import _pyplot, budget_text, draw_field, read_summary, run_label
 
 TeamTracer = Callable[[Path, int], "tuple[list, object, object] | str"]
 """``(per-step (master, slave) positions, EpisodeStats-like, env with .layout)``, or why there is none."""
 
 
-def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None):
-    cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
-    overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
-    env = cfg.env.make(**overrides)
-    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz")
-    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz")
-    env.reset(seed=0)
-    trace: list = []
-    stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace)
-    return trace, stats, env
-
-
-def bar_traces(folders: list[Path], path: Path, seed: int = 0, tracers: Mapping[Path, TeamTracer] | None = None) -> None:
+def bar_traces(folders: list[Path], path: Path, replay: TeamTracer, seed: int = 0,
+               tracers: Mapping[Path, TeamTracer] | None = None) -> None:
     """One panel per run: master (solid squares), slave (dashed squares) and the bar, numbered by step.
 
-    ``tracers`` replays the folders whose teams are not rvq's (a baseline's joint policy).
+    ``replay`` replays rvq's folders (rvq.experiments.bar.greedy_team_trace); ``tracers`` the
+    folders whose teams are not rvq's (a baseline's joint policy).
     """
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(folders), figsize=(5.8 * len(folders), 3.8), squeeze=False)
     for ax, folder in zip(axes[0], folders):
         summary = read_summary(folder)
-        traced = (tracers or {}).get(folder, greedy_team_trace)(folder, seed)
+        traced = (tracers or {}).get(folder, replay)(folder, seed)
         if isinstance(traced, str):
             _no_trace(ax, f"{run_label(summary)}: {traced}")
             continue

@@ -6,37 +6,24 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from rvq.agents import load_agent
-from rvq.config import from_mapping, load_toml
-from rvq.experiments.episodes import run_episode
-from rvq.experiments.navigation import NavigationConfig
-from rvq.experiments.plots import _pyplot, budget_text, draw_field, read_summary, run_label
+from rvq.report.plots import _pyplot, budget_text, draw_field, read_summary, run_label
 
 Tracer = Callable[[Path, int], "tuple[list, bool, int, Any] | str"]
 """``(positions, success, steps, config with .env)`` of one greedy episode, or why there is none."""
 
 
-def greedy_trace(folder: Path, seed: int = 0) -> tuple[list, bool, int, NavigationConfig]:
-    cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
-    env = cfg.env.make()
-    agent = load_agent(folder / "agents" / f"seed_{seed:03d}.npz")
-    trace: list = []
-    env.reset(seed=0)
-    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace)
-    return trace, stats.success, stats.steps, cfg
-
-
-def greedy_paths(folders: list[Path], path: Path, seed: int = 0, tracers: Mapping[Path, Tracer] | None = None) -> None:
+def greedy_paths(folders: list[Path], path: Path, replay: Tracer, seed: int = 0,
+                 tracers: Mapping[Path, Tracer] | None = None) -> None:
     """One panel per run: the greedy path of seed ``seed``'s agent, with the optimal path.
 
-    ``tracers`` replays the folders whose agents are not rvq's (a baseline's SB3 model);
-    the others use :func:`greedy_trace`.
+    ``replay`` replays rvq's folders (rvq.experiments.navigation.greedy_trace); ``tracers``
+    the folders whose agents are not rvq's (a baseline's SB3 model).
     """
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(folders), figsize=(5.6 * len(folders), 3.6), squeeze=False)
     for ax, folder in zip(axes[0], folders):
         summary = read_summary(folder)
-        traced = (tracers or {}).get(folder, greedy_trace)(folder, seed)
+        traced = (tracers or {}).get(folder, replay)(folder, seed)
         if isinstance(traced, str):
             _no_trace(ax, f"{run_label(summary)}: {traced}")
             continue

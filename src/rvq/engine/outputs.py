@@ -1,10 +1,11 @@
-"""Summaries and files of a navigation training run (``rvq train navigation``).
+"""The output folder of a training run (``rvq train navigation|bar|gym:ENV``, and ``rvq baseline``'s).
 
 Layout of an output folder:
 - ``config.toml``: the resolved configuration (re-run it with ``--config``).
 - ``episodes.csv``: one row per (seed, training episode).
 - ``checkpoints.csv``: one row per (seed, evaluation checkpoint).
-- ``summary.json``: per checkpoint, medians and IQRs over seeds; success rates; first success.
+- ``summary.json``: per checkpoint, medians and IQRs over seeds; success rates; first success
+  (rvq.report.summary.summarise makes it).
 - ``agents/seed_NNN.npz``: each seed's trained agent.
 - ``timing.json``: the run's wall clock and worker count, apart so that summary.json repeats exactly.
 """
@@ -19,54 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from rvq import __version__
 from rvq.config import dumps_toml, to_dict
 from rvq.errors import CheckpointError
-from rvq.files import finite_json, write_json_atomic, write_text_atomic
-from rvq.experiments.runs import median_first_success, median_iqr
-
-SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_step_ratio",
-                  "greedy_plain_steps", "greedy_plain_path_ratio", "greedy_plain_step_ratio", "epsilon_steps")
-"""Navigation reports path length / optimal length; the bar, greedy steps / geometric minimum steps."""
-RATE_METRICS = ("greedy_success", "greedy_plain_success", "epsilon_success")
-
-
-def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: int, experiment: str) -> dict:
-    """Per checkpoint: success rates (mean over seeds) and median / IQR of the step metrics."""
-    checkpoints = []
-    for i, episode in enumerate(cfg.checkpoints):
-        rows = [r.checkpoints[i] for r in runs]
-        entry: dict[str, Any] = {"episode": episode}
-        for key in RATE_METRICS:
-            if key in rows[0]:
-                entry[key] = float(np.mean([row[key] for row in rows]))
-        for key in SPREAD_METRICS:
-            if key in rows[0]:
-                entry[key] = median_iqr([row[key] for row in rows])
-        checkpoints.append(entry)
-    first = [r.first_success for r in runs]
-    train_steps = np.stack([r.episodes["steps"] for r in runs])
-    # NaN as None here already, so the returned summary (printed by --json) equals summary.json
-    return finite_json({
-        "experiment": experiment,
-        "rvq_version": __version__,
-        "agent": cfg.agent,
-        "seeds": cfg.seeds,
-        "episodes": cfg.episodes,
-        "base_seed": cfg.base_seed,
-        "optimal_path_length": None if math.isnan(optimal_path_length) else optimal_path_length,
-        "optimal_steps": optimal_steps,
-        "first_success_median": median_first_success(first),
-        "first_success": first,
-        "never_succeeded": sum(f is None for f in first),
-        "training_steps_total_median": float(np.median(train_steps.sum(axis=1))),
-        "final": checkpoints[-1],
-        "final_per_seed": {k: [r.checkpoints[-1][k] for r in runs] for k in runs[0].checkpoints[-1] if k != "episode"},
-        "checkpoints": checkpoints,
-    })
+from rvq.files import write_json_atomic, write_text_atomic
 
 
 def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
+    """``config.toml`` (``cfg``, a config dataclass), ``episodes.csv`` and ``checkpoints.csv`` (``runs``,
+    rvq.engine.episodes.SeedRun), and ``summary.json``."""
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "config.toml", dumps_toml(to_dict(cfg)))
     columns = list(runs[0].episodes)

@@ -16,7 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from rvq.engine.outputs import read_timing
 from rvq.errors import CheckpointError
+from rvq.report.env_steps import SUCCESS_FRACTION, checkpoint_env_steps, from_output_folder
 
 
 def _pyplot():
@@ -144,8 +146,6 @@ def _spread(entries: list[dict], key: str) -> tuple[list[float], list[float], li
 
 
 def _curves_on_env_steps(folders: list[Path], path: Path, window: int) -> None:
-    from rvq.experiments.env_steps import SUCCESS_FRACTION, checkpoint_env_steps
-
     plt = _pyplot()
     fig, (left, middle, right) = plt.subplots(1, 3, figsize=(16, 4.2))
     for folder in folders:
@@ -209,9 +209,6 @@ def ratio_key(metrics: dict) -> str:
 
 def summary_table(folders: list[Path]) -> str:
     """A Markdown table of the final checkpoint of each run, rvq's or a baseline's."""
-    from rvq.experiments.env_steps import from_output_folder
-    from rvq.experiments.nav_report import read_timing
-
     head = ("| run | seeds | greedy success | without unstick | eps=0.05 success | greedy steps median [IQR] "
             "| path or steps / optimum | first success (median) | training env steps (median) "
             "| env steps to greedy success of 95% of seeds (first / held) | wall clock (s) |"

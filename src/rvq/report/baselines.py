@@ -3,7 +3,7 @@
 It reads output folders of ``rvq baseline`` that already exist (``rvq reproduce --baselines
 DIR``) and never trains one, so it needs neither torch nor Stable-Baselines3; without such
 folders it says plainly that no baseline was run and how to run them. Each row's figures come
-from the folder's own files (:mod:`rvq.experiments.env_steps`), the same way for rvq's runs
+from the folder's own files (:mod:`rvq.report.env_steps`), the same way for rvq's runs
 and the baselines', so the columns compare on one yardstick: training environment steps.
 """
 
@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from rvq.config import load_toml
+from rvq.engine.outputs import read_timing
 from rvq.errors import ConfigError
-from rvq.experiments.env_steps import SUCCESS_FRACTION, from_output_folder
-from rvq.experiments.nav_report import read_timing
-from rvq.experiments.plots import ratio_key, read_summary, run_kind, run_label
+from rvq.report.env_steps import SUCCESS_FRACTION, from_output_folder
+from rvq.report.plots import learning_curves, ratio_key, read_summary, run_kind, run_label
 
 HOW_TO = """\
 pip install torch --index-url https://download.pytorch.org/whl/cpu   # a CPU torch first (docs/baselines.md)
@@ -97,8 +97,6 @@ def section(out: Path, rvq_runs: dict[str, dict[str, dict]], baselines: Path | N
 
 
 def _task_block(out: Path, task: str, mine: dict[str, dict], theirs: list[Path]) -> list:
-    from rvq.experiments.plots import learning_curves
-
     rows = [_row(name, s["folder"], s, out) for name, s in mine.items()]
     rows += [_row(run_label(read_summary(f)), f, read_summary(f), out) for f in theirs]
     notes = _env_differences(task, mine, theirs)

@@ -1,4 +1,4 @@
-"""Running the seeds of an experiment on all cores, and summarising them over seeds.
+"""Running the seeds of an experiment on all cores, one process per seed at a time.
 
 Seeds are independent: each is a pure function of (config, seed index), so the results
 do not depend on how many processes ran them or in which order they finished.
@@ -6,14 +6,11 @@ do not depend on how many processes ran them or in which order they finished.
 
 from __future__ import annotations
 
-import math
 import multiprocessing
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
-
-import numpy as np
 
 from rvq.progress import ProgressBar
 
@@ -47,7 +44,7 @@ def map_seeds(fn: Callable[..., T], seeds: Sequence[int], *args: Any, workers: i
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
         try:
-            for future in _as_completed(futures):
+            for future in as_completed(futures):
                 results[futures[future]] = future.result()
                 bar.advance()
         except BaseException:
@@ -56,32 +53,3 @@ def map_seeds(fn: Callable[..., T], seeds: Sequence[int], *args: Any, workers: i
             raise
     bar.close()
     return [results[s] for s in seeds]
-
-
-def _as_completed(futures):
-    from concurrent.futures import as_completed
-
-    return as_completed(futures)
-
-
-def checkpoint_schedule(total: int, every: int) -> list[int]:
-    """Evaluate every ``every`` episodes and always after the last one."""
-    points = list(range(every, total + 1, every))
-    return points if points and points[-1] == total else points + [total]
-
-
-def median_iqr(values: Sequence[float]) -> dict[str, float | None]:
-    """Median and quartiles over seeds, ignoring NaN (a failed seed has no steps to goal)."""
-    arr = np.asarray(values, dtype=np.float64)
-    arr = arr[np.isfinite(arr)]
-    if arr.size == 0:
-        return {"median": None, "q25": None, "q75": None, "n": 0}
-    q25, med, q75 = np.percentile(arr, [25, 50, 75])
-    return {"median": float(med), "q25": float(q25), "q75": float(q75), "n": int(arr.size)}
-
-
-def median_first_success(first: Sequence[int | None]) -> float | None:
-    """The median first-success episode; a seed that never succeeded counts as infinitely late."""
-    values = sorted(math.inf if f is None else f for f in first)
-    med = float(np.median(values)) if values else math.inf
-    return None if math.isinf(med) else med

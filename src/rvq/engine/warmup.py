@@ -6,6 +6,8 @@ navigation kernels and a minute for the bar's, on one core each. A run that need
 (``rvq reproduce``, a bar run with a pretrained master) on more than one worker compiles
 them side by side, so on two cores it waits for the longer one only. ``rvq compile`` does
 it ahead of time.
+
+Nothing here imports the experiments: the smallest runs are built from rvq.envs and rvq.agents.
 """
 
 from __future__ import annotations
@@ -15,9 +17,16 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from rvq import fast
-from rvq.experiments.runs import available_cores
+from rvq.agents import RVQConfig, make_agent
+from rvq.engine import fast_runs
+from rvq.engine.pool import available_cores
+from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
+from rvq.envs.navigation import NavigationEnv
 
 KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
@@ -31,7 +40,7 @@ TASKS = tuple(KERNELS)
 def missing(tasks: Sequence[str] = TASKS) -> list[str]:
     """The tasks among ``tasks`` whose kernels would compile on their first call."""
     k = fast.kernels()  # importing the kernels first drops a stale cache
-    from rvq.fast.cache import is_compiled
+    from rvq.fast.cache import is_compiled  # imports numba: after fast.kernels(), which needs it anyway
 
     return [task for task in tasks if not all(is_compiled(getattr(k, name)) for name in KERNELS[task])]
 
@@ -64,19 +73,53 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, workers: int = 0, now: bool
 
 def compile_task(task: str) -> float:
     """Compile one task's kernels by running them on the smallest problem; the seconds it took."""
-    from rvq.experiments.bar import BarConfig, BarEnvConfig
-    from rvq.experiments.bar_engine import train_bar_seeds
-    from rvq.experiments.engines import train_navigation_seeds
-    from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
-
     started = time.perf_counter()
     if task == "navigation":
-        cfg = NavigationConfig(seeds=1, episodes=1, eval_every=1, eval_epsilon_episodes=1,
-                               env=NavigationEnvConfig(max_episode_steps=2))
-        train_navigation_seeds(cfg, [0], engine="fast", workers=1)
+        _smallest_navigation_run()
     elif task == "bar":
-        cfg = BarConfig(seeds=1, trials=1, eval_every=1, eval_epsilon_episodes=1, env=BarEnvConfig(max_cycles=2))
-        train_bar_seeds(cfg, [0], engine="fast", workers=1)
+        _smallest_bar_run()
     else:
         raise ValueError(f"no fast kernels for task {task!r}; tasks: {', '.join(TASKS)}")
     return time.perf_counter() - started
+
+
+# The smallest runs use the experiments' default environments and agents
+# (rvq.experiments.navigation.NavigationConfig(), rvq.experiments.bar.BarConfig()), built here
+# from rvq.envs and rvq.agents since the engine sits below the experiments. numba compiles
+# for argument types, not values, so any run of the same kinds then loads these kernels.
+
+NAVIGATION_AGENT = RVQConfig(commands=8)
+MASTER_AGENT = RVQConfig(grid=(9, 5), commands=4, q_features="fcmac")
+SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5), commands=8, q_features="fcmac")
+
+
+@dataclass(frozen=True)
+class SmallestBar:
+    """The smallest bar run: the attributes of a BarConfig that rvq.engine.fast_runs.run_bar_team reads."""
+
+    env: BarCarryConfig = field(default_factory=lambda: BarCarryConfig(max_cycles=2, slave_observation="relative"))
+    trials: int = 1
+    eval_epsilon: float = 0.05
+    eval_epsilon_episodes: int = 1
+    master_shares_violations: bool = False
+    freeze_master: bool = False
+    master_skips_team_undo: bool = True
+
+
+def _smallest_navigation_run() -> None:
+    env, eval_env = NavigationEnv(), NavigationEnv()
+    agent = make_agent("rvq", env.observation_space, env.action_space, NAVIGATION_AGENT, seed=0)
+    env.reset(seed=0)
+    eval_env.reset(seed=1)
+    fast_runs.run_navigation(agent, env, eval_env, np.random.default_rng(2), episodes=1, max_steps=2,
+                             q_first_episodes=0, checkpoints=[1], eval_epsilon=0.05, eval_epsilon_episodes=1)
+
+
+def _smallest_bar_run() -> None:
+    cfg = SmallestBar()
+    env, eval_env = BarCarryEnv(config=cfg.env), BarCarryEnv(config=cfg.env)
+    master = make_agent("rvq", env.observation_space(MASTER), env.action_space(MASTER), MASTER_AGENT, seed=0)
+    slave = make_agent("rvq", env.observation_space(SLAVE), env.action_space(SLAVE), SLAVE_AGENT, seed=1)
+    env.reset(seed=2)
+    eval_env.reset(seed=3)
+    fast_runs.run_bar_team(master, slave, env, eval_env, None, np.random.default_rng(4), cfg, [1], 0)

@@ -1,0 +1,163 @@
+"""One seed on the compiled engine (rvq.fast): the reference's seed, bit for bit.
+
+Each function builds the same agents and environments from the same seeds as its reference
+counterpart (rvq.engine.navigation.train_seed, rvq.engine.bar.train_team / evaluate_team)
+and hands them to the numba kernels, which train the agents' own arrays with the same random
+draws; the SeedRun and the saved agents are the reference's. ``cfg`` is the same duck-typed
+config as the reference's (see those modules for what is read).
+
+The calls into the compiled engine are :func:`run_navigation`, :func:`run_bar_team` and
+:func:`evaluate_bar_team`, one each, so a change of the kernels' signatures is adapted here alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rvq import fast
+from rvq.agents import make_agent
+from rvq.engine.bar import make_team
+from rvq.engine.episodes import EpisodeStats, SeedRun
+from rvq.engine.navigation import checkpoint_metrics
+from rvq.engine.seeding import run_seeds
+from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
+
+# --- the kernels -----------------------------------------------------------------------------
+
+
+def run_navigation(agent, env, eval_env, eval_rng: np.random.Generator, *, episodes: int, max_steps: int,
+                   q_first_episodes: int, checkpoints: Sequence[int], eval_epsilon: float,
+                   eval_epsilon_episodes: int):
+    """train_seed's loop on ``agent`` in place (both environments after their seeding reset); the kernel's record."""
+    return fast.kernels().run_navigation(
+        agent, env, eval_env, eval_rng, episodes=episodes, max_steps=max_steps,
+        q_first_episodes=q_first_episodes, checkpoints=checkpoints, eval_epsilon=eval_epsilon,
+        eval_epsilon_episodes=eval_epsilon_episodes)
+
+
+def run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng: np.random.Generator, cfg: Any,
+                 checkpoints: Sequence[int], pretrain: int):
+    """train_team's loop on both agents in place, ``cfg.trials`` trials; the kernel's record.
+
+    ``cfg``: what rvq.fast's bar_plan reads of it (``trials``, ``eval_epsilon``,
+    ``eval_epsilon_episodes``, ``master_shares_violations``, ``freeze_master``,
+    ``master_skips_team_undo``, ``env.max_cycles``, ``env.violation_reward``).
+    """
+    k = fast.kernels()
+    return k.run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng,
+                          k.bar_plan(cfg, cfg.trials, checkpoints, pretrain))
+
+
+def evaluate_bar_team(master, slave, env, rng: np.random.Generator, cfg: Any):
+    """One evaluation of the team on ``env`` (after its seeding reset); the kernel's record."""
+    k = fast.kernels()
+    return k.evaluate_bar_team(master, slave, env, rng, k.bar_plan(cfg, 0, [], 0))
+
+
+# --- navigation ----------------------------------------------------------------------------
+
+
+def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None) -> SeedRun:
+    # the same objects, seeds and resets as train_seed, so the kernels draw the same numbers
+    env_seed, agent_seed, eval_seed, eval_policy_seed = run_seeds(cfg.base_seed, seed, 4)
+    env, eval_env = cfg.env.make(), cfg.env.make()
+    kind, agent_cfg = cfg.agent_kind_and_config()
+    agent = make_agent(kind, env.observation_space, env.action_space, agent_cfg, seed=agent_seed)
+    eval_rng = np.random.default_rng(eval_policy_seed)
+    env.reset(seed=env_seed)
+    eval_env.reset(seed=eval_seed)
+    checkpoints = cfg.checkpoints
+    record = run_navigation(
+        agent, env, eval_env, eval_rng, episodes=cfg.episodes, max_steps=cfg.env.max_episode_steps,
+        q_first_episodes=cfg.q_first_episodes, checkpoints=checkpoints, eval_epsilon=cfg.eval_epsilon,
+        eval_epsilon_episodes=cfg.eval_epsilon_episodes)
+    episodes = {"steps": record.steps, "return": record.returns, "success": record.success,
+                "path_length": record.path_length, "bumps": record.bumps}
+    wins = np.flatnonzero(record.success)
+    first_success = int(wins[0]) + 1 if wins.size else None
+    evaluations = [
+        {"episode": episode, **_navigation_checkpoint(record, i, env.optimal_path_length)}
+        for i, episode in enumerate(checkpoints)
+    ]
+    path = None
+    if agent_dir is not None:
+        agent_dir.mkdir(parents=True, exist_ok=True)
+        path = str(agent_dir / f"seed_{seed:03d}.npz")
+        agent.save(path)
+    return SeedRun(seed, episodes, evaluations, first_success, path)
+
+
+def _navigation_checkpoint(record, i: int, optimal: float) -> dict:
+    def stats(e: int) -> EpisodeStats:
+        # only steps, success and path length enter the metrics
+        return EpisodeStats(int(record.eval_steps[i, e]), 0.0, bool(record.eval_success[i, e]),
+                            float(record.eval_path_length[i, e]), 0)
+
+    greedy = {"greedy": stats(0), "greedy_plain": stats(1)}
+    return checkpoint_metrics(greedy, [stats(e) for e in range(2, record.eval_steps.shape[1])], optimal)
+
+
+# --- the bar -------------------------------------------------------------------------------
+
+
+def train_bar_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
+    """rvq.engine.bar.train_seed on the compiled engine."""
+    run, master, slave = train_team(cfg, seed)
+    if agent_dir is not None:  # as bar.train_seed saves them
+        agent_dir.mkdir(parents=True, exist_ok=True)
+        master.save(agent_dir / f"seed_{seed:03d}_master.npz")
+        slave.save(agent_dir / f"seed_{seed:03d}_slave.npz")
+        run.agent_path = str(agent_dir / f"seed_{seed:03d}_master.npz")
+    return run
+
+
+def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None):
+    """rvq.engine.bar.train_team on the compiled engine: the same (SeedRun, master, slave)."""
+    # the same objects, seeds and resets as bar.train_team, so the kernels draw the same numbers
+    env_seed, agent_seed, slave_seed, eval_seed, eval_policy_seed, pre_seed = run_seeds(cfg.base_seed, seed, 6)
+    env, eval_env = cfg.env.make(**(env_overrides or {})), cfg.env.make(**(env_overrides or {}))
+    pretrain = 0
+    if master is None:
+        master, slave = make_team(cfg, env, agent_seed, slave_seed)
+        pretrain = cfg.pretrain_master
+    pretrain_env = None
+    if pretrain:  # bar.pretrain's environment and seeding
+        pretrain_env = cfg.env.master_alone()
+        pretrain_env.reset(seed=pre_seed)
+    min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
+    eval_rng = np.random.default_rng(eval_policy_seed)
+    env.reset(seed=env_seed)
+    eval_env.reset(seed=eval_seed)
+    checkpoints = cfg.checkpoints
+    record = run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng, cfg, checkpoints, pretrain)
+    cols = {"steps": record.steps, "return": record.master_return, "slave_return": record.slave_return,
+            "success": record.success, "violations": record.violations}
+    wins = np.flatnonzero(record.success)
+    first_success = int(wins[0]) + 1 if wins.size else None
+    evaluations = [{"episode": episode, **_bar_checkpoint(record, i, min_steps)} for i, episode in enumerate(checkpoints)]
+    return SeedRun(seed, cols, evaluations, first_success), master, slave
+
+
+def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
+    """rvq.engine.bar.evaluate_team on the compiled engine (``env`` after its seeding reset)."""
+    return _bar_checkpoint(evaluate_bar_team(master, slave, env, rng, cfg), 0, min_steps)
+
+
+def _bar_checkpoint(record, i: int, min_steps: int) -> dict:
+    """bar.evaluate_team's metrics of checkpoint ``i`` of a kernel's record, from the same Python values."""
+    out: dict = {}
+    for e, label in enumerate(("greedy", "greedy_plain")):
+        steps, success = int(record.eval_steps[i, e]), bool(record.eval_success[i, e])
+        out[f"{label}_success"] = float(success)
+        out[f"{label}_steps"] = float(steps) if success else math.nan
+        out[f"{label}_step_ratio"] = steps / min_steps if success else math.nan
+    eps = [(int(s), bool(ok)) for s, ok in zip(record.eval_steps[i, 2:], record.eval_success[i, 2:])]
+    out["epsilon_success"] = float(np.mean([ok for _, ok in eps]))
+    wins = [s for s, ok in eps if ok]
+    out["epsilon_steps"] = float(np.median(wins)) if wins else math.nan
+    return out
