@@ -16,7 +16,7 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	touch $@
 
 # The tests run the fast engine: its kernels compile here, one process per task, instead of
-# one after another inside the test run (rvq.experiments.warmup).
+# one after another inside the test run (rvq.engine.warmup).
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/rvq compile
