@@ -64,7 +64,7 @@ def _gym(args: argparse.Namespace) -> int:
         explicit[agent] = table
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
     out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
-    summary = gym_task.run(cfg, out, workers=args.workers, progress=not args.no_progress)
+    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
     if args.json:
         print_json(summary)
     final = summary["final"]
