@@ -30,7 +30,7 @@ def test_without_numba_auto_runs_the_reference_and_fast_is_an_error(monkeypatch)
     monkeypatch.setattr(engines, "train_seed", lambda cfg, seed, agent_dir: ran.append(seed) or "reference run")
     assert engines.train_navigation_seed(TINY, 7, engine="auto") == "reference run"
     assert ran == [7]
-    with pytest.raises(ConfigError, match=r"the fast engine needs numba: pip install 'rvq\[fast\]'"):
+    with pytest.raises(ConfigError, match=r"the fast engine needs numba: pip install -e '\.\[fast\]'"):
         engines.train_navigation_seed(TINY, 7, engine="fast")
 
 
