@@ -28,10 +28,12 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
     from rvq.fast.agent import agent_params, agent_tables, behaviour_command, learn_q, q_row, to_action, workspace
     from rvq.fast.episodes import observations
     from rvq.fast.fcmac import encode, fcmac_tables
-    from rvq.fast.navigation import observe, step, world_of
+    from rvq.envs.navigation import observe, step_robot
+    from rvq.fast import kernels
     from rvq.fast.run import run_navigation
     from rvq.fast.units import explore_offset, learn_units
 
+    kernels()  # registers the environment rules the loops below compile
     cfg = NavigationConfig(agent="rvq")
     env = cfg.env.make()
     env.reset(seed=0)
@@ -42,7 +44,7 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
     run_navigation(agent, env, eval_env, np.random.default_rng(3), episodes=300, max_steps=1000, q_first_episodes=0,
                    checkpoints=[300], eval_epsilon=0.05, eval_epsilon_episodes=1)
     fc, p, tables, ws = fcmac_tables(agent.fcmac), agent_params(agent), agent_tables(agent), workspace(agent)
-    world, o = world_of(env), observations(agent)
+    world, o = env.world(), observations(agent)
     compiled = njit(nogil=True, _nrt=False, error_model="numpy")
 
     @compiled
@@ -50,7 +52,7 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
         x, y, total = world.start_x, world.start_y, 0.0
         for _ in range(n):
             action[0] = np.float32(2.0 * rng.random() - 1.0)
-            x, y, reward, terminated, _, _ = step(world, rng, x, y, action)
+            x, y, reward, terminated, _, _ = step_robot(world, rng, x, y, action[0])
             if terminated:
                 x, y = world.start_x, world.start_y
             total += reward

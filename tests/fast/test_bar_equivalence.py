@@ -197,7 +197,7 @@ def test_transition_is_bar_transition_for_every_violation():
     from rvq.fast import kernels
 
     env = BarEnvConfig().make()
-    obstacles, (fx0, fy0, fx1, fy1) = env.obstacle_array, env._field
+    obstacles, (fx0, fy0, fx1, fy1) = env.obstacle_array, env.world().field.tolist()
     rng = np.random.default_rng(0)
     seen = 0
     for _ in range(3000):

@@ -72,15 +72,15 @@ def test_pairwise_sum_is_numpys():
 def test_step_and_observe_match_the_environment(observation):
     env = NavigationEnv(layout="cluttered", heading_noise=0.3, distance_noise=0.4, observation=observation)
     env.reset(seed=5)
-    world, obs = K.world_of(env), np.zeros(2, dtype=np.float32)
+    world, obs = env.world(), np.zeros(2, dtype=np.float32)
     actions = np.random.default_rng(2).uniform(-1.2, 1.2, size=(3000, 1)).astype(np.float32)
     bumps = 0
     for action in actions:
         x, y = env.position
         rng = copy.deepcopy(env.np_random)
         ref_obs, ref_reward, ref_terminated, _, info = env.step(action)
-        nx, ny, reward, terminated, bumped, moved = K.step(world, rng, x, y, action)
-        K.observe(world, nx, ny, obs)
+        nx, ny, reward, terminated, bumped, moved = K.navigation_step(world, rng, x, y, action)
+        K.navigation_observe(world, nx, ny, obs)
         assert (nx, ny) == info["position"] and bumped == info["bumped"]
         assert (reward, terminated) == (ref_reward, ref_terminated)
         np.testing.assert_array_equal(obs, ref_obs)

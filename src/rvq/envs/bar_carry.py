@@ -1,8 +1,10 @@
-"""Two robots joined by a bar pass a gate: the PettingZoo parallel environment and its transition.
+"""Two robots joined by a bar pass a gate: the PettingZoo parallel environment and its rules.
 
-:func:`bar_transition` is the whole physics as a pure function of plain floats, so a
-compiled engine can mirror it line by line; :class:`BarCarryEnv` adds actions, noise,
-rewards, observations and drawing around it.
+The task is written once, as rules over plain numbers and a :class:`BarWorld`:
+:func:`bar_transition` (the physics), :func:`bar_step` (noise, rewards, termination),
+:func:`observe_master` / :func:`observe_slave` and :func:`team_start` (the start draw).
+:class:`BarCarryEnv` calls them, with actions, infos and drawing around them; the compiled
+engine (rvq.fast, through rvq.fast.rules) compiles the same functions.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import gymnasium
 import numpy as np
@@ -19,10 +21,12 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from rvq.config import check_finite, check_non_negative, check_positive, from_mapping
-from rvq.envs.bar_layouts import DEFAULT_LAYOUT, BarLayout, check_team_start, load_bar_layout, scaled_slave_start
-from rvq.envs.geometry import Point, segment_touches_box
+from rvq.envs.bar_layouts import (DEFAULT_LAYOUT, BarLayout, check_team_start, load_bar_layout, scaled_slave_start,
+                                  team_may_start)
+from rvq.envs.geometry import Point, segment_touches_any, segment_touches_box  # noqa: F401  (its home before geometry)
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
+from rvq.units.numerics import hypot
 
 MASTER = "robot_0"
 SLAVE = "robot_1"
@@ -40,6 +44,11 @@ SLAVE_UNDONE = 128  # the bar was invalid, so the slave's move was undone
 MASTER_UNDONE = 256  # still invalid without the slave's move, so the master's was undone too
 
 BAR_FAULTS = ((BAR_OBSTACLE, "bar_obstacle"), (BAR_TOO_SHORT, "bar_too_short"), (BAR_TOO_LONG, "bar_too_long"))
+# describe_violation(flags, agent) is not None exactly when one of these bits is set: an
+# undone move always comes with the bar fault that undid it
+MASTER_ANSWERS = MASTER_OUT | MASTER_BUMP | MASTER_UNDONE
+SLAVE_ANSWERS = SLAVE_OUT | SLAVE_BUMP | SLAVE_UNDONE
+START_TRIES = 100
 
 
 # --- the transition -------------------------------------------------------------------
@@ -79,7 +88,7 @@ def bar_transition(
     if not (fx0 <= nmx <= fx1 and fy0 <= nmy <= fy1):
         flags |= MASTER_OUT
         nmx, nmy = mx, my
-    elif _segment_touches_any(mx, my, nmx, nmy, obstacles):
+    elif segment_touches_any(mx, my, nmx, nmy, obstacles):
         flags |= MASTER_BUMP
         nmx, nmy = mx, my
     nsx = sx + slave_step * math.cos(slave_heading)
@@ -87,7 +96,7 @@ def bar_transition(
     if not (fx0 <= nsx <= fx1 and fy0 <= nsy <= fy1):
         flags |= SLAVE_OUT
         nsx, nsy = sx, sy
-    elif _segment_touches_any(sx, sy, nsx, nsy, obstacles):
+    elif segment_touches_any(sx, sy, nsx, nsy, obstacles):
         flags |= SLAVE_BUMP
         nsx, nsy = sx, sy
     fault = _bar_fault(nmx, nmy, nsx, nsy, bar_min, bar_max, obstacles)
@@ -103,22 +112,131 @@ def bar_transition(
 
 
 def _bar_fault(mx: float, my: float, sx: float, sy: float, bar_min: float, bar_max: float, obstacles) -> int:
-    length = math.hypot(mx - sx, my - sy)
+    length = hypot(mx - sx, my - sy)
     fault = 0
     if length < bar_min:
         fault |= BAR_TOO_SHORT
     elif length > bar_max:
         fault |= BAR_TOO_LONG
-    if _segment_touches_any(mx, my, sx, sy, obstacles):
+    if segment_touches_any(mx, my, sx, sy, obstacles):
         fault |= BAR_OBSTACLE
     return fault
 
 
-def _segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) -> bool:
-    for x0, y0, x1, y1 in obstacles:
-        if segment_touches_box(px, py, qx, qy, x0, y0, x1, y1):
-            return True
-    return False
+class BarWorld(NamedTuple):
+    """What the bar rules read: a :class:`BarCarryEnv`'s geometry and parameters.
+
+    ``field`` and ``goal`` are ``(x0, y0, x1, y1)``, ``obstacles`` rows of the same: float64
+    arrays from :meth:`BarCarryEnv.world` (the form compiled code takes), tuples of Python
+    floats after :meth:`plain` (many times faster to iterate in plain Python).
+    """
+
+    field: Any
+    obstacles: Any
+    goal: Any
+    finish_x: float
+    master_start_x: float
+    master_start_y: float
+    slave_start_x: float
+    slave_start_y: float
+    master_step: float
+    slave_step: float
+    bar_min: float
+    bar_max: float
+    """Both already multiplied by bar_scale, as the environment holds them."""
+    goal_reward: float
+    step_reward: float
+    violation_reward: float
+    max_cycles: int
+    start_noise: float
+    heading_noise: float
+    full_slave: bool
+    x_scale: float
+    y_scale: float
+
+    def plain(self) -> BarWorld:
+        """The same world with its rectangles as tuples of Python floats (for the rules in plain Python)."""
+        return self._replace(field=_floats(self.field), goal=_floats(self.goal),
+                             obstacles=tuple(_floats(row) for row in self.obstacles))
+
+
+def _floats(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
+
+
+def bar_step(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx: float, sy: float, steps: int,
+             master_fraction: float, slave_fraction: float):
+    """:meth:`BarCarryEnv.step` from the team at ``(mx, my, sx, sy)`` after ``steps`` earlier steps.
+
+    The actions are fractions of pi (not clipped: a heading is periodic). Returns
+    ``(mx, my, sx, sy, flags, master_reward, slave_reward, terminated, truncated)``.
+    """
+    master_heading = master_fraction * math.pi
+    slave_heading = slave_fraction * math.pi
+    if world.heading_noise > 0.0:
+        # numpy's normal(0, s, size=2), draw by draw: loc + scale * standard_normal, the master's first
+        master_heading += 0.0 + world.heading_noise * rng.standard_normal()
+        slave_heading += 0.0 + world.heading_noise * rng.standard_normal()
+    f = world.field
+    mx, my, sx, sy, flags = bar_transition(mx, my, sx, sy, master_heading, slave_heading, world.master_step,
+                                           world.slave_step, world.bar_min, world.bar_max, f[0], f[1], f[2], f[3],
+                                           world.obstacles)
+    g = world.goal
+    terminated = mx > world.finish_x and sx > world.finish_x and g[0] <= mx <= g[2] and g[1] <= my <= g[3]
+    truncated = not terminated and steps + 1 >= world.max_cycles
+    master_reward = world.step_reward
+    if flags & MASTER_ANSWERS:
+        master_reward += world.violation_reward
+    if terminated:
+        master_reward += world.goal_reward
+    slave_reward = 0.0
+    if not flags & SLAVE_ANSWERS:
+        mid = 0.5 * (world.bar_min + world.bar_max)
+        slave_reward = max(0.0, 1.0 - abs(hypot(mx - sx, my - sy) - mid) / (world.bar_max - mid))
+    return mx, my, sx, sy, flags, master_reward, slave_reward, terminated, truncated
+
+
+def _unit_box(v: float) -> float:
+    # the observation box [-1, 1]; clipping before the float32 rounding gives what clipping
+    # after it does, the rounding being monotonic and both bounds float32 numbers
+    return min(max(v, -1.0), 1.0)
+
+
+def observe_master(world: BarWorld, mx: float, my: float, obs) -> None:
+    """The master's observation, into the float32 buffer ``obs`` (2 values)."""
+    obs[0] = _unit_box((mx - world.field[0]) * world.x_scale - 1.0)
+    obs[1] = _unit_box((my - world.field[1]) * world.y_scale - 1.0)
+
+
+def observe_slave(world: BarWorld, mx: float, my: float, sx: float, sy: float, obs) -> None:
+    """The slave's observation, into the float32 buffer ``obs`` (5 values, or 4 with the relative one)."""
+    obs[0] = _unit_box((sx - world.field[0]) * world.x_scale - 1.0)
+    obs[1] = _unit_box((sy - world.field[1]) * world.y_scale - 1.0)
+    obs[2] = _unit_box((mx - sx) / world.bar_max)
+    obs[3] = _unit_box((my - sy) / world.bar_max)
+    if world.full_slave:
+        length = hypot(mx - sx, my - sy)
+        obs[4] = _unit_box(2.0 * (length - world.bar_min) / (world.bar_max - world.bar_min) - 1.0)
+
+
+def team_start(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx: float, sy: float):
+    """The reset's start around the noiseless one ``(mx, my, sx, sy)``: ``(mx, my, sx, sy)``.
+
+    With ``start_noise``, each coordinate moves by a uniform draw from ``rng`` (numpy's
+    ``uniform(-noise, noise, size=4)``, draw by draw), redrawn until the team may start
+    there, :data:`START_TRIES` times at most; then the noiseless start.
+    """
+    noise = world.start_noise
+    if noise == 0.0:
+        return mx, my, sx, sy
+    for _ in range(START_TRIES):
+        cmx = mx + rng.uniform(-noise, noise)
+        cmy = my + rng.uniform(-noise, noise)
+        csx = sx + rng.uniform(-noise, noise)
+        csy = sy + rng.uniform(-noise, noise)
+        if team_may_start(world.field, world.obstacles, cmx, cmy, csx, csy, world.bar_min, world.bar_max):
+            return cmx, cmy, csx, csy
+    return mx, my, sx, sy
 
 
 def describe_violation(flags: int, agent: str) -> str | None:
@@ -194,7 +312,6 @@ _BAR_COLOUR = (30, 30, 30)
 _WALL_COLOUR = (90, 90, 90)
 _GOAL_COLOUR = (200, 235, 200)
 _ROBOT_RADIUS_DRAWN = 9.0  # field units; robots are points for collisions, discs only on screen
-_START_TRIES = 100
 
 
 class BarCarryEnv(ParallelEnv):
@@ -285,18 +402,16 @@ class BarCarryEnv(ParallelEnv):
         self.layout: BarLayout = load_bar_layout(cfg.layout)
         self.bar_min = cfg.bar_min * cfg.bar_scale
         self.bar_max = cfg.bar_max * cfg.bar_scale
-        self.max_cycles = cfg.max_cycles
+        self._max_cycles = cfg.max_cycles
         self.master_start: Point = self.layout.master_start
         self.slave_start: Point = scaled_slave_start(self.layout, cfg.bar_scale)
         check_team_start(self.layout, self.master_start, self.slave_start, self.bar_min, self.bar_max)
         self.obstacle_array = np.array([[o.x0, o.y0, o.x1, o.y1] for o in self.layout.obstacles], dtype=np.float64).reshape(-1, 4)
-        self._obstacle_rows = self.obstacle_array.tolist()
-        f = self.layout.field
-        self._field = (f.x0, f.y0, f.x1, f.y1)
+        self._world = self.world().plain()
 
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
-        slave_dim = 5 if cfg.slave_observation == "full" else 4
+        slave_dim = self._slave_dim = 5 if cfg.slave_observation == "full" else 4
         self._observation_spaces = {
             MASTER: gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32),
             SLAVE: gymnasium.spaces.Box(-1.0, 1.0, (slave_dim,), np.float32),
@@ -322,8 +437,40 @@ class BarCarryEnv(ParallelEnv):
         return (self._mx, self._my), (self._sx, self._sy)
 
     @property
+    def max_cycles(self) -> int:
+        """Truncation of a trial; assignable (PettingZoo's parallel API test sets it)."""
+        return self._max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self._max_cycles = value
+        if hasattr(self, "_world"):
+            self._world = self._world._replace(max_cycles=int(value))
+
+    @property
     def bar_length(self) -> float:
         return math.hypot(self._mx - self._sx, self._my - self._sy)
+
+    def world(self) -> BarWorld:
+        """This environment's geometry and parameters as the rules read them, rectangles as float64 arrays.
+
+        What the compiled engine (rvq.fast) and the native vector environment
+        (rvq.vector) step; a fresh copy each call.
+        """
+        cfg, layout = self.config, self.layout
+        f, g = layout.field, layout.goal
+        return BarWorld(
+            field=np.array([f.x0, f.y0, f.x1, f.y1], dtype=np.float64), obstacles=self.obstacle_array.copy(),
+            goal=np.array([g.x0, g.y0, g.x1, g.y1], dtype=np.float64), finish_x=float(layout.finish_x),
+            master_start_x=float(self.master_start[0]), master_start_y=float(self.master_start[1]),
+            slave_start_x=float(self.slave_start[0]), slave_start_y=float(self.slave_start[1]),
+            master_step=float(cfg.master_step), slave_step=float(cfg.slave_step),
+            bar_min=float(self.bar_min), bar_max=float(self.bar_max), goal_reward=float(cfg.goal_reward),
+            step_reward=float(cfg.step_reward), violation_reward=float(cfg.violation_reward),
+            max_cycles=int(self.max_cycles), start_noise=float(cfg.start_noise), heading_noise=float(cfg.heading_noise),
+            full_slave=cfg.slave_observation == "full",
+            x_scale=2.0 / (f.x1 - f.x0), y_scale=2.0 / (f.y1 - f.y0),
+        )
 
     # --- episode ------------------------------------------------------------------------
 
@@ -340,22 +487,18 @@ class BarCarryEnv(ParallelEnv):
             self.render()
         return self._observations(), infos
 
-    def _start(self, options: Mapping[str, Any]) -> tuple[Point, Point]:
+    def start_of(self, options: Mapping[str, Any] | None) -> tuple[Point, Point]:
+        """The noiseless start (master, slave) that ``reset(options=options)`` draws around, the options checked."""
+        options = options or {}
         master = _option_point(options, "master_start", self.master_start)
         slave = _option_point(options, "slave_start", self.slave_start)
         check_team_start(self.layout, master, slave, self.bar_min, self.bar_max)
-        noise = self.config.start_noise
-        if noise == 0.0:
-            return master, slave
-        for _ in range(_START_TRIES):
-            dmx, dmy, dsx, dsy = self.np_random.uniform(-noise, noise, size=4).tolist()
-            candidate = (master[0] + dmx, master[1] + dmy), (slave[0] + dsx, slave[1] + dsy)
-            try:
-                check_team_start(self.layout, *candidate, self.bar_min, self.bar_max)
-            except ConfigError:
-                continue
-            return candidate
         return master, slave
+
+    def _start(self, options: Mapping[str, Any]) -> tuple[Point, Point]:
+        master, slave = self.start_of(options)
+        mx, my, sx, sy = team_start(self._world, self.np_random, master[0], master[1], slave[0], slave[1])
+        return (mx, my), (sx, sy)
 
     def step(self, actions: Mapping[str, Any]):
         if not self.agents:
@@ -363,19 +506,9 @@ class BarCarryEnv(ParallelEnv):
         unknown = [a for a in actions if a not in AGENTS]
         if unknown:
             raise ActionError(f"action given for unknown agent {unknown[0]!r} (agents: {', '.join(AGENTS)})")
-        master_heading = _heading(MASTER, actions)
-        slave_heading = _heading(SLAVE, actions)
-        cfg = self.config
-        if cfg.heading_noise > 0.0:
-            noise_m, noise_s = self.np_random.normal(0.0, cfg.heading_noise, size=2).tolist()
-            master_heading += noise_m
-            slave_heading += noise_s
-        fx0, fy0, fx1, fy1 = self._field
-        self._mx, self._my, self._sx, self._sy, flags = bar_transition(
-            self._mx, self._my, self._sx, self._sy, master_heading, slave_heading,
-            cfg.master_step, cfg.slave_step, self.bar_min, self.bar_max,
-            fx0, fy0, fx1, fy1, self._obstacle_rows,
-        )
+        (self._mx, self._my, self._sx, self._sy, flags, master_reward, slave_reward, terminated,
+         truncated) = bar_step(self._world, self.np_random, self._mx, self._my, self._sx, self._sy, self.num_steps,
+                               _action_value(MASTER, actions), _action_value(SLAVE, actions))
         self.num_steps += 1
         if self.render_mode is not None:
             self._trails[0].append((self._mx, self._my))
@@ -383,17 +516,6 @@ class BarCarryEnv(ParallelEnv):
 
         master_violation = describe_violation(flags, MASTER)
         slave_violation = describe_violation(flags, SLAVE)
-        finish = self.layout.finish_x
-        terminated = self._mx > finish and self._sx > finish and self.layout.goal.contains((self._mx, self._my))
-        truncated = not terminated and self.num_steps >= self.max_cycles
-
-        master_reward = cfg.step_reward
-        if master_violation is not None:
-            master_reward += cfg.violation_reward
-        if terminated:
-            master_reward += cfg.goal_reward
-        slave_reward = 0.0 if slave_violation is not None else self._length_reward()
-
         observations = self._observations()
         rewards = {MASTER: master_reward, SLAVE: slave_reward}
         terminations = {MASTER: terminated, SLAVE: terminated}
@@ -405,26 +527,10 @@ class BarCarryEnv(ParallelEnv):
             self.render()
         return observations, rewards, terminations, truncations, infos
 
-    def _length_reward(self) -> float:
-        mid = 0.5 * (self.bar_min + self.bar_max)
-        return max(0.0, 1.0 - abs(self.bar_length - mid) / (self.bar_max - mid))
-
     def _observations(self) -> dict[str, np.ndarray]:
-        fx0, fy0, fx1, fy1 = self._field
-        sx_scale, sy_scale = 2.0 / (fx1 - fx0), 2.0 / (fy1 - fy0)
-        master = np.array([(self._mx - fx0) * sx_scale - 1.0, (self._my - fy0) * sy_scale - 1.0], dtype=np.float32)
-        slave_values = [
-            (self._sx - fx0) * sx_scale - 1.0,
-            (self._sy - fy0) * sy_scale - 1.0,
-            (self._mx - self._sx) / self.bar_max,
-            (self._my - self._sy) / self.bar_max,
-        ]
-        if self.config.slave_observation == "full":
-            slave_values.append(2.0 * (self.bar_length - self.bar_min) / (self.bar_max - self.bar_min) - 1.0)
-        slave = np.array(slave_values, dtype=np.float32)
-        # Rounding to float32 may step a hair outside the box at the field's edge.
-        np.clip(master, -1.0, 1.0, out=master)
-        np.clip(slave, -1.0, 1.0, out=slave)
+        master, slave = np.empty(2, dtype=np.float32), np.empty(self._slave_dim, dtype=np.float32)
+        observe_master(self._world, self._mx, self._my, master)
+        observe_slave(self._world, self._mx, self._my, self._sx, self._sy, slave)
         return {MASTER: master, SLAVE: slave}
 
     def _info(self, agent: str, violation: str | None) -> dict[str, Any]:
@@ -461,8 +567,8 @@ class BarCarryEnv(ParallelEnv):
         close_human(self._viewer)
 
 
-def _heading(agent: str, actions: Mapping[str, Any]) -> float:
-    """The heading in radians commanded by ``agent``'s action, refusing malformed input."""
+def _action_value(agent: str, actions: Mapping[str, Any]) -> float:
+    """``agent``'s action as a float (the heading in fractions of pi), refusing malformed input."""
     if agent not in actions:
         raise ActionError(f"no action given for {agent}")
     action = actions[agent]
@@ -475,7 +581,7 @@ def _heading(agent: str, actions: Mapping[str, Any]) -> float:
     value = float(values.reshape(-1)[0])
     if not math.isfinite(value):
         raise ActionError(f"action for {agent} is not finite: {value}")
-    return value * math.pi
+    return value
 
 
 def _option_point(options: Mapping[str, Any], key: str, default: Point) -> Point:

@@ -7,6 +7,9 @@ agents' observations concatenated (master first: 2 + 5 values, or 2 + 4 with
 ``info`` holds each agent's info under its name and ``is_success`` (the episode ended in
 the goal), which Stable-Baselines3 logs as a success rate. Truncation at ``max_cycles``
 comes from the wrapped environment, so the registration needs no ``max_episode_steps``.
+
+:func:`step_teams` is the rule the native vector environment (rvq.vector.bar) steps
+``n`` of these with, in plain Python or compiled (rvq.fast.rules).
 """
 
 from __future__ import annotations
@@ -17,8 +20,9 @@ import gymnasium
 import numpy as np
 
 from rvq.config import check_finite
-from rvq.envs.bar_carry import AGENTS, MASTER, SLAVE, BarCarryEnv
+from rvq.envs.bar_carry import AGENTS, MASTER, SLAVE, BarCarryEnv, bar_step, observe_master, observe_slave, team_start
 from rvq.errors import ActionError
+from rvq.units.numerics import generator_at, hypot
 
 
 class BarCarryJointEnv(gymnasium.Env):
@@ -65,3 +69,37 @@ class BarCarryJointEnv(gymnasium.Env):
 
     def close(self) -> None:
         self.team.close()
+
+
+def step_teams(world, generators, slave_reward_weight, fractions, positions, steps, reset_next, obs, rewards,
+               terminated, truncated, flags, lengths) -> None:
+    """One step of ``n`` joint bar environments, autoreset as Gymnasium 1.x's vector envs do.
+
+    Team ``i`` (``positions[i]`` = master x, y, slave x, y, after ``steps[i]`` steps) takes
+    :func:`rvq.envs.bar_carry.bar_step` on ``fractions[i]`` = (master, slave), drawing from
+    ``generator_at(generators, i)``; a team whose episode ended on its previous step
+    (``reset_next[i]``) instead starts anew (:func:`rvq.envs.bar_carry.team_start`) with
+    reward 0 (the next-step autoreset mode). Writes each team's joint observation, reward
+    (master's plus ``slave_reward_weight`` times the slave's), terminated, truncated,
+    violation flags and bar length, and whether it resets next.
+    """
+    for i in range(positions.shape[0]):
+        p = positions[i]
+        rng = generator_at(generators, i)
+        if reset_next[i]:
+            p[0], p[1], p[2], p[3] = team_start(world, rng, world.master_start_x, world.master_start_y,
+                                                world.slave_start_x, world.slave_start_y)
+            steps[i], flags[i] = 0, 0
+            rewards[i], terminated[i], truncated[i] = 0.0, False, False
+        else:
+            mx, my, sx, sy, f, master_reward, slave_reward, ended, cut = bar_step(
+                world, rng, p[0], p[1], p[2], p[3], steps[i], fractions[i, 0], fractions[i, 1])
+            p[0], p[1], p[2], p[3] = mx, my, sx, sy
+            steps[i], flags[i] = steps[i] + 1, f
+            rewards[i] = master_reward + slave_reward_weight * slave_reward
+            terminated[i], truncated[i] = ended, cut
+        o = obs[i]
+        observe_master(world, p[0], p[1], o)
+        observe_slave(world, p[0], p[1], p[2], p[3], o[2:])
+        lengths[i] = hypot(p[0] - p[2], p[1] - p[3])
+        reset_next[i] = terminated[i] or truncated[i]

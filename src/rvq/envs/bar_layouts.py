@@ -29,8 +29,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from rvq.envs.geometry import Point, Rect, segment_crosses_interior, segment_intersects_rect, shortest_path
+from rvq.envs.geometry import (Point, Rect, segment_crosses_interior, segment_intersects_rect, segment_touches_any,
+                               shortest_path)
 from rvq.errors import ConfigError
+from rvq.units.numerics import hypot
 
 DEFAULT_LAYOUT = "bar_gate"
 
@@ -97,6 +99,30 @@ def check_team_start(
     for i, o in enumerate(layout.obstacles):
         if segment_intersects_rect(master, slave, o):
             raise ConfigError(f"layout '{layout.name}': the bar at the start touches obstacle {i} {_fmt_rect(o)}")
+
+
+def robot_may_stand(field, obstacles, x: float, y: float) -> bool:
+    """:func:`check_robot_position` as a rule over the field and obstacle rows ``(x0, y0, x1, y1)``, without the error."""
+    if not (field[0] <= x <= field[2] and field[1] <= y <= field[3]):
+        return False
+    for o in obstacles:
+        if o[0] <= x <= o[2] and o[1] <= y <= o[3]:
+            return False
+    return True
+
+
+def team_may_start(field, obstacles, mx: float, my: float, sx: float, sy: float, bar_min: float,
+                   bar_max: float) -> bool:
+    """:func:`check_team_start` as a rule, without the error (``math.dist`` is the hypot of the differences).
+
+    The validator keeps its own checks, for messages naming the obstacle; the two must agree
+    on every start (tests/envs/test_world_rules.py checks them on random ones).
+    """
+    if not (robot_may_stand(field, obstacles, mx, my) and robot_may_stand(field, obstacles, sx, sy)):
+        return False
+    if not bar_min <= hypot(mx - sx, my - sy) <= bar_max:
+        return False
+    return not segment_touches_any(mx, my, sx, sy, obstacles)
 
 
 def scaled_slave_start(layout: BarLayout, bar_scale: float) -> Point:

@@ -80,6 +80,18 @@ def segment_touches_box(
     return max(t0, ta) <= min(t1, tb)
 
 
+def segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) -> bool:
+    """Whether the segment touches any of the ``obstacles`` rows ``(x0, y0, x1, y1)``.
+
+    ``obstacles`` is a float64 ``(n, 4)`` array (compiled code) or, faster in plain
+    Python, a sequence of tuples of floats.
+    """
+    for o in obstacles:
+        if segment_touches_box(px, py, qx, qy, o[0], o[1], o[2], o[3]):
+            return True
+    return False
+
+
 def segment_crosses_interior(p: Point, q: Point, r: Rect, eps: float = 1e-9) -> bool:
     """True when the segment passes through the open interior of ``r`` (grazing a side is allowed).
 

@@ -1,7 +1,11 @@
 """The paper's single-robot task as a Gymnasium environment, registered as ``rvq/Navigation-v0``.
 
-The transition is the pure function :func:`move` over plain floats, so that a compiled
-engine can mirror it; :class:`NavigationEnv` wraps it with spaces, rewards and rendering.
+The physics is written once, as rules over plain numbers and a :class:`World`:
+:func:`move`, :func:`step_robot`, :func:`observe`, :func:`in_goal`, and :func:`step_robots`
+for a batch of robots (the native vector environment, rvq.vector.navigation).
+:class:`NavigationEnv` calls them with the spaces, bookkeeping and rendering around them;
+the compiled engine (rvq.fast, through rvq.fast.rules) compiles the same functions. They
+use only what numba compiles: numbers, tuples, NamedTuples of numbers and arrays, loops.
 """
 
 from __future__ import annotations
@@ -10,17 +14,18 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from rvq.config import check_finite, check_non_negative, check_positive
-from rvq.envs.geometry import segment_touches_box
+from rvq.envs.geometry import segment_touches_any
 from rvq.envs.layouts import NavigationLayout, check_start, load_layout
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError
+from rvq.units.numerics import generator_at, hypot
 
 # Enough for the longest sensible episode; the cap only stops an unwrapped env run for
 # millions of steps from growing its rendering trail without bound.
@@ -39,6 +44,45 @@ _TRAIL = (40, 90, 200)
 _ROBOT = (220, 50, 40)
 
 
+class World(NamedTuple):
+    """What the navigation rules read: a :class:`NavigationEnv`'s geometry and parameters.
+
+    ``field`` and ``goal`` are ``(x0, y0, x1, y1)``, ``obstacles`` rows of the same. From
+    :meth:`NavigationEnv.world` they are float64 arrays, the form compiled code takes;
+    :meth:`plain` turns them into tuples of Python floats, which plain Python iterates
+    many times faster (iterating an array yields numpy scalars). The scales are the
+    environment's own expressions, so that observations round alike everywhere.
+    """
+
+    field: Any
+    goal: Any
+    obstacles: Any
+    start_x: float
+    start_y: float
+    step_length: float
+    heading_noise: float
+    distance_noise: float
+    goal_reward: float
+    step_reward: float
+    bump_reward: float
+    bump_terminates: bool
+    polar: bool
+    x_scale: float
+    y_scale: float
+    goal_centre_x: float
+    goal_centre_y: float
+    diagonal_scale: float
+
+    def plain(self) -> World:
+        """The same world with its rectangles as tuples of Python floats (for the rules in plain Python)."""
+        return self._replace(field=_floats(self.field), goal=_floats(self.goal),
+                             obstacles=tuple(_floats(row) for row in self.obstacles))
+
+
+def _floats(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
+
+
 def move(
     x: float,
     y: float,
@@ -52,19 +96,85 @@ def move(
     ``obstacles`` rows and ``field`` are ``(x0, y0, x1, y1)``. A move whose segment touches
     an obstacle, or ends outside the (convex, closed) field, is a bump: the robot stays at
     ``(x, y)``. Returns ``(new_x, new_y, bumped)``.
-
-    ``obstacles`` is conceptually a float64 array of shape ``(n, 4)``; the environment
-    passes the same rows as tuples of Python floats, because iterating a numpy array yields
-    numpy scalars whose arithmetic costs many times a float's.
     """
     nx = x + distance * math.cos(heading)
     ny = y + distance * math.sin(heading)
     if not (field[0] <= nx <= field[2] and field[1] <= ny <= field[3]):
         return x, y, True
-    for x0, y0, x1, y1 in obstacles:
-        if segment_touches_box(x, y, nx, ny, x0, y0, x1, y1):
-            return x, y, True
+    if segment_touches_any(x, y, nx, ny, obstacles):
+        return x, y, True
     return nx, ny, False
+
+
+def in_goal(world: World, x: float, y: float) -> bool:
+    g = world.goal
+    # & rather than a chain of and: the same bool, without the branches that numba's
+    # inlining of this rule warns about (NumbaIRAssumptionWarning)
+    return (g[0] <= x) & (x <= g[2]) & (g[1] <= y) & (y <= g[3])
+
+
+def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fraction: float):
+    """:meth:`NavigationEnv.step`'s physics from ``(x, y)`` for the action ``fraction`` (of pi; clipped to [-1, 1]).
+
+    Returns ``(x, y, reward, terminated, bumped, distance moved)``; the noise, when the
+    world has any, is drawn from ``rng``: the heading's first, then the distance's.
+    """
+    # min(max(fraction, -1.0), 1.0), NaN and -0.0 alike, in branches: a fifth of the builtins' cost in Python
+    if fraction > 1.0:
+        fraction = 1.0
+    elif fraction < -1.0:
+        fraction = -1.0
+    heading = fraction * math.pi
+    distance = world.step_length
+    if world.heading_noise != 0.0:
+        heading += world.heading_noise * rng.standard_normal()
+    if world.distance_noise != 0.0:
+        distance *= max(0.0, 1.0 + world.distance_noise * rng.standard_normal())
+    nx, ny, bumped = move(x, y, heading, distance, world.obstacles, world.field)
+    if bumped:
+        return x, y, world.bump_reward, world.bump_terminates, True, 0.0
+    moved = hypot(nx - x, ny - y)
+    if in_goal(world, nx, ny):
+        return nx, ny, world.goal_reward, True, False, moved
+    return nx, ny, world.step_reward, False, False, moved
+
+
+def observe(world: World, x: float, y: float, obs) -> None:
+    """The observation of a robot at ``(x, y)``, into the float32 buffer ``obs`` of shape (2,)."""
+    if not world.polar:
+        obs[0] = (x - world.field[0]) * world.x_scale - 1.0
+        obs[1] = (y - world.field[1]) * world.y_scale - 1.0
+    else:
+        dx, dy = world.goal_centre_x - x, world.goal_centre_y - y
+        obs[0] = hypot(dx, dy) * world.diagonal_scale - 1.0
+        obs[1] = math.atan2(dy, dx) / math.pi
+
+
+def step_robots(world, generators, fractions, x, y, steps, travelled, reset_next, max_steps,
+                obs, rewards, terminated, truncated, bumped, success) -> None:
+    """One step of ``n`` robots, each in its own episode, autoreset as Gymnasium 1.x's vector envs do.
+
+    Robot ``i`` (``x[i]``, ``y[i]``, ``steps[i]`` steps and ``travelled[i]`` so far) takes
+    :func:`step_robot` on ``fractions[i]``, drawing from ``generator_at(generators, i)``,
+    and is truncated at ``max_steps`` steps (``gymnasium.wrappers.TimeLimit``); a robot
+    whose episode ended on its previous step (``reset_next[i]``) instead returns to the
+    start with reward 0 (the next-step autoreset mode). Writes each robot's observation,
+    reward, terminated, truncated, bumped and :func:`in_goal`, and whether it resets next.
+    """
+    for i in range(x.shape[0]):
+        if reset_next[i]:
+            x[i], y[i], steps[i], travelled[i] = world.start_x, world.start_y, 0, 0.0
+            rewards[i], terminated[i], truncated[i], bumped[i] = 0.0, False, False, False
+        else:
+            nx, ny, reward, ended, bump, moved = step_robot(world, generator_at(generators, i), x[i], y[i],
+                                                            fractions[i])
+            x[i], y[i], steps[i] = nx, ny, steps[i] + 1
+            travelled[i] += moved
+            rewards[i], terminated[i], bumped[i] = reward, ended, bump
+            truncated[i] = steps[i] >= max_steps
+        observe(world, x[i], y[i], obs[i])
+        success[i] = in_goal(world, x[i], y[i])
+        reset_next[i] = terminated[i] or truncated[i]
 
 
 class NavigationEnv(gym.Env):
@@ -172,7 +282,6 @@ class NavigationEnv(gym.Env):
             raise ConfigError(f"render_mode must be None, 'human' or 'rgb_array', got {render_mode!r}")
 
         self.layout = load_layout(layout)
-        # Plain Python floats everywhere on the step path (see `move`).
         self.step_length = float(step_length)
         self.heading_noise = float(heading_noise)
         self.distance_noise = float(distance_noise)
@@ -189,10 +298,7 @@ class NavigationEnv(gym.Env):
         self.obstacles_array = np.array(
             [(o.x0, o.y0, o.x1, o.y1) for o in self.layout.obstacles], dtype=np.float64
         ).reshape(-1, 4)
-        self._obstacle_rows = tuple(tuple(row) for row in self.obstacles_array.tolist())
-        self._x_scale, self._y_scale = 2.0 / (f.x1 - f.x0), 2.0 / (f.y1 - f.y0)
-        self._goal_centre = g.centre
-        self._diagonal_scale = 2.0 / math.hypot(f.x1 - f.x0, f.y1 - f.y0)
+        self._world = self.world().plain()
 
         self.optimal_path_length, self.optimal_path = self.layout.shortest_path()
         self.optimal_steps = math.ceil(self.optimal_path_length / self.step_length)
@@ -208,42 +314,32 @@ class NavigationEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        start = self.layout.start
-        if options:
-            unknown = sorted(set(options) - {"start"})
-            if unknown:
-                raise ConfigError(f"unknown reset option {unknown[0]!r}; the only option is 'start'")
-            if "start" in options:
-                start = _start_point(options["start"])
-                check_start(self.layout, start, what="options['start']")
-        self._place(start)
+        self._place(self.start_of(options))
         if self.render_mode == "human":
             self.render()
         return self._observe(), self._info(bumped=False)
 
+    def start_of(self, options: dict[str, Any] | None) -> tuple[float, float]:
+        """The start ``reset(options=options)`` places the robot at, the options checked."""
+        if not options:
+            return self.layout.start
+        unknown = sorted(set(options) - {"start"})
+        if unknown:
+            raise ConfigError(f"unknown reset option {unknown[0]!r}; the only option is 'start'")
+        if "start" not in options:
+            return self.layout.start
+        start = _start_point(options["start"])
+        check_start(self.layout, start, what="options['start']")
+        return start
+
     def step(self, action):
-        heading = _heading_fraction(action) * math.pi
-        distance = self.step_length
-        if self.heading_noise:
-            heading += self.heading_noise * self.np_random.standard_normal()
-        if self.distance_noise:
-            distance *= max(0.0, 1.0 + self.distance_noise * self.np_random.standard_normal())
-        x, y, bumped = move(self._x, self._y, heading, distance, self._obstacle_rows, self.field_bounds)
+        x, y, reward, terminated, bumped, moved = step_robot(
+            self._world, self.np_random, self._x, self._y, _action_value(action))
         self._steps += 1
-        terminated = False
-        if bumped:
-            reward = self.bump_reward
-            terminated = self.bump_terminates
-        else:
-            self._travelled += math.hypot(x - self._x, y - self._y)
+        if not bumped:
+            self._travelled += moved
             self._x, self._y = x, y
             self._trail.append((x, y))
-            gx0, gy0, gx1, gy1 = self.goal_bounds
-            if gx0 <= x <= gx1 and gy0 <= y <= gy1:
-                reward = self.goal_reward
-                terminated = True
-            else:
-                reward = self.step_reward
         if self.render_mode == "human":
             self.render()
         return self._observe(), reward, terminated, False, self._info(bumped)
@@ -277,6 +373,24 @@ class NavigationEnv(gym.Env):
     def position(self) -> tuple[float, float]:
         return (self._x, self._y)
 
+    def world(self) -> World:
+        """This environment's geometry and parameters as the rules read them, rectangles as float64 arrays.
+
+        What the compiled engine (rvq.fast) and the native vector environment
+        (rvq.vector) step; a fresh copy each call.
+        """
+        f, g = self.layout.field, self.layout.goal
+        return World(
+            field=np.array(self.field_bounds, dtype=np.float64), goal=np.array(self.goal_bounds, dtype=np.float64),
+            obstacles=self.obstacles_array.copy(), start_x=float(self.layout.start[0]),
+            start_y=float(self.layout.start[1]), step_length=self.step_length, heading_noise=self.heading_noise,
+            distance_noise=self.distance_noise, goal_reward=self.goal_reward, step_reward=self.step_reward,
+            bump_reward=self.bump_reward, bump_terminates=self.bump_terminates, polar=self.observation == "polar",
+            x_scale=2.0 / (f.x1 - f.x0), y_scale=2.0 / (f.y1 - f.y0),
+            goal_centre_x=float(g.centre[0]), goal_centre_y=float(g.centre[1]),
+            diagonal_scale=2.0 / math.hypot(f.x1 - f.x0, f.y1 - f.y0),
+        )
+
     def _place(self, start: tuple[float, float]) -> None:
         self._x, self._y = float(start[0]), float(start[1])
         self._steps = 0
@@ -284,22 +398,17 @@ class NavigationEnv(gym.Env):
         self._trail: deque[tuple[float, float]] = deque([(self._x, self._y)], maxlen=TRAIL_LIMIT)
 
     def _observe(self) -> np.ndarray:
-        x0, y0 = self.field_bounds[0], self.field_bounds[1]
-        if self.observation == "cartesian":
-            values = [(self._x - x0) * self._x_scale - 1.0, (self._y - y0) * self._y_scale - 1.0]
-        else:
-            dx, dy = self._goal_centre[0] - self._x, self._goal_centre[1] - self._y
-            values = [math.hypot(dx, dy) * self._diagonal_scale - 1.0, math.atan2(dy, dx) / math.pi]
-        return np.array(values, dtype=np.float32)
+        obs = np.empty(2, dtype=np.float32)
+        observe(self._world, self._x, self._y, obs)
+        return obs
 
     def _info(self, bumped: bool) -> dict[str, Any]:
-        gx0, gy0, gx1, gy1 = self.goal_bounds
         return {
             "position": (self._x, self._y),
             "bumped": bumped,
             "steps": self._steps,
             "distance_travelled": self._travelled,
-            "is_success": gx0 <= self._x <= gx1 and gy0 <= self._y <= gy1,
+            "is_success": in_goal(self._world, self._x, self._y),
         }
 
     def _draw(self) -> np.ndarray:
@@ -323,8 +432,8 @@ class NavigationEnv(gym.Env):
         return canvas
 
 
-def _heading_fraction(action: Any) -> float:
-    """The action as a float in [-1, 1]; malformed actions raise, out-of-range ones are clipped."""
+def _action_value(action: Any) -> float:
+    """The action as a float; malformed actions raise (:func:`step_robot` clips it to [-1, 1])."""
     if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         value = float(action[0])
     else:
@@ -337,7 +446,7 @@ def _heading_fraction(action: Any) -> float:
         value = float(array[0])
     if not math.isfinite(value):
         raise ActionError(f"action must be finite, got {value}")
-    return min(max(value, -1.0), 1.0)
+    return value
 
 
 def _start_point(value: Any) -> tuple[float, float]:

@@ -22,11 +22,9 @@ from rvq.agents.base import CommandAgent
 from rvq.envs.bar_carry import BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
-from rvq.fast.bar import bar_world
 from rvq.fast.bar_trial import Robot, eval_trial, learn_trial, robot
 from rvq.fast.episodes import learn_episode
 from rvq.fast.jit import kernel
-from rvq.fast.navigation import world_of
 
 
 class BarPlan(NamedTuple):
@@ -116,9 +114,9 @@ def run_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEnv, ev
     ``pretrain_env``: the master's pretraining environment after its seeding reset (None without pretraining).
     """
     team = _team(master, slave)
-    world, eval_world = bar_world(env), bar_world(eval_env)
+    world, eval_world = env.world(), eval_env.world()
     if plan.pretrain:
-        m, nav = team.master, world_of(pretrain_env)
+        m, nav = team.master, pretrain_env.world()
         for _ in range(plan.pretrain):
             learn_episode(m.fc, m.p, m.tables, m.ws, nav, team.master_rng, pretrain_env.np_random, plan.max_cycles,
                           m.learn_units, m.o)
@@ -134,7 +132,7 @@ def evaluate_bar_team(master: CommandAgent, slave: CommandAgent, env: BarCarryEn
     team = _team(master, slave)
     plan = plan._replace(trials=0, checkpoints=np.zeros(1, dtype=np.int64))  # evaluate before any trial
     record = bar_record(0, 1, 2 + plan.eval_epsilon_episodes)
-    world = bar_world(env)
+    world = env.world()
     team_run(world, world, team.master, team.slave, team.master_rng, team.slave_rng, env.np_random, env.np_random,
              policy_rng, plan, record)
     return record

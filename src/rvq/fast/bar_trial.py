@@ -14,11 +14,11 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.agents.base import CommandAgent
+from rvq.envs.bar_carry import (MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step,
+                                observe_master, observe_slave, team_start)
 from rvq.fast import fcmac
 from rvq.fast.agent import (AgentParams, AgentTables, Workspace, agent_params, agent_tables, behaviour_command,
                             greedy_command, learn_q, q_row, reset_greedy_memory, to_action, workspace)
-from rvq.fast.bar import MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step
-from rvq.fast.bar import observe_master, observe_slave, team_start
 from rvq.fast.episodes import Observations, _same, observations
 from rvq.fast.jit import helper, kernel
 from rvq.fast.numerics import copy_into
@@ -82,7 +82,8 @@ def _random_action(r, policy_rng):
 @helper
 def _start(world, master, slave, env_rng):
     """run_trial's reset: the team's start, both robots' first observations, fresh greedy memories."""
-    mx, my, sx, sy = team_start(world, env_rng)
+    mx, my, sx, sy = team_start(world, env_rng, world.master_start_x, world.master_start_y, world.slave_start_x,
+                                world.slave_start_y)
     observe_master(world, mx, my, master.o.obs)
     observe_slave(world, mx, my, sx, sy, slave.o.obs)
     reset_greedy_memory(master.ws)
@@ -94,7 +95,7 @@ def _start(world, master, slave, env_rng):
 def _step(world, master, slave, env_rng, mx, my, sx, sy, step):
     """The team's step on both robots' actions; both next observations, and who answers for a fault."""
     mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated = bar_step(
-        world, env_rng, mx, my, sx, sy, step, master.ws.action, slave.ws.action)
+        world, env_rng, mx, my, sx, sy, step, master.ws.action[0], slave.ws.action[0])
     observe_master(world, mx, my, master.o.next_obs)
     observe_slave(world, mx, my, sx, sy, slave.o.next_obs)
     master_fault = (flags & MASTER_ANSWERS) != 0

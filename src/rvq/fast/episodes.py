@@ -13,11 +13,11 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.agents.base import CommandAgent
+from rvq.envs.navigation import in_goal, observe, step_robot
 from rvq.fast import fcmac
 from rvq.fast.agent import (behaviour_command, greedy_command, learn_q, q_row, q_row_after_learn_q,
                             reset_greedy_memory, to_action)
 from rvq.fast.jit import kernel, leaf
-from rvq.fast.navigation import in_goal, observe, step
 from rvq.fast.units import explore_offset, learn_units, mean_offset
 
 
@@ -71,7 +71,7 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
             offset = ws.offset
             offset[:] = 0.0
         to_action(p, command, offset, ws.action)
-        x, y, reward, terminated, bumped, moved = step(world, env_rng, x, y, ws.action)
+        x, y, reward, terminated, bumped, moved = step_robot(world, env_rng, x, y, ws.action[0])
         if not bumped:
             travelled += moved
         observe(world, x, y, next_obs)
@@ -115,7 +115,7 @@ def eval_episode(fc, p, tables, ws, world, env_rng, policy_rng, max_steps, unsti
             row = q_row(p, tables, home, o.indices, o.weights, ws)
             command = greedy_command(p, row, obs, ws, unstick)
             to_action(p, command, mean_offset(p, tables, home, o.indices, o.weights, command, ws), action)
-        x, y, reward, terminated, bumped, moved = step(world, env_rng, x, y, action)
+        x, y, reward, terminated, bumped, moved = step_robot(world, env_rng, x, y, action[0])
         if not bumped:
             travelled += moved
         observe(world, x, y, obs)

@@ -11,11 +11,13 @@ in 200 calls); :func:`hypot` follows it for every result that is not subnormal.
 
 from __future__ import annotations
 
+import ctypes
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from llvmlite import ir
-from numba.core import types
+from numba.core import cgutils, types
 from numba.extending import intrinsic, overload
 from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
@@ -199,7 +201,57 @@ def draw_index(rng, n):
     return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))
 
 
+def generator_table(generators: Sequence[np.random.Generator]) -> np.ndarray:
+    """What :func:`generator_at` rebuilds each Generator from: its bit generator's state and functions.
+
+    Numba takes a Generator by reading a dozen attributes of it, a few microseconds, which
+    for a vector environment's hundreds of Generators would cost more than its step. These
+    are addresses into the Generators, which must outlive the table (the caller keeps them).
+    """
+    table = np.zeros((len(generators), 4), dtype=np.uint64)
+    for i, generator in enumerate(generators):
+        c = generator.bit_generator.ctypes
+        table[i] = (c.state_address, *(ctypes.cast(f, ctypes.c_void_p).value for f in
+                                       (c.next_uint64, c.next_uint32, c.next_double)))
+    return table
+
+
+@intrinsic
+def _generator(typingctx, state, next_uint64, next_uint32, next_double):
+    """The Generator numba's unboxing would build from these addresses, with no Python object behind it."""
+    signature = types.npy_rng(types.uint64, types.uint64, types.uint64, types.uint64)
+
+    def codegen(context, builder, sig, args):
+        bit_generator = cgutils.create_struct_proxy(types.NumPyRandomBitGeneratorType("bit_generator"))(
+            context, builder)
+        bit_generator.parent = cgutils.get_null_value(bit_generator.parent.type)
+        bit_generator.state_address = args[0]
+        bit_generator.state = args[0]
+        bit_generator.fnptr_next_uint64 = args[1]
+        bit_generator.fnptr_next_uint32 = args[2]
+        bit_generator.fnptr_next_double = args[3]
+        bit_generator.bit_generator = cgutils.get_null_value(bit_generator.bit_generator.type)
+        generator = cgutils.create_struct_proxy(sig.return_type)(context, builder)
+        generator.bit_generator = bit_generator._getvalue()
+        generator.meminfo = cgutils.get_null_value(generator.meminfo.type)
+        generator.parent = cgutils.get_null_value(generator.parent.type)
+        return generator._getvalue()
+
+    return signature, codegen
+
+
+@helper
+def generator_at(table, i):
+    """``generators[i]`` from :func:`generator_table`'s ``table`` of them (rvq.units.numerics.generator_at).
+
+    Inlined: a function returning a Generator needs the reference counting that the
+    kernels run without (its meminfo), one building it in place does not.
+    """
+    return _generator(table[i, 0], table[i, 1], table[i, 2], table[i, 3])
+
+
 # The readable rules' emulated calls (rvq.units.numerics) compile to the functions above.
 overload(readable.hypot)(lambda x, y: lambda x, y: hypot(x, y))
 overload(readable.pairwise_sum, inline="always")(lambda values, n: lambda values, n: pairwise_sum(values, n))
 overload(readable.draw_index)(lambda rng, n: lambda rng, n: draw_index(rng, n))
+overload(readable.generator_at, inline="always")(lambda generators, i: lambda generators, i: generator_at(generators, i))

@@ -20,7 +20,6 @@ from rvq.fast.agent import agent_params, agent_tables, workspace
 from rvq.fast.episodes import eval_episode, learn_episode, observations
 from rvq.fast.fcmac import fcmac_tables
 from rvq.fast.jit import kernel
-from rvq.fast.navigation import world_of
 
 
 class RunPlan(NamedTuple):
@@ -93,6 +92,6 @@ def run_navigation(agent: CommandAgent, env: NavigationEnv, eval_env: Navigation
                    box.high.astype(np.float64))
     record = run_record(plan.episodes, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
     train_run(fcmac_tables(agent.fcmac), agent_params(agent), agent_tables(agent), workspace(agent),
-              world_of(env), agent.rng, env.np_random, eval_env.np_random, eval_policy_rng, plan,
+              env.world(), agent.rng, env.np_random, eval_env.np_random, eval_policy_rng, plan,
               observations(agent), record)
     return record

@@ -52,3 +52,13 @@ def pairwise_sum(values: np.ndarray, n: int) -> float:
 def draw_index(rng: np.random.Generator, n: int) -> int:
     """``rng.integers(n)`` (compiled: rvq.fast.numerics.draw_index, the same draw)."""
     return int(rng.integers(n))
+
+
+def generator_at(generators, i: int) -> np.random.Generator:
+    """``generators[i]``, for a rule stepping many environments, each with its own Generator.
+
+    Compiled code cannot take a sequence of Generators: there ``generators`` is the table
+    rvq.fast.numerics.generator_table makes of them, and rvq.fast.numerics.generator_at
+    the same Generator rebuilt from it.
+    """
+    return generators[i]
