@@ -17,11 +17,13 @@ def _register_envs() -> None:
         register(
             id="rvq/Navigation-v0",
             entry_point="rvq.envs.navigation:NavigationEnv",
+            vector_entry_point="rvq.vector.navigation:NavigationVectorEnv",
             max_episode_steps=500,
         )
     if "rvq/BarCarryJoint-v0" not in registry:
         # no max_episode_steps: the environment itself truncates at max_cycles
-        register(id="rvq/BarCarryJoint-v0", entry_point="rvq.envs.bar_joint:BarCarryJointEnv")
+        register(id="rvq/BarCarryJoint-v0", entry_point="rvq.envs.bar_joint:BarCarryJointEnv",
+                 vector_entry_point="rvq.vector.bar:BarJointVectorEnv")
 
 
 _register_envs()

@@ -1,0 +1,114 @@
+"""What the native vector environments share: the engine, the sub-environments' Generators, batched actions."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from rvq import fast
+from rvq.errors import ActionError, ConfigError
+
+ENGINES = ("auto", "fast", "reference")
+
+
+class RuleVectorEnv(VectorEnv):
+    """A VectorEnv whose step is one call of an environment rule over all sub-environments.
+
+    Subclasses set the spaces and state arrays and call :meth:`_begin` in their constructor.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def _begin(self, num_envs: int, render_mode: str | None, engine: str) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None:
+            raise ConfigError(f"the native vector environment renders nothing: render_mode must be None, got {render_mode!r}")
+        if engine not in ENGINES:
+            raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+        if engine == "fast" and not fast.available():
+            raise ConfigError("engine 'fast' needs numba: pip install 'rvq[fast]'")
+        self.num_envs = int(num_envs)
+        self.render_mode = None
+        self.metadata = dict(self.metadata)
+        # compiled: the kernels' namespace; None steps the rules in plain Python
+        self._kernels = fast.kernels() if engine != "reference" and fast.available() else None
+        self.engine = "fast" if self._kernels is not None else "reference"
+        self._generators: list[np.random.Generator | None] = [None] * self.num_envs
+        self._table: np.ndarray | None = None
+
+    def _seed(self, seed: int | Sequence[int | None] | None, mask: np.ndarray) -> None:
+        """Seed the sub-environments in ``mask`` as SyncVectorEnv does: an int ``s`` gives sub-env ``i`` ``s + i``."""
+        if seed is None:
+            seeds: Sequence[int | None] = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+            super().reset(seed=int(seed))
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ConfigError(f"seed must be an int, None or {self.num_envs} seeds, got {len(seeds)}")
+        for i in np.flatnonzero(mask):
+            # gymnasium.Env.reset: a new Generator for a seed, or for the first reset
+            if seeds[i] is not None or self._generators[i] is None:
+                self._generators[i], _ = seeding.np_random(seeds[i])
+                self._table = None
+
+    def _reset_mask(self, options: dict[str, Any] | None) -> tuple[dict[str, Any] | None, np.ndarray]:
+        if options is None or "reset_mask" not in options:
+            return options, np.ones(self.num_envs, dtype=np.bool_)
+        options = dict(options)
+        mask = options.pop("reset_mask")
+        if not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (self.num_envs,)):
+            raise ConfigError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
+        if not mask.any():
+            raise ConfigError("options['reset_mask'] must reset at least one sub-environment")
+        return options, mask
+
+    def _rng_argument(self):
+        """The sub-environments' Generators as the rule takes them: a table when compiled (rvq.fast.numerics)."""
+        if self._kernels is None:
+            return self._generators
+        if self._table is None:
+            self._table = self._kernels.generator_table(self._generators)
+        return self._table
+
+    def _actions(self, actions: Any, width: int, resetting: np.ndarray) -> np.ndarray:
+        """The batch as a contiguous float64 ``(num_envs, width)`` array; those of sub-envs about to reset go unread."""
+        try:
+            values = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ActionError(f"actions must be numbers in an array of shape ({self.num_envs}, {width})") from None
+        if values.shape != (self.num_envs, width):
+            raise ActionError(f"actions must have shape ({self.num_envs}, {width}), got shape {values.shape}")
+        bad = ~np.isfinite(values).all(axis=1) & ~resetting
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ActionError(f"action of sub-environment {i} must be finite, got {values[i].tolist()}")
+        return np.ascontiguousarray(values)
+
+    def render(self) -> None:
+        return None
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._generators, self._table = [None] * self.num_envs, None
+
+
+def positions(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``(x[i], y[i])`` tuples of Python floats in an object array, as SyncVectorEnv batches a tuple info."""
+    # the costliest part of a compiled step's infos; fromiter is the quickest way numpy has
+    return np.fromiter(zip(x.tolist(), y.tolist()), dtype=object, count=x.shape[0])
+
+
+def masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
+    """``values`` as SyncVectorEnv's infos: each key with its ``_key`` mask, unmasked entries empty."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        if not mask.all():
+            value[~mask] = None if value.dtype == object else 0
+        out[key], out[f"_{key}"] = value, mask.copy()
+    return out
