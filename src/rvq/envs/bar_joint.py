@@ -20,7 +20,8 @@ import gymnasium
 import numpy as np
 
 from rvq.config import check_finite
-from rvq.envs.bar_carry import AGENTS, MASTER, SLAVE, BarCarryEnv, bar_step, observe_master, observe_slave, team_start
+from rvq.envs.bar_carry import BarCarryEnv
+from rvq.envs.bar_rules import AGENTS, MASTER, SLAVE, bar_step, observe_master, observe_slave, team_start
 from rvq.errors import ActionError
 from rvq.units.numerics import generator_at, hypot
 
@@ -76,9 +77,9 @@ def step_teams(world, generators, slave_reward_weight, fractions, positions, ste
     """One step of ``n`` joint bar environments, autoreset as Gymnasium 1.x's vector envs do.
 
     Team ``i`` (``positions[i]`` = master x, y, slave x, y, after ``steps[i]`` steps) takes
-    :func:`rvq.envs.bar_carry.bar_step` on ``fractions[i]`` = (master, slave), drawing from
+    :func:`rvq.envs.bar_rules.bar_step` on ``fractions[i]`` = (master, slave), drawing from
     ``generator_at(generators, i)``; a team whose episode ended on its previous step
-    (``reset_next[i]``) instead starts anew (:func:`rvq.envs.bar_carry.team_start`) with
+    (``reset_next[i]``) instead starts anew (:func:`rvq.envs.bar_rules.team_start`) with
     reward 0 (the next-step autoreset mode). Writes each team's joint observation, reward
     (master's plus ``slave_reward_weight`` times the slave's), terminated, truncated,
     violation flags and bar length, and whether it resets next.

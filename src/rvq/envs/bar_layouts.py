@@ -88,7 +88,10 @@ def check_robot_position(layout: BarLayout, label: str, p: Point) -> None:
 def check_team_start(
     layout: BarLayout, master: Point, slave: Point, bar_min: float, bar_max: float
 ) -> None:
-    """Raise a ConfigError unless the team may start at ``master``, ``slave`` with bars in ``[bar_min, bar_max]``."""
+    """Raise a ConfigError unless the team may start at ``master``, ``slave`` with bars in ``[bar_min, bar_max]``.
+
+    :func:`team_may_start` is the same predicate as a rule, without the messages.
+    """
     check_robot_position(layout, "master start", master)
     check_robot_position(layout, "slave start", slave)
     length = math.dist(master, slave)

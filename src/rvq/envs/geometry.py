@@ -86,8 +86,8 @@ def segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) -
     ``obstacles`` is a float64 ``(n, 4)`` array (compiled code) or, faster in plain
     Python, a sequence of tuples of floats.
     """
-    for o in obstacles:
-        if segment_touches_box(px, py, qx, qy, o[0], o[1], o[2], o[3]):
+    for x0, y0, x1, y1 in obstacles:
+        if segment_touches_box(px, py, qx, qy, x0, y0, x1, y1):
             return True
     return False
 

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.agents.base import CommandAgent
-from rvq.envs.bar_carry import (MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step,
+from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step,
                                 observe_master, observe_slave, team_start)
 from rvq.fast import fcmac
 from rvq.fast.agent import (AgentParams, AgentTables, Workspace, agent_params, agent_tables, behaviour_command,

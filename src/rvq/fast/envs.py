@@ -7,7 +7,7 @@ batch in one call, and tests and benchmarks compare single steps with the enviro
 
 from __future__ import annotations
 
-from rvq.envs.bar_carry import bar_step, bar_transition, observe_master, observe_slave, team_start
+from rvq.envs.bar_rules import bar_step, bar_transition, observe_master, observe_slave, team_start
 from rvq.envs.bar_joint import step_teams
 from rvq.envs.navigation import move, observe, step_robot, step_robots
 from rvq.fast.jit import kernel, leaf
@@ -47,7 +47,7 @@ def navigation_observe(world, x, y, obs):
 
 @leaf
 def bar_team_step(world, rng, mx, my, sx, sy, steps, master_action, slave_action):
-    """rvq.envs.bar_carry.bar_step on float32 action buffers, as the trial kernels call it."""
+    """rvq.envs.bar_rules.bar_step on float32 action buffers, as the trial kernels call it."""
     return bar_step(world, rng, mx, my, sx, sy, steps, master_action[0], slave_action[0])
 
 
@@ -66,6 +66,6 @@ def transition(mx, my, sx, sy, master_heading, slave_heading, master_step, slave
 
 @leaf
 def bar_start(world, rng):
-    """rvq.envs.bar_carry.team_start around the world's starts, as the trial kernels call it."""
+    """rvq.envs.bar_rules.team_start around the world's starts, as the trial kernels call it."""
     return team_start(world, rng, world.master_start_x, world.master_start_y, world.slave_start_x,
                       world.slave_start_y)

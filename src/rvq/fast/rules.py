@@ -24,19 +24,19 @@ from pathlib import Path
 
 from numba.extending import register_jitable
 
-from rvq.envs import bar_carry, bar_joint, bar_layouts, geometry, navigation
+from rvq.envs import bar_joint, bar_layouts, bar_rules, geometry, navigation
 from rvq.fast import numerics  # noqa: F401  (registers the emulated functions' compiled twins)
 from rvq.units import numerics as emulated
 
 INLINED: tuple = (
     navigation.in_goal, navigation.observe, navigation.step_robot, navigation.step_robots,
-    bar_carry.bar_step, bar_carry.observe_master, bar_carry.observe_slave, bar_joint.step_teams,
+    bar_rules.bar_step, bar_rules.observe_master, bar_rules.observe_slave, bar_joint.step_teams,
 )
 # team_start takes the bar's world but runs once a trial: inlined into the trial, it made
 # every step slower (a whole run by about 7%, as measured)
 CALLED: tuple = (
     geometry.segment_touches_box, geometry.segment_touches_any, navigation.move,
-    bar_carry.bar_transition, bar_carry._bar_fault, bar_carry._unit_box, bar_carry.team_start,
+    bar_rules.bar_transition, bar_rules._bar_fault, bar_rules._unit_box, bar_rules.team_start,
     bar_layouts.robot_may_stand, bar_layouts.team_may_start,
 )
 

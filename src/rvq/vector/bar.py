@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector.utils import batch_space
 
-from rvq.envs.bar_carry import AGENTS, MASTER, SLAVE, describe_violation, observe_master, observe_slave, team_start
+from rvq.envs.bar_rules import AGENTS, MASTER, SLAVE, describe_violation, observe_master, observe_slave, team_start
 from rvq.envs.bar_joint import BarCarryJointEnv, step_teams
 from rvq.units.numerics import hypot
 from rvq.vector.base import RuleVectorEnv, masked, positions
