@@ -10,7 +10,11 @@ Rows, for each task:
   every step (rvq agents);
 - ``reference``: the experiment's own ``train_seed`` on one core;
 - ``fast``: the compiled engine, on one thread (seeds one after another) and on one
-  thread per core.
+  thread per core;
+- ``vector env``: the native vector environment (``gymnasium.make_vec(...,
+  vectorization_mode="vector_entry_point")``, rvq.vector) of ``VECTOR_ENVS`` sub-envs,
+  stepped from a Python loop with uniformly random actions, no agent: its ``steps`` are
+  sub-environment steps (for the bar, team steps), on whichever engine is importable.
 
 Then an estimate of ``rvq train navigation --seeds 100 --episodes 1000`` on the fast
 engine (its evaluations every 50 episodes included) from a few seeds of that very run on
@@ -25,7 +29,7 @@ JSON (``--json``): an object with
     ``machine``: {``cores``: usable cores, ``load_average``: 1-minute load before the run,
                   ``python``, ``numpy``, ``numba``: versions (numba null when missing)};
     ``rows``: a list of {``task``: "navigation" | "bar", ``agent``: "rvq" | "srv" | "q4" |
-              "q", ``engine``: "user loop" | "reference" | "fast", ``workers``: threads or
+              "q" | "random", ``engine``: "user loop" | "reference" | "fast" | "vector env", ``workers``: threads or
               processes used, ``steps``: agent-steps timed, ``seconds``: wall-clock seconds,
               ``cpu_seconds``: CPU time of this process (all threads), ``steps_per_second``:
               steps / seconds, ``steps_per_cpu_second``: steps / cpu_seconds,
@@ -52,6 +56,7 @@ from rvq import fast
 from rvq.experiments.runs import available_cores
 
 NAVIGATION_AGENTS = ("rvq", "srv", "q4")
+VECTOR_ENVS = 256
 BAR_AGENTS = ("rvq", "srv", "q")
 
 
@@ -66,10 +71,13 @@ class Budgets:
     bar_fast_trials: int = 300
     fast_seeds_per_core: int = 4
     estimate_seeds_per_core: int = 8
+    vector_steps: int = 2_000
+    """Steps of the whole vector environment (each VECTOR_ENVS sub-environment steps)."""
 
 
 QUICK = Budgets(user_steps=3_000, navigation_reference_episodes=10, navigation_fast_episodes=200,
-                bar_reference_trials=1, bar_fast_trials=20, fast_seeds_per_core=1, estimate_seeds_per_core=2)
+                bar_reference_trials=1, bar_fast_trials=20, fast_seeds_per_core=1, estimate_seeds_per_core=2,
+                vector_steps=200)
 
 
 class Timer:
@@ -192,6 +200,24 @@ def bar_fast(agent: str, trials: int, seeds: int, workers: int) -> tuple[int, Ti
     return 2 * sum(int(r.episodes["steps"].sum()) for r in runs), timer
 
 
+# --- native vector environments ------------------------------------------------------------
+
+def vector_env_steps(env_id: str, num_envs: int, steps: int) -> tuple[int, Timer]:
+    """Sub-environment steps of the native vector env under random actions, from a Python loop."""
+    import gymnasium
+
+    env = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    rng = np.random.default_rng(0)
+    shape = env.action_space.shape
+    env.reset(seed=0)
+    env.step(rng.uniform(-1.0, 1.0, shape).astype(np.float32))  # compiles or loads the kernel, untimed
+    with Timer() as timer:
+        for _ in range(steps):
+            env.step(rng.uniform(-1.0, 1.0, shape).astype(np.float32))
+    env.close()
+    return steps * num_envs, timer
+
+
 # --- the table ---------------------------------------------------------------------------------
 
 def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, ...] = ("navigation", "bar"),
@@ -223,6 +249,8 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
                 for workers in (1, cores):
                     add("navigation", agent, "fast", workers, lambda: navigation_fast(
                         agent, b.navigation_fast_episodes, b.fast_seeds_per_core * cores, workers))
+        add("navigation", "random", "vector env", 1,
+            lambda: vector_env_steps("rvq/Navigation-v0", VECTOR_ENVS, b.vector_steps))
     if "bar" in tasks:
         add("bar", "rvq", "user loop", 1, lambda: bar_user_loop(b.user_steps // 2))
         for agent in BAR_AGENTS:
@@ -231,6 +259,8 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
                 for workers in (1, cores):
                     add("bar", agent, "fast", workers, lambda: bar_fast(
                         agent, b.bar_fast_trials, b.fast_seeds_per_core * cores, workers))
+        add("bar", "random", "vector env", 1,
+            lambda: vector_env_steps("rvq/BarCarryJoint-v0", VECTOR_ENVS, b.vector_steps))
     for row in rows:
         user = next(r for r in rows if r["task"] == row["task"] and r["engine"] == "user loop")
         row["vs_user_loop"] = row["steps_per_second"] / user["steps_per_second"]

@@ -6,7 +6,8 @@ from rvq import bench, fast
 from rvq.cli.main import main
 
 TINY = bench.Budgets(user_steps=40, navigation_reference_episodes=1, navigation_fast_episodes=2,
-                     bar_reference_trials=1, bar_fast_trials=1, fast_seeds_per_core=1, estimate_seeds_per_core=1)
+                     bar_reference_trials=1, bar_fast_trials=1, fast_seeds_per_core=1, estimate_seeds_per_core=1,
+                     vector_steps=2)
 
 
 def test_bar_rows_count_two_agent_steps_per_environment_step():
@@ -18,6 +19,7 @@ def test_bar_rows_count_two_agent_steps_per_environment_step():
         expected.append((agent, "reference", 1))
         if fast.available():
             expected += [(agent, "fast", 1), (agent, "fast", cores)]
+    expected.append(("random", "vector env", 1))
     assert [(r["agent"], r["engine"], r["workers"]) for r in rows] == expected
     user = rows[0]
     assert user["steps"] == 2 * (TINY.user_steps // 2)
@@ -25,6 +27,7 @@ def test_bar_rows_count_two_agent_steps_per_environment_step():
     for r in rows:
         assert r["task"] == "bar" and r["steps"] % 2 == 0 and r["steps"] > 0
         assert r["steps_per_second"] == r["steps"] / r["seconds"]
+    assert rows[-1]["steps"] == TINY.vector_steps * bench.VECTOR_ENVS
     assert result["train_100_seeds"] == []  # the estimate is navigation's
 
 
