@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from rvq.envs.bar_layouts import team_may_start
-from rvq.envs.geometry import segment_touches_any
+from rvq.envs.geometry import plain_rects, segment_touches_any
 from rvq.units.numerics import hypot
 
 MASTER = "robot_0"
@@ -145,12 +145,7 @@ class BarWorld(NamedTuple):
 
     def plain(self) -> BarWorld:
         """The same world with its rectangles as tuples of Python floats (for the rules in plain Python)."""
-        return self._replace(field=_floats(self.field), goal=_floats(self.goal),
-                             obstacles=tuple(_floats(row) for row in self.obstacles))
-
-
-def _floats(values) -> tuple[float, ...]:
-    return tuple(float(v) for v in values)
+        return plain_rects(self)
 
 
 def bar_step(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx: float, sy: float, steps: int,

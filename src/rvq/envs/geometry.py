@@ -92,6 +92,16 @@ def segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) -
     return False
 
 
+def plain_rects(world):
+    """``world``, a NamedTuple with ``field``, ``goal`` (``(x0, y0, x1, y1)``) and ``obstacles`` (rows of those),
+    with all three as tuples of Python floats: what plain Python iterates fastest."""
+    def floats(values):
+        return tuple(float(v) for v in values)
+
+    return world._replace(field=floats(world.field), goal=floats(world.goal),
+                          obstacles=tuple(floats(row) for row in world.obstacles))
+
+
 def segment_crosses_interior(p: Point, q: Point, r: Rect, eps: float = 1e-9) -> bool:
     """True when the segment passes through the open interior of ``r`` (grazing a side is allowed).
 

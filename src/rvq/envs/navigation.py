@@ -21,7 +21,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rvq.config import check_finite, check_non_negative, check_positive
-from rvq.envs.geometry import segment_touches_any
+from rvq.envs.geometry import plain_rects, segment_touches_any
 from rvq.envs.layouts import NavigationLayout, check_start, load_layout
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError
@@ -75,12 +75,7 @@ class World(NamedTuple):
 
     def plain(self) -> World:
         """The same world with its rectangles as tuples of Python floats (for the rules in plain Python)."""
-        return self._replace(field=_floats(self.field), goal=_floats(self.goal),
-                             obstacles=tuple(_floats(row) for row in self.obstacles))
-
-
-def _floats(values) -> tuple[float, ...]:
-    return tuple(float(v) for v in values)
+        return plain_rects(self)
 
 
 def move(
