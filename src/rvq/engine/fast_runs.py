@@ -37,7 +37,7 @@ def run_navigation(agent, env, eval_env, eval_rng: np.random.Generator, *, episo
     """train_seed's loop on ``agent`` in place (both environments after their seeding reset); the kernel's record."""
     k, box = fast.kernels(), env.action_space
     return k.run_navigation(
-        agent.learner(), agent.rng, k.world_of(env), env.np_random, eval_env.np_random, eval_rng,
+        agent.learner(), agent.rng, env.world(), env.np_random, eval_env.np_random, eval_rng,
         episodes=episodes, max_steps=max_steps, q_first_episodes=q_first_episodes, checkpoints=checkpoints,
         eval_epsilon=eval_epsilon, eval_epsilon_episodes=eval_epsilon_episodes, random_low=box.low,
         random_high=box.high)
@@ -66,16 +66,16 @@ def run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng: np.random
     k = fast.kernels()
     _check_learning(master, slave)
     return k.run_bar_team(
-        master.learner(), slave.learner(), master.rng, slave.rng, k.bar_world(env), k.bar_world(eval_env),
+        master.learner(), slave.learner(), master.rng, slave.rng, env.world(), eval_env.world(),
         env.np_random, eval_env.np_random, eval_rng, bar_plan(k, cfg, cfg.trials, checkpoints, pretrain),
-        k.world_of(pretrain_env) if pretrain else None, pretrain_env.np_random if pretrain else None)
+        pretrain_env.world() if pretrain else None, pretrain_env.np_random if pretrain else None)
 
 
 def evaluate_bar_team(master, slave, env, rng: np.random.Generator, cfg: Any):
     """One evaluation of the team on ``env`` (after its seeding reset); the kernel's record."""
     k = fast.kernels()
     _check_learning(master, slave)
-    return k.evaluate_bar_team(master.learner(), slave.learner(), master.rng, slave.rng, k.bar_world(env),
+    return k.evaluate_bar_team(master.learner(), slave.learner(), master.rng, slave.rng, env.world(),
                                env.np_random, rng, bar_plan(k, cfg, 0, [], 0))
 
 

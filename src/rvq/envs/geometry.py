@@ -80,6 +80,28 @@ def segment_touches_box(
     return max(t0, ta) <= min(t1, tb)
 
 
+def segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) -> bool:
+    """Whether the segment touches any of the ``obstacles`` rows ``(x0, y0, x1, y1)``.
+
+    ``obstacles`` is a float64 ``(n, 4)`` array (compiled code) or, faster in plain
+    Python, a sequence of tuples of floats.
+    """
+    for x0, y0, x1, y1 in obstacles:
+        if segment_touches_box(px, py, qx, qy, x0, y0, x1, y1):
+            return True
+    return False
+
+
+def plain_rects(world):
+    """``world``, a NamedTuple with ``field``, ``goal`` (``(x0, y0, x1, y1)``) and ``obstacles`` (rows of those),
+    with all three as tuples of Python floats: what plain Python iterates fastest."""
+    def floats(values):
+        return tuple(float(v) for v in values)
+
+    return world._replace(field=floats(world.field), goal=floats(world.goal),
+                          obstacles=tuple(floats(row) for row in world.obstacles))
+
+
 def segment_crosses_interior(p: Point, q: Point, r: Rect, eps: float = 1e-9) -> bool:
     """True when the segment passes through the open interior of ``r`` (grazing a side is allowed).
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from rvq.fast.jit import kernel
-from rvq.fast.navigation import in_goal, observe, step
+from rvq.envs.navigation import in_goal, observe, step_robot
 from rvq.features.fcmac import encode_into
 from rvq.units.commands import to_action
 from rvq.units.learner import greedy, learn, same_values
@@ -42,7 +42,7 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
             ws.offset[:] = 0.0
         offset = ws.offset
         to_action(p.centres, p.half_widths, p.action_low, p.action_high, p.circular, command, offset, ws.action)
-        x, y, reward, terminated, bumped, moved = step(world, env_rng, x, y, ws.action)
+        x, y, reward, terminated, bumped, moved = step_robot(world, env_rng, x, y, ws.action[0])
         if not bumped:
             travelled += moved
         observe(world, x, y, next_obs)
@@ -79,7 +79,7 @@ def eval_episode(fc, p, tables, ws, world, env_rng, policy_rng, max_steps, unsti
         else:
             home = encode_into(fc, obs, o.fcmac, o.indices, o.weights)
             greedy(p, tables, ws, home, o.indices, o.weights, obs, unstick)
-        x, y, reward, terminated, bumped, moved = step(world, env_rng, x, y, action)
+        x, y, reward, terminated, bumped, moved = step_robot(world, env_rng, x, y, action[0])
         if not bumped:
             travelled += moved
         observe(world, x, y, obs)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from numba import njit
 
-from rvq.envs import geometry
+from rvq.envs import bar_joint, bar_layouts, bar_rules, geometry, navigation
 from rvq.fast import fcmac, numerics
 from rvq.features import fcmac as features
 from rvq.units import commands, learner, ml_evaluation, qlearning, reinforcement, srrv, srv
@@ -44,8 +44,14 @@ INLINED: tuple = (
     reinforcement.unit_reinforcement, srrv.srrv_learn,
     learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,
     learner.learnt_entries_finite, learner.agent_act, learner.agent_update, learner.agent_reset,
+    navigation.in_goal, navigation.observe, navigation.step_robot, navigation.step_robots,
+    bar_rules.bar_step, bar_rules.observe_master, bar_rules.observe_slave, bar_joint.step_teams,
 )
+# team_start takes the bar's world but runs once a trial: inlined into the trial, it made
+# every step slower (a whole run by about 7%, as measured)
 CALLED: tuple = (
+    geometry.segment_touches_any, navigation.move, bar_rules.bar_transition, bar_rules.bar_fault,
+    bar_rules.unit_box, bar_rules.team_start, bar_layouts.robot_may_stand, bar_layouts.team_may_start,
     geometry.segment_touches_box, emulated.all_finite, commands.locate, commands.scaled_offset,
     qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
     ml_evaluation.ml_steps, learner.same_values,
@@ -55,6 +61,7 @@ EMULATED: dict = {
     emulated.pairwise_sum: numerics.pairwise_sum,
     emulated.draw_index: numerics.draw_index,
     features.hashed_index: fcmac.hashed_index,
+    emulated.generator_at: numerics.generator_at,
 }
 """Each readable function whose arithmetic compiled code must emulate, and its compiled twin."""
 
@@ -67,7 +74,9 @@ def _compile_rules() -> None:
         ns = namespaces.setdefault(rule.__module__, dict(rule.__globals__))
         copy = types.FunctionType(rule.__code__, ns, rule.__name__, rule.__defaults__, rule.__closure__)
         copy.__qualname__, copy.__doc__ = rule.__qualname__, rule.__doc__
-        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache)
+        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache);
+        # called ones take rvq.fast.jit's leaf options: with reference counting, each obstacle
+        # row a loop takes would cost an atomic increment and decrement
         options = {"inline": "always"} if inline == "always" else {"_nrt": False}
         _COMPILED[rule] = njit(error_model="numpy", **options)(copy)
     for ns in namespaces.values():

@@ -119,3 +119,11 @@ def all_finite(values: np.ndarray) -> bool:
         if not math.isfinite(values[i]):
             return False
     return True
+def generator_at(generators, i: int) -> np.random.Generator:
+    """``generators[i]``, for a rule stepping many environments, each with its own Generator.
+
+    Compiled code cannot take a sequence of Generators: there ``generators`` is the table
+    rvq.fast.numerics.generator_table makes of them, and rvq.fast.numerics.generator_at
+    the same Generator rebuilt from it.
+    """
+    return generators[i]
