@@ -25,7 +25,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("rvq.units",),
     ("rvq.envs",),
     ("rvq.fast",),
-    ("rvq.agents",),
+    ("rvq.agents", "rvq.vector"),
     ("rvq.engine",),
     ("rvq.report",),
     ("rvq.experiments", "rvq.sweep"),

@@ -17,10 +17,13 @@ pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'r
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryEnv  # noqa: E402
 from rvq.envs.navigation import NavigationEnv  # noqa: E402
 from rvq.fast import kernels  # noqa: E402
-from rvq.units.numerics import generator_at  # noqa: E402
+from rvq.units import numerics  # noqa: E402
 from numba import njit  # noqa: E402, I001
 
 K = kernels()
+from rvq.fast.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
+
+generator_at = compiled(numerics.generator_at)
 
 
 @pytest.mark.parametrize("kwargs", [

@@ -16,10 +16,11 @@ pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'r
 
 from rvq.envs.navigation import NavigationEnv  # noqa: E402
 from rvq.fast import kernels  # noqa: E402
-from rvq.features.fcmac import FCMAC  # noqa: E402
+from rvq.features.fcmac import FCMAC, encode_into  # noqa: E402
 from rvq.units.numerics import weighted_sum  # noqa: E402
 
 K = kernels()
+from rvq.fast.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
 
 
 @pytest.mark.parametrize("cells, tilings, normalise, max_table_size", [
@@ -37,14 +38,15 @@ def test_encoding_matches_the_reference_fcmac_features_and_home(cells, tilings, 
     low, high = -np.arange(1, n + 1, dtype=float), np.linspace(0.5, 3.0, n)
     fcmac = FCMAC(low, high, cells, tilings, normalise=normalise, max_table_size=max_table_size)
     assert fcmac.hashed == (max_table_size < 1 << 20)
-    tables, scratch = K.fcmac_tables(fcmac), K.fcmac_scratch(fcmac)
+    tables, scratch = fcmac.tables(), fcmac.scratch()
     indices, weights = np.zeros(fcmac.n_active, dtype=np.int64), np.zeros(fcmac.n_active)
+    encode = compiled(encode_into)
     rng = np.random.default_rng(len(cells) * 10 + tilings)
     points = rng.uniform(low - 0.3, high + 0.3, size=(400, n))
     points[:20] = low + (high - low) * rng.integers(0, 2, size=(20, n))  # corners of the box
     for x in points:
         ref_indices, ref_weights = fcmac.features(x)
-        home = K.encode(tables, x, scratch, indices, weights)
+        home = encode(tables, x, scratch, indices, weights)
         np.testing.assert_array_equal(indices, ref_indices)
         np.testing.assert_array_equal(weights, ref_weights)
         assert home == fcmac.home(x)

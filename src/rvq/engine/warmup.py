@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
+import gymnasium
 import numpy as np
 
 from rvq import fast
@@ -32,6 +33,7 @@ KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
     "bar": ("team_run", "learn_trial", "eval_trial"),
     "agent": ("agent_state", "agent_act", "agent_update", "agent_reset"),
+    "vector": ("navigation_steps", "bar_joint_steps"),
 }
 """Each task's entry kernels: compiling these compiles everything they call."""
 
@@ -81,6 +83,8 @@ def compile_task(task: str) -> float:
         _smallest_bar_run()
     elif task == "agent":
         _smallest_agent_steps()
+    elif task == "vector":
+        _smallest_vector_steps()
     else:
         raise ValueError(f"no fast kernels for task {task!r}; tasks: {', '.join(TASKS)}")
     return time.perf_counter() - started
@@ -128,6 +132,15 @@ def _smallest_agent_steps() -> None:
     agent.update(obs, action, reward, next_obs, terminated, truncated)
     agent.greedy(next_obs)
     agent.reset()
+
+
+def _smallest_vector_steps() -> None:
+    """The native vector environments' steps (rvq.vector), one call each."""
+    for env_id in ("rvq/Navigation-v0", "rvq/BarCarryJoint-v0"):
+        envs = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+        envs.reset(seed=0)
+        envs.step(envs.action_space.sample())
+        envs.close()
 
 
 def _smallest_bar_run() -> None:
