@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import types
 import typing
 import zipfile
 from pathlib import Path
@@ -28,6 +29,8 @@ from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
 from rvq.features.fcmac import FCMAC, FcmacScratch, FcmacTables, grid_cells
 from rvq.units import learner
+from rvq.units import batch
+from rvq.units.batch import Streams, streams
 from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, AgentTables, Learner, Workspace,
                                observations, pending, workspace)
 from rvq.units.qlearning import interpolated_value
@@ -103,7 +106,8 @@ class CommandAgent:
         fc = self.fcmac
         self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
-        self._compiled = None  # the compiled state, built at the first step (rvq.fast)
+        self._compiled = None  # the steps' module and state, built at the first step (rvq.fast)
+        self._streams: Streams | None = None  # a batch's per-stream memory (rvq.units.batch)
         self.config = config
 
     # --- what the rules read --------------------------------------------------------------
@@ -177,29 +181,46 @@ class CommandAgent:
     # --- acting and learning ----------------------------------------------------------------
 
     def _steps(self):
-        """The module whose agent_act / agent_update / agent_reset run, and the state they take."""
+        """The module whose agent_act / agent_update / agent_reset run, and the state they take.
+
+        Kept in self._compiled once built (the readable rules too, under that name).
+        """
         if self.engine == "reference":
-            return learner, self._state
-        if self._compiled is None:
+            self._compiled = (READABLE_STEPS, self._state)
+        else:
             k = fast.kernels()
             self._compiled = (k, k.agent_state(*self._state))
         return self._compiled
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
+        """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""
         try:
             x = np.asarray(obs, dtype=np.float64)
         except (TypeError, ValueError):
             x = None
-        if x is None or x.shape != (self.fcmac.n_dims,):
-            raise ConfigError(f"{what} must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
-        return x
+        d = self.fcmac.n_dims
+        if x is not None and (x.shape == (d,) or (x.ndim == 2 and x.shape[1] == d and x.shape[0] > 0)):
+            return x if x.flags.c_contiguous else np.ascontiguousarray(x)
+        raise ConfigError(f"{what} must be {d} finite numbers (or a batch of shape (N, {d})), got {obs!r}")
+
+    def _streams_for(self, n: int) -> Streams:
+        # a batch of another size is another set of streams: their pending steps start afresh
+        if self._streams is None or self._streams.obs.shape[0] != n:
+            fc = self.fcmac
+            self._streams = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
+        return self._streams
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """An exploring action: a behaviour-policy command, refined by the subclass's unit."""
+        """An exploring action: a behaviour-policy command, refined by the subclass's unit.
+
+        ``obs`` of shape (N, d) is a batch, one observation per stream (a vector
+        environment's): the actions come back as (N, k), chosen stream after stream from
+        the one Generator (rvq.units.batch).
+        """
         return self._act(obs, True)
 
     def greedy(self, obs: np.ndarray) -> np.ndarray:
-        """The greedy action: the best command at the unit's recorded or mean action.
+        """The greedy action: the best command at the unit's recorded or mean action (a batch as for act).
 
         With ``greedy_unstick``, a greedy step that left the observation unchanged (a bump:
         with aggregated states the same command would repeat forever) marks that command
@@ -209,15 +230,32 @@ class CommandAgent:
 
     def _act(self, obs: Any, explore: bool) -> np.ndarray:
         x = self._observation(obs, "observation")
-        steps, state = self._steps()
-        if steps.agent_act(state, x, explore) < 0:
-            raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
-        return self._ws.action.copy()
+        steps, state = self._compiled or self._steps()
+        if x.ndim == 1:
+            if steps.agent_act(state, x, explore) < 0:
+                raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+            return self._ws.action.copy()
+        actions = np.empty((x.shape[0], self.commands.dims), dtype=np.float32)
+        bad = steps.agent_act_batch(state, self._streams_for(x.shape[0]), x, explore, actions)
+        if bad >= 0:
+            raise ConfigError(f"observation {bad} of the batch must be finite numbers, got {x[bad].tolist()!r}")
+        return actions
 
     def update(self, obs: np.ndarray, action: np.ndarray, reward: float, next_obs: np.ndarray,
-               terminated: bool, truncated: bool) -> None:
-        """Learn from one transition: Q by eq. (20), then the refinement unit."""
+               terminated: bool, truncated: bool, *, learn: Any = None) -> None:
+        """Learn from one transition: Q by eq. (20), then the refinement unit.
+
+        With a batch (observations of shape (N, d), the other arguments one per stream)
+        the streams learn in order, 0 to N - 1, each from the tables the ones before it
+        left; ``learn`` (N booleans, default all) picks the streams that learn. Under
+        Gymnasium's next-step autoreset, the step after a stream's episode ended is a
+        reset, not a transition: pass ``learn=~(terminated | truncated)`` of the step before.
+        A stream's records are forgotten when its episode ends (``terminated | truncated``).
+        """
         x, nx = self._observation(obs, "observation"), self._observation(next_obs, "next observation")
+        if x.ndim == 2 or nx.ndim == 2:
+            self._update_batch(x, action, reward, nx, terminated, truncated, learn)
+            return
         try:
             a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
             r = float(reward)
@@ -226,15 +264,47 @@ class CommandAgent:
                               f"got action {action!r} and reward {reward!r}") from None
         if not math.isfinite(r):
             raise ConfigError(f"reward must be finite, got {reward!r}")
-        steps, state = self._steps()
+        steps, state = self._compiled or self._steps()
         status = steps.agent_update(state, x, a, r, nx, bool(terminated))
         if status:
             raise _update_error(status, obs, action, next_obs, self.kind)
 
-    def reset(self) -> None:
-        """Forget the per-episode memory (the last action, the greedy deadlock record)."""
-        steps, state = self._steps()
-        steps.agent_reset(state)
+    def _update_batch(self, x, action, reward, nx, terminated, truncated, learn) -> None:
+        n = x.shape[0]
+        try:
+            if nx.shape != x.shape:
+                raise ValueError
+            a = np.ascontiguousarray(np.asarray(action, dtype=np.float32).reshape(n, self.commands.dims))
+            r = np.ascontiguousarray(np.asarray(reward, dtype=np.float64).reshape(n))
+            term = np.ascontiguousarray(np.asarray(terminated, dtype=np.bool_).reshape(n))
+            done = term | np.asarray(truncated, dtype=np.bool_).reshape(n)
+            mask = np.ones(n, dtype=np.bool_) if learn is None else np.asarray(learn, dtype=np.bool_).reshape(n)
+        except (TypeError, ValueError):
+            raise ConfigError(f"a batched update needs, for each of the {n} streams, an observation and a next "
+                              f"observation of {self.fcmac.n_dims} numbers, an action of {self.commands.dims}, "
+                              "a reward and the terminated / truncated / learn flags") from None
+        if not np.all(np.isfinite(r[mask])):
+            raise ConfigError(f"rewards must be finite, got {r.tolist()!r}")
+        steps, state = self._compiled or self._steps()
+        status = steps.agent_update_batch(state, self._streams_for(n), x, a, r, nx, term, done, mask)
+        if status:
+            code, i = divmod(status, n)
+            raise _update_error(code, x[i], a[i], nx[i], self.kind, stream=i)
+
+    def reset(self, which: Any = None) -> None:
+        """Forget the per-episode memory (the last action, the greedy deadlock record).
+
+        ``which`` (N booleans) forgets only those streams of a batch; None forgets every one.
+        """
+        steps, state = self._compiled or self._steps()
+        if which is None:
+            steps.agent_reset(state)
+            if self._streams is not None:
+                which = np.ones(self._streams.obs.shape[0], dtype=np.bool_)
+                steps.agent_reset_batch(state, self._streams, which)
+            return
+        which = np.ascontiguousarray(np.asarray(which, dtype=np.bool_).reshape(-1))
+        steps.agent_reset_batch(state, self._streams_for(which.shape[0]), which)
 
     # --- persistence ----------------------------------------------------------------------
 
@@ -265,7 +335,19 @@ class CommandAgent:
         return build_from_file(cls if cls.kind == meta["kind"] else None, meta, arrays, path, seed, engine)
 
 
-def _update_error(status: int, obs: Any, action: Any, next_obs: Any, kind: str) -> RvqError:
+READABLE_STEPS = types.SimpleNamespace(
+    agent_act=learner.agent_act, agent_update=learner.agent_update, agent_reset=learner.agent_reset,
+    agent_act_batch=batch.agent_act_batch, agent_update_batch=batch.agent_update_batch,
+    agent_reset_batch=batch.agent_reset_batch)
+"""The steps as the readable rules (engine="reference"), by the names of their compiled kernels."""
+
+
+def _update_error(status: int, obs: Any, action: Any, next_obs: Any, kind: str, stream: int | None = None) -> RvqError:
+    error = _update_error_of(status, obs, action, next_obs, kind)
+    return error if stream is None else type(error)(f"stream {stream} of the batch: {error}")
+
+
+def _update_error_of(status: int, obs: Any, action: Any, next_obs: Any, kind: str) -> RvqError:
     if status == learner.BAD_OBS:
         return ConfigError(f"observation must be finite numbers, got {obs!r}")
     if status == learner.BAD_NEXT_OBS:

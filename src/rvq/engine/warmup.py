@@ -32,7 +32,8 @@ from rvq.envs.navigation import NavigationEnv
 KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
     "bar": ("team_run", "learn_trial", "eval_trial"),
-    "agent": ("agent_state", "agent_act", "agent_update", "agent_reset"),
+    "agent": ("agent_state", "agent_act", "agent_update", "agent_reset", "agent_act_batch", "agent_update_batch",
+              "agent_reset_batch"),
     "vector": ("navigation_steps", "bar_joint_steps"),
 }
 """Each task's entry kernels: compiling these compiles everything they call."""
@@ -132,6 +133,11 @@ def _smallest_agent_steps() -> None:
     agent.update(obs, action, reward, next_obs, terminated, truncated)
     agent.greedy(next_obs)
     agent.reset()
+    batch = np.stack([obs, next_obs])
+    actions = agent.act(batch)
+    agent.update(batch, actions, np.zeros(2), batch, np.zeros(2, dtype=bool), np.zeros(2, dtype=bool))
+    agent.greedy(batch)
+    agent.reset(np.ones(2, dtype=bool))
 
 
 def _smallest_vector_steps() -> None:

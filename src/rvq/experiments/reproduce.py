@@ -144,7 +144,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
     if resolve_engine(engine) == "fast":  # both tasks' kernels side by side, not one after the other
-        ensure_compiled(workers=workers, note=to_stderr if progress else None)
+        ensure_compiled(("navigation", "bar"), workers=workers, note=to_stderr if progress else None)
     blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation"),
                     ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
                           f"budgets: `{json.dumps(dataclasses.asdict(rc))}`. Every number below was measured by "

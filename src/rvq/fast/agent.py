@@ -14,6 +14,9 @@ from __future__ import annotations
 from numba import njit, types
 from numba.experimental import structref
 
+from rvq.units.batch import agent_act_batch as act_batch_step
+from rvq.units.batch import agent_reset_batch as reset_batch_step
+from rvq.units.batch import agent_update_batch as update_batch_step
 from rvq.units.learner import AgentState as Parts
 from rvq.units.learner import agent_act as act_step
 from rvq.units.learner import agent_reset as reset_step
@@ -77,3 +80,37 @@ def _update(p, tables, ws, fc, scratch, pend, rng, obs, action, reward, next_obs
 @inner
 def _reset(p, tables, ws, fc, scratch, pend, rng):
     reset_step(Parts(p, tables, ws, fc, scratch, pend, rng))
+
+
+# --- a batch of streams (rvq.units.batch) --------------------------------------------------
+
+@step
+def agent_act_batch(s, st, obs, explore, actions):
+    return _act_batch(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, st, obs, explore, actions)
+
+
+@step
+def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done, learn):
+    return _update_batch(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, st, obs, actions, rewards, next_obs,
+                         terminated, done, learn)
+
+
+@step
+def agent_reset_batch(s, st, which):
+    _reset_batch(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, st, which)
+
+
+@inner
+def _act_batch(p, tables, ws, fc, scratch, pend, rng, st, obs, explore, actions):
+    return act_batch_step(Parts(p, tables, ws, fc, scratch, pend, rng), st, obs, explore, actions)
+
+
+@inner
+def _update_batch(p, tables, ws, fc, scratch, pend, rng, st, obs, actions, rewards, next_obs, terminated, done, learn):
+    return update_batch_step(Parts(p, tables, ws, fc, scratch, pend, rng), st, obs, actions, rewards, next_obs,
+                             terminated, done, learn)
+
+
+@inner
+def _reset_batch(p, tables, ws, fc, scratch, pend, rng, st, which):
+    reset_batch_step(Parts(p, tables, ws, fc, scratch, pend, rng), st, which)

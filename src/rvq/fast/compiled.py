@@ -11,7 +11,8 @@ code (rvq.fast.rules) and drops any cached compiled code older than the sources
 
 from rvq.fast import rules  # noqa: I001  (first: compiles the shared rules' code before any kernel)
 from rvq.fast import agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run
-from rvq.fast.agent import agent_act, agent_reset, agent_state, agent_update
+from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state, agent_update,
+                            agent_update_batch)
 from rvq.fast.bar_run import BarPlan, BarRecord, evaluate_bar_team, run_bar_team, team_run
 from rvq.fast.bar_trial import eval_trial, learn_trial
 from rvq.fast.cache import drop_stale_caches
@@ -26,7 +27,8 @@ for _module in (agent, bar_run, bar_trial, envs, episodes, run):
 drop_stale_caches([agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run])
 
 __all__ = [
-    "BarPlan", "BarRecord", "RunRecord", "agent_act", "agent_reset", "agent_state", "agent_update",
+    "BarPlan", "BarRecord", "RunRecord", "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
+    "agent_state", "agent_update", "agent_update_batch",
     "bar_joint_steps", "bar_observe", "bar_start", "bar_team_step", "eval_episode", "eval_trial", "evaluate_bar_team",
     "generator_table", "hypot", "learn_episode", "learn_trial", "navigation_move", "navigation_observe",
     "navigation_step", "navigation_steps", "pairwise_sum", "run_bar_team", "run_navigation", "team_run", "train_run",

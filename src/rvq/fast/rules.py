@@ -30,7 +30,7 @@ from numba import njit
 from rvq.envs import bar_joint, bar_layouts, bar_rules, geometry, navigation
 from rvq.fast import fcmac, numerics
 from rvq.features import fcmac as features
-from rvq.units import commands, learner, ml_evaluation, qlearning, reinforcement, srrv, srv
+from rvq.units import batch, commands, learner, ml_evaluation, qlearning, reinforcement, srrv, srv
 from rvq.units import numerics as emulated
 
 INLINED: tuple = (
@@ -44,6 +44,7 @@ INLINED: tuple = (
     reinforcement.unit_reinforcement, srrv.srrv_learn,
     learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,
     learner.learnt_entries_finite, learner.agent_act, learner.agent_update, learner.agent_reset,
+    batch.stream_state, batch.agent_act_batch, batch.agent_update_batch, batch.agent_reset_batch,
     navigation.in_goal, navigation.observe, navigation.step_robot, navigation.step_robots,
     bar_rules.bar_step, bar_rules.observe_master, bar_rules.observe_slave, bar_joint.step_teams,
 )

@@ -1,0 +1,100 @@
+"""One agent, N streams: act and learn on a batch of observations (a vector environment's).
+
+The streams share the agent's tables, its buffers and its one Generator. Each stream
+keeps its own pending step (what the next update learns from) and its own greedy
+deadlock record, in :class:`Streams`. A batch is taken stream after stream, 0 to N - 1:
+a batched act is N single acts in that order, drawing from the Generator in that order,
+and a batched update is N single updates in that order, each learning from the tables
+the ones before it left. So the result is a pure function of the seed and the batch
+order, on either engine, and a batch of one is the single-observation agent.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentState, Pending, Workspace, agent_act, agent_reset,
+                               agent_update)
+from rvq.units.numerics import copy_into
+
+
+class Streams(NamedTuple):
+    """Per stream: the fields of a Pending (row i is stream i's), and the greedy record of a Workspace."""
+
+    obs: np.ndarray
+    action: np.ndarray
+    offset: np.ndarray
+    indices: np.ndarray
+    weights: np.ndarray
+    next_indices: np.ndarray
+    next_weights: np.ndarray
+    memory: np.ndarray
+    greedy_last_obs: np.ndarray
+    greedy_tried: np.ndarray
+    greedy_memory: np.ndarray
+
+
+def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: int) -> Streams:
+    m = n_active
+    memory = np.zeros((n, 5), dtype=np.int64)
+    return Streams(np.zeros((n, obs_dims)), np.zeros((n, action_dims), dtype=np.float32), np.zeros((n, action_dims)),
+                   np.zeros((n, m), dtype=np.int64), np.zeros((n, m)), np.zeros((n, m), dtype=np.int64),
+                   np.zeros((n, m)), memory, np.zeros((n, obs_dims)), np.zeros((n, n_commands), dtype=np.bool_),
+                   np.zeros((n, 3), dtype=np.int64))
+
+
+def stream_state(s, st, i):
+    """The agent as stream i sees it: the shared tables and buffers, stream i's pending step and greedy record.
+
+    The agent's learning switches (CommandAgent.set_learning) hold for every stream.
+    """
+    ws = s.ws
+    stream_ws = Workspace(ws.q_row, ws.boltzmann, ws.boltzmann_q, ws.products, ws.offset, ws.mean, ws.action,
+                          ws.unit_rows, ws.unit_weights, ws.gathered, ws.gathered_v, st.greedy_last_obs[i],
+                          st.greedy_tried[i], st.greedy_memory[i])
+    pend = Pending(st.obs[i], st.action[i], st.offset[i], st.indices[i], st.weights[i], st.next_indices[i],
+                   st.next_weights[i], st.memory[i])
+    pend.memory[Q_LEARNS] = s.pend.memory[Q_LEARNS]
+    pend.memory[UNITS_LEARN] = s.pend.memory[UNITS_LEARN]
+    return AgentState(s.p, s.tables, stream_ws, s.fc, s.scratch, pend, s.rng)
+
+
+def agent_act_batch(s, st, obs, explore, actions):
+    """agent_act for each row of ``obs`` (float64, (N, d)) in order, into ``actions`` (float32, (N, k)).
+
+    Returns -1, or the first stream whose observation is not finite (its act and the later ones not done).
+    """
+    for i in range(obs.shape[0]):
+        state = stream_state(s, st, i)
+        if agent_act(state, obs[i], explore) < 0:
+            return i
+        copy_into(actions[i], state.ws.action, actions.shape[1])
+    return -1
+
+
+def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done, learn):
+    """agent_update for each stream with ``learn[i]``, in order; stream i's records are forgotten when ``done[i]``.
+
+    ``done`` is terminated or truncated: the stream's next observation starts a new episode.
+    Returns 0, or ``status * N + i`` for the first stream i whose update answered ``status``
+    (rvq.units.learner.BAD_OBS and the others; the later streams not done).
+    """
+    n = obs.shape[0]
+    for i in range(n):
+        state = stream_state(s, st, i)
+        if learn[i]:
+            status = agent_update(state, obs[i], actions[i], rewards[i], next_obs[i], terminated[i])
+            if status != 0:
+                return status * n + i
+        if done[i]:
+            agent_reset(state)
+    return 0
+
+
+def agent_reset_batch(s, st, which):
+    """agent_reset for each stream with ``which[i]``."""
+    for i in range(which.shape[0]):
+        if which[i]:
+            agent_reset(stream_state(s, st, i))
