@@ -1,0 +1,175 @@
+"""The agent a user calls runs the same rules compiled and interpreted, to the last bit.
+
+Each case drives two agents of one config and seed, one with ``engine="fast"`` and one
+with ``engine="reference"``, through the same environment steps, and compares every
+action and every table; batches run over the native vector environment with autoresets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import rvq  # noqa: F401  (registers the environments)
+from rvq.agents import AGENT_KINDS, QConfig, RVQConfig, SRVQConfig, make_agent
+from rvq.agents.base import CONSTRUCTION_FIELDS, step_params
+from rvq.errors import ConfigError, NumericError
+from rvq.units.learner import STRUCTURE, AgentParams
+
+pytest.importorskip("numba", reason="the compiled agent needs numba (pip install -e '.[fast]')")
+
+CELL = dict(q_features="cell")
+CASES = {
+    "q": ("q", QConfig(commands=4)),
+    "q-cell-boltzmann-behaviour": ("q", QConfig(commands=8, exploration="boltzmann", target="behaviour", **CELL)),
+    "q-tilings3-moved": ("q", QConfig(commands=4, tilings=3, q_update="moved", greedy_unstick=False)),
+    "srv": ("srv", SRVQConfig(commands=4)),
+    "srv-ml-cell": ("srv", SRVQConfig(commands=4, critic="ml", **CELL)),
+    "srv-paper-tilings2": ("srv", SRVQConfig(commands=8, reinforcement="paper", tilings=2)),
+    "rvq": ("rvq", RVQConfig(commands=8)),
+    "rvq-paper-cell": ("rvq", RVQConfig(commands=4, reinforcement="paper", r_max_refresh=0.0, **CELL)),
+    "rvq-td-decay-sigma-min": ("rvq", RVQConfig(commands=8, reinforcement="td", r_max_decay=0.1, sigma_min=0.05)),
+    "rvq-cell-tilings3-epsilon-behaviour": ("rvq", RVQConfig(commands=8, tilings=3, target="behaviour", **CELL)),
+}
+
+
+def drive(agent, env, steps: int, seed: int, trace: list) -> None:
+    """A learning loop as a user writes it, with a greedy step now and then."""
+    obs, _ = env.reset(seed=seed)
+    for t in range(steps):
+        action = agent.greedy(obs) if t % 7 == 3 else agent.act(obs)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        agent.update(obs, action, reward, next_obs, terminated, truncated)
+        trace.append(action.copy())
+        obs = next_obs
+        if terminated or truncated:
+            obs, _ = env.reset()
+            agent.reset()
+
+
+def pair(kind, cfg, obs_space, act_space, seed=0):
+    return [make_agent(kind, obs_space, act_space, cfg, seed=seed, engine=e) for e in ("fast", "reference")]
+
+
+def assert_same_tables(a, b):
+    for name, array in a.arrays().items():
+        np.testing.assert_array_equal(array, b.arrays()[name], err_msg=name)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_compiled_and_interpreted_agents_agree_on_navigation(case):
+    kind, cfg = CASES[case]
+    env = gym.make("rvq/Navigation-v0", heading_noise=0.05)
+    traces = []
+    agents = pair(kind, cfg, env.observation_space, env.action_space)
+    for agent in agents:
+        traces.append([])
+        drive(agent, env, 600, seed=5, trace=traces[-1])
+    np.testing.assert_array_equal(np.array(traces[0]), np.array(traces[1]))
+    assert_same_tables(*agents)
+    assert np.any(agents[0].q != agents[0].config.q_init)  # the run learnt something
+
+
+def test_agents_agree_on_a_hashed_table_and_a_two_dimensional_action():
+    env = gym.make("MountainCarContinuous-v0")
+    box = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)  # the second action dimension is ignored below
+    cfg = RVQConfig(grid=(40, 40, 40), tilings=2, commands=3, command_layout="grid", obs_low=(-1.2, -0.07, 0.0),
+                    obs_high=(0.6, 0.07, 1.0))
+    obs_space = gym.spaces.Box(np.array([-1.2, -0.07, 0.0], np.float32), np.array([0.6, 0.07, 1.0], np.float32))
+    agents = [make_agent("rvq", obs_space, box, cfg, seed=3, engine=e) for e in ("fast", "reference")]
+    agents_fcmac = agents[0].fcmac
+    assert not agents_fcmac.hashed or agents_fcmac.n_features <= 1 << 20
+    traces = []
+    for agent in agents:
+        traces.append([])
+        obs, _ = env.reset(seed=1)
+        for t in range(300):
+            x = np.append(obs, t / 300.0)
+            action = agent.act(x)
+            next_obs, reward, terminated, truncated, _ = env.step(action[:1])
+            agent.update(x, action, reward, np.append(next_obs, (t + 1) / 300.0), terminated, truncated)
+            traces[-1].append(action)
+            obs = next_obs
+    np.testing.assert_array_equal(np.array(traces[0]), np.array(traces[1]))
+    assert_same_tables(*agents)
+
+
+@pytest.mark.parametrize("case", ["q-cell-boltzmann-behaviour", "srv", "rvq"])
+def test_batched_agents_agree_over_the_native_vector_env_through_autoresets(case):
+    kind, cfg = CASES[case]
+    n = 5
+    results = []
+    for engine in ("fast", "reference"):
+        envs = gym.make_vec("rvq/Navigation-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                            heading_noise=0.1, max_episode_steps=60)
+        agent = make_agent(kind, envs.single_observation_space, envs.single_action_space, cfg, seed=2, engine=engine)
+        obs, _ = envs.reset(seed=4)
+        autoreset, actions, resets = np.zeros(n, dtype=bool), [], 0
+        for t in range(250):
+            action = agent.greedy(obs) if t % 9 == 4 else agent.act(obs)
+            next_obs, reward, terminated, truncated, _ = envs.step(action)
+            agent.update(obs, action, reward, next_obs, terminated, truncated, learn=~autoreset)
+            autoreset = terminated | truncated
+            resets += int(autoreset.sum())
+            actions.append(action)
+            obs = next_obs
+        assert resets > 0  # the run went through autoresets
+        results.append((np.array(actions), agent))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    assert_same_tables(results[0][1], results[1][1])
+
+
+def test_a_batch_of_one_is_the_single_observation_agent():
+    env = gym.make("rvq/Navigation-v0")
+    single, batched = (make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=9)
+                       for _ in range(2))
+    obs, _ = env.reset(seed=0)
+    for _ in range(200):
+        a = single.act(obs)
+        b = batched.act(obs[None])
+        np.testing.assert_array_equal(a, b[0])
+        next_obs, reward, terminated, truncated, _ = env.step(a)
+        single.update(obs, a, reward, next_obs, terminated, truncated)
+        batched.update(obs[None], b, [reward], next_obs[None], [terminated], [truncated])
+        obs = next_obs
+    assert_same_tables(single, batched)
+
+
+def test_every_config_field_reaches_the_rules_or_shapes_the_agent():
+    # a new option cannot be forgotten on its way to AgentParams (and a silent default)
+    step_fields = set(AgentParams._fields) - set(STRUCTURE)
+    config_fields = set()
+    for cls in AGENT_KINDS.values():
+        config_fields |= {f.name for f in dataclasses.fields(cls.config_class)}
+    assert config_fields - CONSTRUCTION_FIELDS == step_fields
+    # and a Literal field is the position of its value
+    env = gym.make("rvq/Navigation-v0")
+    agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(reinforcement="td", target="behaviour"))
+    p = step_params(agent)
+    hints = typing.get_type_hints(RVQConfig)
+    assert p.reinforcement == typing.get_args(hints["reinforcement"]).index("td") == 1
+    assert p.target == 1 and p.kind == 2 and p.srrv_alpha == agent.config.srrv_alpha
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_bad_input_and_overflow_are_one_line_errors(engine):
+    env = gym.make("rvq/Navigation-v0")
+    agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=0, engine=engine)
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(ConfigError, match="observation must be 2 finite numbers"):
+        agent.act(np.array([np.inf, 0.0]))
+    with pytest.raises(ConfigError, match="observation must be 2 finite numbers"):
+        agent.act([1.0, 2.0, 3.0])
+    action = agent.act(obs)
+    for reward in (None, "x", float("nan"), float("inf")):
+        with pytest.raises(ConfigError, match="reward"):
+            agent.update(obs, action, reward, obs, False, False)
+    with pytest.raises(ConfigError, match="action must be finite"):
+        agent.update(obs, np.array([np.nan], np.float32), 0.0, obs, False, False)
+    with pytest.raises(NumericError, match="(Q|SRRV) table is no longer finite"):
+        for _ in range(50):  # Q grows towards the largest float, then past it
+            agent.update(obs, action, 1e308, obs, False, False)
