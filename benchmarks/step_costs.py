@@ -24,16 +24,18 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
     from numba import njit
 
     from rvq.agents import make_agent
+    from rvq.engine import fast_runs
+    from rvq.envs import navigation
     from rvq.experiments.navigation import NavigationConfig
-    from rvq.fast.agent import agent_params, agent_tables, behaviour_command, learn_q, q_row, to_action, workspace
-    from rvq.fast.episodes import observations
-    from rvq.fast.fcmac import encode, fcmac_tables
-    from rvq.envs.navigation import observe, step_robot
     from rvq.fast import kernels
-    from rvq.fast.run import run_navigation
-    from rvq.fast.units import explore_offset, learn_units
+    from rvq.features import fcmac
+    from rvq.units import learner
 
-    kernels()  # registers the environment rules the loops below compile
+    kernels()  # compiles the rules' code
+    from rvq.fast.rules import compiled  # imports numba, as kernels() does
+
+    step_robot, observe = compiled(navigation.step_robot), compiled(navigation.observe)
+    encode, act, learn = compiled(fcmac.encode_into), compiled(learner.act), compiled(learner.learn)
     cfg = NavigationConfig(agent="rvq")
     env = cfg.env.make()
     env.reset(seed=0)
@@ -41,13 +43,14 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
     agent = make_agent(kind, env.observation_space, env.action_space, agent_cfg, seed=1)
     eval_env = cfg.env.make()
     eval_env.reset(seed=2)
-    run_navigation(agent, env, eval_env, np.random.default_rng(3), episodes=300, max_steps=1000, q_first_episodes=0,
-                   checkpoints=[300], eval_epsilon=0.05, eval_epsilon_episodes=1)
-    fc, p, tables, ws = fcmac_tables(agent.fcmac), agent_params(agent), agent_tables(agent), workspace(agent)
-    world, o = env.world(), observations(agent)
-    compiled = njit(nogil=True, _nrt=False, error_model="numpy")
+    fast_runs.run_navigation(agent, env, eval_env, np.random.default_rng(3), episodes=300, max_steps=1000,
+                             q_first_episodes=0, checkpoints=[300], eval_epsilon=0.05, eval_epsilon_episodes=1)
+    parts = agent.learner()
+    fc, p, tables, ws, o = parts.fc, parts.p, parts.tables, parts.ws, parts.o
+    world = env.world()
+    loop = njit(nogil=True, _nrt=False, error_model="numpy")
 
-    @compiled
+    @loop
     def env_steps(world, rng, n, action):
         x, y, total = world.start_x, world.start_y, 0.0
         for _ in range(n):
@@ -58,7 +61,7 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
             total += reward
         return total
 
-    @compiled
+    @loop
     def encodings(fc, world, rng, n, o):
         total = 0
         for _ in range(n):
@@ -66,18 +69,16 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
             total += encode(fc, o.obs, o.fcmac, o.indices, o.weights)
         return total
 
-    @compiled
+    @loop
     def acts(fc, p, tables, ws, world, rng, n, o):
         total = 0
         for _ in range(n):
             observe(world, 100.0 + 700.0 * rng.random(), 100.0 + 300.0 * rng.random(), o.obs)
             home = encode(fc, o.obs, o.fcmac, o.indices, o.weights)
-            command = behaviour_command(p, rng, q_row(p, tables, home, o.indices, o.weights, ws), ws)
-            to_action(p, command, explore_offset(p, tables, rng, home, o.indices, o.weights, command, ws), ws.action)
-            total += command
+            total += act(p, tables, ws, rng, home, o.indices, o.weights, True)
         return total
 
-    @compiled
+    @loop
     def learns(fc, p, tables, ws, world, rng, n, o):
         total = 0
         for i in range(n):
@@ -85,12 +86,9 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
             home = encode(fc, o.obs, o.fcmac, o.indices, o.weights)
             observe(world, 100.0 + 700.0 * rng.random(), 100.0 + 300.0 * rng.random(), o.next_obs)
             next_home = encode(fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
-            command = i % p.centres.shape[0]
-            learn_q(p, tables, home, o.indices, o.weights, command, -0.01, next_home, o.next_indices,
-                    o.next_weights, False, ws)
             ws.offset[0] = 0.1
-            learn_units(p, tables, home, o.indices, o.weights, command, ws.offset, -0.01, o.next_indices,
-                        o.next_weights, False, ws)
+            learn(p, tables, ws, home, o.indices, o.weights, i % p.centres.shape[0], ws.offset, -0.01, next_home,
+                  o.next_indices, o.next_weights, False, True, True, True)
             total += home
         return total
 

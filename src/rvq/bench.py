@@ -7,14 +7,17 @@ Rows, for each task:
 
 - ``user loop``: what a user writes: ``gymnasium.make("rvq/Navigation-v0")`` (or the bar's
   PettingZoo ``parallel_env()``) with ``agent.act`` / ``agent.update`` called from Python
-  every step (rvq agents);
+  every step (rvq agents as ``make_agent`` gives them: compiled steps when numba is importable);
 - ``reference``: the experiment's own ``train_seed`` on one core;
 - ``fast``: the compiled engine, on one thread (seeds one after another) and on one
   thread per core;
 - ``vector env``: the native vector environment (``gymnasium.make_vec(...,
   vectorization_mode="vector_entry_point")``, rvq.vector) of ``VECTOR_ENVS`` sub-envs,
   stepped from a Python loop with uniformly random actions, no agent: its ``steps`` are
-  sub-environment steps (for the bar, team steps), on whichever engine is importable.
+  sub-environment steps (for the bar, team steps), on whichever engine is importable;
+- ``vector env + agent``: the same navigation vector environment driven by one batched rvq
+  agent (``agent.act`` / ``agent.update`` on all sub-envs at once, rvq.units.batch), skipping
+  the autoreset steps as Gymnasium's next-step autoreset asks: agent-steps.
 
 Then an estimate of ``rvq train navigation --seeds 100 --episodes 1000`` on the fast
 engine (its evaluations every 50 episodes included) from a few seeds of that very run on
@@ -29,7 +32,7 @@ JSON (``--json``): an object with
     ``machine``: {``cores``: usable cores, ``load_average``: 1-minute load before the run,
                   ``python``, ``numpy``, ``numba``: versions (numba null when missing)};
     ``rows``: a list of {``task``: "navigation" | "bar", ``agent``: "rvq" | "srv" | "q4" |
-              "q" | "random", ``engine``: "user loop" | "reference" | "fast" | "vector env", ``workers``: threads or
+              "q" | "random", ``engine``: "user loop" | "reference" | "fast" | "vector env" | "vector env + agent", ``workers``: threads or
               processes used, ``steps``: agent-steps timed, ``seconds``: wall-clock seconds,
               ``cpu_seconds``: CPU time of this process (all threads), ``steps_per_second``:
               steps / seconds, ``steps_per_cpu_second``: steps / cpu_seconds,
@@ -152,7 +155,8 @@ def bar_user_loop(steps: int) -> tuple[int, Timer]:
     """Two rvq agents on ``bar_carry_v0.parallel_env(...)``; ``steps`` environment steps."""
     cfg = BarConfig()
     env = bar_carry_v0.parallel_env(**dataclasses.asdict(cfg.env))  # the experiment's env: the paper's slave state
-    master, slave = bar.make_team(cfg, env, 0, 1)
+    master, slave = (make_agent(cfg.agent, env.observation_space(name), env.action_space(name), agents.for_kind(cfg.agent),
+                                seed=seed) for name, agents, seed in ((MASTER, cfg.master, 0), (SLAVE, cfg.slave, 1)))
     team = ((MASTER, master), (SLAVE, slave))
     obs, _ = env.reset(seed=0)
     with Timer() as timer:
@@ -205,6 +209,28 @@ def vector_env_steps(env_id: str, num_envs: int, steps: int) -> tuple[int, Timer
     return steps * num_envs, timer
 
 
+def navigation_vector_agent(num_envs: int, steps: int) -> tuple[int, Timer]:
+    """One batched rvq agent learning on the native navigation vector env, from a Python loop."""
+    import gymnasium
+
+    env = gymnasium.make_vec("rvq/Navigation-v0", num_envs=num_envs, vectorization_mode="vector_entry_point")
+    agent = make_agent("rvq", env.single_observation_space, env.single_action_space, NavigationConfig().rvq, seed=0)
+    obs, _ = env.reset(seed=0)
+    learn = np.ones(num_envs, dtype=bool)
+    agent.update(obs, agent.act(obs), np.zeros(num_envs), obs, ~learn, ~learn)  # compiles or loads, untimed
+    learnt = 0
+    with Timer() as timer:
+        for _ in range(steps):
+            action = agent.act(obs)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            agent.update(obs, action, reward, next_obs, terminated, truncated, learn=learn)
+            learnt += int(learn.sum())
+            learn = ~(terminated | truncated)
+            obs = next_obs
+    env.close()
+    return learnt, timer
+
+
 # --- the table ---------------------------------------------------------------------------------
 
 def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, ...] = ("navigation", "bar"),
@@ -238,6 +264,8 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
                         agent, b.navigation_fast_episodes, b.fast_seeds_per_core * cores, workers))
         add("navigation", "random", "vector env", 1,
             lambda: vector_env_steps("rvq/Navigation-v0", VECTOR_ENVS, b.vector_steps))
+        add("navigation", "rvq", "vector env + agent", 1,
+            lambda: navigation_vector_agent(VECTOR_ENVS, b.vector_steps))
     if "bar" in tasks:
         add("bar", "rvq", "user loop", 1, lambda: bar_user_loop(b.user_steps // 2))
         for agent in BAR_AGENTS:

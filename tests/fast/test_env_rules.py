@@ -17,6 +17,7 @@ pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'r
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryEnv  # noqa: E402
 from rvq.envs.navigation import NavigationEnv  # noqa: E402
 from rvq.fast import kernels  # noqa: E402
+from rvq.envs import bar_rules, navigation  # noqa: E402
 from rvq.units import numerics  # noqa: E402
 from numba import njit  # noqa: E402, I001
 
@@ -24,6 +25,9 @@ K = kernels()
 from rvq.fast.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
 
 generator_at = compiled(numerics.generator_at)
+step_robot, observe = compiled(navigation.step_robot), compiled(navigation.observe)
+bar_step, team_start = compiled(bar_rules.bar_step), compiled(bar_rules.team_start)
+observe_master, observe_slave = compiled(bar_rules.observe_master), compiled(bar_rules.observe_slave)
 
 
 @pytest.mark.parametrize("kwargs", [
@@ -45,8 +49,8 @@ def test_navigation_step_from_random_states(kwargs):
         action = rng.uniform(-1.3, 1.3, size=1).astype(np.float32)
         draws = copy.deepcopy(env.np_random)
         ref_obs, reward, terminated, _, info = env.step(action)
-        x, y, got_reward, got_terminated, bumped, distance = K.navigation_step(world, draws, *start, action)
-        K.navigation_observe(world, x, y, obs)
+        x, y, got_reward, got_terminated, bumped, distance = step_robot(world, draws, *start, action[0])
+        observe(world, x, y, obs)
         assert (x, y, bumped) == (*info["position"], info["bumped"])
         assert (got_reward, got_terminated, distance) == (reward, terminated, info["distance_travelled"])
         np.testing.assert_array_equal(obs, ref_obs)
@@ -79,9 +83,10 @@ def test_bar_step_and_observations_from_random_states(kwargs):
         actions = rng.uniform(-1.5, 1.5, size=(2, 1)).astype(np.float32)
         draws = copy.deepcopy(env.np_random)
         obs, rewards, terminations, truncations, infos = env.step({MASTER: actions[0], SLAVE: actions[1]})
-        nmx, nmy, nsx, nsy, flags, m_reward, s_reward, terminated, truncated = K.bar_team_step(
-            world, draws, mx, my, sx, sy, steps, actions[0], actions[1])
-        K.bar_observe(world, nmx, nmy, nsx, nsy, master_obs, slave_obs)
+        nmx, nmy, nsx, nsy, flags, m_reward, s_reward, terminated, truncated = bar_step(
+            world, draws, mx, my, sx, sy, steps, actions[0][0], actions[1][0])
+        observe_master(world, nmx, nmy, master_obs)
+        observe_slave(world, nmx, nmy, nsx, nsy, slave_obs)
         assert ((nmx, nmy), (nsx, nsy)) == (infos[MASTER]["position"], infos[SLAVE]["position"])
         assert (m_reward, s_reward) == (rewards[MASTER], rewards[SLAVE])
         assert (terminated, truncated) == (terminations[MASTER], truncations[MASTER])
@@ -100,7 +105,8 @@ def test_team_start_draws_as_the_reset():
         draws = copy.deepcopy(env.np_random)
         env.reset()
         (mx, my), (sx, sy) = env.positions
-        assert K.bar_start(world, draws) == (mx, my, sx, sy)
+        assert team_start(world, draws, world.master_start_x, world.master_start_y, world.slave_start_x,
+                          world.slave_start_y) == (mx, my, sx, sy)
         assert draws.random() == env.np_random.random()
 
 

@@ -14,7 +14,7 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq.envs.navigation import NavigationEnv  # noqa: E402
+from rvq.envs.navigation import NavigationEnv, observe, step_robot  # noqa: E402
 from rvq.fast import kernels  # noqa: E402
 from rvq.features.fcmac import FCMAC, encode_into  # noqa: E402
 from rvq.units.numerics import weighted_sum  # noqa: E402
@@ -81,8 +81,8 @@ def test_step_and_observe_match_the_environment(observation):
         x, y = env.position
         rng = copy.deepcopy(env.np_random)
         ref_obs, ref_reward, ref_terminated, _, info = env.step(action)
-        nx, ny, reward, terminated, bumped, moved = K.navigation_step(world, rng, x, y, action)
-        K.navigation_observe(world, nx, ny, obs)
+        nx, ny, reward, terminated, bumped, moved = compiled(step_robot)(world, rng, x, y, action[0])
+        compiled(observe)(world, nx, ny, obs)
         assert (nx, ny) == info["position"] and bumped == info["bumped"]
         assert (reward, terminated) == (ref_reward, ref_terminated)
         np.testing.assert_array_equal(obs, ref_obs)

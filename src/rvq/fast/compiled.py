@@ -16,8 +16,7 @@ from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset
 from rvq.fast.bar_run import BarPlan, BarRecord, evaluate_bar_team, run_bar_team, team_run
 from rvq.fast.bar_trial import eval_trial, learn_trial
 from rvq.fast.cache import drop_stale_caches
-from rvq.fast.envs import (bar_joint_steps, bar_observe, bar_start, bar_team_step, navigation_move, navigation_observe,
-                           navigation_step, navigation_steps, transition)
+from rvq.fast.envs import bar_joint_steps, navigation_steps
 from rvq.fast.episodes import eval_episode, learn_episode
 from rvq.fast.numerics import generator_table, hypot, pairwise_sum
 from rvq.fast.run import RunRecord, run_navigation, train_run
@@ -29,8 +28,7 @@ drop_stale_caches([agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, r
 __all__ = [
     "BarPlan", "BarRecord", "RunRecord", "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
     "agent_state", "agent_update", "agent_update_batch",
-    "bar_joint_steps", "bar_observe", "bar_start", "bar_team_step", "eval_episode", "eval_trial", "evaluate_bar_team",
-    "generator_table", "hypot", "learn_episode", "learn_trial", "navigation_move", "navigation_observe",
-    "navigation_step", "navigation_steps", "pairwise_sum", "run_bar_team", "run_navigation", "team_run", "train_run",
-    "transition",
+    "bar_joint_steps", "eval_episode", "eval_trial", "evaluate_bar_team", "generator_table", "hypot",
+    "learn_episode", "learn_trial", "navigation_steps", "pairwise_sum", "run_bar_team", "run_navigation", "team_run",
+    "train_run",
 ]
