@@ -1,4 +1,4 @@
-"""A whole bar team's training (rvq.experiments.bar.train_team) and evaluation as a numba kernel.
+"""A whole bar team's training (rvq.engine.bar.train_team) and evaluation as a numba kernel.
 
 :func:`run_bar_team` takes what a run is made of as plain tuples and Generators (both
 agents' parts, the environments' worlds and Generators after their seeding reset, the

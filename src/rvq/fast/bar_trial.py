@@ -1,4 +1,4 @@
-"""One trial of the bar team (rvq.experiments.bar.run_trial) for the numba kernels.
+"""One trial of the bar team (rvq.engine.bar.run_trial) for the numba kernels.
 
 Each robot is an rvq.units.learner.Learner (CommandAgent.learner()): the agent's
 parameters and own arrays, which it trains in place, with buffers of its own. ``act``, ``greedy`` and

@@ -1,4 +1,4 @@
-"""Whole navigation episodes as numba kernels (rvq.experiments.episodes.run_episode).
+"""Whole navigation episodes as numba kernels (rvq.engine.episodes.run_episode).
 
 ``learn_episode`` is ``mode="learn"`` (act, step, update), ``eval_episode`` is
 ``mode="greedy"`` and ``mode="epsilon"``. The robot's position is the environment's whole

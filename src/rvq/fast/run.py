@@ -1,4 +1,4 @@
-"""A whole navigation training run as one numba kernel (rvq.experiments.navigation.train_seed).
+"""A whole navigation training run as one numba kernel (rvq.engine.navigation.train_seed).
 
 :func:`run_navigation` takes what a run is made of as plain tuples and Generators (the
 agent's parts, the environment's world, the environments' and the epsilon policy's
