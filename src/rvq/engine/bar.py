@@ -63,6 +63,8 @@ def run_trial(env, master, slave, *, mode: str, max_cycles: int, shares_violatio
               trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False) -> TrialStats:
     """One trial of the team; ``learn`` explores and updates both, ``greedy``/``epsilon`` evaluate.
 
+    Compiled twins: rvq.fast.bar_trial.learn_trial and eval_trial.
+
     ``master_fixed`` (learning mode only): the master acts greedily and does not learn.
     ``skip_team_undo``: the master does not learn from a step that the bar undid.
     """
@@ -141,7 +143,9 @@ def pretrain(cfg: Any, master, env_seed: int) -> None:
 
 
 def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None):
-    """Train one team (a fresh one, or the given agents) for ``cfg.trials``; returns (SeedRun, master, slave)."""
+    """Train one team (a fresh one, or the given agents) for ``cfg.trials``; returns (SeedRun, master, slave).
+
+    Compiled twin: rvq.fast.bar_run.team_run (with the master's pretraining on rvq.fast.episodes)."""
     env_seed, agent_seed, slave_seed, eval_seed, eval_policy_seed, pre_seed = run_seeds(cfg.base_seed, seed, 6)
     env, eval_env = cfg.env.make(**(env_overrides or {})), cfg.env.make(**(env_overrides or {}))
     if master is None:

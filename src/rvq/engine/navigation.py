@@ -60,7 +60,7 @@ def checkpoint_metrics(greedy: dict[str, EpisodeStats], eps: list[EpisodeStats],
 
 
 def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None) -> SeedRun:
-    """Train and evaluate one seed; deterministic given (cfg, seed)."""
+    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.fast.run.train_run."""
     env_seed, agent_seed, eval_seed, eval_policy_seed = run_seeds(cfg.base_seed, seed, 4)
     env, eval_env = cfg.env.make(), cfg.env.make()
     kind, agent_cfg = cfg.agent_kind_and_config()

@@ -1,6 +1,6 @@
 """The compiled engine: numba kernels that compute what the readable reference computes.
 
-The reference (rvq.agents, rvq.envs.navigation, rvq.experiments) is the specification;
+The reference (rvq.agents, rvq.envs, rvq.engine) is the specification;
 these kernels mirror it operation for operation and draw from the same
 ``numpy.random.Generator`` objects in the same order, so a seed's run is the same to the
 last bit on either engine. Numba is optional (``pip install 'rvq[fast]'``): importing
