@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import tomllib
 import types
 import typing
@@ -40,6 +41,28 @@ def check_unit_interval(name: str, value: float, *, open_right: bool = False) ->
     if not ok:
         bound = "[0, 1)" if open_right else "[0, 1]"
         raise ConfigError(f"{name} must lie in {bound}, got {value!r}")
+
+
+def check_seed(name: str, value: int) -> None:
+    """numpy's SeedSequence takes non-negative integers only."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
+
+
+def check_budget(seeds: int, episodes: int, bytes_per_episode: int = 200, bytes_per_seed: int = 2_000_000) -> None:
+    """Refuse a run whose per-seed results could not fit in this machine's memory.
+
+    The estimate is generous on purpose (a seed's episode rows and its agent): it only
+    stops the budgets that would end in a MemoryError, not the merely large ones.
+    """
+    need = seeds * (episodes * bytes_per_episode + bytes_per_seed)
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > have:
+        raise ConfigError(f"seeds = {seeds} x {episodes} episodes needs about {need / 2**30:.3g} GiB of memory, "
+                          f"more than this machine's {have / 2**30:.3g} GiB; run fewer seeds (or several sweeps)")
 
 
 def check_finite(name: str, value: float) -> None:
@@ -101,6 +124,9 @@ def _coerce(name: str, tp: Any, value: Any) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{name} must be a number, got {value!r}")
+        # TOML spells nan and inf; no rvq setting means either, and both poison every result downstream
+        if not math.isfinite(value):
+            raise ConfigError(f"{name} must be a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
@@ -200,6 +226,10 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"malformed TOML in {path}: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path} is not UTF-8 text (byte {exc.start}); TOML files must be UTF-8") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path} is a folder, not a TOML file") from None
     except OSError as exc:
         raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
 

@@ -17,10 +17,24 @@ from typing import Any
 TEMP_PREFIX = ".tmp-"
 
 
+def _read_umask() -> int:
+    # os.umask can only be read by setting it; done once, at import, before any thread starts
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+UMASK = _read_umask()
+FILE_MODE = 0o666 & ~UMASK
+"""The mode ``open()`` gives a new file: result files are as readable as the CSVs beside them."""
+
+
 def write_text_atomic(path: Path, text: str) -> None:
     path = Path(path)
     fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)
     try:
+        # mkstemp makes the file 0600, private to its owner; the results are meant to be shared
+        os.fchmod(fd, FILE_MODE)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()

@@ -48,7 +48,10 @@ class BarCarryJointEnv(gymnasium.Env):
         return self._joint(observations), self._joint_info(infos, success=False)
 
     def step(self, action: Any):
-        values = np.asarray(action, dtype=np.float64)
+        try:
+            values = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):  # a string, a dict, a ragged list: not two numbers
+            raise ActionError(f"joint action must be two numbers [master, slave], got {action!r}") from None
         if values.shape != (len(AGENTS),):
             raise ActionError(f"joint action must have shape (2,) [master, slave], got shape {values.shape}")
         master_action, slave_action = values.tolist()

@@ -59,6 +59,9 @@ class BarLayout:
             if not _inside(r, self.field):
                 raise ConfigError(f"{where}: {label} {_fmt_rect(r)} is not inside the field {_fmt_rect(self.field)}")
         for i, o in enumerate(self.obstacles):
+            # a wall outside the field would be drawn and searched around, yet no robot can reach it
+            if not _inside(o, self.field):
+                raise ConfigError(f"{where}: obstacle {i} {_fmt_rect(o)} is not inside the field {_fmt_rect(self.field)}")
             if _interiors_overlap(o, self.gate):
                 raise ConfigError(f"{where}: obstacle {i} {_fmt_rect(o)} overlaps the gate {_fmt_rect(self.gate)}")
             if _interiors_overlap(o, self.goal):
@@ -185,6 +188,8 @@ def load_bar_layout(source: str | Path = DEFAULT_LAYOUT) -> BarLayout:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise ConfigError(f"bar layout file not found: {path}") from None
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"bar layout {path} is not UTF-8 text (byte {exc.start}); TOML files must be UTF-8") from None
         except OSError as exc:
             raise ConfigError(f"cannot read bar layout {path}: {exc.strerror}") from None
         return parse_bar_layout(_parse_toml(text, str(path)), default_name=path.stem)

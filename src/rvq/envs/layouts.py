@@ -66,6 +66,9 @@ class NavigationLayout:
                 f"{where}: goal region {_fmt_rect(self.goal)} is not inside the field {_fmt_rect(self.field)}"
             )
         for i, o in enumerate(self.obstacles):
+            # a wall outside the field would be drawn and searched around, yet no robot can reach it
+            if not _inside(o, self.field):
+                raise ConfigError(f"{where}: obstacle {i} {_fmt_rect(o)} is not inside the field {_fmt_rect(self.field)}")
             if _interiors_overlap(o, self.goal):
                 raise ConfigError(
                     f"{where}: goal region {_fmt_rect(self.goal)} overlaps obstacle {i} {_fmt_rect(o)}"

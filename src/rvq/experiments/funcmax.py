@@ -14,7 +14,7 @@ from typing import Literal
 
 import numpy as np
 
-from rvq.config import check_positive, check_unit_interval, to_dict
+from rvq.config import check_budget, check_finite, check_positive, check_seed, check_unit_interval, to_dict
 from rvq.engine.seeding import run_generator
 from rvq.errors import ConfigError
 from rvq.files import write_json_atomic
@@ -68,6 +68,10 @@ class FuncMaxConfig:
         check_positive("srv_alpha", self.srv_alpha)
         check_positive("srv_beta", self.srv_beta)
         check_unit_interval("srv_sigma_min", self.srv_sigma_min)
+        check_finite("srrv_v_init", self.srrv_v_init)
+        check_seed("base_seed", self.base_seed)
+        # every seed keeps its mean after each evaluation: seeds x evals float64s
+        check_budget(self.seeds, self.evals, bytes_per_episode=16, bytes_per_seed=1_000)
 
 
 def objective(x: float, eta: float) -> float:

@@ -71,6 +71,15 @@ def from_output_folder(folder: Path, fraction: float = SUCCESS_FRACTION) -> dict
 
 def checkpoint_rows(folder: Path) -> dict[int, list[tuple[float, bool]]]:
     """Each seed's checkpoints as ``(training env steps so far, greedy success)``, in order."""
+    try:
+        return _checkpoint_rows(folder)
+    except (KeyError, ValueError, TypeError) as exc:
+        # a column missing or a cell that is not a number: the files were edited or mixed
+        detail = f"no column {exc}" if isinstance(exc, KeyError) else str(exc)
+        raise CheckpointError(f"{folder}: checkpoints.csv or episodes.csv is not rvq's ({detail})") from None
+
+
+def _checkpoint_rows(folder: Path) -> dict[int, list[tuple[float, bool]]]:
     checkpoints = _read_csv(folder / "checkpoints.csv")
     cumulative = None if "env_steps" in checkpoints[0] else _cumulative_steps(_read_csv(folder / "episodes.csv"))
     rows: dict[int, list[tuple[float, bool]]] = {}
@@ -106,8 +115,11 @@ def _cumulative_steps(episodes: list[dict]) -> dict[int, np.ndarray]:
 def _read_csv(path: Path) -> list[dict]:
     if not path.is_file():
         raise CheckpointError(f"{path.parent} holds no {path.name}: is it the output folder of 'rvq train' or 'rvq baseline'?")
-    with path.open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.DictReader(fh))
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise CheckpointError(f"{path}: not a CSV file of rvq's ({exc})") from None
     if not rows:
         raise CheckpointError(f"{path} is empty")
     return rows

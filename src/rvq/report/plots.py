@@ -35,7 +35,9 @@ def read_summary(folder: Path) -> dict:
     if not path.is_file():
         raise CheckpointError(f"{folder} holds no summary.json: is it the output folder of 'rvq train' or 'rvq baseline'?")
     try:
-        summary = json.loads(path.read_text())
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise CheckpointError(f"{path}: not UTF-8 text") from None
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
     if not isinstance(summary, dict):
@@ -74,10 +76,16 @@ def read_episode_column(folder: Path, column: str) -> np.ndarray:
     if not path.is_file():
         raise CheckpointError(f"{folder} holds no episodes.csv")
     rows: dict[int, list[float]] = {}
-    with path.open(newline="") as fh:
-        for row in csv.DictReader(fh):
-            rows.setdefault(int(row["seed"]), []).append(float(row[column]) if row[column] != "" else np.nan)
-    return np.array([rows[s] for s in sorted(rows)], dtype=np.float64)
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            for row in csv.DictReader(fh):
+                rows.setdefault(int(row["seed"]), []).append(float(row[column]) if row[column] != "" else np.nan)
+        if not rows or len({len(r) for r in rows.values()}) != 1:
+            raise ValueError("no rows, or seeds with different numbers of episodes")
+        return np.array([rows[s] for s in sorted(rows)], dtype=np.float64)
+    except (KeyError, ValueError, TypeError, UnicodeDecodeError, csv.Error) as exc:
+        detail = f"no column {exc}" if isinstance(exc, KeyError) else str(exc)
+        raise CheckpointError(f"{path}: not rvq's episodes.csv ({detail})") from None
 
 
 def _smooth(x: np.ndarray, window: int) -> np.ndarray:
