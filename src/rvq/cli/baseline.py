@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from rvq.baselines.config import ALGOS, BarBaselineConfig, NavigationBaselineConfig
-from rvq.cli.common import add_config_arguments, print_json, resolve_config
+from rvq.cli.common import add_config_arguments, check_workers, folder_arg, print_json, resolve_config
 
 CONFIGS = {"navigation": NavigationBaselineConfig, "bar": BarBaselineConfig}
 HELP = {"navigation": "one robot on rvq/Navigation-v0",
@@ -29,8 +29,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         t.add_argument("--steps", type=int, help="environment steps of training per seed (default 50000)")
         t.add_argument("--eval-every", type=int, help="environment steps between evaluations (default 2500)")
         t.add_argument("--base-seed", type=int, help="base seed (default 0)")
-        t.add_argument("--out", type=Path, help=f"output folder (default results/baseline-{task}-ALGO)")
+        t.add_argument("--out", type=folder_arg, help=f"output folder (default results/baseline-{task}-ALGO)")
         t.add_argument("--workers", type=int, default=1, help="processes, one seed each (default 1)")
+        t.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
         t.add_argument("--json", action="store_true", help="print the summary on stdout")
         t.add_argument("--no-progress", action="store_true", help="no progress bar")
         add_config_arguments(t)
@@ -43,14 +44,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rvq.baselines import sb3
+    from rvq.engine.folders import OutputFolder, check_out
 
+    check_out(args.out)
+    check_workers(args.workers, minimum=1)
     cfg = resolve_config(CONFIGS[args.task], args, {
         "algo": args.algo, "seeds": args.seeds, "steps": args.steps, "eval_every": args.eval_every,
         "base_seed": args.base_seed})
     sb3.require_sb3()
     sb3.make_env(cfg)  # a bad layout or env argument fails here, before any training
     out = args.out or Path("results") / f"baseline-{cfg.task}-{cfg.algo}"
-    summary = sb3.run(cfg, out, workers=args.workers, progress=not args.no_progress)
+    with OutputFolder(out, overwrite=args.overwrite) as stage:
+        summary = sb3.run(cfg, stage, workers=args.workers, progress=not args.no_progress)
     if args.json:
         print_json(summary)
     final = summary["final"]

@@ -9,6 +9,8 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from rvq.config import from_mapping, load_toml, merge, parse_overrides
+from rvq.errors import ConfigError
+from rvq.files import finite_json
 
 T = TypeVar("T")
 
@@ -28,5 +30,19 @@ def resolve_config(cls: type[T], args: argparse.Namespace, explicit: dict[str, A
 
 
 def print_json(payload: Any) -> None:
-    json.dump(payload, sys.stdout, indent=2)
+    """Strict JSON on stdout: NaN and infinities as null, never the ``Infinity`` other parsers refuse."""
+    json.dump(finite_json(payload), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
+
+
+def folder_arg(text: str) -> Path:
+    """An ``--out`` value: argparse's Path("") is ".", the current folder, which nobody means by an empty path."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, got an empty path")
+    return Path(text)
+
+
+def check_workers(value: int | None, flag: str = "--workers", minimum: int = 0) -> None:
+    if value is not None and value < minimum:
+        what = "non-negative (0: every core)" if minimum == 0 else f"at least {minimum}"
+        raise ConfigError(f"{flag} must be {what}, got {value}")

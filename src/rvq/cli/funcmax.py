@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rvq.cli.common import add_config_arguments, print_json, resolve_config
+from rvq.cli.common import add_config_arguments, folder_arg, print_json, resolve_config
 from rvq.experiments import funcmax
 
 
@@ -17,7 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--evals", type=int, help="evaluations per seed (default 500)")
     p.add_argument("--seeds", type=int, help="independent runs (default 100)")
     p.add_argument("--base-seed", type=int, help="base seed of the runs (default 0)")
-    p.add_argument("--out", type=Path, default=Path("results/funcmax"), help="output folder")
+    p.add_argument("--out", type=folder_arg, default=Path("results/funcmax"), help="output folder")
+    p.add_argument("--overwrite", action="store_true", help="replace what --out already holds")
     p.add_argument("--json", action="store_true", help="also print the summary on stdout")
     add_config_arguments(p)
     p.set_defaults(handler=run)
@@ -26,8 +27,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = resolve_config(funcmax.FuncMaxConfig, args, {
         "agent": args.agent, "eta": args.eta, "evals": args.evals, "seeds": args.seeds, "base_seed": args.base_seed})
-    result = funcmax.run(cfg)
-    summary = funcmax.write([result], args.out)
+    from rvq.engine.folders import OutputFolder
+
+    with OutputFolder(args.out, overwrite=args.overwrite) as stage:
+        result = funcmax.run(cfg)
+        summary = funcmax.write([result], stage)
     if args.json:
         print_json(summary)
     else:

@@ -12,6 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from rvq.cli.common import folder_arg
 from rvq.errors import ConfigError
 
 
@@ -19,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="plot greedy paths, learning curves and a summary table of training runs")
     p.add_argument("folders", nargs="+", type=Path,
                    help="output folders of 'rvq train' or 'rvq baseline' (side by side, on one chart)")
-    p.add_argument("--out", type=Path, help="where to write the figures (default: the first folder)")
+    p.add_argument("--out", type=folder_arg, help="where to write the figures (default: the first folder)")
     p.add_argument("--seed", type=int, default=0, help="whose agent to draw the greedy path of")
     p.set_defaults(handler=run)
 
@@ -37,7 +38,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"the folders come from different experiments ({', '.join(sorted(experiments))}); plot them apart")
     experiment = experiments.pop()
     baselines = [f for f, kind in kinds.items() if kind == "baseline"]
-    out = args.out or args.folders[0]
+    from rvq.engine.folders import check_out
+
+    out = check_out(args.out) or args.folders[0]
     out.mkdir(parents=True, exist_ok=True)
     written = []
     if experiment == "navigation":

@@ -11,14 +11,16 @@ import argparse
 import shlex
 from pathlib import Path
 
+from rvq.cli.common import folder_arg
 from rvq.errors import ConfigError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="run every experiment of the paper and write report.html / report.md")
     p.add_argument("--quick", action="store_true", help="small budgets: a smoke run of a couple of minutes")
-    p.add_argument("--out", type=Path, default=Path("results/reproduce"), help="output folder")
+    p.add_argument("--out", type=folder_arg, default=Path("results/reproduce"), help="output folder")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
+    p.add_argument("--overwrite", action="store_true", help="clear what --out holds first (a previous reproduction)")
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto")
     p.add_argument("--no-progress", action="store_true")
     group = p.add_mutually_exclusive_group()
@@ -32,17 +34,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from rvq.experiments import reproduce
 
+    from rvq.cli.common import check_workers
+    from rvq.engine.folders import check_out
+
+    check_out(args.out)
+    check_workers(args.workers)
     rc = reproduce.QUICK if args.quick else reproduce.ReproduceConfig()
     baselines = args.baselines
-    if args.run_baselines:
-        from rvq.baselines import sb3
-
-        sb3.require_sb3()  # the one-line error comes before any training
-        baselines = sb3.run_for_report(args.out / "baselines", rc, progress=not args.no_progress)
-    elif baselines is not None and not baselines.is_dir():
+    if baselines is not None and not baselines.is_dir():
         raise ConfigError(f"--baselines {baselines}: no such folder")
-    page = reproduce.run(args.out, rc, workers=args.workers, engine=args.engine, progress=not args.no_progress,
-                         baselines=baselines, command=_command(args))
+    with reproduce.claim(args.out, overwrite=args.overwrite):
+        if args.run_baselines:
+            from rvq.baselines import sb3
+
+            sb3.require_sb3()  # the one-line error comes before any training
+            baselines = sb3.run_for_report(args.out / "baselines", rc, progress=not args.no_progress)
+        page = reproduce.run(args.out, rc, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                             baselines=baselines, command=_command(args))
     print((args.out / "summary.txt").read_text(), end="")
     print(f"report: {page}  (and {page.with_suffix('.md')})")
     return 0

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from rvq.cli.common import folder_arg
 from rvq.errors import ConfigError
 
 
@@ -15,7 +16,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", choices=("serial", "process", "ray"), default="process")
     p.add_argument("--address", help="ray: the cluster's address (default: a local runtime)")
     p.add_argument("--workers", type=int, help="processes or ray CPUs (default: every core)")
-    p.add_argument("--out", type=Path, help="the sweep's folder (re-running the same command resumes it)")
+    p.add_argument("--out", type=folder_arg, help="the sweep's folder (re-running the same command resumes it)")
     p.add_argument("--summary", type=Path, metavar="DIR", help="summarise the sweep in DIR instead of running one")
     p.add_argument("--metric", default="greedy_steps", help="what --summary tabulates (default greedy_steps)")
     p.add_argument("--no-progress", action="store_true")
@@ -27,8 +28,13 @@ def run(args: argparse.Namespace) -> int:
         return _summary(args)
     if args.spec is None or args.out is None:
         raise ConfigError("rvq sweep needs SPEC.toml and --out DIR (or --summary DIR)")
+    from rvq.engine.folders import check_out
     from rvq.experiments.jobs import JOB_FUNCTIONS, validate
     from rvq.sweep import SweepSpec, run_sweep
+
+    check_out(args.out)
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
 
     spec = SweepSpec.from_toml(args.spec, validate=validate)
     outcome = run_sweep(spec, JOB_FUNCTIONS[spec.experiment], args.out, backend=args.backend,

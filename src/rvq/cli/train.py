@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rvq.cli.common import add_config_arguments, print_json, resolve_config
+from rvq.cli.common import add_config_arguments, check_workers, folder_arg, print_json, resolve_config
 from rvq.errors import ConfigError
 
 TASKS = ("navigation", "bar")
@@ -24,7 +24,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
     p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
     p.add_argument("--commands", type=int, help="gym: commands the action box is split into (default 4)")
-    p.add_argument("--out", type=Path, help="output folder (default results/TASK-AGENT)")
+    p.add_argument("--out", type=folder_arg, help="output folder (default results/TASK-AGENT)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run already in --out (kept until the new one is complete)")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="auto takes the compiled engine when numba is installed")
@@ -35,6 +37,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rvq.engine.folders import check_out
+
+    check_out(args.out)  # a folder that cannot be written fails now, not after the training
+    check_workers(args.workers)
     if args.task == "navigation":
         return _navigation(args)
     if args.task == "bar":
@@ -64,7 +70,8 @@ def _gym(args: argparse.Namespace) -> int:
         explicit[agent] = table
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
     out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
-    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                           overwrite=args.overwrite)
     if args.json:
         print_json(summary)
     final = summary["final"]
@@ -97,7 +104,8 @@ def _navigation(args: argparse.Namespace) -> int:
     cfg = resolve_config(navigation.NavigationConfig, args, explicit)
     cfg.env.make()  # a bad layout or env argument fails here, before any worker starts
     out = args.out or Path("results") / f"navigation-{cfg.agent}"
-    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                             overwrite=args.overwrite)
     _report(summary, args, out, "episode")
     return 0
 
@@ -114,6 +122,7 @@ def _bar(args: argparse.Namespace) -> int:
     cfg = resolve_config(bar.BarConfig, args, explicit)
     cfg.env.make()
     out = args.out or Path("results") / f"bar-{cfg.agent}"
-    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                      overwrite=args.overwrite)
     _report(summary, args, out, "trial")
     return 0

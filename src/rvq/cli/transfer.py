@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rvq.cli.common import print_json
+from rvq.cli.common import check_workers, folder_arg, print_json
 from rvq.config import check_positive
 from rvq.errors import ConfigError
 
@@ -16,7 +16,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("folder", type=Path, help="output folder of 'rvq train bar'")
     p.add_argument("--bar-scale", type=float, default=1.5, help="multiplies the bar's limits (default 1.5)")
     p.add_argument("--trials", type=int, default=100, help="fine-tuning trials (default 100; 0: zero-shot only)")
-    p.add_argument("--out", type=Path, help="output folder (default FOLDER/transfer-SCALE)")
+    p.add_argument("--out", type=folder_arg, help="output folder (default FOLDER/transfer-SCALE)")
+    p.add_argument("--overwrite", action="store_true", help="replace what --out already holds")
     p.add_argument("--workers", type=int, default=0)
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="auto takes the compiled engine when numba is installed")
@@ -28,12 +29,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from rvq.experiments import transfer
 
+    from rvq.engine.folders import OutputFolder, check_out
+
     check_positive("--bar-scale", args.bar_scale)
     if args.trials < 0:
         raise ConfigError(f"--trials must be non-negative, got {args.trials}")
-    out = args.out or args.folder / f"transfer-{args.bar_scale:g}"
-    summary = transfer.run(args.folder, args.bar_scale, args.trials, out, workers=args.workers,
-                           engine=args.engine, progress=not args.no_progress)
+    check_workers(args.workers)
+    out = check_out(args.out) or args.folder / f"transfer-{args.bar_scale:g}"
+    transfer.check_source(args.folder)  # before the lock: a wrong folder is refused whatever --out is
+    with OutputFolder(out, overwrite=args.overwrite) as stage:
+        summary = transfer.run(args.folder, args.bar_scale, args.trials, stage, workers=args.workers,
+                               engine=args.engine, progress=not args.no_progress)
     if args.json:
         print_json(summary)
     z = summary["zero_shot"]

@@ -20,18 +20,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from rvq.agents import QConfig, RVQConfig, SRVQConfig, load_agent
-from rvq.config import check_unit_interval, from_mapping, load_toml
+from rvq.agents import QConfig, RVQConfig, SRVQConfig
+from rvq.agents.checked import load_run_agent
+from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml
 from rvq.engine.bar import run_trial
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import checkpoint_schedule
+from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import train_bar_seeds
-from rvq.envs.bar_carry import BarCarryConfig, BarCarryEnv
+from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
 from rvq.envs.navigation import NavigationEnv
-from rvq.errors import ConfigError
+from rvq.errors import CheckpointError, ConfigError
 from rvq.report.summary import summarise
 
 
@@ -115,6 +117,8 @@ class BarConfig:
         if self.pretrain_master < 0:
             raise ConfigError(f"pretrain_master must be non-negative, got {self.pretrain_master}")
         check_unit_interval("eval_epsilon", self.eval_epsilon)
+        check_seed("base_seed", self.base_seed)
+        check_budget(self.seeds, self.trials + self.pretrain_master)
 
     @property
     def episodes(self) -> int:
@@ -126,20 +130,23 @@ class BarConfig:
 
 
 def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
+        progress: bool = True, overwrite: bool = False) -> dict:
+    """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run."""
     started = time.perf_counter()
-    agent_dir = out / "agents" if out is not None else None
-    # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
-    runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir, progress=progress)
-    layout = load_bar_layout(cfg.env.layout)
-    min_steps = master_min_steps(layout, cfg.env.master_step)
-    summary = summarise(cfg, runs, master_shortest_distance(layout), min_steps, "bar")
-    summary["episode_unit"] = "trial"
-    summary["pretrain_master"] = cfg.pretrain_master
-    summary["master_shares_violations"] = cfg.master_shares_violations
-    if out is not None:
-        write_outputs(out, cfg, runs, summary)
-        write_timing(out, time.perf_counter() - started, workers, resolve_engine(engine))
+    with output_folder(out, overwrite) as stage:
+        agent_dir = stage / "agents" if stage is not None else None
+        # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
+        runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
+                               progress=progress)
+        layout = load_bar_layout(cfg.env.layout)
+        min_steps = master_min_steps(layout, cfg.env.master_step)
+        summary = summarise(cfg, runs, master_shortest_distance(layout), min_steps, "bar")
+        summary["episode_unit"] = "trial"
+        summary["pretrain_master"] = cfg.pretrain_master
+        summary["master_shares_violations"] = cfg.master_shares_violations
+        if stage is not None:
+            write_outputs(stage, cfg, runs, summary)
+            write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
 
 
@@ -151,9 +158,31 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
     env = cfg.env.make(**overrides)
-    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz")
-    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz")
+    master, slave = load_team(folder, cfg, seed)
     env.reset(seed=0)
     trace: list = []
     stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace)
     return trace, stats, env
+
+
+def run_seeds(folder: Path, cfg: BarConfig) -> list[int]:
+    """The seeds whose teams a ``rvq train bar`` folder holds: exactly config.toml's, or a CheckpointError."""
+    names = {p.name for p in (folder / "agents").glob("*.npz")} if (folder / "agents").is_dir() else set()
+    expected = {f"seed_{s:03d}_{role}.npz" for s in range(cfg.seeds) for role in ("master", "slave")}
+    for name in sorted(names - expected):
+        raise CheckpointError(f"{folder / 'agents' / name}: not an agent of this run (config.toml trains "
+                              f"seeds 0-{cfg.seeds - 1}, files seed_NNN_master.npz and seed_NNN_slave.npz)")
+    for name in sorted(expected - names):
+        raise CheckpointError(f"{folder / 'agents' / name} is missing: the folder does not hold the whole run")
+    return list(range(cfg.seeds))
+
+
+def load_team(folder: Path, cfg: BarConfig, seed: int, seeds: tuple = (None, None), engine: str = "auto"):
+    """Seed ``seed``'s saved master and slave, each checked against config.toml (rvq.agents.checked)."""
+    env = cfg.env.make()
+    team = []
+    for role, robot, agents, rng in (("master", MASTER, cfg.master, seeds[0]), ("slave", SLAVE, cfg.slave, seeds[1])):
+        team.append(load_run_agent(folder / "agents" / f"seed_{seed:03d}_{role}.npz", kind=cfg.agent, role=role,
+                                   config=agents.for_kind(cfg.agent), obs_dims=env.observation_space(robot).shape[0],
+                                   act_dims=env.action_space(robot).shape[0], seed=rng, engine=engine))
+    return tuple(team)

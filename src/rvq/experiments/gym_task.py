@@ -16,9 +16,11 @@ from typing import Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.choice import resolve_engine
+from rvq.engine.folders import output_folder
 from rvq.engine.gym import train_gym_seed
 from rvq.engine.outputs import write_outputs
 from rvq.engine.pool import map_seeds
+from rvq.config import check_budget, check_seed
 from rvq.errors import ConfigError
 from rvq.report.summary import summarise
 
@@ -50,6 +52,8 @@ class GymTaskConfig:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.max_episode_steps < 0:
             raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}")
+        check_seed("base_seed", self.base_seed)
+        check_budget(self.seeds, self.episodes)
 
     @property
     def checkpoints(self) -> list[int]:
@@ -82,15 +86,16 @@ class GymTaskConfig:
 
 
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
+        progress: bool = True, overwrite: bool = False) -> dict:
     """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``)."""
     cfg.make_env()
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
-    agent_dir = out / "agents" if out is not None else None
-    runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, engine, workers=workers,
-                     label=f"{cfg.env_id} {cfg.agent}", progress=progress)
-    summary = summarise(cfg, runs, math.nan, 0, "gym")
-    summary["env_id"] = cfg.env_id
-    if out is not None:
-        write_outputs(out, cfg, runs, summary)
+    with output_folder(out, overwrite) as stage:  # written whole or not at all (rvq.engine.folders)
+        agent_dir = stage / "agents" if stage is not None else None
+        runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, engine, workers=workers,
+                         label=f"{cfg.env_id} {cfg.agent}", progress=progress)
+        summary = summarise(cfg, runs, math.nan, 0, "gym")
+        summary["env_id"] = cfg.env_id
+        if stage is not None:
+            write_outputs(stage, cfg, runs, summary)
     return summary

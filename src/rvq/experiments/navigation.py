@@ -14,10 +14,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from rvq.agents import QConfig, RVQConfig, SRVQConfig, load_agent
-from rvq.config import check_unit_interval, from_mapping, load_toml
+from rvq.agents import QConfig, RVQConfig, SRVQConfig
+from rvq.agents.checked import load_run_agent
+from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import run_episode
+from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import train_navigation_seeds
 from rvq.envs.navigation import NavigationEnv
@@ -46,6 +48,10 @@ class NavigationEnvConfig:
     observation: Literal["cartesian", "polar"] = "cartesian"
     max_episode_steps: int = 500
     """Truncation of training and evaluation episodes."""
+
+    def __post_init__(self) -> None:
+        if self.max_episode_steps < 1:
+            raise ConfigError(f"env.max_episode_steps must be at least 1, got {self.max_episode_steps}")
 
     def make(self):
         kwargs = dataclasses.asdict(self)
@@ -84,6 +90,8 @@ class NavigationConfig:
         if self.q_first_episodes < 0:
             raise ConfigError(f"q_first_episodes must be non-negative, got {self.q_first_episodes}")
         check_unit_interval("eval_epsilon", self.eval_epsilon)
+        check_seed("base_seed", self.base_seed)
+        check_budget(self.seeds, self.episodes)
 
     def agent_kind_and_config(self):
         if self.agent == "rvq":
@@ -99,18 +107,23 @@ class NavigationConfig:
 
 
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
-    """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
+        progress: bool = True, overwrite: bool = False) -> dict:
+    """Train every seed, write the output folder (when ``out`` is given) and return the summary.
+
+    ``out`` is written whole or not at all (rvq.engine.folders); one that holds a run is
+    refused before any training unless ``overwrite``, which replaces it once the new run is complete.
+    """
     started = time.perf_counter()
-    agent_dir = out / "agents" if out is not None else None
-    # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
-    runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
-                                  progress=progress)
-    env = cfg.env.make()
-    summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
-    if out is not None:
-        write_outputs(out, cfg, runs, summary)
-        write_timing(out, time.perf_counter() - started, workers, resolve_engine(engine))
+    with output_folder(out, overwrite) as stage:
+        agent_dir = stage / "agents" if stage is not None else None
+        # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
+        runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
+                                      progress=progress)
+        env = cfg.env.make()
+        summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
+        if stage is not None:
+            write_outputs(stage, cfg, runs, summary)
+            write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
 
 
@@ -121,7 +134,9 @@ def greedy_trace(folder: Path, seed: int = 0) -> tuple[list, bool, int, Navigati
     """
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
     env = cfg.env.make()
-    agent = load_agent(folder / "agents" / f"seed_{seed:03d}.npz")
+    kind, agent_cfg = cfg.agent_kind_and_config()
+    agent = load_run_agent(folder / "agents" / f"seed_{seed:03d}.npz", kind=kind, role="robot", config=agent_cfg,
+                           obs_dims=env.observation_space.shape[0], act_dims=env.action_space.shape[0])
     trace: list = []
     env.reset(seed=0)
     stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace)

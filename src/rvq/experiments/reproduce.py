@@ -11,9 +11,11 @@ A last section sets rvq beside the deep RL baselines of ``rvq baseline`` folders
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import platform
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +25,8 @@ import numpy as np
 from rvq import __version__
 from rvq.config import from_mapping, merge
 from rvq.engine.choice import resolve_engine
+from rvq.engine.folders import FolderLock, check_out, holds_files
+from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer
 from rvq.files import write_text_atomic
@@ -134,6 +138,39 @@ def folder_name(name: str) -> str:
 
 BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first", "rvq from scratch")}
 """This report's rvq runs that stand beside the baselines."""
+
+
+REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "figures", "baselines",
+                                "report.md", "report.html", "summary.txt"})
+"""What ``run`` writes into its folder: ``overwrite`` clears a folder made of these only."""
+
+
+@contextlib.contextmanager
+def claim(out: Path, *, overwrite: bool = False):
+    """Hold ``out`` for one reproduction: refused while another runs, or when it holds files, unless ``overwrite``.
+
+    Each run inside is written whole (rvq.engine.folders) and the report last, so a killed
+    reproduction leaves complete runs and no report; ``overwrite`` clears it first.
+    """
+    out = check_out(out)
+    out.absolute().parent.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out.absolute().parent / f".{out.name}.lock",
+                    f"another rvq reproduce is writing into {out}; wait for it or stop it"):
+        if holds_files(out):
+            names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+            if not overwrite:
+                raise ConfigError(f"--out {out} already holds files (a previous reproduction?); pass --overwrite "
+                                  "to clear it first or choose another folder")
+            foreign = [n for n in names if n not in REPRODUCTION_FILES]
+            if foreign:
+                raise ConfigError(f"--out {out} holds '{foreign[0]}', which rvq reproduce does not write; "
+                                  "--overwrite clears reproduction folders only: choose another folder")
+            for entry in out.iterdir():
+                if entry.is_dir() and not entry.is_symlink():
+                    shutil.rmtree(entry)
+                else:
+                    entry.unlink()
+        yield out
 
 
 def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto", progress: bool = True,

@@ -19,12 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
 from rvq.engine.runs import evaluate_team, map_team_seeds, train_team
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
-from rvq.errors import CheckpointError
-from rvq.experiments.bar import BarConfig
+from rvq.errors import CheckpointError, ConfigError
+from rvq.experiments.bar import BarConfig, load_team, run_seeds
 from rvq.files import write_json_atomic
 from rvq.report.summary import median_iqr
 
@@ -64,18 +63,29 @@ def _trained_team(folder: Path, cfg: BarConfig, seed: int):
     master_rng, slave_rng, eval_rng = (np.random.default_rng(s) for s in
                                        np.random.SeedSequence(cfg.base_seed, spawn_key=(seed, TRANSFER_STREAM)).spawn(3))
     # the reference's trials run the agents' interpreted steps; the compiled engine reads only their arrays
-    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz", seed=master_rng, engine="reference")
-    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz", seed=slave_rng, engine="reference")
+    master, slave = load_team(folder, cfg, seed, (master_rng, slave_rng), engine="reference")
     return master, slave, eval_rng
+
+
+def check_source(folder: Path) -> BarConfig:
+    """``folder``'s config when it holds a whole ``rvq train bar`` run, else a CheckpointError naming what is wrong."""
+    if not (folder / "config.toml").is_file() or not (folder / "summary.json").is_file():
+        raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or summary.json)")
+    data = load_toml(folder / "config.toml")
+    try:
+        cfg = from_mapping(BarConfig, data)
+    except ConfigError as exc:
+        raise CheckpointError(f"{folder / 'config.toml'} is not a 'rvq train bar' config ({exc})") from None
+    for seed in run_seeds(folder, cfg):
+        load_team(folder, cfg, seed, engine="reference")  # each file against config.toml, before any work
+    return cfg
 
 
 def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int = 0, engine: str = "auto",
         progress: bool = True) -> dict:
-    agents = sorted((folder / "agents").glob("seed_*_master.npz")) if (folder / "agents").is_dir() else []
-    if not (folder / "config.toml").is_file() or not agents:
-        raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or agents)")
-    seeds = [int(p.name.split("_")[1]) for p in agents]
-    pretrains = trials > 0 and from_mapping(BarConfig, load_toml(folder / "config.toml")).pretrain_master > 0
+    cfg = check_source(folder)
+    seeds = run_seeds(folder, cfg)
+    pretrains = trials > 0 and cfg.pretrain_master > 0
     rows = map_team_seeds(transfer_seed, seeds, folder, bar_scale, trials, engine, engine=engine, workers=workers,
                           label="transfer", progress=progress,
                           kernels=("bar", "navigation") if pretrains else ("bar",))
