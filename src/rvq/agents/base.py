@@ -32,7 +32,9 @@ from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, A
                                observations, pending, workspace)
 from rvq.units.qlearning import interpolated_value
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""2 records the agent's role (``master``, ``slave``, ``robot``) and its tables' shapes; 1 did not."""
+READABLE_VERSIONS = (1, 2)
 
 
 @runtime_checkable
@@ -238,12 +240,23 @@ class CommandAgent:
 
     # --- persistence ----------------------------------------------------------------------
 
-    def save(self, path: str | Path) -> None:
-        """Write the agent to ``path`` (``.npz``, no pickles), atomically."""
+    def save(self, path: str | Path, *, role: str | None = None) -> None:
+        """Write the agent to ``path`` (``.npz``, no pickles), atomically; ``role``: its place in a run.
+
+        A table that is no longer finite is refused (NumericError): load would refuse the file.
+        """
         path = Path(path)
+        arrays = self.arrays()
+        for name, table in arrays.items():
+            # -inf is a legal start (an SRRV record before its first reward); NaN and +inf are not
+            if np.isnan(table).any() or np.isposinf(table).any():
+                raise NumericError(f"cannot save {path}: the agent's '{name}' table holds NaN or +inf "
+                                   "(a reward or value overflowed)")
         meta = {
             "format_version": FORMAT_VERSION,
             "kind": self.kind,
+            "role": role,
+            "shapes": {name: list(table.shape) for name, table in arrays.items()},
             "config": to_dict(self.config),
             "obs_low": self.observation_space.low.tolist(),
             "obs_high": self.observation_space.high.tolist(),
@@ -251,9 +264,13 @@ class CommandAgent:
             "act_high": self.action_space.high.tolist(),
         }
         tmp = path.with_name(path.name + ".tmp")
-        with tmp.open("wb") as fh:
-            np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in self.arrays().items()})
-        tmp.replace(path)
+        try:
+            with tmp.open("wb") as fh:
+                np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in arrays.items()})
+            tmp.replace(path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
 
     @classmethod
     def load(cls, path: str | Path, *, seed: int | np.random.Generator | None = None,
@@ -338,14 +355,25 @@ def read_agent_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndar
             arrays = {k[len("array_"):]: data[k] for k in data.files if k.startswith("array_")}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError, json.JSONDecodeError) as exc:
         raise CheckpointError(f"{path}: not a valid rvq agent file ({type(exc).__name__})") from None
-    if not isinstance(meta, dict) or meta.get("format_version") != FORMAT_VERSION:
+    if not isinstance(meta, dict) or meta.get("format_version") not in READABLE_VERSIONS:
         version = meta.get("format_version") if isinstance(meta, dict) else None
-        raise CheckpointError(f"{path}: agent file format {version!r} is not {FORMAT_VERSION}")
+        raise CheckpointError(f"{path}: agent file format {version!r} is not one rvq reads "
+                              f"({', '.join(map(str, READABLE_VERSIONS))})")
     for key in ("kind", "config", "obs_low", "obs_high", "act_low", "act_high"):
         if key not in meta:
             raise CheckpointError(f"{path}: agent file lacks '{key}'")
     if not isinstance(meta["kind"], str):
         raise CheckpointError(f"{path}: agent kind must be a string, got {meta['kind']!r}")
+    if meta.get("role") is not None and not isinstance(meta["role"], str):
+        raise CheckpointError(f"{path}: agent role must be a string, got {meta['role']!r}")
+    shapes = meta.get("shapes")
+    if shapes is not None:
+        try:
+            recorded = {k: list(v) for k, v in shapes.items()} if isinstance(shapes, dict) else None
+        except TypeError:
+            recorded = None
+        if recorded != {k: list(v.shape) for k, v in arrays.items()}:
+            raise CheckpointError(f"{path}: the tables' shapes are not the ones the file records ({shapes!r})")
     return meta, arrays
 
 

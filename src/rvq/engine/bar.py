@@ -175,7 +175,7 @@ def train_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
     run, master, slave = train_team(cfg, seed)
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)
-        master.save(agent_dir / f"seed_{seed:03d}_master.npz")
-        slave.save(agent_dir / f"seed_{seed:03d}_slave.npz")
+        master.save(agent_dir / f"seed_{seed:03d}_master.npz", role="master")
+        slave.save(agent_dir / f"seed_{seed:03d}_slave.npz", role="slave")
         run.agent_path = str(agent_dir / f"seed_{seed:03d}_master.npz")
     return run

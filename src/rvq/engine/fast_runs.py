@@ -109,7 +109,7 @@ def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None) -> SeedRu
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)
         path = str(agent_dir / f"seed_{seed:03d}.npz")
-        agent.save(path)
+        agent.save(path, role="robot")
     return SeedRun(seed, episodes, evaluations, first_success, path)
 
 
@@ -131,8 +131,8 @@ def train_bar_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
     run, master, slave = train_team(cfg, seed)
     if agent_dir is not None:  # as bar.train_seed saves them
         agent_dir.mkdir(parents=True, exist_ok=True)
-        master.save(agent_dir / f"seed_{seed:03d}_master.npz")
-        slave.save(agent_dir / f"seed_{seed:03d}_slave.npz")
+        master.save(agent_dir / f"seed_{seed:03d}_master.npz", role="master")
+        slave.save(agent_dir / f"seed_{seed:03d}_slave.npz", role="slave")
         run.agent_path = str(agent_dir / f"seed_{seed:03d}_master.npz")
     return run
 

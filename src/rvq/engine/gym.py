@@ -50,5 +50,5 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)
         path = str(agent_dir / f"seed_{seed:03d}.npz")
-        agent.save(path)
+        agent.save(path, role="robot")
     return SeedRun(seed, cols, checkpoints, first_success, path)

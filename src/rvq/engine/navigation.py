@@ -89,5 +89,5 @@ def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None) -> SeedRun:
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)
         path = str(agent_dir / f"seed_{seed:03d}.npz")
-        agent.save(path)
+        agent.save(path, role="robot")
     return SeedRun(seed, cols, checkpoints, first_success, path)
