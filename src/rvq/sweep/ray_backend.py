@@ -2,11 +2,20 @@
 
 Ray is an optional dependency (``pip install rvq[ray]``) and is imported only here, when this
 backend is asked for.
+
+Shutdown: a local runtime started here has no dashboard (``include_dashboard=False``) and is
+stopped with ``ray.shutdown()`` when the sweep ends, fails, is interrupted (Ctrl-C) or is sent
+SIGTERM / SIGHUP. Only ``kill -9`` of the driver gives it no chance to: Ray's own processes
+(raylet, GCS, the runtime-env agent) may then outlive it, and ``ray stop`` ends them. The
+sweep itself loses nothing: re-running the same command resumes it (rvq.sweep.store).
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import signal
+import threading
 from collections import deque
 from collections.abc import Sequence
 from typing import Any
@@ -44,7 +53,9 @@ def run_ray(jobs: Sequence[Job], job_fn: JobFn, *, workers: int | None = None, a
             options["num_cpus"] = workers
         ray.init(address=address, **options)
     in_flight: dict[Any, Job] = {}
+    restore = _exit_on_termination() if started_here else contextlib.nullcontext()
     try:
+        restore.__enter__()
         remote_execute = ray.remote(num_cpus=1)(execute_job)
         shipped_fn = ray.put(job_fn)
         cpus = int(ray.cluster_resources().get("CPU", 1))
@@ -68,3 +79,22 @@ def run_ray(jobs: Sequence[Job], job_fn: JobFn, *, workers: int | None = None, a
             ray.cancel(ref, force=True)
         if started_here:
             ray.shutdown()
+        restore.__exit__(None, None, None)
+
+
+@contextlib.contextmanager
+def _exit_on_termination():
+    """SIGTERM and SIGHUP as KeyboardInterrupt, so the ``finally`` above stops the local runtime."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    saved = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
