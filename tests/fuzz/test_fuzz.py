@@ -1,0 +1,35 @@
+"""Issue 14's fuzz suite: every hostile input ends in one clean line and exit 2, or the safe behaviour.
+
+``python tests/fuzz/tally.py -v`` runs the same cases and counts tried / clean / traceback / silent.
+"""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from fuzz_cases import CLI_CASES  # noqa: E402
+from fuzz_folders import FUNCTION_CASES  # noqa: E402
+from fuzz_harness import CLEAN, Workspace, cli, judge_refusal  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def ws(tmp_path_factory):
+    return Workspace(tmp_path_factory.mktemp("fuzz_ws"))
+
+
+@pytest.mark.parametrize(("argv", "needle"), [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES])
+def test_refused_in_one_line(ws, tmp_path, argv, needle):
+    r = cli(argv(ws, tmp_path), cwd=tmp_path)  # an empty --out once meant the current folder
+    assert judge_refusal(r, needle) == CLEAN, (r.code, r.err, r.exc)
+
+
+@pytest.mark.parametrize("case", list(FUNCTION_CASES.values()), ids=list(FUNCTION_CASES))
+def test_case_is_clean(ws, tmp_path, case):
+    assert case(ws, tmp_path) == CLEAN
+
+
+def test_the_suite_is_large_enough():
+    assert len(CLI_CASES) + len(FUNCTION_CASES) >= 60
