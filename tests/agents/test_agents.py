@@ -386,11 +386,19 @@ def test_flipped_byte_is_rejected(saved, tmp_path):
 
 def test_wrong_format_version_is_rejected(saved, tmp_path):
     _, meta, arrays = saved
-    for version in (2, 0, "1", None):
+    for version in (3, 0, "1", None):
         bad = write_npz(tmp_path / "version.npz", {**meta, "format_version": version}, arrays)
         assert_rejected(bad)
     # the untouched rewrite loads: the rejections above are the version's doing
     assert isinstance(load_agent(write_npz(tmp_path / "same.npz", meta, arrays)), RVQAgent)
+
+
+def test_format_1_files_still_load_and_wrong_recorded_shapes_are_rejected(saved, tmp_path):
+    _, meta, arrays = saved
+    old = {k: v for k, v in meta.items() if k not in ("role", "shapes")}
+    assert isinstance(load_agent(write_npz(tmp_path / "v1.npz", {**old, "format_version": 1}, arrays)), RVQAgent)
+    shapes = {**meta["shapes"], "q": [1, 1]}
+    assert_rejected(write_npz(tmp_path / "shapes.npz", {**meta, "shapes": shapes}, arrays))
 
 
 def test_wrong_array_shape_is_rejected(saved, tmp_path):

@@ -409,5 +409,5 @@ def test_transfer_needs_trained_agents(bar_folder, tmp_path):
     folder, _, _ = bar_folder
     (tmp_path / "config.toml").write_text((folder / "config.toml").read_text())
     (tmp_path / "agents").mkdir()
-    with pytest.raises(CheckpointError, match="no config.toml or agents"):
+    with pytest.raises(CheckpointError, match="not the output folder"):
         transfer.run(tmp_path, 1.5, 0, tmp_path / "out", workers=1, progress=False)

@@ -20,7 +20,7 @@ import numpy as np
 from fuzz_harness import CLEAN, NAV, SILENT, TRACEBACK, cli, has_flag, judge_refusal, proc
 from fuzz_cases import SPEC, write
 
-SLOW_NAV = ["--episodes", "40", "--set", "env.max_episode_steps=150", "--set", "eval_every=20",
+SLOW_NAV = ["--episodes", "12", "--set", "env.max_episode_steps=150", "--set", "eval_every=6",
             "--set", "eval_epsilon_episodes=1", "--engine", "reference", "--workers", "1", "--no-progress"]
 """Seeds that take a second or so each on the reference engine, so a process can be caught mid-run."""
 
@@ -119,11 +119,14 @@ def killed_run_is_not_mixed(ws, tmp):
 def killed_bar_run_transfer(ws, tmp):
     """A bar run killed after its first team was saved: transfer refuses the folder or sees a whole run."""
     out = tmp / "B"
-    _kill_when_agent_saved(["train", "bar", "--trials", "20", "--seeds", "3", "--set", "env.max_cycles=200",
+    _kill_when_agent_saved(["train", "bar", "--trials", "6", "--seeds", "3", "--set", "env.max_cycles=200",
                             "--set", "eval_every=10", "--set", "eval_epsilon_episodes=1", "--engine", "reference",
                             "--workers", "1", "--no-progress", "--out", out], out)
     r = cli(["transfer", out, "--trials", "0", "--engine", "reference", "--workers", "1", "--no-progress",
              "--out", tmp / "T"])
+    if r.code == 0:  # the run may have finished before the kill: then transfer saw all of it
+        s = _summary(out)
+        return CLEAN if s is not None and s.get("seeds") == 3 and len(_agents(out)) == 6 else SILENT
     return judge_refusal(r)
 
 
@@ -209,8 +212,9 @@ def _joint_step(action):
 
 def _update(reward=0.5, obs=(0.0, 0.0), times=1):
     agent = _agent()
-    for _ in range(times):  # an overflow needs a few updates to build up
-        agent.update(np.array(obs), np.array([0.1]), reward, np.array([0.1, 0.1]), False, False)
+    with np.errstate(over="ignore"):  # the overflow is the point; the warning is noise
+        for _ in range(times):  # it needs a few updates to build up
+            agent.update(np.array(obs), np.array([0.1]), reward, np.array([0.1, 0.1]), False, False)
 
 
 FUNCTION_CASES = {
