@@ -24,6 +24,7 @@ from gymnasium import spaces
 from rvq import fast
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
+from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
 from rvq.features.fcmac import FCMAC, FcmacScratch, FcmacTables, grid_cells
@@ -60,7 +61,7 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
-class CommandAgent:
+class CommandAgent(Sb3StyleMixin):
     """Q-learning over aggregated states with commands; subclasses add a refinement unit.
 
     ``engine``: ``auto`` runs act, greedy and update as compiled code over the agent's own
