@@ -8,18 +8,40 @@ value its ``__post_init__`` refuses. Each failure is a :class:`ConfigError` nami
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import functools
+import inspect
 import math
+import textwrap
 import tomllib
 import types
 import typing
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin
 
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, UnknownKeyError
 
 T = TypeVar("T")
+
+TASKS: dict[type, str] = {}
+"""Config class -> the task name ``rvq config show`` takes for it (filled by :func:`task_config`)."""
+
+
+def task_config(name: str):
+    """Class decorator: ``cls`` is what ``rvq config show NAME`` prints, and its key errors point there."""
+
+    def mark(cls: type[T]) -> type[T]:
+        TASKS[cls] = name
+        return cls
+
+    return mark
+
+
+def show_hint(cls: type) -> str:
+    task = TASKS.get(cls, "TASK")
+    return f"'rvq config show {task}' lists every key with its default and meaning"
 
 
 # --- checks used by the configs' __post_init__ -------------------------------------------
@@ -53,11 +75,20 @@ def check_finite(name: str, value: float) -> None:
 def _type_name(tp: Any) -> str:
     if get_origin(tp) is Literal:
         return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if get_origin(tp) is not None:
+        return str(tp).replace("typing.", "")
     return getattr(tp, "__name__", str(tp))
 
 
 def _coerce(name: str, tp: Any, value: Any) -> Any:
     origin = get_origin(tp)
+    if isinstance(value, Mapping) and not dataclasses.is_dataclass(tp) and not _takes_table(tp):
+        # a table where a value goes names no key of this value: refuse it rather than guess
+        where = f"[{name}] in a config file or --set {name}.KEY=..."
+        also = ""
+        if name.rpartition(".")[2] == "agent":
+            also = f"; an agent's parameters go under its kind's table, e.g. [rvq] or --set rvq.alpha=0.3"
+        raise ConfigError(f"{name} takes {_type_name(tp)}, not a table ({where} gave {dict(value)!r}){also}")
     if origin is Literal:
         if value not in get_args(tp):
             raise ConfigError(f"{name} must be {_type_name(tp)}, got {value!r}")
@@ -109,20 +140,35 @@ def _coerce(name: str, tp: Any, value: Any) -> Any:
     return value
 
 
+def _takes_table(tp: Any) -> bool:
+    if get_origin(tp) in (typing.Union, types.UnionType):
+        return any(_takes_table(t) or dataclasses.is_dataclass(t) for t in get_args(tp))
+    return tp is Any or get_origin(tp) in (dict, Mapping) or tp in (dict, Mapping)
+
+
 def from_mapping(cls: type[T], data: Mapping[str, Any], *, prefix: str = "") -> T:
     """Build the dataclass ``cls`` from ``data``, rejecting unknown keys and wrong types."""
+    try:
+        return _from_mapping(cls, data, prefix)
+    except UnknownKeyError as exc:
+        if prefix:  # the outermost call knows the config the user typed keys for
+            raise
+        raise UnknownKeyError(f"{exc}; {show_hint(cls)}") from None
+
+
+def _from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = [k for k in data if k not in fields]
     if unknown:
         known = ", ".join(sorted(fields))
-        raise ConfigError(f"unknown config key '{prefix}{unknown[0]}' (known keys: {known})")
+        raise UnknownKeyError(f"unknown config key '{prefix}{unknown[0]}' (known keys: {known})")
     kwargs = {}
     for key, value in data.items():
         default = _field_default(fields[key])
         if dataclasses.is_dataclass(default) and isinstance(value, Mapping):
             # a table overlays the field's own default (which may differ from its class's defaults)
-            value = merge(to_dict(default), value)
+            value = merge(to_dict(default), value, strict=False)  # _coerce names a mismatch precisely
         kwargs[key] = _coerce(prefix + key, hints[key], value)
     try:
         return cls(**kwargs)
@@ -179,14 +225,24 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
     return out
 
 
-def merge(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
-    """``extra`` laid over ``base``, tables merged key by key."""
+def merge(base: Mapping[str, Any], extra: Mapping[str, Any], *, strict: bool = True,
+          _path: str = "") -> dict[str, Any]:
+    """``extra`` laid over ``base``, tables merged key by key.
+
+    A table on one side and a value on the other is a ConfigError naming the key: replacing
+    one by the other would silently drop what the user wrote (``[agent]`` in a file beside ``--agent``).
+    """
     out = dict(base)
     for key, value in extra.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = merge(out[key], value)
-        else:
-            out[key] = value
+        old = out.get(key)
+        if isinstance(value, Mapping) and isinstance(old, Mapping):
+            out[key] = merge(old, value, strict=strict, _path=f"{_path}{key}.")
+            continue
+        if strict and old is not None and value is not None and isinstance(old, Mapping) != isinstance(value, Mapping):
+            table, plain = (old, value) if isinstance(old, Mapping) else (value, old)
+            raise ConfigError(f"{_path}{key} is given both as a table ({dict(table)!r}) and as a value ({plain!r}); "
+                              f"it is one or the other ('rvq config show TASK' says which)")
+        out[key] = value
     return out
 
 
@@ -231,3 +287,68 @@ def dumps_toml(data: Mapping[str, Any], _prefix: str = "") -> str:
             lines.append(f"\n[{name}]")
             lines.append(dumps_toml(value, _prefix=name + ".").rstrip("\n"))
     return "\n".join(line for line in lines if line) + "\n"
+
+
+# --- documentation of the fields, for ``rvq config show`` -----------------------------------
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Each field's attribute docstring (the string literal right under it), base classes included."""
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if dataclasses.is_dataclass(klass):
+            docs.update(_own_field_docs(klass))
+    return docs
+
+
+@functools.cache
+def _own_field_docs(cls: type) -> dict[str, str]:
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    except (OSError, TypeError, SyntaxError):  # no source (a frozen app): the keys without their text
+        return {}
+    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+    docs = {}
+    for node, after in zip(body, body[1:]):
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(after, ast.Expr)
+                and isinstance(after.value, ast.Constant) and isinstance(after.value.value, str)):
+            docs[node.target.id] = " ".join(inspect.cleandoc(after.value.value).split())
+    return docs
+
+
+@dataclasses.dataclass(frozen=True)
+class KeyDoc:
+    """One key of a config as ``rvq config show`` prints it."""
+
+    key: str
+    default: Any
+    kind: str
+    doc: str
+
+
+def describe(config: Any, *, skip: Callable[[str], bool] = lambda key: False, prefix: str = "") -> list[KeyDoc]:
+    """Every leaf key of a config instance (nested tables flattened to ``a.b``), its value, type and doc.
+
+    ``skip(key)``: leave out a key (and a table with everything under it).
+    """
+    cls = type(config)
+    hints = typing.get_type_hints(cls)
+    docs = field_docs(cls)
+    out: list[KeyDoc] = []
+    for f in dataclasses.fields(cls):
+        key = prefix + f.name
+        if not f.init or skip(key):
+            continue
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value):
+            if docs.get(f.name):
+                out.append(KeyDoc(key, None, "table", docs[f.name]))
+            out.extend(describe(value, skip=skip, prefix=key + "."))
+        else:
+            out.append(KeyDoc(key, value, _type_name(hints[f.name]), docs.get(f.name, "")))
+    return out
+
+
+def toml_value(value: Any) -> str:
+    """A value as ``--set`` and TOML take it; None (a key left out) as ``(unset)``."""
+    return "(unset)" if value is None else _toml_literal(value)

@@ -14,6 +14,10 @@ class ConfigError(RvqError, ValueError):
     """A configuration value or key is invalid; the message names the field."""
 
 
+class UnknownKeyError(ConfigError):
+    """A config key that the config does not have; the message names it and where every key is listed."""
+
+
 class CheckpointError(RvqError):
     """An agent or results file is missing, corrupt or does not match."""
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
-from rvq.config import check_positive, check_unit_interval
+from rvq.config import check_positive, check_unit_interval, task_config
 from rvq.errors import ConfigError
 from rvq.experiments.bar import BarEnvConfig
 from rvq.experiments.navigation import NavigationEnvConfig
@@ -104,6 +104,7 @@ class _BaselineRun:
         return points if points and points[-1] == self.steps else points + [self.steps]
 
 
+@task_config("baseline:navigation")
 @dataclass(frozen=True)
 class NavigationBaselineConfig(_BaselineRun):
     """``rvq baseline navigation``: one robot on ``rvq/Navigation-v0``, as ``rvq train navigation`` builds it."""
@@ -113,6 +114,7 @@ class NavigationBaselineConfig(_BaselineRun):
     task: ClassVar[str] = "navigation"
 
 
+@task_config("baseline:bar")
 @dataclass(frozen=True)
 class BarBaselineConfig(_BaselineRun):
     """``rvq baseline bar``: one centralised policy steering both robots (``rvq/BarCarryJoint-v0``)."""

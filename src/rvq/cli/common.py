@@ -16,7 +16,8 @@ T = TypeVar("T")
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, help="a TOML file of configuration values")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override one configuration value (repeatable), e.g. --set agent.alpha=0.3")
+                        help="override one configuration value (repeatable), e.g. --set rvq.alpha=0.3 (the agent's "
+                             "parameters sit under its kind); 'rvq config show TASK' lists every key")
 
 
 def resolve_config(cls: type[T], args: argparse.Namespace, explicit: dict[str, Any]) -> T:

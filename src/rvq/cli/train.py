@@ -13,11 +13,14 @@ TASKS = ("navigation", "bar")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("train", help="train an agent on a task over many seeds")
+    p = sub.add_parser("train", help="train an agent on a task over many seeds",
+                       epilog="Every key --set and --config take, with its default and meaning: "
+                              "rvq config show TASK [--agent A].")
     p.add_argument("task", help="navigation, bar, or gym:ENV_ID (any Gymnasium environment with box spaces)")
-    p.add_argument("--agent", help="navigation: rvq, srv, q4 or q8; bar: rvq, srv or q (default rvq)")
-    p.add_argument("--seeds", type=int, help="independent runs (default 20)")
-    p.add_argument("--episodes", type=int, help="navigation: training episodes per seed (default 1000)")
+    p.add_argument("--agent", help="rvq, srv or q on every task (default rvq); navigation also takes q4 / q8, "
+                                   "aliases of q with 4 / 8 commands")
+    p.add_argument("--seeds", type=int, help="independent runs (default 20; gym tasks 5)")
+    p.add_argument("--episodes", type=int, help="navigation and gym: training episodes per seed (default 1000; gym 200)")
     p.add_argument("--trials", type=int, help="bar: training trials per seed (default 600)")
     p.add_argument("--pretrain-master", type=int, help="bar: trials of the master alone first (default 0)")
     p.add_argument("--base-seed", type=int, help="base seed (default 0)")

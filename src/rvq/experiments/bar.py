@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig, load_agent
-from rvq.config import check_unit_interval, from_mapping, load_toml
+from rvq.config import check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.bar import run_trial
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import checkpoint_schedule
@@ -82,12 +82,15 @@ def _robot(defaults: dict) -> RobotAgents:
     return RobotAgents(RVQConfig(**defaults), SRVQConfig(**defaults), QConfig(**defaults))
 
 
+@task_config("bar")
 @dataclass(frozen=True)
 class BarConfig:
     """``rvq train bar``: both robots' agents, the budget of trials, seeds, remedies."""
 
     agent: Literal["rvq", "srv", "q"] = "rvq"
-    """The agent kind of both robots: rvq, srv (the paper's comparison), or q (q4 master, q8 slave)."""
+    """The agent kind of both robots: rvq, srv (the paper's comparison), or q (Q over fixed headings:
+    master.q.commands = 4, slave.q.commands = 8). Navigation's aliases q4 / q8 name one count, and the
+    robots have one each, so the bar takes q alone."""
     seeds: int = 20
     trials: int = 600
     base_seed: int = 0

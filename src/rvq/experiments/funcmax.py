@@ -14,13 +14,14 @@ from typing import Literal
 
 import numpy as np
 
-from rvq.config import check_positive, check_unit_interval, to_dict
+from rvq.config import check_positive, check_unit_interval, task_config, to_dict
 from rvq.engine.seeding import run_generator
 from rvq.errors import ConfigError
 from rvq.files import write_json_atomic
 from rvq.units import SRRVState, map_reward, srrv_sigma, srrv_update, srv_sigma
 
 
+@task_config("funcmax")
 @dataclass(frozen=True)
 class FuncMaxConfig:
     """One function-maximisation run: an agent, a function, a budget of evaluations, seeds."""

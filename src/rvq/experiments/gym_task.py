@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
+from rvq.config import task_config
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.choice import resolve_engine
 from rvq.engine.gym import train_gym_seed
@@ -25,6 +26,7 @@ from rvq.report.summary import summarise
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
 
 
+@task_config("gym")
 @dataclass(frozen=True)
 class GymTaskConfig:
     """``rvq train gym:ENV_ID``: an agent on a Gymnasium environment, over seeds."""

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig, load_agent
-from rvq.config import check_unit_interval, from_mapping, load_toml
+from rvq.config import check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import run_episode
 from rvq.engine.outputs import write_outputs, write_timing
@@ -24,7 +24,9 @@ from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.report.summary import summarise
 
-AGENTS = ("rvq", "srv", "q4", "q8")
+AGENTS = ("rvq", "srv", "q", "q4", "q8")
+Q_ALIASES = {"q4": 4, "q8": 8}
+"""Navigation's older agent names: ``q`` with ``q.commands`` = 4 / 8 (README, "Agent names")."""
 
 
 @dataclass(frozen=True)
@@ -53,12 +55,15 @@ class NavigationEnvConfig:
         return NavigationEnv(**kwargs)
 
 
+@task_config("navigation")
 @dataclass(frozen=True)
 class NavigationConfig:
     """``rvq train navigation``: agent, budget, seeds, evaluation schedule and every parameter."""
 
-    agent: Literal["rvq", "srv", "q4", "q8"] = "rvq"
-    """rvq (Q + SRRV), srv (Q + SRV, the paper's comparison), q4 / q8 (Q over 4 / 8 fixed headings)."""
+    agent: Literal["rvq", "srv", "q", "q4", "q8"] = "rvq"
+    """rvq (Q + SRRV), srv (Q + SRV, the paper's comparison) or q (Q over q.commands fixed headings), the
+    agent kinds every task takes; q4 / q8 are aliases of q with q.commands = 4 / 8, and keep their name in
+    the run's folder and summary."""
     seeds: int = 20
     episodes: int = 1000
     base_seed: int = 0
@@ -71,7 +76,7 @@ class NavigationConfig:
     """The paper's remedy (Section V): train Q alone for this many episodes (units frozen, commands at their centres), then both."""
     env: NavigationEnvConfig = field(default_factory=NavigationEnvConfig)
     q: QConfig = field(default_factory=QConfig)
-    """Q-learning over fixed headings (q4, q8: the commands count is set by the agent name)."""
+    """Q-learning over q.commands fixed headings (the aliases q4 / q8 set the count)."""
     srv: SRVQConfig = field(default_factory=SRVQConfig)
     rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8))
     """RVQ refines 8 heading sectors by default: the best of the tuning sweep (4 sectors, as in the
@@ -84,13 +89,17 @@ class NavigationConfig:
         if self.q_first_episodes < 0:
             raise ConfigError(f"q_first_episodes must be non-negative, got {self.q_first_episodes}")
         check_unit_interval("eval_epsilon", self.eval_epsilon)
+        count = Q_ALIASES.get(self.agent)
+        if count is not None and self.q.commands not in (count, QConfig.commands):
+            raise ConfigError(f"agent '{self.agent}' is q with q.commands = {count}, but q.commands is "
+                              f"{self.q.commands}: give agent 'q' with q.commands, or leave q.commands out")
 
     def agent_kind_and_config(self):
         if self.agent == "rvq":
             return "rvq", self.rvq
         if self.agent == "srv":
             return "srv", self.srv
-        return "q", dataclasses.replace(self.q, commands=int(self.agent[1:]))
+        return "q", dataclasses.replace(self.q, commands=Q_ALIASES.get(self.agent, self.q.commands))
 
     @property
     def checkpoints(self) -> list[int]:
