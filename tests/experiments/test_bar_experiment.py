@@ -409,5 +409,17 @@ def test_transfer_needs_trained_agents(bar_folder, tmp_path):
     folder, _, _ = bar_folder
     (tmp_path / "config.toml").write_text((folder / "config.toml").read_text())
     (tmp_path / "agents").mkdir()
-    with pytest.raises(CheckpointError, match="no config.toml or agents"):
+    with pytest.raises(CheckpointError, match=r"holds no trained team \(agents/seed_NNN_master.npz\)"):
         transfer.run(tmp_path, 1.5, 0, tmp_path / "out", workers=1, progress=False)
+
+
+def test_transfer_on_a_navigation_run_says_it_is_not_a_bar_run(tmp_path):
+    from rvq.experiments import navigation
+
+    folder = tmp_path / "nav"
+    navigation.run(navigation.NavigationConfig(agent="q4", seeds=1, episodes=2, eval_every=1, eval_epsilon_episodes=1),
+                   folder, workers=1, engine="reference", progress=False)
+    assert (folder / "config.toml").is_file() and any((folder / "agents").iterdir())
+    with pytest.raises(CheckpointError, match=r"is a navigation run, not a bar run: transfer needs the output folder "
+                                              r"of 'rvq train bar'"):
+        transfer.run(folder, 1.5, 0, tmp_path / "out", workers=1, progress=False)

@@ -12,7 +12,7 @@ import pytest
 import sweep_toyjobs
 from rvq.sweep import load_results, run_sweep
 
-ray = pytest.importorskip("ray", reason="ray is not installed (pip install rvq[ray])")
+ray = pytest.importorskip("ray", reason="ray is not installed (pip install -e '.[ray]')")
 
 HERE = str(Path(__file__).resolve().parent)
 

@@ -131,7 +131,7 @@ def test_bad_run_options_are_config_errors_before_anything_is_written(tmp_path, 
 
 def test_missing_ray_is_a_config_error_naming_the_extra(tmp_path, make_spec, monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "ray", None)  # makes `import ray` fail
-    with pytest.raises(ConfigError, match=r"ray backend needs `pip install rvq\[ray\]`"):
+    with pytest.raises(ConfigError, match=r"ray backend needs ray: pip install -e '\.\[ray\]' from a checkout"):
         run_sweep(make_spec(tmp_path), sweep_toyjobs.toy_job, tmp_path / "out", backend="ray", progress=False)
     assert not (tmp_path / "out").exists()
 

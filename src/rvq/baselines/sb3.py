@@ -38,7 +38,8 @@ from rvq.report.env_steps import greedy_success_env_steps
 from rvq.report.plots import read_summary
 from rvq.report.summary import summarise
 
-MISSING_EXTRA = "deep baselines need the extra: pip install 'rvq[baselines]' (and a CPU torch, see docs/baselines.md)"
+MISSING_EXTRA = ("deep baselines need the extra: pip install -e '.[baselines]' from a checkout of rvq "
+                 "(and a CPU torch, see docs/baselines.md)")
 
 BaselineConfig = NavigationBaselineConfig | BarBaselineConfig
 

@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> int:
     from rvq import fast
 
     if not fast.available():
-        raise ConfigError("the fast engine needs numba: pip install 'rvq[fast]'")
+        raise ConfigError("the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq")
     from rvq.engine.warmup import TASKS, ensure_compiled, to_stderr
 
     seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)

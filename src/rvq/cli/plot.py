@@ -78,7 +78,7 @@ def _baseline_tracers(folders: list[Path], experiment: str) -> dict:
         # the curves and the table need only the folder's files: draw them, and say what is missing
         print("rvq: the greedy paths of baseline folders need the extra rvq[baselines] (docs/baselines.md); "
               "drawing the rest", file=sys.stderr)
-        return {f: (lambda folder, seed: "greedy path needs pip install 'rvq[baselines]'") for f in folders}
+        return {f: (lambda folder, seed: "greedy path needs pip install -e '.[baselines]'") for f in folders}
 
     def navigation(folder: Path, seed: int):
         trace, stats, cfg = sb3.greedy_trace(folder, seed)

@@ -73,7 +73,7 @@ def _gym(args: argparse.Namespace) -> int:
     final = summary["final"]
     ret = final["greedy_return"]["median"]
     print(f"{cfg.env_id} {cfg.agent}: greedy success {final['greedy_success']:.2f}, median greedy return "
-          f"{ret if ret is None else round(ret, 2)}, median first success {summary['first_success_median']}; "
+          f"{_shown(ret, 2)}, median first success {_shown(summary['first_success_median'])}; "
           f"wrote {out}", file=sys.stderr)
     return 0
 
@@ -84,9 +84,16 @@ def _report(summary: dict, args: argparse.Namespace, out: Path, unit: str) -> No
     final = summary["final"]
     steps = final["greedy_steps"]["median"]
     print(f"{summary['agent']}: greedy success {final['greedy_success']:.2f} (without unstick "
-          f"{final['greedy_plain_success']:.2f}), median greedy steps {steps if steps is None else round(steps, 1)} "
+          f"{final['greedy_plain_success']:.2f}), median greedy steps {_shown(steps, 1)} "
           f"(geometric minimum {summary['optimal_steps']}), median first success {unit} "
-          f"{summary['first_success_median']}; wrote {out}", file=sys.stderr)
+          f"{_shown(summary['first_success_median'])}; wrote {out}", file=sys.stderr)
+
+
+def _shown(value, digits: int | None = None) -> str:
+    """A median as the tables print it: '-' where no seed gave one (never None)."""
+    if value is None:
+        return "-"
+    return str(value if digits is None else round(value, digits))
 
 
 def _navigation(args: argparse.Namespace) -> int:

@@ -214,7 +214,8 @@ def _stat_row(name: str, s: dict, extra: list | None = None) -> list:
     per = s["final_per_seed"]
     return [name, s["seeds"], f"{s['final']['greedy_success']:.2f}", f"{s['final']['greedy_plain_success']:.2f}",
             f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_steps"])),
-            fmt_stat(describe(per[ratio_key(per)]), 3), s["first_success_median"], *(extra or [])]
+            fmt_stat(describe(per[ratio_key(per)]), 3),
+            "-" if s["first_success_median"] is None else s["first_success_median"], *(extra or [])]
 
 
 HEADER = ["run", "seeds", "greedy success", "without unstick", "eps=0.05 success", "greedy steps",

@@ -15,6 +15,7 @@ slave's exploring moves on the longer bar keep failing (docs/reproduction.md).
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -69,11 +70,26 @@ def _trained_team(folder: Path, cfg: BarConfig, seed: int):
     return master, slave, eval_rng
 
 
+def _bar_teams(folder: Path) -> list[Path]:
+    """The saved masters of a ``rvq train bar`` folder; anything else is a CheckpointError saying what it is."""
+    wanted = "transfer needs the output folder of 'rvq train bar'"
+    if not (folder / "config.toml").is_file():
+        raise CheckpointError(f"{folder} has no config.toml: {wanted}")
+    try:
+        experiment = json.loads((folder / "summary.json").read_text()).get("experiment")
+    except (OSError, ValueError, AttributeError):
+        experiment = None  # an unfinished run: its config and agents decide below
+    if experiment not in (None, "bar"):
+        raise CheckpointError(f"{folder} is a {experiment} run, not a bar run: {wanted}")
+    agents = sorted((folder / "agents").glob("seed_*_master.npz")) if (folder / "agents").is_dir() else []
+    if not agents:
+        raise CheckpointError(f"{folder} holds no trained team (agents/seed_NNN_master.npz): {wanted}")
+    return agents
+
+
 def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int = 0, engine: str = "auto",
         progress: bool = True) -> dict:
-    agents = sorted((folder / "agents").glob("seed_*_master.npz")) if (folder / "agents").is_dir() else []
-    if not (folder / "config.toml").is_file() or not agents:
-        raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or agents)")
+    agents = _bar_teams(folder)
     seeds = [int(p.name.split("_")[1]) for p in agents]
     pretrains = trials > 0 and from_mapping(BarConfig, load_toml(folder / "config.toml")).pretrain_master > 0
     rows = map_team_seeds(transfer_seed, seeds, folder, bar_scale, trials, engine, engine=engine, workers=workers,

@@ -20,7 +20,7 @@ from rvq.report.plots import learning_curves, ratio_key, read_summary, run_kind,
 
 HOW_TO = """\
 pip install torch --index-url https://download.pytorch.org/whl/cpu   # a CPU torch first (docs/baselines.md)
-pip install 'rvq[baselines]'
+pip install -e '.[baselines]'   # from a checkout of rvq, which is not on the package index
 for algo in sac td3 ppo; do
   rvq baseline navigation --algo $algo --seeds 3 --steps 30000 --eval-every 1000 --out baselines/navigation-$algo
   rvq baseline bar --algo $algo --seeds 3 --steps 10000 --eval-every 1000 --out baselines/bar-$algo

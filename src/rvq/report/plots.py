@@ -232,7 +232,7 @@ def summary_table(folders: list[Path]) -> str:
         plain = f.get("greedy_plain_success")
         lines.append(f"| {run_label(s)} | {s['seeds']} | {f['greedy_success']:.2f} | "
                      f"{number(plain, digits=2)} | {f['epsilon_success']:.2f} | "
-                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s['first_success_median']} | "
+                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {'-' if s['first_success_median'] is None else s['first_success_median']} | "
                      f"{number(s.get('training_steps_total_median'))} | "
                      f"{number(steps['env_steps_to_greedy_success_095'], 'never')} / "
                      f"{number(steps['env_steps_to_greedy_success_095_held'], 'never')} | "

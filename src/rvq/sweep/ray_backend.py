@@ -1,6 +1,6 @@
 """The ray backend: jobs as ray tasks on a local runtime or an existing cluster.
 
-Ray is an optional dependency (``pip install rvq[ray]``) and is imported only here, when this
+Ray is an optional dependency (``pip install -e '.[ray]'`` from a checkout) and is imported only here, when this
 backend is asked for.
 """
 
@@ -22,7 +22,7 @@ def import_ray() -> Any:
     try:
         import ray
     except ImportError:
-        raise ConfigError("ray backend needs `pip install rvq[ray]`") from None
+        raise ConfigError("ray backend needs ray: pip install -e '.[ray]' from a checkout of rvq") from None
     return ray
 
 
