@@ -19,8 +19,10 @@ def _clock(seconds: float) -> str:
 class ProgressBar:
     """Redraws itself in place on a terminal; elsewhere (logs, CI) prints a line per 10%."""
 
-    def __init__(self, total: int, *, enabled: bool = True, stream: TextIO | None = None, label: str = "sweep") -> None:
+    def __init__(self, total: int, *, enabled: bool = True, stream: TextIO | None = None, label: str = "sweep",
+                 unit: str = "") -> None:
         self.label = label
+        self.unit = unit
         self.total = total
         self.done = 0
         self.failed = 0
@@ -33,8 +35,10 @@ class ProgressBar:
         if self.enabled and self.interactive:
             self._draw()
 
-    def advance(self, *, failed: bool = False) -> None:
-        self.done += 1
+    def advance(self, n: int = 1, *, failed: bool = False) -> None:
+        if n <= 0:
+            return
+        self.done = min(self.done + n, self.total)
         self.failed += failed
         if not self.enabled:
             return
@@ -51,7 +55,7 @@ class ProgressBar:
         filled = _WIDTH * self.done // self.total
         bar = "#" * filled + "." * (_WIDTH - filled)
         elapsed = time.monotonic() - self.started
-        parts = [f"{self.label} [{bar}] {self.done}/{self.total}"]
+        parts = [f"{self.label} [{bar}] {self.done}/{self.total}" + (f" {self.unit}" if self.unit else "")]
         if self.failed:
             parts.append(f"{self.failed} failed")
         if self.done:

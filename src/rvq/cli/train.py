@@ -32,7 +32,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="auto takes the compiled engine when numba is installed")
     p.add_argument("--json", action="store_true", help="print the summary on stdout")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (it counts episodes, or the bar's trials, across seeds; on the compiled "
+                        "engine a seed's whole training is one kernel call, so its episodes count when it finishes)")
+    p.add_argument("--stream-metrics", action="store_true",
+                   help="write each evaluation as it happens: a row of OUT/checkpoints_live.csv and, where the "
+                        "tensorboard extra is installed, TensorBoard scalars in OUT/tensorboard (compiled "
+                        "engine: a seed's rows when it finishes)")
     add_config_arguments(p)
     p.set_defaults(handler=run)
 
@@ -67,7 +73,8 @@ def _gym(args: argparse.Namespace) -> int:
         explicit[agent] = table
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
     out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
-    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                           stream_metrics=args.stream_metrics)
     if args.json:
         print_json(summary)
     final = summary["final"]
@@ -107,7 +114,8 @@ def _navigation(args: argparse.Namespace) -> int:
     cfg = resolve_config(navigation.NavigationConfig, args, explicit)
     cfg.env.make()  # a bad layout or env argument fails here, before any worker starts
     out = args.out or Path("results") / f"navigation-{cfg.agent}"
-    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                             stream_metrics=args.stream_metrics)
     _report(summary, args, out, "episode")
     return 0
 
@@ -124,6 +132,7 @@ def _bar(args: argparse.Namespace) -> int:
     cfg = resolve_config(bar.BarConfig, args, explicit)
     cfg.env.make()
     out = args.out or Path("results") / f"bar-{cfg.agent}"
-    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                      stream_metrics=args.stream_metrics)
     _report(summary, args, out, "trial")
     return 0

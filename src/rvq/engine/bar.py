@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from rvq.agents import make_agent
-from rvq.engine import episodes
+from rvq.engine import episodes, monitor
 from rvq.engine.episodes import SeedRun
 from rvq.engine.seeding import run_seeds
 from rvq.envs.bar_carry import MASTER, SLAVE
@@ -168,6 +168,8 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
             first_success = trial + 1
         if trial + 1 in marks:
             checkpoints.append({"episode": trial + 1, **evaluate_team(cfg, eval_env, master, slave, min_steps, eval_rng)})
+            monitor.checkpoint_done(seed, checkpoints[-1])
+        monitor.episode_done(seed)
     return SeedRun(seed, cols, checkpoints, first_success), master, slave
 
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from rvq.agents import make_agent
+from rvq.engine import monitor
 from rvq.engine.episodes import SeedRun, run_episode
 from rvq.engine.seeding import run_seeds
 
@@ -46,6 +47,8 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
                 "greedy_return": float(np.mean([e.episode_return for e in evals])),
                 "greedy_steps": float(np.median(ok)) if ok else math.nan,
             })
+            monitor.checkpoint_done(seed, checkpoints[-1])
+        monitor.episode_done(seed)
     path = None
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)

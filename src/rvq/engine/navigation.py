@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from rvq.agents import make_agent
+from rvq.engine import monitor
 from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode
 from rvq.engine.seeding import run_seeds
 
@@ -85,6 +86,8 @@ def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None) -> SeedRun:
             first_success = ep + 1
         if ep + 1 in marks:
             checkpoints.append({"episode": ep + 1, **evaluate(cfg, agent, eval_env, optimal, eval_rng)})
+            monitor.checkpoint_done(seed, checkpoints[-1])
+        monitor.episode_done(seed)
     path = None
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)

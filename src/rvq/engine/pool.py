@@ -9,10 +9,10 @@ from __future__ import annotations
 import multiprocessing
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
-from rvq.progress import ProgressBar
+from rvq.engine.monitor import RunMonitor, drain, install, sink_to
 
 T = TypeVar("T")
 
@@ -25,31 +25,51 @@ def available_cores() -> int:
 
 
 def map_seeds(fn: Callable[..., T], seeds: Sequence[int], *args: Any, workers: int = 0,
-              label: str = "seeds", progress: bool = True) -> list[T]:
+              label: str = "seeds", progress: bool = True, monitor: RunMonitor | None = None) -> list[T]:
     """``[fn(*args, seed) for seed in seeds]``, on ``workers`` processes (0: every core).
 
-    ``fn`` must be a module-level function so spawned workers can import it.
+    ``fn`` must be a module-level function so spawned workers can import it. ``monitor``
+    (rvq.engine.monitor) collects the seeds' episode and checkpoint events while they run;
+    without one, the bar counts finished seeds.
     """
+    seeds = list(seeds)
+    monitor = monitor or RunMonitor(seeds, 1, label=label, unit="seeds", progress=progress, listens=False)
     workers = available_cores() if workers <= 0 else workers
     workers = min(workers, len(seeds))
-    bar = ProgressBar(len(seeds), enabled=progress, label=label)
-    if workers <= 1:
-        out = []
-        for seed in seeds:
-            out.append(fn(*args, seed))
-            bar.advance()
-        bar.close()
-        return out
+    monitor.start()
+    try:
+        if workers <= 1:
+            out = []
+            with sink_to(monitor.handle if monitor.live else None):
+                for seed in seeds:
+                    out.append(fn(*args, seed))
+                    monitor.seed_done(seed, out[-1])
+            return out
+        return _on_processes(fn, seeds, args, workers, monitor)
+    finally:
+        monitor.close()
+
+
+def _on_processes(fn: Callable[..., T], seeds: list[int], args: tuple, workers: int, monitor: RunMonitor) -> list[T]:
+    context = multiprocessing.get_context("spawn")
+    events = context.Queue() if monitor.live else None
     results: dict[int, T] = {}
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=install if events else None,
+                             initargs=(events,) if events else ()) as pool:
         futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
+        pending = set(futures)
         try:
-            for future in as_completed(futures):
-                results[futures[future]] = future.result()
-                bar.advance()
+            while pending:
+                # short waits, so that the bar and the streams move while seeds run
+                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                if events is not None:
+                    drain(events, monitor.handle)
+                for future in done:
+                    seed = futures[future]
+                    results[seed] = future.result()
+                    monitor.seed_done(seed, results[seed])
         except BaseException:
             for f in futures:
                 f.cancel()
             raise
-    bar.close()
     return [results[s] for s in seeds]

@@ -22,10 +22,10 @@ import numpy as np
 from rvq.engine import bar, fast_runs
 from rvq.engine.choice import Engine, resolve_engine
 from rvq.engine.episodes import SeedRun
+from rvq.engine.monitor import RunMonitor
 from rvq.engine.navigation import train_seed
 from rvq.engine.pool import available_cores, map_seeds
 from rvq.engine.warmup import ensure_compiled, to_stderr
-from rvq.progress import ProgressBar
 
 T = TypeVar("T")
 
@@ -42,20 +42,33 @@ def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None = None,
 
 def train_navigation_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "auto",
                            workers: int = 0, agent_dir: Path | None = None,
-                           progress: bool = False) -> list[SeedRun]:
-    """``[train_navigation_seed(cfg, s, agent_dir, engine) for s in seeds]`` on ``workers`` cores (0: all)."""
+                           progress: bool = False, streams: Sequence[Any] = ()) -> list[SeedRun]:
+    """``[train_navigation_seed(cfg, s, agent_dir, engine) for s in seeds]`` on ``workers`` cores (0: all).
+
+    The bar counts episodes across seeds; ``streams`` (rvq.engine.monitor) get each checkpoint's
+    metrics, as it is evaluated on the reference engine and when its seed finishes on the compiled one.
+    """
     seeds = list(seeds)
+    monitor = RunMonitor(seeds, cfg.episodes, label=f"navigation {cfg.agent}", progress=progress, streams=streams)
     if resolve_engine(engine) == "reference":
-        return map_seeds(_reference_seed, seeds, cfg, agent_dir, workers=workers, label="seeds", progress=progress)
-    workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
+        return map_seeds(_reference_seed, seeds, cfg, agent_dir, workers=workers, monitor=monitor)
     ensure_compiled(("navigation",), note=to_stderr if progress else None)
-    progress_bar = ProgressBar(len(seeds), enabled=progress, label="seeds")
-    with ThreadPoolExecutor(workers) as pool:
-        futures = [pool.submit(fast_runs.train_navigation_seed, cfg, seed, agent_dir) for seed in seeds]
-        for _ in as_completed(futures):
-            progress_bar.advance()
-    progress_bar.close()
-    return [future.result() for future in futures]
+    return _on_threads(fast_runs.train_navigation_seed, seeds, (cfg,), (agent_dir,), workers, monitor)
+
+
+def _on_threads(fn: Callable[..., T], seeds: list[int], before: tuple, after: tuple, workers: int,
+                monitor: RunMonitor) -> list[T]:
+    """``[fn(*before, seed, *after) ...]`` on threads; a kernel call tells nothing until its seed is done."""
+    workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
+    monitor.start()
+    try:
+        with ThreadPoolExecutor(workers) as pool:
+            futures = {pool.submit(fn, *before, seed, *after): seed for seed in seeds}
+            for future in as_completed(futures):
+                monitor.seed_done(futures[future], future.result())
+        return [future.result() for future in futures]
+    finally:
+        monitor.close()
 
 
 def _reference_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
@@ -89,29 +102,32 @@ def train_bar_seed(cfg: Any, seed: int, agent_dir: Path | None = None, engine: E
 
 
 def train_bar_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "auto", workers: int = 0,
-                    agent_dir: Path | None = None, progress: bool = False) -> list[SeedRun]:
-    """``[train_bar_seed(cfg, s, agent_dir, engine) for s in seeds]`` on ``workers`` cores (0: all)."""
+                    agent_dir: Path | None = None, progress: bool = False,
+                    streams: Sequence[Any] = ()) -> list[SeedRun]:
+    """``[train_bar_seed(cfg, s, agent_dir, engine) for s in seeds]`` on ``workers`` cores (0: all).
+
+    The bar counts trials across seeds (the master's pretraining aside); ``streams`` as for navigation.
+    """
     fn = bar.train_seed if resolve_engine(engine) == "reference" else fast_runs.train_bar_seed
     kernels = ("bar", "navigation") if cfg.pretrain_master else ("bar",)
-    return map_team_seeds(fn, seeds, cfg, agent_dir, engine=engine, workers=workers, label=f"bar {cfg.agent}",
-                          progress=progress, kernels=kernels)
+    monitor = RunMonitor(list(seeds), cfg.trials, label=f"bar {cfg.agent}", unit="trials", progress=progress,
+                         streams=streams)
+    return map_team_seeds(fn, seeds, cfg, agent_dir, engine=engine, workers=workers, kernels=kernels,
+                          monitor=monitor)
 
 
 def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: Engine = "auto", workers: int = 0,
-                   label: str = "seeds", progress: bool = False, kernels: Sequence[str] = ("bar",)) -> list[T]:
+                   label: str = "seeds", progress: bool = False, kernels: Sequence[str] = ("bar",),
+                   monitor: RunMonitor | None = None) -> list[T]:
     """``[fn(*args, seed) for seed in seeds]``: on processes for the reference, on threads for the fast engine.
 
-    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.engine.warmup).
+    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.engine.warmup). Without a
+    ``monitor``, the bar counts finished seeds.
     """
     seeds = list(seeds)
+    monitor = monitor or RunMonitor(seeds, 1, label=label, unit="seeds", progress=progress, listens=False)
     if resolve_engine(engine) == "reference":
-        return map_seeds(fn, seeds, *args, workers=workers, label=label, progress=progress)
+        return map_seeds(fn, seeds, *args, workers=workers, monitor=monitor)
     workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
-    ensure_compiled(kernels, workers=workers, note=to_stderr if progress else None)
-    progress_bar = ProgressBar(len(seeds), enabled=progress, label=label)
-    with ThreadPoolExecutor(workers) as pool:
-        futures = [pool.submit(fn, *args, seed) for seed in seeds]
-        for _ in as_completed(futures):
-            progress_bar.advance()
-    progress_bar.close()
-    return [future.result() for future in futures]
+    ensure_compiled(kernels, workers=workers, note=to_stderr if monitor.progress else None)
+    return _on_threads(fn, seeds, args, (), workers, monitor)

@@ -26,7 +26,9 @@ from rvq.engine.bar import run_trial
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.outputs import write_outputs, write_timing
+from rvq.engine.monitor import metric_streams
 from rvq.engine.runs import train_bar_seeds
+from rvq.engine.warmup import to_stderr
 from rvq.envs.bar_carry import BarCarryConfig, BarCarryEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
@@ -129,11 +131,17 @@ class BarConfig:
 
 
 def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
+        progress: bool = True, stream_metrics: bool = False) -> dict:
+    """Train every team, write the output folder (when ``out`` is given) and return the summary.
+
+    ``stream_metrics``: write each checkpoint to ``out`` as it is evaluated (rvq.engine.monitor.metric_streams).
+    """
     started = time.perf_counter()
     agent_dir = out / "agents" if out is not None else None
+    streams = metric_streams(out, note=to_stderr) if stream_metrics else []
     # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
-    runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir, progress=progress)
+    runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir, progress=progress,
+                           streams=streams)
     layout = load_bar_layout(cfg.env.layout)
     min_steps = master_min_steps(layout, cfg.env.master_step)
     summary = summarise(cfg, runs, master_shortest_distance(layout), min_steps, "bar")

@@ -18,8 +18,10 @@ from rvq.config import task_config
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.choice import resolve_engine
 from rvq.engine.gym import train_gym_seed
+from rvq.engine.monitor import RunMonitor, metric_streams
 from rvq.engine.outputs import write_outputs
 from rvq.engine.pool import map_seeds
+from rvq.engine.warmup import to_stderr
 from rvq.errors import ConfigError
 from rvq.report.summary import summarise
 
@@ -84,13 +86,19 @@ class GymTaskConfig:
 
 
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
-    """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``)."""
+        progress: bool = True, stream_metrics: bool = False) -> dict:
+    """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``).
+
+    The loop is Python on either engine, so the bar counts episodes and ``stream_metrics`` writes
+    each checkpoint to ``out`` as it is evaluated (rvq.engine.monitor.metric_streams).
+    """
     cfg.make_env()
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
     agent_dir = out / "agents" if out is not None else None
-    runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, engine, workers=workers,
-                     label=f"{cfg.env_id} {cfg.agent}", progress=progress)
+    seeds = list(range(cfg.seeds))
+    streams = metric_streams(out, note=to_stderr) if stream_metrics else []
+    monitor = RunMonitor(seeds, cfg.episodes, label=f"{cfg.env_id} {cfg.agent}", progress=progress, streams=streams)
+    runs = map_seeds(train_gym_seed, seeds, cfg, agent_dir, engine, workers=workers, monitor=monitor)
     summary = summarise(cfg, runs, math.nan, 0, "gym")
     summary["env_id"] = cfg.env_id
     if out is not None:

@@ -18,8 +18,10 @@ from rvq.agents import QConfig, RVQConfig, SRVQConfig, load_agent
 from rvq.config import check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import run_episode
+from rvq.engine.monitor import metric_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import train_navigation_seeds
+from rvq.engine.warmup import to_stderr
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.report.summary import summarise
@@ -108,13 +110,17 @@ class NavigationConfig:
 
 
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
-    """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
+        progress: bool = True, stream_metrics: bool = False) -> dict:
+    """Train every seed, write the output folder (when ``out`` is given) and return the summary.
+
+    ``stream_metrics``: write each checkpoint to ``out`` as it is evaluated (rvq.engine.monitor.metric_streams).
+    """
     started = time.perf_counter()
     agent_dir = out / "agents" if out is not None else None
+    streams = metric_streams(out, note=to_stderr) if stream_metrics else []
     # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
     runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
-                                  progress=progress)
+                                  progress=progress, streams=streams)
     env = cfg.env.make()
     summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
     if out is not None:

@@ -1,0 +1,103 @@
+"""The progress bar counts episodes (or trials) across seeds; checkpoint metrics stream as they happen."""
+
+import csv
+import sys
+
+import pytest
+
+from rvq.engine import bar as bar_engine
+from rvq.engine import monitor as monitor_module
+from rvq.engine.monitor import RunMonitor, TensorBoardStream, metric_streams
+from rvq.engine.pool import map_seeds
+from rvq.errors import ConfigError
+from rvq.experiments import bar, navigation
+from rvq.experiments.navigation import NavigationConfig
+
+NAV = NavigationConfig(agent="q4", seeds=1, episodes=10, eval_every=3, eval_epsilon_episodes=1)
+BAR = bar.BarConfig(agent="q", seeds=1, trials=6, eval_every=2, eval_epsilon_episodes=1,
+                    env=bar.BarEnvConfig(max_cycles=40))
+
+
+class Spy:
+    """A stream that notes, at each row, how many trials the monitor had counted."""
+
+    def __init__(self):
+        self.monitor, self.rows, self.closed = None, [], False
+
+    def write(self, seed, row):
+        self.rows.append((seed, row["episode"], self.monitor.bar.done))
+
+    def close(self):
+        self.closed = True
+
+
+def read_csv(path):
+    with path.open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_one_seed_counts_its_episodes_while_it_runs(capsys):
+    navigation.run(NAV, workers=1, engine="reference", progress=True)
+    err = capsys.readouterr().err
+    # off a terminal the bar prints a line per tenth: every episode of the one seed shows
+    assert "navigation q4 [" in err and "1/10 episodes" in err and "5/10 episodes" in err and "10/10 episodes" in err
+
+
+def test_a_checkpoint_streams_when_it_is_evaluated_not_when_the_seed_ends():
+    spy = Spy()
+    spy.monitor = RunMonitor([0], BAR.trials, label="bar", unit="trials", progress=False, streams=[spy])
+    (run,) = map_seeds(bar_engine.train_seed, [0], BAR, None, workers=1, monitor=spy.monitor)
+    # the row of trial k arrives after k - 1 trials were counted, before the seed's 6 were
+    assert spy.rows == [(0, 2, 1), (0, 4, 3), (0, 6, 5)]
+    assert [c["episode"] for c in run.checkpoints] == [2, 4, 6] and spy.closed and spy.monitor.bar.done == 6
+
+
+@pytest.mark.parametrize("engine,workers", [("reference", 1), ("reference", 2), ("fast", 2)])
+def test_the_live_csv_holds_each_checkpoint_once_as_checkpoints_csv_does(tmp_path, engine, workers, capsys):
+    if engine == "fast":
+        pytest.importorskip("numba", reason="the fast engine needs numba (pip install -e '.[fast]')")
+    cfg = NavigationConfig(agent="q4", seeds=2, episodes=6, eval_every=2, eval_epsilon_episodes=1)
+    navigation.run(cfg, tmp_path, workers=workers, engine=engine, progress=True, stream_metrics=True)
+    live = read_csv(tmp_path / "checkpoints_live.csv")
+    final = read_csv(tmp_path / "checkpoints.csv")
+    key = lambda r: (int(r["seed"]), int(r["episode"]))  # noqa: E731
+    assert sorted(map(key, live)) == sorted(map(key, final)) == [(s, e) for s in (0, 1) for e in (2, 4, 6)]
+    by_key = {key(r): r for r in final}
+    for row in live:
+        assert float(row["greedy_success"]) == float(by_key[key(row)]["greedy_success"])
+    assert "12/12 episodes" in capsys.readouterr().err
+
+
+def test_bar_runs_count_trials(capsys):
+    bar.run(BAR, workers=1, engine="reference", progress=True)
+    assert "3/6 trials" in capsys.readouterr().err
+
+
+def test_tensorboard_scalars_per_seed_at_each_checkpoint(tmp_path):
+    pytest.importorskip("tensorboard", reason="the tensorboard extra is not installed (pip install -e '.[tensorboard]')")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    navigation.run(NAV, tmp_path, workers=1, engine="reference", progress=False, stream_metrics=True)
+    events = EventAccumulator(str(tmp_path / "tensorboard" / "seed_000"))
+    events.Reload()
+    success = events.Scalars("greedy_success")
+    final = read_csv(tmp_path / "checkpoints.csv")
+    assert [s.step for s in success] == [int(r["episode"]) for r in final] == [3, 6, 9, 10]
+    assert [s.value for s in success] == [float(r["greedy_success"]) for r in final]
+
+
+def test_without_tensorboard_the_csv_streams_and_a_note_names_the_extra(tmp_path, monkeypatch):
+    monkeypatch.setattr(monitor_module, "tensorboard_available", lambda: False)
+    notes = []
+    streams = metric_streams(tmp_path, note=notes.append)
+    assert [type(s).__name__ for s in streams] == ["CsvStream"]
+    assert notes and "pip install -e '.[tensorboard]'" in notes[0]
+    for s in streams:
+        s.close()
+
+
+def test_insisting_on_tensorboard_without_it_is_a_one_line_error(tmp_path, monkeypatch):
+    for name in [m for m in sys.modules if m == "tensorboard" or m.startswith("tensorboard.")] + ["tensorboard"]:
+        monkeypatch.setitem(sys.modules, name, None)  # every import of it fails, as if not installed
+    with pytest.raises(ConfigError, match=r"TensorBoard scalars need the tensorboard extra: pip install -e"):
+        TensorBoardStream(tmp_path)
