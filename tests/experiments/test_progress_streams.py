@@ -101,3 +101,19 @@ def test_insisting_on_tensorboard_without_it_is_a_one_line_error(tmp_path, monke
         monkeypatch.setitem(sys.modules, name, None)  # every import of it fails, as if not installed
     with pytest.raises(ConfigError, match=r"TensorBoard scalars need the tensorboard extra: pip install -e"):
         TensorBoardStream(tmp_path)
+
+
+def chatty_seed(units, seed):
+    """A seed that tells far more than a pipe holds, then returns at once."""
+    for _ in range(units):
+        monitor_module.episode_done(seed)
+    return seed
+
+
+def test_workers_that_told_more_than_a_pipe_holds_still_shut_down():
+    # a worker exits only after its queue reached the pipe: the pool must read while it stops
+    # them (with a shutdown that does not read, this call never returns)
+    units = 40_000
+    monitor = RunMonitor([0, 1], units, label="chatty", progress=False, streams=[Spy()])
+    assert map_seeds(chatty_seed, [0, 1], units, workers=2, monitor=monitor) == [0, 1]
+    assert monitor.bar.done == 2 * units

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
@@ -54,22 +55,38 @@ def _on_processes(fn: Callable[..., T], seeds: list[int], args: tuple, workers: 
     context = multiprocessing.get_context("spawn")
     events = context.Queue() if monitor.live else None
     results: dict[int, T] = {}
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=install if events else None,
-                             initargs=(events,) if events else ()) as pool:
-        futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
-        pending = set(futures)
-        try:
-            while pending:
-                # short waits, so that the bar and the streams move while seeds run
-                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                if events is not None:
-                    drain(events, monitor.handle)
-                for future in done:
-                    seed = futures[future]
-                    results[seed] = future.result()
-                    monitor.seed_done(seed, results[seed])
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=install if events else None,
+                               initargs=(events,) if events else ())
+    futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
+    pending = set(futures)
+    try:
+        while pending:
+            # short waits, so that the bar and the streams move while seeds run
+            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            if events is not None:
+                drain(events, monitor.handle)
+            for future in done:
+                seed = futures[future]
+                results[seed] = future.result()
+                monitor.seed_done(seed, results[seed])
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
+    finally:
+        _shut_down(pool, events, monitor)
     return [results[s] for s in seeds]
+
+
+def _shut_down(pool: ProcessPoolExecutor, events: Any, monitor: RunMonitor) -> None:
+    """Stop the workers while still reading their events: a worker exits only once its queue's
+    buffer reached the pipe, which blocks while the pipe is full and nobody reads it."""
+    if events is None:
+        pool.shutdown()
+        return
+    closer = threading.Thread(target=pool.shutdown)
+    closer.start()
+    while closer.is_alive():
+        drain(events, monitor.handle)
+        closer.join(0.05)
+    drain(events, monitor.handle)
