@@ -17,7 +17,7 @@ import types
 import typing
 import zipfile
 from pathlib import Path
-from typing import Any, ClassVar, Literal, NamedTuple, Protocol, runtime_checkable
+from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
 import numpy as np
 from gymnasium import spaces
@@ -25,9 +25,10 @@ from gymnasium import spaces
 from rvq import fast
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
+from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
-from rvq.features.fcmac import FCMAC, FcmacScratch, FcmacTables, grid_cells
+from rvq.features.fcmac import FCMAC, grid_cells
 from rvq.units import learner
 from rvq.units import batch
 from rvq.units.batch import Streams, streams
@@ -65,7 +66,7 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
-class CommandAgent:
+class CommandAgent(Sb3StyleMixin):
     """Q-learning over aggregated states with commands; subclasses add a refinement unit.
 
     ``engine``: ``auto`` runs act, greedy and update as compiled code over the agent's own

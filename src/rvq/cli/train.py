@@ -13,11 +13,14 @@ TASKS = ("navigation", "bar")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("train", help="train an agent on a task over many seeds")
+    p = sub.add_parser("train", help="train an agent on a task over many seeds",
+                       epilog="Every key --set and --config take, with its default and meaning: "
+                              "rvq config show TASK [--agent A].")
     p.add_argument("task", help="navigation, bar, or gym:ENV_ID (any Gymnasium environment with box spaces)")
-    p.add_argument("--agent", help="navigation: rvq, srv, q4 or q8; bar: rvq, srv or q (default rvq)")
-    p.add_argument("--seeds", type=int, help="independent runs (default 20)")
-    p.add_argument("--episodes", type=int, help="navigation: training episodes per seed (default 1000)")
+    p.add_argument("--agent", help="rvq, srv or q on every task (default rvq); navigation also takes q4 / q8, "
+                                   "aliases of q with 4 / 8 commands")
+    p.add_argument("--seeds", type=int, help="independent runs (default 20; gym tasks 5)")
+    p.add_argument("--episodes", type=int, help="navigation and gym: training episodes per seed (default 1000; gym 200)")
     p.add_argument("--trials", type=int, help="bar: training trials per seed (default 600)")
     p.add_argument("--pretrain-master", type=int, help="bar: trials of the master alone first (default 0)")
     p.add_argument("--base-seed", type=int, help="base seed (default 0)")
@@ -31,7 +34,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="auto takes the compiled engine when numba is installed")
     p.add_argument("--json", action="store_true", help="print the summary on stdout")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (it counts episodes, or the bar's trials, across seeds; on the compiled "
+                        "engine a seed's whole training is one kernel call, so its episodes count when it finishes)")
+    p.add_argument("--stream-metrics", action="store_true",
+                   help="write each evaluation as it happens: a row of OUT/checkpoints_live.csv and, where the "
+                        "tensorboard extra is installed, TensorBoard scalars in OUT/tensorboard (compiled "
+                        "engine: a seed's rows when it finishes)")
     add_config_arguments(p)
     p.set_defaults(handler=run)
 
@@ -71,13 +80,13 @@ def _gym(args: argparse.Namespace) -> int:
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
     out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
     summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
-                           overwrite=args.overwrite)
+                           overwrite=args.overwrite, stream_metrics=args.stream_metrics)
     if args.json:
         print_json(summary)
     final = summary["final"]
     ret = final["greedy_return"]["median"]
     print(f"{cfg.env_id} {cfg.agent}: greedy success {final['greedy_success']:.2f}, median greedy return "
-          f"{ret if ret is None else round(ret, 2)}, median first success {summary['first_success_median']}; "
+          f"{_shown(ret, 2)}, median first success {_shown(summary['first_success_median'])}; "
           f"wrote {out}", file=sys.stderr)
     return 0
 
@@ -88,9 +97,16 @@ def _report(summary: dict, args: argparse.Namespace, out: Path, unit: str) -> No
     final = summary["final"]
     steps = final["greedy_steps"]["median"]
     print(f"{summary['agent']}: greedy success {final['greedy_success']:.2f} (without unstick "
-          f"{final['greedy_plain_success']:.2f}), median greedy steps {steps if steps is None else round(steps, 1)} "
+          f"{final['greedy_plain_success']:.2f}), median greedy steps {_shown(steps, 1)} "
           f"(geometric minimum {summary['optimal_steps']}), median first success {unit} "
-          f"{summary['first_success_median']}; wrote {out}", file=sys.stderr)
+          f"{_shown(summary['first_success_median'])}; wrote {out}", file=sys.stderr)
+
+
+def _shown(value, digits: int | None = None) -> str:
+    """A median as the tables print it: '-' where no seed gave one (never None)."""
+    if value is None:
+        return "-"
+    return str(value if digits is None else round(value, digits))
 
 
 def _navigation(args: argparse.Namespace) -> int:
@@ -105,7 +121,7 @@ def _navigation(args: argparse.Namespace) -> int:
     cfg.env.make()  # a bad layout or env argument fails here, before any worker starts
     out = args.out or Path("results") / f"navigation-{cfg.agent}"
     summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
-                             overwrite=args.overwrite)
+                             overwrite=args.overwrite, stream_metrics=args.stream_metrics)
     _report(summary, args, out, "episode")
     return 0
 
@@ -123,6 +139,6 @@ def _bar(args: argparse.Namespace) -> int:
     cfg.env.make()
     out = args.out or Path("results") / f"bar-{cfg.agent}"
     summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
-                      overwrite=args.overwrite)
+                      overwrite=args.overwrite, stream_metrics=args.stream_metrics)
     _report(summary, args, out, "trial")
     return 0

@@ -22,13 +22,15 @@ from typing import Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
-from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml
+from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.bar import run_trial
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
+from rvq.engine.monitor import metric_streams
 from rvq.engine.runs import train_bar_seeds
+from rvq.engine.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
@@ -84,12 +86,15 @@ def _robot(defaults: dict) -> RobotAgents:
     return RobotAgents(RVQConfig(**defaults), SRVQConfig(**defaults), QConfig(**defaults))
 
 
+@task_config("bar")
 @dataclass(frozen=True)
 class BarConfig:
     """``rvq train bar``: both robots' agents, the budget of trials, seeds, remedies."""
 
     agent: Literal["rvq", "srv", "q"] = "rvq"
-    """The agent kind of both robots: rvq, srv (the paper's comparison), or q (q4 master, q8 slave)."""
+    """The agent kind of both robots: rvq, srv (the paper's comparison), or q (Q over fixed headings:
+    master.q.commands = 4, slave.q.commands = 8). Navigation's aliases q4 / q8 name one count, and the
+    robots have one each, so the bar takes q alone."""
     seeds: int = 20
     trials: int = 600
     base_seed: int = 0
@@ -130,14 +135,19 @@ class BarConfig:
 
 
 def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True, overwrite: bool = False) -> dict:
-    """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run."""
+        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False) -> dict:
+    """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run.
+
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams), into
+    the run's folder while it is being written (the hidden sibling rvq.engine.folders renames into place).
+    """
     started = time.perf_counter()
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
+        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
-                               progress=progress)
+                               progress=progress, streams=streams)
         layout = load_bar_layout(cfg.env.layout)
         min_steps = master_min_steps(layout, cfg.env.master_step)
         summary = summarise(cfg, runs, master_shortest_distance(layout), min_steps, "bar")

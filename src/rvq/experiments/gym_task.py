@@ -14,19 +14,23 @@ from pathlib import Path
 from typing import Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
+from rvq.config import task_config
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import output_folder
 from rvq.engine.gym import train_gym_seed
+from rvq.engine.monitor import RunMonitor, metric_streams
 from rvq.engine.outputs import write_outputs
 from rvq.engine.pool import map_seeds
 from rvq.config import check_budget, check_seed
+from rvq.engine.warmup import to_stderr
 from rvq.errors import ConfigError
 from rvq.report.summary import summarise
 
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
 
 
+@task_config("gym")
 @dataclass(frozen=True)
 class GymTaskConfig:
     """``rvq train gym:ENV_ID``: an agent on a Gymnasium environment, over seeds."""
@@ -86,14 +90,22 @@ class GymTaskConfig:
 
 
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True, overwrite: bool = False) -> dict:
-    """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``)."""
+        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False) -> dict:
+    """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``).
+
+    The loop is Python on either engine, so the bar counts episodes and ``stream_metrics`` writes
+    each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams) into the run's folder
+    while it is being written (rvq.engine.folders).
+    """
     cfg.make_env()
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
     with output_folder(out, overwrite) as stage:  # written whole or not at all (rvq.engine.folders)
         agent_dir = stage / "agents" if stage is not None else None
-        runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, engine, workers=workers,
-                         label=f"{cfg.env_id} {cfg.agent}", progress=progress)
+        seeds = list(range(cfg.seeds))
+        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
+        monitor = RunMonitor(seeds, cfg.episodes, label=f"{cfg.env_id} {cfg.agent}", progress=progress,
+                             streams=streams)
+        runs = map_seeds(train_gym_seed, seeds, cfg, agent_dir, engine, workers=workers, monitor=monitor)
         summary = summarise(cfg, runs, math.nan, 0, "gym")
         summary["env_id"] = cfg.env_id
         if stage is not None:

@@ -16,17 +16,21 @@ from typing import Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
-from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml
+from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import run_episode
 from rvq.engine.folders import output_folder
+from rvq.engine.monitor import metric_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import train_navigation_seeds
+from rvq.engine.warmup import to_stderr
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.report.summary import summarise
 
-AGENTS = ("rvq", "srv", "q4", "q8")
+AGENTS = ("rvq", "srv", "q", "q4", "q8")
+Q_ALIASES = {"q4": 4, "q8": 8}
+"""Navigation's older agent names: ``q`` with ``q.commands`` = 4 / 8 (README, "Agent names")."""
 
 
 @dataclass(frozen=True)
@@ -59,12 +63,15 @@ class NavigationEnvConfig:
         return NavigationEnv(**kwargs)
 
 
+@task_config("navigation")
 @dataclass(frozen=True)
 class NavigationConfig:
     """``rvq train navigation``: agent, budget, seeds, evaluation schedule and every parameter."""
 
-    agent: Literal["rvq", "srv", "q4", "q8"] = "rvq"
-    """rvq (Q + SRRV), srv (Q + SRV, the paper's comparison), q4 / q8 (Q over 4 / 8 fixed headings)."""
+    agent: Literal["rvq", "srv", "q", "q4", "q8"] = "rvq"
+    """rvq (Q + SRRV), srv (Q + SRV, the paper's comparison) or q (Q over q.commands fixed headings), the
+    agent kinds every task takes; q4 / q8 are aliases of q with q.commands = 4 / 8, and keep their name in
+    the run's folder and summary."""
     seeds: int = 20
     episodes: int = 1000
     base_seed: int = 0
@@ -77,7 +84,7 @@ class NavigationConfig:
     """The paper's remedy (Section V): train Q alone for this many episodes (units frozen, commands at their centres), then both."""
     env: NavigationEnvConfig = field(default_factory=NavigationEnvConfig)
     q: QConfig = field(default_factory=QConfig)
-    """Q-learning over fixed headings (q4, q8: the commands count is set by the agent name)."""
+    """Q-learning over q.commands fixed headings (the aliases q4 / q8 set the count)."""
     srv: SRVQConfig = field(default_factory=SRVQConfig)
     rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8))
     """RVQ refines 8 heading sectors by default: the best of the tuning sweep (4 sectors, as in the
@@ -92,13 +99,17 @@ class NavigationConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.episodes)
+        count = Q_ALIASES.get(self.agent)
+        if count is not None and self.q.commands not in (count, QConfig.commands):
+            raise ConfigError(f"agent '{self.agent}' is q with q.commands = {count}, but q.commands is "
+                              f"{self.q.commands}: give agent 'q' with q.commands, or leave q.commands out")
 
     def agent_kind_and_config(self):
         if self.agent == "rvq":
             return "rvq", self.rvq
         if self.agent == "srv":
             return "srv", self.srv
-        return "q", dataclasses.replace(self.q, commands=int(self.agent[1:]))
+        return "q", dataclasses.replace(self.q, commands=Q_ALIASES.get(self.agent, self.q.commands))
 
     @property
     def checkpoints(self) -> list[int]:
@@ -107,18 +118,21 @@ class NavigationConfig:
 
 
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True, overwrite: bool = False) -> dict:
+        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary.
 
     ``out`` is written whole or not at all (rvq.engine.folders); one that holds a run is
     refused before any training unless ``overwrite``, which replaces it once the new run is complete.
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams),
+    into the run's folder while it is being written.
     """
     started = time.perf_counter()
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
+        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
-                                      progress=progress)
+                                      progress=progress, streams=streams)
         env = cfg.env.make()
         summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
         if stage is not None:

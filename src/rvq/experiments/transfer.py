@@ -15,6 +15,7 @@ slave's exploring moves on the longer bar keep failing (docs/reproduction.md).
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,13 @@ def check_source(folder: Path) -> BarConfig:
     """``folder``'s config when it holds a whole ``rvq train bar`` run, else a CheckpointError naming what is wrong."""
     if not (folder / "config.toml").is_file() or not (folder / "summary.json").is_file():
         raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or summary.json)")
+    try:
+        experiment = json.loads((folder / "summary.json").read_text()).get("experiment")
+    except (OSError, ValueError, AttributeError):
+        experiment = None  # unreadable: the config and the agents decide below
+    if experiment not in (None, "bar"):
+        raise CheckpointError(f"{folder} is a {experiment} run, not a bar run: transfer needs the output folder "
+                              "of 'rvq train bar'")
     data = load_toml(folder / "config.toml")
     try:
         cfg = from_mapping(BarConfig, data)
