@@ -74,7 +74,7 @@ def test_an_unknown_task_is_refused():
 def test_rvq_compile_says_what_it_did(compiled, capsys):
     assert main(["compile"]) == 0
     assert capsys.readouterr().out.splitlines() == ["navigation: already compiled", "bar: already compiled", "agent: already compiled",
-                                                   "vector: already compiled"]
+                                                   "batch: already compiled", "vector: already compiled"]
 
 
 def test_the_smallest_runs_are_the_experiments_defaults():

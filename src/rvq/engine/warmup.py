@@ -32,8 +32,8 @@ from rvq.envs.navigation import NavigationEnv
 KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
     "bar": ("team_run", "learn_trial", "eval_trial"),
-    "agent": ("agent_state", "agent_act", "agent_update", "agent_reset", "agent_act_batch", "agent_update_batch",
-              "agent_reset_batch"),
+    "agent": ("agent_state", "agent_act", "agent_update", "agent_reset"),
+    "batch": ("agent_act_batch", "agent_update_batch", "agent_reset_batch"),
     "vector": ("navigation_steps", "bar_joint_steps"),
 }
 """Each task's entry kernels: compiling these compiles everything they call."""
@@ -84,6 +84,8 @@ def compile_task(task: str) -> float:
         _smallest_bar_run()
     elif task == "agent":
         _smallest_agent_steps()
+    elif task == "batch":
+        _smallest_batch_steps()
     elif task == "vector":
         _smallest_vector_steps()
     else:
@@ -133,7 +135,14 @@ def _smallest_agent_steps() -> None:
     agent.update(obs, action, reward, next_obs, terminated, truncated)
     agent.greedy(next_obs)
     agent.reset()
-    batch = np.stack([obs, next_obs])
+
+
+def _smallest_batch_steps() -> None:
+    """The compiled agent's steps on a batch of observations (rvq.units.batch), compiled apart from the single ones."""
+    env = NavigationEnv()
+    agent = make_agent("rvq", env.observation_space, env.action_space, NAVIGATION_AGENT, seed=0, engine="fast")
+    obs, _ = env.reset(seed=0)
+    batch = np.stack([obs, obs])
     actions = agent.act(batch)
     agent.update(batch, actions, np.zeros(2), batch, np.zeros(2, dtype=bool), np.zeros(2, dtype=bool))
     agent.greedy(batch)

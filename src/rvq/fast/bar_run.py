@@ -13,7 +13,6 @@ call costs about 0.05 ms, while a kernel calling it would be compiled with its c
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np

@@ -9,7 +9,6 @@ result).
 
 from __future__ import annotations
 
-from typing import NamedTuple
 
 import numpy as np
 
