@@ -14,23 +14,14 @@ import numpy as np
 from rvq.stats._checks import as_float_array, finite_sample, require_finite
 
 
-def _middle_half_weights(n: int) -> np.ndarray:
-    # Sorted sample i holds the probability mass [i/n, (i+1)/n); its weight is the part of
-    # that mass inside [1/4, 3/4]. Scaled by 4n the bounds are integers, so the weights are
-    # exact and sum to one without rounding drift.
-    starts = 4 * np.arange(n)
-    overlap = np.clip(np.minimum(starts + 4, 3 * n) - np.maximum(starts, n), 0, None)
-    return overlap / (2.0 * n)
-
-
 def iqm(x: Any, *, axis: int | None = None) -> float | np.ndarray:
-    """Interquartile mean: the mean of the middle 50% of the sample's probability mass.
+    """Interquartile mean as rliable computes it: ``scipy.stats.trim_mean(x, 0.25)``.
 
-    Agarwal et al. (2021), Sec. 4. Each of the ``n`` sorted values carries mass ``1/n``; the
-    values straddling the 25th and 75th percentiles count with the fraction of their mass
-    that lies inside, e.g. for ``n = 10`` the 3rd and 8th smallest values count half. When
-    ``n`` is a multiple of 4 this equals ``scipy.stats.trim_mean(x, 0.25)``, which otherwise
-    drops ``floor(n / 4)`` whole values from each end.
+    Agarwal et al. (2021), Sec. 4; rliable's ``aggregate_iqm``. The ``n // 4`` smallest and
+    ``n // 4`` largest values are dropped whole and the rest averaged, so for
+    ``[40, 43, 44, 46, 50, 90]`` it is ``(43 + 44 + 46 + 50) / 4 = 45.75``. Users compare
+    IQMs across papers, so rvq keeps rliable's definition rather than a mass-weighted one
+    that counts the values straddling the quartiles in part.
 
     ``axis=None`` aggregates all values; an integer axis returns one IQM per remaining index
     (used by the bootstrap to evaluate many resamples at once).
@@ -41,8 +32,10 @@ def iqm(x: Any, *, axis: int | None = None) -> float | np.ndarray:
         axis = -1
     values = np.moveaxis(values, axis, -1)
     require_finite(values, "iqm")
-    weights = _middle_half_weights(values.shape[-1])
-    result = np.sort(values, axis=-1) @ weights
+    n = values.shape[-1]
+    # scipy's trim_mean cuts int(0.25 * n) values from each end; 0.25 * n is exact in floating point
+    cut = n // 4
+    result = np.sort(values, axis=-1)[..., cut:n - cut].mean(axis=-1)
     return float(result) if np.ndim(result) == 0 else result
 
 
