@@ -338,7 +338,8 @@ def test_saved_team_replays_its_final_greedy_evaluation(bar_folder):
     header, cps = read_csv(out / "checkpoints.csv")
     col = {k: i for i, k in enumerate(header)}
     for seed, (master, slave) in trained.items():
-        trace, stats, _ = greedy_team_trace(out, seed)
+        # the trained agents evaluate with their config's unstick aid; the replay asks for it
+        trace, stats, _ = greedy_team_trace(out, seed, unstick=True)
         env = CFG.env.make()
         env.reset(seed=0)
         mine: list = []
@@ -346,6 +347,11 @@ def test_saved_team_replays_its_final_greedy_evaluation(bar_folder):
         assert stats == live and trace == mine
         final = [r for r in cps if int(r[col["seed"]]) == seed][-1]
         assert float(final[col["greedy_success"]]) == float(stats.success)
+        # by default the replay is the policy as learned, the final plain greedy evaluation
+        _, plain, _ = greedy_team_trace(out, seed)
+        assert float(final[col["greedy_plain_success"]]) == float(plain.success)
+        if plain.success:
+            assert float(final[col["greedy_plain_steps"]]) == plain.steps
 
 
 # --- transfer ------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ charges the master for the team's bar faults too, so that it learns paths the sl
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,7 +32,8 @@ from rvq.envs.bar_carry import BarCarryConfig, BarCarryEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
 from rvq.envs.navigation import NavigationEnv
-from rvq.errors import ConfigError
+from rvq.errors import CheckpointError, ConfigError
+from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
 
@@ -126,7 +128,7 @@ class BarConfig:
 
 
 def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
+        progress: bool = True, label: str | None = None) -> dict:
     started = time.perf_counter()
     agent_dir = out / "agents" if out is not None else None
     # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
@@ -137,23 +139,32 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
     summary["episode_unit"] = "trial"
     summary["pretrain_master"] = cfg.pretrain_master
     summary["master_shares_violations"] = cfg.master_shares_violations
+    if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
+        summary["label"] = label
     if out is not None:
         write_outputs(out, cfg, runs, summary)
         write_timing(out, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
 
 
-def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None):
+def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None, *, unstick: bool = False,
+                      film: bool = False):
     """Seed ``seed``'s saved team of a ``rvq train bar`` folder in one greedy trial.
 
-    The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws.
+    The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws: the policy as
+    learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
+    is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
     """
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
-    env = cfg.env.make(**overrides)
-    master = load_agent(folder / "agents" / f"seed_{seed:03d}_master.npz")
-    slave = load_agent(folder / "agents" / f"seed_{seed:03d}_slave.npz")
+    env = cfg.env.make(render_mode="rgb_array" if film else None, **overrides)
+    files = [folder / "agents" / f"seed_{seed:03d}_{robot}.npz" for robot in ("master", "slave")]
+    if not all(f.is_file() for f in files):
+        raise CheckpointError(f"{folder} has no team of seed {seed} ({files[0].name})")
+    master, slave = (load_agent(f) for f in files)
+    for agent in (master, slave):
+        agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     env.reset(seed=0)
-    trace: list = []
+    trace: list = FilmingTrace(env) if film else []
     stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace)
     return trace, stats, env

@@ -82,7 +82,7 @@ class GymTaskConfig:
 
 
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
+        progress: bool = True, label: str | None = None) -> dict:
     """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``)."""
     cfg.make_env()
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
@@ -91,6 +91,8 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
                      label=f"{cfg.env_id} {cfg.agent}", progress=progress)
     summary = summarise(cfg, runs, math.nan, 0, "gym")
     summary["env_id"] = cfg.env_id
+    if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
+        summary["label"] = label
     if out is not None:
         write_outputs(out, cfg, runs, summary)
     return summary

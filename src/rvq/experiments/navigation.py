@@ -21,7 +21,8 @@ from rvq.engine.episodes import run_episode
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import train_navigation_seeds
 from rvq.envs.navigation import NavigationEnv
-from rvq.errors import ConfigError
+from rvq.errors import CheckpointError, ConfigError
+from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
 AGENTS = ("rvq", "srv", "q4", "q8")
@@ -47,10 +48,10 @@ class NavigationEnvConfig:
     max_episode_steps: int = 500
     """Truncation of training and evaluation episodes."""
 
-    def make(self):
+    def make(self, render_mode: str | None = None):
         kwargs = dataclasses.asdict(self)
         kwargs.pop("max_episode_steps")
-        return NavigationEnv(**kwargs)
+        return NavigationEnv(**kwargs, render_mode=render_mode)
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ class NavigationConfig:
 
 
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True) -> dict:
+        progress: bool = True, label: str | None = None) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary."""
     started = time.perf_counter()
     agent_dir = out / "agents" if out is not None else None
@@ -108,21 +109,30 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
                                   progress=progress)
     env = cfg.env.make()
     summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
+    if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
+        summary["label"] = label
     if out is not None:
         write_outputs(out, cfg, runs, summary)
         write_timing(out, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
 
 
-def greedy_trace(folder: Path, seed: int = 0) -> tuple[list, bool, int, NavigationConfig]:
+def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
+                 film: bool = False) -> tuple[list, bool, int, NavigationConfig]:
     """Seed ``seed``'s saved agent of a ``rvq train navigation`` folder in one greedy episode.
 
-    The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws.
+    The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws: the policy as
+    learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
+    is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
     """
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
-    env = cfg.env.make()
-    agent = load_agent(folder / "agents" / f"seed_{seed:03d}.npz")
-    trace: list = []
+    agent_file = folder / "agents" / f"seed_{seed:03d}.npz"
+    if not agent_file.is_file():
+        raise CheckpointError(f"{folder} has no agent of seed {seed} ({agent_file.name})")
+    env = cfg.env.make(render_mode="rgb_array" if film else None)
+    agent = load_agent(agent_file)
+    agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
+    trace: list = FilmingTrace(env) if film else []
     env.reset(seed=0)
     stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace)
     return trace, stats.success, stats.steps, cfg

@@ -3,10 +3,13 @@
 Blocks are plain tuples so the report reads as data: ("h1"/"h2"/"h3", text), ("p", text),
 ("table", header, rows), ("img", relative_path, caption), ("pre", text), and
 ("summary", text): a line of the summary printed on the terminal, not part of the page.
+The HTML page carries its images inside it as data URIs, so ``report.html`` alone is the
+whole report (mailed, attached, moved); the Markdown links the files beside it.
 """
 
 from __future__ import annotations
 
+import base64
 import html
 from collections.abc import Sequence
 from pathlib import Path
@@ -67,7 +70,20 @@ def _inline(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
 
 
-def to_html(blocks: list[Block], title: str) -> str:
+IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif", ".jpg": "image/jpeg", ".jpeg": "image/jpeg",
+               ".svg": "image/svg+xml"}
+
+
+def data_uri(path: Path) -> str:
+    """The file as a ``data:`` URI, typed by its suffix."""
+    kind = IMAGE_TYPES.get(path.suffix.lower())
+    if kind is None:
+        raise ValueError(f"{path}: not an image the report embeds ({', '.join(IMAGE_TYPES)})")
+    return f"data:{kind};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
+
+
+def to_html(blocks: list[Block], title: str, root: Path | None = None) -> str:
+    """The page; with ``root`` (the folder the images' paths are relative to) every image is embedded."""
     body: list[str] = []
     for block in blocks:
         kind = block[0]
@@ -82,7 +98,8 @@ def to_html(blocks: list[Block], title: str) -> str:
             rows = "".join("<tr>" + "".join(f"<td>{_inline(str(c))}</td>" for c in row) + "</tr>" for row in block[2])
             body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
         elif kind == "img":
-            body.append(f'<figure><img src="{html.escape(block[1])}" alt="{html.escape(block[2])}">'
+            src = data_uri(root / block[1]) if root is not None else block[1]
+            body.append(f'<figure><img src="{html.escape(src)}" alt="{html.escape(block[2])}">'
                         f"<figcaption>{_inline(block[2])}</figcaption></figure>")
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}"
@@ -99,5 +116,5 @@ def summary_lines(blocks: list[Block]) -> list[str]:
 def write_report(out: Path, blocks: list[Block], title: str) -> tuple[Path, Path]:
     md, page = out / "report.md", out / "report.html"
     md.write_text(to_markdown(blocks))
-    page.write_text(to_html(blocks, title))
+    page.write_text(to_html(blocks, title, root=out))
     return md, page

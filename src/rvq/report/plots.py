@@ -19,6 +19,7 @@ import numpy as np
 from rvq.engine.outputs import read_timing
 from rvq.errors import CheckpointError
 from rvq.report.env_steps import SUCCESS_FRACTION, checkpoint_env_steps, from_output_folder
+from rvq.report.labels import run_labels
 
 
 def _pyplot():
@@ -57,7 +58,22 @@ def run_kind(folder: Path, summary: dict | None = None) -> str:
 
 
 def run_label(summary: dict) -> str:
+    """One run's name on its own; runs drawn together take :func:`labels_of`, which tells them apart."""
     return summary.get("label") or summary.get("agent") or summary.get("algo", "?")
+
+
+def labels_of(folders: list[Path], labels: list[str] | None = None) -> list[str]:
+    """The legend names of ``folders``: ``labels`` when given, else derived (rvq.report.labels)."""
+    return run_labels(folders, [read_summary(f) for f in folders], labels)
+
+
+def greedy_key(metrics: dict, key: str = "steps") -> str:
+    """``greedy_plain_<key>`` (the policy as learned) where the run has it, else ``greedy_<key>``.
+
+    rvq's runs also report greedy with the unstick aid; baselines have no aid, so their
+    ``greedy_*`` is already plain (docs/baselines.md).
+    """
+    return f"greedy_plain_{key}" if f"greedy_plain_{key}" in metrics else f"greedy_{key}"
 
 
 def budget_text(summary: dict) -> str:
@@ -88,24 +104,28 @@ def _smooth(x: np.ndarray, window: int) -> np.ndarray:
 
 
 def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks: list[tuple[float, float, str]] | None = None,
-                    x: str = "episode") -> None:
+                    x: str = "episode", labels: list[str] | None = None) -> None:
     """Steps per training episode (median over seeds, IQR band) and greedy steps at checkpoints.
 
     ``x="env_steps"`` draws them against training environment steps instead, with greedy
     success beside them: the one axis on which rvq's runs (evaluated every so many episodes)
     and the baselines (every so many steps) compare. ``marks`` are in episodes: ignored there.
+    Marks beyond the runs' last episode are listed in a note, not drawn, so a short run keeps
+    the whole width of the axis. ``labels``: the legend's names, one per folder.
     """
+    names = labels_of(folders, labels)
     if x == "env_steps":
-        _curves_on_env_steps(folders, path, window)
+        _curves_on_env_steps(folders, path, window, names)
         return
     if x != "episode":
         raise ValueError(f"x must be 'episode' or 'env_steps', got {x!r}")
     plt = _pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
-    for folder in folders:
+    last = 0
+    for folder, label in zip(folders, names):
         summary = read_summary(folder)
-        label = run_label(summary)
         raw = read_episode_column(folder, "steps")
+        last = max(last, raw.shape[1])
         steps = _smooth(raw, window)
         # a smoothed point sits at the last episode of its window; unsmoothed runs start at episode 1
         x = np.arange(steps.shape[1]) + 1 + (raw.shape[1] - steps.shape[1])
@@ -114,7 +134,7 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
         left.fill_between(x, q25, q75, color=line.get_color(), alpha=0.2)
         cps = summary["checkpoints"]
         xs = [c["episode"] for c in cps]
-        key = "greedy_steps"
+        key = greedy_key(cps[-1])
         med_g = [c[key]["median"] if c[key]["median"] is not None else np.nan for c in cps]
         lo = [c[key]["q25"] if c[key]["q25"] is not None else np.nan for c in cps]
         hi = [c[key]["q75"] if c[key]["q75"] is not None else np.nan for c in cps]
@@ -123,12 +143,21 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
     optimum = read_summary(folders[0]).get("optimal_steps")
     if optimum:
         right.axhline(optimum, color="0.5", ls=":", lw=1, label=f"geometric minimum ({optimum})")
-    for x, y, text in marks or []:
-        left.plot([x], [y], marker="x", color="k")
-        left.annotate(text, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
     unit = read_summary(folders[0]).get("episode_unit", "episode")
+    beyond = [text for x, _, text in marks or [] if x > last]
+    for x, y, text in marks or []:
+        if x <= last:
+            left.plot([x], [y], marker="x", color="k")
+            left.annotate(text, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    if beyond:
+        left.text(0.02, 0.02, f"the paper's marks beyond this run's {last} {unit}s:\n" + "\n".join(beyond),
+                  transform=left.transAxes, ha="left", va="bottom", fontsize=7, color="0.3")
+    for ax in (left, right):  # the runs' own span, even where no seed succeeded (an empty panel)
+        ax.set_xlim(0, last * 1.02 + 1)
     left.set(xlabel=unit, ylabel=f"steps per {unit} (median, IQR; {window}-{unit} mean)", yscale="log")
     right.set(xlabel=unit, ylabel="greedy steps to goal (median, IQR; successful seeds)")
+    left.set_title(f"training: steps per {unit}", fontsize=9)
+    right.set_title("greedy policy as learned, at each evaluation", fontsize=9)
     left.legend(fontsize=8)
     right.legend(fontsize=8)
     fig.tight_layout()
@@ -145,12 +174,11 @@ def _spread(entries: list[dict], key: str) -> tuple[list[float], list[float], li
             [value(c, "q75") for c in entries])
 
 
-def _curves_on_env_steps(folders: list[Path], path: Path, window: int) -> None:
+def _curves_on_env_steps(folders: list[Path], path: Path, window: int, names: list[str]) -> None:
     plt = _pyplot()
     fig, (left, middle, right) = plt.subplots(1, 3, figsize=(16, 4.2))
-    for folder in folders:
+    for folder, label in zip(folders, names):
         summary = read_summary(folder)
-        label = run_label(summary)
         raw = read_episode_column(folder, "steps")
         smooth = _smooth(raw, window)
         # an episode's point sits at the training steps taken by its end; seeds end episodes at
@@ -165,8 +193,8 @@ def _curves_on_env_steps(folders: list[Path], path: Path, window: int) -> None:
         left.fill_between(grid, q25, q75, color=colour, alpha=0.2)
         xs = checkpoint_env_steps(folder)
         cps = summary["checkpoints"]
-        middle.plot(xs, [c["greedy_success"] for c in cps], marker="o", ms=3, color=colour, label=label)
-        q25, med, q75 = _spread(cps, "greedy_steps")
+        middle.plot(xs, [c[greedy_key(c, "success")] for c in cps], marker="o", ms=3, color=colour, label=label)
+        q25, med, q75 = _spread(cps, greedy_key(cps[-1]))
         right.plot(xs, med, marker="o", ms=3, color=colour, label=label)
         right.fill_between(xs, q25, q75, color=colour, alpha=0.2)
     middle.axhline(SUCCESS_FRACTION, color="0.5", ls=":", lw=1, label=f"{SUCCESS_FRACTION:.0%} of seeds")
@@ -200,6 +228,7 @@ def draw_field(ax, layout: Any) -> None:
     ax.set_xlim(f.x0 - 10, f.x1 + 10)
     ax.set_ylim(f.y0 - 10, f.y1 + 10)
     ax.set_aspect("equal")
+    ax.set(xlabel="x (field units)", ylabel="y (field units)")
 
 
 def ratio_key(metrics: dict) -> str:
@@ -207,14 +236,17 @@ def ratio_key(metrics: dict) -> str:
     return "greedy_path_ratio" if "greedy_path_ratio" in metrics else "greedy_step_ratio"
 
 
-def summary_table(folders: list[Path]) -> str:
-    """A Markdown table of the final checkpoint of each run, rvq's or a baseline's."""
-    head = ("| run | seeds | greedy success | without unstick | eps=0.05 success | greedy steps median [IQR] "
+def summary_table(folders: list[Path], labels: list[str] | None = None) -> str:
+    """A Markdown table of the final checkpoint of each run, rvq's or a baseline's.
+
+    Greedy columns are the policy as learned; rvq's unstick aid stands beside them.
+    """
+    head = ("| run | seeds | greedy success | with unstick (eval aid) | eps=0.05 success | greedy steps median [IQR] "
             "| path or steps / optimum | first success (median) | training env steps (median) "
             "| env steps to greedy success of 95% of seeds (first / held) | wall clock (s) |"
             "\n|---|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
-    for folder in folders:
+    for folder, label in zip(folders, labels_of(folders, labels)):
         s = read_summary(folder)
         f = s["final"]
 
@@ -228,11 +260,14 @@ def summary_table(folders: list[Path]) -> str:
             return missing if value is None else f"{value:.{digits}f}"
 
         steps = from_output_folder(folder)
-        # baselines have no deadlock remedy, so no greedy_plain_* (docs/baselines.md)
-        plain = f.get("greedy_plain_success")
-        lines.append(f"| {run_label(s)} | {s['seeds']} | {f['greedy_success']:.2f} | "
-                     f"{number(plain, digits=2)} | {f['epsilon_success']:.2f} | "
-                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s['first_success_median']} | "
+        # baselines have no deadlock remedy, so no greedy_plain_* and no aided column (docs/baselines.md)
+        aided = f["greedy_success"] if "greedy_plain_success" in f else None
+        ratio = ratio_key(f)
+        plain_ratio = ratio.replace("greedy_", "greedy_plain_", 1)
+        lines.append(f"| {label} | {s['seeds']} | {f[greedy_key(f, 'success')]:.2f} | "
+                     f"{number(aided, digits=2)} | {f['epsilon_success']:.2f} | "
+                     f"{spread(greedy_key(f))} | {spread(plain_ratio if plain_ratio in f else ratio, 3)} | "
+                     f"{s['first_success_median']} | "
                      f"{number(s.get('training_steps_total_median'))} | "
                      f"{number(steps['env_steps_to_greedy_success_095'], 'never')} / "
                      f"{number(steps['env_steps_to_greedy_success_095_held'], 'never')} | "

@@ -1,0 +1,98 @@
+"""Animations of a trained run: an environment's ``rgb_array`` frames as a GIF or an MP4.
+
+GIFs are written with Pillow (a dependency of matplotlib), so they need nothing extra; MP4s
+go through matplotlib's ffmpeg writer, and where ffmpeg is missing the error says what to
+install. The frames come from the experiments' replays (``greedy_film`` in
+rvq.experiments.navigation and rvq.experiments.bar), filmed by :class:`FilmingTrace`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rvq.errors import ConfigError
+
+FFMPEG_HINT = "writing MP4 needs ffmpeg, which matplotlib calls: install it (Debian: apt-get install ffmpeg) or use --gif"
+
+
+class FilmingTrace(list):
+    """A trace for ``run_episode`` / ``run_trial`` that grabs ``env.render()`` at every position.
+
+    The runners append one entry after the reset and one after every step, so the frames are
+    exactly the states of the episode, drawn by the environment itself.
+    """
+
+    def __init__(self, env: Any) -> None:
+        super().__init__()
+        self.env = env
+        self.frames: list[np.ndarray] = []
+
+    def append(self, item: Any) -> None:
+        super().append(item)
+        self.frames.append(np.asarray(self.env.render()))
+
+
+def thin(frames: Sequence[np.ndarray], max_frames: int) -> list[np.ndarray]:
+    """At most ``max_frames`` frames, evenly spaced, always keeping the first and the last."""
+    if max_frames < 2 or len(frames) <= max_frames:
+        return list(frames)
+    keep = np.unique(np.linspace(0, len(frames) - 1, max_frames).round().astype(int))
+    return [frames[i] for i in keep]
+
+
+def write_gif(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10, scale: int = 1,
+              max_frames: int | None = None, hold_last_s: float = 1.0) -> Path:
+    """Frames (H x W x 3 uint8) as a looping GIF; ``scale`` keeps every scale-th pixel, ``max_frames`` thins."""
+    from PIL import Image
+
+    if not frames:
+        raise ConfigError("no frames to animate")
+    chosen = thin(frames, max_frames) if max_frames else list(frames)
+    images = [Image.fromarray(np.ascontiguousarray(f[::scale, ::scale, :3]).astype(np.uint8)) for f in chosen]
+    # one palette for the whole film, from a stack of frames spread over it (the last holds the
+    # whole trail): the fields are a handful of flat colours, and a shared palette keeps them steady
+    sample = thin(images, 8)
+    mosaic = Image.new("RGB", (sample[0].width, sample[0].height * len(sample)))
+    for i, im in enumerate(sample):
+        mosaic.paste(im, (0, i * im.height))
+    palette = mosaic.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    images = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    ms = max(20, round(1000 / fps))
+    durations = [ms] * len(images)
+    durations[-1] = max(ms, round(hold_last_s * 1000))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=durations, loop=0, optimize=True)
+    return path
+
+
+def write_mp4(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10) -> Path:
+    """Frames as an H.264 MP4 through matplotlib's ffmpeg writer; a missing ffmpeg is a one-line error."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    if not frames:
+        raise ConfigError("no frames to animate")
+    if not animation.writers.is_available("ffmpeg"):
+        raise ConfigError(FFMPEG_HINT)
+    height, width = frames[0].shape[:2]
+    fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_axis_off()
+    image = ax.imshow(frames[0])
+    writer = animation.FFMpegWriter(fps=fps)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with writer.saving(fig, str(path), dpi=100):
+            for frame in frames:
+                image.set_data(frame)
+                writer.grab_frame()
+    finally:
+        plt.close(fig)
+    return path
