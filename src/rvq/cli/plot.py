@@ -20,7 +20,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("folders", nargs="+", type=Path,
                    help="output folders of 'rvq train' or 'rvq baseline' (side by side, on one chart)")
     p.add_argument("--out", type=Path, help="where to write the figures (default: the first folder)")
-    p.add_argument("--seed", type=int, default=0, help="whose agent to draw the greedy path of")
+    p.add_argument("--seed", type=int, default=0, help="whose greedy path to draw in bold (every seed's is drawn)")
+    p.add_argument("--label", action="append", metavar="NAME",
+                   help="a run's name in legends and tables, once per folder in order (default: the name it was "
+                        "trained with, else its agent and the config values that set it apart)")
     p.set_defaults(handler=run)
 
 
@@ -37,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"the folders come from different experiments ({', '.join(sorted(experiments))}); plot them apart")
     experiment = experiments.pop()
     baselines = [f for f, kind in kinds.items() if kind == "baseline"]
+    labels = plots.labels_of(args.folders, args.label)
     out = args.out or args.folders[0]
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -45,21 +49,21 @@ def run(args: argparse.Namespace) -> int:
         from rvq.report.nav_plots import greedy_paths
 
         greedy_paths(args.folders, out / "greedy_paths.png", greedy_trace, seed=args.seed,
-                     tracers=_baseline_tracers(baselines, "navigation"))
+                     tracers=_baseline_tracers(baselines, "navigation"), labels=labels)
         written.append(out / "greedy_paths.png")
     elif experiment == "bar":
         from rvq.experiments.bar import greedy_team_trace
         from rvq.report.bar_plots import bar_traces
 
         bar_traces(args.folders, out / "bar_traces.png", greedy_team_trace, seed=args.seed,
-                   tracers=_baseline_tracers(baselines, "bar"))
+                   tracers=_baseline_tracers(baselines, "bar"), labels=labels)
         written.append(out / "bar_traces.png")
     # rvq counts episodes, the baselines environment steps: a mix shares only the second axis
     x = "env_steps" if baselines else "episode"
-    plots.learning_curves(args.folders, out / "learning_curves.png", x=x,
+    plots.learning_curves(args.folders, out / "learning_curves.png", x=x, labels=labels,
                           marks=plots.FIG7_MARKS if experiment == "bar" and x == "episode" else None)
     written.append(out / "learning_curves.png")
-    table = plots.summary_table(args.folders)
+    table = plots.summary_table(args.folders, labels)
     (out / "summary.md").write_text(table)
     sys.stdout.write(table)
     print("wrote " + ", ".join(str(p) for p in written + [out / "summary.md"]), file=sys.stderr)

@@ -28,6 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="auto takes the compiled engine when numba is installed")
+    p.add_argument("--label", help="the run's name in legends and tables (default: its agent and what sets it apart)")
     p.add_argument("--json", action="store_true", help="print the summary on stdout")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(p)
@@ -64,7 +65,8 @@ def _gym(args: argparse.Namespace) -> int:
         explicit[agent] = table
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
     out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
-    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                           label=args.label)
     if args.json:
         print_json(summary)
     final = summary["final"]
@@ -97,7 +99,8 @@ def _navigation(args: argparse.Namespace) -> int:
     cfg = resolve_config(navigation.NavigationConfig, args, explicit)
     cfg.env.make()  # a bad layout or env argument fails here, before any worker starts
     out = args.out or Path("results") / f"navigation-{cfg.agent}"
-    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = navigation.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                             label=args.label)
     _report(summary, args, out, "episode")
     return 0
 
@@ -114,6 +117,7 @@ def _bar(args: argparse.Namespace) -> int:
     cfg = resolve_config(bar.BarConfig, args, explicit)
     cfg.env.make()
     out = args.out or Path("results") / f"bar-{cfg.agent}"
-    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
+    summary = bar.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
+                      label=args.label)
     _report(summary, args, out, "trial")
     return 0

@@ -1,0 +1,63 @@
+"""``rvq watch RUN [--seed K] [--gif FILE | --mp4 FILE]``: a trained run's greedy episode as a film.
+
+The frames are the environment's own ``rgb_array`` renders of the saved agent of seed K
+(the policy as learned; ``--unstick`` adds the evaluation-time deadlock aid). GIFs need
+only Pillow, which matplotlib brings; MP4s need ffmpeg, and without it the error says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rvq.errors import ConfigError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("watch", help="film a trained run's greedy episode as a GIF or MP4")
+    p.add_argument("run", type=Path, help="an output folder of 'rvq train navigation' or 'rvq train bar'")
+    p.add_argument("--seed", type=int, default=0, help="whose agent to film (default 0)")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--gif", type=Path, metavar="FILE", help="write a GIF (default: RUN/watch_seed_K.gif)")
+    group.add_argument("--mp4", type=Path, metavar="FILE", help="write an MP4 (needs ffmpeg)")
+    p.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    p.add_argument("--unstick", action="store_true", help="with the evaluation-time deadlock aid (greedy_unstick)")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rvq.report.animation import FFMPEG_HINT, write_gif, write_mp4
+    from rvq.report.plots import read_summary, run_kind
+
+    if not args.run.is_dir():
+        raise ConfigError(f"no such folder: {args.run}")
+    if args.fps <= 0:
+        raise ConfigError(f"--fps must be positive, got {args.fps}")
+    if args.mp4 is not None:
+        from matplotlib import animation
+
+        if not animation.writers.is_available("ffmpeg"):
+            raise ConfigError(FFMPEG_HINT)  # before the replay, not after it
+    summary = read_summary(args.run)
+    if run_kind(args.run, summary) == "baseline":
+        raise ConfigError(f"{args.run} is a baseline's folder: rvq watch films rvq's own agents")
+    experiment = summary["experiment"]
+    if experiment == "navigation":
+        from rvq.experiments.navigation import greedy_trace
+
+        trace, success, steps, _ = greedy_trace(args.run, args.seed, unstick=args.unstick, film=True)
+        outcome = f"reached the goal in {steps} steps" if success else f"no goal in {steps} steps"
+    elif experiment == "bar":
+        from rvq.experiments.bar import greedy_team_trace
+
+        trace, stats, _ = greedy_team_trace(args.run, args.seed, unstick=args.unstick, film=True)
+        outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
+    else:
+        raise ConfigError(f"rvq watch films navigation and bar runs; {args.run} is a {experiment} run")
+    if args.mp4 is not None:
+        path = write_mp4(trace.frames, args.mp4, fps=args.fps)
+    else:
+        path = write_gif(trace.frames, args.gif or args.run / f"watch_seed_{args.seed}.gif", fps=args.fps)
+    print(f"seed {args.seed}: {outcome}; wrote {path} ({len(trace.frames)} frames)", file=sys.stderr)
+    return 0
