@@ -2,8 +2,9 @@
 
 Runs of different agent kinds are told apart by the kind; two runs of the same kind by the
 configuration values in which they differ (``rvq, rvq.q_features=cell``); an agent's table
-of another kind (``srv.*`` for an rvq run) is left out, since it does not act. Folders with no readable ``config.toml`` (older
-baselines) fall back to their agent or algorithm, then to the folder name.
+of another kind (``srv.*`` for an rvq run) is left out, since it does not act. Folders with
+no readable ``config.toml`` (older baselines) fall back to their agent or algorithm, then to
+the folder name.
 """
 
 from __future__ import annotations
