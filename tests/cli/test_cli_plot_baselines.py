@@ -114,3 +114,25 @@ def test_a_folder_without_summary_names_both_commands(tmp_path):
     code, _, stderr = call(["plot", str(tmp_path)])
     assert code == 2 and stderr.count("\n") == 1
     assert "output folder of 'rvq train' or 'rvq baseline'" in stderr
+
+
+def test_labels_given_or_derived_name_the_rows_and_legends(rvq_run, tmp_path):
+    import json
+
+    other = tmp_path / "q4-alpha"
+    code, _, stderr = call(["train", "navigation", "--agent", "q4", *NAV, "--set", "q.alpha=0.25",
+                            "--label", "q4 fast alpha", "--out", str(other)])
+    assert code == 0, stderr
+    assert json.loads((other / "summary.json").read_text())["label"] == "q4 fast alpha"
+
+    def rows(*extra):
+        code, stdout, stderr = call(["plot", str(rvq_run), str(other), "--out", str(tmp_path / "figs"), *extra])
+        assert code == 0, stderr
+        return [line.strip("|").split("|")[0].strip() for line in stdout.strip().splitlines()[2:]]
+
+    # the unlabelled run is named by what sets it apart from the other q4 run
+    first, second = rows()
+    assert first.startswith("q4, q.alpha=") and "0.25" not in first and second == "q4 fast alpha"
+    assert rows("--label", "A", "--label", "B") == ["A", "B"]
+    code, _, stderr = call(["plot", str(rvq_run), str(other), "--label", "A"])
+    assert code == 2 and "one per folder" in stderr

@@ -1,18 +1,35 @@
-"""rvq reproduce on tiny budgets: every section's summary line, on the terminal and in summary.txt."""
+"""rvq reproduce on tiny budgets: every section's summary line, verdicts tied to their intervals,
+labels in the figures' legends, a page that stands alone, and films of the trained agents."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import re
+
+import pytest
 
 from rvq.cli.main import main
 from rvq.experiments import reproduce
 from rvq.report.document import summary_lines, to_html, to_markdown
+from rvq.report.verdicts import judge
 
 TINY = dataclasses.replace(reproduce.QUICK, funcmax_seeds=3, navigation_seeds=2, navigation_episodes=20,
                            fig5_episodes=5, bar_seeds=2, bar_trials=4, bar_pretrain=3, bar_max_cycles=50,
                            bar_checkpoints=1, bar_eval_episodes=1, literal_bar_seeds=1, literal_bar_trials=2,
                            transfer_trials=2)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """One tiny ``rvq reproduce --quick`` for every test here: its folder and what it printed."""
+    out = tmp_path_factory.mktemp("reproduce") / "r"
+    printed = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(printed):
+        mp.setattr(reproduce, "QUICK", TINY)
+        assert main(["reproduce", "--quick", "--no-progress", "--workers", "1", "--out", str(out)]) == 0
+    return out, printed.getvalue().splitlines()
 
 
 def test_summary_blocks_stay_off_the_page():
@@ -21,20 +38,151 @@ def test_summary_blocks_stay_off_the_page():
     assert "terminal" not in to_markdown(blocks) and "terminal" not in to_html(blocks, "t")
 
 
-def test_reproduce_prints_each_sections_verdict_and_the_report(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(reproduce, "QUICK", TINY)
-    out = tmp_path / "r"
-    assert main(["reproduce", "--quick", "--no-progress", "--workers", "1", "--out", str(out)]) == 0
-    printed = capsys.readouterr().out.splitlines()
+VERDICT = r"(reproduced|not reproduced|inconclusive at this budget)"
+INTERVAL = r"P\(improvement\) ([\d.]+) \[([\d.]+), ([\d.]+)\]"
+
+
+def test_reproduce_prints_each_sections_verdict_and_the_report(tiny):
+    out, printed = tiny
     lines = (out / "summary.txt").read_text().splitlines()
     assert printed == [*lines, f"report: {out / 'report.html'}  (and {out / 'report.md'})"]
     assert [line.split(":")[0] for line in lines] == ["function maximisation", *["navigation"] * 3, "bar", "bar x1.5"]
-    # the verdict follows the numbers it quotes
-    rates = [(float(a), float(b)) for a, b in re.findall(r"SRRV ([\d.]+) vs SRV ([\d.]+)", lines[0])]
-    assert len(rates) == 2
-    beats = all(a > b for a, b in rates)
-    assert (", reproduced" in lines[0]) == beats and ("not reproduced" in lines[0]) == (not beats)
+    # every verdict is the one its printed interval gives
+    funcmax = [judge(float(lo), float(hi)) for _, lo, hi in re.findall(INTERVAL, lines[0])]
+    assert len(funcmax) == 2
+    verdict = re.search(r"SRRV beats SRV, " + VERDICT, lines[0]).group(1)
+    expected = ("reproduced" if set(funcmax) == {"reproduced"} else
+                "not reproduced" if "not reproduced" in funcmax else "inconclusive at this budget")
+    assert verdict == expected
     for line in lines[1:4]:
-        assert re.search(r": (reproduced|not reproduced) \(", line), line
+        said = re.search(": " + VERDICT + r" \(", line).group(1)
+        (_, lo, hi), = re.findall(INTERVAL, line)
+        assert said == judge(float(lo), float(hi)), line
     assert "fine-tuned, master frozen (2 trials)" in lines[5]
     assert (out / "report.html").is_file() and "Claim" in (out / "report.md").read_text()
+
+
+def test_runs_carry_their_row_names_into_summaries_and_legends(tiny):
+    out, _ = tiny
+    import json
+
+    assert json.loads((out / "navigation" / "rvq-paper" / "summary.json").read_text())["label"] == "rvq-paper"
+    assert json.loads((out / "bar" / "rvq_master_first_frozen" / "summary.json").read_text())["label"] == \
+        "rvq master first, frozen"
+    md = (out / "report.md").read_text()
+    for figure in ("fig4_paths.png", "fig6_traces.png", "fig7_steps.png", "nav_intervals.png", "bar_intervals.png",
+                   "nav_rvq.gif", "bar_rvq.gif"):
+        assert (out / "figures" / figure).stat().st_size > 0 and f"figures/{figure}" in md
+    # the headline columns are the plain greedy policy's, the unstick aid beside them
+    assert "| run | seeds | greedy success | with unstick (eval aid) |" in md
+
+
+def test_the_page_stands_alone(tiny, tmp_path):
+    out, _ = tiny
+    page = (out / "report.html").read_text()
+    sources = re.findall(r'<img src="([^"]+)"', page)
+    assert len(sources) >= 10 and all(s.startswith(("data:image/png;base64,", "data:image/gif;base64,"))
+                                      for s in sources)
+    # moved away from its folder, it is still whole
+    (tmp_path / "alone.html").write_text(page)
+    assert "figures/" not in re.sub(r"<figcaption>.*?</figcaption>", "", page)
+
+
+def test_watch_films_a_trained_run_and_names_what_mp4_needs(tiny, tmp_path, capsys, monkeypatch):
+    from PIL import Image
+
+    out, _ = tiny
+    gif = tmp_path / "nav.gif"
+    assert main(["watch", str(out / "navigation" / "rvq"), "--seed", "1", "--gif", str(gif)]) == 0
+    said = capsys.readouterr().err
+    frames = int(re.search(r"\((\d+) frames\)", said).group(1))
+    with Image.open(gif) as image:
+        assert image.size == (720, image.size[1]) and 1 <= image.n_frames <= frames
+    assert main(["watch", str(out / "bar" / "rvq_master_first")]) == 0
+    assert (out / "bar" / "rvq_master_first" / "watch_seed_0.gif").is_file()
+    assert main(["watch", str(out / "navigation" / "rvq"), "--seed", "7"]) == 2
+    assert "no agent of seed 7" in capsys.readouterr().err
+    from matplotlib import animation
+
+    monkeypatch.setattr(animation.writers, "is_available", lambda name: False)
+    assert main(["watch", str(out / "navigation" / "rvq"), "--mp4", str(tmp_path / "x.mp4")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "ffmpeg" in err and not (tmp_path / "x.mp4").exists()
+
+
+# --- the page in a real browser -------------------------------------------------------------
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--enable-logging=stderr", "--v=0",
+                  "--virtual-time-budget=15000", "--dump-dom"]
+
+CHECK_SCRIPT = """<script>
+window.__rvqErrors = [];
+window.addEventListener('error', e => window.__rvqErrors.push(
+  e.message || ('failed to load ' + (e.target && e.target.tagName))), true);
+const __rvqConsoleError = console.error;
+console.error = (...args) => { window.__rvqErrors.push(args.join(' ')); __rvqConsoleError.apply(console, args); };
+window.addEventListener('load', () => {
+  const images = Array.from(document.images).map(i => ({alt: i.alt.slice(0, 80), complete: i.complete,
+                                                         width: i.naturalWidth}));
+  const pre = document.createElement('pre');
+  pre.id = 'rvq-check';
+  pre.textContent = JSON.stringify({images: images, errors: window.__rvqErrors});
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def _chromium() -> str:
+    import shutil
+
+    found = shutil.which("chromium") or shutil.which("chromium-browser")
+    if found is None:
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium): the report's browser check "
+                    "needs it")
+    return found
+
+
+def browser_check(chromium: str, page, tmp_path) -> dict:
+    """Load ``page`` in headless Chromium: each image's load state and width, the page's errors, its console."""
+    import html
+    import json
+    import subprocess
+
+    checked = tmp_path / f"checked-{page.name}"
+    text = page.read_text()
+    checked.write_text(text.replace("<head>", "<head>" + CHECK_SCRIPT, 1))
+    profile = tmp_path / f"profile-{page.stem}"
+    run = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", checked.as_uri()],
+                         capture_output=True, text=True, timeout=180)
+    found = re.search(r'<pre id="rvq-check">(.*?)</pre>', run.stdout, re.S)
+    assert found, f"chromium printed no check result (exit {run.returncode}): {run.stderr[-2000:]}"
+    result = json.loads(html.unescape(found.group(1)))
+    # the page's console, as Chromium logs it; the check script itself writes nothing there
+    result["console"] = [line for line in run.stderr.splitlines() if ":CONSOLE" in line]
+    return result
+
+
+def test_the_report_renders_in_a_browser_with_every_image(tiny, tmp_path):
+    chromium = _chromium()
+    out, _ = tiny
+    moved = tmp_path / "report.html"  # alone, away from its figures
+    moved.write_text((out / "report.html").read_text())
+    result = browser_check(chromium, moved, tmp_path)
+    expected = len(re.findall(r"<img ", moved.read_text()))
+    assert expected >= 10 and len(result["images"]) == expected
+    broken = [i["alt"] for i in result["images"] if not (i["complete"] and i["width"] > 0)]
+    assert broken == []
+    assert result["errors"] == [] and result["console"] == []
+
+
+def test_the_browser_check_sees_a_broken_image_and_a_console_error(tmp_path):
+    chromium = _chromium()
+    page = tmp_path / "bad.html"
+    page.write_text("<!doctype html><html><head><meta charset='utf-8'></head><body>"
+                    "<img alt='gone' src='data:image/png;base64,bm90IGEgcG5n'>"
+                    "<script>console.error('rvq-test-error')</script></body></html>")
+    result = browser_check(chromium, page, tmp_path)
+    assert [(i["alt"], i["width"]) for i in result["images"]] == [("gone", 0)]
+    assert "rvq-test-error" in result["errors"]
+    assert any("rvq-test-error" in line for line in result["console"])

@@ -27,11 +27,13 @@ from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
+from rvq.report.animation import write_gif
 from rvq.report.bar_plots import bar_traces
 from rvq.report.document import describe, fmt_stat, summary_lines, write_report
+from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
-from rvq.stats import probability_of_improvement
+from rvq.report.verdicts import combine, fewer, higher
 
 
 @dataclass(frozen=True)
@@ -132,6 +134,9 @@ def folder_name(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name).strip("_").replace("__", "_")
 
 
+GIF = {"fps": 8, "scale": 1, "max_frames": 160}
+"""The report's animations: at most 20 s of the env's own frames; a few flat colours keep them small."""
+
 BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first", "rvq from scratch")}
 """This report's rvq runs that stand beside the baselines."""
 
@@ -153,12 +158,12 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
                           "left out of step counts and counted in the success rates.")]
     blocks += _funcmax_section(out / "funcmax", rc)
     nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,
-                        engine, progress) for name, cfg in navigation_runs(rc).items()}
+                        engine, progress, name) for name, cfg in navigation_runs(rc).items()}
     fig5 = {name: _train(navigation, navigation.NavigationConfig,
                          {**navigation_runs(rc)[name], "episodes": rc.fig5_episodes, "eval_every": rc.fig5_episodes},
-                         out / "navigation-fig5" / name, workers, engine, progress) for name in ("srv", "rvq")}
+                         out / "navigation-fig5" / name, workers, engine, progress, name) for name in ("srv", "rvq")}
     blocks += _navigation_section(out, nav, fig5)
-    bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / folder_name(name), workers, engine, progress)
+    bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / folder_name(name), workers, engine, progress, name)
             for name, cfg in bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, engine, progress)
@@ -171,9 +176,9 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     return page
 
 
-def _train(module, cls, data: dict, folder: Path, workers: int, engine: str, progress: bool) -> dict:
+def _train(module, cls, data: dict, folder: Path, workers: int, engine: str, progress: bool, label: str) -> dict:
     cfg = from_mapping(cls, data)
-    summary = module.run(cfg, folder, workers=workers, engine=engine, progress=progress)
+    summary = module.run(cfg, folder, workers=workers, engine=engine, progress=progress, label=label)
     summary["folder"] = folder
     return summary
 
@@ -200,34 +205,38 @@ def _funcmax_section(out: Path, rc: ReproduceConfig) -> list:
                          f"{s['final_error_median']:.2e}"])
         blocks.append(("img", f"funcmax/eta_{eta:g}/funcmax.png", f"eta = {eta:g}: final means and success rate"))
         srrv, srv = results[0].summary()["success_rate"], results[1].summary()["success_rate"]
-        verdicts.append((srrv > srv, f"eta={eta:g}: SRRV {srrv:.2f} vs SRV {srv:.2f}"))
+        judged = higher(_seed_successes(results[0]), _seed_successes(results[1]))
+        verdicts.append((judged, f"eta={eta:g}: SRRV {srrv:.2f} vs SRV {srv:.2f}, {judged.interval}"))
     blocks.insert(2, ("table", ["eta", "agent", "successes (500 evals)", "rate at 100", "rate at 200",
                                 "median final error"], rows))
     measured = "; ".join(text for _, text in verdicts)
-    verdict = "reproduced" if all(beats for beats, _ in verdicts) else "not reproduced"
-    blocks.append(("p", f"**Claim {verdict}**: the SRRV unit beats the SRV unit ({measured})."))
+    verdict = combine([judged for judged, _ in verdicts])
+    blocks.append(("p", f"**Claim {verdict}**: the SRRV unit beats the SRV unit ({measured}; P(improvement): "
+                        "the chance that a seed of SRRV succeeds where one of SRV fails, ties half, with its 95% "
+                        "bootstrap interval)."))
     blocks.append(("summary", f"function maximisation: SRRV beats SRV, {verdict} (success rate {measured})"))
     return blocks
 
 
+def _seed_successes(result) -> list[float]:
+    final = result.means[:, -1]
+    return [float(ok) for ok in np.abs(final - result.maximiser) <= result.config.tolerance]
+
+
+def _plain_ratio_key(per: dict) -> str:
+    return ratio_key(per).replace("greedy_", "greedy_plain_", 1)
+
+
 def _stat_row(name: str, s: dict, extra: list | None = None) -> list:
+    # the headline is the policy as learned (plain greedy); the unstick aid stands beside it
     per = s["final_per_seed"]
-    return [name, s["seeds"], f"{s['final']['greedy_success']:.2f}", f"{s['final']['greedy_plain_success']:.2f}",
-            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_steps"])),
-            fmt_stat(describe(per[ratio_key(per)]), 3), s["first_success_median"], *(extra or [])]
+    return [name, s["seeds"], f"{s['final']['greedy_plain_success']:.2f}", f"{s['final']['greedy_success']:.2f}",
+            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_plain_steps"])),
+            fmt_stat(describe(per[_plain_ratio_key(per)]), 3), s["first_success_median"], *(extra or [])]
 
 
-HEADER = ["run", "seeds", "greedy success", "without unstick", "eps=0.05 success", "greedy steps",
+HEADER = ["run", "seeds", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "greedy steps",
           "path (or steps) / optimum", "first success (median)"]
-
-
-def _improvement(a: dict, b: dict, key: str = "greedy_steps") -> str:
-    """P(a takes fewer steps than b) over seeds, with failed seeds counted as the worst."""
-    cap = 1e9
-    x = [-(v if v is not None else cap) for v in a["final_per_seed"][key]]
-    y = [-(v if v is not None else cap) for v in b["final_per_seed"][key]]
-    p, low, high = probability_of_improvement(x, y, rng=np.random.default_rng(0))
-    return f"{p:.2f} [{low:.2f}, {high:.2f}]"
 
 
 def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
@@ -240,42 +249,56 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
     learning_curves([nav[k]["folder"] for k in ("rvq", "rvq-paper", "srv", "q4", "q8")], figs / "nav_curves.png")
     rvq, srv, q4 = nav["rvq"], nav["srv"], nav["q4"]
     main = list(NAVIGATION_RUNS)
+    interval_plot([nav[k] for k in main], main, figs / "nav_intervals.png")
+    film = navigation.greedy_trace(rvq["folder"], 0, film=True)
+    write_gif(film[0].frames, figs / "nav_rvq.gif", **GIF)
+    film_text = f"{film[2]} steps, goal reached" if film[1] else f"no goal in {film[2]} steps"
     remedies = list(NAVIGATION_REMEDIES)
-    r_med = describe(rvq["final_per_seed"]["greedy_steps"])["median"]
-    s_med = describe(srv["final_per_seed"]["greedy_steps"])["median"]
-    q_med = describe(q4["final_per_seed"]["greedy_steps"])["median"]
+    steps = {k: nav[k]["final_per_seed"]["greedy_plain_steps"] for k in ("rvq", "srv", "q4")}
+    r_med, s_med, q_med = (describe(steps[k])["median"] for k in ("rvq", "srv", "q4"))
     opt = rvq["optimal_steps"]
+    shorter, earlier, beats = (fewer(steps["rvq"], steps["srv"]), fewer(rvq["first_success"], srv["first_success"]),
+                               fewer(steps["rvq"], steps["q4"]))
     claims = [
         ["Fig. 4: SRV path 126 steps, RVQ path 105 steps (RVQ ~17% shorter)",
-         f"SRV {s_med}, RVQ {r_med} greedy steps (median; geometric minimum {opt})",
-         "reproduced" if r_med is not None and s_med is not None and r_med < s_med else "**not reproduced**"],
+         f"SRV {s_med}, RVQ {r_med} greedy steps (median; geometric minimum {opt}); {shorter.interval}", shorter],
         ["RVQ needs fewer learning episodes than SRV",
-         f"first success: RVQ {rvq['first_success_median']}, SRV {srv['first_success_median']}",
-         "reproduced" if (rvq["first_success_median"] or 1e9) <= (srv["first_success_median"] or 1e9) else "**not reproduced**"],
+         f"first success (median episode): RVQ {rvq['first_success_median']}, SRV {srv['first_success_median']}; "
+         f"{earlier.interval}", earlier],
         ["RVQ's continuous heading beats fixed headings (q4)",
-         f"RVQ {r_med} vs q4 {q_med} greedy steps",
-         "reproduced" if r_med is not None and q_med is not None and r_med < q_med else "**not reproduced**"],
+         f"RVQ {r_med} vs q4 {q_med} greedy steps (median); {beats.interval}", beats],
     ]
+    aided = {k: nav[k]["final_per_seed"]["greedy_steps"] for k in ("rvq", "srv", "q4")}
+    aided_text = (f"with the unstick aid, P(RVQ shorter than SRV) {fewer(aided['rvq'], aided['srv']).estimate}, "
+                  f"than q4 {fewer(aided['rvq'], aided['q4']).estimate}")
     return [
         ("h2", "The single robot (Section IV.A-B, Figs. 4-5)"),
         ("p", f"`rvq/Navigation-v0`, default layout, {rvq['episodes']} episodes per seed. `-paper` runs take the paper's "
               "literal method (Q on the 9 x 5 table of home cells, r_s by eq. 21); the others use rvq's defaults "
               "(Q over the FCMAC memberships). Greedy steps and path ratios are over the seeds that reached the goal."),
         ("table", HEADER, [_stat_row(k, nav[k]) for k in main]),
-        ("table", ["paper's claim", "rvq measured", "verdict"], claims),
-        *(("summary", f"navigation: {claim}: {verdict.strip('*')} ({measured})") for claim, measured, verdict in claims),
-        ("p", f"Probability that RVQ's greedy path is shorter than SRV's over seeds: {_improvement(rvq, srv)}; "
-              f"than q4's: {_improvement(rvq, q4)} (failed seeds count as longest; 95% bootstrap CI)."),
-        ("img", "figures/fig4_paths.png", f"Fig. 4 counterpart: greedy paths of seed 0 after {rvq['episodes']} episodes, SRV beside RVQ"),
+        ("table", ["paper's claim", "rvq measured", "verdict"],
+         [[claim, measured, judged.marked] for claim, measured, judged in claims]),
+        *(("summary", f"navigation: {claim}: {judged.verdict} ({measured})") for claim, measured, judged in claims),
+        ("p", "Each verdict rests on P(improvement): the chance that a seed of RVQ does better than a seed of the "
+              "other agent (ties half; a seed that never reached the goal counts as the worst), with its 95% "
+              "bootstrap interval over seeds. Reproduced only when the interval lies above 0.5 (no effect), not "
+              "reproduced when it reaches no higher than 0.5, otherwise inconclusive at this budget. Steps are the "
+              f"plain greedy policy's, as learned; {aided_text}."),
+        ("img", "figures/fig4_paths.png", f"Fig. 4 counterpart: greedy paths of every seed (faint; seed 0 bold) after {rvq['episodes']} episodes, SRV beside RVQ"),
         ("img", "figures/fig5_paths.png", "Fig. 5 counterpart: greedy paths after 95 episodes, SRV beside RVQ"),
         ("img", "figures/paths_q4_paper.png", "q4 and the paper's literal RVQ"),
         ("img", "figures/nav_curves.png", "Learning curves: steps per training episode and greedy steps (median, IQR)"),
+        ("img", "figures/nav_intervals.png", "Final greedy success and path ratio of every run: point estimate (tick) "
+                                             "and 95% bootstrap interval over seeds (bar), as rliable draws them"),
+        ("img", "figures/nav_rvq.gif", f"The rvq robot of seed 0, greedy after {rvq['episodes']} episodes: {film_text}"),
         ("h3", "The paper's remedies and rvq's (Section V)"),
         ("p", "Q-if-moved: Q updates only when the move changed the state (the paper: update Q when the state "
               "maps to the action Q chose). Q-first: the SRRV units stay off (commands at their centres) for the "
               "first quarter of training (the paper: train Q first, then the RVQ unit). r_max decay / refresh: "
               "rvq's remedies for a record measured against values that have since moved. The greedy-deadlock "
-              "remedy is in every row: 'greedy success' uses it, 'without unstick' does not."),
+              "remedy is an evaluation-time aid: 'greedy success' and the step columns are without it, 'with unstick' "
+              "uses it."),
         ("table", HEADER, [_stat_row(k, nav[k]) for k in ["rvq", "rvq-paper", *remedies]]),
         ("p", "Q-first runs keep the units off for the first quarter of training."),
     ]
@@ -292,14 +315,19 @@ def _bar_section(out: Path, bars: dict) -> list:
     bar_traces([bars["srv master first"]["folder"], bars["rvq master first"]["folder"]], figs / "fig6_traces.png",
                bar.greedy_team_trace)
     learning_curves([b["folder"] for b in bars.values()], figs / "fig7_steps.png", marks=FIG7_MARKS)
+    interval_plot(list(bars.values()), list(bars), figs / "bar_intervals.png")
+    trace, stats, _ = bar.greedy_team_trace(bars["rvq master first"]["folder"], 0, film=True)
+    write_gif(trace.frames, figs / "bar_rvq.gif", **GIF)
+    film_text = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
     rows, fig7 = [], []
     for name, s in bars.items():
         rows.append(_stat_row(name, s))
         fig7.append([name, _steps_window(s, 0, 100), _steps_window(s, 100, 450), _steps_window(s, 450, 10**9)])
     best = bars["rvq master first"]
-    ratio = describe(best["final_per_seed"]["greedy_step_ratio"])
-    scratch = bars["rvq from scratch"]["final"]["greedy_success"]
-    literal = bars["rvq from scratch, paper (no credit remedy)"]["final"]["greedy_success"]
+    ratio = describe(best["final_per_seed"]["greedy_plain_step_ratio"])
+    passed, aided = best["final"]["greedy_plain_success"], best["final"]["greedy_success"]
+    scratch = bars["rvq from scratch"]["final"]["greedy_plain_success"]
+    literal = bars["rvq from scratch, paper (no credit remedy)"]["final"]["greedy_plain_success"]
     return [
         ("h2", "Two robots and a bar (Section IV, Figs. 6-7)"),
         ("p", f"`rvq.envs.bar_carry_v0`, default gate layout; geometric minimum {best['optimal_steps']} master steps. "
@@ -311,14 +339,21 @@ def _bar_section(out: Path, bars: dict) -> list:
          [[r[0], *("-" if v is None else f"{v:.0f}" for v in r[1:])] for r in fig7]),
         ("p", "The paper's Fig. 7: more than 500 steps per trial in the first 100 trials, about 200 after 100, "
               f"about 10 after 450 (on its own field and step length, which it does not give). rvq: master-first teams "
-              f"pass greedily on {best['final']['greedy_success']:.0%} of seeds in {fmt_stat(ratio, 2)} times the "
+              f"pass greedily on {passed:.0%} of seeds (with the unstick aid {aided:.0%}) in {fmt_stat(ratio, 2)} "
+              "times the "
               f"geometric minimum; from scratch with rvq's credit remedy (the master skips its update when the bar "
               f"undid its move) {scratch:.0%}; the paper's simultaneous learning without it {literal:.0%}."),
-        ("summary", f"bar: master first, {best['final']['greedy_success']:.0%} of seeds pass greedily in "
+        ("summary", f"bar: master first, {passed:.0%} of seeds pass greedily (with the unstick aid {aided:.0%}) "
+                    "in "
                     f"{fmt_stat(ratio, 2)} x the minimum (median / IQM [95% CI]); from scratch {scratch:.0%} with rvq's credit remedy, "
                     f"{literal:.0%} without it (the paper's simultaneous learning)"),
         ("img", "figures/fig6_traces.png", "Fig. 6 counterpart: a greedy trial, SRV beside RVQ (master first)"),
-        ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's marks"),
+        ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's "
+                                          "marks (those beyond this run's trials are listed, not drawn)"),
+        ("img", "figures/bar_intervals.png", "Final greedy success and step ratio of every team: point estimate (tick) "
+                                             "and 95% bootstrap interval over seeds (bar)"),
+        ("img", "figures/bar_rvq.gif", f"The rvq team (master first) of seed 0, greedy after {best['episodes']} trials: "
+                                       f"{film_text}"),
     ]
 
 
@@ -326,19 +361,20 @@ def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str,
     src = out / "bar" / folder_name("rvq master first")
     s = transfer.run(src, 1.5, rc.transfer_trials, out / "transfer", workers=workers, engine=engine, progress=progress)
     z = s["zero_shot"]
-    rows = [["zero-shot", f"{z['greedy_success']:.2f}", f"{z['epsilon_success']:.2f}", "-"]]
+    rows = [["zero-shot", f"{z['greedy_plain_success']:.2f}", f"{z['greedy_success']:.2f}", f"{z['epsilon_success']:.2f}",
+             "-"]]
     names = {"fine_tuned": "fine-tuned, both learning", "fine_tuned_frozen": "fine-tuned, master frozen",
              "fresh": "fresh team"}
     for part in transfer.PARTS:
         if part in s:
             p = s[part]
-            rows.append([f"{names[part]} ({rc.transfer_trials} trials)", f"{p['greedy_success']:.2f}",
-                         f"{p['epsilon_success']:.2f}", f"{p['steps_per_trial_last10']['median']:.0f}"])
+            rows.append([f"{names[part]} ({rc.transfer_trials} trials)", f"{p['greedy_plain_success']:.2f}",
+                         f"{p['greedy_success']:.2f}", f"{p['epsilon_success']:.2f}", f"{p['steps_per_trial_last10']['median']:.0f}"])
     return [("h2", "The 1.5x bar (Section IV, last demonstration)"),
             ("p", "Teams trained with the normal bar (master first) face a bar 1.5 times longer: as they are, after "
                   "fine-tuning with both robots learning (the paper's retraining), after fine-tuning with the "
                   "master frozen while the slave adapts (rvq's remedy, the paper's Section V applied to the "
                   "retraining), and beside a fresh team trained for as many trials on the long bar. The paper shows "
                   "the long-bar trace without numbers."),
-            ("table", ["team", "greedy success", "eps=0.05 success", "steps per trial (last 10, median)"], rows),
+            ("table", ["team", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "steps per trial (last 10, median)"], rows),
             ("summary", "bar x1.5: greedy success " + "; ".join(f"{row[0]} {row[1]}" for row in rows))]

@@ -59,7 +59,7 @@ def bar_traces(folders: list[Path], path: Path, replay: TeamTracer, seed: int = 
                 ax.annotate(str(i), m, textcoords="offset points", xytext=(0, 7), fontsize=7, ha="center",
                             bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
         outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
-        ax.set_title(f"{label}, after {budget_text(summary)}: seed {seed} {outcome}; "
+        ax.set_title(f"{label}, after {budget_text(summary)}\nseed {seed}: {outcome}; "
                      f"{through}/{len(others) + 1} seeds through", fontsize=9)
         ax.legend(handles=[Line2D([], [], color=MASTER, marker="s", mfc="none", label="master"),
                            Line2D([], [], color=SLAVE, marker="s", mfc="none", ls="--", label="slave"),

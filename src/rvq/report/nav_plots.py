@@ -46,7 +46,7 @@ def greedy_paths(folders: list[Path], path: Path, replay: Tracer, seed: int = 0,
         xs, ys = zip(*trace)
         ax.plot(xs, ys, "-o", ms=2, lw=1.4, color="#c0392b", label=f"seed {seed}")
         outcome = f"{steps} steps" if success else f"no goal in {steps} steps"
-        ax.set_title(f"{label}, after {budget_text(summary)}: seed {seed} {outcome}; "
+        ax.set_title(f"{label}, after {budget_text(summary)}\nseed {seed}: {outcome}; "
                      f"{reached}/{len(others) + 1} seeds reach the goal", fontsize=9)
         ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
