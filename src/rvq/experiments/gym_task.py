@@ -90,7 +90,7 @@ class GymTaskConfig:
 
 
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False) -> dict:
+        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``).
 
     The loop is Python on either engine, so the bar counts episodes and ``stream_metrics`` writes
@@ -108,6 +108,8 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
         runs = map_seeds(train_gym_seed, seeds, cfg, agent_dir, engine, workers=workers, monitor=monitor)
         summary = summarise(cfg, runs, math.nan, 0, "gym")
         summary["env_id"] = cfg.env_id
+        if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
+            summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
     return summary

@@ -26,6 +26,7 @@ from rvq.engine.runs import train_navigation_seeds
 from rvq.engine.warmup import to_stderr
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
+from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
 AGENTS = ("rvq", "srv", "q", "q4", "q8")
@@ -57,10 +58,10 @@ class NavigationEnvConfig:
         if self.max_episode_steps < 1:
             raise ConfigError(f"env.max_episode_steps must be at least 1, got {self.max_episode_steps}")
 
-    def make(self):
+    def make(self, render_mode: str | None = None):
         kwargs = dataclasses.asdict(self)
         kwargs.pop("max_episode_steps")
-        return NavigationEnv(**kwargs)
+        return NavigationEnv(**kwargs, render_mode=render_mode)
 
 
 @task_config("navigation")
@@ -118,7 +119,7 @@ class NavigationConfig:
 
 
 def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False) -> dict:
+        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary.
 
     ``out`` is written whole or not at all (rvq.engine.folders); one that holds a run is
@@ -135,23 +136,29 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
                                       progress=progress, streams=streams)
         env = cfg.env.make()
         summary = summarise(cfg, runs, env.optimal_path_length, env.optimal_steps, "navigation")
+        if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
+            summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
             write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
 
 
-def greedy_trace(folder: Path, seed: int = 0) -> tuple[list, bool, int, NavigationConfig]:
+def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
+                 film: bool = False) -> tuple[list, bool, int, NavigationConfig]:
     """Seed ``seed``'s saved agent of a ``rvq train navigation`` folder in one greedy episode.
 
-    The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws.
+    The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws: the policy as
+    learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
+    is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
     """
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
-    env = cfg.env.make()
+    env = cfg.env.make(render_mode="rgb_array" if film else None)
     kind, agent_cfg = cfg.agent_kind_and_config()
     agent = load_run_agent(folder / "agents" / f"seed_{seed:03d}.npz", kind=kind, role="robot", config=agent_cfg,
                            obs_dims=env.observation_space.shape[0], act_dims=env.action_space.shape[0])
-    trace: list = []
+    agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
+    trace: list = FilmingTrace(env) if film else []
     env.reset(seed=0)
     stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace)
     return trace, stats.success, stats.steps, cfg
