@@ -17,7 +17,7 @@ Rows, for each task:
   sub-environment steps (for the bar, team steps), on whichever engine is importable;
 - ``vector env + agent``: the same navigation vector environment driven by one batched rvq
   agent (``agent.act`` / ``agent.update`` on all sub-envs at once, rvq.units.batch), skipping
-  the autoreset steps as Gymnasium's next-step autoreset asks: agent-steps.
+  the autoreset steps as Gymnasium's next-step autoreset asks, with the env's ``infos=False``: agent-steps.
 
 Then an estimate of ``rvq train navigation --seeds 100 --episodes 1000`` on the fast
 engine (its evaluations every 50 episodes included) from a few seeds of that very run on
@@ -213,7 +213,9 @@ def navigation_vector_agent(num_envs: int, steps: int) -> tuple[int, Timer]:
     """One batched rvq agent learning on the native navigation vector env, from a Python loop."""
     import gymnasium
 
-    env = gymnasium.make_vec("rvq/Navigation-v0", num_envs=num_envs, vectorization_mode="vector_entry_point")
+    # without infos, which an agent does not read (rvq.vector.navigation.NavigationVectorEnv)
+    env = gymnasium.make_vec("rvq/Navigation-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
+                             infos=False)
     agent = make_agent("rvq", env.single_observation_space, env.single_action_space, NavigationConfig().rvq, seed=0)
     obs, _ = env.reset(seed=0)
     learn = np.ones(num_envs, dtype=bool)

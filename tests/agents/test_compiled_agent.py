@@ -16,7 +16,7 @@ import pytest
 
 import rvq  # noqa: F401  (registers the environments)
 from rvq.agents import AGENT_KINDS, QConfig, RVQConfig, SRVQConfig, make_agent
-from rvq.agents.base import CONSTRUCTION_FIELDS, step_params
+from rvq.agents.steps import CONSTRUCTION_FIELDS, step_params
 from rvq.errors import ConfigError, NumericError
 from rvq.units.learner import STRUCTURE, AgentParams
 

@@ -139,3 +139,21 @@ def test_bad_input_raises_the_projects_errors(cls, width):
         cls(num_envs=2, engine="turbo")
     with pytest.raises(ConfigError, match="seed"):
         env.reset(seed=[1, 2])
+
+
+def test_without_infos_the_steps_are_the_same():
+    with_infos = gym.make_vec("rvq/Navigation-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                                    heading_noise=0.2)
+    without = gym.make_vec("rvq/Navigation-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                                 heading_noise=0.2, infos=False)
+    rng = np.random.default_rng(0)
+    a, _ = with_infos.reset(seed=1)
+    b, info = without.reset(seed=1)
+    assert info == {}
+    for _ in range(80):
+        action = rng.uniform(-1, 1, (3, 1)).astype(np.float32)
+        *first, infos = with_infos.step(action)
+        *second, none = without.step(action)
+        assert none == {} and "position" in infos
+        for x, y in zip(first, second):
+            np.testing.assert_array_equal(x, y)

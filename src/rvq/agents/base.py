@@ -10,14 +10,11 @@ an SRRV unit (RVQ).
 
 from __future__ import annotations
 
-import functools
 import json
 import math
-import types
-import typing
 import zipfile
 from pathlib import Path
-from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from gymnasium import spaces
@@ -27,10 +24,9 @@ from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
-from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
+from rvq.errors import CheckpointError, ConfigError, NumericError
 from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.units import learner
-from rvq.units import batch
+from rvq.agents.steps import READABLE_STEPS, note_first_compile, step_params, update_error
 from rvq.units.batch import Streams, streams
 from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, AgentTables, Learner, Workspace,
                                observations, pending, workspace)
@@ -192,6 +188,7 @@ class CommandAgent(Sb3StyleMixin):
             self._compiled = (READABLE_STEPS, self._state)
         else:
             k = fast.kernels()
+            note_first_compile(k)
             self._compiled = (k, k.agent_state(*self._state))
         return self._compiled
 
@@ -270,7 +267,7 @@ class CommandAgent(Sb3StyleMixin):
         steps, state = self._compiled or self._steps()
         status = steps.agent_update(state, x, a, r, nx, bool(terminated))
         if status:
-            raise _update_error(status, obs, action, next_obs, self.kind)
+            raise update_error(status, obs, action, next_obs, self.kind)
 
     def _update_batch(self, x, action, reward, nx, terminated, truncated, learn) -> None:
         n = x.shape[0]
@@ -292,7 +289,7 @@ class CommandAgent(Sb3StyleMixin):
         status = steps.agent_update_batch(state, self._streams_for(n), x, a, r, nx, term, done, mask)
         if status:
             code, i = divmod(status, n)
-            raise _update_error(code, x[i], a[i], nx[i], self.kind, stream=i)
+            raise update_error(code, x[i], a[i], nx[i], self.kind, stream=i)
 
     def reset(self, which: Any = None) -> None:
         """Forget the per-episode memory (the last action, the greedy deadlock record).
@@ -351,70 +348,6 @@ class CommandAgent(Sb3StyleMixin):
         if meta["kind"] != cls.kind and cls is not CommandAgent:
             raise CheckpointError(f"{path}: holds a '{meta['kind']}' agent, not a '{cls.kind}' agent")
         return build_from_file(cls if cls.kind == meta["kind"] else None, meta, arrays, path, seed, engine)
-
-
-READABLE_STEPS = types.SimpleNamespace(
-    agent_act=learner.agent_act, agent_update=learner.agent_update, agent_reset=learner.agent_reset,
-    agent_act_batch=batch.agent_act_batch, agent_update_batch=batch.agent_update_batch,
-    agent_reset_batch=batch.agent_reset_batch)
-"""The steps as the readable rules (engine="reference"), by the names of their compiled kernels."""
-
-
-def _update_error(status: int, obs: Any, action: Any, next_obs: Any, kind: str, stream: int | None = None) -> RvqError:
-    error = _update_error_of(status, obs, action, next_obs, kind)
-    return error if stream is None else type(error)(f"stream {stream} of the batch: {error}")
-
-
-def _update_error_of(status: int, obs: Any, action: Any, next_obs: Any, kind: str) -> RvqError:
-    if status == learner.BAD_OBS:
-        return ConfigError(f"observation must be finite numbers, got {obs!r}")
-    if status == learner.BAD_NEXT_OBS:
-        return ConfigError(f"next observation must be finite numbers, got {next_obs!r}")
-    if status == learner.BAD_ACTION:
-        return ConfigError(f"action must be finite, got {action!r}")
-    table = "Q" if status == learner.Q_NOT_FINITE else {"rvq": "SRRV", "srv": "SRV"}.get(kind, "unit")
-    return NumericError(f"the {table} table is no longer finite after this update (a reward or value overflowed)")
-
-
-# --- the config's step parameters, by field name ---------------------------------------------
-
-CONSTRUCTION_FIELDS = frozenset({"grid", "tilings", "obs_low", "obs_high", "commands", "command_layout",
-                                 "q_init", "v_init"})
-"""Config fields that shape the agent when it is built, rather than parameters of its steps."""
-
-_KIND_CODES = {"q": learner.Q, "srv": learner.SRV, "rvq": learner.RVQ}
-
-
-def step_params(agent: CommandAgent) -> AgentParams:
-    """AgentParams from the agent's structure and its config's fields of the same names.
-
-    A Literal field becomes the position of its value among the Literal's values; every
-    other config field that is not a construction field must be an AgentParams field
-    (tests/agents check both, so a new option cannot be forgotten on the way to its rule).
-    """
-    cfg, commands = agent.config, agent.commands
-    values: dict[str, Any] = {
-        "kind": _KIND_CODES[agent.kind], "tilings": int(agent.fcmac.tilings),
-        "centres": np.ascontiguousarray(commands.centres, dtype=np.float64),
-        "half_widths": np.ascontiguousarray(commands.half_widths, dtype=np.float64),
-        "action_low": np.asarray(commands.low, dtype=np.float64),
-        "action_high": np.asarray(commands.high, dtype=np.float64), "circular": bool(commands.circular),
-    }
-    hints = _hints(type(cfg))
-    defaults = AgentParams._field_defaults
-    for name in AgentParams._fields:
-        if name in values or not hasattr(cfg, name):
-            continue
-        value = getattr(cfg, name)
-        if typing.get_origin(hints[name]) is Literal:
-            value = typing.get_args(hints[name]).index(value)
-        values[name] = type(defaults[name])(value)
-    return AgentParams(**values)
-
-
-@functools.cache
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
 
 
 AGENT_KINDS: dict[str, type[CommandAgent]] = {}

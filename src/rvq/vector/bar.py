@@ -23,11 +23,13 @@ class BarJointVectorEnv(RuleVectorEnv):
     Each step is one call of :func:`rvq.envs.bar_joint.step_teams`, compiled when numba
     is importable (``engine="auto"``; ``"reference"`` forces plain Python, ``"fast"``
     requires numba). Infos are SyncVectorEnv's batching of the joint env's: per robot
-    ``violation``, ``position``, ``bar_length`` and ``past_wall``, and ``is_success``.
+    ``violation``, ``position``, ``bar_length`` and ``past_wall``, and ``is_success``;
+    ``infos=False`` returns empty ones (most of a compiled step's cost, as for navigation).
     """
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None, engine: str = "auto",
-                 **kwargs: Any) -> None:
+                 infos: bool = True, **kwargs: Any) -> None:
+        self._with_infos = bool(infos)
         self._env = BarCarryJointEnv(**kwargs)  # checks the arguments; its rules' world and spaces
         self._begin(num_envs, render_mode, engine)
         world = self._env.team.world()
@@ -72,6 +74,8 @@ class BarJointVectorEnv(RuleVectorEnv):
 
     def _infos(self, mask: np.ndarray) -> dict[str, Any]:
         """The joint env's info of the sub-envs in ``mask``, batched as SyncVectorEnv batches them."""
+        if not self._with_infos:
+            return {}
         finish = self._plain_world.finish_x
         infos: dict[str, Any] = {}
         for agent, column in ((MASTER, 0), (SLAVE, 2)):

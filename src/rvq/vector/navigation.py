@@ -21,11 +21,14 @@ class NavigationVectorEnv(RuleVectorEnv):
     :func:`rvq.envs.navigation.step_robots`, compiled when numba is importable
     (``engine="auto"``; ``"reference"`` forces plain Python, ``"fast"`` requires numba).
     Infos are SyncVectorEnv's: ``position`` (an object array of ``(x, y)``), ``bumped``,
-    ``steps``, ``distance_travelled`` and ``is_success``, each with its ``_key`` mask.
+    ``steps``, ``distance_travelled`` and ``is_success``, each with its ``_key`` mask;
+    ``infos=False`` returns empty ones instead (building them is most of a compiled step's
+    cost: about 35 us of a 256-robot step, against 9 us for the step itself).
     """
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, render_mode: str | None = None,
-                 engine: str = "auto", **kwargs: Any) -> None:
+                 engine: str = "auto", infos: bool = True, **kwargs: Any) -> None:
+        self._with_infos = bool(infos)
         self._env = NavigationEnv(**kwargs)  # checks the arguments; its rules' world and spaces
         self._begin(num_envs, render_mode, engine)
         world = self._env.world()
@@ -68,6 +71,8 @@ class NavigationVectorEnv(RuleVectorEnv):
 
     def _infos(self, mask: np.ndarray) -> dict[str, Any]:
         """NavigationEnv's info of the sub-envs in ``mask``, batched as SyncVectorEnv batches them."""
+        if not self._with_infos:
+            return {}
         values = {"position": positions(self._x, self._y), "bumped": self._bumped.copy(),
                   "steps": self._steps.copy(), "distance_travelled": self._travelled.copy(),
                   "is_success": self._success.copy()}
