@@ -15,6 +15,7 @@ charges the master for the team's bar faults too, so that it learns paths the sl
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,7 @@ from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_short
 from rvq.envs.layouts import NavigationLayout
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import CheckpointError, ConfigError
+from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
 
@@ -135,7 +137,7 @@ class BarConfig:
 
 
 def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
-        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False) -> dict:
+        progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run.
 
     ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams), into
@@ -154,23 +156,30 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
         summary["episode_unit"] = "trial"
         summary["pretrain_master"] = cfg.pretrain_master
         summary["master_shares_violations"] = cfg.master_shares_violations
+        if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
+            summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
             write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
     return summary
 
 
-def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None):
+def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None, *, unstick: bool = False,
+                      film: bool = False):
     """Seed ``seed``'s saved team of a ``rvq train bar`` folder in one greedy trial.
 
-    The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws.
+    The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws: the policy as
+    learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
+    is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
     """
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
-    env = cfg.env.make(**overrides)
+    env = cfg.env.make(render_mode="rgb_array" if film else None, **overrides)
     master, slave = load_team(folder, cfg, seed)
+    for agent in (master, slave):
+        agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     env.reset(seed=0)
-    trace: list = []
+    trace: list = FilmingTrace(env) if film else []
     stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace)
     return trace, stats, env
 
