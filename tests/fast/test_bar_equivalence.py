@@ -197,6 +197,11 @@ def test_transition_is_bar_transition_for_every_violation():
     from rvq.envs.bar_carry import bar_transition
     from rvq.fast import kernels
 
+    kernels()  # compiles the rules' code
+    from rvq.fast.rules import compiled
+
+    transition = compiled(bar_transition)
+
     env = BarEnvConfig().make()
     obstacles, (fx0, fy0, fx1, fy1) = env.obstacle_array, env.world().field.tolist()
     rng = np.random.default_rng(0)
@@ -208,7 +213,7 @@ def test_transition_is_bar_transition_for_every_violation():
         args = (float(mx), float(my), float(sx), float(sy), float(rng.uniform(-4, 4)), float(rng.uniform(-4, 4)),
                 20.0, 24.0, env.bar_min, env.bar_max, fx0, fy0, fx1, fy1)
         expected = bar_transition(*args, obstacles.tolist())
-        assert kernels().transition(*args, obstacles) == expected, args
+        assert transition(*args, obstacles) == expected, args
         seen |= expected[4]
     assert seen == 511  # all nine flags
 
