@@ -42,6 +42,12 @@ def check_unit_interval(name: str, value: float, *, open_right: bool = False) ->
         raise ConfigError(f"{name} must lie in {bound}, got {value!r}")
 
 
+def check_reward_scale(value: float) -> None:
+    """A reward scale divides the units' reinforcement: 0, NaN, a negative or an infinite one would wreck it."""
+    if not (math.isfinite(value) and value > 0.0):
+        raise ConfigError(f"reward_scale must be a finite positive number, got {value!r}")
+
+
 def check_finite(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value)):
         raise ConfigError(f"{name} must be a finite number, got {value!r}")

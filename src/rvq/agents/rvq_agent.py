@@ -14,7 +14,7 @@ import numpy as np
 
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
-from rvq.config import check_finite, check_non_negative, check_unit_interval
+from rvq.config import check_reward_scale, check_finite, check_non_negative, check_unit_interval
 from rvq.units.reinforcement import Reinforcement
 
 
@@ -39,6 +39,9 @@ class RVQConfig(CommandAgentConfig):
     seeds; the paper's literal unit is reinforcement="paper", r_max_refresh=0, q_features="cell"."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
+    reward_scale: float = 1.0
+    """The unit's reinforcement r_s is divided by this (1: the paper); ``rvq train gym:`` derives it from
+    the task (docs/gym.md), since a unit's update is in reward units."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -48,6 +51,7 @@ class RVQConfig(CommandAgentConfig):
         check_unit_interval("r_max_decay", self.r_max_decay)
         check_non_negative("r_max_refresh", self.r_max_refresh)
         check_unit_interval("sigma_min", self.sigma_min)
+        check_reward_scale(self.reward_scale)
 
 
 @register_kind

@@ -13,7 +13,7 @@ import numpy as np
 
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
-from rvq.config import check_finite, check_positive, check_unit_interval
+from rvq.config import check_reward_scale, check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 from rvq.units import ml_variance
 from rvq.units.reinforcement import Reinforcement
@@ -36,6 +36,9 @@ class SRVQConfig(CommandAgentConfig):
     """Learning rate of the predicted reinforcement, eq. (8) (or eta of eq. 15 with the ML critic)."""
     sigma_min: float = 0.05
     """Floor on sigma = 1 - r_hat, which eq. (7) divides by."""
+    reward_scale: float = 1.0
+    """The unit's reinforcement r_s is divided by this (1: the paper); ``rvq train gym:`` derives it from
+    the task (docs/gym.md), since a unit's update is in reward units."""
     critic: Literal["lms", "ml"] = "lms"
     """``lms``: r_hat by the delta rule of eq. (8); ``ml``: the maximum-likelihood unit of eqs. (9)-(15)."""
     ml_beta: float = 0.05
@@ -52,6 +55,7 @@ class SRVQConfig(CommandAgentConfig):
         check_positive("srv_alpha", self.srv_alpha)
         check_positive("srv_beta", self.srv_beta)
         check_unit_interval("sigma_min", self.sigma_min)
+        check_reward_scale(self.reward_scale)
         check_positive("ml_beta", self.ml_beta)
 
 

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     plots.learning_curves(args.folders, out / "learning_curves.png", x=x,
                           marks=plots.FIG7_MARKS if experiment == "bar" and x == "episode" else None)
     written.append(out / "learning_curves.png")
-    table = plots.summary_table(args.folders)
+    table = plots.return_table(args.folders) if experiment == "gym" else plots.summary_table(args.folders)
     (out / "summary.md").write_text(table)
     sys.stdout.write(table)
     print("wrote " + ", ".join(str(p) for p in written + [out / "summary.md"]), file=sys.stderr)

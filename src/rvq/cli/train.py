@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from rvq.cli.common import add_config_arguments, print_json, resolve_config
+from rvq.config import load_toml, merge, parse_overrides
 from rvq.errors import ConfigError
 
 TASKS = ("navigation", "bar")
@@ -24,6 +25,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
     p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
     p.add_argument("--commands", type=int, help="gym: commands the action box is split into (default 4)")
+    p.add_argument("--env-kwargs", dest="env_kwargs", action="append", default=[], metavar="KEY=VALUE",
+                   help="gym: a keyword argument of gymnasium.make (repeatable), e.g. --env-kwargs g=9.81")
+    p.add_argument("--no-warmup", action="store_true",
+                   help="gym: no random warm-up rollout (an unbounded observation box then needs obs_low/obs_high)")
     p.add_argument("--out", type=Path, help="output folder (default results/TASK-AGENT)")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
@@ -49,9 +54,13 @@ def _gym(args: argparse.Namespace) -> int:
 
     if args.trials is not None or args.pretrain_master is not None or args.layout:
         raise ConfigError("--trials, --pretrain-master and --layout do not apply to gym tasks")
-    agent = args.agent or "rvq"
-    explicit: dict = {"env_id": args.task[len("gym:"):], "agent": agent, "seeds": args.seeds,
+    explicit: dict = {"env_id": args.task[len("gym:"):], "agent": args.agent, "seeds": args.seeds,
                       "episodes": args.episodes, "base_seed": args.base_seed}
+    if args.env_kwargs:
+        explicit["env_kwargs"] = parse_overrides(args.env_kwargs)
+    if args.no_warmup:
+        explicit["warmup_episodes"] = 0
+    agent = _given(args, explicit).get("agent", "rvq")
     table: dict = {}
     if args.grid:
         try:
@@ -63,16 +72,29 @@ def _gym(args: argparse.Namespace) -> int:
     if table:
         explicit[agent] = table
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
+    given = _given(args, explicit)
+    if "derive" not in given:
+        # a value the user set is theirs: only the others are derived from the task
+        cfg = gym_task.keep_given(cfg, set(given.get(cfg.agent, {})))
     out = args.out or Path("results") / f"gym-{cfg.env_id}-{cfg.agent}"
     summary = gym_task.run(cfg, out, workers=args.workers, engine=args.engine, progress=not args.no_progress)
     if args.json:
         print_json(summary)
     final = summary["final"]
     ret = final["greedy_return"]["median"]
-    print(f"{cfg.env_id} {cfg.agent}: greedy success {final['greedy_success']:.2f}, median greedy return "
-          f"{ret if ret is None else round(ret, 2)}, median first success {summary['first_success_median']}; "
+    success = (f"greedy success {final['greedy_success']:.2f} ({summary['success_rule']}), "
+               f"median first success {summary['first_success_median']}, "
+               if "greedy_success" in final else "no success defined by the task, ")
+    print(f"{cfg.env_id} {cfg.agent}: {success}median greedy return {ret if ret is None else round(ret, 2)}; "
           f"wrote {out}", file=sys.stderr)
     return 0
+
+
+def _given(args: argparse.Namespace, explicit: dict) -> dict:
+    """What the user set (config file < flags < --set), as resolve_config merges it."""
+    data = load_toml(args.config) if args.config else {}
+    data = merge(data, {k: v for k, v in explicit.items() if v is not None})
+    return merge(data, parse_overrides(args.overrides))
 
 
 def _report(summary: dict, args: argparse.Namespace, out: Path, unit: str) -> None:

@@ -40,6 +40,9 @@ class EpisodeStats:
     success: bool
     path_length: float
     bumps: int
+    reported_success: bool | None = None
+    """``info["is_success"]`` of the episode's last step, None where the environment does not say
+    (a gym task then judges success by the spec's reward_threshold, or not at all)."""
 
 
 def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int | None = None,
@@ -80,4 +83,5 @@ def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int |
         if truncated:
             break
     path = info.get("distance_travelled", math.nan)
-    return EpisodeStats(steps, total, success, float(path), bumps)
+    reported = bool(info["is_success"]) if "is_success" in info else None
+    return EpisodeStats(steps, total, success, float(path), bumps, reported)

@@ -1,17 +1,19 @@
 """rvq's agents on any registered Gymnasium environment with box spaces (``rvq train gym:ENV_ID``).
 
-The observation box is aggregated by the FCMAC grid (give ``obs_low`` / ``obs_high`` in
-the agent config where the environment's bounds are infinite) and the action box is cut
-into ``commands`` sub-boxes along its first dimension. One seed's run is rvq.engine.gym's.
+The observation box (flattened when its rank is above 1) is aggregated by the FCMAC grid
+and the action box is cut into ``commands`` sub-boxes along its first dimension. The
+values that depend on the task's scale are derived from it (rvq.experiments.gym_defaults)
+unless given. One seed's run is rvq.engine.gym's.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.engine.episodes import checkpoint_schedule
@@ -20,6 +22,7 @@ from rvq.engine.gym import train_gym_seed
 from rvq.engine.outputs import write_outputs
 from rvq.engine.pool import map_seeds
 from rvq.errors import ConfigError
+from rvq.experiments.gym_defaults import DERIVABLE, derive_agent_config, without_given
 from rvq.report.summary import summarise
 
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
@@ -35,16 +38,26 @@ class GymTaskConfig:
     episodes: int = 200
     base_seed: int = 0
     eval_every: int = 20
-    eval_episodes: int = 5
+    eval_episodes: int = 20
     """Greedy evaluation episodes per checkpoint (resets differ, so more than one)."""
     max_episode_steps: int = 0
     """0: the environment's own time limit."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments of ``gymnasium.make`` (``--env-kwargs KEY=VALUE`` or an ``[env_kwargs]`` table)."""
+    derive: tuple[str, ...] = DERIVABLE
+    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings.
+    The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
+    warmup_episodes: int = 5
+    """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
+    observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high."""
     rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**_GRID_AGENT))
     srv: SRVQConfig = field(default_factory=lambda: SRVQConfig(**_GRID_AGENT))
     q: QConfig = field(default_factory=lambda: QConfig(**_GRID_AGENT))
     """Grids of one entry are repeated over every observation dimension."""
 
     def __post_init__(self) -> None:
+        if self.warmup_episodes < 0:
+            raise ConfigError(f"warmup_episodes must be non-negative, got {self.warmup_episodes}")
         for name in ("seeds", "episodes", "eval_every", "eval_episodes"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
@@ -59,14 +72,24 @@ class GymTaskConfig:
         import gymnasium as gym
 
         try:
-            env = gym.make(self.env_id)
+            env = gym.make(self.env_id, **self.env_kwargs)
         except gym.error.Error as exc:
-            raise ConfigError(f"cannot make Gymnasium environment '{self.env_id}': {exc}") from None
+            raise ConfigError(f"cannot make Gymnasium environment '{self.env_id}': {_one_line(exc)}") from None
+        except (TypeError, ValueError) as exc:
+            kwargs = ", ".join(f"{k}={v!r}" for k, v in self.env_kwargs.items()) or "no env kwargs"
+            raise ConfigError(f"{self.env_id} rejects {kwargs}: {_one_line(exc)}") from None
         for what, space in (("observation", env.observation_space), ("action", env.action_space)):
             if not isinstance(space, gym.spaces.Box):
                 raise ConfigError(f"{self.env_id}: the {what} space is {type(space).__name__}, not a Box; "
                                   "rvq's agents aggregate box spaces only")
+        if len(env.action_space.shape) != 1:
+            raise ConfigError(f"{self.env_id}: the action box has shape {env.action_space.shape}; rvq cuts 1-D boxes")
+        if len(env.observation_space.shape) != 1:
+            env = gym.wrappers.FlattenObservation(env)  # the FCMAC aggregates a vector
         return env
+
+    def reward_threshold(self, env) -> float | None:
+        return env.spec.reward_threshold if env.spec is not None else None
 
     def agent_config(self, n_obs: int):
         cfg = {"rvq": self.rvq, "srv": self.srv, "q": self.q}[self.agent]
@@ -81,16 +104,57 @@ class GymTaskConfig:
         return int(spec_limit or 1000)
 
 
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def keep_given(cfg: GymTaskConfig, given: set[str]) -> GymTaskConfig:
+    """``cfg`` deriving only the defaults whose agent fields are not in ``given``."""
+    return dataclasses.replace(cfg, derive=without_given(cfg.derive, given))
+
+
+def resolve(cfg: GymTaskConfig) -> tuple[GymTaskConfig, list[str]]:
+    """``cfg`` with the derived agent defaults filled in and ``derive = ()``, and a note per value."""
+    env = cfg.make_env()
+    agent_cfg = cfg.agent_config(env.observation_space.shape[0])
+    if cfg.derive:
+        agent_cfg, notes = derive_agent_config(cfg, env, agent_cfg)
+    else:
+        notes = []
+    return dataclasses.replace(cfg, derive=(), **{cfg.agent: agent_cfg}), notes
+
+
 def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine: str = "auto",
         progress: bool = True) -> dict:
-    """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``)."""
-    cfg.make_env()
+    """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``).
+
+    The derived defaults are resolved first and printed; the summary's ``success_rule`` says
+    how success was judged (None: the task defines none, and only returns are reported).
+    """
+    cfg, notes = resolve(cfg)
+    if notes:
+        print(f"{cfg.env_id} {cfg.agent}: derived " + "; ".join(notes), file=sys.stderr)
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
     agent_dir = out / "agents" if out is not None else None
     runs = map_seeds(train_gym_seed, list(range(cfg.seeds)), cfg, agent_dir, engine, workers=workers,
                      label=f"{cfg.env_id} {cfg.agent}", progress=progress)
     summary = summarise(cfg, runs, math.nan, 0, "gym")
     summary["env_id"] = cfg.env_id
+    summary["success_rule"] = success_rule(cfg, runs)
+    if summary["success_rule"] is None:
+        # a success the task does not define is not a rate of 0: the summary carries returns only
+        for key in ("first_success_median", "first_success", "never_succeeded"):
+            summary[key] = None
+    summary["derived"] = notes
     if out is not None:
         write_outputs(out, cfg, runs, summary)
     return summary
+
+
+def success_rule(cfg: GymTaskConfig, runs: list) -> str | None:
+    """``info["is_success"]`` where the environment reports it, else return >= the spec's reward_threshold."""
+    threshold = cfg.reward_threshold(cfg.make_env())
+    if threshold is not None:
+        return f"info['is_success'] where given, else return >= reward_threshold {threshold:g}"
+    reported = any("greedy_success" in c for r in runs for c in r.checkpoints)
+    return "info['is_success']" if reported else None

@@ -95,6 +95,9 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
     success beside them: the one axis on which rvq's runs (evaluated every so many episodes)
     and the baselines (every so many steps) compare. ``marks`` are in episodes: ignored there.
     """
+    if read_summary(folders[0]).get("experiment") == "gym":
+        _return_curves(folders, path, window)
+        return
     if x == "env_steps":
         _curves_on_env_steps(folders, path, window)
         return
@@ -129,6 +132,33 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
     unit = read_summary(folders[0]).get("episode_unit", "episode")
     left.set(xlabel=unit, ylabel=f"steps per {unit} (median, IQR; {window}-{unit} mean)", yscale="log")
     right.set(xlabel=unit, ylabel="greedy steps to goal (median, IQR; successful seeds)")
+    left.legend(fontsize=8)
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _return_curves(folders: list[Path], path: Path, window: int) -> None:
+    """Gym runs: steps to a goal mean nothing where the task has none, so returns are drawn instead."""
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
+    for folder in folders:
+        summary = read_summary(folder)
+        label = f"{summary.get('env_id', '')} {run_label(summary)}".strip()
+        raw = read_episode_column(folder, "return")
+        returns = _smooth(raw, window)
+        xs = np.arange(returns.shape[1]) + 1 + (raw.shape[1] - returns.shape[1])
+        q25, med, q75 = np.percentile(returns, [25, 50, 75], axis=0)
+        (line,) = left.plot(xs, med, label=label, lw=1.2)
+        left.fill_between(xs, q25, q75, color=line.get_color(), alpha=0.2)
+        cps = summary["checkpoints"]
+        q25, med, q75 = _spread(cps, "greedy_return")
+        episodes = [c["episode"] for c in cps]
+        right.plot(episodes, med, marker="o", ms=3, color=line.get_color(), label=label)
+        right.fill_between(episodes, q25, q75, color=line.get_color(), alpha=0.2)
+    left.set(xlabel="episode", ylabel=f"training return (median, IQR over seeds; {window}-episode mean)")
+    right.set(xlabel="episode", ylabel="greedy return (median, IQR over seeds)")
     left.legend(fontsize=8)
     right.legend(fontsize=8)
     fig.tight_layout()
@@ -230,13 +260,30 @@ def summary_table(folders: list[Path]) -> str:
         steps = from_output_folder(folder)
         # baselines have no deadlock remedy, so no greedy_plain_* (docs/baselines.md)
         plain = f.get("greedy_plain_success")
-        lines.append(f"| {run_label(s)} | {s['seeds']} | {f['greedy_success']:.2f} | "
-                     f"{number(plain, digits=2)} | {f['epsilon_success']:.2f} | "
-                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s['first_success_median']} | "
+        # a gym run has no epsilon evaluation, and no success at all where the task defines none
+        lines.append(f"| {run_label(s)} | {s['seeds']} | {number(f.get('greedy_success'), digits=2)} | "
+                     f"{number(plain, digits=2)} | {number(f.get('epsilon_success'), digits=2)} | "
+                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | {s.get('first_success_median')} | "
                      f"{number(s.get('training_steps_total_median'))} | "
                      f"{number(steps['env_steps_to_greedy_success_095'], 'never')} / "
                      f"{number(steps['env_steps_to_greedy_success_095_held'], 'never')} | "
                      f"{number(read_timing(folder, s).get('wall_clock_s'), digits=1)} |")
+    return "\n".join(lines) + "\n"
+
+
+def return_table(folders: list[Path]) -> str:
+    """A Markdown table of gym runs' final greedy returns, with success only where the task defines it."""
+    lines = ["| run | seeds | greedy return median [IQR] | per seed | greedy success | success rule |",
+             "|---|---|---|---|---|---|"]
+    for folder in folders:
+        s = read_summary(folder)
+        f = s["final"]
+        r = f.get("greedy_return") or {}
+        med = "-" if r.get("median") is None else f"{r['median']:.1f} [{r['q25']:.1f}, {r['q75']:.1f}]"
+        per_seed = ", ".join(f"{v:.1f}" for v in s.get("final_per_seed", {}).get("greedy_return", []))
+        success = f.get("greedy_success")
+        lines.append(f"| {s.get('env_id', '')} {run_label(s)} | {s['seeds']} | {med} | {per_seed} | "
+                     f"{'-' if success is None else f'{success:.2f}'} | {s.get('success_rule') or 'none defined'} |")
     return "\n".join(lines) + "\n"
 
 

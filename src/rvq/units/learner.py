@@ -63,6 +63,7 @@ class AgentParams(NamedTuple):
     # the refinement units (SRVQConfig, RVQConfig)
     reinforcement: int = ADVANTAGE
     sigma_min: float = 0.0
+    reward_scale: float = 1.0
     # SRRV units (RVQConfig)
     srrv_alpha: float = 0.0
     srrv_beta: float = 0.0
@@ -196,7 +197,9 @@ def learn_units(p, tables, home, indices, weights, command, offset, reward, next
         return
     v_next = interpolated_value(p, tables, next_indices, next_weights, ws)
     v_here = interpolated_value(p, tables, indices, weights, ws) if p.reinforcement == ADVANTAGE else 0.0
-    r_s = unit_reinforcement(p.reinforcement, reward, v_next, v_here, p.gamma, terminated)
+    # a unit's v moves by alpha |r_s - r_max|: in reward units, a goal reward of 100 would
+    # collapse sigma at once, so r_s is divided by the task's reward scale (1: unchanged)
+    r_s = unit_reinforcement(p.reinforcement, reward, v_next, v_here, p.gamma, terminated) / p.reward_scale
     if p.kind == RVQ:
         tables.srrv_r_max[home, command] = srrv_learn(
             tables.srrv_mu[home, command], tables.srrv_v[home, command], tables.srrv_r_max[home, command], offset,

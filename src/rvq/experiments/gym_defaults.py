@@ -1,0 +1,153 @@
+"""Agent defaults derived from a Gymnasium task (``rvq train gym:ENV_ID``; docs/gym.md).
+
+The agents' own defaults were chosen on the paper's navigation task (rewards of about 1,
+episodes of a few dozen steps). A gym task says enough about itself to set the values that
+depend on its scale: its time limit, its ``reward_threshold``, its observation box, and what
+a short random rollout sees. Each derivation is named in ``GymTaskConfig.derive``; one the
+user set explicitly is not derived, and the resolved run records the derived numbers in its
+``config.toml`` with ``derive = []``, so a re-run from that file repeats them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rvq.errors import ConfigError
+
+DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings")
+FIELDS = {"gamma": ("gamma",), "reward_scale": ("reward_scale",), "q_init": ("q_init",),
+          "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",)}
+"""The agent-config fields each derivation sets: a user who sets one of them keeps it."""
+
+HORIZON_FRACTION = 0.1
+"""gamma = 1 - 1 / (HORIZON_FRACTION * time limit): the discount's horizon is a tenth of an episode."""
+GAMMA_RANGE = (0.9, 0.999)
+MAX_TILINGS_DIMS = 4
+"""Tilings multiply the active cells by 2^dims each: beyond 4 dimensions one tiling is kept."""
+TILINGS = 4
+BOUNDS_MARGIN = 0.1
+"""Bounds seen in the warm-up rollout are widened by this fraction of their range on each side."""
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """What uniformly random actions met: per-step rewards, episode returns, observation range."""
+
+    rewards: np.ndarray
+    returns: np.ndarray
+    obs_min: np.ndarray
+    obs_max: np.ndarray
+
+
+def random_rollout(env: Any, episodes: int, cap: int, rng: np.random.Generator) -> Rollout:
+    low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+    rewards, returns, seen = [], [], []
+    for _ in range(episodes):
+        obs, _ = env.reset(seed=int(rng.integers(2**31)))
+        seen.append(np.asarray(obs, dtype=np.float64))
+        total = 0.0
+        for _ in range(cap):
+            obs, r, terminated, truncated, _ = env.step(rng.uniform(low, high).astype(np.float32))
+            rewards.append(float(r))
+            seen.append(np.asarray(obs, dtype=np.float64))
+            total += float(r)
+            if terminated or truncated:
+                break
+        returns.append(total)
+    obs_seen = np.stack(seen)
+    return Rollout(np.array(rewards), np.array(returns), obs_seen.min(axis=0), obs_seen.max(axis=0))
+
+
+def gamma_for(time_limit: int) -> float:
+    """The discount whose horizon 1 / (1 - gamma) is a tenth of the time limit, within GAMMA_RANGE."""
+    lo, hi = GAMMA_RANGE
+    return float(min(hi, max(lo, 1.0 - 1.0 / (HORIZON_FRACTION * time_limit))))
+
+
+def reward_scale_for(threshold: float | None, rollout: Rollout | None) -> tuple[float, str]:
+    """|reward_threshold| where the spec has one, else the range of the random rollout's per-step rewards."""
+    if threshold is not None and math.isfinite(threshold) and threshold != 0.0:
+        return abs(float(threshold)), f"|reward_threshold| = {abs(threshold):g}"
+    assert rollout is not None
+    scale = float(rollout.rewards.max() - rollout.rewards.min()) if rollout.rewards.size else 0.0
+    if not (math.isfinite(scale) and scale > 0.0):
+        raise ConfigError(f"the reward scale from a random rollout is {scale!r} (every reward was the same): "
+                          "give it as --set AGENT.reward_scale=X")
+    return scale, f"range of {rollout.rewards.size} random steps' rewards = {scale:.4g}"
+
+
+def q_init_for(threshold: float | None, rollout: Rollout, gamma: float) -> tuple[float, str]:
+    """An optimistic start: the larger of the reward threshold and the best random reward kept up forever.
+
+    Q-values above any return that is reached make every untried command look better than
+    a tried one, so the greedy choice explores until values fall to what is achievable.
+    """
+    forever = float(rollout.rewards.max()) / (1.0 - gamma)
+    if threshold is not None and math.isfinite(threshold) and threshold > forever:
+        return float(threshold), f"reward_threshold = {threshold:g}"
+    return forever, f"best random reward / (1 - gamma) = {forever:.4g}"
+
+
+def derive_agent_config(cfg: Any, env: Any, agent_cfg: Any) -> tuple[Any, list[str]]:
+    """``agent_cfg`` with the derivations of ``cfg.derive`` applied, and one note per derived value."""
+    derive = set(cfg.derive)
+    unknown = derive - set(DERIVABLE)
+    if unknown:
+        raise ConfigError(f"derive: unknown default '{sorted(unknown)[0]}' (known: {', '.join(DERIVABLE)})")
+    spec = env.spec
+    threshold = spec.reward_threshold if spec is not None else None
+    cap = cfg.steps_cap(env)
+    low, high = env.observation_space.low.astype(np.float64), env.observation_space.high.astype(np.float64)
+    unbounded = ~(np.isfinite(low) & np.isfinite(high))
+    needs_bounds = bool(unbounded.any()) and agent_cfg.obs_low is None
+    if needs_bounds and ("obs_bounds" not in derive or cfg.warmup_episodes == 0):
+        dims = ", ".join(str(i) for i in np.flatnonzero(unbounded))
+        raise ConfigError(f"{cfg.env_id}: observation dimensions {dims} are unbounded and the warm-up rollout is off: "
+                          "give AGENT.obs_low and AGENT.obs_high")
+    rollout = None
+    wants_rollout = ("q_init" in derive or needs_bounds
+                     or ("reward_scale" in derive and hasattr(agent_cfg, "reward_scale") and threshold is None))
+    if wants_rollout and cfg.warmup_episodes > 0:
+        rng = np.random.default_rng(np.random.SeedSequence(cfg.base_seed, spawn_key=(2**31 - 1,)))
+        rollout = random_rollout(env, cfg.warmup_episodes, cap, rng)
+    changes: dict[str, Any] = {}
+    notes: list[str] = []
+    if "gamma" in derive:
+        changes["gamma"] = gamma_for(cap)
+        notes.append(f"gamma = {changes['gamma']:.6g} (time limit {cap})")
+    gamma = changes.get("gamma", agent_cfg.gamma)
+    if "reward_scale" in derive and hasattr(agent_cfg, "reward_scale"):
+        if threshold is None and rollout is None:
+            raise ConfigError("reward_scale: the task has no reward_threshold and the warm-up rollout is off: "
+                              "give AGENT.reward_scale")
+        changes["reward_scale"], why = reward_scale_for(threshold, rollout)
+        notes.append(f"reward_scale = {changes['reward_scale']:.6g} ({why})")
+    if "q_init" in derive and rollout is not None:
+        changes["q_init"], why = q_init_for(threshold, rollout, gamma)
+        notes.append(f"q_init = {changes['q_init']:.6g} ({why})")
+    if needs_bounds:
+        assert rollout is not None
+        margin = BOUNDS_MARGIN * np.maximum(rollout.obs_max - rollout.obs_min, 1e-6)
+        lo = np.where(unbounded, rollout.obs_min - margin, low)
+        hi = np.where(unbounded, rollout.obs_max + margin, high)
+        changes["obs_low"], changes["obs_high"] = tuple(map(float, lo)), tuple(map(float, hi))
+        warnings.warn(f"{cfg.env_id}: the observation box is unbounded in dimensions "
+                      f"{', '.join(str(i) for i in np.flatnonzero(unbounded))}; rvq aggregates the range "
+                      f"{cfg.warmup_episodes} random episodes visited (plus {BOUNDS_MARGIN:.0%} each side), "
+                      "and clamps what lies outside: give AGENT.obs_low / obs_high to choose", stacklevel=2)
+        notes.append("obs_low / obs_high from the warm-up rollout (unbounded space)")
+    if "tilings" in derive and low.shape[0] <= MAX_TILINGS_DIMS:
+        changes["tilings"] = TILINGS
+        notes.append(f"tilings = {TILINGS} ({low.shape[0]} observation dimensions)")
+    return dataclasses.replace(agent_cfg, **changes), notes
+
+
+def without_given(derive: tuple[str, ...], given: set[str]) -> tuple[str, ...]:
+    """The derivations left when the user set the fields in ``given`` (agent-config field names)."""
+    return tuple(d for d in derive if not set(FIELDS[d]) & given) if set(derive) <= set(FIELDS) else derive
