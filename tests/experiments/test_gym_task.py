@@ -1,0 +1,141 @@
+"""``rvq train gym:ENV``: honest success, derived defaults, env kwargs, odd spaces and bad input."""
+
+import json
+import math
+import tomllib
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from rvq.cli.main import main
+from rvq.engine.episodes import EpisodeStats
+from rvq.engine.gym import judged_success
+from rvq.experiments import gym_defaults
+
+
+class TinyEnv(gym.Env):
+    """A 1-D walk; ``shape`` (the observation box's), ``unbounded`` and ``space`` vary the spaces."""
+
+    def __init__(self, shape=(2,), unbounded=False, space="box", falls=False):
+        bound = np.inf if unbounded else 1.0
+        self.observation_space = (gym.spaces.Dict({"x": gym.spaces.Box(-1, 1, (1,))}) if space == "dict"
+                                  else gym.spaces.Box(-bound, bound, shape, dtype=np.float32))
+        self.action_space = gym.spaces.Discrete(2) if space == "discrete" else gym.spaces.Box(-1, 1, (1,), np.float32)
+        self.shape, self.falls = shape, falls
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.t = 0.0, 0
+        return self._obs(), {}
+
+    def _obs(self):
+        return np.full(self.shape, self.x, dtype=np.float32)
+
+    def step(self, action):
+        self.x = float(np.clip(self.x + 0.3 * float(np.asarray(action).ravel()[0]), -1, 1))
+        self.t += 1
+        terminated = self.falls and self.x <= -1
+        return self._obs(), -abs(self.x) - (1.0 if terminated else 0.0), terminated, self.t >= 10, {}
+
+
+for name, kwargs in {"Tiny": {}, "TinyGrid": {"shape": (2, 2)}, "TinyOpen": {"unbounded": True},
+                     "TinyDict": {"space": "dict"}, "TinyDiscrete": {"space": "discrete"},
+                     "TinyFalls": {"falls": True}}.items():
+    if f"rvqtest/{name}-v0" not in gym.registry:
+        gym.register(f"rvqtest/{name}-v0", entry_point=TinyEnv, kwargs=kwargs, max_episode_steps=10)
+
+
+def train(tmp_path, env_id, *extra):
+    out = tmp_path / "run"
+    argv = ["train", f"gym:{env_id}", "--seeds", "1", "--episodes", "4", "--set", "eval_every=2",
+            "--set", "eval_episodes=2", "--engine", "reference", "--workers", "1", "--no-progress", "--out", str(out),
+            *extra]
+    return main(argv), out
+
+
+def test_success_is_judged_by_the_task_not_by_termination():
+    fell = EpisodeStats(5, -3.0, True, math.nan, 0, None)
+    assert math.isnan(judged_success(fell, None))  # terminated, but the task defines no success
+    assert judged_success(fell, -4.0) == 1.0 and judged_success(fell, -2.0) == 0.0
+    told = EpisodeStats(5, -3.0, True, math.nan, 0, False)
+    assert judged_success(told, -4.0) == 0.0  # info["is_success"] wins over the threshold
+
+
+def test_a_task_without_success_reports_returns_only(tmp_path, capsys):
+    code, out = train(tmp_path, "rvqtest/TinyFalls-v0")
+    err = capsys.readouterr().err
+    assert code == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success_rule"] is None and summary["first_success"] is None
+    assert "greedy_success" not in summary["final"] and summary["final"]["greedy_return"]["median"] is not None
+    assert "no success defined" in err
+    assert main(["plot", str(out)]) == 0
+    table = capsys.readouterr().out
+    assert "greedy return" in table and "none defined" in table
+    assert (out / "learning_curves.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_derived_defaults_land_in_config_toml_and_given_values_win(tmp_path, capsys):
+    code, out = train(tmp_path, "rvqtest/Tiny-v0", "--set", "rvq.gamma=0.5")
+    assert code == 0, capsys.readouterr().err
+    cfg = tomllib.loads((out / "config.toml").read_text())
+    assert cfg["derive"] == [] and cfg["rvq"]["gamma"] == 0.5
+    assert cfg["rvq"]["tilings"] == gym_defaults.TILINGS
+    assert cfg["rvq"]["reward_scale"] > 0 and cfg["rvq"]["q_init"] <= 0.0  # every reward here is <= 0
+    again = tmp_path / "again"
+    assert main(["train", "gym:rvqtest/Tiny-v0", "--config", str(out / "config.toml"), "--engine", "reference", "--workers", "1",
+                 "--no-progress", "--out", str(again)]) == 0
+    first, second = (json.loads((d / "summary.json").read_text()) for d in (out, again))
+    assert second.pop("derived") == [] and first.pop("derived")
+    assert first == second  # the recorded values repeat the run
+    assert (again / "episodes.csv").read_text() == (out / "episodes.csv").read_text()
+
+
+def test_derivations():
+    assert gym_defaults.gamma_for(200) == pytest.approx(0.95)
+    assert gym_defaults.gamma_for(10) == 0.9 and gym_defaults.gamma_for(10**6) == 0.999
+    roll = gym_defaults.Rollout(np.array([-2.0, -1.0, -0.5]), np.array([-3.5]), np.zeros(1), np.ones(1))
+    assert gym_defaults.reward_scale_for(90.0, roll)[0] == 90.0
+    assert gym_defaults.reward_scale_for(None, roll)[0] == 1.5
+    assert gym_defaults.q_init_for(None, roll, 0.9)[0] == pytest.approx(-5.0)
+    assert gym_defaults.q_init_for(90.0, roll, 0.9)[0] == 90.0
+    flat = gym_defaults.Rollout(np.zeros(4), np.zeros(1), np.zeros(1), np.ones(1))
+    with pytest.raises(Exception, match="reward scale"):
+        gym_defaults.reward_scale_for(None, flat)
+
+
+def test_rank_2_observations_are_flattened_and_env_kwargs_reach_the_env(tmp_path, capsys):
+    code, out = train(tmp_path, "rvqtest/TinyGrid-v0", "--env-kwargs", "falls=true")
+    assert code == 0, capsys.readouterr().err
+    cfg = tomllib.loads((out / "config.toml").read_text())
+    assert cfg["env_kwargs"] == {"falls": True} and len(cfg["rvq"]["grid"]) == 4
+
+
+def test_an_unbounded_box_takes_the_warm_up_range_with_a_warning(tmp_path, capsys):
+    with pytest.warns(UserWarning, match="unbounded"):
+        code, out = train(tmp_path, "rvqtest/TinyOpen-v0")
+    assert code == 0, capsys.readouterr().err
+    cfg = tomllib.loads((out / "config.toml").read_text())
+    assert all(math.isfinite(v) for v in cfg["rvq"]["obs_low"] + cfg["rvq"]["obs_high"])
+
+
+@pytest.mark.parametrize("env_id, extra, needles", [
+    ("NoSuchEnv-v9", [], ["NoSuchEnv-v9"]),
+    ("rvqtest/TinyDiscrete-v0", [], ["Discrete", "not a Box"]),
+    ("rvqtest/TinyDict-v0", [], ["Dict", "not a Box"]),
+    ("rvqtest/Tiny-v0", ["--env-kwargs", "gravity=3"], ["rejects gravity=3"]),
+    ("rvqtest/TinyOpen-v0", ["--no-warmup"], ["unbounded", "obs_low"]),
+    ("rvqtest/Tiny-v0", ["--set", "rvq.reward_scale=0"], ["reward_scale", "0.0"]),
+    ("rvqtest/Tiny-v0", ["--set", "rvq.reward_scale=nan"], ["reward_scale", "nan"]),
+    ("rvqtest/Tiny-v0", ["--set", "derive=['nope']"], ["derive", "nope"]),
+])
+def test_bad_gym_input_is_one_line_and_code_2(tmp_path, capsys, env_id, extra, needles):
+    code, out = train(tmp_path, env_id, *extra)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rvq: error: "), err
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    assert not (out / "summary.json").exists()
