@@ -66,6 +66,11 @@ CASES = {
     "rvq-boltzmann-behaviour": config("rvq", rvq=dict(exploration="boltzmann", target="behaviour")),
     "q4-moved-no-unstick": config("q4", q=dict(q_update="moved", greedy_unstick=False)),
     "rvq-moved": config("rvq", rvq=dict(q_update="moved")),
+    # the sojourn-time (semi-Markov) Q update, and the units' reward scale
+    "q8-sojourn": config("q8", q=dict(sojourn=True)),
+    "rvq-sojourn-cell": config("rvq", rvq=dict(CELL, sojourn=True)),
+    "rvq-sojourn-tilings3-reward-scale": config("rvq", rvq=dict(sojourn=True, tilings=3, reward_scale=0.37)),
+    "srv-reward-scale": config("srv", srv=dict(reward_scale=2.5)),
     # the units' reinforcement and the stale-record remedies
     "rvq-paper": config("rvq", rvq=dict(reinforcement="paper")),
     "rvq-td": config("rvq", rvq=dict(reinforcement="td")),

@@ -46,6 +46,9 @@ class CommandAgentConfig:
     """``moved``: skip the Q update when the observation did not change (the paper's remedy: update Q only when the move took effect)."""
     greedy_unstick: bool = True
     """Greedy deadlock remedy: when a greedy step left the observation unchanged, try the next-best command."""
+    sojourn: bool = False
+    """The semi-Markov update (the paper's Section V, rvq.units.sojourn): Q learns once per stay in a cell
+    with one command, toward the reward gathered there plus gamma^tau V(x'); ``q_update`` is then unused."""
 
     def __post_init__(self) -> None:
         if not self.grid or any((not isinstance(c, int)) or c < 1 for c in self.grid):

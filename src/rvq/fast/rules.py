@@ -30,7 +30,7 @@ from numba import njit
 from rvq.envs import bar_joint, bar_layouts, bar_rules, geometry, navigation
 from rvq.fast import fcmac, numerics
 from rvq.features import fcmac as features
-from rvq.units import commands, learner, ml_evaluation, qlearning, reinforcement, srrv, srv
+from rvq.units import commands, learner, ml_evaluation, qlearning, reinforcement, sojourn, srrv, srv
 from rvq.units import numerics as emulated
 
 INLINED: tuple = (
@@ -39,7 +39,8 @@ INLINED: tuple = (
     features.encode_into, commands.to_action,
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.boltzmann_command,
-    qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q,
+    qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward,
+    sojourn.sojourn_learn,
     srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma, srv.srv_learn,
     reinforcement.unit_reinforcement, srrv.srrv_learn,
     learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,

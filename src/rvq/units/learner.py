@@ -29,6 +29,7 @@ from rvq.units.numerics import all_finite, copy_into
 from rvq.units.qlearning import (CELL, FCMAC, behaviour_command, greedy_command, interpolated_value, learn_q, q_row,
                                  reset_greedy_memory)
 from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
+from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
 from rvq.units.srv import LMS, srv_inputs, srv_learn, srv_sigma, srv_unit_mean, srv_unit_r_hat
 
@@ -56,6 +57,7 @@ class AgentParams(NamedTuple):
     target: int = 0
     q_update: int = ALWAYS
     greedy_unstick: bool = True
+    sojourn: bool = False
     alpha: float = 0.5
     gamma: float = 0.95
     epsilon: float = 0.1
@@ -110,6 +112,12 @@ class Workspace(NamedTuple):
     greedy_tried: np.ndarray
     greedy_memory: np.ndarray
     """[has a last greedy step, its command, how many commands are marked tried]."""
+    sojourn_indices: np.ndarray
+    sojourn_weights: np.ndarray
+    sojourn_memory: np.ndarray
+    sojourn_sums: np.ndarray
+    """The open sojourn (rvq.units.sojourn): its entry state's encoding, [open, home, command],
+    [discounted reward gathered, gamma^tau]."""
 
 
 def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int) -> Workspace:
@@ -119,7 +127,8 @@ def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int) -
         offset=np.zeros(d), mean=np.zeros(d), action=np.zeros(d, dtype=np.float32),
         unit_rows=np.zeros(m, dtype=np.int64), unit_weights=np.zeros(m), gathered=np.zeros((m, d)),
         gathered_v=np.zeros((2, m)), greedy_last_obs=np.zeros(obs_dims), greedy_tried=np.zeros(k, dtype=np.bool_),
-        greedy_memory=np.zeros(3, dtype=np.int64),
+        greedy_memory=np.zeros(3, dtype=np.int64), sojourn_indices=np.zeros(m, dtype=np.int64),
+        sojourn_weights=np.zeros(m), sojourn_memory=np.zeros(3, dtype=np.int64), sojourn_sums=np.zeros(2),
     )
 
 
@@ -240,11 +249,14 @@ def learn(p, tables, ws, home, indices, weights, command, offset, reward, next_h
     """Learn from one transition: Q by eq. (20), then the refinement unit (which sees the new Q).
 
     With ``q_update = moved`` Q learns only from a move that changed the observation (the
-    paper's remedy). Returns :func:`learn_q`'s answer: whether ws.q_row holds the next
+    paper's remedy); with ``sojourn`` Q learns once per stay in a cell (rvq.units.sojourn). Returns :func:`learn_q`'s answer: whether ws.q_row holds the next
     state's row as it was before the update.
     """
     row_kept = False
-    if q_learns and (p.q_update == ALWAYS or moved):
+    if q_learns and p.sojourn:
+        sojourn_learn(p, tables, ws, home, indices, weights, command, reward, next_home, next_indices, next_weights,
+                      terminated)
+    elif q_learns and (p.q_update == ALWAYS or moved):
         row_kept = learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices,
                            next_weights, terminated, ws)
     if units_learn:

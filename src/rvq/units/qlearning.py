@@ -138,9 +138,10 @@ def boltzmann_command(temperature, rng, row, best, z):
 
 
 def reset_greedy_memory(ws):
-    """Forget the greedy deadlock remedy's record (a new episode)."""
+    """Forget the greedy deadlock remedy's record and the open sojourn (a new episode)."""
     ws.greedy_memory[:] = 0
     ws.greedy_tried[:] = False
+    ws.sojourn_memory[0] = 0  # rvq.units.sojourn.OPEN (sojourn imports this module)
 
 
 def greedy_command(row, obs, ws, unstick):
@@ -194,6 +195,14 @@ def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_
     the next state's Q row as it was before this update, ready for
     :func:`q_row_after_learn_q`.
     """
+    return learn_q_toward(p, tables, home, indices, weights, command, reward, p.gamma, next_home, next_indices,
+                          next_weights, terminated, ws)
+
+
+def learn_q_toward(p, tables, home, indices, weights, command, reward, discount, next_home, next_indices,
+                   next_weights, terminated, ws):
+    """:func:`learn_q` toward ``reward + discount V(X')``: eq. (20) with discount gamma, a sojourn
+    (rvq.units.sojourn) with the reward gathered over tau steps and discount gamma^tau."""
     q = tables.q
     v_next = 0.0
     if not terminated:
@@ -203,9 +212,9 @@ def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_
             q_row(p, tables, next_home, next_indices, next_weights, ws)
             v_next = row_value(p, ws.q_row, ws)
     if p.q_features == CELL:
-        q[home, command] = q_update(q[home, command], reward, v_next, p.alpha, p.gamma)
+        q[home, command] = q_update(q[home, command], reward, v_next, p.alpha, discount)
         return False
-    target = reward + p.gamma * v_next
+    target = reward + discount * v_next
     n = indices.shape[0]
     error = target - weighted_sum_gathered(weights, q[:, command], indices, n, ws.products)
     step = p.alpha * error
