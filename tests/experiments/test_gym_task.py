@@ -81,7 +81,7 @@ def test_derived_defaults_land_in_config_toml_and_given_values_win(tmp_path, cap
     assert code == 0, capsys.readouterr().err
     cfg = tomllib.loads((out / "config.toml").read_text())
     assert cfg["derive"] == [] and cfg["rvq"]["gamma"] == 0.5
-    assert cfg["rvq"]["tilings"] == gym_defaults.TILINGS
+    assert cfg["rvq"]["tilings"] == 1  # opt-in: derive=[..., "tilings"]
     assert cfg["rvq"]["reward_scale"] > 0 and cfg["rvq"]["q_init"] <= 0.0  # every reward here is <= 0
     again = tmp_path / "again"
     assert main(["train", "gym:rvqtest/Tiny-v0", "--config", str(out / "config.toml"), "--engine", "reference", "--workers", "1",

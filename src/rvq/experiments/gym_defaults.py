@@ -21,6 +21,9 @@ import numpy as np
 from rvq.errors import ConfigError
 
 DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings")
+DEFAULT_DERIVE = ("gamma", "reward_scale", "q_init", "obs_bounds")
+"""What a run derives unless told: ``tilings`` is opt-in, since on the tuning seeds (base 1000) 4 tilings
+made both MountainCarContinuous (300 episodes) and Pendulum (200 episodes) worse than 1 (docs/gym.md)."""
 FIELDS = {"gamma": ("gamma",), "reward_scale": ("reward_scale",), "q_init": ("q_init",),
           "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",)}
 """The agent-config fields each derivation sets: a user who sets one of them keeps it."""

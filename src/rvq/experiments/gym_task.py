@@ -22,7 +22,7 @@ from rvq.engine.gym import train_gym_seed
 from rvq.engine.outputs import write_outputs
 from rvq.engine.pool import map_seeds
 from rvq.errors import ConfigError
-from rvq.experiments.gym_defaults import DERIVABLE, derive_agent_config, without_given
+from rvq.experiments.gym_defaults import DEFAULT_DERIVE, derive_agent_config, without_given
 from rvq.report.summary import summarise
 
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
@@ -44,8 +44,9 @@ class GymTaskConfig:
     """0: the environment's own time limit."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of ``gymnasium.make`` (``--env-kwargs KEY=VALUE`` or an ``[env_kwargs]`` table)."""
-    derive: tuple[str, ...] = DERIVABLE
-    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings.
+    derive: tuple[str, ...] = DEFAULT_DERIVE
+    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds (and, on
+    request, tilings).
     The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
     warmup_episodes: int = 5
     """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
