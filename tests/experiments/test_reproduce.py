@@ -101,7 +101,7 @@ def test_watch_films_a_trained_run_and_names_what_mp4_needs(tiny, tmp_path, caps
     assert main(["watch", str(out / "bar" / "rvq_master_first")]) == 0
     assert (out / "bar" / "rvq_master_first" / "watch_seed_0.gif").is_file()
     assert main(["watch", str(out / "navigation" / "rvq"), "--seed", "7"]) == 2
-    assert "no agent of seed 7" in capsys.readouterr().err
+    assert "seed_007.npz" in capsys.readouterr().err
     from matplotlib import animation
 
     monkeypatch.setattr(animation.writers, "is_available", lambda name: False)

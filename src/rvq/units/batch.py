@@ -21,7 +21,8 @@ from rvq.units.numerics import copy_into
 
 
 class Streams(NamedTuple):
-    """Per stream: the fields of a Pending (row i is stream i's), and the greedy record of a Workspace."""
+    """Per stream: the fields of a Pending (row i is stream i's), and the greedy record and the open
+    sojourn of a Workspace (rvq.units.sojourn): what belongs to one episode."""
 
     obs: np.ndarray
     action: np.ndarray
@@ -34,6 +35,10 @@ class Streams(NamedTuple):
     greedy_last_obs: np.ndarray
     greedy_tried: np.ndarray
     greedy_memory: np.ndarray
+    sojourn_indices: np.ndarray
+    sojourn_weights: np.ndarray
+    sojourn_memory: np.ndarray
+    sojourn_sums: np.ndarray
 
 
 def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: int) -> Streams:
@@ -42,18 +47,20 @@ def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: 
     return Streams(np.zeros((n, obs_dims)), np.zeros((n, action_dims), dtype=np.float32), np.zeros((n, action_dims)),
                    np.zeros((n, m), dtype=np.int64), np.zeros((n, m)), np.zeros((n, m), dtype=np.int64),
                    np.zeros((n, m)), memory, np.zeros((n, obs_dims)), np.zeros((n, n_commands), dtype=np.bool_),
-                   np.zeros((n, 3), dtype=np.int64))
+                   np.zeros((n, 3), dtype=np.int64), np.zeros((n, m), dtype=np.int64), np.zeros((n, m)),
+                   np.zeros((n, 3), dtype=np.int64), np.zeros((n, 2)))
 
 
 def stream_state(s, st, i):
-    """The agent as stream i sees it: the shared tables and buffers, stream i's pending step and greedy record.
+    """The agent as stream i sees it: the shared tables and buffers, stream i's pending step, greedy record and sojourn.
 
     The agent's learning switches (CommandAgent.set_learning) hold for every stream.
     """
     ws = s.ws
     stream_ws = Workspace(ws.q_row, ws.boltzmann, ws.boltzmann_q, ws.products, ws.offset, ws.mean, ws.action,
                           ws.unit_rows, ws.unit_weights, ws.gathered, ws.gathered_v, st.greedy_last_obs[i],
-                          st.greedy_tried[i], st.greedy_memory[i])
+                          st.greedy_tried[i], st.greedy_memory[i], st.sojourn_indices[i], st.sojourn_weights[i],
+                          st.sojourn_memory[i], st.sojourn_sums[i])
     pend = Pending(st.obs[i], st.action[i], st.offset[i], st.indices[i], st.weights[i], st.next_indices[i],
                    st.next_weights[i], st.memory[i])
     pend.memory[Q_LEARNS] = s.pend.memory[Q_LEARNS]
