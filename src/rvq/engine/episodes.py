@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -43,6 +44,16 @@ class EpisodeStats:
     reported_success: bool | None = None
     """``info["is_success"]`` of the episode's last step, None where the environment does not say
     (a gym task then judges success by the spec's reward_threshold, or not at all)."""
+
+
+def save_seed_agent(agent: Any, agent_dir: Path | None, seed: int) -> str | None:
+    """Save a single-robot run's agent as ``agent_dir/seed_NNN.npz``; its path, or None without a folder."""
+    if agent_dir is None:
+        return None
+    agent_dir.mkdir(parents=True, exist_ok=True)
+    path = str(agent_dir / f"seed_{seed:03d}.npz")
+    agent.save(path, role="robot")
+    return path
 
 
 def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int | None = None,

@@ -22,7 +22,7 @@ import numpy as np
 from rvq import fast
 from rvq.agents import make_agent
 from rvq.engine.bar import make_team
-from rvq.engine.episodes import EpisodeStats, SeedRun
+from rvq.engine.episodes import EpisodeStats, SeedRun, save_seed_agent
 from rvq.engine.navigation import checkpoint_metrics
 from rvq.engine.seeding import run_seeds
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
@@ -105,11 +105,7 @@ def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None) -> SeedRu
         {"episode": episode, **_navigation_checkpoint(record, i, env.optimal_path_length)}
         for i, episode in enumerate(checkpoints)
     ]
-    path = None
-    if agent_dir is not None:
-        agent_dir.mkdir(parents=True, exist_ok=True)
-        path = str(agent_dir / f"seed_{seed:03d}.npz")
-        agent.save(path, role="robot")
+    path = save_seed_agent(agent, agent_dir, seed)
     return SeedRun(seed, episodes, evaluations, first_success, path)
 
 

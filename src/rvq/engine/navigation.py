@@ -21,7 +21,7 @@ import numpy as np
 
 from rvq.agents import make_agent
 from rvq.engine import monitor
-from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode
+from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
 from rvq.engine.seeding import run_seeds
 
 
@@ -88,9 +88,5 @@ def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None) -> SeedRun:
             checkpoints.append({"episode": ep + 1, **evaluate(cfg, agent, eval_env, optimal, eval_rng)})
             monitor.checkpoint_done(seed, checkpoints[-1])
         monitor.episode_done(seed)
-    path = None
-    if agent_dir is not None:
-        agent_dir.mkdir(parents=True, exist_ok=True)
-        path = str(agent_dir / f"seed_{seed:03d}.npz")
-        agent.save(path, role="robot")
+    path = save_seed_agent(agent, agent_dir, seed)
     return SeedRun(seed, cols, checkpoints, first_success, path)
