@@ -109,6 +109,7 @@ def navigation_user_loop(steps: int) -> tuple[int, Timer]:
     env = gymnasium.make("rvq/Navigation-v0")
     agent = make_agent("rvq", env.observation_space, env.action_space, seed=0)
     obs, _ = env.reset(seed=0)
+    agent.greedy(obs)  # loads (or compiles) the agent's steps, untimed
     with Timer() as timer:
         for _ in range(steps):
             action = agent.act(obs)
@@ -159,6 +160,8 @@ def bar_user_loop(steps: int) -> tuple[int, Timer]:
                                 seed=seed) for name, agents, seed in ((MASTER, cfg.master, 0), (SLAVE, cfg.slave, 1)))
     team = ((MASTER, master), (SLAVE, slave))
     obs, _ = env.reset(seed=0)
+    for name, agent in team:
+        agent.greedy(obs[name])  # loads (or compiles) the agent's steps, untimed
     with Timer() as timer:
         for _ in range(steps):
             actions = {name: agent.act(obs[name]) for name, agent in team}
