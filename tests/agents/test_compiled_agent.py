@@ -173,3 +173,19 @@ def test_bad_input_and_overflow_are_one_line_errors(engine):
     with pytest.raises(NumericError, match="(Q|SRRV) table is no longer finite"):
         for _ in range(50):  # Q grows towards the largest float, then past it
             agent.update(obs, action, 1e308, obs, False, False)
+
+
+def test_a_copied_or_pickled_agent_learns_on_its_own_tables():
+    import copy
+    import pickle
+
+    env = gym.make("rvq/Navigation-v0")
+    agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=0)
+    obs, _ = env.reset(seed=0)
+    agent.act(obs)  # builds the compiled structure, which is not picklable
+    twins = [pickle.loads(pickle.dumps(agent)), copy.deepcopy(agent)]
+    actions = [twin.act(obs) for twin in twins]
+    np.testing.assert_array_equal(actions[0], actions[1])
+    twins[0].update(obs, actions[0], 1.0, obs, False, False)
+    # the update wrote the copy's own public table, and nothing of the original's
+    assert twins[0].q is not agent.q and not np.array_equal(twins[0].q, agent.q)

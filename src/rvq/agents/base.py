@@ -126,6 +126,12 @@ class CommandAgent(Sb3StyleMixin):
                                  self._pend, self.rng)
         self._compiled = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the compiled structure is numba's, not picklable: a copy builds its own at its first step
+        state = self.__dict__.copy()
+        state["_compiled"] = None
+        return state
+
     def _init_units(self) -> None:
         """Allocate the refinement units' tables."""
 
