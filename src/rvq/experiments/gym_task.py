@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.config import task_config
 from rvq.engine.episodes import checkpoint_schedule
@@ -42,8 +44,16 @@ class GymTaskConfig:
     agent: Literal["rvq", "srv", "q"] = "rvq"
     seeds: int = 5
     episodes: int = 200
+    steps: int = 0
+    """A training budget in environment steps, as SB3 counts them: 0 trains ``episodes`` episodes; else
+    every seed trains exactly ``steps`` steps (the last episode cut where the budget ends), ``episodes``
+    and ``eval_every`` are not used, and seeds complete different numbers of episodes."""
     base_seed: int = 0
     eval_every: int = 20
+    """Episodes between greedy evaluations (without a ``steps`` budget)."""
+    eval_every_steps: int = 10_000
+    """With a ``steps`` budget: the agent is evaluated after the episode that reaches each multiple of this
+    many environment steps, and at the end."""
     eval_episodes: int = 20
     """Greedy evaluation episodes per checkpoint (resets differ, so more than one)."""
     max_episode_steps: int = 0
@@ -65,9 +75,11 @@ class GymTaskConfig:
     def __post_init__(self) -> None:
         if self.warmup_episodes < 0:
             raise ConfigError(f"warmup_episodes must be non-negative, got {self.warmup_episodes}")
-        for name in ("seeds", "episodes", "eval_every", "eval_episodes"):
+        for name in ("seeds", "episodes", "eval_every", "eval_episodes", "eval_every_steps"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.steps < 0:
+            raise ConfigError(f"steps must be non-negative (0: count episodes), got {self.steps}")
         if self.max_episode_steps < 0:
             raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}")
         check_seed("base_seed", self.base_seed)
@@ -75,6 +87,9 @@ class GymTaskConfig:
 
     @property
     def checkpoints(self) -> list[int]:
+        """Episodes at which the agent is evaluated, or environment steps with a ``steps`` budget."""
+        if self.steps:
+            return checkpoint_schedule(self.steps, self.eval_every_steps)
         return checkpoint_schedule(self.episodes, self.eval_every)
 
     def make_env(self):
@@ -151,10 +166,12 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
         agent_dir = stage / "agents" if stage is not None else None
         seeds = list(range(cfg.seeds))
         streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
-        monitor = RunMonitor(seeds, cfg.episodes, label=f"{cfg.env_id} {cfg.agent}", progress=progress,
-                             streams=streams)
+        monitor = RunMonitor(seeds, cfg.steps or cfg.episodes, label=f"{cfg.env_id} {cfg.agent}", progress=progress,
+                             unit="env steps" if cfg.steps else "episodes", streams=streams)
         runs = map_seeds(train_gym_seed, seeds, cfg, agent_dir, engine, workers=workers, monitor=monitor)
         summary = summarise(cfg, runs, math.nan, 0, "gym")
+        if cfg.steps:
+            on_steps(summary, runs, cfg.steps)
         summary["env_id"] = cfg.env_id
         summary["success_rule"] = success_rule(cfg, runs)
         if summary["success_rule"] is None:
@@ -167,6 +184,21 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
     return summary
+
+
+def on_steps(summary: dict, runs: list, steps: int) -> None:
+    """A step-budget run's summary: each checkpoint at the median over seeds of its episodes and env steps.
+
+    Seeds reach a checkpoint after different numbers of episodes; ``episodes`` becomes the
+    fewest any seed completed, and ``episodes_completed`` lists them all.
+    """
+    for i, entry in enumerate(summary["checkpoints"]):
+        rows = [r.checkpoints[i] for r in runs]
+        entry["episode"] = float(np.median([row["episode"] for row in rows]))
+        entry["env_steps"] = float(np.median([row["env_steps"] for row in rows]))
+    summary["final"] = dict(summary["checkpoints"][-1])
+    completed = [len(r.episodes["steps"]) for r in runs]
+    summary.update(steps=steps, episodes=min(completed), episodes_completed=completed)
 
 
 def success_rule(cfg: GymTaskConfig, runs: list) -> str | None:

@@ -88,6 +88,15 @@ def budget_text(summary: dict) -> str:
 
 def read_episode_column(folder: Path, column: str) -> np.ndarray:
     """``column`` of episodes.csv as a (seeds, episodes) array."""
+    rows = read_episode_seeds(folder, column)
+    if len({len(r) for r in rows}) != 1:
+        raise CheckpointError(f"{folder / 'episodes.csv'}: not rvq's episodes.csv (seeds with different numbers "
+                              "of episodes)")
+    return np.array(rows, dtype=np.float64)
+
+
+def read_episode_seeds(folder: Path, column: str) -> list[np.ndarray]:
+    """``column`` of episodes.csv, one array per seed in seed order: a step-budgeted run's seeds differ in length."""
     path = folder / "episodes.csv"
     if not path.is_file():
         raise CheckpointError(f"{folder} holds no episodes.csv")
@@ -96,9 +105,9 @@ def read_episode_column(folder: Path, column: str) -> np.ndarray:
         with path.open(newline="", encoding="utf-8") as fh:
             for row in csv.DictReader(fh):
                 rows.setdefault(int(row["seed"]), []).append(float(row[column]) if row[column] != "" else np.nan)
-        if not rows or len({len(r) for r in rows.values()}) != 1:
-            raise ValueError("no rows, or seeds with different numbers of episodes")
-        return np.array([rows[s] for s in sorted(rows)], dtype=np.float64)
+        if not rows:
+            raise ValueError("no rows")
+        return [np.array(rows[s], dtype=np.float64) for s in sorted(rows)]
     except (KeyError, ValueError, TypeError, UnicodeDecodeError, csv.Error) as exc:
         detail = f"no column {exc}" if isinstance(exc, KeyError) else str(exc)
         raise CheckpointError(f"{path}: not rvq's episodes.csv ({detail})") from None
@@ -177,25 +186,42 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
 
 
 def _return_curves(folders: list[Path], path: Path, window: int) -> None:
-    """Gym runs: steps to a goal mean nothing where the task has none, so returns are drawn instead."""
+    """Gym runs: steps to a goal mean nothing where the task has none, so returns are drawn instead.
+
+    Against episodes, or against training environment steps when any run had a step budget
+    (its seeds complete different numbers of episodes: each seed is interpolated onto one grid).
+    """
     plt = _pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
-    for folder in folders:
-        summary = read_summary(folder)
+    summaries = [read_summary(f) for f in folders]
+    on_steps = any(s.get("steps") for s in summaries)
+    for folder, summary in zip(folders, summaries):
         label = f"{summary.get('env_id', '')} {run_label(summary)}".strip()
-        raw = read_episode_column(folder, "return")
-        returns = _smooth(raw, window)
-        xs = np.arange(returns.shape[1]) + 1 + (raw.shape[1] - returns.shape[1])
+        raw = read_episode_seeds(folder, "return")
+        if on_steps:
+            ends = [np.cumsum(e) for e in read_episode_seeds(folder, "steps")]
+            smooth = [_smooth(r, window) for r in raw]
+            ends = [e[len(e) - len(y):] for e, y in zip(ends, smooth)]
+            lo, hi = max(e[0] for e in ends), min(e[-1] for e in ends)
+            xs = np.linspace(lo, max(lo, hi), 200)
+            returns = np.array([np.interp(xs, e, y) for e, y in zip(ends, smooth)])
+        else:
+            returns = _smooth(np.array(raw), window)
+            xs = np.arange(returns.shape[1]) + 1 + (len(raw[0]) - returns.shape[1])
         q25, med, q75 = np.percentile(returns, [25, 50, 75], axis=0)
         (line,) = left.plot(xs, med, label=label, lw=1.2)
         left.fill_between(xs, q25, q75, color=line.get_color(), alpha=0.2)
         cps = summary["checkpoints"]
         q25, med, q75 = _spread(cps, "greedy_return")
-        episodes = [c["episode"] for c in cps]
-        right.plot(episodes, med, marker="o", ms=3, color=line.get_color(), label=label)
-        right.fill_between(episodes, q25, q75, color=line.get_color(), alpha=0.2)
-    left.set(xlabel="episode", ylabel=f"training return (median, IQR over seeds; {window}-episode mean)")
-    right.set(xlabel="episode", ylabel="greedy return (median, IQR over seeds)")
+        if not on_steps:
+            at = [c["episode"] for c in cps]
+        else:  # a step-budgeted run's summary has them; another's come from its episodes.csv
+            at = [c["env_steps"] for c in cps] if all("env_steps" in c for c in cps) else checkpoint_env_steps(folder)
+        right.plot(at, med, marker="o", ms=3, color=line.get_color(), label=label)
+        right.fill_between(at, q25, q75, color=line.get_color(), alpha=0.2)
+    unit = "training environment steps" if on_steps else "episode"
+    left.set(xlabel=unit, ylabel=f"training return (median, IQR over seeds; {window}-episode mean)")
+    right.set(xlabel=unit + (" (median over seeds)" if on_steps else ""), ylabel="greedy return (median, IQR over seeds)")
     left.legend(fontsize=8)
     right.legend(fontsize=8)
     fig.tight_layout()

@@ -36,7 +36,8 @@ def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: i
                 entry[key] = median_iqr([row[key] for row in rows])
         checkpoints.append(entry)
     first = [r.first_success for r in runs]
-    train_steps = np.stack([r.episodes["steps"] for r in runs])
+    # seeds of a step-budgeted run complete different numbers of episodes
+    train_steps = [int(np.sum(r.episodes["steps"])) for r in runs]
     # NaN as None here already, so the returned summary (printed by --json) equals summary.json
     return finite_json({
         "experiment": experiment,
@@ -50,7 +51,7 @@ def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: i
         "first_success_median": median_first_success(first),
         "first_success": first,
         "never_succeeded": sum(f is None for f in first),
-        "training_steps_total_median": float(np.median(train_steps.sum(axis=1))),
+        "training_steps_total_median": float(np.median(train_steps)),
         "final": checkpoints[-1],
         "final_per_seed": {k: [r.checkpoints[-1][k] for r in runs] for k in runs[0].checkpoints[-1] if k != "episode"},
         "checkpoints": checkpoints,
