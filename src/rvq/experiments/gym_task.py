@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -24,7 +25,7 @@ from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import output_folder
 from rvq.engine.gym import train_gym_seed
 from rvq.engine.monitor import RunMonitor, metric_streams
-from rvq.engine.outputs import write_outputs
+from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.pool import map_seeds
 from rvq.config import check_budget, check_seed
 from rvq.engine.warmup import to_stderr
@@ -158,6 +159,7 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
     each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams) into the run's folder
     while it is being written (rvq.engine.folders).
     """
+    started = time.perf_counter()
     cfg, notes = resolve(cfg)
     if notes:
         print(f"{cfg.env_id} {cfg.agent}: derived " + "; ".join(notes), file=sys.stderr)
@@ -183,6 +185,7 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
             summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
+            write_timing(stage, time.perf_counter() - started, workers, engine)
     return summary
 
 

@@ -1,0 +1,179 @@
+"""``rvq suite``: rvq, srv and q on standard Gymnasium tasks, over seeds, on one environment-step budget per task.
+
+Each (task, agent) run is exactly ``rvq train gym:ENV_ID --agent A --set steps=N`` (the same
+function, rvq.experiments.gym_task.run, with the defaults it derives from the task), written to
+``OUT/ENV_ID/AGENT`` as an ordinary ``rvq train`` folder. A deep baseline (SB3's SAC, from the
+``rvq[baselines]`` extra, which this layer does not import) is passed in by the caller as a
+``baseline`` function and trained on the same budgets into ``OUT/ENV_ID/sac``. The report
+(tables and figures) is rvq.report.suite's.
+
+A run already in ``OUT`` with the same resolved configuration is kept, so a suite that was
+stopped resumes where it was; ``overwrite`` trains every run afresh.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import shlex
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rvq.config import check_seed, from_mapping, load_toml
+from rvq.engine.folders import FolderLock, check_out
+from rvq.errors import ConfigError
+from rvq.experiments import gym_task
+
+RVQ_AGENTS = ("rvq", "srv", "q")
+BASELINE_AGENTS = ("sac",)
+
+
+@dataclass(frozen=True)
+class SuiteTask:
+    """One task of the suite and its budget, the same for every agent."""
+
+    env_id: str
+    steps: int
+    """Training environment steps per seed."""
+    eval_every_steps: int
+    """Environment steps between greedy evaluations (each of ``SuiteConfig.eval_episodes`` episodes)."""
+
+
+DEFAULT_TASKS = (SuiteTask("Pendulum-v1", 100_000, 10_000), SuiteTask("MountainCarContinuous-v0", 100_000, 10_000))
+"""100 000 steps: Pendulum's 500 episodes, the budget of issue 12's first Pendulum target, and about 5 times
+what SAC needs there; on MountainCar several hundred episodes once the goal is found. rvq's three agents
+train all of it in a few minutes on 2 cores (docs/gym.md)."""
+
+
+@dataclass(frozen=True)
+class SuiteConfig:
+    """What ``rvq suite`` runs: every agent on every task, ``seeds`` seeds each."""
+
+    seeds: int = 5
+    base_seed: int = 0
+    agents: tuple[str, ...] = RVQ_AGENTS
+    """rvq's agents (rvq, srv, q) and, with the extra, ``sac``."""
+    tasks: tuple[SuiteTask, ...] = DEFAULT_TASKS
+    eval_episodes: int = 20
+    """Greedy episodes per evaluation; a seed's final return is their mean."""
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1:
+            raise ConfigError(f"--seeds must be at least 1, got {self.seeds}")
+        if self.eval_episodes < 1:
+            raise ConfigError(f"eval_episodes must be at least 1, got {self.eval_episodes}")
+        check_seed("--base-seed", self.base_seed)
+        known = RVQ_AGENTS + BASELINE_AGENTS
+        for agent in self.agents:
+            if agent not in known:
+                raise ConfigError(f"--agents: unknown agent '{agent}' (known: {', '.join(known)})")
+        if not self.agents or len(set(self.agents)) != len(self.agents):
+            raise ConfigError(f"--agents must name each agent once, got '{','.join(self.agents)}'")
+        for task in self.tasks:
+            if task.steps < 1 or task.eval_every_steps < 1:
+                raise ConfigError(f"{task.env_id}: steps and eval_every_steps must be at least 1")
+
+
+QUICK_TASKS = (SuiteTask("Pendulum-v1", 1_000, 500), SuiteTask("MountainCarContinuous-v0", 2_000, 1_000))
+"""``--quick``: a smoke run of a few seconds (5 Pendulum episodes; MountainCar's first two or three)."""
+
+
+def quick(cfg: SuiteConfig) -> SuiteConfig:
+    """``cfg`` on the quick budgets: 2 seeds unless fewer were asked for, 2 evaluation episodes."""
+    return dataclasses.replace(cfg, tasks=QUICK_TASKS, seeds=min(cfg.seeds, 2), eval_episodes=2)
+
+
+def gym_config(sc: SuiteConfig, task: SuiteTask, agent: str) -> gym_task.GymTaskConfig:
+    """The run as ``rvq train gym:`` would build it from the command of :func:`command`."""
+    return from_mapping(gym_task.GymTaskConfig, {
+        "env_id": task.env_id, "agent": agent, "seeds": sc.seeds, "base_seed": sc.base_seed, "steps": task.steps,
+        "eval_every_steps": task.eval_every_steps, "eval_episodes": sc.eval_episodes})
+
+
+def command(sc: SuiteConfig, task: SuiteTask, agent: str) -> str:
+    """The command line that trains the same run on its own."""
+    budget = ["--set", f"steps={task.steps}", "--set", f"eval_every_steps={task.eval_every_steps}",
+              "--set", f"eval_episodes={sc.eval_episodes}"]
+    if agent in BASELINE_AGENTS:
+        return f"(rvq.baselines.gym.run: {agent} on {task.env_id}, {sc.seeds} seeds, {task.steps} steps)"
+    return shlex.join(["rvq", "train", f"gym:{task.env_id}", "--agent", agent, "--seeds", str(sc.seeds),
+                       "--base-seed", str(sc.base_seed), *budget])
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One (task, agent) of the suite and where its folder is."""
+
+    task: SuiteTask
+    agent: str
+    folder: Path
+    command: str
+
+
+def plan(sc: SuiteConfig, out: Path) -> list[PlannedRun]:
+    return [PlannedRun(task, agent, out / task.env_id / agent, command(sc, task, agent))
+            for task in sc.tasks for agent in sc.agents]
+
+
+def kept(folder: Path, cls: type, wanted: Any) -> bool:
+    """Whether ``folder`` already holds the complete run of ``wanted`` (its config.toml read back equals it).
+
+    A folder appears only when its run is complete (rvq.engine.folders), so a config.toml and a
+    summary.json mean a whole run. One of another configuration is an error: it is not this suite's.
+    """
+    if not (folder / "summary.json").is_file() or not (folder / "config.toml").is_file():
+        return False
+    try:
+        same = from_mapping(cls, load_toml(folder / "config.toml")) == wanted
+    except ConfigError:
+        same = False
+    if not same:
+        raise ConfigError(f"{folder} holds a run of another configuration (other budgets, seeds or defaults); "
+                          "pass --overwrite to train it again, or choose another --out")
+    return True
+
+
+Baseline = Callable[[str, SuiteConfig, SuiteTask, Path, bool], dict]
+"""``baseline(agent, suite, task, folder, overwrite)``: train a deep baseline's seeds into ``folder`` (or keep them)."""
+
+
+def run(sc: SuiteConfig, out: Path, *, workers: int = 0, engine: str = "auto", progress: bool = True,
+        overwrite: bool = False, baseline: Baseline | None = None) -> list[PlannedRun]:
+    """Every planned run, one after another (each on ``workers`` processes), kept where already done."""
+    runs = plan(sc, out)
+    for planned in runs:
+        if planned.agent in BASELINE_AGENTS:
+            if baseline is None:
+                raise ConfigError(f"the suite has no runner for '{planned.agent}'")
+            baseline(planned.agent, sc, planned.task, planned.folder, overwrite)
+            continue
+        cfg = gym_config(sc, planned.task, planned.agent)
+        if not overwrite and kept(planned.folder, gym_task.GymTaskConfig, gym_task.resolve(cfg)[0]):
+            print(f"{planned.task.env_id} {planned.agent}: kept the complete run in {planned.folder}", file=sys.stderr)
+            continue
+        gym_task.run(cfg, planned.folder, workers=workers, engine=engine, progress=progress, overwrite=overwrite)
+    return runs
+
+
+SUITE_FILES = frozenset({"suite.md", "suite.json", "suite.csv", "returns.png", "final_returns.png"})
+"""What the suite writes at the top of its folder, beside one folder per task."""
+
+
+@contextlib.contextmanager
+def claim(out: Path, sc: SuiteConfig):
+    """Hold ``out`` for one suite: refused while another suite writes there, or when it holds others' files."""
+    out = check_out(out)
+    out.absolute().parent.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out.absolute().parent / f".{out.name}.lock",
+                    f"another rvq suite is writing into {out}; wait for it or stop it"):
+        mine = SUITE_FILES | {t.env_id for t in sc.tasks} | {t.env_id for t in DEFAULT_TASKS}
+        if out.is_dir():
+            foreign = sorted(p.name for p in out.iterdir() if not p.name.startswith(".") and p.name not in mine)
+            if foreign:
+                raise ConfigError(f"--out {out} holds '{foreign[0]}', which rvq suite does not write: "
+                                  "choose another folder")
+        out.mkdir(parents=True, exist_ok=True)
+        yield out

@@ -1,0 +1,141 @@
+"""The report of ``rvq suite``: one table (Markdown, JSON, CSV) and two figures, all read from the runs' folders.
+
+Every number is a run's own ``summary.json`` (``final_per_seed``: each seed's mean greedy return
+over its last evaluation's episodes) or ``checkpoints``; nothing is re-measured here. Per task
+and agent: the median and the IQM (rliable's, rvq.stats.iqm) of the seeds' final greedy
+returns, with the IQM's 95% percentile-bootstrap interval (rvq.report.intervals.estimates), the
+worst seed, greedy success where the task defines one, how many seeds reach the task's
+``reward_threshold`` where it has one, and the environment steps of training.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rvq.engine.outputs import read_timing
+from rvq.files import write_json_atomic, write_text_atomic
+from rvq.report.intervals import estimates
+from rvq.report.plots import _pyplot, read_summary, run_label
+from rvq.stats import iqm
+
+COLUMNS = ("task", "agent", "seeds", "env_steps", "training_env_steps_median", "return_median", "return_iqm",
+           "return_iqm_ci_low", "return_iqm_ci_high", "return_worst", "greedy_success", "seeds_at_threshold",
+           "reward_threshold", "wall_clock_s", "folder")
+"""The columns of suite.csv and the keys of each row of suite.json."""
+
+
+def row(task: str, folder: Path, threshold: float | None, *, seed: int = 0) -> dict[str, Any]:
+    """One table row from one run's folder."""
+    summary = read_summary(folder)
+    returns = [float(v) for v in summary["final_per_seed"]["greedy_return"]]
+    got = estimates(returns, iqm, seed=seed)
+    success = summary["final"].get("greedy_success")
+    return {
+        "task": task,
+        "agent": run_label(summary),
+        "seeds": summary["seeds"],
+        "env_steps": summary.get("steps"),
+        "training_env_steps_median": summary.get("training_steps_total_median"),
+        "return_median": summary["final"]["greedy_return"]["median"],
+        "return_iqm": float(iqm(np.array(returns))),
+        "return_iqm_ci_low": None if got is None else got[1],
+        "return_iqm_ci_high": None if got is None else got[2],
+        "return_worst": min(returns),
+        "greedy_success": success,
+        "seeds_at_threshold": None if threshold is None else int(sum(r >= threshold for r in returns)),
+        "reward_threshold": threshold,
+        "wall_clock_s": read_timing(folder, summary).get("wall_clock_s"),
+        "folder": str(folder),
+    }
+
+
+def _num(value: float | None, digits: int = 1) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "") -> str:
+    """The table as Markdown; ``commands``: the ones that trained each row on its own."""
+    lines = [head] if head else []
+    lines += ["| task | agent | seeds | env steps per seed | final greedy return: median | IQM [95% CI] | worst seed "
+              "| greedy success | seeds >= threshold | wall clock (s) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        ci = f"{_num(r['return_iqm'])} [{_num(r['return_iqm_ci_low'])}, {_num(r['return_iqm_ci_high'])}]"
+        at = "-" if r["seeds_at_threshold"] is None else f"{r['seeds_at_threshold']}/{r['seeds']} (>= {r['reward_threshold']:g})"
+        lines.append(f"| {r['task']} | {r['agent']} | {r['seeds']} | {_num(r['env_steps'], 0)} | "
+                     f"{_num(r['return_median'])} | {ci} | {_num(r['return_worst'])} | {_num(r['greedy_success'], 2)} | "
+                     f"{at} | {_num(r['wall_clock_s'], 0)} |")
+    lines += ["", "Final greedy return: each seed's mean return over its last evaluation's greedy episodes; median, "
+                  "IQM and worst over seeds; the CI is a 95% percentile bootstrap of the IQM over seeds. Greedy "
+                  "success: the mean over seeds of the fraction of those episodes that succeed, where the task "
+                  "defines success (`-`: it does not)."]
+    if commands:
+        lines += ["", "Each row on its own:", "", "```sh", *commands, "```"]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(out: Path, rows: Sequence[dict], commands: Sequence[str] = (), head: str = "") -> str:
+    """``suite.md``, ``suite.json`` and ``suite.csv`` in ``out``; the Markdown table is returned."""
+    text = markdown(rows, commands, head)
+    write_text_atomic(out / "suite.md", text)
+    write_json_atomic(out / "suite.json", {"rows": list(rows), "commands": list(commands)})
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: "" if r[k] is None else r[k] for k in COLUMNS})
+    write_text_atomic(out / "suite.csv", buffer.getvalue())
+    return text
+
+
+def figures(out: Path, tasks: dict[str, list[Path]], thresholds: dict[str, float | None]) -> list[Path]:
+    """``returns.png`` (greedy return against env steps, median and IQR over seeds) and ``final_returns.png``."""
+    plt = _pyplot()
+    names = list(tasks)
+    fig, axes = plt.subplots(1, len(names), figsize=(6.0 * len(names), 4.2), squeeze=False)
+    for ax, task in zip(axes[0], names):
+        for folder in tasks[task]:
+            summary = read_summary(folder)
+            cps = summary["checkpoints"]
+            xs = [c["env_steps"] for c in cps]
+            spread = [c["greedy_return"] for c in cps]
+            (line,) = ax.plot(xs, [s["median"] for s in spread], marker="o", ms=3, lw=1.2, label=run_label(summary))
+            ax.fill_between(xs, [s["q25"] for s in spread], [s["q75"] for s in spread], color=line.get_color(), alpha=0.2)
+        if thresholds.get(task) is not None:
+            ax.axhline(thresholds[task], color="0.5", ls=":", lw=1, label=f"reward_threshold {thresholds[task]:g}")
+        ax.set(title=task, xlabel="training environment steps (median over seeds)",
+               ylabel="greedy return (median, IQR over seeds)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "returns.png", dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, len(names), figsize=(6.0 * len(names), 0.9 + 0.45 * max(map(len, tasks.values()))),
+                             squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, task in zip(axes[0], names):
+        labels = []
+        for i, folder in enumerate(tasks[task]):
+            summary = read_summary(folder)
+            returns = [float(v) for v in summary["final_per_seed"]["greedy_return"]]
+            y = len(tasks[task]) - 1 - i
+            point, low, high = estimates(returns, iqm)
+            ax.barh(y, max(high - low, 1e-9), left=low, height=0.6, color=colours[i % len(colours)], alpha=0.6)
+            ax.vlines(point, y - 0.35, y + 0.35, color="k", lw=1.6)
+            ax.plot(returns, [y] * len(returns), "k.", ms=4, alpha=0.7)
+            labels.append(run_label(summary))
+        ax.set_yticks(range(len(labels))[::-1], labels, fontsize=8)
+        ax.set(title=task, xlabel="final greedy return: IQM (tick), 95% bootstrap CI (bar), seeds (dots)")
+        ax.margins(x=0.05)
+        ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "final_returns.png", dpi=120)
+    plt.close(fig)
+    return [out / "returns.png", out / "final_returns.png"]

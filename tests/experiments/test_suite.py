@@ -1,0 +1,146 @@
+"""``rvq suite`` and the step budgets beneath it: exact budgets, a table equal to its runs, resume, bad input."""
+
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from rvq.cli.main import main
+from rvq.experiments import gym_task
+from rvq.stats import iqm
+
+
+class Walk(gym.Env):
+    """Ten steps an episode, reward 1 a step: what a step budget does is plain to count."""
+
+    observation_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(1, np.float32), {}
+
+    def step(self, action):
+        return np.zeros(1, np.float32), 1.0, False, False, {}
+
+
+if "rvqtest/Walk-v0" not in gym.registry:
+    gym.register("rvqtest/Walk-v0", entry_point=Walk, max_episode_steps=10)
+
+
+def test_a_step_budget_trains_exactly_that_many_steps_and_evaluates_between_episodes(tmp_path):
+    cfg = gym_task.GymTaskConfig(env_id="rvqtest/Walk-v0", agent="q", seeds=2, steps=25, eval_every_steps=4,
+                                 eval_episodes=1, warmup_episodes=1, derive=("gamma",))
+    assert cfg.checkpoints == [4, 8, 12, 16, 20, 24, 25]
+    summary = gym_task.run(cfg, tmp_path / "run", workers=1, engine="reference", progress=False)
+    with (tmp_path / "run" / "episodes.csv").open() as fh:
+        episodes = list(csv.DictReader(fh))
+    # 10 + 10, then the third episode cut at the budget: 5 steps (return 5)
+    for seed in ("0", "1"):
+        assert [int(r["steps"]) for r in episodes if r["seed"] == seed] == [10, 10, 5]
+        assert [float(r["return"]) for r in episodes if r["seed"] == seed] == [10.0, 10.0, 5.0]
+    with (tmp_path / "run" / "checkpoints.csv").open() as fh:
+        rows = [r for r in csv.DictReader(fh) if r["seed"] == "0"]
+    # marks 4 and 8 are passed by the first episode, 12-20 by the second: each gets that episode's evaluation
+    assert [int(r["env_steps"]) for r in rows] == [10, 10, 20, 20, 20, 25, 25]
+    assert [int(r["episode"]) for r in rows] == [1, 1, 2, 2, 2, 3, 3]
+    assert summary["steps"] == 25 and summary["episodes_completed"] == [3, 3] and summary["episodes"] == 3
+    assert summary["training_steps_total_median"] == 25.0
+    assert [c["env_steps"] for c in summary["checkpoints"]] == [10, 10, 20, 20, 20, 25, 25]
+    assert summary["final"]["greedy_return"]["median"] == 10.0  # a greedy episode is the env's 10 steps
+
+
+def test_bad_step_budgets_are_one_line_errors(capsys):
+    assert main(["train", "gym:rvqtest/Walk-v0", "--set", "steps=-1", "--no-progress"]) == 2
+    assert main(["train", "gym:rvqtest/Walk-v0", "--set", "steps=10", "--set", "eval_every_steps=0",
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["rvq: error: steps must be non-negative (0: count episodes), got -1",
+                   "rvq: error: eval_every_steps must be at least 1, got 0"]
+
+
+QUICK = ["suite", "--quick", "--agents", "rvq,srv,q", "--engine", "reference", "--workers", "1", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def quick_suite(tmp_path_factory):
+    out = tmp_path_factory.mktemp("suite") / "out"
+    assert main([*QUICK, "--out", str(out)]) == 0
+    return out
+
+
+def test_the_quick_suite_table_is_its_runs_summaries(quick_suite):
+    table = json.loads((quick_suite / "suite.json").read_text())["rows"]
+    assert [(r["task"], r["agent"]) for r in table] == [(t, a) for t in ("Pendulum-v1", "MountainCarContinuous-v0")
+                                                        for a in ("rvq", "srv", "q")]
+    budgets = {"Pendulum-v1": 1000, "MountainCarContinuous-v0": 2000}
+    for r in table:
+        folder = quick_suite / r["task"] / r["agent"]
+        summary = json.loads((folder / "summary.json").read_text())
+        returns = summary["final_per_seed"]["greedy_return"]
+        assert r["seeds"] == summary["seeds"] == len(returns) == 2
+        assert r["return_median"] == summary["final"]["greedy_return"]["median"] == pytest.approx(np.median(returns))
+        assert r["return_iqm"] == pytest.approx(iqm(np.array(returns)))
+        assert r["return_worst"] == min(returns)
+        assert r["return_iqm_ci_low"] <= r["return_iqm"] <= r["return_iqm_ci_high"]
+        assert r["env_steps"] == summary["steps"] == budgets[r["task"]]
+        with (folder / "episodes.csv").open() as fh:
+            episodes = list(csv.DictReader(fh))
+        steps = [sum(int(e["steps"]) for e in episodes if e["seed"] == s) for s in ("0", "1")]
+        assert steps == [budgets[r["task"]]] * 2  # every agent, every seed: the task's budget exactly
+        if r["task"] == "Pendulum-v1":  # no success defined: none reported
+            assert r["greedy_success"] is None and r["seeds_at_threshold"] is None
+        else:
+            assert r["greedy_success"] == summary["final"]["greedy_success"]
+            assert r["seeds_at_threshold"] == sum(v >= 90 for v in returns)
+    with (quick_suite / "suite.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(c["return_median"]) for c in rows] == [r["return_median"] for r in table]
+    text = (quick_suite / "suite.md").read_text()
+    for r in table:
+        assert f"| {r['task']} | {r['agent']} | 2 | {r['env_steps']} | {r['return_median']:.1f} |" in text
+    assert "rvq train gym:Pendulum-v1 --agent srv --seeds 2 --base-seed 0 --set steps=1000" in text
+    assert (quick_suite / "returns.png").stat().st_size > 0 and (quick_suite / "final_returns.png").stat().st_size > 0
+
+
+def test_a_second_suite_keeps_the_complete_runs_and_refuses_other_budgets(quick_suite, capsys):
+    before = {p: p.stat().st_mtime_ns for p in quick_suite.glob("*/*/summary.json")}
+    table = (quick_suite / "suite.json").read_text()
+    assert main([*QUICK, "--out", str(quick_suite)]) == 0
+    assert capsys.readouterr().err.count("kept the complete run") == 6
+    assert {p: p.stat().st_mtime_ns for p in quick_suite.glob("*/*/summary.json")} == before
+    assert (quick_suite / "suite.json").read_text() == table
+    assert main([*QUICK, "--seeds", "1", "--out", str(quick_suite)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds a run of another configuration" in err[0] and "--overwrite" in err[0]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--seeds", "0"], "--seeds must be at least 1, got 0"),
+    (["--agents", "rvq,dqn"], "--agents: unknown agent 'dqn' (known: rvq, srv, q, sac)"),
+    (["--agents", "q,q"], "--agents must name each agent once, got 'q,q'"),
+    (["--workers", "-1"], "--workers must be non-negative (0: every core), got -1"),
+])
+def test_bad_suite_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
+    assert main(["suite", "--quick", "--out", str(tmp_path / "s"), *argv]) == 2
+    assert capsys.readouterr().err.strip() == f"rvq: error: {message}"
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_suite_never_writes_into_a_folder_of_other_files(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    assert main(["suite", "--quick", "--out", str(tmp_path)]) == 2
+    assert "holds 'notes.txt', which rvq suite does not write" in capsys.readouterr().err
+    assert main(["suite", "--quick", "--out", str(tmp_path / "notes.txt")]) == 2
+
+
+def test_sac_without_the_extra_is_the_extras_one_line_error(tmp_path, capsys):
+    try:
+        import stable_baselines3  # noqa: F401
+        pytest.skip("the baselines extra is installed")
+    except ImportError:
+        pass
+    assert main(["suite", "--quick", "--agents", "rvq,sac", "--out", str(tmp_path / "s")]) == 2
+    assert "deep baselines need the extra" in capsys.readouterr().err
