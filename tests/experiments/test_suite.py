@@ -144,3 +144,13 @@ def test_sac_without_the_extra_is_the_extras_one_line_error(tmp_path, capsys):
         pass
     assert main(["suite", "--quick", "--agents", "rvq,sac", "--out", str(tmp_path / "s")]) == 2
     assert "deep baselines need the extra" in capsys.readouterr().err
+
+
+def test_a_step_budget_on_fixed_length_episodes_trains_what_an_episode_count_does(tmp_path):
+    # Pendulum's episodes are all 200 steps: 600 steps are 3 episodes, whatever the evaluation schedule
+    base = {"env_id": "Pendulum-v1", "agent": "rvq", "seeds": 1, "eval_episodes": 1, "warmup_episodes": 1}
+    by_episodes = gym_task.GymTaskConfig(**base, episodes=3, eval_every=1)
+    by_steps = gym_task.GymTaskConfig(**base, steps=600, eval_every_steps=600)
+    for cfg, name in ((by_episodes, "e"), (by_steps, "s")):
+        gym_task.run(cfg, tmp_path / name, workers=1, engine="reference", progress=False)
+    assert (tmp_path / "e" / "episodes.csv").read_text() == (tmp_path / "s" / "episodes.csv").read_text()
