@@ -102,6 +102,7 @@ def test_the_quick_suite_table_is_its_runs_summaries(quick_suite):
     for r in table:
         assert f"| {r['task']} | {r['agent']} | 2 | {r['env_steps']} | {r['return_median']:.1f} |" in text
     assert "rvq train gym:Pendulum-v1 --agent srv --seeds 2 --base-seed 0 --set steps=1000" in text
+    assert f"--out {quick_suite}/MountainCarContinuous-v0/q" in text
     assert (quick_suite / "returns.png").stat().st_size > 0 and (quick_suite / "final_returns.png").stat().st_size > 0
 
 

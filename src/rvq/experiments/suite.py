@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import shlex
 import sys
 from collections.abc import Callable
@@ -82,8 +83,8 @@ QUICK_TASKS = (SuiteTask("Pendulum-v1", 1_000, 500), SuiteTask("MountainCarConti
 
 
 def quick(cfg: SuiteConfig) -> SuiteConfig:
-    """``cfg`` on the quick budgets: 2 seeds unless fewer were asked for, 2 evaluation episodes."""
-    return dataclasses.replace(cfg, tasks=QUICK_TASKS, seeds=min(cfg.seeds, 2), eval_episodes=2)
+    """``cfg`` on the quick budgets: 2 seeds unless fewer were asked for, 1 evaluation episode."""
+    return dataclasses.replace(cfg, tasks=QUICK_TASKS, seeds=min(cfg.seeds, 2), eval_episodes=1)
 
 
 def gym_config(sc: SuiteConfig, task: SuiteTask, agent: str) -> gym_task.GymTaskConfig:
@@ -93,14 +94,19 @@ def gym_config(sc: SuiteConfig, task: SuiteTask, agent: str) -> gym_task.GymTask
         "eval_every_steps": task.eval_every_steps, "eval_episodes": sc.eval_episodes})
 
 
-def command(sc: SuiteConfig, task: SuiteTask, agent: str) -> str:
-    """The command line that trains the same run on its own."""
+def command(sc: SuiteConfig, task: SuiteTask, agent: str, folder: Path | None = None) -> str:
+    """The command line that trains the same run on its own (into ``folder``, where given)."""
     budget = ["--set", f"steps={task.steps}", "--set", f"eval_every_steps={task.eval_every_steps}",
               "--set", f"eval_episodes={sc.eval_episodes}"]
-    if agent in BASELINE_AGENTS:
-        return f"(rvq.baselines.gym.run: {agent} on {task.env_id}, {sc.seeds} seeds, {task.steps} steps)"
+    if agent in BASELINE_AGENTS:  # rvq baseline knows rvq's own tasks only; the suite's runner is a function
+        call = (f"from rvq.baselines.gym import GymBaselineConfig, run; run(GymBaselineConfig(env_id={json.dumps(task.env_id)}, "
+                f"algo={json.dumps(agent)}, seeds={sc.seeds}, base_seed={sc.base_seed}, steps={task.steps}, "
+                f"eval_every_steps={task.eval_every_steps}, eval_episodes={sc.eval_episodes}), "
+                f"{json.dumps(str(folder or 'OUT'))})")
+        return shlex.join(["python", "-c", call])
+    where = ["--out", str(folder)] if folder is not None else []
     return shlex.join(["rvq", "train", f"gym:{task.env_id}", "--agent", agent, "--seeds", str(sc.seeds),
-                       "--base-seed", str(sc.base_seed), *budget])
+                       "--base-seed", str(sc.base_seed), *budget, *where])
 
 
 @dataclass(frozen=True)
@@ -114,7 +120,7 @@ class PlannedRun:
 
 
 def plan(sc: SuiteConfig, out: Path) -> list[PlannedRun]:
-    return [PlannedRun(task, agent, out / task.env_id / agent, command(sc, task, agent))
+    return [PlannedRun(task, agent, out / task.env_id / agent, command(sc, task, agent, out / task.env_id / agent))
             for task in sc.tasks for agent in sc.agents]
 
 
@@ -151,7 +157,9 @@ def run(sc: SuiteConfig, out: Path, *, workers: int = 0, engine: str = "auto", p
             baseline(planned.agent, sc, planned.task, planned.folder, overwrite)
             continue
         cfg = gym_config(sc, planned.task, planned.agent)
-        if not overwrite and kept(planned.folder, gym_task.GymTaskConfig, gym_task.resolve(cfg)[0]):
+        # the comparison is with the resolved run (its derived defaults), as its config.toml records it
+        if not overwrite and planned.folder.is_dir() and kept(planned.folder, gym_task.GymTaskConfig,
+                                                               gym_task.resolve(cfg)[0]):
             print(f"{planned.task.env_id} {planned.agent}: kept the complete run in {planned.folder}", file=sys.stderr)
             continue
         gym_task.run(cfg, planned.folder, workers=workers, engine=engine, progress=progress, overwrite=overwrite)
