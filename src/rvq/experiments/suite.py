@@ -45,8 +45,8 @@ class SuiteTask:
 
 DEFAULT_TASKS = (SuiteTask("Pendulum-v1", 100_000, 10_000), SuiteTask("MountainCarContinuous-v0", 100_000, 10_000))
 """100 000 steps: Pendulum's 500 episodes, the budget of issue 12's first Pendulum target, and about 5 times
-what SAC needs there; on MountainCar several hundred episodes once the goal is found. rvq's three agents
-train all of it in a few minutes on 2 cores (docs/gym.md)."""
+what SAC needs there; on MountainCar 660-910 episodes with the derived defaults. rvq's three agents
+train all of it in about 5 minutes on 2 shared cores (docs/gym.md)."""
 
 
 @dataclass(frozen=True)
