@@ -74,6 +74,31 @@ def test_compiled_and_interpreted_agents_agree_on_navigation(case):
     assert np.any(agents[0].q != agents[0].config.q_init)  # the run learnt something
 
 
+def test_every_form_of_observation_takes_the_same_step():
+    """float32 (the env's), float64, a strided view and a list: the compiled step reads them all as the reference."""
+    env = gym.make("rvq/Navigation-v0")
+    forms = [lambda o: o, lambda o: o.astype(np.float64), lambda o: np.repeat(o.astype(np.float64), 2)[::2],
+             lambda o: o.tolist()]
+    traces = []
+    agents = pair("rvq", RVQConfig(commands=8), env.observation_space, env.action_space)
+    for agent in agents:
+        traces.append([])
+        obs, _ = env.reset(seed=3)
+        for t in range(400):
+            form = forms[t % len(forms)]
+            action = agent.act(form(obs))
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            agent.update(form(obs), action if t % 3 else action.astype(np.float64), np.float64(reward),
+                         form(next_obs), terminated, truncated)
+            traces[-1].append(action.copy())
+            obs = next_obs
+            if terminated or truncated:
+                obs, _ = env.reset()
+                agent.reset()
+    np.testing.assert_array_equal(np.array(traces[0]), np.array(traces[1]))
+    assert_same_tables(*agents)
+
+
 def test_agents_agree_on_a_hashed_table_and_a_two_dimensional_action():
     env = gym.make("MountainCarContinuous-v0")
     box = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)  # the second action dimension is ignored below

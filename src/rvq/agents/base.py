@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import types
 import zipfile
 from pathlib import Path
 from typing import Any, ClassVar, Protocol, runtime_checkable
@@ -31,6 +32,8 @@ from rvq.units.batch import Streams, streams
 from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, AgentTables, Learner, Workspace,
                                observations, pending, workspace)
 from rvq.units.qlearning import interpolated_value
+
+F32 = np.dtype(np.float32)
 
 FORMAT_VERSION = 2
 """2 records the agent's role (``master``, ``slave``, ``robot``) and its tables' shapes; 1 did not."""
@@ -106,6 +109,7 @@ class CommandAgent(Sb3StyleMixin):
         self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
         self._compiled = None  # the steps' module and state, built at the first step (rvq.fast)
+        self._direct = None  # the compiled steps by observation dtype, and their state (rvq.fast.agent.entries)
         self._streams: Streams | None = None  # a batch's per-stream memory (rvq.units.batch)
         self.config = config
 
@@ -124,12 +128,12 @@ class CommandAgent(Sb3StyleMixin):
         self._params = step_params(self)
         self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
                                  self._pend, self.rng)
-        self._compiled = None
+        self._compiled = self._direct = None
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structure is numba's, not picklable: a copy builds its own at its first step
         state = self.__dict__.copy()
-        state["_compiled"] = None
+        state["_compiled"] = state["_direct"] = None
         return state
 
     def _init_units(self) -> None:
@@ -192,10 +196,17 @@ class CommandAgent(Sb3StyleMixin):
         """
         if self.engine == "reference":
             self._compiled = (READABLE_STEPS, self._state)
-        else:
-            k = fast.kernels()
-            note_first_compile(k)
-            self._compiled = (k, k.agent_state(*self._state))
+            return self._compiled
+        k = fast.kernels()
+        note_first_compile(k)
+        state = k.new_state(self._state)
+        direct = k.entries(state)
+        f64 = np.dtype(np.float64)
+        steps = types.SimpleNamespace(agent_act=direct.act[f64], agent_update=direct.update[f64],
+                                      agent_reset=k.agent_reset, agent_act_batch=k.agent_act_batch,
+                                      agent_update_batch=k.agent_update_batch, agent_reset_batch=k.agent_reset_batch)
+        self._compiled = (steps, state)
+        self._direct = (direct.act, direct.update, state)
         return self._compiled
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
@@ -235,6 +246,14 @@ class CommandAgent(Sb3StyleMixin):
         return self._act(obs, False)
 
     def _act(self, obs: Any, explore: bool) -> np.ndarray:
+        direct = self._direct
+        # the common case straight to the compiled step: one observation as an env returns it
+        if direct is not None and type(obs) is np.ndarray and obs.shape == self._pend.obs.shape:
+            entry = direct[0].get(obs.dtype)
+            if entry is not None:
+                if entry(direct[2], obs, explore) < 0:
+                    raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+                return self._ws.action.copy()
         x = self._observation(obs, "observation")
         steps, state = self._compiled or self._steps()
         if x.ndim == 1:
@@ -258,6 +277,17 @@ class CommandAgent(Sb3StyleMixin):
         reset, not a transition: pass ``learn=~(terminated | truncated)`` of the step before.
         A stream's records are forgotten when its episode ends (``terminated | truncated``).
         """
+        direct = self._direct
+        if (direct is not None and type(obs) is np.ndarray and type(next_obs) is np.ndarray
+                and type(action) is np.ndarray and obs.shape == self._pend.obs.shape and next_obs.dtype == obs.dtype
+                and next_obs.shape == obs.shape and action.dtype == F32 and action.shape == self._pend.action.shape
+                and isinstance(reward, float) and math.isfinite(reward)):
+            entry = direct[1].get(obs.dtype)
+            if entry is not None:
+                status = entry(direct[2], obs, action, reward, next_obs, bool(terminated))
+                if status:
+                    raise update_error(status, obs, action, next_obs, self.kind)
+                return
         x, nx = self._observation(obs, "observation"), self._observation(next_obs, "next observation")
         if x.ndim == 2 or nx.ndim == 2:
             self._update_batch(x, action, reward, nx, terminated, truncated, learn)

@@ -12,7 +12,7 @@ code (rvq.fast.rules) and drops any cached compiled code older than the sources
 from rvq.fast import rules  # noqa: I001  (first: compiles the shared rules' code before any kernel)
 from rvq.fast import agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run
 from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state, agent_update,
-                            agent_update_batch)
+                            agent_update_batch, entries, new_state)
 from rvq.fast.bar_run import BarPlan, BarRecord, evaluate_bar_team, run_bar_team, team_run
 from rvq.fast.bar_trial import eval_trial, learn_trial
 from rvq.fast.cache import drop_stale_caches
@@ -27,7 +27,7 @@ drop_stale_caches([agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, r
 
 __all__ = [
     "BarPlan", "BarRecord", "RunRecord", "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
-    "agent_state", "agent_update", "agent_update_batch",
+    "agent_state", "agent_update", "agent_update_batch", "entries", "new_state",
     "bar_joint_steps", "eval_episode", "eval_trial", "evaluate_bar_team", "generator_table", "hypot",
     "learn_episode", "learn_trial", "navigation_steps", "pairwise_sum", "run_bar_team", "run_navigation", "team_run",
     "train_run",
