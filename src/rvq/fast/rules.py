@@ -13,8 +13,9 @@ so a kernel calls a rule by its own name (``from rvq.units.learner import learn`
 ``learn(...)``; a rule reached as a module attribute would not be replaced).
 
 ``INLINED`` rules take the engine's tuples (parameters, tables, buffers) and are inlined
-by numba itself, as rvq.fast.jit explains for ``helper``; ``CALLED`` rules take numbers
-and arrays and are left to LLVM. Where numba's arithmetic differs from CPython's or
+by numba itself, as rvq.fast.jit explains for ``helper``; ``CALLED`` rules are compiled
+apart and called: those that take numbers and arrays (left to LLVM), and the big ones
+that only one agent kind or option runs. Where numba's arithmetic differs from CPython's or
 numpy's, the readable rules call one of the functions in :data:`EMULATED`, and compiled
 code runs its twin in rvq.fast.numerics or rvq.fast.fcmac instead.
 """
@@ -40,8 +41,7 @@ INLINED: tuple = (
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.boltzmann_command,
     qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward,
-    sojourn.sojourn_learn,
-    srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma, srv.srv_learn,
+    srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma,
     reinforcement.unit_reinforcement, srrv.srrv_learn,
     learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,
     learner.learnt_entries_finite, learner.agent_act, learner.agent_update, learner.agent_reset,
@@ -50,13 +50,15 @@ INLINED: tuple = (
     bar_rules.bar_step, bar_rules.observe_master, bar_rules.observe_slave, bar_joint.step_teams,
 )
 # team_start takes the bar's world but runs once a trial: inlined into the trial, it made
-# every step slower (a whole run by about 7%, as measured)
+# every step slower (a whole run by about 7%, as measured). The SRV unit's learning and the
+# sojourn update serve one agent kind and one option: inlined, every kernel carried (and
+# LLVM optimised) their code at every learning step it inlined, whatever the agent.
 CALLED: tuple = (
     geometry.segment_touches_any, navigation.move, bar_rules.bar_transition, bar_rules.bar_fault,
     bar_rules.unit_box, bar_rules.team_start, bar_layouts.robot_may_stand, bar_layouts.team_may_start,
     geometry.segment_touches_box, emulated.all_finite, commands.locate, commands.scaled_offset,
     qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
-    ml_evaluation.ml_steps, learner.same_values,
+    ml_evaluation.ml_steps, learner.same_values, srv.srv_learn, sojourn.sojourn_learn,
 )
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,

@@ -31,6 +31,7 @@ class Streams(NamedTuple):
     weights: np.ndarray
     next_indices: np.ndarray
     next_weights: np.ndarray
+    next_obs: np.ndarray
     memory: np.ndarray
     greedy_last_obs: np.ndarray
     greedy_tried: np.ndarray
@@ -43,10 +44,10 @@ class Streams(NamedTuple):
 
 def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: int) -> Streams:
     m = n_active
-    memory = np.zeros((n, 5), dtype=np.int64)
+    memory = np.zeros((n, 7), dtype=np.int64)
     return Streams(np.zeros((n, obs_dims)), np.zeros((n, action_dims), dtype=np.float32), np.zeros((n, action_dims)),
                    np.zeros((n, m), dtype=np.int64), np.zeros((n, m)), np.zeros((n, m), dtype=np.int64),
-                   np.zeros((n, m)), memory, np.zeros((n, obs_dims)), np.zeros((n, n_commands), dtype=np.bool_),
+                   np.zeros((n, m)), np.zeros((n, obs_dims)), memory, np.zeros((n, obs_dims)), np.zeros((n, n_commands), dtype=np.bool_),
                    np.zeros((n, 3), dtype=np.int64), np.zeros((n, m), dtype=np.int64), np.zeros((n, m)),
                    np.zeros((n, 3), dtype=np.int64), np.zeros((n, 2)))
 
@@ -62,7 +63,7 @@ def stream_state(s, st, i):
                           st.greedy_tried[i], st.greedy_memory[i], st.sojourn_indices[i], st.sojourn_weights[i],
                           st.sojourn_memory[i], st.sojourn_sums[i])
     pend = Pending(st.obs[i], st.action[i], st.offset[i], st.indices[i], st.weights[i], st.next_indices[i],
-                   st.next_weights[i], st.memory[i])
+                   st.next_weights[i], st.next_obs[i], st.memory[i])
     pend.memory[Q_LEARNS] = s.pend.memory[Q_LEARNS]
     pend.memory[UNITS_LEARN] = s.pend.memory[UNITS_LEARN]
     return AgentState(s.p, s.tables, stream_ws, s.fc, s.scratch, pend, s.rng)

@@ -286,18 +286,21 @@ class Pending(NamedTuple):
     weights: np.ndarray
     next_indices: np.ndarray
     next_weights: np.ndarray
+    next_obs: np.ndarray
+    """The last update's next observation, whose encoding next_indices / next_weights hold."""
     memory: np.ndarray
-    """[a step is pending, its command, its home cell, Q learns, the units learn]."""
+    """[a step is pending, its command, its home cell, Q learns, the units learn, next_obs is encoded,
+    next_obs's home cell]."""
 
 
 def pending(obs_dims: int, action_dims: int, n_active: int) -> Pending:
     m = n_active
     return Pending(np.zeros(obs_dims), np.zeros(action_dims, dtype=np.float32), np.zeros(action_dims),
                    np.zeros(m, dtype=np.int64), np.zeros(m), np.zeros(m, dtype=np.int64), np.zeros(m),
-                   np.array([0, 0, 0, 1, 1], dtype=np.int64))
+                   np.zeros(obs_dims), np.array([0, 0, 0, 1, 1, 0, 0], dtype=np.int64))
 
 
-PENDING, COMMAND, HOME, Q_LEARNS, UNITS_LEARN = 0, 1, 2, 3, 4
+PENDING, COMMAND, HOME, Q_LEARNS, UNITS_LEARN, NEXT_ENCODED, NEXT_HOME = 0, 1, 2, 3, 4, 5, 6
 """Positions in Pending.memory."""
 
 
@@ -322,7 +325,14 @@ def agent_act(s, obs, explore):
     pend, ws = s.pend, s.ws
     if not all_finite(obs):
         return -1
-    home = encode_into(s.fc, obs, s.scratch, pend.indices, pend.weights)
+    if pend.memory[NEXT_ENCODED] == 1 and same_values(obs, pend.next_obs):
+        # the observation the last update encoded as its next one (a learning loop's case):
+        # an encoding is a function of the observation alone, so it is copied, not redone
+        home = pend.memory[NEXT_HOME]
+        copy_into(pend.indices, pend.next_indices, pend.indices.shape[0])
+        copy_into(pend.weights, pend.next_weights, pend.weights.shape[0])
+    else:
+        home = encode_into(s.fc, obs, s.scratch, pend.indices, pend.weights)
     if explore:
         command = act(s.p, s.tables, ws, s.rng, home, pend.indices, pend.weights, pend.memory[UNITS_LEARN] == 1)
     else:
@@ -360,6 +370,8 @@ def agent_update(s, obs, action, reward, next_obs, terminated):
           pend.next_indices, pend.next_weights, terminated, not same_values(obs, next_obs),
           pend.memory[Q_LEARNS] == 1, pend.memory[UNITS_LEARN] == 1)
     pend.memory[PENDING] = 0
+    copy_into(pend.next_obs, next_obs, next_obs.shape[0])
+    pend.memory[NEXT_ENCODED], pend.memory[NEXT_HOME] = 1, next_home
     return learnt_entries_finite(p, s.tables, home, pend.indices, command)
 
 
