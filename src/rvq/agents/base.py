@@ -109,7 +109,8 @@ class CommandAgent(Sb3StyleMixin):
         self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
         self._compiled = None  # the steps' module and state, built at the first step (rvq.fast)
-        self._direct = None  # the compiled steps by observation dtype, and their state (rvq.fast.agent.entries)
+        # the compiled steps by observation dtype, their state and the shapes they take (rvq.fast.agent.entries)
+        self._direct = None
         self._streams: Streams | None = None  # a batch's per-stream memory (rvq.units.batch)
         self.config = config
 
@@ -206,7 +207,7 @@ class CommandAgent(Sb3StyleMixin):
                                       agent_reset=k.agent_reset, agent_act_batch=k.agent_act_batch,
                                       agent_update_batch=k.agent_update_batch, agent_reset_batch=k.agent_reset_batch)
         self._compiled = (steps, state)
-        self._direct = (direct.act, direct.update, state)
+        self._direct = (direct.act, direct.update, state, self._pend.obs.shape, self._pend.action.shape)
         return self._compiled
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
@@ -248,7 +249,7 @@ class CommandAgent(Sb3StyleMixin):
     def _act(self, obs: Any, explore: bool) -> np.ndarray:
         direct = self._direct
         # the common case straight to the compiled step: one observation as an env returns it
-        if direct is not None and type(obs) is np.ndarray and obs.shape == self._pend.obs.shape:
+        if direct is not None and type(obs) is np.ndarray and obs.shape == direct[3]:
             entry = direct[0].get(obs.dtype)
             if entry is not None:
                 if entry(direct[2], obs, explore) < 0:
@@ -279,8 +280,8 @@ class CommandAgent(Sb3StyleMixin):
         """
         direct = self._direct
         if (direct is not None and type(obs) is np.ndarray and type(next_obs) is np.ndarray
-                and type(action) is np.ndarray and obs.shape == self._pend.obs.shape and next_obs.dtype == obs.dtype
-                and next_obs.shape == obs.shape and action.dtype == F32 and action.shape == self._pend.action.shape
+                and type(action) is np.ndarray and obs.shape == direct[3] and next_obs.dtype == obs.dtype
+                and next_obs.shape == obs.shape and action.dtype == F32 and action.shape == direct[4]
                 and isinstance(reward, float) and math.isfinite(reward)):
             entry = direct[1].get(obs.dtype)
             if entry is not None:
