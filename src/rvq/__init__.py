@@ -20,6 +20,9 @@ def _register_envs() -> None:
             vector_entry_point="rvq.vector.navigation:NavigationVectorEnv",
             max_episode_steps=500,
         )
+    if "rvq/NavigationMovingGoal-v0" not in registry:
+        register(id="rvq/NavigationMovingGoal-v0", entry_point="rvq.envs.moving_goal:MovingGoalEnv",
+                 max_episode_steps=500)
     if "rvq/BarCarryJoint-v0" not in registry:
         # no max_episode_steps: the environment itself truncates at max_cycles
         register(id="rvq/BarCarryJoint-v0", entry_point="rvq.envs.bar_joint:BarCarryJointEnv",

@@ -8,9 +8,13 @@ are options of the config (rvq.experiments.bar.BarConfig).
 ``cfg`` is duck-typed (rvq.experiments.bar.BarConfig is one); these read its ``agent``,
 ``base_seed``, ``trials``, ``checkpoints``, ``pretrain_master``, ``freeze_master``,
 ``master_shares_violations``, ``master_skips_team_undo``, ``eval_epsilon``,
-``eval_epsilon_episodes``, ``master`` and ``slave`` (each with ``for_kind(agent)``, the
+``eval_epsilon_episodes``, ``eval_held_out``, ``master`` and ``slave`` (each with ``for_kind(agent)``, the
 robot's agent config), and ``env``: a rvq.envs.bar_carry.BarCarryConfig with ``make(**overrides)``
 (the team's environment) and ``master_alone()`` (the master's pretraining environment).
+
+``agent_engine`` (``train_team``, ``train_seed``): the agents' own steps, ``reference`` or
+``fast`` (compiled, the same numbers): a drawn gate has no compiled loop (rvq.engine.runs),
+so its runs step this loop with compiled agents.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import ConfigError
 
 
-def make_team(cfg: Any, env, agent_seed: int, slave_seed: int):
+def make_team(cfg: Any, env, agent_seed: int, slave_seed: int, agent_engine: str = "reference"):
     for name, robot, agents in (("master", MASTER, cfg.master), ("slave", SLAVE, cfg.slave)):
         dims = env.observation_space(robot).shape[0]
         grid = agents.for_kind(cfg.agent).grid
@@ -41,11 +45,11 @@ def make_team(cfg: Any, env, agent_seed: int, slave_seed: int):
                 f"{name}.{cfg.agent}.grid has {len(grid)} entries but the {name} observes {dims} numbers "
                 f"(env.slave_observation = {cfg.env.slave_observation!r}); give one per number, e.g. "
                 f"--set {name}.{cfg.agent}.grid=[{','.join(['5'] * dims)}]")
-    # interpreted steps: the reference's trials run them; the compiled engine reads only their arrays
+    # interpreted steps by default: the reference's trials run them; the compiled engine reads only their arrays
     master = make_agent(cfg.agent, env.observation_space(MASTER), env.action_space(MASTER),
-                        cfg.master.for_kind(cfg.agent), seed=agent_seed, engine="reference")
+                        cfg.master.for_kind(cfg.agent), seed=agent_seed, engine=agent_engine)
     slave = make_agent(cfg.agent, env.observation_space(SLAVE), env.action_space(SLAVE),
-                       cfg.slave.for_kind(cfg.agent), seed=slave_seed, engine="reference")
+                       cfg.slave.for_kind(cfg.agent), seed=slave_seed, engine=agent_engine)
     return master, slave
 
 
@@ -142,14 +146,15 @@ def pretrain(cfg: Any, master, env_seed: int) -> None:
         episodes.run_episode(nav, master, mode="learn", max_steps=cfg.env.max_cycles)
 
 
-def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None):
+def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None,
+               agent_engine: str = "reference"):
     """Train one team (a fresh one, or the given agents) for ``cfg.trials``; returns (SeedRun, master, slave).
 
     Compiled twin: rvq.fast.bar_run.team_run (with the master's pretraining on rvq.fast.episodes)."""
     env_seed, agent_seed, slave_seed, eval_seed, eval_policy_seed, pre_seed = run_seeds(cfg.base_seed, seed, 6)
-    env, eval_env = cfg.env.make(**(env_overrides or {})), cfg.env.make(**(env_overrides or {}))
+    env, eval_env = cfg.env.make(**(env_overrides or {})), cfg.env.make(**eval_overrides(cfg, env_overrides))
     if master is None:
-        master, slave = make_team(cfg, env, agent_seed, slave_seed)
+        master, slave = make_team(cfg, env, agent_seed, slave_seed, agent_engine)
         if cfg.pretrain_master:
             pretrain(cfg, master, pre_seed)
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
@@ -177,8 +182,13 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
     return SeedRun(seed, cols, checkpoints, first_success), master, slave
 
 
-def train_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
-    run, master, slave = train_team(cfg, seed)
+def eval_overrides(cfg: Any, env_overrides: dict | None) -> dict:
+    """The evaluation environment's overrides: the run's, and the held-out gates with ``cfg.eval_held_out``."""
+    return {**(env_overrides or {}), **({"gate_draw": "held_out"} if cfg.eval_held_out else {})}
+
+
+def train_seed(cfg: Any, agent_dir: Path | None, seed: int, agent_engine: str = "reference") -> SeedRun:
+    run, master, slave = train_team(cfg, seed, agent_engine=agent_engine)
     if agent_dir is not None:
         agent_dir.mkdir(parents=True, exist_ok=True)
         master.save(agent_dir / f"seed_{seed:03d}_master.npz", role="master")

@@ -54,6 +54,12 @@ def bar_plan(k, cfg: Any, trials: int, checkpoints: Sequence[int], pretrain: int
                      float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
 
 
+def _check_compiled_loop(cfg: Any) -> None:
+    if not cfg.env.compiled_loop:  # rvq.engine.runs routes these to the Python loop; a direct call is refused
+        raise ConfigError("the compiled loops run the paper's tasks only (no drawn gate, no moving goal); "
+                          "run this one through rvq.engine.runs")
+
+
 def _check_learning(master, slave) -> None:
     for agent in (master, slave):
         if not agent.learn_q:
@@ -83,6 +89,7 @@ def evaluate_bar_team(master, slave, env, rng: np.random.Generator, cfg: Any):
 
 
 def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None) -> SeedRun:
+    _check_compiled_loop(cfg)
     # the same objects, seeds and resets as train_seed, so the kernels draw the same numbers
     env_seed, agent_seed, eval_seed, eval_policy_seed = run_seeds(cfg.base_seed, seed, 4)
     env, eval_env = cfg.env.make(), cfg.env.make()
@@ -135,6 +142,7 @@ def train_bar_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
 
 def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None):
     """rvq.engine.bar.train_team on the compiled engine: the same (SeedRun, master, slave)."""
+    _check_compiled_loop(cfg)
     # the same objects, seeds and resets as bar.train_team, so the kernels draw the same numbers
     env_seed, agent_seed, slave_seed, eval_seed, eval_policy_seed, pre_seed = run_seeds(cfg.base_seed, seed, 6)
     env, eval_env = cfg.env.make(**(env_overrides or {})), cfg.env.make(**(env_overrides or {}))
@@ -162,6 +170,7 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
     """rvq.engine.bar.evaluate_team on the compiled engine (``env`` after its seeding reset)."""
+    _check_compiled_loop(cfg)
     return _bar_checkpoint(evaluate_bar_team(master, slave, env, rng, cfg), 0, min_steps)
 
 

@@ -60,12 +60,16 @@ def checkpoint_metrics(greedy: dict[str, EpisodeStats], eps: list[EpisodeStats],
     return out
 
 
-def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None) -> SeedRun:
-    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.fast.run.train_run."""
+def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None, agent_engine: str = "reference") -> SeedRun:
+    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.fast.run.train_run.
+
+    ``agent_engine``: the agent's own steps, interpreted or compiled (``fast``, the same numbers),
+    for an environment the compiled loop does not run (a moving goal; rvq.engine.runs).
+    """
     env_seed, agent_seed, eval_seed, eval_policy_seed = run_seeds(cfg.base_seed, seed, 4)
     env, eval_env = cfg.env.make(), cfg.env.make()
     kind, agent_cfg = cfg.agent_kind_and_config()
-    agent = make_agent(kind, env.observation_space, env.action_space, agent_cfg, seed=agent_seed, engine="reference")
+    agent = make_agent(kind, env.observation_space, env.action_space, agent_cfg, seed=agent_seed, engine=agent_engine)
     eval_rng = np.random.default_rng(eval_policy_seed)
     optimal = env.optimal_path_length
     n = cfg.episodes

@@ -8,6 +8,11 @@ Seeds run in parallel on threads for the fast engine (its kernels release the GI
 threads share the compiled code) and on processes for the reference; each seed is a pure
 function of (config, seed), so the results do not depend on the number of workers.
 ``cfg`` is an experiment's config, duck-typed as the reference modules describe.
+
+The compiled loops run the paper's tasks (``cfg.env.compiled_loop``); the variants of issue 13
+(a drawn gate, a moving goal) step their environment in Python. For those, ``fast`` (and
+``auto`` with numba) runs the reference loop with the agents' compiled steps, 5-10 times faster than
+interpreted ones and the same numbers, and ``reference`` runs everything interpreted.
 """
 
 from __future__ import annotations
@@ -29,14 +34,23 @@ from rvq.engine.warmup import ensure_compiled, to_stderr
 
 T = TypeVar("T")
 
+
+def loop_engines(cfg: Any, engine: Engine) -> tuple[str, str]:
+    """``(loop, agents)``: the engine of the episode loop and that of the agents' steps."""
+    chosen = resolve_engine(engine)
+    if chosen == "fast" and not cfg.env.compiled_loop:
+        return "reference", "fast"
+    return chosen, chosen
+
 # --- navigation ----------------------------------------------------------------------------
 
 
 def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None = None,
                           engine: Engine = "auto") -> SeedRun:
     """One seed of ``rvq train navigation`` on the chosen engine; the same SeedRun either way."""
-    if resolve_engine(engine) == "reference":
-        return train_seed(cfg, seed, agent_dir)
+    loop, agents = loop_engines(cfg, engine)
+    if loop == "reference":
+        return train_seed(cfg, seed, agent_dir, agents)
     return fast_runs.train_navigation_seed(cfg, seed, agent_dir)
 
 
@@ -50,8 +64,11 @@ def train_navigation_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "aut
     """
     seeds = list(seeds)
     monitor = RunMonitor(seeds, cfg.episodes, label=f"navigation {cfg.agent}", progress=progress, streams=streams)
-    if resolve_engine(engine) == "reference":
-        return map_seeds(_reference_seed, seeds, cfg, agent_dir, workers=workers, monitor=monitor)
+    loop, agents = loop_engines(cfg, engine)
+    if loop == "reference":
+        if agents == "fast":
+            ensure_compiled(("agent",), note=to_stderr if progress else None)
+        return map_seeds(_reference_seed, seeds, cfg, agent_dir, agents, workers=workers, monitor=monitor)
     ensure_compiled(("navigation",), note=to_stderr if progress else None)
     return _on_threads(fast_runs.train_navigation_seed, seeds, (cfg,), (agent_dir,), workers, monitor)
 
@@ -71,8 +88,8 @@ def _on_threads(fn: Callable[..., T], seeds: list[int], before: tuple, after: tu
         monitor.close()
 
 
-def _reference_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
-    return train_seed(cfg, seed, agent_dir)
+def _reference_seed(cfg: Any, agent_dir: Path | None, agents: str, seed: int) -> SeedRun:
+    return train_seed(cfg, seed, agent_dir, agents)
 
 
 # --- the bar -------------------------------------------------------------------------------
@@ -81,23 +98,25 @@ def _reference_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
 def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None,
                engine: Engine = "auto"):
     """bar.train_team on the chosen engine: the same (SeedRun, master, slave) either way."""
-    if resolve_engine(engine) == "reference":
-        return bar.train_team(cfg, seed, master, slave, env_overrides)
+    loop, agents = loop_engines(cfg, engine)
+    if loop == "reference":
+        return bar.train_team(cfg, seed, master, slave, env_overrides, agents)
     return fast_runs.train_team(cfg, seed, master, slave, env_overrides)
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator,
                   engine: Engine = "auto") -> dict:
     """bar.evaluate_team on the chosen engine (``env`` after its seeding reset)."""
-    if resolve_engine(engine) == "reference":
+    if loop_engines(cfg, engine)[0] == "reference":
         return bar.evaluate_team(cfg, env, master, slave, min_steps, rng)
     return fast_runs.evaluate_team(cfg, env, master, slave, min_steps, rng)
 
 
 def train_bar_seed(cfg: Any, seed: int, agent_dir: Path | None = None, engine: Engine = "auto") -> SeedRun:
     """One seed of ``rvq train bar`` (bar.train_seed) on the chosen engine."""
-    if resolve_engine(engine) == "reference":
-        return bar.train_seed(cfg, agent_dir, seed)
+    loop, agents = loop_engines(cfg, engine)
+    if loop == "reference":
+        return bar.train_seed(cfg, agent_dir, seed, agents)
     return fast_runs.train_bar_seed(cfg, agent_dir, seed)
 
 
@@ -108,12 +127,22 @@ def train_bar_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "auto", wor
 
     The bar counts trials across seeds (the master's pretraining aside); ``streams`` as for navigation.
     """
-    fn = bar.train_seed if resolve_engine(engine) == "reference" else fast_runs.train_bar_seed
-    kernels = ("bar", "navigation") if cfg.pretrain_master else ("bar",)
+    loop, agents = loop_engines(cfg, engine)
+    if loop == "fast":
+        fn, kernels = fast_runs.train_bar_seed, (("bar", "navigation") if cfg.pretrain_master else ("bar",))
+    else:
+        fn = bar.train_seed if agents == "reference" else _bar_seed_compiled_agents
+        kernels = ("agent",) if agents == "fast" else ()
+        if kernels:
+            ensure_compiled(kernels, note=to_stderr if progress else None)
     monitor = RunMonitor(list(seeds), cfg.trials, label=f"bar {cfg.agent}", unit="trials", progress=progress,
                          streams=streams)
-    return map_team_seeds(fn, seeds, cfg, agent_dir, engine=engine, workers=workers, kernels=kernels,
+    return map_team_seeds(fn, seeds, cfg, agent_dir, engine=loop, workers=workers, kernels=kernels,
                           monitor=monitor)
+
+
+def _bar_seed_compiled_agents(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
+    return bar.train_seed(cfg, agent_dir, seed, "fast")
 
 
 def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: Engine = "auto", workers: int = 0,

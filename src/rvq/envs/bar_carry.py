@@ -25,7 +25,8 @@ from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this mo
     MASTER_UNDONE, SLAVE, SLAVE_ANSWERS, SLAVE_BUMP, SLAVE_OUT, SLAVE_UNDONE, START_TRIES, BarWorld, bar_step,
     bar_transition, describe_violation, observe_master, observe_slave, team_start,
 )
-from rvq.envs.geometry import Point, segment_touches_box  # noqa: F401  (its home before geometry)
+from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
+from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (its home before geometry)
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
 
@@ -57,6 +58,17 @@ class BarCarryConfig:
     """Standard deviation, in radians, of Gaussian noise added to each heading."""
     slave_observation: Literal["full", "relative"] = "full"
     """``relative``: own position and the master's relative position (the paper's slave state)."""
+    gate_y: tuple[float, float] | None = None
+    """Range ``[low, high]`` of the gate centre's y, drawn at every reset (the wall is redrawn around
+    it); None, the default, keeps the layout's gate, the paper's task, and draws nothing."""
+    gate_width: tuple[float, float] | None = None
+    """Range ``[low, high]`` of the gate's width, drawn at every reset after the centre; None keeps
+    the layout's width. Either range turns the drawn gate on, and each robot then observes it."""
+    gate_y_held_out: tuple[float, float] | None = None
+    """A band of gate centres inside ``gate_y`` that training draws never take (the held-out positions)."""
+    gate_draw: Literal["train", "held_out"] = "train"
+    """``train`` draws centres from ``gate_y`` minus ``gate_y_held_out``; ``held_out`` from the band
+    alone (the evaluation on gates never seen in training)."""
 
     def __post_init__(self) -> None:
         for name in ("bar_min", "bar_max", "bar_scale", "master_step", "slave_step"):
@@ -71,6 +83,38 @@ class BarCarryConfig:
             raise ConfigError(f"max_cycles must be a positive integer, got {self.max_cycles!r}")
         if self.slave_observation not in ("full", "relative"):
             raise ConfigError(f"slave_observation must be 'full' or 'relative', got {self.slave_observation!r}")
+        for name in ("gate_y", "gate_width", "gate_y_held_out"):
+            _check_range(name, getattr(self, name))
+        if self.gate_width is not None and self.gate_width[0] <= 0:
+            raise ConfigError(f"gate_width must be positive, got {list(self.gate_width)}")
+        if self.gate_draw not in ("train", "held_out"):
+            raise ConfigError(f"gate_draw must be 'train' or 'held_out', got {self.gate_draw!r}")
+        held = self.gate_y_held_out
+        if held is not None:
+            y = self.gate_y
+            if y is None or not (y[0] <= held[0] and held[1] <= y[1]) or (held[0] - y[0]) + (y[1] - held[1]) <= 0:
+                raise ConfigError(f"gate_y_held_out {list(held)} must lie inside gate_y "
+                                  f"{list(y) if y is not None else None} and leave some of it to train on")
+        elif self.gate_draw == "held_out":
+            raise ConfigError("gate_draw = 'held_out' needs gate_y_held_out, the band to draw from")
+
+    @property
+    def draws_gate(self) -> bool:
+        """Whether a reset draws the gate (rvq.envs.bar_gates) rather than keeping the layout's."""
+        return self.gate_y is not None or self.gate_width is not None
+
+    @property
+    def compiled_loop(self) -> bool:
+        """Whether rvq.fast's compiled loops run this task: the layout's gate only (rvq.engine.runs)."""
+        return not self.draws_gate
+
+
+def _check_range(name: str, value) -> None:
+    if value is None:
+        return
+    if len(value) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value) \
+            or value[0] > value[1]:
+        raise ConfigError(f"{name} must be a range [low, high] of finite numbers with low <= high, got {list(value)}")
 
 
 # --- the environment ------------------------------------------------------------------
@@ -144,6 +188,21 @@ class BarCarryEnv(ParallelEnv):
     ``reset(options={"master_start": (x, y), "slave_start": (x, y)})`` overrides the
     (noiseless) starts; other option keys are ignored.
 
+    ## Drawn gate (issue 13)
+
+    With ``gate_y = (low, high)`` and/or ``gate_width = (low, high)``, every reset draws the
+    gate from ``self.np_random`` before the start: its centre's y uniformly from ``gate_y``
+    (the layout's centre when None), then its width uniformly from ``gate_width`` (the
+    layout's when None); the wall (the obstacles exactly as wide as the gate) is redrawn
+    around it. ``gate_y_held_out = (a, b)`` holds a band of centres out: ``gate_draw="train"``
+    draws from ``gate_y`` minus the band, ``gate_draw="held_out"`` from the band alone, so a
+    team can be evaluated on gate positions it never saw. Each robot then also observes the
+    gate relative to itself: one more number, the gate centre's y minus its own, scaled as
+    the positions are (``2 / field height``) and clipped to [-1, 1], and when widths vary a
+    second, the width mapped from ``gate_width`` to [-1, 1] (master ``(3,)`` or ``(4,)``,
+    slave 1 or 2 more than above). ``infos[agent]["gate"]`` is ``(centre_y, width)``. Left
+    at None (the default), nothing is drawn and the task is the paper's, bit for bit.
+
     ## Episode End
 
     Terminated (both agents) when both robots are past the wall (``x > gate.x1``) and the
@@ -157,7 +216,8 @@ class BarCarryEnv(ParallelEnv):
     transfer test uses 1.5), ``master_step=20``, ``slave_step=24``, ``goal_reward=1``,
     ``step_reward=-0.01``, ``violation_reward=-0.1``, ``max_cycles=1000``,
     ``start_noise=0``, ``heading_noise=0`` (standard deviation in radians of Gaussian noise
-    added to each heading), ``slave_observation="full"``. ``render_mode`` is ``"human"``
+    added to each heading), ``slave_observation="full"``, ``gate_y=None``, ``gate_width=None``,
+    ``gate_y_held_out=None``, ``gate_draw="train"`` (the drawn gate). ``render_mode`` is ``"human"``
     or ``"rgb_array"``.
     """
 
@@ -178,14 +238,27 @@ class BarCarryEnv(ParallelEnv):
         self.slave_start: Point = scaled_slave_start(self.layout, cfg.bar_scale)
         check_team_start(self.layout, self.master_start, self.slave_start, self.bar_min, self.bar_max)
         self.obstacle_array = np.array([[o.x0, o.y0, o.x1, o.y1] for o in self.layout.obstacles], dtype=np.float64).reshape(-1, 4)
+        gate = self.layout.gate
+        self.gate_centre, self.gate_width = 0.5 * (gate.y0 + gate.y1), gate.y1 - gate.y0
+        self._gate_draw: GateDraw | None = None
+        gate_dims = 0
+        if cfg.draws_gate:
+            y_range = tuple(cfg.gate_y) if cfg.gate_y is not None else (self.gate_centre, self.gate_centre)
+            width_range = tuple(cfg.gate_width) if cfg.gate_width is not None else (self.gate_width, self.gate_width)
+            self._other_rows = split_wall(self.layout, y_range, width_range)
+            held = tuple(cfg.gate_y_held_out) if cfg.gate_y_held_out is not None else (0.0, 0.0)
+            self._gate_draw = GateDraw(y_range[0], y_range[1], held[0], held[1], cfg.gate_draw == "held_out",
+                                       width_range[0], width_range[1])
+            gate_dims = gate_observations(width_range[0], width_range[1])
         self._world = self.world().plain()
 
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
-        slave_dim = self._slave_dim = 5 if cfg.slave_observation == "full" else 4
+        self._base_slave_dim = 5 if cfg.slave_observation == "full" else 4
+        self._master_dim, self._slave_dim = 2 + gate_dims, self._base_slave_dim + gate_dims
         self._observation_spaces = {
-            MASTER: gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32),
-            SLAVE: gymnasium.spaces.Box(-1.0, 1.0, (slave_dim,), np.float32),
+            MASTER: gymnasium.spaces.Box(-1.0, 1.0, (self._master_dim,), np.float32),
+            SLAVE: gymnasium.spaces.Box(-1.0, 1.0, (self._slave_dim,), np.float32),
         }
         self._action_spaces = {a: gymnasium.spaces.Box(-1.0, 1.0, (1,), np.float32) for a in AGENTS}
 
@@ -248,6 +321,8 @@ class BarCarryEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: Mapping[str, Any] | None = None):
         if seed is not None or self.np_random is None:
             self.np_random, self.np_random_seed = seeding.np_random(seed)
+        if self._gate_draw is not None:  # before the start, whose check reads the wall
+            self._place_gate(*draw_gate(self._gate_draw, self.np_random))
         master, slave = self._start(options or {})
         (self._mx, self._my), (self._sx, self._sy) = master, slave
         self.agents = list(AGENTS)
@@ -265,6 +340,19 @@ class BarCarryEnv(ParallelEnv):
         slave = _option_point(options, "slave_start", self.slave_start)
         check_team_start(self.layout, master, slave, self.bar_min, self.bar_max)
         return master, slave
+
+    def _place_gate(self, centre: float, width: float) -> None:
+        gate, field = self.layout.gate, self.layout.field
+        rows = gate_wall(self._other_rows, gate.x0, gate.x1, field.y0, field.y1, centre, width)
+        self.gate_centre, self.gate_width = centre, width
+        self.obstacle_array = np.array(rows, dtype=np.float64).reshape(-1, 4)
+        self._world = self._world._replace(obstacles=rows)
+
+    @property
+    def gate(self) -> Rect:
+        """The gate of the current episode (the layout's, unless the gate is drawn)."""
+        g = self.layout.gate
+        return Rect(g.x0, self.gate_centre - 0.5 * self.gate_width, g.x1, self.gate_centre + 0.5 * self.gate_width)
 
     def _start(self, options: Mapping[str, Any]) -> tuple[Point, Point]:
         master, slave = self.start_of(options)
@@ -299,14 +387,23 @@ class BarCarryEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _observations(self) -> dict[str, np.ndarray]:
-        master, slave = np.empty(2, dtype=np.float32), np.empty(self._slave_dim, dtype=np.float32)
+        master, slave = np.empty(self._master_dim, dtype=np.float32), np.empty(self._slave_dim, dtype=np.float32)
         observe_master(self._world, self._mx, self._my, master)
         observe_slave(self._world, self._mx, self._my, self._sx, self._sy, slave)
+        d = self._gate_draw
+        if d is not None:  # each robot sees the gate relative to itself
+            w = self._world
+            observe_gate(master, 2, self._my, self.gate_centre, self.gate_width, w.y_scale, d.width_low, d.width_high)
+            observe_gate(slave, self._base_slave_dim, self._sy, self.gate_centre, self.gate_width, w.y_scale,
+                         d.width_low, d.width_high)
         return {MASTER: master, SLAVE: slave}
 
     def _info(self, agent: str, violation: str | None) -> dict[str, Any]:
         x, y = (self._mx, self._my) if agent == MASTER else (self._sx, self._sy)
-        return {"violation": violation, "position": (x, y), "bar_length": self.bar_length, "past_wall": x > self.layout.finish_x}
+        info = {"violation": violation, "position": (x, y), "bar_length": self.bar_length, "past_wall": x > self.layout.finish_x}
+        if self._gate_draw is not None:
+            info["gate"] = (self.gate_centre, self.gate_width)
+        return info
 
     # --- drawing ------------------------------------------------------------------------
 
@@ -323,8 +420,8 @@ class BarCarryEnv(ParallelEnv):
     def _draw(self) -> np.ndarray:
         canvas = Canvas(self.layout.field)
         canvas.rect(self.layout.goal, _GOAL_COLOUR)
-        for o in self.layout.obstacles:
-            canvas.rect(o, _WALL_COLOUR)
+        for o in self.obstacle_array:  # the current wall, which a drawn gate moves
+            canvas.rect(Rect(*(float(v) for v in o)), _WALL_COLOUR)
         master_trail, slave_trail = self._trails
         if len(master_trail) > 1:
             canvas.polyline(master_trail, _MASTER_TRAIL, width=2)

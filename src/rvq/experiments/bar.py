@@ -113,6 +113,9 @@ class BarConfig:
     """Credit remedy: no master update on a step whose move the bar undid (not the master's own bump),
     so the master does not learn that its good moves fail because the slave lagged. rvq's default;
     False is the paper's simultaneous learning as written (docs/reproduction.md measures both)."""
+    eval_held_out: bool = False
+    """Evaluate at the checkpoints on gates never seen in training: the evaluation environment draws
+    its gate centres from ``env.gate_y_held_out`` alone (``env.gate_draw = held_out``), training from the rest."""
     env: BarEnvConfig = field(default_factory=BarEnvConfig)
     master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults()))
     slave: RobotAgents = field(default_factory=lambda: _robot(_slave_defaults()))
@@ -126,6 +129,11 @@ class BarConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials + self.pretrain_master)
+        if self.eval_held_out and self.env.gate_y_held_out is None:
+            raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
+        if self.env.draws_gate and self.pretrain_master:
+            raise ConfigError("pretrain_master trains the master on the layout's gate, blind to a drawn one: "
+                              "give pretrain_master = 0 with env.gate_y or env.gate_width")
 
     @property
     def episodes(self) -> int:

@@ -24,6 +24,7 @@ from rvq.engine.monitor import metric_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import train_navigation_seeds
 from rvq.engine.warmup import to_stderr
+from rvq.envs.moving_goal import MovingGoalEnv
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.report.animation import FilmingTrace
@@ -50,18 +51,48 @@ class NavigationEnvConfig:
     step_reward: float = -0.01
     bump_reward: float = -0.1
     bump_terminates: bool = False
-    observation: Literal["cartesian", "polar"] = "cartesian"
+    observation: Literal["cartesian", "polar", "cartesian_polar"] = "cartesian"
+    """``cartesian_polar`` (position, then the goal's distance and bearing) is the moving goal's only."""
     max_episode_steps: int = 500
     """Truncation of training and evaluation episodes."""
+    goal_motion: Literal["none", "path", "jump"] = "none"
+    """The moving goal (rvq.envs.moving_goal): ``path`` travels goal_path to and fro, ``jump`` jumps to a
+    random point of it at random times; ``none``, the paper's task, keeps the layout's goal."""
+    goal_path: tuple[tuple[float, float], ...] | None = None
+    """The goal centre's path, points [x, y]; None: a vertical path through the layout's goal centre,
+    over the middle half of the field's height."""
+    goal_speed: float = 4.0
+    """Field units the goal moves per step along its path (``path``)."""
+    goal_jump_probability: float = 0.02
+    """The chance, each step, that the goal jumps (``jump``)."""
+    goal_start: Literal["first", "random"] = "first"
+    """Where an episode starts the goal: the path's first point or a point drawn along it."""
 
     def __post_init__(self) -> None:
         if self.max_episode_steps < 1:
             raise ConfigError(f"env.max_episode_steps must be at least 1, got {self.max_episode_steps}")
+        if self.goal_motion == "none":
+            if self.observation == "cartesian_polar":
+                raise ConfigError("env.observation = 'cartesian_polar' is the moving goal's; give env.goal_motion "
+                                  "(path or jump), or observation cartesian / polar")
+            if self.goal_path is not None or self.goal_start != "first":
+                raise ConfigError("env.goal_path and env.goal_start move the goal: give env.goal_motion (path or jump)")
+        elif self.observation == "cartesian":
+            raise ConfigError("a moving goal must be observed: give env.observation = 'polar' or 'cartesian_polar'")
+
+    @property
+    def compiled_loop(self) -> bool:
+        """Whether rvq.fast's compiled loop runs this task: the layout's goal only (rvq.engine.runs)."""
+        return self.goal_motion == "none"
 
     def make(self, render_mode: str | None = None):
         kwargs = dataclasses.asdict(self)
         kwargs.pop("max_episode_steps")
-        return NavigationEnv(**kwargs, render_mode=render_mode)
+        moving = {k: kwargs.pop(k) for k in ("goal_motion", "goal_path", "goal_speed", "goal_jump_probability",
+                                             "goal_start")}
+        if self.goal_motion == "none":
+            return NavigationEnv(**kwargs, render_mode=render_mode)
+        return MovingGoalEnv(**kwargs, **moving, render_mode=render_mode)
 
 
 @task_config("navigation")

@@ -9,6 +9,7 @@ from gymnasium.vector.utils import batch_space
 
 from rvq.envs.bar_rules import AGENTS, MASTER, SLAVE, describe_violation, observe_master, observe_slave, team_start
 from rvq.envs.bar_joint import BarCarryJointEnv, step_teams
+from rvq.errors import ConfigError
 from rvq.units.numerics import hypot
 from rvq.vector.base import RuleVectorEnv, masked, positions
 
@@ -31,6 +32,9 @@ class BarJointVectorEnv(RuleVectorEnv):
                  infos: bool = True, **kwargs: Any) -> None:
         self._with_infos = bool(infos)
         self._env = BarCarryJointEnv(**kwargs)  # checks the arguments; its rules' world and spaces
+        if self._env.team.config.draws_gate:  # step_teams steps one fixed wall
+            raise ConfigError("the native vector bar env runs the layout's gate only; for a drawn gate use "
+                              "gymnasium.make_vec('rvq/BarCarryJoint-v0', vectorization_mode='sync', ...)")
         self._begin(num_envs, render_mode, engine)
         world = self._env.team.world()
         self._world = world if self._kernels is not None else world.plain()
