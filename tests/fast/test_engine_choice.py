@@ -27,7 +27,7 @@ def test_importing_rvq_and_rvq_fast_does_not_import_numba():
 def test_without_numba_auto_runs_the_reference_and_fast_is_an_error(monkeypatch):
     monkeypatch.setattr(fast, "available", lambda: False)
     ran = []
-    monkeypatch.setattr(engines, "train_seed", lambda cfg, seed, agent_dir: ran.append(seed) or "reference run")
+    monkeypatch.setattr(engines, "train_seed", lambda cfg, seed, agent_dir, agents="reference": ran.append(seed) or "reference run")
     assert engines.train_navigation_seed(TINY, 7, engine="auto") == "reference run"
     assert ran == [7]
     with pytest.raises(ConfigError, match=r"the fast engine needs numba: pip install -e '\.\[fast\]'"):
@@ -40,7 +40,7 @@ def test_without_numba_the_bar_runs_on_the_reference_and_fast_is_an_error(monkey
 
     monkeypatch.setattr(fast, "available", lambda: False)
     ran = []
-    monkeypatch.setattr(bar, "train_seed", lambda cfg, agent_dir, seed: ran.append(seed) or "reference run")
+    monkeypatch.setattr(bar, "train_seed", lambda cfg, agent_dir, seed, agents="reference": ran.append(seed) or "reference run")
     assert engines.train_bar_seed(BarConfig(), 7, engine="auto") == "reference run"
     assert ran == [7]
     with pytest.raises(ConfigError, match=r"the fast engine needs numba"):
