@@ -46,7 +46,8 @@ def test_reproduce_prints_each_sections_verdict_and_the_report(tiny):
     out, printed = tiny
     lines = (out / "summary.txt").read_text().splitlines()
     assert printed == [*lines, f"report: {out / 'report.html'}  (and {out / 'report.md'})"]
-    assert [line.split(":")[0] for line in lines] == ["function maximisation", *["navigation"] * 3, "bar", "bar x1.5"]
+    assert [line.split(":")[0] for line in lines] == ["function maximisation", *["navigation"] * 3, "bar", "bar x1.5",
+                                                      "variants"]
     # every verdict is the one its printed interval gives
     funcmax = [judge(float(lo), float(hi)) for _, lo, hi in re.findall(INTERVAL, lines[0])]
     assert len(funcmax) == 2
@@ -59,6 +60,8 @@ def test_reproduce_prints_each_sections_verdict_and_the_report(tiny):
         (_, lo, hi), = re.findall(INTERVAL, line)
         assert said == judge(float(lo), float(hi)), line
     assert "fine-tuned, master frozen (2 trials)" in lines[5]
+    assert re.fullmatch(r"variants: drawn gate, greedy success on held-out gates [\d.]+ \(plain\); moving goal, "
+                        r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+", lines[6]), lines[6]
     assert (out / "report.html").is_file() and "Claim" in (out / "report.md").read_text()
 
 

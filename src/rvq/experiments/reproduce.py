@@ -28,7 +28,7 @@ from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import FolderLock, check_out, holds_files
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
-from rvq.experiments import bar, funcmax, navigation, transfer
+from rvq.experiments import bar, funcmax, navigation, transfer, variants
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
@@ -145,8 +145,8 @@ BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first",
 """This report's rvq runs that stand beside the baselines."""
 
 
-REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "figures", "baselines",
-                                "report.md", "report.html", "summary.txt"})
+REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "variants", "figures",
+                                "baselines", "report.md", "report.html", "summary.txt"})
 """What ``run`` writes into its folder: ``overwrite`` clears a folder made of these only."""
 
 
@@ -204,6 +204,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
             for name, cfg in bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, engine, progress)
+    blocks += variants.section(out / "variants", rc, workers=workers, engine=engine, progress=progress)
     mine = {"navigation": {k: nav[k] for k in BASELINE_ROWS["navigation"]},
             "bar": {k: bars[k] for k in BASELINE_ROWS["bar"]}}
     blocks += baselines_report.section(out, mine, baselines, command)

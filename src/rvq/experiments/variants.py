@@ -1,0 +1,79 @@
+"""Issue 13's variants in ``rvq reproduce``: the bar with a drawn gate, the single robot with a moving goal.
+
+The paper's Section V names both as open: "the master doesn't know the existence of the
+slave ... this cooperation may fail at some other cases", and "tracing the dynamic targets".
+Each run here is an ordinary ``rvq train`` configuration (docs/reproduction.md gives the
+commands); :func:`section` trains them on a reproduction's budget and writes the report's rows.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rvq.config import from_mapping, merge
+from rvq.experiments import bar, navigation
+from rvq.report.document import describe, fmt_stat
+
+GATE_ENV = {"gate_y": [150.0, 350.0], "gate_y_held_out": [225.0, 275.0]}
+"""Gate centres drawn from [150, 350] in training, except the band [225, 275] held out for evaluation."""
+GATE_GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5]}}}
+"""One more grid entry per robot, for the gate's height relative to it (5 cells, as the relative coordinates)."""
+
+MOVING_ENV = {"goal_motion": "path", "observation": "cartesian_polar"}
+"""The goal travels a vertical path at x = 835 to and fro, 4 units a step; position, then polar goal."""
+GRID4 = [9, 5, 5, 5]
+MOVING_AGENTS = ("rvq", "srv", "q8")
+
+
+def gate_run(rc: Any) -> dict:
+    """The drawn-gate bar run on ``rc``'s budget (a rvq.experiments.reproduce.ReproduceConfig)."""
+    return {"agent": "rvq", "seeds": rc.bar_seeds, "trials": rc.bar_trials, "base_seed": rc.base_seed,
+            "eval_every": max(rc.bar_trials // rc.bar_checkpoints, 1), "eval_epsilon_episodes": rc.bar_eval_episodes,
+            "eval_held_out": True, "env": {"max_cycles": rc.bar_max_cycles, **GATE_ENV}, **GATE_GRIDS}
+
+
+def moving_goal_runs(rc: Any) -> dict[str, dict]:
+    """The moving-goal runs by agent, on ``rc``'s navigation budget."""
+    base = {"seeds": rc.navigation_seeds, "episodes": rc.navigation_episodes, "base_seed": rc.base_seed,
+            "eval_every": max(rc.navigation_episodes // 20, 1), "env": MOVING_ENV}
+    return {agent: merge(base, {"agent": agent, "rvq": {"grid": GRID4}, "srv": {"grid": GRID4}, "q": {"grid": GRID4}})
+            for agent in MOVING_AGENTS}
+
+
+def _row(name: str, s: dict, ratio: str) -> list:
+    per = s["final_per_seed"]
+    return [name, s["seeds"], f"{s['final']['greedy_plain_success']:.2f}", f"{s['final']['greedy_success']:.2f}",
+            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_plain_steps"])),
+            fmt_stat(describe(per[ratio]), 3)]
+
+
+HEADER = ["run", "seeds", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "greedy steps",
+          "steps (or path) / layout's minimum"]
+
+
+def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) -> list:
+    """Train the variants into ``out`` (``bar-gate``, ``moving-goal/AGENT``); the report's blocks."""
+    runs = {}
+    gate = from_mapping(bar.BarConfig, gate_run(rc))
+    runs["bar, drawn gate, held-out band"] = (bar.run(gate, out / "bar-gate", workers=workers, engine=engine,
+                                                       progress=progress, label="bar drawn gate"),
+                                              "greedy_plain_step_ratio")
+    for agent, data in moving_goal_runs(rc).items():
+        cfg = from_mapping(navigation.NavigationConfig, data)
+        s = navigation.run(cfg, out / "moving-goal" / agent, workers=workers, engine=engine, progress=progress,
+                           label=f"moving goal {agent}")
+        runs[f"moving goal, {agent}"] = (s, "greedy_plain_path_ratio")
+    held = runs["bar, drawn gate, held-out band"][0]["final"]["greedy_plain_success"]
+    moving = "; ".join(f"{a} {runs[f'moving goal, {a}'][0]['final']['greedy_plain_success']:.2f}" for a in MOVING_AGENTS)
+    return [
+        ("h2", "Issue 13's variants: a drawn gate, a moving goal (Section V's open problems)"),
+        ("p", "Bar: every reset draws the gate's centre from [150, 350] (training skips [225, 275]); each robot also "
+              "observes the gate's height relative to itself; every evaluation draws from the held-out band [225, "
+              "275] only, so the success is on gates never trained on. Navigation: the goal travels x = 835, y from "
+              "125 to 375 and back, 4 units a step; the robot observes its position and the goal's distance and "
+              "bearing. Ratios are against the layout's fixed gate / goal (a reference, not the moving optimum)."),
+        ("table", HEADER, [_row(name, s, ratio) for name, (s, ratio) in runs.items()]),
+        ("summary", f"variants: drawn gate, greedy success on held-out gates {held:.2f} (plain); moving goal, "
+                    f"greedy success {moving}"),
+    ]
