@@ -28,14 +28,14 @@ MOVING_AGENTS = ("rvq", "srv", "q8")
 
 def gate_run(rc: Any) -> dict:
     """The drawn-gate bar run on ``rc``'s budget (a rvq.experiments.reproduce.ReproduceConfig)."""
-    return {"agent": "rvq", "seeds": rc.bar_seeds, "trials": rc.bar_trials, "base_seed": rc.base_seed,
+    return {"agent": "rvq", "seeds": rc.variant_seeds, "trials": rc.bar_trials, "base_seed": rc.base_seed,
             "eval_every": max(rc.bar_trials // rc.bar_checkpoints, 1), "eval_epsilon_episodes": rc.bar_eval_episodes,
             "eval_held_out": True, "env": {"max_cycles": rc.bar_max_cycles, **GATE_ENV}, **GATE_GRIDS}
 
 
 def moving_goal_runs(rc: Any) -> dict[str, dict]:
     """The moving-goal runs by agent, on ``rc``'s navigation budget."""
-    base = {"seeds": rc.navigation_seeds, "episodes": rc.navigation_episodes, "base_seed": rc.base_seed,
+    base = {"seeds": rc.variant_seeds, "episodes": rc.navigation_episodes, "base_seed": rc.base_seed,
             "eval_every": max(rc.navigation_episodes // 20, 1), "env": MOVING_ENV}
     return {agent: merge(base, {"agent": agent, "rvq": {"grid": GRID4}, "srv": {"grid": GRID4}, "q": {"grid": GRID4}})
             for agent in MOVING_AGENTS}
