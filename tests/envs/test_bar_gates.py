@@ -124,3 +124,15 @@ def test_the_native_vector_env_refuses_a_drawn_gate():
     from rvq.vector.bar import BarJointVectorEnv
     with pytest.raises(ConfigError, match="layout's gate only"):
         BarJointVectorEnv(num_envs=2, engine="reference", gate_y=(150.0, 350.0))
+
+
+def test_the_frame_draws_the_drawn_wall():
+    env = BarCarryEnv(render_mode="rgb_array", gate_y=(150.0, 350.0))
+    frames, centres = [], []
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        frames.append(env.render())
+        centres.append(env.gate_centre)
+    assert abs(centres[0] - centres[1]) > 20
+    column = slice(int(frames[0].shape[1] * 430 / 900), int(frames[0].shape[1] * 470 / 900))
+    assert not np.array_equal(frames[0][:, column], frames[1][:, column])
