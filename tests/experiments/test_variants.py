@@ -102,6 +102,8 @@ def test_rvq_train_runs_both_variants(tmp_path):
                            "--out", str(tmp_path / "bar")])
     assert code == 0, err
     assert "gate_y_held_out = [225.0, 275.0]" in (tmp_path / "bar" / "config.toml").read_text()
+    assert json.loads((tmp_path / "bar" / "timing.json").read_text())["engine"] in ("reference loop, compiled agents",
+                                                                                  "reference")
     code, out, err = call(["train", "navigation", "--agent", "q8", "--seeds", "1", "--episodes", "3", "--workers", "1",
                            "--no-progress", "--set", "env.goal_motion=jump", "--set", "env.observation=polar",
                            "--out", str(tmp_path / "nav")])

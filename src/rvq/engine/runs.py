@@ -42,6 +42,12 @@ def loop_engines(cfg: Any, engine: Engine) -> tuple[str, str]:
         return "reference", "fast"
     return chosen, chosen
 
+
+def engine_label(cfg: Any, engine: Engine) -> str:
+    """What ran, for timing.json: ``fast``, ``reference``, or the Python loop with compiled agents."""
+    loop, agents = loop_engines(cfg, engine)
+    return loop if loop == agents else "reference loop, compiled agents"
+
 # --- navigation ----------------------------------------------------------------------------
 
 

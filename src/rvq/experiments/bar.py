@@ -25,12 +25,11 @@ from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.bar import run_trial
-from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.monitor import metric_streams
-from rvq.engine.runs import train_bar_seeds
+from rvq.engine.runs import engine_label, train_bar_seeds
 from rvq.engine.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
@@ -168,7 +167,7 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
             summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
-            write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
+            write_timing(stage, time.perf_counter() - started, workers, engine_label(cfg, engine))
     return summary
 
 

@@ -17,12 +17,11 @@ from typing import Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
-from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import run_episode
 from rvq.engine.folders import output_folder
 from rvq.engine.monitor import metric_streams
 from rvq.engine.outputs import write_outputs, write_timing
-from rvq.engine.runs import train_navigation_seeds
+from rvq.engine.runs import engine_label, train_navigation_seeds
 from rvq.engine.warmup import to_stderr
 from rvq.envs.moving_goal import MovingGoalEnv
 from rvq.envs.navigation import NavigationEnv
@@ -171,7 +170,7 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
             summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
-            write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
+            write_timing(stage, time.perf_counter() - started, workers, engine_label(cfg, engine))
     return summary
 
 
