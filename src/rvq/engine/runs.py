@@ -43,6 +43,12 @@ def loop_engines(cfg: Any, engine: Engine) -> tuple[str, str]:
     return chosen, chosen
 
 
+def _say_loop(progress: bool) -> None:
+    if progress:
+        to_stderr("this variant has no compiled loop: the Python loop runs it with the agents' compiled steps "
+                  "(the same numbers as --engine reference, 5-10 times faster)")
+
+
 def engine_label(cfg: Any, engine: Engine) -> str:
     """What ran, for timing.json: ``fast``, ``reference``, or the Python loop with compiled agents."""
     loop, agents = loop_engines(cfg, engine)
@@ -73,6 +79,7 @@ def train_navigation_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "aut
     loop, agents = loop_engines(cfg, engine)
     if loop == "reference":
         if agents == "fast":
+            _say_loop(progress)
             ensure_compiled(("agent",), note=to_stderr if progress else None)
         return map_seeds(_reference_seed, seeds, cfg, agent_dir, agents, workers=workers, monitor=monitor)
     ensure_compiled(("navigation",), note=to_stderr if progress else None)
@@ -140,6 +147,7 @@ def train_bar_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "auto", wor
         fn = bar.train_seed if agents == "reference" else _bar_seed_compiled_agents
         kernels = ("agent",) if agents == "fast" else ()
         if kernels:
+            _say_loop(progress)
             ensure_compiled(kernels, note=to_stderr if progress else None)
     monitor = RunMonitor(list(seeds), cfg.trials, label=f"bar {cfg.agent}", unit="trials", progress=progress,
                          streams=streams)
