@@ -25,7 +25,7 @@ if __name__ == "__main__":
         del args[i:i + 2]
     runs = {}
     for item in args:
-        name, folder = item.split("=", 1)
+        name, folder = item.rsplit("=", 1)
         runs[name] = json.loads((Path(folder) / "summary.json").read_text())
     for name, s in runs.items():
         f, per = s["final"], s["final_per_seed"]
