@@ -86,8 +86,15 @@ def test_the_smallest_runs_are_the_experiments_defaults():
     assert warmup.NAVIGATION_AGENT == NavigationConfig().rvq and NavigationConfig().agent == "rvq"
     env_defaults = dataclasses.asdict(NavigationEnvConfig())
     del env_defaults["max_episode_steps"]
+    # the moving goal's keys are MovingGoalEnv's (rvq.envs.moving_goal), which goal_motion = "none" does not build
+    moving = {name: env_defaults.pop(name) for name in ("goal_motion", "goal_path", "goal_speed",
+                                                          "goal_jump_probability", "goal_start")}
     signature = inspect.signature(NavigationEnv).parameters
     assert env_defaults == {name: signature[name].default for name in env_defaults}  # so NavigationEnv() is it
+    from rvq.envs.moving_goal import MovingGoalEnv
+    assert moving.pop("goal_motion") == "none"
+    moving_signature = inspect.signature(MovingGoalEnv).parameters
+    assert moving == {name: moving_signature[name].default for name in moving}
     bar = BarConfig()
     assert (warmup.MASTER_AGENT, warmup.SLAVE_AGENT) == (bar.master.rvq, bar.slave.rvq) and bar.agent == "rvq"
     smallest = warmup.SmallestBar()
