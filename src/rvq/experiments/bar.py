@@ -25,12 +25,11 @@ from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.bar import run_trial
-from rvq.engine.choice import resolve_engine
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.monitor import metric_streams
-from rvq.engine.runs import train_bar_seeds
+from rvq.engine.runs import engine_label, train_bar_seeds
 from rvq.engine.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
@@ -113,6 +112,9 @@ class BarConfig:
     """Credit remedy: no master update on a step whose move the bar undid (not the master's own bump),
     so the master does not learn that its good moves fail because the slave lagged. rvq's default;
     False is the paper's simultaneous learning as written (docs/reproduction.md measures both)."""
+    eval_held_out: bool = False
+    """Evaluate at the checkpoints on gates never seen in training: the evaluation environment draws
+    its gate centres from ``env.gate_y_held_out`` alone (``env.gate_draw = held_out``), training from the rest."""
     env: BarEnvConfig = field(default_factory=BarEnvConfig)
     master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults()))
     slave: RobotAgents = field(default_factory=lambda: _robot(_slave_defaults()))
@@ -126,6 +128,11 @@ class BarConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials + self.pretrain_master)
+        if self.eval_held_out and self.env.gate_y_held_out is None:
+            raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
+        if self.env.draws_gate and self.pretrain_master:
+            raise ConfigError("pretrain_master trains the master on the layout's gate, blind to a drawn one: "
+                              "give pretrain_master = 0 with env.gate_y or env.gate_width")
 
     @property
     def episodes(self) -> int:
@@ -160,7 +167,7 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
             summary["label"] = label
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
-            write_timing(stage, time.perf_counter() - started, workers, resolve_engine(engine))
+            write_timing(stage, time.perf_counter() - started, workers, engine_label(cfg, engine))
     return summary
 
 

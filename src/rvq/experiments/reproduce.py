@@ -28,7 +28,7 @@ from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import FolderLock, check_out, holds_files
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
-from rvq.experiments import bar, funcmax, navigation, transfer
+from rvq.experiments import bar, funcmax, navigation, transfer, variants
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
@@ -61,6 +61,8 @@ class ReproduceConfig:
     literal_bar_trials: int = 200
     """The paper's simultaneous learning, without rvq's credit remedy (docs/reproduction.md: 5 x 200)."""
     transfer_trials: int = 100
+    variant_seeds: int = 20
+    """Seeds of each run of issue 13's variants (rvq.experiments.variants), on the bar's and navigation's budgets."""
     base_seed: int = 0
     baseline_seeds: int = 3
     baseline_steps: int = 10_000
@@ -71,7 +73,7 @@ class ReproduceConfig:
 QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
                         bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
                         bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
-                        baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
+                        variant_seeds=2, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4}
 """The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies."""
@@ -145,8 +147,8 @@ BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first",
 """This report's rvq runs that stand beside the baselines."""
 
 
-REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "figures", "baselines",
-                                "report.md", "report.html", "summary.txt"})
+REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "variants", "figures",
+                                "baselines", "report.md", "report.html", "summary.txt"})
 """What ``run`` writes into its folder: ``overwrite`` clears a folder made of these only."""
 
 
@@ -204,6 +206,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
             for name, cfg in bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, engine, progress)
+    blocks += variants.section(out / "variants", rc, workers=workers, engine=engine, progress=progress)
     mine = {"navigation": {k: nav[k] for k in BASELINE_ROWS["navigation"]},
             "bar": {k: bars[k] for k in BASELINE_ROWS["bar"]}}
     blocks += baselines_report.section(out, mine, baselines, command)
