@@ -18,7 +18,7 @@ from rvq.report.verdicts import judge
 TINY = dataclasses.replace(reproduce.QUICK, funcmax_seeds=3, navigation_seeds=2, navigation_episodes=20,
                            fig5_episodes=5, bar_seeds=2, bar_trials=4, bar_pretrain=3, bar_max_cycles=50,
                            bar_checkpoints=1, bar_eval_episodes=1, literal_bar_seeds=1, literal_bar_trials=2,
-                           transfer_trials=2)
+                           transfer_trials=2, variant_seeds=1)
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +30,15 @@ def tiny(tmp_path_factory):
         mp.setattr(reproduce, "QUICK", TINY)
         assert main(["reproduce", "--quick", "--no-progress", "--workers", "1", "--out", str(out)]) == 0
     return out, printed.getvalue().splitlines()
+
+
+def test_quick_leaves_the_variants_out_and_says_so(tmp_path):
+    from rvq.experiments import variants
+
+    assert reproduce.QUICK.variant_seeds == 0
+    blocks = variants.section(tmp_path / "v", reproduce.QUICK, workers=1, engine="reference", progress=False)
+    assert blocks[-1] == ("summary", "variants: not run (variant_seeds = 0; rvq reproduce without --quick runs them)")
+    assert not (tmp_path / "v").exists()
 
 
 def test_summary_blocks_stay_off_the_page():

@@ -62,7 +62,11 @@ class ReproduceConfig:
     """The paper's simultaneous learning, without rvq's credit remedy (docs/reproduction.md: 5 x 200)."""
     transfer_trials: int = 100
     variant_seeds: int = 20
-    """Seeds of each run of issue 13's variants (rvq.experiments.variants), on the bar's and navigation's budgets."""
+    """Seeds of each run of issue 13's variants (rvq.experiments.variants), on the bar's and navigation's budgets.
+
+    0 leaves them out, as --quick does: they run the compiled agent in a Python loop (the
+    fast loops do not move gates or goals), whose first compile alone would double a
+    fresh machine's demo, and about 30 s more when compiled."""
     base_seed: int = 0
     baseline_seeds: int = 3
     baseline_steps: int = 10_000
@@ -73,7 +77,7 @@ class ReproduceConfig:
 QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
                         bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
                         bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
-                        variant_seeds=2, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
+                        variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4}
 """The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies."""

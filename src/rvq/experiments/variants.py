@@ -53,7 +53,15 @@ HEADER = ["run", "seeds", "greedy success", "with unstick (eval aid)", "eps=0.05
 
 
 def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) -> list:
-    """Train the variants into ``out`` (``bar-gate``, ``moving-goal/AGENT``); the report's blocks."""
+    """Train the variants into ``out`` (``bar-gate``, ``moving-goal/AGENT``); the report's blocks.
+
+    With ``rc.variant_seeds = 0`` (``--quick``) nothing is trained and the section says so.
+    """
+    title = ("h2", "Issue 13's variants: a drawn gate, a moving goal (Section V's open problems)")
+    if rc.variant_seeds == 0:
+        return [title, ("p", "Not run in this reproduction (variant_seeds = 0, as in --quick): rvq reproduce "
+                             "without --quick runs them, and docs/reproduction.md gives their rvq train commands."),
+                ("summary", "variants: not run (variant_seeds = 0; rvq reproduce without --quick runs them)")]
     runs = {}
     gate = from_mapping(bar.BarConfig, gate_run(rc))
     runs["bar, drawn gate, held-out band"] = (bar.run(gate, out / "bar-gate", workers=workers, engine=engine,
@@ -67,7 +75,7 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
     held = runs["bar, drawn gate, held-out band"][0]["final"]["greedy_plain_success"]
     moving = "; ".join(f"{a} {runs[f'moving goal, {a}'][0]['final']['greedy_plain_success']:.2f}" for a in MOVING_AGENTS)
     return [
-        ("h2", "Issue 13's variants: a drawn gate, a moving goal (Section V's open problems)"),
+        title,
         ("p", "Bar: every reset draws the gate's centre from [150, 350] (training skips [225, 275]); each robot also "
               "observes the gate's height relative to itself; every evaluation draws from the held-out band [225, "
               "275] only, so the success is on gates never trained on. Navigation: the goal travels x = 835, y from "
