@@ -34,6 +34,7 @@ CASES = {
     "rvq-paper-cell": ("rvq", RVQConfig(commands=4, reinforcement="paper", r_max_refresh=0.0, **CELL)),
     "rvq-td-decay-sigma-min": ("rvq", RVQConfig(commands=8, reinforcement="td", r_max_decay=0.1, sigma_min=0.05)),
     "rvq-cell-tilings3-epsilon-behaviour": ("rvq", RVQConfig(commands=8, tilings=3, target="behaviour", **CELL)),
+    "rvq-normalised-tilings3": ("rvq", RVQConfig(commands=4, tilings=3, q_step="normalised")),
 }
 
 

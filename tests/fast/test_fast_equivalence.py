@@ -70,6 +70,8 @@ CASES = {
     "q8-sojourn": config("q8", q=dict(sojourn=True)),
     "rvq-sojourn-cell": config("rvq", rvq=dict(CELL, sojourn=True)),
     "rvq-sojourn-tilings3-reward-scale": config("rvq", rvq=dict(sojourn=True, tilings=3, reward_scale=0.37)),
+    "q8-normalised-step": config("q8", q=dict(q_step="normalised")),
+    "rvq-normalised-step-sojourn": config("rvq", rvq=dict(q_step="normalised", sojourn=True)),
     "srv-reward-scale": config("srv", srv=dict(reward_scale=2.5)),
     # the units' reinforcement and the stale-record remedies
     "rvq-paper": config("rvq", rvq=dict(reinforcement="paper")),

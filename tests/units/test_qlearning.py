@@ -10,8 +10,8 @@ from hypothesis.extra.numpy import arrays
 
 from rvq.units import q_update, row_value
 from rvq.units.learner import workspace
-from rvq.units.qlearning import (BOLTZMANN, CELL, EPSILON, FCMAC, GREEDY_TARGET, BEHAVIOUR_TARGET,
-                                 behaviour_command, greedy_command, interpolated_value, learn_q,
+from rvq.units.qlearning import (BOLTZMANN, CELL, EPSILON, FCMAC, GREEDY_TARGET, BEHAVIOUR_TARGET, LMS_STEP,
+                                 NORMALISED_STEP, behaviour_command, greedy_command, interpolated_value, learn_q,
                                  reset_greedy_memory)
 
 # Hypothesis runs derandomized (the same examples every run), without a deadline (no timed
@@ -21,7 +21,7 @@ SEEDED = settings(derandomize=True, database=None, deadline=None)
 
 def params(**fields):
     base = dict(target=GREEDY_TARGET, exploration=EPSILON, epsilon=0.1, temperature=1.0, q_features=FCMAC,
-                tilings=1, alpha=0.5, gamma=0.9)
+                tilings=1, alpha=0.5, gamma=0.9, q_step=LMS_STEP)
     return SimpleNamespace(**{**base, **fields})
 
 
@@ -103,6 +103,30 @@ def test_learn_q_on_cells_and_on_memberships_hand_computed():
     # a terminal transition has no next value
     learn_q(params(q_features=CELL), tables, 2, idx, w, 0, 1.0, 1, next_idx, next_w, True, ws)
     assert tables.q[2, 0] == pytest.approx(0.5)
+
+
+def test_normalised_step_moves_q_of_x_by_alpha_times_its_error_hand_computed():
+    ws = workspace(2, 1, 2, 1)
+    idx, w = np.array([0, 1]), np.array([0.75, 0.25])
+    next_idx, next_w = np.array([1, 2]), np.array([0.5, 0.5])
+    lms = SimpleNamespace(q=np.array([[1.0, 0.0], [2.0, 4.0], [0.0, 0.0]]))
+    normalised = SimpleNamespace(q=lms.q.copy())
+    # as above, error = 1.3; sum b^2 = 0.5625 + 0.0625 = 0.625, so each cell moves by 0.5 * 1.3 * b / 0.625
+    learn_q(params(q_step=NORMALISED_STEP), normalised, 0, idx, w, 1, 0.5, 1, next_idx, next_w, False, ws)
+    assert normalised.q[0, 1] == pytest.approx(0.5 * 1.3 * 0.75 / 0.625)
+    assert normalised.q[1, 1] == pytest.approx(4.0 + 0.5 * 1.3 * 0.25 / 0.625)
+    # so Q(x, 1) = 0.75 Q(0, 1) + 0.25 Q(1, 1) moved from 1 by alpha * error = 0.65, where LMS moves it by 0.65 * 0.625
+    assert 0.75 * normalised.q[0, 1] + 0.25 * normalised.q[1, 1] == pytest.approx(1.0 + 0.65)
+    learn_q(params(), lms, 0, idx, w, 1, 0.5, 1, next_idx, next_w, False, ws)
+    assert 0.75 * lms.q[0, 1] + 0.25 * lms.q[1, 1] == pytest.approx(1.0 + 0.65 * 0.625)
+    # at a centre (one membership of 1) the two steps are the same; on cells the option is unused
+    one, other = SimpleNamespace(q=np.zeros((3, 2))), SimpleNamespace(q=np.zeros((3, 2)))
+    at_centre = np.array([1.0, 0.0])
+    learn_q(params(q_step=NORMALISED_STEP), one, 0, idx, at_centre, 0, 1.0, 1, next_idx, next_w, True, ws)
+    learn_q(params(), other, 0, idx, at_centre, 0, 1.0, 1, next_idx, next_w, True, ws)
+    assert one.q[0, 0] == other.q[0, 0] == pytest.approx(0.5)
+    learn_q(params(q_features=CELL, q_step=NORMALISED_STEP), one, 2, idx, w, 0, 1.0, 1, next_idx, next_w, True, ws)
+    assert one.q[2, 0] == pytest.approx(0.5)
 
 
 def test_interpolated_value_weighs_the_cells_values_eq21():

@@ -46,6 +46,12 @@ class CommandAgentConfig:
     """``moved``: skip the Q update when the observation did not change (the paper's remedy: update Q only when the move took effect)."""
     greedy_unstick: bool = True
     """Greedy deadlock remedy: when a greedy step left the observation unchanged, try the next-best command."""
+    q_step: Literal["lms", "normalised"] = "lms"
+    """How eq. (20)'s error is spread over the FCMAC memberships b_i: ``lms`` adds alpha * error * b_i to
+    each active cell, so Q(x, a) itself moves by alpha * error * sum_i b_i^2, a fraction that shrinks with
+    the number of active cells (1 / 2^n midway between centres in n dimensions, 1 / tilings more);
+    ``normalised`` divides by sum_i b_i^2 (normalised LMS), so Q(x, a) moves by alpha * error wherever x
+    lies and however many dimensions the grid has. Unused with ``q_features = cell``."""
     sojourn: bool = False
     """The semi-Markov update (the paper's Section V, rvq.units.sojourn): Q learns once per stay in a cell
     with one command, toward the reward gathered there plus gamma^tau V(x'); ``q_update`` is then unused."""

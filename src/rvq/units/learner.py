@@ -57,6 +57,7 @@ class AgentParams(NamedTuple):
     target: int = 0
     q_update: int = ALWAYS
     greedy_unstick: bool = True
+    q_step: int = 0
     sojourn: bool = False
     alpha: float = 0.5
     gamma: float = 0.95

@@ -21,6 +21,8 @@ from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, we
 EPSILON, BOLTZMANN = 0, 1
 GREEDY_TARGET, BEHAVIOUR_TARGET = 0, 1
 CELL, FCMAC = 0, 1
+LMS_STEP, NORMALISED_STEP = 0, 1
+"""p.q_step: the positions of CommandAgentConfig.q_step's values."""
 
 
 def q_update(q_sa: float, r: float, v_next: float, alpha: float, gamma: float) -> float:
@@ -218,6 +220,15 @@ def learn_q_toward(p, tables, home, indices, weights, command, reward, discount,
     n = indices.shape[0]
     error = target - weighted_sum_gathered(weights, q[:, command], indices, n, ws.products)
     step = p.alpha * error
+    if p.q_step == NORMALISED_STEP:
+        # Q(x, a) moves by step * sum_i b_i^2: dividing by it makes the move alpha * error (normalised LMS).
+        # Exact unless two entries share a cell (a hash collision), whose weights a cell-by-cell norm
+        # would add before squaring; a zero-weight corner adds nothing.
+        for i in range(n):
+            ws.products[i] = weights[i] * weights[i]
+        norm = pairwise_sum(ws.products, n)
+        if norm > 0.0:
+            step /= norm
     for i in range(n):
         q[indices[i], command] += step * weights[i]
     return not terminated and q.shape[1] > 1  # one column: q_row sums pairwise, not as the column does
