@@ -12,6 +12,7 @@ from rvq.cli.main import main
 from rvq.engine.episodes import EpisodeStats
 from rvq.engine.gym import judged_success
 from rvq.experiments import gym_defaults
+from rvq.experiments.gym_task import GymTaskConfig, resolve
 
 
 class TinyEnv(gym.Env):
@@ -41,7 +42,7 @@ class TinyEnv(gym.Env):
 
 for name, kwargs in {"Tiny": {}, "TinyGrid": {"shape": (2, 2)}, "TinyOpen": {"unbounded": True},
                      "TinyDict": {"space": "dict"}, "TinyDiscrete": {"space": "discrete"},
-                     "TinyFalls": {"falls": True}}.items():
+                     "TinyFalls": {"falls": True}, "TinyWide": {"shape": (5,)}}.items():
     if f"rvqtest/{name}-v0" not in gym.registry:
         gym.register(f"rvqtest/{name}-v0", entry_point=TinyEnv, kwargs=kwargs, max_episode_steps=10)
 
@@ -81,7 +82,8 @@ def test_derived_defaults_land_in_config_toml_and_given_values_win(tmp_path, cap
     assert code == 0, capsys.readouterr().err
     cfg = tomllib.loads((out / "config.toml").read_text())
     assert cfg["derive"] == [] and cfg["rvq"]["gamma"] == 0.5
-    assert cfg["rvq"]["tilings"] == 1  # opt-in: derive=[..., "tilings"]
+    assert cfg["rvq"]["tilings"] == 4  # derived: 2 observation dimensions
+    assert cfg["rvq"]["q_step"] == "normalised"  # the gym agents' step
     assert cfg["rvq"]["reward_scale"] > 0 and cfg["rvq"]["q_init"] <= 0.0  # every reward here is <= 0
     again = tmp_path / "again"
     assert main(["train", "gym:rvqtest/Tiny-v0", "--config", str(out / "config.toml"), "--engine", "reference", "--workers", "1",
@@ -103,6 +105,17 @@ def test_derivations():
     flat = gym_defaults.Rollout(np.zeros(4), np.zeros(1), np.zeros(1), np.ones(1))
     with pytest.raises(Exception, match="reward scale"):
         gym_defaults.reward_scale_for(None, flat)
+
+
+def test_tilings_follow_the_observation_dimensions_and_the_gym_step_is_normalised():
+    for env_id, tilings in (("rvqtest/Tiny-v0", 4), ("rvqtest/TinyGrid-v0", 4), ("rvqtest/TinyWide-v0", 1)):
+        for agent in ("rvq", "srv", "q"):
+            cfg, notes = resolve(GymTaskConfig(env_id=env_id, agent=agent))
+            agent_cfg = getattr(cfg, agent)
+            assert agent_cfg.tilings == tilings and agent_cfg.q_step == "normalised", (env_id, agent)
+            assert any(n.startswith("tilings = 4") for n in notes) == (tilings == 4)
+    no_tilings = tuple(d for d in gym_defaults.DEFAULT_DERIVE if d != "tilings")
+    assert resolve(GymTaskConfig(env_id="rvqtest/Tiny-v0", derive=no_tilings))[0].rvq.tilings == 1
 
 
 def test_rank_2_observations_are_flattened_and_env_kwargs_reach_the_env(tmp_path, capsys):

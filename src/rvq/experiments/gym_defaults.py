@@ -21,9 +21,10 @@ import numpy as np
 from rvq.errors import ConfigError
 
 DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings")
-DEFAULT_DERIVE = ("gamma", "reward_scale", "q_init", "obs_bounds")
-"""What a run derives unless told: ``tilings`` is opt-in, since on the tuning seeds (base 1000) 4 tilings
-made both MountainCarContinuous (300 episodes) and Pendulum (200 episodes) worse than 1 (docs/gym.md)."""
+DEFAULT_DERIVE = DERIVABLE
+"""What a run derives unless told: everything. ``tilings`` was opt-in while Q's step was plain LMS, whose
+move of Q(x, a) shrinks as 1 / tilings; with the gym agents' normalised step (``q_step``, rvq.experiments.gym_task)
+4 tilings made Pendulum better on the tuning seeds (base 1000) and kept MountainCar (docs/gym.md)."""
 FIELDS = {"gamma": ("gamma",), "reward_scale": ("reward_scale",), "q_init": ("q_init",),
           "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",)}
 """The agent-config fields each derivation sets: a user who sets one of them keeps it."""
@@ -32,7 +33,7 @@ HORIZON_FRACTION = 0.1
 """gamma = 1 - 1 / (HORIZON_FRACTION * time limit): the discount's horizon is a tenth of an episode."""
 GAMMA_RANGE = (0.9, 0.999)
 MAX_TILINGS_DIMS = 4
-"""Tilings multiply the active cells by 2^dims each: beyond 4 dimensions one tiling is kept."""
+"""Each tiling adds 2^dims active cells (their cost per step): beyond 4 dimensions one tiling is kept."""
 TILINGS = 4
 BOUNDS_MARGIN = 0.1
 """Bounds seen in the warm-up rollout are widened by this fraction of their range on each side."""

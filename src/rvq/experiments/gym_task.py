@@ -30,7 +30,10 @@ from rvq.errors import ConfigError
 from rvq.experiments.gym_defaults import DEFAULT_DERIVE, derive_agent_config, without_given
 from rvq.report.summary import summarise
 
-_GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,)}
+_GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised"}
+"""The gym agents' own defaults. ``q_step = normalised``: alpha is the fraction of its error that Q(x, a)
+corrects whatever the observation's dimensions and tilings (the navigation and bar agents keep the paper's
+plain LMS step, on which their results were measured); docs/gym.md measures both."""
 
 
 @task_config("gym")
@@ -51,8 +54,7 @@ class GymTaskConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of ``gymnasium.make`` (``--env-kwargs KEY=VALUE`` or an ``[env_kwargs]`` table)."""
     derive: tuple[str, ...] = DEFAULT_DERIVE
-    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds (and, on
-    request, tilings).
+    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings.
     The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
     warmup_episodes: int = 5
     """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
