@@ -76,6 +76,8 @@ CASES = {
     "srv-ml-cell": config("srv", master=dict(critic="ml"), slave=dict(q_features="cell")),
     "q-cell-no-unstick": config("q", master=dict(q_features="cell", greedy_unstick=False),
                                 slave=dict(greedy_unstick=False)),
+    "rvq-stuck-repeat-mean-offset": config("rvq", master=dict(stuck_target="repeat", mean_offset_rate=0.5),
+                                           slave=dict(stuck_target="switch")),
     "rvq-boltzmann-tilings2": config("rvq", master=dict(exploration="boltzmann", tilings=2),
                                      slave=dict(tilings=2, target="behaviour")),
     "rvq-moved-paper": config("rvq", master=dict(q_update="moved"), slave=dict(reinforcement="paper")),

@@ -71,6 +71,11 @@ CASES = {
     "rvq-sojourn-cell": config("rvq", rvq=dict(CELL, sojourn=True)),
     "rvq-sojourn-tilings3-reward-scale": config("rvq", rvq=dict(sojourn=True, tilings=3, reward_scale=0.37)),
     "srv-reward-scale": config("srv", srv=dict(reward_scale=2.5)),
+    # how a step that left the observation unchanged bootstraps (rvq.units.qlearning.stuck_value)
+    "rvq-stuck-repeat": config("rvq", rvq=dict(stuck_target="repeat")),
+    "q4-cell-stuck-switch": config("q4", q=dict(CELL, stuck_target="switch")),
+    # exploring steps at the recorded action
+    "rvq-mean-offset": config("rvq", rvq=dict(mean_offset_rate=0.3)),
     # the units' reinforcement and the stale-record remedies
     "rvq-paper": config("rvq", rvq=dict(reinforcement="paper")),
     "rvq-td": config("rvq", rvq=dict(reinforcement="td")),

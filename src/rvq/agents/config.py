@@ -49,6 +49,12 @@ class CommandAgentConfig:
     sojourn: bool = False
     """The semi-Markov update (the paper's Section V, rvq.units.sojourn): Q learns once per stay in a cell
     with one command, toward the reward gathered there plus gamma^tau V(x'); ``q_update`` is then unused."""
+    stuck_target: Literal["bellman", "switch", "repeat"] = "bellman"
+    """How eq. (20) values the next state of a step that left the observation unchanged (a bump, a move
+    the bar undid): ``bellman`` max Q(x, .) as any step (the paper); ``repeat`` reward / (1 - gamma),
+    the value of repeating the command from that state for ever, as the greedy policy would; ``switch``
+    the self-loop's fixed point max(max_{b != a} Q(x, b), reward / (1 - gamma)) (rvq.units.qlearning.stuck_value).
+    Not used by the sojourn update."""
 
     def __post_init__(self) -> None:
         if not self.grid or any((not isinstance(c, int)) or c < 1 for c in self.grid):
@@ -62,5 +68,8 @@ class CommandAgentConfig:
         check_unit_interval("epsilon", self.epsilon)
         check_positive("temperature", self.temperature)
         check_finite("q_init", self.q_init)
+        if self.stuck_target != "bellman" and self.gamma >= 1.0:
+            raise ConfigError(f"stuck_target {self.stuck_target!r} needs gamma < 1 (it values a stay as "
+                              f"reward / (1 - gamma)), got gamma = {self.gamma}")
         if (self.obs_low is None) != (self.obs_high is None):
             raise ConfigError("obs_low and obs_high must be given together")

@@ -37,6 +37,10 @@ class RVQConfig(CommandAgentConfig):
     the command half-width, max over dimensions) re-measures the record, r_max <- r_s (0: the paper).
     Defaults (advantage, alpha 0.3, beta 3, refresh 0.05) are the best of a navigation sweep on tuning
     seeds; the paper's literal unit is reinforcement="paper", r_max_refresh=0, q_features="cell"."""
+    mean_offset_rate: float = 0.0
+    """The rate at which an exploring step takes the unit's recorded action mu (the greedy policy's)
+    instead of a draw N(mu, sigma): Q then learns what the command does at the action the greedy policy
+    will take, and the record is re-measured there (0: the paper, every exploring step draws)."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
     reward_scale: float = 1.0
@@ -51,6 +55,7 @@ class RVQConfig(CommandAgentConfig):
         check_unit_interval("r_max_decay", self.r_max_decay)
         check_non_negative("r_max_refresh", self.r_max_refresh)
         check_unit_interval("sigma_min", self.sigma_min)
+        check_unit_interval("mean_offset_rate", self.mean_offset_rate)
         check_reward_scale(self.reward_scale)
 
 

@@ -40,6 +40,7 @@ INLINED: tuple = (
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.boltzmann_command,
     qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward,
+    qlearning.move_q, qlearning.stuck_value, qlearning.learn_q_stuck,
     sojourn.sojourn_learn,
     srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma, srv.srv_learn,
     reinforcement.unit_reinforcement, srrv.srrv_learn,

@@ -26,8 +26,8 @@ import numpy as np
 from rvq.features.fcmac import FcmacScratch, FcmacTables, encode_into
 from rvq.units.commands import locate, to_action
 from rvq.units.numerics import all_finite, copy_into
-from rvq.units.qlearning import (CELL, FCMAC, behaviour_command, greedy_command, interpolated_value, learn_q, q_row,
-                                 reset_greedy_memory)
+from rvq.units.qlearning import (BELLMAN, CELL, FCMAC, behaviour_command, greedy_command, interpolated_value, learn_q,
+                                 learn_q_stuck, q_row, reset_greedy_memory)
 from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
@@ -58,6 +58,7 @@ class AgentParams(NamedTuple):
     q_update: int = ALWAYS
     greedy_unstick: bool = True
     sojourn: bool = False
+    stuck_target: int = BELLMAN
     alpha: float = 0.5
     gamma: float = 0.95
     epsilon: float = 0.1
@@ -71,6 +72,7 @@ class AgentParams(NamedTuple):
     srrv_beta: float = 0.0
     r_max_decay: float = 0.0
     r_max_refresh: float = 0.0
+    mean_offset_rate: float = 0.0
     # SRV units (SRVQConfig)
     reward_low: float = -1.0
     reward_high: float = 1.0
@@ -169,8 +171,16 @@ class Learner(NamedTuple):
 
 
 def explore_offset(p, tables, rng, home, indices, weights, command, ws):
-    """The exploring offset inside ``command`` into ws.offset: N(mu, sigma), clipped to the command."""
+    """The exploring offset inside ``command`` into ws.offset: N(mu, sigma), clipped to the command.
+
+    With ``p.mean_offset_rate`` > 0, an RVQ unit takes its recorded action mu instead, at that
+    rate (one uniform per step): the greedy policy acts at mu, and only a trial at mu tells Q
+    what the command does there and re-measures the unit's record (``r_max_refresh``).
+    """
     offset = ws.offset
+    if p.kind == RVQ and p.mean_offset_rate > 0.0 and rng.random() < p.mean_offset_rate:
+        mean_offset(p, tables, home, indices, weights, command, ws)
+        return
     if p.kind == RVQ:
         mu, v = tables.srrv_mu[home, command], tables.srrv_v[home, command]
         for j in range(offset.shape[0]):
@@ -249,13 +259,17 @@ def learn(p, tables, ws, home, indices, weights, command, offset, reward, next_h
     """Learn from one transition: Q by eq. (20), then the refinement unit (which sees the new Q).
 
     With ``q_update = moved`` Q learns only from a move that changed the observation (the
-    paper's remedy); with ``sojourn`` Q learns once per stay in a cell (rvq.units.sojourn). Returns :func:`learn_q`'s answer: whether ws.q_row holds the next
+    paper's remedy); with ``sojourn`` Q learns once per stay in a cell (rvq.units.sojourn); a step
+    that left the observation unchanged (not ``moved``) bootstraps by ``p.stuck_target``
+    (rvq.units.qlearning.stuck_value). Returns :func:`learn_q`'s answer: whether ws.q_row holds the next
     state's row as it was before the update.
     """
     row_kept = False
     if q_learns and p.sojourn:
         sojourn_learn(p, tables, ws, home, indices, weights, command, reward, next_home, next_indices, next_weights,
                       terminated)
+    elif q_learns and not moved and not terminated and p.stuck_target != BELLMAN and p.q_update == ALWAYS:
+        row_kept = learn_q_stuck(p, tables, home, indices, weights, command, reward, ws)
     elif q_learns and (p.q_update == ALWAYS or moved):
         row_kept = learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices,
                            next_weights, terminated, ws)

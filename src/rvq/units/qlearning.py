@@ -21,6 +21,8 @@ from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, we
 EPSILON, BOLTZMANN = 0, 1
 GREEDY_TARGET, BEHAVIOUR_TARGET = 0, 1
 CELL, FCMAC = 0, 1
+BELLMAN, SWITCH, REPEAT = 0, 1, 2
+"""p.stuck_target: how eq. (20) values the next state of a step that left the observation unchanged."""
 
 
 def q_update(q_sa: float, r: float, v_next: float, alpha: float, gamma: float) -> float:
@@ -211,13 +213,56 @@ def learn_q_toward(p, tables, home, indices, weights, command, reward, discount,
         else:
             q_row(p, tables, next_home, next_indices, next_weights, ws)
             v_next = row_value(p, ws.q_row, ws)
+    move_q(p, tables, home, indices, weights, command, reward, discount, v_next, ws)
+    # one column: q_row sums pairwise, not as the column does
+    return p.q_features != CELL and not terminated and q.shape[1] > 1
+
+
+def move_q(p, tables, home, indices, weights, command, reward, discount, v_next, ws):
+    """Q(x, command) one step of alpha toward ``reward + discount v_next`` (eq. 20's update)."""
+    q = tables.q
     if p.q_features == CELL:
         q[home, command] = q_update(q[home, command], reward, v_next, p.alpha, discount)
-        return False
+        return
     target = reward + discount * v_next
     n = indices.shape[0]
     error = target - weighted_sum_gathered(weights, q[:, command], indices, n, ws.products)
     step = p.alpha * error
     for i in range(n):
         q[indices[i], command] += step * weights[i]
-    return not terminated and q.shape[1] > 1  # one column: q_row sums pairwise, not as the column does
+
+
+def stuck_value(p, row, command, reward):
+    """V(x') for a step of ``command`` that left the observation as it was (x' = x), by p.stuck_target.
+
+    Eq. (20) bootstraps such a step from max Q(x, .), which is Q(x, command) itself when the
+    command is the greedy one: each bump then lowers it by only (1 - gamma) of its value, so
+    over aggregated states a command that bumps from here can stay the greedy one, and the
+    greedy policy repeats it forever (docs/reproduction.md, issue 13). ``repeat`` is that
+    policy's own value, reward / (1 - gamma): the command repeated from an unchanged state
+    earns its reward for ever. ``switch`` is the Bellman fixed point of the self-loop, the
+    best of switching to another command and repeating, max(max_{b != a} Q(x, b), reward / (1 - gamma)).
+    """
+    repeat = reward / (1.0 - p.gamma)
+    if p.stuck_target == REPEAT:
+        return repeat
+    best = repeat
+    for a in range(row.shape[0]):
+        if a != command and row[a] > best:
+            best = row[a]
+    return best
+
+
+def learn_q_stuck(p, tables, home, indices, weights, command, reward, ws):
+    """Eq. (20) for a step that left the observation unchanged, toward reward + gamma stuck_value.
+
+    Q(x, .) is the row of the state the step stayed in; the answer of :func:`learn_q`
+    (whether ws.q_row holds the next row as it was) is False here: the caller recomputes it.
+    """
+    if p.q_features == CELL:
+        copy_into(ws.q_row, tables.q[home], ws.q_row.shape[0])
+    else:
+        q_row(p, tables, home, indices, weights, ws)
+    v_next = stuck_value(p, ws.q_row, command, reward)
+    move_q(p, tables, home, indices, weights, command, reward, p.gamma, v_next, ws)
+    return False
