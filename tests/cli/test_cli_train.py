@@ -138,7 +138,7 @@ def test_transfer_default_folder_and_zero_trials(bar_run, capsys):
 
 
 def test_set_on_one_key_of_an_agent_table_keeps_the_rest(tmp_path, capsys):
-    # the bar's slave table has its own defaults (a 4-D grid, 8 commands): a --set must not reset them
+    # the bar's slave table has its own defaults (a 5-D grid, 8 commands, the stuck target): a --set must not reset them
     code = main(["train", "bar", "--seeds", "1", "--trials", "1", "--set", "env.max_cycles=5",
                  "--set", "eval_epsilon_episodes=1", "--set", "slave.rvq.alpha=0.3", "--workers", "1",
                  "--no-progress", "--out", str(tmp_path)])
@@ -147,7 +147,8 @@ def test_set_on_one_key_of_an_agent_table_keeps_the_rest(tmp_path, capsys):
 
     slave = load_agent(tmp_path / "agents" / "seed_000_slave.npz")
     assert slave.config.alpha == 0.3
-    assert slave.config.grid == (9, 5, 5, 5) and slave.config.commands == 8 and slave.config.q_features == "fcmac"
+    assert slave.config.grid == (9, 5, 5, 5, 5) and slave.config.commands == 8 and slave.config.q_features == "fcmac"
+    assert slave.config.stuck_target == "repeat"
 
 
 # --- user errors: exit code 2 and one line naming the problem ----------------------------------
@@ -188,8 +189,8 @@ def bar_args(*extra):
     (bar_args("--trials", "1", "--episodes", "5"), ["--trials"]),
     (bar_args("--trials", "1", "--agent", "q4"), ["agent", "'q4'"]),
     (bar_args("--trials", "1", "--layout", "nope"), ["nope"]),
-    (bar_args("--trials", "1", "--set", "env.slave_observation=full"),
-     ["slave.rvq.grid has 4 entries", "observes 5 numbers", "--set slave.rvq.grid=[5,5,5,5,5]"]),
+    (bar_args("--trials", "1", "--set", "env.slave_observation=relative"),
+     ["slave.rvq.grid has 5 entries", "observes 4 numbers", "--set slave.rvq.grid=[5,5,5,5]"]),
     (["plot", "{empty}"], ["summary.json"]),
     (["plot", "{missing_dir}"], ["no such folder"]),
     (["transfer", "{empty}", "--trials", "0", "--no-progress"], ["rvq train bar"]),

@@ -8,9 +8,9 @@ from rvq.experiments.gym_task import GymTaskConfig
 def test_override_of_one_slave_key_keeps_the_slaves_own_grid_and_commands():
     cfg = from_mapping(BarConfig, parse_overrides(["slave.rvq.srrv_alpha=0.1"]))
     assert cfg.slave.rvq.srrv_alpha == 0.1
-    assert cfg.slave.rvq.grid == (9, 5, 5, 5)
-    assert cfg.slave.rvq.commands == 8
-    assert cfg.master.rvq.grid == (9, 5)
+    assert cfg.slave.rvq.grid == (9, 5, 5, 5, 5)
+    assert cfg.slave.rvq.commands == 8 and cfg.slave.rvq.stuck_target == "repeat"
+    assert cfg.master.rvq.grid == (9, 5) and (cfg.master.rvq.v_init, cfg.master.rvq.srrv_beta) == (4.0, 0.0)
 
 
 def test_gym_agent_table_keeps_grid_command_layout():

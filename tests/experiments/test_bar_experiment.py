@@ -329,7 +329,7 @@ def test_bar_run_writes_the_navigation_files_and_both_agents(bar_folder):
         loaded_m = load_agent(out / "agents" / f"seed_{seed:03d}_master.npz")
         loaded_s = load_agent(out / "agents" / f"seed_{seed:03d}_slave.npz")
         assert loaded_m.kind == "rvq" and loaded_m.commands.n == 4 and loaded_s.commands.n == 8
-        assert loaded_s.observation_space.shape == (4,)  # the paper's relative slave state
+        assert loaded_s.observation_space.shape == (5,)  # position, the master relative to it, the bar length
         assert same_arrays(arrays(loaded_m), arrays(master)) and same_arrays(arrays(loaded_s), arrays(slave))
 
 

@@ -99,15 +99,15 @@ def compile_task(task: str) -> float:
 # for argument types, not values, so any run of the same kinds then loads these kernels.
 
 NAVIGATION_AGENT = RVQConfig(commands=8)
-MASTER_AGENT = RVQConfig(grid=(9, 5), commands=4, q_features="fcmac")
-SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5), commands=8, q_features="fcmac")
+MASTER_AGENT = RVQConfig(grid=(9, 5), commands=4, q_features="fcmac", v_init=4.0, srrv_beta=0.0)
+SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5, 5), commands=8, q_features="fcmac", stuck_target="repeat")
 
 
 @dataclass(frozen=True)
 class SmallestBar:
     """The smallest bar run: the attributes of a BarConfig that rvq.engine.fast_runs.run_bar_team reads."""
 
-    env: BarCarryConfig = field(default_factory=lambda: BarCarryConfig(max_cycles=2, slave_observation="relative"))
+    env: BarCarryConfig = field(default_factory=lambda: BarCarryConfig(max_cycles=2, slave_observation="full"))
     trials: int = 1
     eval_epsilon: float = 0.05
     eval_epsilon_episodes: int = 1

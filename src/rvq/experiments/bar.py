@@ -45,12 +45,15 @@ from rvq.report.summary import summarise
 class BarEnvConfig(BarCarryConfig):
     """The bar environment's arguments (rvq.envs.bar_carry.BarCarryConfig) as the experiments use them.
 
-    The one default that differs is the slave's observation: ``relative`` (its own position
-    and the master's relative position) is the paper's slave state; the environment's own
-    default, ``full``, suits a user who brings another learner.
+    The slave observes ``full``: its position, the master's relative position and the bar
+    length (the environment's default too). The paper's slave state is ``relative``, without
+    the length; over a 5 x 5 grid of the relative position the slave cannot tell a bar near
+    its longest from one at its mid length, and its greedy policy stalls the team with the
+    bar too long (docs/reproduction.md, issue 13: plain greedy success 0.40 against 0.05 with
+    ``relative``, 1.00 with the slave's stuck target and the master's narrow unit).
     """
 
-    slave_observation: Literal["full", "relative"] = "relative"
+    slave_observation: Literal["full", "relative"] = "full"
 
     def make(self, **overrides):
         return BarCarryEnv(config=self, **overrides)
@@ -68,8 +71,16 @@ def _master_defaults() -> dict:
     return {"grid": (9, 5), "commands": 4, "q_features": "fcmac"}
 
 
+MASTER_RVQ = {"v_init": 4.0, "srrv_beta": 0.0}
+"""The master's SRRV units start narrow (sigma 0.018 of the half-width) and do not widen: its greedy
+heading is then the one it explored with, not a record taken from draws up to the sector's edge, which
+led the bar into the wall at the gate (docs/reproduction.md, issue 13)."""
+
+
 def _slave_defaults() -> dict:
-    return {"grid": (9, 5, 5, 5), "commands": 8, "q_features": "fcmac"}
+    # stuck_target: a move the bar undid earns the slave 0, and repeating it would for ever, so its Q
+    # falls to 0 rather than by one step's reward (rvq.units.qlearning.stuck_value, issue 13)
+    return {"grid": (9, 5, 5, 5, 5), "commands": 8, "q_features": "fcmac", "stuck_target": "repeat"}
 
 
 @dataclass(frozen=True)
@@ -84,8 +95,8 @@ class RobotAgents:
         return {"rvq": self.rvq, "srv": self.srv, "q": self.q}[kind]
 
 
-def _robot(defaults: dict) -> RobotAgents:
-    return RobotAgents(RVQConfig(**defaults), SRVQConfig(**defaults), QConfig(**defaults))
+def _robot(defaults: dict, rvq: dict | None = None) -> RobotAgents:
+    return RobotAgents(RVQConfig(**defaults, **(rvq or {})), SRVQConfig(**defaults), QConfig(**defaults))
 
 
 @task_config("bar")
@@ -114,7 +125,7 @@ class BarConfig:
     so the master does not learn that its good moves fail because the slave lagged. rvq's default;
     False is the paper's simultaneous learning as written (docs/reproduction.md measures both)."""
     env: BarEnvConfig = field(default_factory=BarEnvConfig)
-    master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults()))
+    master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults(), MASTER_RVQ))
     slave: RobotAgents = field(default_factory=lambda: _robot(_slave_defaults()))
 
     def __post_init__(self) -> None:
