@@ -144,7 +144,7 @@ def test_given_agents_with_env_overrides_evaluate_and_fine_tune_alike(runs):
     # violation_reward differs from the one the master's shared charge takes (cfg.env's)
     cfg = dataclasses.replace(CASES["rvq-shares"], trials=5, eval_every=5)
     source = runs("rvq-shares")[1].agent_path
-    overrides = {"bar_scale": 1.5, "max_cycles": 25, "violation_reward": -0.25, "slave_observation": "relative",
+    overrides = {"bar_scale": 1.5, "max_cycles": 25, "violation_reward": -0.25, "slave_observation": "full",
                  "start_noise": 10.0}
     results = {}
     for engine in ("reference", "fast"):
