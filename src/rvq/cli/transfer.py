@@ -42,13 +42,17 @@ def run(args: argparse.Namespace) -> int:
                                engine=args.engine, progress=not args.no_progress)
     if args.json:
         print_json(summary)
+    # plain greedy (the policy as learned) leads, the unstick aid in brackets (issue 13)
+    def greedy(part: dict) -> str:
+        return f"{part['greedy_plain_success']:.2f} (with unstick {part['greedy_success']:.2f})"
+
     z = summary["zero_shot"]
-    line = f"bar x{args.bar_scale:g}: zero-shot greedy {z['greedy_success']:.2f}, epsilon {z['epsilon_success']:.2f}"
+    line = f"bar x{args.bar_scale:g}: zero-shot greedy {greedy(z)}, epsilon {z['epsilon_success']:.2f}"
     if args.trials:
         f, frozen = summary["fine_tuned"], summary["fine_tuned_frozen"]
-        line += (f"; after {args.trials} trials greedy {f['greedy_success']:.2f}, steps/trial (last 10, median) "
+        line += (f"; after {args.trials} trials greedy {greedy(f)}, steps/trial (last 10, median) "
                  f"{f['steps_per_trial_last10']['median']:.0f}; with the master frozen "
-                 f"{frozen['greedy_success']:.2f}, {frozen['steps_per_trial_last10']['median']:.0f}; "
-                 f"fresh team greedy {summary['fresh']['greedy_success']:.2f}")
+                 f"{greedy(frozen)}, {frozen['steps_per_trial_last10']['median']:.0f}; "
+                 f"fresh team greedy {greedy(summary['fresh'])}")
     print(line + f"; wrote {out / 'transfer.json'}", file=sys.stderr)
     return 0

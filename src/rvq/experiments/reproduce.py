@@ -130,7 +130,17 @@ def bar_runs(rc: ReproduceConfig) -> dict[str, dict]:
         "rvq master first, frozen": {**first, "agent": "rvq", "freeze_master": True},
         "rvq from scratch": {**base, "agent": "rvq"},
         "rvq from scratch, paper (no credit remedy)": literal | {"agent": "rvq"},
+        # the bar's defaults before issue 13, whose teams passed greedily only with the unstick aid
+        "rvq master first, before issue 13": {**first, "agent": "rvq", **BEFORE_ISSUE_13,
+                                             "env": {**first["env"], **BEFORE_ISSUE_13["env"]}},
     }
+
+
+BEFORE_ISSUE_13 = {"env": {"slave_observation": "relative"},
+                   "slave": {"rvq": {"grid": [9, 5, 5, 5], "stuck_target": "bellman"}},
+                   "master": {"rvq": {"v_init": 0.0, "srrv_beta": 3.0}}}
+"""The paper's slave state without the bar length, eq. (20) for the slave's undone moves, the master's
+units wide (docs/reproduction.md, issue 13)."""
 
 
 def folder_name(name: str) -> str:
