@@ -76,6 +76,8 @@ CASES = {
     "srv-ml-cell": config("srv", master=dict(critic="ml"), slave=dict(q_features="cell")),
     "q-cell-no-unstick": config("q", master=dict(q_features="cell", greedy_unstick=False),
                                 slave=dict(greedy_unstick=False)),
+    "rvq-stuck-repeat-mean-offset": config("rvq", master=dict(stuck_target="repeat", mean_offset_rate=0.5),
+                                           slave=dict(stuck_target="switch")),
     "rvq-boltzmann-tilings2": config("rvq", master=dict(exploration="boltzmann", tilings=2),
                                      slave=dict(tilings=2, target="behaviour")),
     "rvq-moved-paper": config("rvq", master=dict(q_update="moved"), slave=dict(reinforcement="paper")),
@@ -142,7 +144,7 @@ def test_given_agents_with_env_overrides_evaluate_and_fine_tune_alike(runs):
     # violation_reward differs from the one the master's shared charge takes (cfg.env's)
     cfg = dataclasses.replace(CASES["rvq-shares"], trials=5, eval_every=5)
     source = runs("rvq-shares")[1].agent_path
-    overrides = {"bar_scale": 1.5, "max_cycles": 25, "violation_reward": -0.25, "slave_observation": "relative",
+    overrides = {"bar_scale": 1.5, "max_cycles": 25, "violation_reward": -0.25, "slave_observation": "full",
                  "start_noise": 10.0}
     results = {}
     for engine in ("reference", "fast"):
