@@ -21,7 +21,7 @@ from rvq.experiments.navigation import NavigationConfig
 from tests.cli.test_cli_train import call
 
 GATE = {"gate_y": [150, 350], "gate_y_held_out": [225, 275], "max_cycles": 60}
-GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5]}}}
+GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5, 5]}}}
 
 
 def bar_config(**kw) -> BarConfig:

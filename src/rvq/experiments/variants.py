@@ -17,7 +17,7 @@ from rvq.report.document import describe, fmt_stat
 
 GATE_ENV = {"gate_y": [150.0, 350.0], "gate_y_held_out": [225.0, 275.0]}
 """Gate centres drawn from [150, 350] in training, except the band [225, 275] held out for evaluation."""
-GATE_GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5]}}}
+GATE_GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5, 5]}}}
 """One more grid entry per robot, for the gate's height relative to it (5 cells, as the relative coordinates)."""
 
 MOVING_ENV = {"goal_motion": "path", "observation": "cartesian_polar"}
