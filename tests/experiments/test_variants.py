@@ -98,7 +98,7 @@ def test_rvq_train_runs_both_variants(tmp_path):
     code, out, err = call(["train", "bar", "--seeds", "1", "--trials", "2", "--workers", "1", "--no-progress", "--json",
                            "--set", "env.gate_y=[150,350]", "--set", "env.gate_y_held_out=[225,275]",
                            "--set", "eval_held_out=true", "--set", "env.max_cycles=40",
-                           "--set", "master.rvq.grid=[9,5,5]", "--set", "slave.rvq.grid=[9,5,5,5,5]",
+                           "--set", "master.rvq.grid=[9,5,5]", "--set", "slave.rvq.grid=[9,5,5,5,5,5]",
                            "--out", str(tmp_path / "bar")])
     assert code == 0, err
     assert "gate_y_held_out = [225.0, 275.0]" in (tmp_path / "bar" / "config.toml").read_text()
