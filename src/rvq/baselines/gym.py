@@ -19,7 +19,8 @@ from typing import Any, Literal
 import numpy as np
 
 from rvq.baselines.config import PPOConfig, SACConfig, TD3Config
-from rvq.baselines.sb3 import DETERMINISM, DeterministicPolicy, _checkpoint_callback, build_model, require_sb3
+from rvq.baselines.sb3 import (DETERMINISM, DeterministicPolicy, SummaryView, build_model, checkpoint_callback,
+                               require_sb3)
 from rvq.config import check_seed
 from rvq.engine.episodes import SeedRun
 from rvq.engine.gym import greedy_metrics
@@ -94,7 +95,7 @@ def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaseli
     eval_env.reset(seed=eval_seed)
     cap, threshold = task.steps_cap(eval_env), task.reward_threshold(eval_env)
     policy = DeterministicPolicy(model)
-    callback = _checkpoint_callback(
+    callback = checkpoint_callback(
         BaseCallback, cfg.checkpoints, lambda _model: greedy_metrics(eval_env, policy, cfg.eval_episodes, cap, threshold),
         clock_start)
     model.learn(total_timesteps=cfg.steps, callback=callback)
@@ -112,15 +113,6 @@ def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaseli
                               env_steps=int(model.num_timesteps), wall_clock_s=time.perf_counter() - clock_start)
 
 
-@dataclass(frozen=True)
-class _SummaryView:
-    agent: str
-    seeds: int
-    episodes: int
-    base_seed: int
-    checkpoints: list[int]
-
-
 def run(cfg: GymBaselineConfig, out: Path | None = None, *, workers: int = 1, progress: bool = True,
         overwrite: bool = False, label: str | None = None) -> dict:
     """Every seed, then the folder of a step-budgeted ``rvq train gym:`` run (written whole when ``out`` is given)."""
@@ -131,7 +123,7 @@ def run(cfg: GymBaselineConfig, out: Path | None = None, *, workers: int = 1, pr
         runs = map_seeds(train_seed, list(range(cfg.seeds)), cfg, stage, workers=workers,
                          label=f"{cfg.env_id} {cfg.algo}", progress=progress)
         completed = [len(r.episodes["steps"]) for r in runs]
-        view = _SummaryView(cfg.algo, cfg.seeds, min(completed), cfg.base_seed, cfg.checkpoints)
+        view = SummaryView(cfg.algo, cfg.seeds, min(completed), cfg.base_seed, cfg.checkpoints)
         summary = summarise(view, runs, math.nan, 0, "gym")
         for i, entry in enumerate(summary["checkpoints"]):
             rows = [r.checkpoints[i] for r in runs]

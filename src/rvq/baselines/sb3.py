@@ -201,7 +201,7 @@ def build_model(cfg: BaselineConfig, env: gymnasium.Env, seed: int, sb3: Any):
                                            policy_kwargs=policy_kwargs, **kwargs)
 
 
-def _checkpoint_callback(base_callback: type, marks: list[int], evaluate_now, clock_start: float):
+def checkpoint_callback(base_callback: type, marks: list[int], evaluate_now, clock_start: float):
     """An SB3 callback that evaluates at ``marks`` env steps and stops training at the last one.
 
     It is built here because its base class comes from stable_baselines3, imported lazily.
@@ -251,7 +251,7 @@ def train_seed(cfg: BaselineConfig, out: Path | None, seed: int) -> BaselineSeed
     eval_env.reset(seed=eval_seed)
     eval_rng = np.random.default_rng(eval_policy_seed)
     path_length, min_steps = optimum(cfg)
-    callback = _checkpoint_callback(
+    callback = checkpoint_callback(
         BaseCallback, cfg.checkpoints, lambda _model: evaluate(cfg, policy, eval_env, eval_rng, path_length, min_steps),
         clock_start)
     model.learn(total_timesteps=cfg.steps, callback=callback)
@@ -272,7 +272,7 @@ def train_seed(cfg: BaselineConfig, out: Path | None, seed: int) -> BaselineSeed
 
 
 @dataclass(frozen=True)
-class _SummaryView:
+class SummaryView:
     """What :func:`rvq.report.summary.summarise` reads of a config."""
 
     agent: str
@@ -295,7 +295,7 @@ def summarise_runs(cfg: BaselineConfig, runs: list[BaselineSeedRun]) -> tuple[di
     common = min(completed)
     aligned = [_aligned(r, common) for r in runs]
     path_length, min_steps = optimum(cfg)
-    view = _SummaryView(cfg.algo, cfg.seeds, common, cfg.base_seed, cfg.checkpoints)
+    view = SummaryView(cfg.algo, cfg.seeds, common, cfg.base_seed, cfg.checkpoints)
     summary = summarise(view, aligned, path_length, min_steps, cfg.task)
     for i, entry in enumerate(summary["checkpoints"]):
         rows = [r.checkpoints[i] for r in runs]
