@@ -193,7 +193,8 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
     env = cfg.env.make(render_mode="rgb_array" if film else None, **overrides)
-    master, slave = load_team(folder, cfg, seed)
+    # one episode: interpreted steps take a second at most, where compiling the agent's would take minutes
+    master, slave = load_team(folder, cfg, seed, engine="reference")
     for agent in (master, slave):
         agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     env.reset(seed=0)

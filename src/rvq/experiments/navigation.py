@@ -185,8 +185,10 @@ def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
     env = cfg.env.make(render_mode="rgb_array" if film else None)
     kind, agent_cfg = cfg.agent_kind_and_config()
+    # one episode: interpreted steps take a second at most, where compiling the agent's would take minutes
     agent = load_run_agent(folder / "agents" / f"seed_{seed:03d}.npz", kind=kind, role="robot", config=agent_cfg,
-                           obs_dims=env.observation_space.shape[0], act_dims=env.action_space.shape[0])
+                           obs_dims=env.observation_space.shape[0], act_dims=env.action_space.shape[0],
+                           engine="reference")
     agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     trace: list = FilmingTrace(env) if film else []
     env.reset(seed=0)
