@@ -20,7 +20,7 @@ import numpy as np
 
 from rvq.baselines.config import PPOConfig, SACConfig, TD3Config
 from rvq.baselines.sb3 import (DETERMINISM, DeterministicPolicy, SummaryView, build_model, checkpoint_callback,
-                               require_sb3)
+                               learn_and_save, require_sb3)
 from rvq.config import check_seed
 from rvq.engine.episodes import SeedRun
 from rvq.engine.gym import greedy_metrics
@@ -98,12 +98,7 @@ def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaseli
     callback = checkpoint_callback(
         BaseCallback, cfg.checkpoints, lambda _model: greedy_metrics(eval_env, policy, cfg.eval_episodes, cap, threshold),
         clock_start)
-    model.learn(total_timesteps=cfg.steps, callback=callback)
-    agent_path = None
-    if out is not None:
-        (out / "agents").mkdir(parents=True, exist_ok=True)
-        agent_path = str(out / "agents" / f"seed_{seed:03d}.zip")
-        model.save(agent_path)
+    agent_path = learn_and_save(model, cfg.steps, callback, out, seed)
     returns = np.array([ep["r"] for ep in callback.episodes], dtype=np.float64)
     success = np.array([math.nan if threshold is None else float(r >= threshold) for r in returns])
     episodes = {"steps": np.array([ep["l"] for ep in callback.episodes], dtype=np.int64), "return": returns,

@@ -201,6 +201,17 @@ def build_model(cfg: BaselineConfig, env: gymnasium.Env, seed: int, sb3: Any):
                                            policy_kwargs=policy_kwargs, **kwargs)
 
 
+def learn_and_save(model, steps: int, callback, out: Path | None, seed: int) -> str | None:
+    """Train ``model`` for ``steps`` with ``callback``; the seed's saved model's path under ``out``, if given."""
+    model.learn(total_timesteps=steps, callback=callback)
+    if out is None:
+        return None
+    (out / "agents").mkdir(parents=True, exist_ok=True)
+    agent_path = str(out / "agents" / f"seed_{seed:03d}.zip")
+    model.save(agent_path)
+    return agent_path
+
+
 def checkpoint_callback(base_callback: type, marks: list[int], evaluate_now, clock_start: float):
     """An SB3 callback that evaluates at ``marks`` env steps and stops training at the last one.
 
@@ -254,12 +265,7 @@ def train_seed(cfg: BaselineConfig, out: Path | None, seed: int) -> BaselineSeed
     callback = checkpoint_callback(
         BaseCallback, cfg.checkpoints, lambda _model: evaluate(cfg, policy, eval_env, eval_rng, path_length, min_steps),
         clock_start)
-    model.learn(total_timesteps=cfg.steps, callback=callback)
-    agent_path = None
-    if out is not None:
-        (out / "agents").mkdir(parents=True, exist_ok=True)
-        agent_path = str(out / "agents" / f"seed_{seed:03d}.zip")
-        model.save(agent_path)
+    agent_path = learn_and_save(model, cfg.steps, callback, out, seed)
     episodes = {column: np.array([ep[key] for ep in callback.episodes], dtype=dtype)
                 for column, (key, dtype) in _episode_columns(cfg).items()}
     successes = np.flatnonzero(episodes["success"])

@@ -22,7 +22,7 @@ from gymnasium import spaces
 from rvq.config import check_non_negative, check_unit_interval
 from rvq.envs.geometry import Rect
 from rvq.envs.layouts import NavigationLayout
-from rvq.envs.navigation import NavigationEnv, _action_value, observe, step_robot
+from rvq.envs.navigation import NavigationEnv, observe
 from rvq.envs.render import Canvas
 from rvq.errors import ConfigError
 
@@ -161,13 +161,7 @@ class MovingGoalEnv(NavigationEnv):
         return self._observe(), self._info(bumped=False)
 
     def step(self, action):
-        x, y, reward, terminated, bumped, moved = step_robot(
-            self._world, self.np_random, self._x, self._y, _action_value(action))
-        self._steps += 1
-        if not bumped:
-            self._travelled += moved
-            self._x, self._y = x, y
-            self._trail.append((x, y))
+        reward, terminated, bumped = self._move(action)
         self._reached = terminated and not bumped
         if not terminated:
             s, self._direction = next_goal(self.goal_motion, self._s, self._direction, self._lengths[-1],

@@ -328,6 +328,13 @@ class NavigationEnv(gym.Env):
         return start
 
     def step(self, action):
+        reward, terminated, bumped = self._move(action)
+        if self.render_mode == "human":
+            self.render()
+        return self._observe(), reward, terminated, False, self._info(bumped)
+
+    def _move(self, action) -> tuple[float, bool, bool]:
+        """The robot's move by :func:`step_robot`, kept in the env's state; ``(reward, terminated, bumped)``."""
         x, y, reward, terminated, bumped, moved = step_robot(
             self._world, self.np_random, self._x, self._y, _action_value(action))
         self._steps += 1
@@ -335,9 +342,7 @@ class NavigationEnv(gym.Env):
             self._travelled += moved
             self._x, self._y = x, y
             self._trail.append((x, y))
-        if self.render_mode == "human":
-            self.render()
-        return self._observe(), reward, terminated, False, self._info(bumped)
+        return reward, terminated, bumped
 
     def render(self):
         if self.render_mode is None:
