@@ -142,6 +142,7 @@ def test_an_unbounded_box_takes_the_warm_up_range_with_a_warning(tmp_path, capsy
     ("rvqtest/Tiny-v0", ["--set", "rvq.reward_scale=0"], ["reward_scale", "0.0"]),
     ("rvqtest/Tiny-v0", ["--set", "rvq.reward_scale=nan"], ["reward_scale", "nan"]),
     ("rvqtest/Tiny-v0", ["--set", "derive=['nope']"], ["derive", "nope"]),
+    ("rvqtest/Tiny-v0", ["--set", "alpha_end=2"], ["alpha_end", "[0, 1]"]),
 ])
 def test_bad_gym_input_is_one_line_and_code_2(tmp_path, capsys, env_id, extra, needles):
     code, out = train(tmp_path, env_id, *extra)
@@ -152,3 +153,39 @@ def test_bad_gym_input_is_one_line_and_code_2(tmp_path, capsys, env_id, extra, n
     for needle in needles:
         assert needle in lines[0], (needle, lines[0])
     assert not (out / "summary.json").exists()
+
+
+def test_alpha_and_epsilon_fall_linearly_to_their_end_fractions_and_q_steps_by_the_annealed_alpha():
+    from rvq.agents import make_agent
+    from rvq.engine.gym import Anneal
+
+    cfg, _ = resolve(GymTaskConfig(env_id="rvqtest/Tiny-v0", alpha_end=0.2, epsilon_end=0.0))
+    env = cfg.make_env()
+    make = lambda c: make_agent("rvq", env.observation_space, env.action_space, c, seed=3, engine="reference")
+    agent = make(cfg.rvq)
+    anneal = Anneal(agent, cfg.alpha_end, cfg.epsilon_end)
+    anneal.to(0.5)
+    assert agent.config.alpha == pytest.approx(cfg.rvq.alpha * 0.6)
+    assert agent.config.epsilon == pytest.approx(cfg.rvq.epsilon * 0.5)
+    anneal.to(1.0)
+    assert agent.config.alpha == pytest.approx(cfg.rvq.alpha * 0.2) and agent.config.epsilon == 0.0
+    # the annealed agent's Q moves exactly as an agent built with that alpha would: the step reads the new value
+    import dataclasses
+    twin = make(dataclasses.replace(cfg.rvq, alpha=agent.config.alpha, epsilon=0.0))
+    obs, nxt = np.array([0.1, 0.1], np.float32), np.array([0.4, 0.4], np.float32)
+    plain = make(cfg.rvq)
+    for a in (agent, twin, plain):
+        a.update(obs, a.act(obs), -1.0, nxt, False, False)
+    np.testing.assert_array_equal(agent.q, twin.q)
+    assert not np.array_equal(agent.q, plain.q)
+
+
+def test_the_gym_runs_anneal_by_default_and_constant_rates_are_one_setting_away(tmp_path, capsys):
+    runs = {}
+    for name, extra in (("default", []), ("constant", ["--set", "alpha_end=1.0", "--set", "epsilon_end=1.0"]),
+                        ("greedy-end", ["--set", "alpha_end=0.0", "--set", "epsilon_end=0.0"])):
+        code, out = train(tmp_path / name, "rvqtest/Tiny-v0", *extra)
+        assert code == 0, capsys.readouterr().err
+        runs[name] = ((out / "episodes.csv").read_text(), tomllib.loads((out / "config.toml").read_text()))
+    assert runs["default"][1]["alpha_end"] == 0.1 and runs["default"][1]["epsilon_end"] == 0.1
+    assert len({text for text, _ in runs.values()}) == 3  # each schedule trains differently

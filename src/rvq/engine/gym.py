@@ -13,6 +13,7 @@ no success: falling off a task also terminates it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -51,6 +52,26 @@ def greedy_metrics(eval_env: Any, agent: Any, episodes: int, cap: int, threshold
     return entry
 
 
+class Anneal:
+    """Q's alpha and the exploration rate falling linearly over training, to fractions of the agent's own.
+
+    Set between episodes through the agent's config (its tables are kept), so the steps' rules do
+    not change; at fractions of 1 nothing is touched and a run is bit-identical to a constant one.
+    """
+
+    def __init__(self, agent: Any, alpha_end: float, epsilon_end: float) -> None:
+        self.agent, self.start = agent, agent.config
+        self.alpha_end, self.epsilon_end = alpha_end, epsilon_end
+
+    def to(self, progress: float) -> None:
+        if self.alpha_end == 1.0 and self.epsilon_end == 1.0:
+            return
+        cfg = self.start
+        self.agent.config = dataclasses.replace(
+            cfg, alpha=cfg.alpha * (1.0 - (1.0 - self.alpha_end) * progress),
+            epsilon=cfg.epsilon * (1.0 - (1.0 - self.epsilon_end) * progress))
+
+
 def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> SeedRun:
     """``cfg.episodes`` training episodes, or, where ``cfg.steps`` is set, exactly that many environment steps.
 
@@ -73,7 +94,9 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
     checkpoints, first_success = [], None
     marks = list(cfg.checkpoints)  # episodes, or environment steps with a budget
     done = 0  # environment steps so far
+    anneal = Anneal(agent, getattr(cfg, "alpha_end", 1.0), getattr(cfg, "epsilon_end", 1.0))
     while (done < budget) if budget else (len(cols["steps"]) < cfg.episodes):
+        anneal.to(done / budget if budget else len(cols["steps"]) / cfg.episodes)
         stats = run_episode(env, agent, mode="learn", max_steps=min(cap, budget - done) if budget else cap)
         done += stats.steps
         episode = len(cols["steps"]) + 1

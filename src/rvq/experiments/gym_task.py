@@ -67,6 +67,14 @@ class GymTaskConfig:
     derive: tuple[str, ...] = DEFAULT_DERIVE
     """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings.
     The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
+    alpha_end: float = 0.1
+    """Q's learning rate at the end of training, as a fraction of the agent's ``alpha``: it falls linearly with
+    the share of the budget (episodes, or ``steps``) done, set before each training episode. 1: constant.
+    A constant step keeps Q, and with it the greedy policy, moving by alpha times each error to the end;
+    a falling one lets the last episodes settle it (docs/gym.md)."""
+    epsilon_end: float = 0.1
+    """The exploration rate at the end of training, as a fraction of the agent's ``epsilon``, falling as
+    ``alpha_end`` does. 1: constant."""
     warmup_episodes: int = 5
     """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
     observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high."""
@@ -85,6 +93,9 @@ class GymTaskConfig:
             raise ConfigError(f"steps must be non-negative (0: count episodes), got {self.steps}")
         if self.max_episode_steps < 0:
             raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}")
+        for name in ("alpha_end", "epsilon_end"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ConfigError(f"{name} must be in [0, 1] (a fraction of the agent's value), got {getattr(self, name)}")
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.episodes)
 
