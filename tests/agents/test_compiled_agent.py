@@ -215,3 +215,27 @@ def test_a_copied_or_pickled_agent_learns_on_its_own_tables():
     twins[0].update(obs, actions[0], 1.0, obs, False, False)
     # the update wrote the copy's own public table, and nothing of the original's
     assert twins[0].q is not agent.q and not np.array_equal(twins[0].q, agent.q)
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_a_batch_s_bad_input_is_the_same_one_line_error_in_any_dtype(engine):
+    env = gym.make("rvq/Navigation-v0")
+    agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=0, engine=engine)
+    obs, _ = env.reset(seed=0)
+    no = np.zeros(3, dtype=bool)
+    for dtype in (np.float32, np.float64):  # float32 goes to the steps as it is, float64 too
+        batch = np.repeat(obs[None], 3, axis=0).astype(dtype)
+        bad = batch.copy()
+        bad[1, 0] = np.nan
+        with pytest.raises(ConfigError, match=r"observation 1 of the batch must be finite numbers, got \[nan, "):
+            agent.act(bad)
+        actions = agent.act(batch)
+        rewards = np.array([0.0, np.inf, 0.0])
+        with pytest.raises(ConfigError, match="rewards must be finite"):
+            agent.update(batch, actions, rewards, batch, no, no)
+        # a stream that does not learn may carry any reward (an autoreset step's)
+        agent.update(batch, actions, rewards, batch, no, no, learn=np.array([True, False, True]))
+        with pytest.raises(ConfigError, match="stream 1 of the batch: next observation must be finite"):
+            agent.update(batch, actions, np.zeros(3), bad, no, no)
+        with pytest.raises(ConfigError, match="stream 1 of the batch: observation must be finite"):
+            agent.update(bad, actions, np.zeros(3), batch, no, no)

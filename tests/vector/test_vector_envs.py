@@ -117,18 +117,20 @@ def test_autoreset_is_next_step():
     assert (rewards == 0.0).all() and not truncated.any() and (infos["steps"] == 0).all()
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("cls, width", [(NavigationVectorEnv, 1), (BarJointVectorEnv, 2)])
-def test_bad_input_raises_the_projects_errors(cls, width):
-    env = cls(num_envs=3, engine="reference")
+def test_bad_input_raises_the_projects_errors(cls, width, engine):
+    env = cls(num_envs=3, engine=engine)
     env.reset(seed=0)
     with pytest.raises(ActionError, match="shape"):
         env.step(np.zeros((3, width + 1)))
     with pytest.raises(ActionError, match="shape"):
         env.step(np.zeros(3))
-    bad = np.zeros((3, width))
-    bad[1, 0] = np.nan
-    with pytest.raises(ActionError, match="sub-environment 1"):
-        env.step(bad)
+    for dtype in (np.float64, np.float32):  # the compiled navigation step checks an agent's float32 batch itself
+        bad = np.zeros((3, width), dtype=dtype)
+        bad[1, 0] = np.nan
+        with pytest.raises(ActionError, match=r"sub-environment 1 must be finite, got \[nan"):
+            env.step(bad)
     with pytest.raises(ActionError):
         env.step([["a"] * width] * 3)
     with pytest.raises(ConfigError, match="render_mode"):

@@ -27,13 +27,14 @@ from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError
 from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.agents.steps import READABLE_STEPS, note_first_compile, step_params, update_error
+from rvq.agents.steps import (note_first_compile, readable_batch_entries, readable_entries, step_params,
+                              update_error)
 from rvq.units.batch import Streams, streams
 from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, AgentTables, Learner, Workspace,
                                observations, pending, workspace)
 from rvq.units.qlearning import interpolated_value
 
-F32 = np.dtype(np.float32)
+F32, F64 = np.dtype(np.float32), np.dtype(np.float64)
 
 FORMAT_VERSION = 2
 """2 records the agent's role (``master``, ``slave``, ``robot``) and its tables' shapes; 1 did not."""
@@ -59,6 +60,10 @@ def _box(space: Any, what: str) -> spaces.Box:
     if len(space.shape) != 1:
         raise ConfigError(f"{what} space must be 1-D, got shape {space.shape}")
     return space
+
+
+def _bool_flags(flags: Any, n: int) -> bool:
+    return type(flags) is np.ndarray and flags.dtype == np.bool_ and flags.shape == (n,)
 
 
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -108,10 +113,14 @@ class CommandAgent(Sb3StyleMixin):
         fc = self.fcmac
         self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
-        self._compiled = None  # the steps' module and state, built at the first step (rvq.fast)
-        # the compiled steps by observation dtype, their state and the shapes they take (rvq.fast.agent.entries)
-        self._direct = None
+        # the steps bound to the agent's state, built at the first step: rvq.fast.agent.entries and
+        # batch_entries (compiled, over the structure in _compiled_state) or the readable ones (rvq.agents.steps)
+        self._single: types.SimpleNamespace | None = None
+        self._batch: types.SimpleNamespace | None = None
+        self._compiled_state = None
         self._streams: Streams | None = None  # a batch's per-stream memory (rvq.units.batch)
+        self._every_stream = np.ones(0, dtype=np.bool_)  # a batched update's default ``learn``
+        self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
 
     # --- what the rules read --------------------------------------------------------------
@@ -129,12 +138,12 @@ class CommandAgent(Sb3StyleMixin):
         self._params = step_params(self)
         self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
                                  self._pend, self.rng)
-        self._compiled = self._direct = None
+        self._single = self._batch = self._compiled_state = None
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structure is numba's, not picklable: a copy builds its own at its first step
         state = self.__dict__.copy()
-        state["_compiled"] = state["_direct"] = None
+        state["_single"] = state["_batch"] = state["_compiled_state"] = None
         return state
 
     def _init_units(self) -> None:
@@ -190,25 +199,29 @@ class CommandAgent(Sb3StyleMixin):
 
     # --- acting and learning ----------------------------------------------------------------
 
-    def _steps(self):
-        """The module whose agent_act / agent_update / agent_reset run, and the state they take.
+    def _steps(self) -> types.SimpleNamespace:
+        """The single-observation steps bound to the agent's state (rvq.fast.agent.entries' interface)."""
+        if self._single is None:
+            if self.engine == "reference":
+                self._single = readable_entries(self._state)
+            else:
+                k = fast.kernels()
+                note_first_compile(k)
+                self._compiled_state = k.new_state(self._state)
+                self._single = k.entries(self._compiled_state)
+        return self._single
 
-        Kept in self._compiled once built (the readable rules too, under that name).
-        """
-        if self.engine == "reference":
-            self._compiled = (READABLE_STEPS, self._state)
-            return self._compiled
-        k = fast.kernels()
-        note_first_compile(k)
-        state = k.new_state(self._state)
-        direct = k.entries(state)
-        f64 = np.dtype(np.float64)
-        steps = types.SimpleNamespace(agent_act=direct.act[f64], agent_update=direct.update[f64],
-                                      agent_reset=k.agent_reset, agent_act_batch=k.agent_act_batch,
-                                      agent_update_batch=k.agent_update_batch, agent_reset_batch=k.agent_reset_batch)
-        self._compiled = (steps, state)
-        self._direct = (direct.act, direct.update, state, self._pend.obs.shape, self._pend.action.shape)
-        return self._compiled
+    def _batch_steps(self, n: int) -> tuple[types.SimpleNamespace, Streams]:
+        """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``."""
+        if self._single is None:
+            self._steps()  # builds the compiled structure the batch steps share
+        st = self._streams_for(n)
+        if self._batch is None:
+            if self.engine == "reference":
+                self._batch = readable_batch_entries(self._state)
+            else:
+                self._batch = fast.kernels().batch_entries(self._compiled_state, st)
+        return self._batch, st
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
         """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""
@@ -226,6 +239,7 @@ class CommandAgent(Sb3StyleMixin):
         if self._streams is None or self._streams.obs.shape[0] != n:
             fc = self.fcmac
             self._streams = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
+            self._every_stream = np.ones(n, dtype=np.bool_)
         return self._streams
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -247,24 +261,37 @@ class CommandAgent(Sb3StyleMixin):
         return self._act(obs, False)
 
     def _act(self, obs: Any, explore: bool) -> np.ndarray:
-        direct = self._direct
-        # the common case straight to the compiled step: one observation as an env returns it
-        if direct is not None and type(obs) is np.ndarray and obs.shape == direct[3]:
-            entry = direct[0].get(obs.dtype)
-            if entry is not None:
-                if entry(direct[2], obs, explore) < 0:
-                    raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
-                return self._ws.action.copy()
+        single = self._single or self._steps()
+        # the common cases straight to the steps: an observation, or a batch, as an env returns it
+        if type(obs) is np.ndarray:
+            if obs.shape == self._obs_shape:
+                entry = single.act.get(obs.dtype)
+                if entry is not None:
+                    if entry(obs, explore) < 0:
+                        self._bad_observation(obs)
+                    return self._ws.action.copy()
+            elif obs.ndim == 2 and obs.shape[0] > 0 and obs.shape[1] == self._obs_shape[0]:
+                steps, st = self._batch_steps(obs.shape[0])
+                entry = steps.act.get(obs.dtype)
+                if entry is not None:
+                    return self._act_batch(entry, st, obs, explore)
         x = self._observation(obs, "observation")
-        steps, state = self._compiled or self._steps()
         if x.ndim == 1:
-            if steps.agent_act(state, x, explore) < 0:
-                raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+            if single.act[F64](x, explore) < 0:
+                self._bad_observation(obs)
             return self._ws.action.copy()
-        actions = np.empty((x.shape[0], self.commands.dims), dtype=np.float32)
-        bad = steps.agent_act_batch(state, self._streams_for(x.shape[0]), x, explore, actions)
+        steps, st = self._batch_steps(x.shape[0])
+        return self._act_batch(steps.act[F64], st, x, explore)
+
+    def _bad_observation(self, obs: Any) -> None:
+        raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+
+    def _act_batch(self, entry, st: Streams, obs: np.ndarray, explore: bool) -> np.ndarray:
+        actions = np.empty((obs.shape[0], self.commands.dims), dtype=np.float32)
+        bad = entry(st, obs, explore, actions)
         if bad >= 0:
-            raise ConfigError(f"observation {bad} of the batch must be finite numbers, got {x[bad].tolist()!r}")
+            raise ConfigError(f"observation {bad} of the batch must be finite numbers, got "
+                              f"{np.asarray(obs[bad], dtype=np.float64).tolist()!r}")
         return actions
 
     def update(self, obs: np.ndarray, action: np.ndarray, reward: float, next_obs: np.ndarray,
@@ -278,16 +305,21 @@ class CommandAgent(Sb3StyleMixin):
         reset, not a transition: pass ``learn=~(terminated | truncated)`` of the step before.
         A stream's records are forgotten when its episode ends (``terminated | truncated``).
         """
-        direct = self._direct
-        if (direct is not None and type(obs) is np.ndarray and type(next_obs) is np.ndarray
-                and type(action) is np.ndarray and obs.shape == direct[3] and next_obs.dtype == obs.dtype
-                and next_obs.shape == obs.shape and action.dtype == F32 and action.shape == direct[4]
-                and isinstance(reward, float) and math.isfinite(reward)):
-            entry = direct[1].get(obs.dtype)
-            if entry is not None:
-                status = entry(direct[2], obs, action, reward, next_obs, bool(terminated))
-                if status:
-                    raise update_error(status, obs, action, next_obs, self.kind)
+        single = self._single or self._steps()
+        # the common cases straight to the steps, as for act: arrays of the types an env returns
+        if (type(obs) is np.ndarray and type(next_obs) is np.ndarray and type(action) is np.ndarray
+                and next_obs.dtype == obs.dtype and next_obs.shape == obs.shape and action.dtype == F32):
+            if obs.shape == self._obs_shape:
+                entry = single.update.get(obs.dtype)
+                if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
+                        and math.isfinite(reward)):
+                    status = entry(obs, action, reward, next_obs, bool(terminated))
+                    if status:
+                        raise update_error(status, obs, action, next_obs, self.kind)
+                    return
+            elif (obs.ndim == 2 and obs.shape[0] > 0 and obs.shape[1] == self._obs_shape[0]
+                  and action.shape == (obs.shape[0], self.commands.dims)
+                  and self._update_batch_as_given(obs, action, reward, next_obs, terminated, truncated, learn)):
                 return
         x, nx = self._observation(obs, "observation"), self._observation(next_obs, "next observation")
         if x.ndim == 2 or nx.ndim == 2:
@@ -301,10 +333,24 @@ class CommandAgent(Sb3StyleMixin):
                               f"got action {action!r} and reward {reward!r}") from None
         if not math.isfinite(r):
             raise ConfigError(f"reward must be finite, got {reward!r}")
-        steps, state = self._compiled or self._steps()
-        status = steps.agent_update(state, x, a, r, nx, bool(terminated))
+        status = single.update[F64](x, a, r, nx, bool(terminated))
         if status:
             raise update_error(status, obs, action, next_obs, self.kind)
+
+    def _update_batch_as_given(self, obs, action, reward, next_obs, terminated, truncated, learn) -> bool:
+        """The batched update on the caller's arrays when they have the steps' types; False if not (nothing done)."""
+        n = obs.shape[0]
+        if learn is None and n == self._every_stream.shape[0]:
+            learn = self._every_stream
+        if not (type(reward) is np.ndarray and reward.dtype == F64 and reward.shape == (n,)
+                and _bool_flags(terminated, n) and _bool_flags(truncated, n) and _bool_flags(learn, n)):
+            return False
+        steps, st = self._batch_steps(n)
+        entry = steps.update.get(obs.dtype)
+        if entry is None:
+            return False
+        self._batch_status(entry(st, obs, action, reward, next_obs, terminated, truncated, learn), obs, action, reward, next_obs)
+        return True
 
     def _update_batch(self, x, action, reward, nx, terminated, truncated, learn) -> None:
         n = x.shape[0]
@@ -313,35 +359,39 @@ class CommandAgent(Sb3StyleMixin):
                 raise ValueError
             a = np.ascontiguousarray(np.asarray(action, dtype=np.float32).reshape(n, self.commands.dims))
             r = np.ascontiguousarray(np.asarray(reward, dtype=np.float64).reshape(n))
-            term = np.ascontiguousarray(np.asarray(terminated, dtype=np.bool_).reshape(n))
-            done = term | np.asarray(truncated, dtype=np.bool_).reshape(n)
-            mask = np.ones(n, dtype=np.bool_) if learn is None else np.asarray(learn, dtype=np.bool_).reshape(n)
+            flags = [np.ascontiguousarray(np.asarray(f, dtype=np.bool_).reshape(n))
+                     for f in (terminated, truncated, np.ones(n, dtype=np.bool_) if learn is None else learn)]
         except (TypeError, ValueError):
             raise ConfigError(f"a batched update needs, for each of the {n} streams, an observation and a next "
                               f"observation of {self.fcmac.n_dims} numbers, an action of {self.commands.dims}, "
                               "a reward and the terminated / truncated / learn flags") from None
-        if not np.all(np.isfinite(r[mask])):
-            raise ConfigError(f"rewards must be finite, got {r.tolist()!r}")
-        steps, state = self._compiled or self._steps()
-        status = steps.agent_update_batch(state, self._streams_for(n), x, a, r, nx, term, done, mask)
+        steps, st = self._batch_steps(n)
+        self._batch_status(steps.update[F64](st, x, a, r, nx, *flags), x, a, r, nx)
+
+    def _batch_status(self, status: int, obs, action, reward, next_obs) -> None:
+        """Raise what a batched update answered (rvq.fast.agent.agent_update_batch), if anything."""
+        if status < 0:
+            raise ConfigError(f"rewards must be finite, got {reward.tolist()!r}")
         if status:
-            code, i = divmod(status, n)
-            raise update_error(code, x[i], a[i], nx[i], self.kind, stream=i)
+            code, i = divmod(status, obs.shape[0])
+            raise update_error(code, np.asarray(obs[i], dtype=np.float64), action[i],
+                               np.asarray(next_obs[i], dtype=np.float64), self.kind, stream=i)
 
     def reset(self, which: Any = None) -> None:
         """Forget the per-episode memory (the last action, the greedy deadlock record).
 
         ``which`` (N booleans) forgets only those streams of a batch; None forgets every one.
         """
-        steps, state = self._compiled or self._steps()
+        single = self._single or self._steps()
         if which is None:
-            steps.agent_reset(state)
+            single.reset()
             if self._streams is not None:
-                which = np.ones(self._streams.obs.shape[0], dtype=np.bool_)
-                steps.agent_reset_batch(state, self._streams, which)
+                steps, st = self._batch_steps(self._streams.obs.shape[0])
+                steps.reset(st, np.ones(st.obs.shape[0], dtype=np.bool_))
             return
         which = np.ascontiguousarray(np.asarray(which, dtype=np.bool_).reshape(-1))
-        steps.agent_reset_batch(state, self._streams_for(which.shape[0]), which)
+        steps, st = self._batch_steps(which.shape[0])
+        steps.reset(st, which)
 
     # --- persistence ----------------------------------------------------------------------
 

@@ -1,8 +1,8 @@
 """How a command agent runs its steps: the config as the rules' parameters, and the two engines.
 
 rvq.units.learner's steps read an AgentParams; :func:`step_params` fills it from an agent's
-config by field name. :data:`READABLE_STEPS` are the steps as plain Python (``engine=
-"reference"``), under the names of their compiled kernels in rvq.fast, and
+config by field name. :func:`readable_entries` and :func:`readable_batch_entries` are the steps as plain Python
+(``engine="reference"``), bound to an agent's state as rvq.fast.agent's compiled ones are, and
 :func:`update_error` turns a step's answer into the error the agent raises.
 """
 
@@ -30,11 +30,27 @@ def note_first_compile(k: Any) -> None:
               "ahead)", file=sys.stderr, flush=True)
 
 
-READABLE_STEPS = types.SimpleNamespace(
-    agent_act=learner.agent_act, agent_update=learner.agent_update, agent_reset=learner.agent_reset,
-    agent_act_batch=batch.agent_act_batch, agent_update_batch=batch.agent_update_batch,
-    agent_reset_batch=batch.agent_reset_batch)
-"""The steps as the readable rules (engine="reference"), by the names of their compiled kernels."""
+def readable_entries(state: learner.AgentState) -> types.SimpleNamespace:
+    """rvq.fast.agent.entries' interface over the readable steps (``engine="reference"``), on float64 observations."""
+    f64 = np.dtype(np.float64)
+    return types.SimpleNamespace(act={f64: functools.partial(learner.agent_act, state)},
+                                 update={f64: functools.partial(learner.agent_update, state)},
+                                 reset=functools.partial(learner.agent_reset, state))
+
+
+def readable_batch_entries(state: learner.AgentState) -> types.SimpleNamespace:
+    """rvq.fast.agent.batch_entries' interface over the readable batch steps, on float64 observations."""
+    f64 = np.dtype(np.float64)
+    return types.SimpleNamespace(act={f64: functools.partial(batch.agent_act_batch, state)},
+                                 update={f64: functools.partial(_update_batch, state)},
+                                 reset=functools.partial(batch.agent_reset_batch, state))
+
+
+def _update_batch(state, st, obs, actions, rewards, next_obs, terminated, truncated, learn) -> int:
+    """The readable twin of rvq.fast.agent.agent_update_batch (which copies the observations to float64 first)."""
+    if batch.batch_inputs(rewards, terminated, truncated, learn, st.done) < 0:
+        return -1
+    return batch.agent_update_batch(state, st, obs, actions, rewards, next_obs, terminated, st.done, learn)
 
 
 def update_error(status: int, obs: Any, action: Any, next_obs: Any, kind: str, stream: int | None = None) -> RvqError:

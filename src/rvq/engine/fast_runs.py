@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -28,30 +28,98 @@ from rvq.engine.seeding import run_seeds
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import ConfigError
 
-# --- the kernels -----------------------------------------------------------------------------
+# --- the kernels: their plans and records, and the calls ---------------------------------------
+
+class RunPlan(NamedTuple):
+    episodes: int
+    max_steps: int
+    q_first_episodes: int
+    checkpoints: np.ndarray
+    """Episode numbers (1-based, increasing) after which to evaluate."""
+    eval_epsilon: float
+    eval_epsilon_episodes: int
+    random_low: np.ndarray
+    random_high: np.ndarray
+    """The action box the epsilon policy draws its random actions from."""
+
+
+class RunRecord(NamedTuple):
+    """Per training episode, and per checkpoint x evaluation episode (greedy, greedy_plain, then epsilon)."""
+
+    steps: np.ndarray
+    returns: np.ndarray
+    success: np.ndarray
+    path_length: np.ndarray
+    bumps: np.ndarray
+    eval_steps: np.ndarray
+    eval_success: np.ndarray
+    eval_path_length: np.ndarray
+
+
+def run_record(episodes: int, checkpoints: int, eval_episodes: int) -> RunRecord:
+    shape = (checkpoints, eval_episodes)
+    return RunRecord(np.zeros(episodes, dtype=np.int64), np.zeros(episodes), np.zeros(episodes, dtype=np.bool_),
+                     np.zeros(episodes), np.zeros(episodes, dtype=np.int64), np.zeros(shape, dtype=np.int64),
+                     np.zeros(shape, dtype=np.bool_), np.zeros(shape))
+
+
+
+class BarPlan(NamedTuple):
+    trials: int
+    pretrain: int
+    max_cycles: int
+    """run_trial's bound on a trial (and a pretraining episode's); the environment may truncate sooner."""
+    checkpoints: np.ndarray
+    eval_epsilon: float
+    eval_epsilon_episodes: int
+    shares_violations: bool
+    shares_reward: float
+    master_fixed: bool
+    skip_team_undo: bool
+
+
+class BarRecord(NamedTuple):
+    """Per trial, and per checkpoint x evaluation trial (greedy, greedy_plain, then epsilon)."""
+
+    steps: np.ndarray
+    master_return: np.ndarray
+    slave_return: np.ndarray
+    success: np.ndarray
+    violations: np.ndarray
+    eval_steps: np.ndarray
+    eval_success: np.ndarray
+
+
+def bar_record(trials: int, checkpoints: int, eval_trials: int) -> BarRecord:
+    shape = (checkpoints, eval_trials)
+    return BarRecord(np.zeros(trials, dtype=np.int64), np.zeros(trials), np.zeros(trials),
+                     np.zeros(trials, dtype=np.bool_), np.zeros(trials, dtype=np.int64),
+                     np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.bool_))
 
 
 def run_navigation(agent, env, eval_env, eval_rng: np.random.Generator, *, episodes: int, max_steps: int,
                    q_first_episodes: int, checkpoints: Sequence[int], eval_epsilon: float,
-                   eval_epsilon_episodes: int):
+                   eval_epsilon_episodes: int) -> RunRecord:
     """train_seed's loop on ``agent`` in place (both environments after their seeding reset); the kernel's record."""
-    k, box = fast.kernels(), env.action_space
-    return k.run_navigation(
-        agent.learner(), agent.rng, env.world(), env.np_random, eval_env.np_random, eval_rng,
-        episodes=episodes, max_steps=max_steps, q_first_episodes=q_first_episodes, checkpoints=checkpoints,
-        eval_epsilon=eval_epsilon, eval_epsilon_episodes=eval_epsilon_episodes, random_low=box.low,
-        random_high=box.high)
+    k, box, a = fast.kernels(), env.action_space, agent.learner()
+    plan = RunPlan(int(episodes), int(max_steps), int(q_first_episodes), np.asarray(checkpoints, dtype=np.int64),
+                   float(eval_epsilon), int(eval_epsilon_episodes), np.asarray(box.low, dtype=np.float64),
+                   np.asarray(box.high, dtype=np.float64))
+    record = run_record(plan.episodes, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
+    k.train_run(a.fc, a.p, a.tables, a.ws, env.world(), agent.rng, env.np_random, eval_env.np_random, eval_rng,
+                plan, a.o, record)
+    return record
 
 
-def bar_plan(k, cfg: Any, trials: int, checkpoints: Sequence[int], pretrain: int):
-    """The compiled engine's plan (rvq.fast.bar_run.BarPlan) of a bar config's run.
+def bar_plan(cfg: Any, trials: int, checkpoints: Sequence[int], pretrain: int) -> BarPlan:
+    """The compiled engine's plan of a bar config's run.
 
     ``cfg``: ``eval_epsilon``, ``eval_epsilon_episodes``, ``master_shares_violations``,
     ``freeze_master``, ``master_skips_team_undo``, ``env.max_cycles``, ``env.violation_reward``.
     """
-    return k.BarPlan(int(trials), int(pretrain), int(cfg.env.max_cycles), np.asarray(checkpoints, dtype=np.int64),
-                     float(cfg.eval_epsilon), int(cfg.eval_epsilon_episodes), bool(cfg.master_shares_violations),
-                     float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
+    return BarPlan(int(trials), int(pretrain), int(cfg.env.max_cycles), np.asarray(checkpoints, dtype=np.int64),
+                   float(cfg.eval_epsilon), int(cfg.eval_epsilon_episodes), bool(cfg.master_shares_violations),
+                   float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
 
 
 def _check_compiled_loop(cfg: Any) -> None:
@@ -67,22 +135,33 @@ def _check_learning(master, slave) -> None:
 
 
 def run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng: np.random.Generator, cfg: Any,
-                 checkpoints: Sequence[int], pretrain: int):
+                 checkpoints: Sequence[int], pretrain: int) -> BarRecord:
     """train_team's loop on both agents in place, ``cfg.trials`` trials; the kernel's record (``cfg``: see bar_plan)."""
     k = fast.kernels()
     _check_learning(master, slave)
-    return k.run_bar_team(
-        master.learner(), slave.learner(), master.rng, slave.rng, env.world(), eval_env.world(),
-        env.np_random, eval_env.np_random, eval_rng, bar_plan(k, cfg, cfg.trials, checkpoints, pretrain),
-        pretrain_env.world() if pretrain else None, pretrain_env.np_random if pretrain else None)
+    m, s = master.learner(), slave.learner()
+    plan = bar_plan(cfg, cfg.trials, checkpoints, pretrain)
+    if pretrain:  # the master alone, on the navigation kernel
+        world = pretrain_env.world()
+        for _ in range(pretrain):
+            k.learn_episode(m.fc, m.p, m.tables, m.ws, world, master.rng, pretrain_env.np_random, plan.max_cycles,
+                            m.learn_units, m.o)
+    record = bar_record(plan.trials, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
+    k.team_run(env.world(), eval_env.world(), m, s, master.rng, slave.rng, env.np_random, eval_env.np_random,
+               eval_rng, plan, record)
+    return record
 
 
-def evaluate_bar_team(master, slave, env, rng: np.random.Generator, cfg: Any):
-    """One evaluation of the team on ``env`` (after its seeding reset); the kernel's record."""
+def evaluate_bar_team(master, slave, env, rng: np.random.Generator, cfg: Any) -> BarRecord:
+    """One evaluation of the team on ``env`` (after its seeding reset): the record's only checkpoint row."""
     k = fast.kernels()
     _check_learning(master, slave)
-    return k.evaluate_bar_team(master.learner(), slave.learner(), master.rng, slave.rng, env.world(),
-                               env.np_random, rng, bar_plan(k, cfg, 0, [], 0))
+    plan = bar_plan(cfg, 0, [0], 0)  # evaluate before any trial
+    record = bar_record(0, 1, 2 + plan.eval_epsilon_episodes)
+    world = env.world()
+    k.team_run(world, world, master.learner(), slave.learner(), master.rng, slave.rng, env.np_random, env.np_random,
+               rng, plan, record)
+    return record
 
 
 # --- navigation ----------------------------------------------------------------------------

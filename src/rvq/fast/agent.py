@@ -1,31 +1,36 @@
 """The agent a user calls, compiled: CommandAgent's act, greedy and update over its own arrays.
 
-rvq.units.learner's agent_act / agent_update / agent_reset are the steps; here they are
-compiled (they and every rule they call are registered in rvq.fast.rules). The agent's
-parts travel in one :class:`AgentState`, a numba structure built once from the agent's
-tuples and Generator (rvq.agents.base.AgentState): handing numba the tuples and the
-Generator at every call would cost about 20 us, the structure about 1 us. It holds the
-agent's arrays, not copies, and draws from the agent's own Generator, so the readable
+rvq.units.learner's agent_act / agent_update / agent_reset are the steps, rvq.units.batch's
+the batch steps; here they are compiled (they and every rule they call are registered in
+rvq.fast.rules). The agent's parts travel in one :class:`AgentState`, a numba structure
+built once from the agent's tuples and Generator (rvq.units.learner.AgentState): it holds
+the agent's arrays, not copies, and draws from the agent's own Generator, so the readable
 and the compiled steps of one agent can even be interleaved.
 
-Even that 1 us is numba working out the structure's type at every call; :func:`entries`
-hands the agent the compiled steps for its own types, which it calls without that
-(rvq.agents.base.CommandAgent.act). The steps take the observation as the environment
-gives it (float32 or float64, any strides) and copy it into the structure's float64
-buffers, which is what converting it in Python did, for a tenth of the time.
+:func:`entries` hands the agent the compiled steps for its structure's type, bound to it,
+which it calls without numba's dispatch (working out the structure's type took about 1 us
+a call). They run without reference counting and read the structure through
+:func:`_payload`: numba's own field access took a reference on each of its 58 arrays,
+another 1 us a call. They take the observations as the environment gives them (float32
+or float64, any strides) and copy them into the structure's float64 buffers, which is
+what converting them in Python did, for a tenth of the time.
 """
 
 from __future__ import annotations
 
+from functools import partial
 from types import SimpleNamespace
 
 import numpy as np
 from numba import njit, typeof, types
+from numba.core import cgutils
 from numba.experimental import structref
+from numba.extending import intrinsic
 
 from rvq.units.batch import agent_act_batch as act_batch_step
 from rvq.units.batch import agent_reset_batch as reset_batch_step
 from rvq.units.batch import agent_update_batch as update_batch_step
+from rvq.units.batch import batch_inputs
 from rvq.units.learner import AgentState as Parts
 from rvq.units.learner import agent_act as act_step
 from rvq.units.learner import agent_reset as reset_step
@@ -40,20 +45,18 @@ class AgentStateType(types.StructRef):
 
 
 class AgentState(structref.StructRefProxy):
-    """The compiled twin of rvq.agents.base.AgentState (same fields, same objects)."""
+    """The compiled twin of rvq.units.learner.AgentState (same fields, same objects), with x / nx buffers."""
 
 
 FIELDS = ("p", "tables", "ws", "fc", "scratch", "pend", "rng", "x", "nx")
 structref.define_proxy(AgentState, AgentStateType, list(FIELDS))
 
-
-# A structure lives on numba's reference counting, which the engine's kernels run without
-# (rvq.fast.jit): these kernels keep it on.
-step = njit(cache=True, error_model="numpy")
+# Building the structure needs numba's reference counting; the steps run without it (rvq.fast.jit).
+build = njit(cache=True, error_model="numpy")
 inner = njit(cache=True, error_model="numpy", _nrt=False)
 
 
-@step
+@build
 def agent_state(p, tables, ws, fc, scratch, pend, rng, x, nx):
     return AgentState(p, tables, ws, fc, scratch, pend, rng, x, nx)
 
@@ -64,93 +67,139 @@ def new_state(parts):
     return agent_state(*parts, np.empty(d), np.empty(d))
 
 
+@intrinsic
+def _payload(typingctx, state_type, address):
+    """``(parts, x, nx)`` of the structure of type ``state_type`` whose payload is at ``address``,
+    parts an rvq.units.learner.AgentState. No reference is taken: the agent keeps the structure alive."""
+    s = state_type.instance_type
+    fields = [s.field_dict[name] for name in FIELDS]
+    parts_type = types.NamedTuple(fields[:7], Parts)
+    signature = types.Tuple([parts_type, *fields[7:]])(state_type, address)
+
+    def codegen(context, builder, sig, args):
+        payload_type = s.get_data_type()
+        value_type = context.data_model_manager[payload_type].get_value_type()
+        pointer = builder.inttoptr(args[1], value_type.as_pointer())
+        payload = cgutils.create_struct_proxy(payload_type)(context, builder, ref=pointer)
+        values = [getattr(payload, name) for name in FIELDS]
+        parts = context.make_tuple(builder, parts_type, values[:7])
+        return context.make_tuple(builder, sig.return_type, [parts, *values[7:]])
+
+    return signature, codegen
+
+
 def entries(state) -> SimpleNamespace:
-    """The compiled steps for ``state``'s type, callable without numba's dispatch.
+    """The compiled single steps for ``state``, bound to it, callable without numba's dispatch.
 
-    ``act[dtype](state, obs, explore)`` and ``update[dtype](state, obs, action, reward,
-    next_obs, terminated)`` take 1-D observations of that dtype (float32 or float64),
-    a float32 action, a float reward and a bool, and nothing else: the caller checks the
-    types (a wrong one would be read as the declared one). Each is compiled, or loaded
-    from the cache, here.
+    ``act[dtype](obs, explore)``, ``update[dtype](obs, action, reward, next_obs, terminated)``
+    and ``reset()`` take one observation (1-D, float32 or float64), a float32 action, a
+    float and a bool. The caller checks the types and shapes (a wrong one would be read as
+    the declared one) and keeps ``state`` alive. Each is compiled, or loaded from the cache, here.
     """
-    if not hasattr(agent_act, "compile"):  # NUMBA_DISABLE_JIT: the kernels are the Python functions
-        return SimpleNamespace(act={np.dtype(t): agent_act for t in (np.float32, np.float64)},
-                               update={np.dtype(t): agent_update for t in (np.float32, np.float64)})
-    s, action = typeof(state), types.Array(types.float32, 1, "A")
-    act, update = {}, {}
+    s, bound = _bound(state)
+    out = SimpleNamespace(act={}, update={}, reset=bound(agent_reset.compile(s)))
     for dtype in (np.float32, np.float64):
-        obs = types.Array(typeof(np.dtype(dtype).type(0)), 1, "A")
-        act[np.dtype(dtype)] = agent_act.compile((s, obs, types.boolean))
-        update[np.dtype(dtype)] = agent_update.compile((s, obs, action, types.float64, obs, types.boolean))
-    return SimpleNamespace(act=act, update=update)
+        obs = types.Array(typeof(dtype(0)), 1, "A")
+        out.act[np.dtype(dtype)] = bound(agent_act.compile((*s, obs, types.boolean)))
+        out.update[np.dtype(dtype)] = bound(agent_update.compile(
+            (*s, obs, types.Array(types.float32, 1, "A"), types.float64, obs, types.boolean)))
+    return out
 
 
-# Each call unpacks the structure once and runs the step without reference counting
-# (rvq.fast.jit's kernel): with it on, every table and buffer the step passes around
-# took an atomic increment and decrement, which tripled the cost of a step.
+def batch_entries(state, streams) -> SimpleNamespace:
+    """:func:`entries` for batches over ``streams`` (an rvq.units.batch.Streams of any size).
 
-@step
-def agent_act(s, obs, explore):
-    copy_into(s.x, obs, s.x.shape[0])
-    return _act(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, s.x, explore)
+    ``act[dtype](streams, obs, explore, actions)``, ``update[dtype](streams, obs, actions,
+    rewards, next_obs, terminated, truncated, learn)`` and ``reset(streams, which)``: obs
+    (N, d) float32 or float64, actions float32 (N, k), rewards float64, flags bool. Compiled
+    apart from the single steps, at the first batch.
+    """
+    s, bound = _bound(state)
+    st, flags = typeof(streams), types.Array(types.boolean, 1, "A")
+    out = SimpleNamespace(act={}, update={}, reset=bound(agent_reset_batch.compile((*s, st, flags))))
+    for dtype in (np.float32, np.float64):
+        obs = types.Array(typeof(dtype(0)), 2, "A")
+        out.act[np.dtype(dtype)] = bound(agent_act_batch.compile(
+            (*s, st, obs, types.boolean, types.Array(types.float32, 2, "C"))))
+        out.update[np.dtype(dtype)] = bound(agent_update_batch.compile(
+            (*s, st, obs, types.Array(types.float32, 2, "A"), types.Array(types.float64, 1, "A"), obs, flags, flags,
+             flags)))
+    return out
 
 
-@step
-def agent_update(s, obs, action, reward, next_obs, terminated):
-    copy_into(s.x, obs, s.x.shape[0])
-    copy_into(s.nx, next_obs, s.nx.shape[0])
-    return _update(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, s.x, action, reward, s.nx, terminated)
+def _bound(state):
+    # a step's first two arguments: the structure's type (a compile-time constant) and its payload's address
+    t = typeof(state)
+    return (types.TypeRef(t), types.uintp), lambda entry: partial(entry, t, state._meminfo.data)
 
 
-@step
-def agent_reset(s):
-    _reset(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng)
+# Each step reads the structure once and runs without reference counting; the single
+# steps share one compiled body (_act, _update) for both observation dtypes.
+
+@inner
+def agent_act(t, address, obs, explore):
+    parts, x, nx = _payload(t, address)
+    copy_into(x, obs, x.shape[0])
+    return _act(parts, x, explore)
 
 
 @inner
-def _act(p, tables, ws, fc, scratch, pend, rng, obs, explore):
-    return act_step(Parts(p, tables, ws, fc, scratch, pend, rng), obs, explore)
+def agent_update(t, address, obs, action, reward, next_obs, terminated):
+    parts, x, nx = _payload(t, address)
+    copy_into(x, obs, x.shape[0])
+    copy_into(nx, next_obs, nx.shape[0])
+    return _update(parts, x, action, reward, nx, terminated)
 
 
 @inner
-def _update(p, tables, ws, fc, scratch, pend, rng, obs, action, reward, next_obs, terminated):
-    return update_step(Parts(p, tables, ws, fc, scratch, pend, rng), obs, action, reward, next_obs, terminated)
+def agent_reset(t, address):
+    reset_step(_payload(t, address)[0])
 
 
 @inner
-def _reset(p, tables, ws, fc, scratch, pend, rng):
-    reset_step(Parts(p, tables, ws, fc, scratch, pend, rng))
+def _act(parts, obs, explore):
+    return act_step(parts, obs, explore)
+
+
+@inner
+def _update(parts, obs, action, reward, next_obs, terminated):
+    return update_step(parts, obs, action, reward, next_obs, terminated)
 
 
 # --- a batch of streams (rvq.units.batch) --------------------------------------------------
 
-@step
-def agent_act_batch(s, st, obs, explore, actions):
-    return _act_batch(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, st, obs, explore, actions)
-
-
-@step
-def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done, learn):
-    return _update_batch(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, st, obs, actions, rewards, next_obs,
-                         terminated, done, learn)
-
-
-@step
-def agent_reset_batch(s, st, which):
-    _reset_batch(s.p, s.tables, s.ws, s.fc, s.scratch, s.pend, s.rng, st, which)
+@inner
+def agent_act_batch(t, address, st, obs, explore, actions):
+    parts, x, nx = _payload(t, address)
+    for i in range(obs.shape[0]):
+        copy_into(st.batch_obs[i], obs[i], obs.shape[1])
+    return _act_batch(parts, st, st.batch_obs, explore, actions)
 
 
 @inner
-def _act_batch(p, tables, ws, fc, scratch, pend, rng, st, obs, explore, actions):
-    return act_batch_step(Parts(p, tables, ws, fc, scratch, pend, rng), st, obs, explore, actions)
+def agent_update_batch(t, address, st, obs, actions, rewards, next_obs, terminated, truncated, learn):
+    """-1 when a learning stream's reward is not finite (nothing learnt), else rvq.units.batch.agent_update_batch's
+    answer. Readable twin: rvq.agents.steps' _update_batch, which takes float64 observations as they are."""
+    parts, x, nx = _payload(t, address)
+    if batch_inputs(rewards, terminated, truncated, learn, st.done) < 0:
+        return -1
+    for i in range(obs.shape[0]):
+        copy_into(st.batch_obs[i], obs[i], obs.shape[1])
+        copy_into(st.batch_next_obs[i], next_obs[i], obs.shape[1])
+    return _update_batch(parts, st, st.batch_obs, actions, rewards,
+                         st.batch_next_obs, terminated, st.done, learn)
 
 
 @inner
-def _update_batch(p, tables, ws, fc, scratch, pend, rng, st, obs, actions, rewards, next_obs, terminated, done, learn):
-    return update_batch_step(Parts(p, tables, ws, fc, scratch, pend, rng), st, obs, actions, rewards, next_obs,
-                             terminated, done, learn)
+def agent_reset_batch(t, address, st, which):
+    reset_batch_step(_payload(t, address)[0], st, which)
 
 
 @inner
-def _reset_batch(p, tables, ws, fc, scratch, pend, rng, st, which):
-    reset_batch_step(Parts(p, tables, ws, fc, scratch, pend, rng), st, which)
+def _act_batch(parts, st, obs, explore, actions):
+    return act_batch_step(parts, st, obs, explore, actions)
+
+
+@inner
+def _update_batch(parts, st, obs, actions, rewards, next_obs, terminated, done, learn):
+    return update_batch_step(parts, st, obs, actions, rewards, next_obs, terminated, done, learn)

@@ -1,10 +1,10 @@
 """Every kernel of the compiled engine, in one namespace (what rvq.fast.kernels() returns).
 
-``agent_state`` / ``agent_act`` / ``agent_update`` / ``agent_reset`` are the compiled agent
-a user calls (rvq.agents), ``run_navigation`` the entry point of a navigation run,
-``run_bar_team`` and ``evaluate_bar_team`` a bar run's, ``navigation_steps`` and
-``bar_joint_steps`` the native vector environments' (rvq.vector); the smaller kernels are
-here for tests and benchmarks. Importing this module first compiles the shared rules'
+``new_state``, ``entries`` and ``batch_entries`` give the compiled agent a user calls
+(rvq.agents), ``train_run`` runs a navigation run, ``team_run`` a bar run's trials and
+evaluations (both called by rvq.engine.fast_runs), ``navigation_steps`` and ``bar_joint_steps``
+step the native vector environments (rvq.vector); the smaller kernels are here for tests
+and benchmarks. Importing this module first compiles the shared rules'
 code (rvq.fast.rules) and drops any cached compiled code older than the sources
 (rvq.fast.cache).
 """
@@ -12,23 +12,23 @@ code (rvq.fast.rules) and drops any cached compiled code older than the sources
 from rvq.fast import rules  # noqa: I001  (first: compiles the shared rules' code before any kernel)
 from rvq.fast import agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run
 from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state, agent_update,
-                            agent_update_batch, entries, new_state)
-from rvq.fast.bar_run import BarPlan, BarRecord, evaluate_bar_team, run_bar_team, team_run
+                            agent_update_batch, batch_entries, entries, new_state)
+from rvq.fast.bar_run import team_run
 from rvq.fast.bar_trial import eval_trial, learn_trial
 from rvq.fast.cache import drop_stale_caches
-from rvq.fast.envs import bar_joint_steps, navigation_steps
+from rvq.fast.envs import bar_joint_steps, entry, navigation_steps
 from rvq.fast.episodes import eval_episode, learn_episode
 from rvq.fast.numerics import generator_table, hypot, pairwise_sum
-from rvq.fast.run import RunRecord, run_navigation, train_run
+from rvq.fast.run import train_run
 
 for _module in (agent, bar_run, bar_trial, envs, episodes, run):
     rules.bind(_module)
 drop_stale_caches([agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run])
 
 __all__ = [
-    "BarPlan", "BarRecord", "RunRecord", "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
-    "agent_state", "agent_update", "agent_update_batch", "entries", "new_state",
-    "bar_joint_steps", "eval_episode", "eval_trial", "evaluate_bar_team", "generator_table", "hypot",
-    "learn_episode", "learn_trial", "navigation_steps", "pairwise_sum", "run_bar_team", "run_navigation", "team_run",
+    "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
+    "agent_state", "agent_update", "agent_update_batch", "batch_entries", "entries", "new_state",
+    "bar_joint_steps", "entry", "eval_episode", "eval_trial", "generator_table", "hypot",
+    "learn_episode", "learn_trial", "navigation_steps", "pairwise_sum", "team_run",
     "train_run",
 ]

@@ -47,6 +47,7 @@ INLINED: tuple = (
     learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,
     learner.learnt_entries_finite, learner.agent_act, learner.agent_update, learner.agent_reset,
     batch.stream_state, batch.agent_act_batch, batch.agent_update_batch, batch.agent_reset_batch,
+    batch.batch_inputs,
     navigation.in_goal, navigation.observe, navigation.step_robot, navigation.step_robots,
     bar_rules.bar_step, bar_rules.observe_master, bar_rules.observe_slave, bar_joint.step_teams,
 )

@@ -11,6 +11,7 @@ order, on either engine, and a batch of one is the single-observation agent.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -22,7 +23,8 @@ from rvq.units.numerics import copy_into
 
 class Streams(NamedTuple):
     """Per stream: the fields of a Pending (row i is stream i's), and the greedy record and the open
-    sojourn of a Workspace (rvq.units.sojourn): what belongs to one episode."""
+    sojourn of a Workspace (rvq.units.sojourn): what belongs to one episode. Then buffers for a
+    batch's inputs as the steps take them (float64 observations, and ``done``, see batch_inputs)."""
 
     obs: np.ndarray
     action: np.ndarray
@@ -40,6 +42,9 @@ class Streams(NamedTuple):
     sojourn_weights: np.ndarray
     sojourn_memory: np.ndarray
     sojourn_sums: np.ndarray
+    batch_obs: np.ndarray
+    batch_next_obs: np.ndarray
+    done: np.ndarray
 
 
 def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: int) -> Streams:
@@ -49,7 +54,8 @@ def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: 
                    np.zeros((n, m), dtype=np.int64), np.zeros((n, m)), np.zeros((n, m), dtype=np.int64),
                    np.zeros((n, m)), np.zeros((n, obs_dims)), memory, np.zeros((n, obs_dims)), np.zeros((n, n_commands), dtype=np.bool_),
                    np.zeros((n, 3), dtype=np.int64), np.zeros((n, m), dtype=np.int64), np.zeros((n, m)),
-                   np.zeros((n, 3), dtype=np.int64), np.zeros((n, 2)))
+                   np.zeros((n, 3), dtype=np.int64), np.zeros((n, 2)), np.zeros((n, obs_dims)),
+                   np.zeros((n, obs_dims)), np.zeros(n, dtype=np.bool_))
 
 
 def stream_state(s, st, i):
@@ -98,6 +104,16 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
                 return status * n + i
         if done[i]:
             agent_reset(state)
+    return 0
+
+
+def batch_inputs(rewards, terminated, truncated, learn, done):
+    """A batched update's flags: ``done`` = terminated or truncated; -1 when a learning stream's reward
+    is not finite (nothing is to be learnt then), else 0."""
+    for i in range(done.shape[0]):
+        if learn[i] and not math.isfinite(rewards[i]):
+            return -1
+        done[i] = terminated[i] or truncated[i]
     return 0
 
 

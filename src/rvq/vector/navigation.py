@@ -8,9 +8,11 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 
 from rvq.envs.navigation import NavigationEnv, in_goal, observe, step_robots
+from rvq.errors import ActionError
 from rvq.vector.base import RuleVectorEnv, masked, positions
 
 _NO_LIMIT = np.iinfo(np.int64).max
+_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 class NavigationVectorEnv(RuleVectorEnv):
@@ -47,6 +49,8 @@ class NavigationVectorEnv(RuleVectorEnv):
         self._rewards = np.zeros(n)
         self._terminated, self._truncated = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
         self._bumped, self._success = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+        self._fractions = np.zeros(n)
+        self._entries: dict = {}  # the compiled step by the actions' dtype (rvq.fast.envs.entry)
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         options, mask = self._reset_mask(options)
@@ -61,13 +65,29 @@ class NavigationVectorEnv(RuleVectorEnv):
         return self._obs.copy(), self._infos(mask)
 
     def step(self, actions):
-        fractions = self._actions(actions, 1, self._reset_next)[:, 0].copy()
-        rule = step_robots if self._kernels is None else self._kernels.navigation_steps
-        rule(self._world, self._rng_argument(), fractions, self._x, self._y, self._steps, self._travelled,
-             self._reset_next, self._max_steps, self._obs, self._rewards, self._terminated, self._truncated,
-             self._bumped, self._success)
+        n = self.num_envs
+        if self._kernels is None:
+            fractions = self._actions(actions, 1, self._reset_next)[:, 0].copy()
+            step_robots(self._world, self._generators, fractions, self._x, self._y, self._steps, self._travelled,
+                        self._reset_next, self._max_steps, self._obs, self._rewards, self._terminated,
+                        self._truncated, self._bumped, self._success)
+        else:
+            # an agent's float32 batch goes to the kernel as it is: it takes the fractions and checks them
+            if not (type(actions) is np.ndarray and actions.shape == (n, 1) and actions.dtype in _DTYPES
+                    and actions.flags.c_contiguous and actions.flags.aligned):
+                actions = np.require(self._actions(actions, 1, self._reset_next), requirements="CA")
+            args = (self._world, self._rng_argument(), actions, self._fractions, self._x, self._y, self._steps,
+                    self._travelled, self._reset_next, self._max_steps, self._obs, self._rewards, self._terminated,
+                    self._truncated, self._bumped, self._success)
+            step = self._entries.get(actions.dtype)
+            if step is None:
+                step = self._entries[actions.dtype] = self._kernels.entry(self._kernels.navigation_steps, args)
+            bad = step(*args)
+            if bad >= 0:
+                raise ActionError(f"action of sub-environment {bad} must be finite, got "
+                                  f"{np.asarray(actions[bad], dtype=np.float64).tolist()}")
         return (self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(),
-                self._infos(np.ones(self.num_envs, dtype=np.bool_)))
+                self._infos(np.ones(n, dtype=np.bool_)) if self._with_infos else {})
 
     def _infos(self, mask: np.ndarray) -> dict[str, Any]:
         """NavigationEnv's info of the sub-envs in ``mask``, batched as SyncVectorEnv batches them."""
