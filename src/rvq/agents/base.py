@@ -349,7 +349,8 @@ class CommandAgent(Sb3StyleMixin):
         entry = steps.update.get(obs.dtype)
         if entry is None:
             return False
-        self._batch_status(entry(st, obs, action, reward, next_obs, terminated, truncated, learn), obs, action, reward, next_obs)
+        status = entry(st, obs, action, reward, next_obs, terminated, truncated, learn)
+        self._batch_status(status, obs, action, reward, next_obs)
         return True
 
     def _update_batch(self, x, action, reward, nx, terminated, truncated, learn) -> None:

@@ -154,7 +154,8 @@ def step_robots(world, generators, fractions, x, y, steps, travelled, reset_next
     and is truncated at ``max_steps`` steps (``gymnasium.wrappers.TimeLimit``); a robot
     whose episode ended on its previous step (``reset_next[i]``) instead returns to the
     start with reward 0 (the next-step autoreset mode). Writes each robot's observation,
-    reward, terminated, truncated, bumped and :func:`in_goal`, and whether it resets next.
+    reward, terminated, truncated, bumped and :func:`in_goal` (into ``success``, unless it is
+    empty: only infos report it), and whether it resets next.
     """
     for i in range(x.shape[0]):
         if reset_next[i]:
@@ -168,7 +169,8 @@ def step_robots(world, generators, fractions, x, y, steps, travelled, reset_next
             rewards[i], terminated[i], bumped[i] = reward, ended, bump
             truncated[i] = steps[i] >= max_steps
         observe(world, x[i], y[i], obs[i])
-        success[i] = in_goal(world, x[i], y[i])
+        if success.shape[0] > 0:
+            success[i] = in_goal(world, x[i], y[i])
         reset_next[i] = terminated[i] or truncated[i]
 
 

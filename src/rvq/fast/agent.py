@@ -133,14 +133,15 @@ def _bound(state):
     return (types.TypeRef(t), types.uintp), lambda entry: partial(entry, t, state._meminfo.data)
 
 
-# Each step reads the structure once and runs without reference counting; the single
-# steps share one compiled body (_act, _update) for both observation dtypes.
+# The entries copy the observations into the structure's buffers and call one compiled body
+# for both dtypes. A body takes the structure's address, not its parts: handed over as
+# arguments, their 58 arrays are some 400 numbers to pass, about 0.2 us a call.
 
 @inner
 def agent_act(t, address, obs, explore):
-    parts, x, nx = _payload(t, address)
+    x = _payload(t, address)[1]
     copy_into(x, obs, x.shape[0])
-    return _act(parts, x, explore)
+    return _act(t, address, explore)
 
 
 @inner
@@ -148,7 +149,7 @@ def agent_update(t, address, obs, action, reward, next_obs, terminated):
     parts, x, nx = _payload(t, address)
     copy_into(x, obs, x.shape[0])
     copy_into(nx, next_obs, nx.shape[0])
-    return _update(parts, x, action, reward, nx, terminated)
+    return _update(t, address, action, reward, terminated)
 
 
 @inner
@@ -157,37 +158,36 @@ def agent_reset(t, address):
 
 
 @inner
-def _act(parts, obs, explore):
-    return act_step(parts, obs, explore)
+def _act(t, address, explore):
+    parts, x, nx = _payload(t, address)
+    return act_step(parts, x, explore)
 
 
 @inner
-def _update(parts, obs, action, reward, next_obs, terminated):
-    return update_step(parts, obs, action, reward, next_obs, terminated)
+def _update(t, address, action, reward, terminated):
+    parts, x, nx = _payload(t, address)
+    return update_step(parts, x, action, reward, nx, terminated)
 
 
 # --- a batch of streams (rvq.units.batch) --------------------------------------------------
 
 @inner
 def agent_act_batch(t, address, st, obs, explore, actions):
-    parts, x, nx = _payload(t, address)
     for i in range(obs.shape[0]):
         copy_into(st.batch_obs[i], obs[i], obs.shape[1])
-    return _act_batch(parts, st, st.batch_obs, explore, actions)
+    return _act_batch(t, address, st, explore, actions)
 
 
 @inner
 def agent_update_batch(t, address, st, obs, actions, rewards, next_obs, terminated, truncated, learn):
     """-1 when a learning stream's reward is not finite (nothing learnt), else rvq.units.batch.agent_update_batch's
     answer. Readable twin: rvq.agents.steps' _update_batch, which takes float64 observations as they are."""
-    parts, x, nx = _payload(t, address)
     if batch_inputs(rewards, terminated, truncated, learn, st.done) < 0:
         return -1
     for i in range(obs.shape[0]):
         copy_into(st.batch_obs[i], obs[i], obs.shape[1])
         copy_into(st.batch_next_obs[i], next_obs[i], obs.shape[1])
-    return _update_batch(parts, st, st.batch_obs, actions, rewards,
-                         st.batch_next_obs, terminated, st.done, learn)
+    return _update_batch(t, address, st, actions, rewards, terminated, learn)
 
 
 @inner
@@ -196,10 +196,11 @@ def agent_reset_batch(t, address, st, which):
 
 
 @inner
-def _act_batch(parts, st, obs, explore, actions):
-    return act_batch_step(parts, st, obs, explore, actions)
+def _act_batch(t, address, st, explore, actions):
+    return act_batch_step(_payload(t, address)[0], st, st.batch_obs, explore, actions)
 
 
 @inner
-def _update_batch(parts, st, obs, actions, rewards, next_obs, terminated, done, learn):
-    return update_batch_step(parts, st, obs, actions, rewards, next_obs, terminated, done, learn)
+def _update_batch(t, address, st, actions, rewards, terminated, learn):
+    return update_batch_step(_payload(t, address)[0], st, st.batch_obs, actions, rewards, st.batch_next_obs,
+                             terminated, st.done, learn)

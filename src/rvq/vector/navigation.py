@@ -50,6 +50,7 @@ class NavigationVectorEnv(RuleVectorEnv):
         self._terminated, self._truncated = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
         self._bumped, self._success = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
         self._fractions = np.zeros(n)
+        self._no_success = np.zeros(0, dtype=np.bool_)  # infos=False: the step skips in_goal
         self._entries: dict = {}  # the compiled step by the actions' dtype (rvq.fast.envs.entry)
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
@@ -70,7 +71,7 @@ class NavigationVectorEnv(RuleVectorEnv):
             fractions = self._actions(actions, 1, self._reset_next)[:, 0].copy()
             step_robots(self._world, self._generators, fractions, self._x, self._y, self._steps, self._travelled,
                         self._reset_next, self._max_steps, self._obs, self._rewards, self._terminated,
-                        self._truncated, self._bumped, self._success)
+                        self._truncated, self._bumped, self._success if self._with_infos else self._no_success)
         else:
             # an agent's float32 batch goes to the kernel as it is: it takes the fractions and checks them
             if not (type(actions) is np.ndarray and actions.shape == (n, 1) and actions.dtype in _DTYPES
@@ -78,7 +79,7 @@ class NavigationVectorEnv(RuleVectorEnv):
                 actions = np.require(self._actions(actions, 1, self._reset_next), requirements="CA")
             args = (self._world, self._rng_argument(), actions, self._fractions, self._x, self._y, self._steps,
                     self._travelled, self._reset_next, self._max_steps, self._obs, self._rewards, self._terminated,
-                    self._truncated, self._bumped, self._success)
+                    self._truncated, self._bumped, self._success if self._with_infos else self._no_success)
             step = self._entries.get(actions.dtype)
             if step is None:
                 step = self._entries[actions.dtype] = self._kernels.entry(self._kernels.navigation_steps, args)
