@@ -99,6 +99,32 @@ def test_each_robot_observes_the_gate_relative_to_itself():
     assert BarCarryEnv(gate_y=(150.0, 350.0)).observation_space(MASTER).shape == (3,)
 
 
+def test_in_the_gate_s_frame_a_team_the_same_height_from_another_gate_sees_the_same_state():
+    env = BarCarryEnv(**RANGES, slave_observation="relative", gate_frame=True)
+    assert env.observation_space(MASTER).shape == (3,) and env.observation_space(SLAVE).shape == (5,)
+    seen = []
+    for seed in (5, 6):
+        obs, infos = env.reset(seed=seed)
+        c, w = infos[MASTER]["gate"]
+        # put both robots at the same offsets from this gate: (x, centre + dy)
+        obs, infos = env.reset(seed=seed, options={"master_start": (120.0, c + 120.0), "slave_start": (120.0, c - 110.0)})
+        assert infos[MASTER]["gate"] == (c, w)
+        np.testing.assert_allclose(obs[MASTER][1], np.clip((c - (c + 120.0)) / 250, -1, 1), atol=1e-6)
+        np.testing.assert_allclose(obs[SLAVE][4], 2 * (w - 90) / 30 - 1, atol=1e-6)
+        seen.append((c, obs[MASTER][:2].copy(), obs[SLAVE][:4].copy()))
+    (c0, m0, s0), (c1, m1, s1) = seen
+    assert abs(c0 - c1) > 1.0  # two different gates ...
+    np.testing.assert_array_equal(m0, m1)  # ... and the same state in their frames
+    np.testing.assert_array_equal(s0, s1)
+    # appended (the default), the absolute heights tell the two apart
+    env = BarCarryEnv(**RANGES, slave_observation="relative")
+    heights = [env.reset(seed=seed, options={"master_start": (120.0, env.reset(seed=seed)[1][MASTER]["gate"][0] + 120.0)})[0][MASTER][1]
+               for seed in (5, 6)]
+    assert heights[0] != heights[1]
+    # a fixed width: the frame adds nothing
+    assert BarCarryEnv(gate_y=(150.0, 350.0), gate_frame=True).observation_space(MASTER).shape == (2,)
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"gate_y": (300.0, 200.0)}, "low <= high"),
     ({"gate_y_held_out": (200.0, 250.0)}, "inside gate_y"),

@@ -69,6 +69,11 @@ class BarCarryConfig:
     gate_draw: Literal["train", "held_out"] = "train"
     """``train`` draws centres from ``gate_y`` minus ``gate_y_held_out``; ``held_out`` from the band
     alone (the evaluation on gates never seen in training)."""
+    gate_frame: bool = False
+    """With a drawn gate: each robot observes its height from the gate's centre instead of from the field's
+    floor, in place of its absolute y (so a gate seen at another height is the same state), and the gate's
+    height is not appended; a drawn width still is. False appends the gate's height relative to the robot
+    after its absolute position. Without a drawn gate it changes nothing."""
 
     def __post_init__(self) -> None:
         for name in ("bar_min", "bar_max", "bar_scale", "master_step", "slave_step"):
@@ -200,8 +205,11 @@ class BarCarryEnv(ParallelEnv):
     gate relative to itself: one more number, the gate centre's y minus its own, scaled as
     the positions are (``2 / field height``) and clipped to [-1, 1], and when widths vary a
     second, the width mapped from ``gate_width`` to [-1, 1] (master ``(3,)`` or ``(4,)``,
-    slave 1 or 2 more than above). ``infos[agent]["gate"]`` is ``(centre_y, width)``. Left
-    at None (the default), nothing is drawn and the task is the paper's, bit for bit.
+    slave 1 or 2 more than above). ``gate_frame=True`` puts each robot in the gate's frame
+    instead: the same number replaces the robot's own y (its height above the field's floor),
+    so a gate at another height looks the same, and only a drawn width is appended (master
+    ``(2,)`` or ``(3,)``, slave 0 or 1 more). ``infos[agent]["gate"]`` is ``(centre_y, width)``.
+    Left at None (the default), nothing is drawn and the task is the paper's, bit for bit.
 
     ## Episode End
 
@@ -249,7 +257,7 @@ class BarCarryEnv(ParallelEnv):
             held = tuple(cfg.gate_y_held_out) if cfg.gate_y_held_out is not None else (0.0, 0.0)
             self._gate_draw = GateDraw(y_range[0], y_range[1], held[0], held[1], cfg.gate_draw == "held_out",
                                        width_range[0], width_range[1])
-            gate_dims = gate_observations(width_range[0], width_range[1])
+            gate_dims = gate_observations(width_range[0], width_range[1], cfg.gate_frame)
         self._world = self.world().plain()
 
         self.possible_agents = list(AGENTS)
@@ -392,10 +400,10 @@ class BarCarryEnv(ParallelEnv):
         observe_slave(self._world, self._mx, self._my, self._sx, self._sy, slave)
         d = self._gate_draw
         if d is not None:  # each robot sees the gate relative to itself
-            w = self._world
-            observe_gate(master, 2, self._my, self.gate_centre, self.gate_width, w.y_scale, d.width_low, d.width_high)
-            observe_gate(slave, self._base_slave_dim, self._sy, self.gate_centre, self.gate_width, w.y_scale,
-                         d.width_low, d.width_high)
+            w, frame = self._world, self.config.gate_frame
+            for obs, y, base in ((master, self._my, 2), (slave, self._sy, self._base_slave_dim)):
+                observe_gate(obs, 1 if frame else base, base if frame else base + 1, y, self.gate_centre,
+                             self.gate_width, w.y_scale, d.width_low, d.width_high)
         return {MASTER: master, SLAVE: slave}
 
     def _info(self, agent: str, violation: str | None) -> dict[str, Any]:

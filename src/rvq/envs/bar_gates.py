@@ -77,22 +77,24 @@ def gate_wall(other_rows, gx0: float, gx1: float, fy0: float, fy1: float, centre
     return tuple(rows)
 
 
-def observe_gate(obs, start: int, y: float, centre: float, width: float, y_scale: float, width_low: float,
-                 width_high: float) -> None:
-    """What a robot at height ``y`` sees of the gate, into ``obs[start:]``.
+def observe_gate(obs, height_at: int, width_at: int, y: float, centre: float, width: float, y_scale: float,
+                 width_low: float, width_high: float) -> None:
+    """What a robot at height ``y`` sees of the gate, into ``obs``.
 
-    The gate centre's height relative to the robot, on the scale of the positions (``y_scale``,
-    2 / field height) and clipped to [-1, 1]; then, when widths vary, the width mapped from
-    ``[width_low, width_high]`` to [-1, 1]. (The gate's x is the layout's: the robot's own x says it.)
+    At ``height_at``, the gate centre's height relative to the robot, on the scale of the positions
+    (``y_scale``, 2 / field height) and clipped to [-1, 1]; at ``width_at``, when widths vary, the width
+    mapped from ``[width_low, width_high]`` to [-1, 1]. (The gate's x is the layout's: the robot's own x
+    says it.) Appended after the robot's own observation, or, in the gate's frame, at ``height_at = 1``
+    in place of the robot's height above the field's floor.
     """
-    obs[start] = unit_box((centre - y) * y_scale)
+    obs[height_at] = unit_box((centre - y) * y_scale)
     if width_low < width_high:
-        obs[start + 1] = unit_box(2.0 * (width - width_low) / (width_high - width_low) - 1.0)
+        obs[width_at] = unit_box(2.0 * (width - width_low) / (width_high - width_low) - 1.0)
 
 
-def gate_observations(width_low: float, width_high: float) -> int:
-    """How many numbers :func:`observe_gate` writes."""
-    return 2 if width_low < width_high else 1
+def gate_observations(width_low: float, width_high: float, frame: bool = False) -> int:
+    """How many numbers :func:`observe_gate` adds to a robot's observation (in the gate's frame, one fewer)."""
+    return (2 if width_low < width_high else 1) - int(frame)
 
 
 def split_wall(layout: BarLayout, y_range: tuple[float, float], width_range: tuple[float, float]):
