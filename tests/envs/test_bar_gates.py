@@ -88,7 +88,7 @@ def test_the_wall_is_redrawn_around_the_gate_and_the_gate_lets_the_bar_through()
 
 
 def test_each_robot_observes_the_gate_relative_to_itself():
-    env = BarCarryEnv(**RANGES, slave_observation="relative")
+    env = BarCarryEnv(**RANGES, slave_observation="relative", gate_frame=False)
     assert env.observation_space(MASTER).shape == (4,) and env.observation_space(SLAVE).shape == (6,)
     obs, infos = env.reset(seed=5)
     c, w = infos[MASTER]["gate"]
@@ -96,11 +96,11 @@ def test_each_robot_observes_the_gate_relative_to_itself():
     np.testing.assert_allclose(obs[MASTER][2:], [np.clip((c - my) / 250, -1, 1), 2 * (w - 90) / 30 - 1], atol=1e-6)
     np.testing.assert_allclose(obs[SLAVE][4:], [np.clip((c - sy) / 250, -1, 1), 2 * (w - 90) / 30 - 1], atol=1e-6)
     # a fixed width adds the centre alone
-    assert BarCarryEnv(gate_y=(150.0, 350.0)).observation_space(MASTER).shape == (3,)
+    assert BarCarryEnv(gate_y=(150.0, 350.0), gate_frame=False).observation_space(MASTER).shape == (3,)
 
 
 def test_in_the_gate_s_frame_a_team_the_same_height_from_another_gate_sees_the_same_state():
-    env = BarCarryEnv(**RANGES, slave_observation="relative", gate_frame=True)
+    env = BarCarryEnv(**RANGES, slave_observation="relative")  # gate_frame=True, the default
     assert env.observation_space(MASTER).shape == (3,) and env.observation_space(SLAVE).shape == (5,)
     seen = []
     for seed in (5, 6):
@@ -116,8 +116,8 @@ def test_in_the_gate_s_frame_a_team_the_same_height_from_another_gate_sees_the_s
     assert abs(c0 - c1) > 1.0  # two different gates ...
     np.testing.assert_array_equal(m0, m1)  # ... and the same state in their frames
     np.testing.assert_array_equal(s0, s1)
-    # appended (the default), the absolute heights tell the two apart
-    env = BarCarryEnv(**RANGES, slave_observation="relative")
+    # appended, the absolute heights tell the two apart
+    env = BarCarryEnv(**RANGES, slave_observation="relative", gate_frame=False)
     heights = [env.reset(seed=seed, options={"master_start": (120.0, env.reset(seed=seed)[1][MASTER]["gate"][0] + 120.0)})[0][MASTER][1]
                for seed in (5, 6)]
     assert heights[0] != heights[1]

@@ -21,7 +21,7 @@ from rvq.experiments.navigation import NavigationConfig
 from tests.cli.test_cli_train import call
 
 GATE = {"gate_y": [150, 350], "gate_y_held_out": [225, 275], "max_cycles": 60}
-GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5, 5]}}}
+GRIDS = {}  # in the gate's frame (the default) the robots observe as many numbers as on the fixed gate
 
 
 def bar_config(**kw) -> BarConfig:
@@ -98,7 +98,6 @@ def test_rvq_train_runs_both_variants(tmp_path):
     code, out, err = call(["train", "bar", "--seeds", "1", "--trials", "2", "--workers", "1", "--no-progress", "--json",
                            "--set", "env.gate_y=[150,350]", "--set", "env.gate_y_held_out=[225,275]",
                            "--set", "eval_held_out=true", "--set", "env.max_cycles=40",
-                           "--set", "master.rvq.grid=[9,5,5]", "--set", "slave.rvq.grid=[9,5,5,5,5,5]",
                            "--out", str(tmp_path / "bar")])
     assert code == 0, err
     assert "gate_y_held_out = [225.0, 275.0]" in (tmp_path / "bar" / "config.toml").read_text()
@@ -110,5 +109,5 @@ def test_rvq_train_runs_both_variants(tmp_path):
     assert code == 0, err
     # a grid that does not fit the gate's observation is a one-line error naming the fix
     code, out, err = call(["train", "bar", "--seeds", "1", "--trials", "2", "--workers", "1", "--no-progress",
-                           "--set", "env.gate_y=[150,350]", "--out", str(tmp_path / "bad")])
+                           "--set", "env.gate_y=[150,350]", "--set", "env.gate_frame=false", "--out", str(tmp_path / "bad")])
     assert code == 2 and "master.rvq.grid" in err and len(err.strip().splitlines()) == 1

@@ -69,11 +69,12 @@ class BarCarryConfig:
     gate_draw: Literal["train", "held_out"] = "train"
     """``train`` draws centres from ``gate_y`` minus ``gate_y_held_out``; ``held_out`` from the band
     alone (the evaluation on gates never seen in training)."""
-    gate_frame: bool = False
+    gate_frame: bool = True
     """With a drawn gate: each robot observes its height from the gate's centre instead of from the field's
     floor, in place of its absolute y (so a gate seen at another height is the same state), and the gate's
     height is not appended; a drawn width still is. False appends the gate's height relative to the robot
-    after its absolute position. Without a drawn gate it changes nothing."""
+    after its absolute position (held-out gates: 0.57 plain greedy success against 0.83 in the frame,
+    docs/reproduction.md). Without a drawn gate it changes nothing."""
 
     def __post_init__(self) -> None:
         for name in ("bar_min", "bar_max", "bar_scale", "master_step", "slave_step"):
@@ -201,14 +202,14 @@ class BarCarryEnv(ParallelEnv):
     layout's when None); the wall (the obstacles exactly as wide as the gate) is redrawn
     around it. ``gate_y_held_out = (a, b)`` holds a band of centres out: ``gate_draw="train"``
     draws from ``gate_y`` minus the band, ``gate_draw="held_out"`` from the band alone, so a
-    team can be evaluated on gate positions it never saw. Each robot then also observes the
-    gate relative to itself: one more number, the gate centre's y minus its own, scaled as
-    the positions are (``2 / field height``) and clipped to [-1, 1], and when widths vary a
-    second, the width mapped from ``gate_width`` to [-1, 1] (master ``(3,)`` or ``(4,)``,
-    slave 1 or 2 more than above). ``gate_frame=True`` puts each robot in the gate's frame
-    instead: the same number replaces the robot's own y (its height above the field's floor),
-    so a gate at another height looks the same, and only a drawn width is appended (master
-    ``(2,)`` or ``(3,)``, slave 0 or 1 more). ``infos[agent]["gate"]`` is ``(centre_y, width)``.
+    team can be evaluated on gate positions it never saw. Each robot then observes the gate
+    relative to itself: the gate centre's y minus its own, scaled as the positions are
+    (``2 / field height``) and clipped to [-1, 1], in place of its own y (``gate_frame=True``,
+    the default: the robot sees the field in the gate's frame, so a gate at another height
+    looks the same), and when widths vary, the width mapped from ``gate_width`` to [-1, 1]
+    appended (master ``(2,)`` or ``(3,)``, slave 0 or 1 more than above). ``gate_frame=False``
+    keeps the absolute y and appends the gate's relative height (master ``(3,)`` or ``(4,)``,
+    slave 1 or 2 more). ``infos[agent]["gate"]`` is ``(centre_y, width)``.
     Left at None (the default), nothing is drawn and the task is the paper's, bit for bit.
 
     ## Episode End

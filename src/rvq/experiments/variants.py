@@ -17,8 +17,6 @@ from rvq.report.document import describe, fmt_stat
 
 GATE_ENV = {"gate_y": [150.0, 350.0], "gate_y_held_out": [225.0, 275.0]}
 """Gate centres drawn from [150, 350] in training, except the band [225, 275] held out for evaluation."""
-GATE_GRIDS = {"master": {"rvq": {"grid": [9, 5, 5]}}, "slave": {"rvq": {"grid": [9, 5, 5, 5, 5, 5]}}}
-"""One more grid entry per robot, for the gate's height relative to it (5 cells, as the relative coordinates)."""
 
 MOVING_ENV = {"goal_motion": "path", "observation": "cartesian_polar"}
 """The goal travels a vertical path at x = 835 to and fro, 4 units a step; position, then polar goal."""
@@ -30,7 +28,7 @@ def gate_run(rc: Any) -> dict:
     """The drawn-gate bar run on ``rc``'s budget (a rvq.experiments.reproduce.ReproduceConfig)."""
     return {"agent": "rvq", "seeds": rc.variant_seeds, "trials": rc.bar_trials, "base_seed": rc.base_seed,
             "eval_every": max(rc.bar_trials // rc.bar_checkpoints, 1), "eval_epsilon_episodes": rc.bar_eval_episodes,
-            "eval_held_out": True, "env": {"max_cycles": rc.bar_max_cycles, **GATE_ENV}, **GATE_GRIDS}
+            "eval_held_out": True, "env": {"max_cycles": rc.bar_max_cycles, **GATE_ENV}}
 
 
 def moving_goal_runs(rc: Any) -> dict[str, dict]:
@@ -77,7 +75,7 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
     return [
         title,
         ("p", "Bar: every reset draws the gate's centre from [150, 350] (training skips [225, 275]); each robot also "
-              "observes the gate's height relative to itself; every evaluation draws from the held-out band [225, "
+              "observes its height from the gate's centre (the gate's frame, env.gate_frame); every evaluation draws from the held-out band [225, "
               "275] only, so the success is on gates never trained on. Navigation: the goal travels x = 835, y from "
               "125 to 375 and back, 4 units a step; the robot observes its position and the goal's distance and "
               "bearing. Ratios are against the layout's fixed gate / goal (a reference, not the moving optimum)."),
