@@ -402,3 +402,16 @@ def test_learning_curve_x_is_the_episode(folders, tmp_path, monkeypatch, window,
     checkpoints = fig.axes[1].lines[0].get_xdata()
     assert list(checkpoints) == [10, 20, 30]
     plt.close(fig)
+
+
+def test_rvq_navigates_on_the_finer_grid_and_the_literal_rows_keep_the_papers_table():
+    """Issue 13: RVQ's 9 x 5 cells stall at the box's corner; the paper's literal rows stay on its 9 x 5 table."""
+    from rvq.experiments.reproduce import QUICK, navigation_runs
+
+    default = NavigationConfig()
+    assert default.rvq.grid == navigation.RVQ_GRID == (15, 9)
+    assert default.srv.grid == default.q.grid == (9, 5)
+    runs = navigation_runs(QUICK)
+    for name in ("rvq-paper", "rvq-paper, Q only if moved", "rvq-paper, Q first"):
+        assert from_mapping(NavigationConfig, runs[name]).rvq.grid == (9, 5), name
+    assert from_mapping(NavigationConfig, runs["rvq"]).rvq.grid == (15, 9)

@@ -30,6 +30,11 @@ from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
 AGENTS = ("rvq", "srv", "q", "q4", "q8")
+RVQ_GRID = (15, 9)
+"""RVQ's navigation grid: cells 60 x 56 instead of the paper's 100 x 100. With 9 x 5 cells, Q and the
+record of the cell next to the box's top corner average over positions that clear the box and positions
+that clip it, and 1 or 2 seeds in 20 end with a greedy policy that bumps at the corner for ever (plain
+greedy success 0.90); on the cluttered layout, whose gaps are 120 wide, 9 x 5 cells pass 1 seed in 20."""
 Q_ALIASES = {"q4": 4, "q8": 8}
 """Navigation's older agent names: ``q`` with ``q.commands`` = 4 / 8 (README, "Agent names")."""
 
@@ -117,9 +122,10 @@ class NavigationConfig:
     q: QConfig = field(default_factory=QConfig)
     """Q-learning over q.commands fixed headings (the aliases q4 / q8 set the count)."""
     srv: SRVQConfig = field(default_factory=SRVQConfig)
-    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8))
+    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8, grid=RVQ_GRID))
     """RVQ refines 8 heading sectors by default: the best of the tuning sweep (4 sectors, as in the
-    paper's robot, is ``--set rvq.commands=4``)."""
+    paper's robot, is ``--set rvq.commands=4``); its FCMAC grid is RVQ_GRID (15 x 9), not the paper's 9 x 5
+    (``--set 'rvq.grid=[9,5]'``): docs/reproduction.md, issue 13, "Navigation"."""
 
     def __post_init__(self) -> None:
         for name in ("seeds", "episodes", "eval_every", "eval_epsilon_episodes"):

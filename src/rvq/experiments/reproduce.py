@@ -79,7 +79,8 @@ QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episod
                         bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
                         variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
 
-PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4}
+PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4,
+                 "grid": [9, 5]}
 """The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies."""
 
 NAVIGATION_RUNS: dict[str, dict] = {

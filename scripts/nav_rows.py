@@ -1,0 +1,52 @@
+"""Rows for docs/reproduction.md's navigation tables (issue 13), from `rvq train navigation` folders.
+
+Usage: python scripts/nav_rows.py NAME=FOLDER [NAME=FOLDER ...] [--versus NAME]
+
+Each row: plain greedy success (the headline), with the unstick aid, "late" (the mean plain
+greedy success over the checkpoints after episode 500: every seed's greedy policy judged
+~10 times, which resolves finer than one final evaluation per seed), plain greedy steps:
+median / IQM [95% bootstrap CI of the IQM] over the seeds that reached the goal, and the
+median over all of each seed's late checkpoints that reached it. ``--versus NAME``: P(a seed
+of NAME takes fewer plain greedy steps than one of this row) with its 95% bootstrap interval
+(a failed seed counts as the worst; 0.5: no difference).
+"""
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from rvq.report.document import describe, fmt_stat
+from rvq.report.verdicts import fewer
+
+
+def late(folder: Path, after: int):
+    rows = list(csv.DictReader((folder / "checkpoints.csv").open()))
+    rows = [r for r in rows if int(r["episode"]) > after]
+    success = np.mean([float(r["greedy_plain_success"]) for r in rows])
+    steps = [float(r["greedy_plain_steps"]) for r in rows if r["greedy_plain_steps"]]
+    return success, (float(np.median(steps)) if steps else float("nan"))
+
+
+if __name__ == "__main__":
+    args = sys.argv[1:]
+    versus = None
+    if "--versus" in args:
+        i = args.index("--versus")
+        versus = args[i + 1]
+        del args[i:i + 2]
+    runs = {}
+    for item in args:
+        name, folder = item.rsplit("=", 1)
+        runs[name] = (json.loads((Path(folder) / "summary.json").read_text()), Path(folder))
+    for name, (s, folder) in runs.items():
+        f, per = s["final"], s["final_per_seed"]
+        late_success, late_steps = late(folder, s["episodes"] // 2)
+        row = [name, f"{f['greedy_plain_success']:.2f}", f"{f['greedy_success']:.2f}", f"{late_success:.2f}",
+               fmt_stat(describe(per["greedy_plain_steps"])), f"{late_steps:.1f}"]
+        if versus is not None:
+            row.append("-" if name == versus else
+                       fewer(runs[versus][0]["final_per_seed"]["greedy_plain_steps"], per["greedy_plain_steps"]).interval)
+        print("| " + " | ".join(row) + " |")
