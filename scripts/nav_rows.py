@@ -8,7 +8,9 @@ greedy success over the checkpoints after episode 500: every seed's greedy polic
 median / IQM [95% bootstrap CI of the IQM] over the seeds that reached the goal, and the
 median over all of each seed's late checkpoints that reached it. ``--versus NAME``: P(a seed
 of NAME takes fewer plain greedy steps than one of this row) with its 95% bootstrap interval
-(a failed seed counts as the worst; 0.5: no difference).
+(a failed seed counts as the worst; 0.5: no difference), and NAME's median plain greedy steps over
+this row's with a 95% percentile bootstrap interval (the seeds that reached the goal of
+each run resampled independently, 2000 resamples, Generator seed 0).
 """
 
 import csv
@@ -20,6 +22,16 @@ import numpy as np
 
 from rvq.report.document import describe, fmt_stat
 from rvq.report.verdicts import fewer
+
+
+def median_ratio(a, b, resamples=2000):
+    a = np.array([v for v in a if v is not None and np.isfinite(v)])
+    b = np.array([v for v in b if v is not None and np.isfinite(v)])
+    rng = np.random.default_rng(0)
+    ra = np.median(a[rng.integers(0, len(a), (resamples, len(a)))], axis=1)
+    rb = np.median(b[rng.integers(0, len(b), (resamples, len(b)))], axis=1)
+    low, high = np.quantile(ra / rb, [0.025, 0.975])
+    return f"{np.median(a) / np.median(b):.3f} [{low:.3f}, {high:.3f}]"
 
 
 def late(folder: Path, after: int):
@@ -47,6 +59,7 @@ if __name__ == "__main__":
         row = [name, f"{f['greedy_plain_success']:.2f}", f"{f['greedy_success']:.2f}", f"{late_success:.2f}",
                fmt_stat(describe(per["greedy_plain_steps"])), f"{late_steps:.1f}"]
         if versus is not None:
-            row.append("-" if name == versus else
-                       fewer(runs[versus][0]["final_per_seed"]["greedy_plain_steps"], per["greedy_plain_steps"]).interval)
+            theirs = runs[versus][0]["final_per_seed"]["greedy_plain_steps"]
+            row += (["-", "-"] if name == versus else
+                    [fewer(theirs, per["greedy_plain_steps"]).interval, median_ratio(theirs, per["greedy_plain_steps"])])
         print("| " + " | ".join(row) + " |")
