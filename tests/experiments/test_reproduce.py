@@ -70,7 +70,8 @@ def test_reproduce_prints_each_sections_verdict_and_the_report(tiny):
         assert said == judge(float(lo), float(hi)), line
     assert "fine-tuned, master frozen (2 trials)" in lines[5]
     assert re.fullmatch(r"variants: drawn gate, greedy success on held-out gates [\d.]+ \(plain\); moving goal, "
-                        r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+", lines[6]), lines[6]
+                        r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+; other layouts, P\(rvq fewer steps\) "
+                        r"against srv / q8: empty [\d.]+ / [\d.]+, cluttered [\d.]+ / [\d.]+", lines[6]), lines[6]
     assert (out / "report.html").is_file() and "Claim" in (out / "report.md").read_text()
 
 

@@ -112,3 +112,16 @@ def test_rvq_train_runs_both_variants(tmp_path):
     code, out, err = call(["train", "bar", "--seeds", "1", "--trials", "2", "--workers", "1", "--no-progress",
                            "--set", "env.gate_y=[150,350]", "--out", str(tmp_path / "bad")])
     assert code == 2 and "master.rvq.grid" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_layout_runs_put_rvq_srv_and_q8_with_their_defaults_on_the_other_layouts():
+    from rvq.experiments import reproduce, variants
+
+    rc = dataclasses.replace(reproduce.QUICK, variant_seeds=3)
+    runs = {name: from_mapping(NavigationConfig, data) for name, data in variants.layout_runs(rc).items()}
+    assert sorted(runs) == sorted(f"{layout}/{agent}" for layout in ("empty", "cluttered") for agent in ("rvq", "srv", "q8"))
+    for name, cfg in runs.items():
+        layout, agent = name.split("/")
+        assert (cfg.env.layout, cfg.agent, cfg.seeds, cfg.episodes) == (layout, agent, 3, rc.navigation_episodes)
+        assert cfg.rvq == NavigationConfig().rvq and cfg.srv == NavigationConfig().srv and cfg.q == NavigationConfig().q
+        assert cfg.env.compiled_loop  # the layout's goal stays: the compiled loop runs them, cheaply

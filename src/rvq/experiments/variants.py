@@ -1,4 +1,5 @@
-"""Issue 13's variants in ``rvq reproduce``: the bar with a drawn gate, the single robot with a moving goal.
+"""Issue 13's variants in ``rvq reproduce``: the bar with a drawn gate, the single robot with a moving goal,
+and rvq against srv and q8 on the built-in layouts other than the paper's (item 3).
 
 The paper's Section V names both as open: "the master doesn't know the existence of the
 slave ... this cooperation may fail at some other cases", and "tracing the dynamic targets".
@@ -14,6 +15,7 @@ from typing import Any
 from rvq.config import from_mapping, merge
 from rvq.experiments import bar, navigation
 from rvq.report.document import describe, fmt_stat
+from rvq.report.verdicts import fewer
 
 GATE_ENV = {"gate_y": [150.0, 350.0], "gate_y_held_out": [225.0, 275.0]}
 """Gate centres drawn from [150, 350] in training, except the band [225, 275] held out for evaluation."""
@@ -41,12 +43,28 @@ def moving_goal_runs(rc: Any) -> dict[str, dict]:
             for agent in MOVING_AGENTS}
 
 
+OTHER_LAYOUTS = ("empty", "cluttered")
+"""Issue 13, item 3: does RVQ's refinement beat fixed commands and SRV-Q off the paper's field? These run
+the compiled loop (the layout's goal stays), about 4 s per 20 seeds each."""
+
+
+def layout_runs(rc: Any) -> dict[str, dict]:
+    """rvq, srv and q8 with their defaults on each of OTHER_LAYOUTS, by ``LAYOUT/AGENT``, on ``rc``'s navigation budget."""
+    base = {"seeds": rc.variant_seeds, "episodes": rc.navigation_episodes, "base_seed": rc.base_seed,
+            "eval_every": max(rc.navigation_episodes // 20, 1)}
+    return {f"{layout}/{agent}": merge(base, {"agent": agent, "env": {"layout": layout}})
+            for layout in OTHER_LAYOUTS for agent in MOVING_AGENTS}
+
+
 def _row(name: str, s: dict, ratio: str) -> list:
     per = s["final_per_seed"]
     return [name, s["seeds"], f"{s['final']['greedy_plain_success']:.2f}", f"{s['final']['greedy_success']:.2f}",
             f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_plain_steps"])),
             fmt_stat(describe(per[ratio]), 3)]
 
+
+LAYOUT_HEADER = ["run", "seeds", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "greedy steps",
+                 "path / layout's optimum", "P(rvq fewer steps)"]
 
 HEADER = ["run", "seeds", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "greedy steps",
           "steps (or path) / layout's minimum"]
@@ -72,6 +90,16 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
         s = navigation.run(cfg, out / "moving-goal" / agent, workers=workers, engine=engine, progress=progress,
                            label=f"moving goal {agent}")
         runs[f"moving goal, {agent}"] = (s, "greedy_plain_path_ratio")
+    layouts = {}
+    for name, data in layout_runs(rc).items():
+        cfg = from_mapping(navigation.NavigationConfig, data)
+        layouts[name] = navigation.run(cfg, out / "layouts" / name.replace("/", "-"), workers=workers, engine=engine,
+                                       progress=progress, label=f"{name.replace('/', ' ')}")
+    steps = {name: s["final_per_seed"]["greedy_plain_steps"] for name, s in layouts.items()}
+    versus = {name: (None if name.endswith("/rvq") else fewer(steps[name.split("/")[0] + "/rvq"], steps[name]))
+              for name in layouts}
+    layout_rows = [[*_row(name.replace("/", ", "), s, "greedy_plain_path_ratio"),
+                    "-" if versus[name] is None else versus[name].estimate] for name, s in layouts.items()]
     held = runs["bar, drawn gate, held-out band"][0]["final"]["greedy_plain_success"]
     moving = "; ".join(f"{a} {runs[f'moving goal, {a}'][0]['final']['greedy_plain_success']:.2f}" for a in MOVING_AGENTS)
     return [
@@ -82,6 +110,13 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
               "125 to 375 and back, 4 units a step; the robot observes its position and the goal's distance and "
               "bearing. Ratios are against the layout's fixed gate / goal (a reference, not the moving optimum)."),
         ("table", HEADER, [_row(name, s, ratio) for name, (s, ratio) in runs.items()]),
+        ("p", "RVQ's refinement off the paper's field (issue 13, item 3): rvq, srv and q8 with their defaults on the "
+              "empty and the cluttered layout. The last column is P(a seed of rvq takes fewer plain greedy steps "
+              "than one of the row's agent) with its 95% bootstrap interval; a failed seed counts as the worst, "
+              "0.5 is no difference."),
+        ("table", LAYOUT_HEADER, layout_rows),
         ("summary", f"variants: drawn gate, greedy success on held-out gates {held:.2f} (plain); moving goal, "
-                    f"greedy success {moving}"),
+                    f"greedy success {moving}; other layouts, P(rvq fewer steps) against srv / q8: "
+                    + ", ".join(f"{layout} {versus[layout + '/srv'].p:.2f} / {versus[layout + '/q8'].p:.2f}"
+                                for layout in OTHER_LAYOUTS)),
     ]
