@@ -1,6 +1,6 @@
 """Rows for docs/reproduction.md's navigation tables (issue 13), from `rvq train navigation` folders.
 
-Usage: python scripts/nav_rows.py NAME=FOLDER [NAME=FOLDER ...] [--versus NAME]
+Usage: python scripts/nav_rows.py NAME=FOLDER [NAME=FOLDER ...] [--versus NAME] [--over NAME ...]
 
 Each row: plain greedy success (the headline), with the unstick aid, "late" (the mean plain
 greedy success over the checkpoints after episode 500: every seed's greedy policy judged
@@ -10,7 +10,8 @@ median over all of each seed's late checkpoints that reached it. ``--versus NAME
 of NAME takes fewer plain greedy steps than one of this row) with its 95% bootstrap interval
 (a failed seed counts as the worst; 0.5: no difference), and NAME's median plain greedy steps over
 this row's with a 95% percentile bootstrap interval (the seeds that reached the goal of
-each run resampled independently, 2000 resamples, Generator seed 0).
+each run resampled independently, 2000 resamples, Generator seed 0). ``--over NAME`` (repeatable):
+a column of this row's median plain greedy steps over NAME's, with the same interval.
 """
 
 import csv
@@ -49,6 +50,11 @@ if __name__ == "__main__":
         i = args.index("--versus")
         versus = args[i + 1]
         del args[i:i + 2]
+    over = []
+    while "--over" in args:
+        i = args.index("--over")
+        over.append(args[i + 1])
+        del args[i:i + 2]
     runs = {}
     for item in args:
         name, folder = item.rsplit("=", 1)
@@ -62,4 +68,6 @@ if __name__ == "__main__":
             theirs = runs[versus][0]["final_per_seed"]["greedy_plain_steps"]
             row += (["-", "-"] if name == versus else
                     [fewer(theirs, per["greedy_plain_steps"]).interval, median_ratio(theirs, per["greedy_plain_steps"])])
+        for name_over in over:
+            row.append(median_ratio(per["greedy_plain_steps"], runs[name_over][0]["final_per_seed"]["greedy_plain_steps"]))
         print("| " + " | ".join(row) + " |")

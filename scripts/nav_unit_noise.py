@@ -8,7 +8,8 @@ home cell), and evaluates the unit's reinforcement, the advantage r_s = r + gamm
 with the final Q, over 21 offsets across the sector (-1 .. 1 half-widths). Prints, median over
 units: the spread of r_s across offsets (std over offsets of its mean over positions: what the
 record should learn) against its spread across positions at one offset (the noise a single
-trial carries), and |mu - the offset of the best mean r_s| in half-widths.
+trial carries), |mu - the offset of the best mean r_s| in half-widths, and the record's r_max minus
+the mean r_s of its own offset mu (how far the record overstates what its action earns).
 """
 
 import math
@@ -24,7 +25,7 @@ from rvq.experiments.navigation import greedy_trace
 
 def main(folder: Path) -> None:
     rng = np.random.default_rng(0)
-    heading_spread, position_spread, record_gap = [], [], []
+    heading_spread, position_spread, record_gap, optimism = [], [], [], []
     for f in sorted((folder / "agents").glob("seed_*.npz")):
         seed = int(f.stem.split("_")[1])
         trace, ok, n, cfg = greedy_trace(folder, seed)
@@ -49,7 +50,8 @@ def main(folder: Path) -> None:
         half = agent.commands.half_widths[:, 0]
         offsets = np.linspace(-1, 1, 21)
         for (home, c), points in units.items():
-            grid = []
+            grid, at_mu = [], []
+            mu = float(agent.srrv_mu[home, c, 0])
             for x, y in points:
                 for _ in range(6):
                     px, py = x + rng.uniform(-30, 30), y + rng.uniform(-30, 30)
@@ -64,15 +66,21 @@ def main(folder: Path) -> None:
                         _, i2, w2 = encode(nx, ny)
                         row.append(r + (0.0 if term else gamma * value(i2, w2)) - v_here)
                     grid.append(row)
+                    frac = (centres[c] + mu * half[c] + 1.0) % 2.0 - 1.0
+                    nx, ny, r, term, bumped, _ = step_robot(world, rng, px, py, frac)
+                    _, i2, w2 = encode(nx, ny)
+                    at_mu.append(r + (0.0 if term else gamma * value(i2, w2)) - v_here)
             if len(grid) < 3:
                 continue
             g = np.array(grid)
             mean = g.mean(0)
             heading_spread.append(mean.std())
             position_spread.append(g.std(0).mean())
-            record_gap.append(abs(float(agent.srrv_mu[home, c, 0]) - offsets[int(np.argmax(mean))]))
+            record_gap.append(abs(mu - offsets[int(np.argmax(mean))]))
+            optimism.append(float(agent.srrv_r_max[home, c]) - float(np.mean(at_mu)))
     print(f"{folder}: {len(heading_spread)} units; r_s spread across offsets {np.median(heading_spread):.4f}, "
-          f"across positions {np.median(position_spread):.4f}; |mu - best offset| {np.median(record_gap):.2f} half-widths")
+          f"across positions {np.median(position_spread):.4f}; |mu - best offset| {np.median(record_gap):.2f} half-widths; "
+          f"r_max - mean r_s at mu {np.median(optimism):.4f}")
 
 
 if __name__ == "__main__":
