@@ -410,8 +410,10 @@ def test_rvq_navigates_on_the_finer_grid_and_the_literal_rows_keep_the_papers_ta
 
     default = NavigationConfig()
     assert default.rvq.grid == navigation.RVQ_GRID == (15, 9)
+    assert default.rvq.record_step == navigation.RVQ_RECORD_STEP == 0.2
     assert default.srv.grid == default.q.grid == (9, 5)
     runs = navigation_runs(QUICK)
     for name in ("rvq-paper", "rvq-paper, Q only if moved", "rvq-paper, Q first"):
-        assert from_mapping(NavigationConfig, runs[name]).rvq.grid == (9, 5), name
+        literal = from_mapping(NavigationConfig, runs[name]).rvq
+        assert (literal.grid, literal.record_step) == ((9, 5), 1.0), name
     assert from_mapping(NavigationConfig, runs["rvq"]).rvq.grid == (15, 9)

@@ -15,6 +15,7 @@ import numpy as np
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
 from rvq.config import check_reward_scale, check_finite, check_non_negative, check_unit_interval
+from rvq.errors import ConfigError
 from rvq.units.reinforcement import Reinforcement
 
 
@@ -41,6 +42,11 @@ class RVQConfig(CommandAgentConfig):
     """The rate at which an exploring step takes the unit's recorded action mu (the greedy policy's)
     instead of a draw N(mu, sigma): Q then learns what the command does at the action the greedy policy
     will take, and the record is re-measured there (0: the paper, every exploring step draws)."""
+    record_step: float = 1.0
+    """How far a trial better than the record moves it, mu <- mu + record_step (a_s - mu), r_max likewise
+    (1: the paper's eq. 22, the record jumps to the trial). Below 1 the record averages the trials that beat
+    it instead of keeping the luckiest, for a reinforcement as noisy as the navigation's (docs/reproduction.md,
+    issue 13, item 3)."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
     reward_scale: float = 1.0
@@ -56,6 +62,8 @@ class RVQConfig(CommandAgentConfig):
         check_non_negative("r_max_refresh", self.r_max_refresh)
         check_unit_interval("sigma_min", self.sigma_min)
         check_unit_interval("mean_offset_rate", self.mean_offset_rate)
+        if not 0.0 < self.record_step <= 1.0:
+            raise ConfigError(f"record_step must lie in (0, 1], got {self.record_step}")
         check_reward_scale(self.reward_scale)
 
 

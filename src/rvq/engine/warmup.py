@@ -98,7 +98,7 @@ def compile_task(task: str) -> float:
 # from rvq.envs and rvq.agents since the engine sits below the experiments. numba compiles
 # for argument types, not values, so any run of the same kinds then loads these kernels.
 
-NAVIGATION_AGENT = RVQConfig(commands=8, grid=(15, 9))
+NAVIGATION_AGENT = RVQConfig(commands=8, grid=(15, 9), record_step=0.2)
 MASTER_AGENT = RVQConfig(grid=(9, 5), commands=4, q_features="fcmac", v_init=4.0, srrv_beta=0.0)
 SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5, 5), commands=8, q_features="fcmac", stuck_target="repeat")
 

@@ -35,6 +35,10 @@ RVQ_GRID = (15, 9)
 record of the cell next to the box's top corner average over positions that clear the box and positions
 that clip it, and 1 or 2 seeds in 20 end with a greedy policy that bumps at the corner for ever (plain
 greedy success 0.90); on the cluttered layout, whose gaps are 120 wide, 9 x 5 cells pass 1 seed in 20."""
+RVQ_RECORD_STEP = 0.2
+"""RVQ's navigation record_step: a trial's reinforcement here depends on where in the cell it was tried
+as much as on its heading, so the paper's record (the single best trial) keeps the luckiest; moving
+0.2 of the way averages the trials that beat it (median greedy steps 42 against 43 on both tuning seed sets)."""
 Q_ALIASES = {"q4": 4, "q8": 8}
 """Navigation's older agent names: ``q`` with ``q.commands`` = 4 / 8 (README, "Agent names")."""
 
@@ -122,10 +126,11 @@ class NavigationConfig:
     q: QConfig = field(default_factory=QConfig)
     """Q-learning over q.commands fixed headings (the aliases q4 / q8 set the count)."""
     srv: SRVQConfig = field(default_factory=SRVQConfig)
-    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8, grid=RVQ_GRID))
+    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(commands=8, grid=RVQ_GRID, record_step=RVQ_RECORD_STEP))
     """RVQ refines 8 heading sectors by default: the best of the tuning sweep (4 sectors, as in the
     paper's robot, is ``--set rvq.commands=4``); its FCMAC grid is RVQ_GRID (15 x 9), not the paper's 9 x 5
-    (``--set 'rvq.grid=[9,5]'``): docs/reproduction.md, issue 13, "Navigation"."""
+    (``--set 'rvq.grid=[9,5]'``), and its records move RVQ_RECORD_STEP of the way to a better trial
+    (``--set rvq.record_step=1``: the paper's jump): docs/reproduction.md, issue 13, items 1 and 3."""
 
     def __post_init__(self) -> None:
         for name in ("seeds", "episodes", "eval_every", "eval_epsilon_episodes"):

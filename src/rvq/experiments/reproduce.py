@@ -80,8 +80,9 @@ QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episod
                         variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4,
-                 "grid": [9, 5]}
-"""The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies."""
+                 "grid": [9, 5], "record_step": 1.0}
+"""The RVQ agent as the paper writes it: Q on the 9 x 5 table, r_s by eq. (21), 4 sectors, no remedies,
+eq. (22)'s record that jumps to a better trial."""
 
 NAVIGATION_RUNS: dict[str, dict] = {
     "rvq": {"agent": "rvq"},

@@ -74,6 +74,7 @@ class AgentParams(NamedTuple):
     r_max_decay: float = 0.0
     r_max_refresh: float = 0.0
     mean_offset_rate: float = 0.0
+    record_step: float = 1.0
     # SRV units (SRVQConfig)
     reward_low: float = -1.0
     reward_high: float = 1.0
@@ -223,7 +224,7 @@ def learn_units(p, tables, home, indices, weights, command, offset, reward, next
     if p.kind == RVQ:
         tables.srrv_r_max[home, command] = srrv_learn(
             tables.srrv_mu[home, command], tables.srrv_v[home, command], tables.srrv_r_max[home, command], offset,
-            r_s, p.srrv_alpha, p.srrv_beta, p.r_max_decay, p.r_max_refresh)  # eq. (22)
+            r_s, p.srrv_alpha, p.srrv_beta, p.r_max_decay, p.r_max_refresh, p.record_step)  # eq. (22)
     else:
         srv_learn(p, tables, home, indices, weights, command, offset, r_s, ws)
 

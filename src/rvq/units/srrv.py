@@ -36,7 +36,7 @@ def srrv_sigma(v: float) -> float:
 
 
 def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, r: float, alpha: float,
-               beta: float, r_max_decay: float, r_max_refresh: float) -> float:
+               beta: float, r_max_decay: float, r_max_refresh: float, record_step: float = 1.0) -> float:
     """One update of an SRRV unit after trying ``action`` and receiving ``r``; returns the new r_max.
 
     ``mu`` and ``v`` hold one entry per action dimension and are updated in place.
@@ -55,6 +55,12 @@ def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, 
     moving value estimate: ``r_max_decay`` pulls r_max toward a worse r by that fraction;
     ``r_max_refresh`` re-measures the record, r_max <- r, when the worse trial lies within
     that distance of the recorded action (the largest over dimensions).
+
+    ``record_step`` (1 in the paper) is how far a better trial moves the record:
+    mu <- mu + record_step (action - mu) and r_max <- r_max + record_step (r - r_max). When r is
+    noisy (a trial's reinforcement depends on more than its action), jumping to every better
+    trial keeps the luckiest one; a step below 1 makes the record an average of the trials
+    that beat it, which leans toward the actions that beat it most often.
     """
     d = action.shape[0]
     if r_max == -math.inf:
@@ -65,8 +71,8 @@ def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, 
     if r > r_max:
         for j in range(d):
             v[j] += alpha * gap - beta * abs(action[j] - mu[j])
-            mu[j] = action[j]
-        return r
+            mu[j] += record_step * (action[j] - mu[j])
+        return r_max + record_step * (r - r_max)
     distance = 0.0
     for j in range(d):
         v[j] += alpha * gap
@@ -77,8 +83,9 @@ def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, 
 
 
 def srrv_update(state: SRRVState, action: float, r: float, alpha: float, beta: float, r_max_decay: float = 0.0,
-                r_max_refresh: float = 0.0) -> SRRVState:
+                r_max_refresh: float = 0.0, record_step: float = 1.0) -> SRRVState:
     """:func:`srrv_learn` for a lone unit with a one-dimensional action, as a new state."""
     mu, v = np.array([state.mu]), np.array([state.v])
-    r_max = srrv_learn(mu, v, state.r_max, np.array([action]), r, alpha, beta, r_max_decay, r_max_refresh)
+    r_max = srrv_learn(mu, v, state.r_max, np.array([action]), r, alpha, beta, r_max_decay, r_max_refresh,
+                       record_step)
     return SRRVState(float(mu[0]), float(r_max), float(v[0]))
