@@ -69,10 +69,11 @@ def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, 
         return r
     gap = abs(r - r_max)
     if r > r_max:
+        jump = record_step >= 1.0  # the paper's rule exactly: mu + (a - mu) need not round to a
         for j in range(d):
             v[j] += alpha * gap - beta * abs(action[j] - mu[j])
-            mu[j] += record_step * (action[j] - mu[j])
-        return r_max + record_step * (r - r_max)
+            mu[j] = action[j] if jump else mu[j] + record_step * (action[j] - mu[j])
+        return r if jump else r_max + record_step * (r - r_max)
     distance = 0.0
     for j in range(d):
         v[j] += alpha * gap
