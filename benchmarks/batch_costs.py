@@ -18,21 +18,11 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
-
 
 def breakdown(num_envs: int = 256, steps: int = 2_000, repeats: int = 3) -> list[dict[str, float]]:
-    import gymnasium
+    from rvq import bench
 
-    from rvq.agents import make_agent
-    from rvq.experiments.navigation import NavigationConfig
-
-    env = gymnasium.make_vec("rvq/Navigation-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
-                             infos=False)
-    agent = make_agent("rvq", env.single_observation_space, env.single_action_space, NavigationConfig().rvq, seed=0)
-    obs, _ = env.reset(seed=0)
-    learn = np.ones(num_envs, dtype=bool)
-    agent.update(obs, agent.act(obs), np.zeros(num_envs), obs, ~learn, ~learn)  # compiles or loads, untimed
+    env, agent, obs, learn = bench.vector_agent_start(num_envs)  # the batched row's own set-up, untimed
     clock, out = time.process_time, []
     for _ in range(repeats):
         spent = dict.fromkeys(("act", "env step", "update", "glue"), 0.0)

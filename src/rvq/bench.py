@@ -212,8 +212,9 @@ def vector_env_steps(env_id: str, num_envs: int, steps: int) -> tuple[int, Timer
     return steps * num_envs, timer
 
 
-def navigation_vector_agent(num_envs: int, steps: int) -> tuple[int, Timer]:
-    """One batched rvq agent learning on the native navigation vector env, from a Python loop."""
+def vector_agent_start(num_envs: int):
+    """The batched row's native navigation vector env and batched rvq agent, their steps compiled or loaded
+    (one untimed update): ``(env, agent, obs, learn)``, ready for the loop of :func:`navigation_vector_agent`."""
     import gymnasium
 
     # without infos, which an agent does not read (rvq.vector.navigation.NavigationVectorEnv)
@@ -222,7 +223,13 @@ def navigation_vector_agent(num_envs: int, steps: int) -> tuple[int, Timer]:
     agent = make_agent("rvq", env.single_observation_space, env.single_action_space, NavigationConfig().rvq, seed=0)
     obs, _ = env.reset(seed=0)
     learn = np.ones(num_envs, dtype=bool)
-    agent.update(obs, agent.act(obs), np.zeros(num_envs), obs, ~learn, ~learn)  # compiles or loads, untimed
+    agent.update(obs, agent.act(obs), np.zeros(num_envs), obs, ~learn, ~learn)
+    return env, agent, obs, learn
+
+
+def navigation_vector_agent(num_envs: int, steps: int) -> tuple[int, Timer]:
+    """One batched rvq agent learning on the native navigation vector env, from a Python loop."""
+    env, agent, obs, learn = vector_agent_start(num_envs)
     learnt = 0
     with Timer() as timer:
         for _ in range(steps):

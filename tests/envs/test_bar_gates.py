@@ -99,16 +99,21 @@ def test_each_robot_observes_the_gate_relative_to_itself():
     assert BarCarryEnv(gate_y=(150.0, 350.0), gate_frame=False).observation_space(MASTER).shape == (3,)
 
 
+def at_gate_offsets(env: BarCarryEnv, seed: int):
+    """The gate of ``env.reset(seed=seed)``, and the reset again with the master 120 above its centre
+    and the slave 110 below it: ``(centre, width, observations)``."""
+    c, w = env.reset(seed=seed)[1][MASTER]["gate"]
+    obs, infos = env.reset(seed=seed, options={"master_start": (120.0, c + 120.0), "slave_start": (120.0, c - 110.0)})
+    assert infos[MASTER]["gate"] == (c, w)
+    return c, w, obs
+
+
 def test_in_the_gate_s_frame_a_team_the_same_height_from_another_gate_sees_the_same_state():
     env = BarCarryEnv(**RANGES, slave_observation="relative")  # gate_frame=True, the default
     assert env.observation_space(MASTER).shape == (3,) and env.observation_space(SLAVE).shape == (5,)
     seen = []
     for seed in (5, 6):
-        obs, infos = env.reset(seed=seed)
-        c, w = infos[MASTER]["gate"]
-        # put both robots at the same offsets from this gate: (x, centre + dy)
-        obs, infos = env.reset(seed=seed, options={"master_start": (120.0, c + 120.0), "slave_start": (120.0, c - 110.0)})
-        assert infos[MASTER]["gate"] == (c, w)
+        c, w, obs = at_gate_offsets(env, seed)
         np.testing.assert_allclose(obs[MASTER][1], np.clip((c - (c + 120.0)) / 250, -1, 1), atol=1e-6)
         np.testing.assert_allclose(obs[SLAVE][4], 2 * (w - 90) / 30 - 1, atol=1e-6)
         seen.append((c, obs[MASTER][:2].copy(), obs[SLAVE][:4].copy()))
@@ -118,8 +123,7 @@ def test_in_the_gate_s_frame_a_team_the_same_height_from_another_gate_sees_the_s
     np.testing.assert_array_equal(s0, s1)
     # appended, the absolute heights tell the two apart
     env = BarCarryEnv(**RANGES, slave_observation="relative", gate_frame=False)
-    heights = [env.reset(seed=seed, options={"master_start": (120.0, env.reset(seed=seed)[1][MASTER]["gate"][0] + 120.0)})[0][MASTER][1]
-               for seed in (5, 6)]
+    heights = [at_gate_offsets(env, seed)[2][MASTER][1] for seed in (5, 6)]
     assert heights[0] != heights[1]
     # a fixed width: the frame adds nothing
     assert BarCarryEnv(gate_y=(150.0, 350.0), gate_frame=True).observation_space(MASTER).shape == (2,)
