@@ -17,7 +17,7 @@ pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'r
 from rvq.envs.navigation import NavigationEnv, observe, step_robot  # noqa: E402
 from rvq.fast import kernels  # noqa: E402
 from rvq.features.fcmac import FCMAC, encode_into  # noqa: E402
-from rvq.units.numerics import weighted_sum  # noqa: E402
+from rvq.units.numerics import pairwise_sum, weighted_sum  # noqa: E402
 
 K = kernels()
 from rvq.fast.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
@@ -61,13 +61,13 @@ def test_hypot_is_cpythons():
     assert math.isnan(K.hypot(math.nan, 1.0))
 
 
-def test_pairwise_sum_is_numpys():
+def test_pairwise_sum_compiled_is_numpys():
     rng = np.random.default_rng(1)
-    for n in (0, 1, 7, 8, 9, 15, 16, 17, 128, 129, 1000):
+    for n in (0, 1, 7, 8, 9, 15, 16, 17, 128, 129, 1000, 4099):
         values = rng.standard_normal(n) * 10.0 ** rng.integers(-6, 6, n)
-        assert K.pairwise_sum(values, n) == values.sum()
+        assert compiled(pairwise_sum)(values, n) == values.sum()
         weights = rng.random(n)
-        assert K.pairwise_sum(weights * values, n) == weighted_sum(weights, values)
+        assert compiled(pairwise_sum)(weights * values, n) == weighted_sum(weights, values)
 
 
 @pytest.mark.parametrize("observation", ["cartesian", "polar"])

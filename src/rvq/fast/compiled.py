@@ -18,7 +18,7 @@ from rvq.fast.bar_trial import eval_trial, learn_trial
 from rvq.fast.cache import drop_stale_caches
 from rvq.fast.envs import bar_joint_steps, entry, navigation_steps
 from rvq.fast.episodes import eval_episode, learn_episode
-from rvq.fast.numerics import generator_table, hypot, pairwise_sum
+from rvq.fast.numerics import generator_table, hypot
 from rvq.fast.run import train_run
 
 for _module in (agent, bar_run, bar_trial, envs, episodes, run):
@@ -29,6 +29,6 @@ __all__ = [
     "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
     "agent_state", "agent_update", "agent_update_batch", "batch_entries", "entries", "new_state",
     "bar_joint_steps", "entry", "eval_episode", "eval_trial", "generator_table", "hypot",
-    "learn_episode", "learn_trial", "navigation_steps", "pairwise_sum", "team_run",
+    "learn_episode", "learn_trial", "navigation_steps", "team_run",
     "train_run",
 ]

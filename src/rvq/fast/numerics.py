@@ -1,10 +1,8 @@
-"""The emulated twins of rvq.units.numerics: where numpy or CPython fix an order or an algorithm.
+"""The emulated twins of rvq.units.numerics: where numpy or CPython fix an algorithm.
 
-``rvq.units.numerics.pairwise_sum`` is a numpy reduction: pairwise summation along the
-contiguous axis (numpy's ``pairwise_sum``: plain left-to-right below 8 terms, 8 running
-partial sums up to 128 terms, halves above that). ``math.hypot`` is CPython's own
-algorithm, not the C library's ``hypot`` (which differs in the last bit about once in 200
-calls); :func:`hypot` follows it for every result that is not subnormal. ``draw_index``
+``math.hypot`` is CPython's own algorithm, not the C library's ``hypot`` (which differs
+in the last bit about once in 200 calls); :func:`hypot` follows it for every result that
+is not subnormal. ``draw_index``
 is numpy's bounded integer draw. rvq.fast.rules compiles every rule that calls the
 readable function with these in its place (rvq.fast.rules.EMULATED).
 """
@@ -23,54 +21,7 @@ from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
 from rvq.fast.jit import helper, leaf
 
-_PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE
 _DBL_MIN = 2.2250738585072014e-308
-
-
-@helper
-def pairwise_sum(values, n):
-    """``values[:n].sum()`` in numpy's order."""
-    if n < 8:
-        total = 0.0
-        for i in range(n):
-            total += values[i]
-        return total
-    if n <= _PAIRWISE_BLOCK:
-        return _pairwise_block(values, n)
-    return _pairwise_large(values, n)
-
-
-@helper
-def _pairwise_block(values, n):
-    # 8 <= n <= 128: eight running sums, combined as a tree, then the remainder
-    r0, r1, r2, r3 = values[0], values[1], values[2], values[3]
-    r4, r5, r6, r7 = values[4], values[5], values[6], values[7]
-    i = 8
-    while i < n - n % 8:
-        r0 += values[i]
-        r1 += values[i + 1]
-        r2 += values[i + 2]
-        r3 += values[i + 3]
-        r4 += values[i + 4]
-        r5 += values[i + 5]
-        r6 += values[i + 6]
-        r7 += values[i + 7]
-        i += 8
-    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        total += values[i]
-        i += 1
-    return total
-
-
-@leaf
-def _pairwise_large(values, n):
-    # n > 128: halves (a multiple of 8 first), recursively; not inlined, being recursive
-    if n <= _PAIRWISE_BLOCK:
-        return _pairwise_block(values, n)  # n >= 64 here
-    half = n // 2
-    half -= half % 8
-    return _pairwise_large(values, half) + _pairwise_large(values[half:], n - half)
 
 
 @intrinsic

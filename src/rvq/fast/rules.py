@@ -35,7 +35,8 @@ from rvq.units import batch, commands, learner, ml_evaluation, qlearning, reinfo
 from rvq.units import numerics as emulated
 
 INLINED: tuple = (
-    emulated.copy_into, emulated.largest, emulated.weighted_sum_n, emulated.weighted_sum_gathered,
+    emulated.copy_into, emulated.largest, emulated.pairwise_sum, emulated.pairwise_block,
+    emulated.weighted_sum_n, emulated.weighted_sum_gathered,
     emulated.weighted_rows_gathered, emulated.weighted_column_gathered,
     features.encode_into, commands.to_action,
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
@@ -58,13 +59,13 @@ INLINED: tuple = (
 CALLED: tuple = (
     geometry.segment_touches_any, navigation.move, bar_rules.bar_transition, bar_rules.bar_fault,
     bar_rules.unit_box, bar_rules.team_start, bar_layouts.robot_may_stand, bar_layouts.team_may_start,
-    geometry.segment_touches_box, emulated.all_finite, commands.locate, commands.scaled_offset,
+    geometry.segment_touches_box, emulated.all_finite, emulated.pairwise_halves, commands.locate,
+    commands.scaled_offset,
     qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
     ml_evaluation.ml_steps, learner.same_values, srv.srv_learn, sojourn.sojourn_learn,
 )
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,
-    emulated.pairwise_sum: numerics.pairwise_sum,
     emulated.draw_index: numerics.draw_index,
     features.hashed_index: fcmac.hashed_index,
     emulated.generator_at: numerics.generator_at,

@@ -9,10 +9,11 @@ compiled engine (``rvq.fast``) nothing fixed to reproduce. Numpy's own reduction
 order everywhere: pairwise summation along the contiguous axis, which for fewer than 8
 terms is plain left-to-right addition.
 
-The scalar functions below the line are *emulated* rules: the rules of rvq.units,
+The scalar functions in the first section are *emulated* rules: the rules of rvq.units,
 rvq.features and rvq.envs call them, here they are the library call the readable path
 makes, and rvq.fast.numerics registers, for each, a compiled implementation that gives
-the same bits (numba's own ``hypot``, ``sum`` and ``integers`` do not).
+the same bits (numba's own ``hypot`` and ``integers`` do not). Numpy's summation order is
+not emulated but written out (:func:`pairwise_sum`), so both paths run the same code.
 """
 
 from __future__ import annotations
@@ -44,11 +45,6 @@ def hypot(x: float, y: float) -> float:
     return math.hypot(x, y)
 
 
-def pairwise_sum(values: np.ndarray, n: int) -> float:
-    """``values[:n].sum()`` in numpy's pairwise order (compiled: rvq.fast.numerics.pairwise_sum)."""
-    return float(values[:n].sum())
-
-
 def draw_index(rng: np.random.Generator, n: int) -> int:
     """``rng.integers(n)`` (compiled: rvq.fast.numerics.draw_index, the same draw)."""
     return int(rng.integers(n))
@@ -70,6 +66,58 @@ def largest(values: np.ndarray, n: int) -> float:
         if values[i] > best or values[i] != values[i]:
             best = values[i]
     return best
+
+
+def pairwise_sum(values: np.ndarray, n: int) -> float:
+    """``values[:n].sum()``, written out in numpy's order so that compiled code gives the same bits.
+
+    Numpy sums a contiguous float64 axis pairwise: left to right below 8 terms, in 8 running
+    sums (combined as a tree, then the remainder) up to 128 terms, and above that as two
+    halves, the first a multiple of 8 long, each summed the same way (its ``pairwise_sum``,
+    ``PW_BLOCKSIZE`` = 128). Both engines run this function; tests/units compare it with numpy.
+    """
+    if n < 8:
+        total = 0.0
+        for i in range(n):
+            total += values[i]
+        return total
+    if n <= _PAIRWISE_BLOCK:
+        return pairwise_block(values, n)
+    return pairwise_halves(values, n)
+
+
+_PAIRWISE_BLOCK = 128
+
+
+def pairwise_block(values: np.ndarray, n: int) -> float:
+    """:func:`pairwise_sum` for 8 <= n <= 128: eight running sums, combined as a tree, then the remainder."""
+    r0, r1, r2, r3 = values[0], values[1], values[2], values[3]
+    r4, r5, r6, r7 = values[4], values[5], values[6], values[7]
+    i = 8
+    while i < n - n % 8:
+        r0 += values[i]
+        r1 += values[i + 1]
+        r2 += values[i + 2]
+        r3 += values[i + 3]
+        r4 += values[i + 4]
+        r5 += values[i + 5]
+        r6 += values[i + 6]
+        r7 += values[i + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += values[i]
+        i += 1
+    return total
+
+
+def pairwise_halves(values: np.ndarray, n: int) -> float:
+    """:func:`pairwise_sum` for n > 128: the two halves (the first a multiple of 8), recursively."""
+    if n <= _PAIRWISE_BLOCK:
+        return pairwise_block(values, n)  # n >= 64 here
+    half = n // 2
+    half -= half % 8
+    return pairwise_halves(values, half) + pairwise_halves(values[half:], n - half)
 
 
 def weighted_sum_n(weights: np.ndarray, values: np.ndarray, n: int, products: np.ndarray) -> float:
