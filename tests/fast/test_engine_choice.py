@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -12,6 +13,7 @@ from rvq.errors import ConfigError
 from rvq.engine import runs as engines
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
 
+NO_NUMBA = "the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq"
 TINY = NavigationConfig(agent="q4", episodes=2, eval_every=1, eval_epsilon_episodes=1,
                         env=NavigationEnvConfig(max_episode_steps=5))
 
@@ -25,7 +27,7 @@ def test_importing_rvq_and_rvq_fast_does_not_import_numba():
 
 
 def test_without_numba_auto_runs_the_reference_and_fast_is_an_error(monkeypatch):
-    monkeypatch.setattr(fast, "available", lambda: False)
+    monkeypatch.setattr(fast, "unavailable", lambda: NO_NUMBA)
     ran = []
     monkeypatch.setattr(engines, "train_seed", lambda cfg, seed, agent_dir, agents="reference": ran.append(seed) or "reference run")
     assert engines.train_navigation_seed(TINY, 7, engine="auto") == "reference run"
@@ -38,7 +40,7 @@ def test_without_numba_the_bar_runs_on_the_reference_and_fast_is_an_error(monkey
     from rvq.engine import bar
     from rvq.experiments.bar import BarConfig
 
-    monkeypatch.setattr(fast, "available", lambda: False)
+    monkeypatch.setattr(fast, "unavailable", lambda: NO_NUMBA)
     ran = []
     monkeypatch.setattr(bar, "train_seed", lambda cfg, agent_dir, seed, agents="reference": ran.append(seed) or "reference run")
     assert engines.train_bar_seed(BarConfig(), 7, engine="auto") == "reference run"
@@ -54,3 +56,26 @@ def test_an_unknown_engine_is_a_config_error():
 
 def test_auto_is_fast_when_numba_is_there():
     assert engines.resolve_engine("auto") == ("fast" if fast.available() else "reference")
+
+
+def test_with_numbas_jit_off_agents_run_the_reference_and_fast_is_one_line():
+    # NUMBA_DISABLE_JIT (numba's debugging switch) cannot run the kernels: they build numba
+    # structures and call its intrinsics. The agent a user calls falls back; --engine fast says why.
+    code = ("import gymnasium as gym, rvq\n"
+            "from rvq.agents import make_agent\n"
+            "env = gym.make('rvq/Navigation-v0')\n"
+            "agent = make_agent('rvq', env.observation_space, env.action_space, seed=0)\n"
+            "obs, _ = env.reset(seed=0)\n"
+            "action = agent.act(obs)\n"
+            "next_obs, reward, terminated, truncated, _ = env.step(action)\n"
+            "agent.update(obs, action, reward, next_obs, terminated, truncated)\n"
+            "print(agent.engine, env.action_space.contains(action))\n")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["reference", "True"]
+    cli = subprocess.run([sys.executable, "-m", "rvq.cli.main", "compile"], capture_output=True, text=True, env=env,
+                         timeout=120)
+    assert cli.returncode == 2
+    assert cli.stderr.strip().splitlines() == [
+        "rvq: error: the fast engine needs numba's JIT, and NUMBA_DISABLE_JIT is set: use engine 'reference'"]

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from rvq.errors import ConfigError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -16,8 +15,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from rvq import fast
 
-    if not fast.available():
-        raise ConfigError("the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq")
+    fast.resolve_engine("fast")  # a one-line error where it cannot run
     from rvq.engine.warmup import TASKS, ensure_compiled, to_stderr
 
     seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)

@@ -15,31 +15,39 @@ from types import ModuleType
 
 from rvq.errors import ConfigError
 
-__all__ = ["ENGINES", "available", "kernels", "resolve_engine"]
+__all__ = ["ENGINES", "available", "kernels", "resolve_engine", "unavailable"]
 
 ENGINES = ("auto", "reference", "fast")
 
 
 @cache
-def available() -> bool:
-    """Whether numba can be imported (importing it, the first time, when it is installed)."""
+def unavailable() -> str | None:
+    """Why the fast engine cannot run here, in one line, or None when it can (importing numba the first time)."""
     if importlib.util.find_spec("numba") is None:
-        return False
+        return "the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq"
     try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+        import numba
+    except ImportError as exc:
+        return f"the fast engine needs numba, which does not import here ({exc})"
+    if numba.config.DISABLE_JIT:
+        # the kernels build numba structures and call numba's intrinsics, which need the JIT
+        return "the fast engine needs numba's JIT, and NUMBA_DISABLE_JIT is set: use engine 'reference'"
+    return None
+
+
+def available() -> bool:
+    """Whether the fast engine can run: numba imports, with its JIT on."""
+    return unavailable() is None
 
 
 def resolve_engine(engine: str) -> str:
-    """``reference`` or ``fast``; ``auto`` picks fast when numba is importable, ``fast`` insists on it."""
+    """``reference`` or ``fast``; ``auto`` picks fast when it can run, ``fast`` insists on it."""
     if engine not in ENGINES:
         raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if engine == "auto":
         return "fast" if available() else "reference"
     if engine == "fast" and not available():
-        raise ConfigError("the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq")
+        raise ConfigError(unavailable())
     return engine
 
 

@@ -12,8 +12,6 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from rvq import fast
 from rvq.errors import ActionError, ConfigError
 
-ENGINES = ("auto", "fast", "reference")
-
 
 class RuleVectorEnv(VectorEnv):
     """A VectorEnv whose step is one call of an environment rule over all sub-environments.
@@ -28,15 +26,12 @@ class RuleVectorEnv(VectorEnv):
             raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
         if render_mode is not None:
             raise ConfigError(f"the native vector environment renders nothing: render_mode must be None, got {render_mode!r}")
-        if engine not in ENGINES:
-            raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-        if engine == "fast" and not fast.available():
-            raise ConfigError("engine 'fast' needs numba: pip install 'rvq[fast]'")
+        chosen = fast.resolve_engine(engine)
         self.num_envs = int(num_envs)
         self.render_mode = None
         self.metadata = dict(self.metadata)
         # compiled: the kernels' namespace; None steps the rules in plain Python
-        self._kernels = fast.kernels() if engine != "reference" and fast.available() else None
+        self._kernels = fast.kernels() if chosen == "fast" else None
         self.engine = "fast" if self._kernels is not None else "reference"
         self._generators: list[np.random.Generator | None] = [None] * self.num_envs
         self._table: np.ndarray | None = None
