@@ -15,9 +15,62 @@ helper gets an atomic increment and decrement per call, which was most of a step
 rvq.fast.numerics.draw_index calls; tests/fast would fail on a numba without them.)
 ``error_model="numpy"`` makes a division by zero give inf or nan, as the reference's
 numpy arithmetic does, instead of raising. ``nogil``: seeds run on threads.
+
+Importing this module also makes numba's inlining copy a helper's code in time linear in
+its size (:func:`_copy_blocks_with_one_memo`); the code it compiles is unchanged.
 """
 
+import copy
+import functools
+
 from numba import njit
+from numba.core import inline_closurecall, ir
+
+
+class _SharedMemoCopy:
+    """Stands in for the copy module inside numba's inliner, which copies a helper's IR block
+    by block, each with a memo of its own: every variable of a block copies the function's
+    whole scope (all its variables) again, so a copy costs blocks x variables, the square of
+    the helper's size (and a helper holds every helper inlined into it first). In a pass over
+    one IR's blocks (:func:`_copy_blocks_with_one_memo`) the blocks share one memo, as a
+    single deepcopy of all of them would: the scope is copied once, and the copy is the same."""
+
+    memos: dict | None = None
+
+    def __getattr__(self, name):
+        return getattr(copy, name)
+
+    def deepcopy(self, x, memo=None):
+        if memo is None and self.memos is not None and isinstance(x, ir.Block):
+            memo = self.memos.setdefault(id(x.scope), {})  # the scopes live as long as self.memos
+        return copy.deepcopy(x, memo)
+
+
+def _copy_blocks_with_one_memo() -> bool:
+    """Install :class:`_SharedMemoCopy` around numba's ``InlineWorker.inline_ir``; False if numba's
+    inliner is not the one this was written for (numba 0.68): then inlining stays as numba has it."""
+    worker = getattr(inline_closurecall, "InlineWorker", None)
+    inline_ir = getattr(worker, "inline_ir", None)
+    installed = getattr(inline_closurecall, "copy", None)
+    if inline_ir is None or installed is not copy:
+        return hasattr(installed, "memos")  # installed already (a reload), or not numba's layout
+    shared = _SharedMemoCopy()
+
+    @functools.wraps(inline_ir)
+    def one_memo_per_ir(*args, **kwargs):
+        outer, shared.memos = shared.memos, {}
+        try:
+            return inline_ir(*args, **kwargs)
+        finally:
+            shared.memos = outer
+
+    worker.inline_ir = one_memo_per_ir
+    inline_closurecall.copy = shared
+    return True
+
+
+LINEAR_INLINE_COPY = _copy_blocks_with_one_memo()
+"""Whether numba's inliner copies with one memo per IR here (tests/fast checks it on the pinned numba)."""
 
 helper = njit(cache=True, inline="always")
 leaf = njit(cache=True, error_model="numpy", _nrt=False)
