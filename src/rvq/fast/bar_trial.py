@@ -91,7 +91,9 @@ def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles
     their own, and learning and evaluation trials are two kernels, not one.
     """
     mx, my, sx, sy = _start(world, master, slave, env_rng)
-    m_home, s_home, m_command, s_command = 0, 0, -1, -1
+    # not literals: typed as the constants 0 and -1 first, they had numba compile every called
+    # rule that takes a home or a command (the SRV and the sojourn updates) a second time
+    m_home, s_home, m_command, s_command = np.int64(0), np.int64(0), np.int64(-1), np.int64(-1)
     for i in range(2):
         if i == 1 or not master_fixed:
             home = _encode_current(master if i == 0 else slave)
