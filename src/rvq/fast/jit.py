@@ -16,15 +16,20 @@ rvq.fast.numerics.draw_index calls; tests/fast would fail on a numba without the
 ``error_model="numpy"`` makes a division by zero give inf or nan, as the reference's
 numpy arithmetic does, instead of raising. ``nogil``: seeds run on threads.
 
-Importing this module also makes numba's inlining copy a helper's code in time linear in
-its size (:func:`_copy_blocks_with_one_memo`); the code it compiles is unchanged.
+Importing this module also takes two squares out of numba's front end, which the
+kernels, a whole episode or trial of inlined helpers each, made most of their compile
+time: numba's inlining copies a helper's code in time linear in its size
+(:func:`_copy_blocks_with_one_memo`), and its SSA pass rewrites, for each variable it
+renames, only the blocks that mention it (:func:`_rewrite_only_blocks_that_mention`).
+Both leave the IR, so the compiled code, as it was; a numba whose internals differ
+keeps its own ways (tests/fast checks they are installed on the pinned numba).
 """
 
 import copy
 import functools
 
 from numba import njit
-from numba.core import inline_closurecall, ir
+from numba.core import inline_closurecall, ir, ssa
 
 
 class _SharedMemoCopy:
@@ -75,3 +80,50 @@ LINEAR_INLINE_COPY = _copy_blocks_with_one_memo()
 helper = njit(cache=True, inline="always")
 leaf = njit(cache=True, error_model="numpy", _nrt=False)
 kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+
+
+def _rewrite_only_blocks_that_mention() -> bool:
+    """Make numba's SSA pass skip, for each variable it renames, the blocks without it.
+
+    ``ssa._run_ssa`` renames each variable assigned more than once, one at a time, and each
+    time both of its rewrites (fresh names for the assignments, then each use to its
+    reaching assignment) visit every statement of the function: variables x statements.
+    A block in which the variable does not appear comes out of both as it went in, so
+    here they see only the blocks that mention it, in their order (the first assignment
+    keeps the name either way), and the others are copied as the rewrite would copy them. Which blocks mention a name is read once, before the
+    renaming, which renames only the variable at hand. False if numba's SSA module is
+    not the one this was written for (numba 0.68).
+    """
+    run_ssa, rewrite = getattr(ssa, "_run_ssa", None), getattr(ssa, "_run_block_rewrite", None)
+    if run_ssa is None or rewrite is None:
+        return False
+    if getattr(run_ssa, "_rvq", False):
+        return True  # installed already (a reload)
+    mentions: list = [None]
+
+    @functools.wraps(run_ssa)
+    def indexed_run_ssa(blocks):
+        outer = mentions[0]
+        mentions[0] = {label: {v.name for stmt in block.body for v in stmt.list_vars()}
+                       for label, block in blocks.items()}
+        try:
+            return run_ssa(blocks)
+        finally:
+            mentions[0] = outer
+
+    @functools.wraps(rewrite)
+    def rewrite_mentions(blocks, states, handler):
+        index, name = mentions[0], states.get("varname")
+        if index is None or name is None or not all(label in index for label in blocks):
+            return rewrite(blocks, states, handler)
+        done = rewrite({label: b for label, b in blocks.items() if name in index[label]}, states, handler)
+        # the others as the rewrite returns an untouched block: a new block, the same statements
+        return {label: done[label] if label in done else b.copy() for label, b in blocks.items()}
+
+    indexed_run_ssa._rvq = True
+    ssa._run_ssa, ssa._run_block_rewrite = indexed_run_ssa, rewrite_mentions
+    return True
+
+
+LINEAR_SSA = _rewrite_only_blocks_that_mention()
+"""Whether numba's SSA pass rewrites only the blocks that mention a variable (tests/fast checks it)."""
