@@ -41,6 +41,7 @@ INLINED: tuple = (
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.reset_greedy_memory,
     qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward, qlearning.move_q, qlearning.stuck_value,
+    srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma,
     reinforcement.unit_reinforcement, srrv.srrv_learn,
     learner.explore_offset, learner.mean_offset, learner.learn_units, learner.act, learner.greedy, learner.learn,
     learner.learnt_entries_finite, learner.agent_act, learner.agent_update, learner.agent_reset,
@@ -50,19 +51,18 @@ INLINED: tuple = (
     bar_rules.bar_step, bar_rules.observe_master, bar_rules.observe_slave, bar_joint.step_teams,
 )
 # team_start takes the bar's world but runs once a trial: inlined into the trial, it made
-# every step slower (a whole run by about 7%, as measured). The SRV unit (its learning and
-# its mean, spread and inputs), the sojourn update, Boltzmann exploration and the stuck
-# step's update serve one agent kind, one option or rare steps: inlined, every kernel
-# carried (and numba and LLVM compiled) their code at every site, whatever the agent, and
-# numba's front end costs grow faster than the code (the navigation compile: 79-96 s of
-# CPU with them inlined, 56 s called, rvq.fast.jit's inliner fix in both).
+# every step slower (a whole run by about 7%, as measured). The SRV unit's learning, the
+# sojourn update, Boltzmann exploration and the stuck step's update serve one agent kind,
+# one option or rare steps: inlined, every kernel carried (and numba and LLVM compiled)
+# their code at every site, whatever the agent. (The SRV unit's mean, spread and inputs,
+# called too, made the bar's rvq runs about 7% slower: their calls sit in the trial's act.)
 CALLED: tuple = (
     geometry.segment_touches_any, navigation.move, bar_rules.bar_transition, bar_rules.bar_fault,
     bar_rules.unit_box, bar_rules.team_start, bar_layouts.robot_may_stand, bar_layouts.team_may_start,
     geometry.segment_touches_box, emulated.all_finite, commands.locate, commands.scaled_offset,
     qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
     ml_evaluation.ml_steps, learner.same_values, qlearning.boltzmann_command, qlearning.learn_q_stuck,
-    srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma, srv.srv_learn, sojourn.sojourn_learn,
+    srv.srv_learn, sojourn.sojourn_learn,
 )
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,
