@@ -56,7 +56,8 @@ def _without_labels(text: str) -> str:
 
 def _without_shortcuts(monkeypatch):
     monkeypatch.setattr(inline_closurecall, "copy", copy)
-    monkeypatch.setattr(inline_closurecall.InlineWorker, "inline_ir", inline_closurecall.InlineWorker.inline_ir.__wrapped__)
+    worker = inline_closurecall.InlineWorker
+    monkeypatch.setattr(worker, "inline_ir", worker.inline_ir.__wrapped__)
     monkeypatch.setattr(ssa, "_run_ssa", ssa._run_ssa.__wrapped__)
     monkeypatch.setattr(ssa, "_run_block_rewrite", ssa._run_block_rewrite.__wrapped__)
 

@@ -90,9 +90,10 @@ def _rewrite_only_blocks_that_mention() -> bool:
     reaching assignment) visit every statement of the function: variables x statements.
     A block in which the variable does not appear comes out of both as it went in, so
     here they see only the blocks that mention it, in their order (the first assignment
-    keeps the name either way), and the others are copied as the rewrite would copy them. Which blocks mention a name is read once, before the
-    renaming, which renames only the variable at hand. False if numba's SSA module is
-    not the one this was written for (numba 0.68).
+    keeps the name either way), and the others are copied as the rewrite copies them.
+    Which blocks mention a name is read once, before the renaming, which renames only the
+    variable at hand. False if numba's SSA module is not the one this was written for
+    (numba 0.68).
     """
     run_ssa, rewrite = getattr(ssa, "_run_ssa", None), getattr(ssa, "_run_block_rewrite", None)
     if run_ssa is None or rewrite is None:
