@@ -64,11 +64,25 @@ def copy_into(target: np.ndarray, source: np.ndarray, n: int) -> None:
 
 
 def largest(values: np.ndarray, n: int) -> float:
-    """``values[:n].max()``, NaN winning as in numpy."""
+    """``values[:n].max()``, NaN winning as in numpy: the first largest entry, or the last NaN.
+
+    A sum of the entries is NaN when any entry is (or +inf meets -inf): only then are
+    they scanned again, keeping every NaN met. Without that scan's test in the first loop,
+    compiled code keeps the maximum in one max instruction per entry instead of two
+    compares and two masked moves, a chain that was most of the cost of eq. (21)'s values.
+    """
     best = values[0]
+    check = float(best)
     for i in range(1, n):
-        if values[i] > best or values[i] != values[i]:
-            best = values[i]
+        v = values[i]
+        check += float(v)  # Python floats: no warning when the sum overflows
+        if v > best:
+            best = v
+    if check != check:
+        best = values[0]
+        for i in range(1, n):
+            if values[i] > best or values[i] != values[i]:
+                best = values[i]
     return best
 
 
@@ -98,11 +112,15 @@ def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndar
     if width == 1:
         out[0] = weighted_sum_gathered(weights, table[:, 0], rows, n, products)
         return
+    # each row and weight taken once: in compiled code, out[k]'s stores might alias them, so
+    # indexing table[rows[i], k] re-read both (and rows[i]'s sign) at every k
+    row, w = table[rows[0]], weights[0]
     for k in range(width):
-        out[k] = weights[0] * table[rows[0], k]
+        out[k] = w * row[k]
     for i in range(1, n):
+        row, w = table[rows[i]], weights[i]
         for k in range(width):
-            out[k] = out[k] + weights[i] * table[rows[i], k]
+            out[k] = out[k] + w * row[k]
 
 
 def weighted_column_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, k: int) -> float:

@@ -1,0 +1,61 @@
+"""The small loops of rvq.units.numerics against numpy and against the plain scans they replace, bit for bit."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from rvq.units.numerics import largest, weighted_rows_gathered, weighted_sum
+
+SEEDED = settings(derandomize=True, database=None, deadline=None, max_examples=400)
+
+# two NaNs with different bits, to tell which one a scan keeps
+NAN_A = np.frombuffer(np.uint64(0x7FF8000000000001).tobytes(), dtype=np.float64)[0]
+NAN_B = np.frombuffer(np.uint64(0xFFF8000000000002).tobytes(), dtype=np.float64)[0]
+SPECIAL = [0.0, -0.0, 1.0, -1.0, 2.5, np.inf, -np.inf, NAN_A, NAN_B, 1e308, -1e308]
+
+
+def scan(values, n):
+    """The left-to-right scan largest was written as: a larger entry or any NaN replaces the best."""
+    best = values[0]
+    for i in range(1, n):
+        if values[i] > best or values[i] != values[i]:
+            best = values[i]
+    return best
+
+
+def bits(x):
+    return np.float64(x).tobytes()
+
+
+@SEEDED
+@given(st.lists(st.sampled_from(SPECIAL) | st.floats(allow_nan=False, width=64), min_size=1, max_size=12))
+def test_largest_is_the_scan_to_the_bit(entries):
+    values = np.array(entries, dtype=np.float64)
+    for n in range(1, values.shape[0] + 1):
+        assert bits(largest(values, n)) == bits(scan(values, n))
+
+
+def test_largest_keeps_the_first_of_equal_zeros_and_the_last_nan():
+    assert bits(largest(np.array([-0.0, 0.0]), 2)) == bits(-0.0)
+    assert bits(largest(np.array([0.0, -0.0, 0.0]), 3)) == bits(0.0)
+    assert bits(largest(np.array([1.0, NAN_A, 3.0, NAN_B, 2.0]), 5)) == bits(NAN_B)
+    assert bits(largest(np.array([NAN_B, 3.0, NAN_A]), 2)) == bits(NAN_B)
+    assert largest(np.array([np.inf, -np.inf, 1.0]), 3) == np.inf  # inf + -inf is NaN: the scan decides
+    assert largest(np.array([1e308, 1e308, -np.inf]), 3) == 1e308
+
+
+@SEEDED
+@given(arrays(np.float64, (7, 5), elements=st.floats(-1e6, 1e6)), st.lists(st.integers(-7, 6), min_size=1, max_size=9),
+       st.data())
+def test_weighted_rows_gathered_is_numpys_weighted_sum(table, rows, data):
+    rows = np.array(rows, dtype=np.int64)
+    n = rows.shape[0]
+    weights = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    out, products = np.zeros(table.shape[1]), np.zeros(n)
+    weighted_rows_gathered(weights, table, rows, n, out, products)
+    np.testing.assert_array_equal(out, weighted_sum(weights, table[rows]))
+    # a strided view of a 3-D table, as the SRV unit's means take it
+    cube = np.repeat(table[:, None, :], 3, axis=1)
+    weighted_rows_gathered(weights, cube[:, 1, :], rows, n, out, products)
+    np.testing.assert_array_equal(out, weighted_sum(weights, table[rows]))
