@@ -250,7 +250,7 @@ def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices:
                 if t.tiling_sizes[k, d] == 1:
                     coords[d] = 0
             indices[i] = hashed_index(t.hash_multipliers, t.n_features, k, coords)
-    if t.normalise:
+    if t.normalise and tilings > 1:  # x / 1 is x: one tiling needs none of these divisions
         for i in range(tilings * per):
             weights[i] /= tilings
     return home
