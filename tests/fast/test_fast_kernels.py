@@ -59,6 +59,12 @@ def test_hypot_is_cpythons():
             assert K.hypot(x, y) == math.hypot(x, y)
     assert K.hypot(0.0, -0.0) == 0.0 and K.hypot(math.inf, math.nan) == math.inf
     assert math.isnan(K.hypot(math.nan, 1.0))
+    # the exponents where the bit-level scaling hands over to frexp and ldexp: the smallest normal
+    # coordinates (a smaller one is subnormal, as the result may be), and the largest, whose 2 ** -max_e is subnormal
+    for top in (2.0 ** -1022, 1.5 * 2.0 ** -1022, 2.0 ** -1021, 2.0 ** 1021, 2.0 ** 1022, 2.0 ** 1023, 1.7e308):
+        for x in rng.random(2_000) * top:
+            assert K.hypot(top, x) == math.hypot(top, x)
+            assert K.hypot(x * 0.999, -top * 0.999) == math.hypot(x * 0.999, -top * 0.999)
 
 
 def test_pairwise_sum_is_numpys():

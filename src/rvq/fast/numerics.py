@@ -86,9 +86,36 @@ def _fma(typingctx, x, y, z):
     return signature, codegen
 
 
+@intrinsic
+def _float_bits(typingctx, x):
+    """The IEEE 754 bits of a float64, as an int64."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _bits_float(typingctx, bits):
+    """The float64 of IEEE 754 bits."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
 @leaf
 def _norm2(x0, x1, top):
     # CPython's vector_norm for two non-negative finite coordinates, the larger one top > 0
+    biased = (_float_bits(top) >> 52) & 0x7FF
+    if 0 < biased <= 2044:
+        # a normal top whose 2 ** -max_e is normal too (every step's case): frexp's exponent and
+        # ldexp(1.0, -max_e) from the bits, and h / scale as h * 2 ** max_e, all exact, without
+        # the two library calls and a division on the result's path
+        max_e = biased - 1022
+        scale = _bits_float((1023 - max_e) << 52)
+        h = _norm2_scaled(x0 * scale, x1 * scale)
+        return h * _bits_float((1023 + max_e) << 52)
     max_e = math.frexp(top)[1]
     unscale = 1.0
     if max_e < -1023:
@@ -96,9 +123,14 @@ def _norm2(x0, x1, top):
         x0, x1, top, unscale = x0 / _DBL_MIN, x1 / _DBL_MIN, top / _DBL_MIN, _DBL_MIN
         max_e = math.frexp(top)[1]
     scale = math.ldexp(1.0, -max_e)
+    return unscale * (_norm2_scaled(x0 * scale, x1 * scale) / scale)
+
+
+@leaf
+def _norm2_scaled(x0, x1):
+    # vector_norm's sum of squares, its square root and the correction, on coordinates scaled below 1
     csum, frac1, frac2 = 1.0, 0.0, 0.0
     for v in (x0, x1):
-        v *= scale
         hi = v * v  # dl_mul(v, v): hi + lo == v * v exactly
         lo = _fma(v, v, -hi)
         total = csum + hi  # dl_fast_sum(csum, hi)
@@ -113,8 +145,7 @@ def _norm2(x0, x1, top):
     csum = total
     frac1 += lo
     x = csum - 1.0 + (frac1 + frac2)
-    h += x / (2.0 * h)
-    return unscale * (h / scale)
+    return h + x / (2.0 * h)
 
 
 @leaf
