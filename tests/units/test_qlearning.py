@@ -11,7 +11,8 @@ from hypothesis.extra.numpy import arrays
 from rvq.units import q_update, row_value
 from rvq.units.learner import workspace
 from rvq.units.qlearning import (BOLTZMANN, CELL, EPSILON, FCMAC, GREEDY_TARGET, BEHAVIOUR_TARGET, LMS_STEP,
-                                 NORMALISED_STEP, behaviour_command, greedy_command, interpolated_value, learn_q,
+                                 NORMALISED_STEP, behaviour_command, greedy_command, interpolated_value,
+                                 interpolated_values, learn_q,
                                  reset_greedy_memory)
 
 # Hypothesis runs derandomized (the same examples every run), without a deadline (no timed
@@ -133,6 +134,24 @@ def test_interpolated_value_weighs_the_cells_values_eq21():
     ws = workspace(2, 1, 2, 1)
     tables = SimpleNamespace(q=np.array([[1.0, 0.0], [2.0, 4.0]]))
     assert interpolated_value(params(), tables, np.array([0, 1]), np.array([0.75, 0.25]), ws) == pytest.approx(1.75)
+
+
+@SEEDED
+@given(st.data())
+def test_interpolated_values_of_two_states_are_each_ones_value_to_the_bit(data):
+    # cells shared in place, shared elsewhere, repeated (a hashed table's collision) or not shared
+    cells, tilings = data.draw(st.integers(2, 9)), data.draw(st.integers(1, 3))
+    n = data.draw(st.sampled_from([1, 2, 4])) * tilings
+    q = data.draw(arrays(float, (cells, 5), elements=st.floats(-50, 50) | st.sampled_from([0.0, -0.0, np.nan])))
+    tables = SimpleNamespace(q=q)
+    picks = [data.draw(arrays(np.int64, n, elements=st.integers(0, cells - 1))) for _ in range(2)]
+    weights = [data.draw(arrays(float, n, elements=st.floats(0.01, 1.0))) for _ in range(2)]
+    ws = workspace(5, 1, n, 2)
+    for p in (params(tilings=tilings), params(q_features=CELL, tilings=tilings),
+              params(target=BEHAVIOUR_TARGET, exploration=BOLTZMANN, temperature=0.5)):
+        pair = interpolated_values(p, tables, picks[0], weights[0], picks[1], weights[1], ws)
+        alone = [interpolated_value(p, tables, picks[i], weights[i], ws) for i in range(2)]
+        assert np.array(pair).tobytes() == np.array(alone).tobytes()
 
 
 q_rows = arrays(float, st.integers(1, 8), elements=st.floats(-1e3, 1e3, allow_nan=False))

@@ -26,8 +26,8 @@ import numpy as np
 from rvq.features.fcmac import FcmacScratch, FcmacTables, encode_into
 from rvq.units.commands import locate, to_action
 from rvq.units.numerics import all_finite, copy_into
-from rvq.units.qlearning import (BELLMAN, CELL, FCMAC, behaviour_command, greedy_command, interpolated_value, learn_q,
-                                 learn_q_stuck, q_row, reset_greedy_memory)
+from rvq.units.qlearning import (BELLMAN, CELL, FCMAC, behaviour_command, greedy_command, interpolated_value,
+                                 interpolated_values, learn_q, learn_q_stuck, q_row, reset_greedy_memory)
 from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
@@ -112,6 +112,8 @@ class Workspace(NamedTuple):
     unit_weights: np.ndarray
     gathered: np.ndarray
     gathered_v: np.ndarray
+    cell_values: np.ndarray
+    """V(X_i) of one state's active cells (rvq.units.qlearning.interpolated_values)."""
     greedy_last_obs: np.ndarray
     greedy_tried: np.ndarray
     greedy_memory: np.ndarray
@@ -130,7 +132,7 @@ def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int) -
         q_row=np.zeros(k), boltzmann=np.zeros(k), boltzmann_q=np.zeros(k), products=np.zeros(max(m, k)),
         offset=np.zeros(d), mean=np.zeros(d), action=np.zeros(d, dtype=np.float32),
         unit_rows=np.zeros(m, dtype=np.int64), unit_weights=np.zeros(m), gathered=np.zeros((m, d)),
-        gathered_v=np.zeros((2, m)), greedy_last_obs=np.zeros(obs_dims), greedy_tried=np.zeros(k, dtype=np.bool_),
+        gathered_v=np.zeros((2, m)), cell_values=np.zeros(m), greedy_last_obs=np.zeros(obs_dims), greedy_tried=np.zeros(k, dtype=np.bool_),
         greedy_memory=np.zeros(3, dtype=np.int64), sojourn_indices=np.zeros(m, dtype=np.int64),
         sojourn_weights=np.zeros(m), sojourn_memory=np.zeros(3, dtype=np.int64), sojourn_sums=np.zeros(2),
     )
@@ -216,8 +218,10 @@ def learn_units(p, tables, home, indices, weights, command, offset, reward, next
     """The refinement unit of (x, command) learns from r_s (eq. 21 or its variants), after Q learned."""
     if p.kind != RVQ and p.kind != SRV:
         return
-    v_next = interpolated_value(p, tables, next_indices, next_weights, ws)
-    v_here = interpolated_value(p, tables, indices, weights, ws) if p.reinforcement == ADVANTAGE else 0.0
+    if p.reinforcement == ADVANTAGE:
+        v_next, v_here = interpolated_values(p, tables, next_indices, next_weights, indices, weights, ws)
+    else:
+        v_next, v_here = interpolated_value(p, tables, next_indices, next_weights, ws), 0.0
     # a unit's v moves by alpha |r_s - r_max|: in reward units, a goal reward of 100 would
     # collapse sigma at once, so r_s is divided by the task's reward scale (1: unchanged)
     r_s = unit_reinforcement(p.reinforcement, reward, v_next, v_here, p.gamma, terminated) / p.reward_scale

@@ -66,24 +66,38 @@ def copy_into(target: np.ndarray, source: np.ndarray, n: int) -> None:
 def largest(values: np.ndarray, n: int) -> float:
     """``values[:n].max()``, NaN winning as in numpy: the first largest entry, or the last NaN.
 
-    A sum of the entries is NaN when any entry is (or +inf meets -inf): only then are
-    they scanned again, keeping every NaN met. Without that scan's test in the first loop,
-    compiled code keeps the maximum in one max instruction per entry instead of two
-    compares and two masked moves, a chain that was most of the cost of eq. (21)'s values.
+    The two halves are scanned side by side and the first half's maximum wins a tie, which
+    is the first largest entry; a sum of the entries is NaN when any entry is (or +inf meets
+    -inf), and only then are they scanned again, left to right, keeping every NaN met. In
+    compiled code each entry is then one max instruction on one of two chains half as long,
+    instead of two compares and two masked moves on one: these maxima (eqs. 20-21 and the
+    behaviour policy's, ten rows a navigation step) were a sixth of the step's time.
     """
-    best = values[0]
-    check = float(best)
-    for i in range(1, n):
-        v = values[i]
-        check += float(v)  # Python floats: no warning when the sum overflows
-        if v > best:
-            best = v
+    half = n // 2
+    first = values[0]
+    if half == 0:
+        return first
+    second = values[half]
+    check = float(first) + float(second)  # Python floats in the readable path: no overflow warning
+    for i in range(1, half):
+        v, w = values[i], values[half + i]
+        check += float(v) + float(w)
+        if v > first:
+            first = v
+        if w > second:
+            second = w
+    for i in range(2 * half, n):
+        w = values[i]
+        check += float(w)
+        if w > second:
+            second = w
     if check != check:
-        best = values[0]
+        first = values[0]
         for i in range(1, n):
-            if values[i] > best or values[i] != values[i]:
-                best = values[i]
-    return best
+            if values[i] > first or values[i] != values[i]:
+                first = values[i]
+        return first
+    return second if second > first else first
 
 
 def weighted_sum_n(weights: np.ndarray, values: np.ndarray, n: int, products: np.ndarray) -> float:

@@ -96,6 +96,35 @@ def interpolated_value(p, tables, indices, weights, ws):
     return pairwise_sum(terms, n)
 
 
+def interpolated_values(p, tables, indices, weights, other_indices, other_weights, ws):
+    """:func:`interpolated_value` of two states, ``(V_hat(x), V_hat(x'))``, to the same bits.
+
+    V(X_i) is a function of cell i's row alone, so a cell active in both states (most are:
+    a step seldom leaves the cells around the robot) is valued once, into ws.cell_values.
+    """
+    n = indices.shape[0]
+    renormalise = p.q_features == CELL and p.tilings > 1
+    total, other_total = 1.0, 1.0
+    if renormalise:
+        n //= p.tilings
+        total, other_total = pairwise_sum(weights, n), pairwise_sum(other_weights, n)
+    values, terms = ws.cell_values, ws.products
+    for i in range(n):
+        values[i] = row_value(p, tables.q[indices[i]], ws)
+        terms[i] = (weights[i] / total if renormalise else weights[i]) * values[i]
+    value = pairwise_sum(terms, n)
+    for i in range(n):
+        cell = other_indices[i]
+        j = i  # the same corner of the same cells, the usual case, first
+        if indices[j] != cell:
+            j = 0
+            while j < n and indices[j] != cell:
+                j += 1
+        v = values[j] if j < n else row_value(p, tables.q[cell], ws)
+        terms[i] = (other_weights[i] / other_total if renormalise else other_weights[i]) * v
+    return value, pairwise_sum(terms, n)
+
+
 def behaviour_command(p, rng, row, ws):
     """The exploring command: epsilon-greedy (ties broken at random) or Boltzmann."""
     best = largest(row, row.shape[0])
