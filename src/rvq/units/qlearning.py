@@ -91,8 +91,8 @@ def interpolated_value(p, tables, indices, weights, ws):
         total = pairwise_sum(weights, n)
     terms = ws.products
     for i in range(n):
-        b = weights[i] / total if renormalise else weights[i]
-        terms[i] = b * row_value(p, tables.q[indices[i]], ws)
+        terms[i] = row_value(p, tables.q[indices[i]], ws)
+    weighted_terms(weights, terms, n, total, renormalise, terms)
     return pairwise_sum(terms, n)
 
 
@@ -111,7 +111,7 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
     values, terms = ws.cell_values, ws.products
     for i in range(n):
         values[i] = row_value(p, tables.q[indices[i]], ws)
-        terms[i] = (weights[i] / total if renormalise else weights[i]) * values[i]
+    weighted_terms(weights, values, n, total, renormalise, terms)
     value = pairwise_sum(terms, n)
     for i in range(n):
         cell = other_indices[i]
@@ -120,9 +120,23 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
             j = 0
             while j < n and indices[j] != cell:
                 j += 1
-        v = values[j] if j < n else row_value(p, tables.q[cell], ws)
-        terms[i] = (other_weights[i] / other_total if renormalise else other_weights[i]) * v
+        terms[i] = values[j] if j < n else row_value(p, tables.q[cell], ws)
+    weighted_terms(other_weights, terms, n, other_total, renormalise, terms)
     return value, pairwise_sum(terms, n)
+
+
+def weighted_terms(weights, values, n, total, renormalise, terms):
+    """terms[i] = b_i V(X_i), b_i the membership (over ``total`` when renormalised); ``values`` may be ``terms``.
+
+    A loop of its own: with the choice inside the loop that fills ``values``, compiled code
+    divided every membership whether renormalised or not.
+    """
+    if renormalise:
+        for i in range(n):
+            terms[i] = (weights[i] / total) * values[i]
+    else:
+        for i in range(n):
+            terms[i] = weights[i] * values[i]
 
 
 def behaviour_command(p, rng, row, ws):
