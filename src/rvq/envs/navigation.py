@@ -108,11 +108,13 @@ def in_goal(world: World, x: float, y: float) -> bool:
     return (g[0] <= x) & (x <= g[2]) & (g[1] <= y) & (y <= g[3])
 
 
-def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fraction: float):
+def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fraction: float, measure: bool = True):
     """:meth:`NavigationEnv.step`'s physics from ``(x, y)`` for the action ``fraction`` (of pi; clipped to [-1, 1]).
 
     Returns ``(x, y, reward, terminated, bumped, distance moved)``; the noise, when the
-    world has any, is drawn from ``rng``: the heading's first, then the distance's.
+    world has any, is drawn from ``rng``: the heading's first, then the distance's. Without
+    ``measure`` the distance is 0.0: a loop that measures the moves later, as
+    rvq.fast.episodes.learn_episode does, in batches.
     """
     # min(max(fraction, -1.0), 1.0), NaN and -0.0 alike, in branches: a fifth of the builtins' cost in Python
     if fraction > 1.0:
@@ -128,7 +130,7 @@ def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fract
     nx, ny, bumped = move(x, y, heading, distance, world.obstacles, world.field)
     if bumped:
         return x, y, world.bump_reward, world.bump_terminates, True, 0.0
-    moved = hypot(nx - x, ny - y)
+    moved = hypot(nx - x, ny - y) if measure else 0.0
     if in_goal(world, nx, ny):
         return nx, ny, world.goal_reward, True, False, moved
     return nx, ny, world.step_reward, False, False, moved

@@ -10,13 +10,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from rvq.fast.jit import kernel
+from rvq.fast.jit import kernel, leaf
 from rvq.envs.navigation import in_goal, observe, step_robot
 from rvq.features.fcmac import encode_into
 from rvq.units.commands import to_action
 from rvq.units.learner import greedy, learn, same_values
 from rvq.units.qlearning import behaviour_command, q_row, q_row_after_learn_q, reset_greedy_memory
 from rvq.units.learner import explore_offset
+from rvq.units.numerics import hypot
+
+
+@leaf
+def measured(moves, n, travelled):
+    """``travelled`` plus the lengths of the first n moves, added in order (as step by step)."""
+    for i in range(n):
+        travelled += hypot(moves[i, 0], moves[i, 1])
+    return travelled
 
 
 @kernel
@@ -30,6 +39,9 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
     reset_greedy_memory(ws)
     total, bumps, success, travelled = 0.0, 0, False, 0.0
     steps, command, row_kept = 0, 0, False
+    # each move's length (CPython's hypot, emulated) was a long chain of dependent arithmetic
+    # inside the step, about a tenth of it; measured in batches, the lengths overlap
+    moves, unmeasured = o.moves, 0
     for steps in range(1, max_steps + 1):
         if row_kept:  # the last update computed this row; it changed only the last command's column
             q_row_after_learn_q(tables, indices, weights, command, ws)
@@ -42,9 +54,13 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
             ws.offset[:] = 0.0
         offset = ws.offset
         to_action(p.centres, p.half_widths, p.action_low, p.action_high, p.circular, command, offset, ws.action)
-        x, y, reward, terminated, bumped, moved = step_robot(world, env_rng, x, y, ws.action[0])
+        nx, ny, reward, terminated, bumped, _ = step_robot(world, env_rng, x, y, ws.action[0], False)
         if not bumped:
-            travelled += moved
+            moves[unmeasured, 0], moves[unmeasured, 1] = nx - x, ny - y
+            unmeasured += 1
+            if unmeasured == moves.shape[0]:
+                travelled, unmeasured = measured(moves, unmeasured, travelled), 0
+        x, y = nx, ny
         observe(world, x, y, next_obs)
         next_home = encode_into(fc, next_obs, o.fcmac, next_indices, next_weights)
         row_kept = learn(p, tables, ws, home, indices, weights, command, offset, reward, next_home, next_indices,
@@ -58,7 +74,7 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
         if terminated:
             success = in_goal(world, x, y)
             break
-    return steps, total, success, travelled, bumps
+    return steps, total, success, measured(moves, unmeasured, travelled), bumps
 
 
 @kernel

@@ -106,16 +106,8 @@ def _bits_float(typingctx, bits):
 
 @leaf
 def _norm2(x0, x1, top):
-    # CPython's vector_norm for two non-negative finite coordinates, the larger one top > 0
-    biased = (_float_bits(top) >> 52) & 0x7FF
-    if 0 < biased <= 2044:
-        # a normal top whose 2 ** -max_e is normal too (every step's case): frexp's exponent and
-        # ldexp(1.0, -max_e) from the bits, and h / scale as h * 2 ** max_e, all exact, without
-        # the two library calls and a division on the result's path
-        max_e = biased - 1022
-        scale = _bits_float((1023 - max_e) << 52)
-        h = _norm2_scaled(x0 * scale, x1 * scale)
-        return h * _bits_float((1023 + max_e) << 52)
+    # CPython's vector_norm for two non-negative finite coordinates, the larger one top > 0,
+    # by frexp and ldexp: for the exponents hypot's own route does not take
     max_e = math.frexp(top)[1]
     unscale = 1.0
     if max_e < -1023:
@@ -157,6 +149,15 @@ def hypot(x, y):
     if math.isnan(x0) or math.isnan(x1):
         return math.nan
     top = max(x0, x1)
+    biased = (_float_bits(top) >> 52) & 0x7FF
+    if 0 < biased <= 2044:
+        # a normal top whose 2 ** -max_e is normal too (every step's case): frexp's exponent and
+        # ldexp(1.0, -max_e) from the bits, and h / scale as h * 2 ** max_e, all exact. Without
+        # the two library calls, the division on the result's path and the call to _norm2,
+        # which made the step spill its registers, this was a tenth of a navigation step.
+        max_e = biased - 1022
+        scale = _bits_float((1023 - max_e) << 52)
+        return _norm2_scaled(x0 * scale, x1 * scale) * _bits_float((1023 + max_e) << 52)
     if top == 0.0:
         return 0.0
     return _norm2(x0, x1, top)

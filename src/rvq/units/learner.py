@@ -148,12 +148,19 @@ class Observations(NamedTuple):
     next_indices: np.ndarray
     next_weights: np.ndarray
     fcmac: FcmacScratch
+    moves: np.ndarray
+    """(MOVES, 2): the moves (dx, dy) whose lengths a compiled episode has yet to add to its path."""
+
+
+MOVES = 64
+"""How many moves a compiled navigation episode keeps before measuring them (rvq.fast.episodes)."""
 
 
 def observations(obs_dims: int, n_active: int, scratch: FcmacScratch) -> Observations:
     m = n_active
     return Observations(np.zeros(obs_dims, dtype=np.float32), np.zeros(obs_dims, dtype=np.float32),
-                        np.zeros(m, dtype=np.int64), np.zeros(m), np.zeros(m, dtype=np.int64), np.zeros(m), scratch)
+                        np.zeros(m, dtype=np.int64), np.zeros(m), np.zeros(m, dtype=np.int64), np.zeros(m), scratch,
+                        np.zeros((MOVES, 2)))
 
 
 class Learner(NamedTuple):
