@@ -1,4 +1,4 @@
-"""The small loops of rvq.units.numerics against numpy and against the plain scans they replace, bit for bit."""
+"""largest and weighted_rows_gathered (rvq.units.numerics) against numpy and the scans they replace, to the bit."""
 
 import numpy as np
 from hypothesis import given, settings
