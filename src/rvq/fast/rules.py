@@ -35,11 +35,11 @@ from rvq.units import batch, commands, learner, ml_evaluation, qlearning, reinfo
 from rvq.units import numerics as emulated
 
 INLINED: tuple = (
-    emulated.copy_into, emulated.largest, emulated.weighted_sum_n, emulated.weighted_sum_gathered,
+    emulated.copy_into, emulated.weighted_sum_n, emulated.weighted_sum_gathered,
     emulated.weighted_rows_gathered, emulated.weighted_column_gathered,
     features.encode_into, commands.to_action,
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
-    qlearning.interpolated_values, qlearning.weighted_terms,
+    qlearning.interpolated_values,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.boltzmann_command,
     qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward,
     qlearning.move_q, qlearning.stuck_value, qlearning.learn_q_stuck,
@@ -62,6 +62,7 @@ CALLED: tuple = (
     geometry.segment_touches_box, emulated.all_finite, commands.locate, commands.scaled_offset,
     qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
     ml_evaluation.ml_steps, learner.same_values, srv.srv_learn, sojourn.sojourn_learn,
+    emulated.largest, qlearning.weighted_terms,
 )
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,
