@@ -35,11 +35,12 @@ from rvq.units import batch, commands, learner, ml_evaluation, qlearning, reinfo
 from rvq.units import numerics as emulated
 
 INLINED: tuple = (
-    emulated.copy_into, emulated.largest, emulated.pairwise_sum, emulated.pairwise_block,
+    emulated.copy_into, emulated.pairwise_sum, emulated.pairwise_block,
     emulated.weighted_sum_n, emulated.weighted_sum_gathered,
     emulated.weighted_rows_gathered, emulated.weighted_column_gathered,
     features.encode_into, commands.to_action,
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
+    qlearning.interpolated_values,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.reset_greedy_memory,
     qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward, qlearning.move_q, qlearning.stuck_value,
     srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma,
@@ -57,6 +58,8 @@ INLINED: tuple = (
 # one option or rare steps: inlined, every kernel carried (and numba and LLVM compiled)
 # their code at every site, whatever the agent. (The SRV unit's mean, spread and inputs,
 # called too, made the bar's rvq runs about 7% slower: their calls sit in the trial's act.)
+# A row's maximum (largest) and eq. (21)'s weighted terms are called: inlined, they added
+# 40-55 s of CPU to the navigation compile for about half of their speed-up.
 CALLED: tuple = (
     geometry.segment_touches_any, navigation.move, bar_rules.bar_transition, bar_rules.bar_fault,
     bar_rules.unit_box, bar_rules.team_start, bar_layouts.robot_may_stand, bar_layouts.team_may_start,
@@ -64,7 +67,7 @@ CALLED: tuple = (
     commands.scaled_offset,
     qlearning.q_update, qlearning.boltzmann_value, srrv.srrv_sigma, srv.srv_delta_w, srv.map_reward,
     ml_evaluation.ml_steps, learner.same_values, qlearning.boltzmann_command, qlearning.learn_q_stuck,
-    srv.srv_learn, sojourn.sojourn_learn,
+    srv.srv_learn, sojourn.sojourn_learn, emulated.largest, qlearning.weighted_terms,
 )
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,

@@ -60,12 +60,40 @@ def copy_into(target: np.ndarray, source: np.ndarray, n: int) -> None:
 
 
 def largest(values: np.ndarray, n: int) -> float:
-    """``values[:n].max()``, NaN winning as in numpy."""
-    best = values[0]
-    for i in range(1, n):
-        if values[i] > best or values[i] != values[i]:
-            best = values[i]
-    return best
+    """``values[:n].max()``, NaN winning as in numpy: the first largest entry, or the last NaN.
+
+    The two halves are scanned side by side and the first half's maximum wins a tie, which
+    is the first largest entry; a sum of the entries is NaN when any entry is (or +inf meets
+    -inf), and only then are they scanned again, left to right, keeping every NaN met. In
+    compiled code each entry is then one max instruction on one of two chains half as long,
+    instead of two compares and two masked moves on one: these maxima (eqs. 20-21 and the
+    behaviour policy's, ten rows a navigation step) were a sixth of the step's time.
+    """
+    half = n // 2
+    first = values[0]
+    if half == 0:
+        return first
+    second = values[half]
+    check = float(first) + float(second)  # Python floats in the readable path: no overflow warning
+    for i in range(1, half):
+        v, w = values[i], values[half + i]
+        check += float(v) + float(w)
+        if v > first:
+            first = v
+        if w > second:
+            second = w
+    for i in range(2 * half, n):
+        w = values[i]
+        check += float(w)
+        if w > second:
+            second = w
+    if check != check:
+        first = values[0]
+        for i in range(1, n):
+            if values[i] > first or values[i] != values[i]:
+                first = values[i]
+        return first
+    return second if second > first else first
 
 
 def pairwise_sum(values: np.ndarray, n: int) -> float:
@@ -146,11 +174,15 @@ def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndar
     if width == 1:
         out[0] = weighted_sum_gathered(weights, table[:, 0], rows, n, products)
         return
+    # each row and weight taken once: in compiled code, out[k]'s stores might alias them, so
+    # indexing table[rows[i], k] re-read both (and rows[i]'s sign) at every k
+    row, w = table[rows[0]], weights[0]
     for k in range(width):
-        out[k] = weights[0] * table[rows[0], k]
+        out[k] = w * row[k]
     for i in range(1, n):
+        row, w = table[rows[i]], weights[i]
         for k in range(width):
-            out[k] = out[k] + weights[i] * table[rows[i], k]
+            out[k] = out[k] + w * row[k]
 
 
 def weighted_column_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, k: int) -> float:

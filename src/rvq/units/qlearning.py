@@ -91,9 +91,52 @@ def interpolated_value(p, tables, indices, weights, ws):
         total = pairwise_sum(weights, n)
     terms = ws.products
     for i in range(n):
-        b = weights[i] / total if renormalise else weights[i]
-        terms[i] = b * row_value(p, tables.q[indices[i]], ws)
+        terms[i] = row_value(p, tables.q[indices[i]], ws)
+    weighted_terms(weights, terms, n, total, renormalise, terms)
     return pairwise_sum(terms, n)
+
+
+def interpolated_values(p, tables, indices, weights, other_indices, other_weights, ws):
+    """:func:`interpolated_value` of two states, ``(V_hat(x), V_hat(x'))``, to the same bits.
+
+    V(X_i) is a function of cell i's row alone, so a cell active in both states (most are:
+    a step seldom leaves the cells around the robot) is valued once, into ws.cell_values.
+    """
+    n = indices.shape[0]
+    renormalise = p.q_features == CELL and p.tilings > 1
+    total, other_total = 1.0, 1.0
+    if renormalise:
+        n //= p.tilings
+        total, other_total = pairwise_sum(weights, n), pairwise_sum(other_weights, n)
+    values, terms = ws.cell_values, ws.products
+    for i in range(n):
+        values[i] = row_value(p, tables.q[indices[i]], ws)
+    weighted_terms(weights, values, n, total, renormalise, terms)
+    value = pairwise_sum(terms, n)
+    for i in range(n):
+        cell = other_indices[i]
+        j = i  # the same corner of the same cells, the usual case, first
+        if indices[j] != cell:
+            j = 0
+            while j < n and indices[j] != cell:
+                j += 1
+        terms[i] = values[j] if j < n else row_value(p, tables.q[cell], ws)
+    weighted_terms(other_weights, terms, n, other_total, renormalise, terms)
+    return value, pairwise_sum(terms, n)
+
+
+def weighted_terms(weights, values, n, total, renormalise, terms):
+    """terms[i] = b_i V(X_i), b_i the membership (over ``total`` when renormalised); ``values`` may be ``terms``.
+
+    A loop of its own: with the choice inside the loop that fills ``values``, compiled code
+    divided every membership whether renormalised or not.
+    """
+    if renormalise:
+        for i in range(n):
+            terms[i] = (weights[i] / total) * values[i]
+    else:
+        for i in range(n):
+            terms[i] = weights[i] * values[i]
 
 
 def behaviour_command(p, rng, row, ws):
