@@ -101,22 +101,3 @@ def test_the_smallest_runs_are_the_experiments_defaults():
     assert dataclasses.asdict(smallest.env) == dataclasses.asdict(BarEnvConfig(max_cycles=2))
     for name in ("eval_epsilon", "master_shares_violations", "freeze_master", "master_skips_team_undo"):
         assert getattr(smallest, name) == getattr(bar, name)
-
-
-def test_a_run_goes_on_while_its_other_tasks_compile(compiled, monkeypatch):
-    # rvq reproduce's order: it waits for navigation, trains it, and only then for the bar
-    monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
-    monkeypatch.setattr(warmup, "available_cores", lambda: 2)
-    with warmup.start_compiling(("navigation", "bar")) as compiling:
-        assert sorted(compiling.futures) == ["bar", "navigation"]
-        assert compiling.wait("navigation") > 0
-        assert compiling.wait("agent") == 0.0  # a task it was not asked for: nothing to wait for
-        assert compiling.wait("bar") > 0
-    assert all(f.done() for f in compiling.futures.values())
-
-
-def test_on_one_core_nothing_starts_and_nothing_is_waited_for(compiled, monkeypatch):
-    monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
-    with warmup.start_compiling(("navigation", "bar"), workers=1) as compiling:
-        assert compiling.todo == ["navigation", "bar"] and compiling.futures == {} and compiling.pool is None
-        assert compiling.wait("bar") == 0.0

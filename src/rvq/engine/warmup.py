@@ -62,49 +62,17 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, workers: int = 0, now: bool
     otherwise on the kernels' first call, by the run that asked. ``note`` hears what is
     compiled, before the wait.
     """
-    with start_compiling(tasks, workers=workers, note=note) as compiling:
-        if compiling.todo and not compiling.futures:
-            return {task: compile_task(task) for task in compiling.todo} if now else {}
-        return {task: compiling.wait(task) for task in compiling.todo}
-
-
-@dataclass
-class Compiling:
-    """Tasks compiling in processes of their own while the caller goes on (:func:`start_compiling`)."""
-
-    todo: list[str]
-    futures: dict = field(default_factory=dict)
-    pool: ProcessPoolExecutor | None = None
-
-    def wait(self, task: str) -> float:
-        """Block until ``task``'s kernels are cached; the seconds its compile took (0 if not compiled here)."""
-        future = self.futures.get(task)
-        return future.result() if future is not None else 0.0
-
-    def __enter__(self) -> Compiling:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self.pool is not None:
-            # on an error the caller is not kept waiting for a compile it no longer needs
-            self.pool.shutdown(wait=exc[0] is None, cancel_futures=True)
-
-
-def start_compiling(tasks: Sequence[str], *, workers: int = 0,
-                    note: Callable[[str], None] | None = None) -> Compiling:
-    """Start compiling the uncached kernels of ``tasks``, one process per task, when two or more
-    cores may be used; the caller runs what is compiled already and waits for the rest
-    (``rvq reproduce`` trains navigation while the bar compiles). With one core nothing
-    starts: each kernel compiles on its first call, in the run that makes it."""
     todo = missing(tasks)
-    if todo and note is not None:
+    if not todo:
+        return {}
+    if note is not None:
         note(f"compiling the fast engine for {' and '.join(todo)} (the first run on this machine; "
              "cached for the next)")
     workers = min(available_cores() if workers <= 0 else workers, len(todo))
-    if workers < 2:
-        return Compiling(todo)
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-    return Compiling(todo, {task: pool.submit(compile_task, task) for task in todo}, pool)
+    if workers >= 2:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            return dict(zip(todo, pool.map(compile_task, todo)))
+    return {task: compile_task(task) for task in todo} if now else {}
 
 
 def compile_task(task: str) -> float:

@@ -27,7 +27,7 @@ from rvq.config import from_mapping, merge
 from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import FolderLock, check_out, holds_files
 from rvq.errors import ConfigError
-from rvq.engine.warmup import Compiling, start_compiling, to_stderr
+from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer, variants
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
@@ -203,15 +203,8 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
         baselines_report.find_baselines(baselines)  # a wrong folder fails now, not after an hour of training
     out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
-    # both tasks' kernels side by side; funcmax, then navigation, run while the bar's compile
-    compiling = start_compiling(("navigation", "bar") if resolve_engine(engine) == "fast" else (), workers=workers,
-                                note=to_stderr if progress else None)
-    with compiling:
-        return _sections(out, rc, workers, engine, progress, baselines, command, started, compiling)
-
-
-def _sections(out: Path, rc: ReproduceConfig, workers: int, engine: str, progress: bool, baselines: Path | None,
-              command: str, started: float, compiling: Compiling) -> Path:
+    if resolve_engine(engine) == "fast":  # both tasks' kernels side by side, not one after the other
+        ensure_compiled(("navigation", "bar"), workers=workers, note=to_stderr if progress else None)
     blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation"),
                     ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
                           f"budgets: `{json.dumps(dataclasses.asdict(rc))}`. Every number below was measured by "
@@ -219,14 +212,12 @@ def _sections(out: Path, rc: ReproduceConfig, workers: int, engine: str, progres
                           "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM]; failed seeds are "
                           "left out of step counts and counted in the success rates.")]
     blocks += _funcmax_section(out / "funcmax", rc)
-    compiling.wait("navigation")
     nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,
                         engine, progress, name) for name, cfg in navigation_runs(rc).items()}
     fig5 = {name: _train(navigation, navigation.NavigationConfig,
                          {**navigation_runs(rc)[name], "episodes": rc.fig5_episodes, "eval_every": rc.fig5_episodes},
                          out / "navigation-fig5" / name, workers, engine, progress, name) for name in ("srv", "rvq")}
     blocks += _navigation_section(out, nav, fig5)
-    compiling.wait("bar")
     bars = {name: _train(bar, bar.BarConfig, cfg, out / "bar" / folder_name(name), workers, engine, progress, name)
             for name, cfg in bar_runs(rc).items()}
     blocks += _bar_section(out, bars)
