@@ -11,7 +11,7 @@ import pytest
 
 numba = pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from numba.core import inline_closurecall, ssa  # noqa: E402
+from numba.core import inline_closurecall, ir, ssa  # noqa: E402
 from numba.core.compiler import run_frontend  # noqa: E402
 
 from rvq.fast import jit  # noqa: E402
@@ -72,7 +72,8 @@ def test_the_ssa_pass_renames_as_numbas_own(monkeypatch):
         func_ir = run_frontend(fn)
         return _dump(ssa._run_ssa(func_ir.blocks))
 
-    ours = renamed(_kernel), renamed(_helper)
+    with jit.shortcuts():
+        ours = renamed(_kernel), renamed(_helper)
     _without_shortcuts(monkeypatch)
     assert (renamed(_kernel), renamed(_helper)) == ours
     assert ".1" in ours[1]  # there was something to rename
@@ -88,7 +89,28 @@ def test_a_kernel_with_inlined_helpers_types_and_runs_as_with_numbas_own(monkeyp
         kernel.inspect_types(file=types)
         return result, _without_labels(types.getvalue())
 
-    ours = compiled()
+    with jit.shortcuts():
+        ours = compiled()
     _without_shortcuts(monkeypatch)
     assert compiled() == ours
     assert ours[0] == _kernel(values, 5)  # and as Python runs it
+
+
+def test_they_apply_to_rvqs_compiles_only(monkeypatch):
+    # a user's numba function compiles as numba has it; rvq's (rvq.fast.jit.compiler) with the shortcuts
+    seen = []
+    deepcopy = copy.deepcopy
+
+    def spy(x, memo=None):
+        if isinstance(x, ir.Block):
+            seen.append(memo is not None)  # the shared memo is handed in only with the shortcut
+        return deepcopy(x, memo)
+
+    monkeypatch.setattr(copy, "deepcopy", spy)
+    values = np.array([0.5, 3.0, -1.0, 2.5, 4.0])
+    assert numba.njit(cache=False)(_kernel)(values, 5) == _kernel(values, 5)
+    assert seen and not any(seen)
+    seen.clear()
+    assert jit.compiler(cache=False)(_kernel)(values, 5) == _kernel(values, 5)
+    assert seen and all(seen)
+    assert jit._SCOPE == [0]

@@ -22,9 +22,12 @@ time: numba's inlining copies a helper's code in time linear in its size
 (:func:`_copy_blocks_with_one_memo`), and its SSA pass rewrites, for each variable it
 renames, only the blocks that mention it (:func:`_rewrite_only_blocks_that_mention`).
 Both leave the IR, so the compiled code, as it was; a numba whose internals differ
-keeps its own ways (tests/fast checks they are installed on the pinned numba).
+keeps its own ways (tests/fast checks they are installed on the pinned numba). They apply
+only inside rvq's own compiles (:func:`shortcuts`, entered by every function compiled
+through :func:`compiler`): a user's numba functions in the same process compile as numba has it.
 """
 
+import contextlib
 import copy
 import functools
 
@@ -63,6 +66,8 @@ def _copy_blocks_with_one_memo() -> bool:
 
     @functools.wraps(inline_ir)
     def one_memo_per_ir(*args, **kwargs):
+        if not _SCOPE[0]:
+            return inline_ir(*args, **kwargs)
         outer, shared.memos = shared.memos, {}
         try:
             return inline_ir(*args, **kwargs)
@@ -77,9 +82,42 @@ def _copy_blocks_with_one_memo() -> bool:
 LINEAR_INLINE_COPY = _copy_blocks_with_one_memo()
 """Whether numba's inliner copies with one memo per IR here (tests/fast checks it on the pinned numba)."""
 
-helper = njit(cache=True, inline="always")
-leaf = njit(cache=True, error_model="numpy", _nrt=False)
-kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+_SCOPE = [0]
+"""How many of rvq's compiles are under way: the shortcuts apply only while one is."""
+
+
+@contextlib.contextmanager
+def shortcuts():
+    """Numba's front end takes the two shortcuts inside this block (and only there)."""
+    _SCOPE[0] += 1
+    try:
+        yield
+    finally:
+        _SCOPE[0] -= 1
+
+
+def compiler(**options):
+    """``numba.njit(**options)``, whose functions compile (whenever they do) with the shortcuts."""
+    decorate = njit(**options)
+
+    def compile_with_shortcuts(fn):
+        dispatcher = decorate(fn)
+        own = dispatcher.compile  # what numba calls on a first call, a call's typing and .compile(sig)
+
+        @functools.wraps(own)
+        def compile(sig):
+            with shortcuts():
+                return own(sig)
+
+        dispatcher.compile = compile
+        return dispatcher
+
+    return compile_with_shortcuts
+
+
+helper = compiler(cache=True, inline="always")
+leaf = compiler(cache=True, error_model="numpy", _nrt=False)
+kernel = compiler(cache=True, nogil=True, error_model="numpy", _nrt=False)
 
 
 def _rewrite_only_blocks_that_mention() -> bool:
@@ -104,6 +142,8 @@ def _rewrite_only_blocks_that_mention() -> bool:
 
     @functools.wraps(run_ssa)
     def indexed_run_ssa(blocks):
+        if not _SCOPE[0]:
+            return run_ssa(blocks)
         outer = mentions[0]
         mentions[0] = {label: {v.name for stmt in block.body for v in stmt.list_vars()}
                        for label, block in blocks.items()}

@@ -26,10 +26,9 @@ import sys
 import types
 from pathlib import Path
 
-from numba import njit
-
 from rvq.envs import bar_joint, bar_layouts, bar_rules, geometry, navigation
 from rvq.fast import fcmac, numerics
+from rvq.fast.jit import compiler
 from rvq.features import fcmac as features
 from rvq.units import batch, commands, learner, ml_evaluation, qlearning, reinforcement, sojourn, srrv, srv
 from rvq.units import numerics as emulated
@@ -90,7 +89,7 @@ def _compile_rules() -> None:
         # called ones take rvq.fast.jit's leaf options: with reference counting, each obstacle
         # row a loop takes would cost an atomic increment and decrement
         options = {"inline": "always"} if inline == "always" else {"_nrt": False}
-        _COMPILED[rule] = njit(error_model="numpy", **options)(copy)
+        _COMPILED[rule] = compiler(error_model="numpy", **options)(copy)
     for ns in namespaces.values():
         _replace_rules(ns)
 
