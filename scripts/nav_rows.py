@@ -23,6 +23,7 @@ import numpy as np
 
 from rvq.report.document import describe, fmt_stat
 from rvq.report.verdicts import fewer
+from variant_rows import take_options  # scripts/ is on sys.path when a script in it runs
 
 
 def median_ratio(a, b, resamples=2000):
@@ -45,16 +46,8 @@ def late(folder: Path, after: int):
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    versus = None
-    if "--versus" in args:
-        i = args.index("--versus")
-        versus = args[i + 1]
-        del args[i:i + 2]
-    over = []
-    while "--over" in args:
-        i = args.index("--over")
-        over.append(args[i + 1])
-        del args[i:i + 2]
+    versus = (take_options(args, "--versus") or [None])[0]
+    over = take_options(args, "--over")
     runs = {}
     for item in args:
         name, folder = item.rsplit("=", 1)

@@ -16,13 +16,20 @@ from pathlib import Path
 from rvq.report.document import describe, fmt_stat
 from rvq.report.verdicts import fewer
 
+
+def take_options(args: list[str], option: str) -> list[str]:
+    """The values of every ``option VALUE`` in ``args``, which loses them (scripts/nav_rows.py shares it)."""
+    values = []
+    while option in args:
+        i = args.index(option)
+        values.append(args[i + 1])
+        del args[i:i + 2]
+    return values
+
+
 if __name__ == "__main__":
     args = sys.argv[1:]
-    versus = None
-    if "--versus" in args:
-        i = args.index("--versus")
-        versus = args[i + 1]
-        del args[i:i + 2]
+    versus = (take_options(args, "--versus") or [None])[0]
     runs = {}
     for item in args:
         name, folder = item.rsplit("=", 1)
