@@ -39,7 +39,7 @@ INLINED: tuple = (
     emulated.weighted_rows_gathered, emulated.weighted_column_gathered,
     features.encode_into, commands.to_action,
     qlearning.row_value, qlearning.q_row, qlearning.q_row_after_learn_q, qlearning.interpolated_value,
-    qlearning.interpolated_values,
+    qlearning.interpolated_values, qlearning.interpolated_cells,
     qlearning.behaviour_command, qlearning.epsilon_greedy_command, qlearning.reset_greedy_memory,
     qlearning.greedy_command, qlearning.learn_q, qlearning.learn_q_toward, qlearning.move_q, qlearning.stuck_value,
     srv.srv_inputs, srv.srv_unit_mean, srv.srv_unit_r_hat, srv.srv_sigma,

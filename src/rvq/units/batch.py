@@ -65,9 +65,9 @@ def stream_state(s, st, i):
     """
     ws = s.ws
     stream_ws = Workspace(ws.q_row, ws.boltzmann, ws.boltzmann_q, ws.products, ws.offset, ws.mean, ws.action,
-                          ws.unit_rows, ws.unit_weights, ws.gathered, ws.gathered_v, ws.cell_values, st.greedy_last_obs[i],
-                          st.greedy_tried[i], st.greedy_memory[i], st.sojourn_indices[i], st.sojourn_weights[i],
-                          st.sojourn_memory[i], st.sojourn_sums[i])
+                          ws.unit_rows, ws.unit_weights, ws.gathered, ws.gathered_v, ws.cell_values,
+                          st.greedy_last_obs[i], st.greedy_tried[i], st.greedy_memory[i], st.sojourn_indices[i],
+                          st.sojourn_weights[i], st.sojourn_memory[i], st.sojourn_sums[i])
     pend = Pending(st.obs[i], st.action[i], st.offset[i], st.indices[i], st.weights[i], st.next_indices[i],
                    st.next_weights[i], st.next_obs[i], st.memory[i])
     pend.memory[Q_LEARNS] = s.pend.memory[Q_LEARNS]

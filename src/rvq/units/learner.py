@@ -132,9 +132,10 @@ def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int) -
         q_row=np.zeros(k), boltzmann=np.zeros(k), boltzmann_q=np.zeros(k), products=np.zeros(max(m, k)),
         offset=np.zeros(d), mean=np.zeros(d), action=np.zeros(d, dtype=np.float32),
         unit_rows=np.zeros(m, dtype=np.int64), unit_weights=np.zeros(m), gathered=np.zeros((m, d)),
-        gathered_v=np.zeros((2, m)), cell_values=np.zeros(m), greedy_last_obs=np.zeros(obs_dims), greedy_tried=np.zeros(k, dtype=np.bool_),
-        greedy_memory=np.zeros(3, dtype=np.int64), sojourn_indices=np.zeros(m, dtype=np.int64),
-        sojourn_weights=np.zeros(m), sojourn_memory=np.zeros(3, dtype=np.int64), sojourn_sums=np.zeros(2),
+        gathered_v=np.zeros((2, m)), cell_values=np.zeros(m), greedy_last_obs=np.zeros(obs_dims),
+        greedy_tried=np.zeros(k, dtype=np.bool_), greedy_memory=np.zeros(3, dtype=np.int64),
+        sojourn_indices=np.zeros(m, dtype=np.int64), sojourn_weights=np.zeros(m),
+        sojourn_memory=np.zeros(3, dtype=np.int64), sojourn_sums=np.zeros(2),
     )
 
 

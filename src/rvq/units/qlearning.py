@@ -78,41 +78,29 @@ def q_row_after_learn_q(tables, indices, weights, command, ws):
 
 
 def interpolated_value(p, tables, indices, weights, ws):
-    """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21).
+    """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21); V(X_i) stays in ws.cell_values.
 
     With Q on home cells and more than one tiling, only tiling 0's cells hold values:
     their memberships are renormalised to sum to 1.
     """
-    n = indices.shape[0]
-    renormalise = p.q_features == CELL and p.tilings > 1
-    total = 1.0
-    if renormalise:
-        n //= p.tilings
-        total = pairwise_sum(weights, n)
-    terms = ws.products
+    n, total, renormalise = interpolated_cells(p, weights, indices.shape[0])
+    values = ws.cell_values
     for i in range(n):
-        terms[i] = row_value(p, tables.q[indices[i]], ws)
-    weighted_terms(weights, terms, n, total, renormalise, terms)
-    return pairwise_sum(terms, n)
+        values[i] = row_value(p, tables.q[indices[i]], ws)
+    weighted_terms(weights, values, n, total, renormalise, ws.products)
+    return pairwise_sum(ws.products, n)
 
 
 def interpolated_values(p, tables, indices, weights, other_indices, other_weights, ws):
     """:func:`interpolated_value` of two states, ``(V_hat(x), V_hat(x'))``, to the same bits.
 
     V(X_i) is a function of cell i's row alone, so a cell active in both states (most are:
-    a step seldom leaves the cells around the robot) is valued once, into ws.cell_values.
+    a step seldom leaves the cells around the robot) is valued once: the first state's
+    values are left in ws.cell_values.
     """
-    n = indices.shape[0]
-    renormalise = p.q_features == CELL and p.tilings > 1
-    total, other_total = 1.0, 1.0
-    if renormalise:
-        n //= p.tilings
-        total, other_total = pairwise_sum(weights, n), pairwise_sum(other_weights, n)
+    value = interpolated_value(p, tables, indices, weights, ws)
+    n, total, renormalise = interpolated_cells(p, other_weights, other_indices.shape[0])
     values, terms = ws.cell_values, ws.products
-    for i in range(n):
-        values[i] = row_value(p, tables.q[indices[i]], ws)
-    weighted_terms(weights, values, n, total, renormalise, terms)
-    value = pairwise_sum(terms, n)
     for i in range(n):
         cell = other_indices[i]
         j = i  # the same corner of the same cells, the usual case, first
@@ -121,8 +109,17 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
             while j < n and indices[j] != cell:
                 j += 1
         terms[i] = values[j] if j < n else row_value(p, tables.q[cell], ws)
-    weighted_terms(other_weights, terms, n, other_total, renormalise, terms)
+    weighted_terms(other_weights, terms, n, total, renormalise, terms)
     return value, pairwise_sum(terms, n)
+
+
+def interpolated_cells(p, weights, n_active):
+    """``(n, total, renormalise)``: how many active cells eq. (21) sums over, and the total of their
+    memberships when they are renormalised (Q on home cells with more than one tiling: tiling 0's)."""
+    if p.q_features == CELL and p.tilings > 1:
+        n = n_active // p.tilings
+        return n, pairwise_sum(weights, n), True
+    return n_active, 1.0, False
 
 
 def weighted_terms(weights, values, n, total, renormalise, terms):
