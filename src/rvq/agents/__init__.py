@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from rvq.agents.base import AGENT_KINDS, Agent, CommandAgent, build_from_file, read_agent_file
+from rvq.agents.agent_file import read_agent_file
+from rvq.agents.base import AGENT_KINDS, Agent, CommandAgent, build_from_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
 from rvq.agents.rvq_agent import RVQAgent, RVQConfig

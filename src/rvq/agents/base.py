@@ -10,10 +10,8 @@ an SRRV unit (RVQ).
 
 from __future__ import annotations
 
-import json
 import math
 import types
-import zipfile
 from pathlib import Path
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
@@ -21,11 +19,12 @@ import numpy as np
 from gymnasium import spaces
 
 from rvq import fast
+from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
-from rvq.errors import CheckpointError, ConfigError, NumericError
+from rvq.errors import CheckpointError, ConfigError
 from rvq.features.fcmac import FCMAC, grid_cells
 from rvq.agents.steps import (note_first_compile, readable_batch_entries, readable_entries, step_params,
                               update_error)
@@ -36,9 +35,6 @@ from rvq.units.qlearning import interpolated_value
 
 F32, F64 = np.dtype(np.float32), np.dtype(np.float64)
 
-FORMAT_VERSION = 2
-"""2 records the agent's role (``master``, ``slave``, ``robot``) and its tables' shapes; 1 did not."""
-READABLE_VERSIONS = (1, 2)
 
 
 @runtime_checkable
@@ -401,32 +397,16 @@ class CommandAgent(Sb3StyleMixin):
 
         A table that is no longer finite is refused (NumericError): load would refuse the file.
         """
-        path = Path(path)
-        arrays = self.arrays()
-        for name, table in arrays.items():
-            # -inf is a legal start (an SRRV record before its first reward); NaN and +inf are not
-            if np.isnan(table).any() or np.isposinf(table).any():
-                raise NumericError(f"cannot save {path}: the agent's '{name}' table holds NaN or +inf "
-                                   "(a reward or value overflowed)")
         meta = {
-            "format_version": FORMAT_VERSION,
             "kind": self.kind,
             "role": role,
-            "shapes": {name: list(table.shape) for name, table in arrays.items()},
             "config": to_dict(self.config),
             "obs_low": self.observation_space.low.tolist(),
             "obs_high": self.observation_space.high.tolist(),
             "act_low": self.action_space.low.tolist(),
             "act_high": self.action_space.high.tolist(),
         }
-        tmp = path.with_name(path.name + ".tmp")
-        try:
-            with tmp.open("wb") as fh:
-                np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in arrays.items()})
-            tmp.replace(path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        write_agent_file(path, meta, self.arrays())
 
     @classmethod
     def load(cls, path: str | Path, *, seed: int | np.random.Generator | None = None,
@@ -449,38 +429,6 @@ def register_kind(cls: type[CommandAgent]) -> type[CommandAgent]:
 register_kind(CommandAgent)
 
 
-def read_agent_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"agent file not found: {path}")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            arrays = {k[len("array_"):]: data[k] for k in data.files if k.startswith("array_")}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError, json.JSONDecodeError) as exc:
-        raise CheckpointError(f"{path}: not a valid rvq agent file ({type(exc).__name__})") from None
-    if not isinstance(meta, dict) or meta.get("format_version") not in READABLE_VERSIONS:
-        version = meta.get("format_version") if isinstance(meta, dict) else None
-        raise CheckpointError(f"{path}: agent file format {version!r} is not one rvq reads "
-                              f"({', '.join(map(str, READABLE_VERSIONS))})")
-    for key in ("kind", "config", "obs_low", "obs_high", "act_low", "act_high"):
-        if key not in meta:
-            raise CheckpointError(f"{path}: agent file lacks '{key}'")
-    if not isinstance(meta["kind"], str):
-        raise CheckpointError(f"{path}: agent kind must be a string, got {meta['kind']!r}")
-    if meta.get("role") is not None and not isinstance(meta["role"], str):
-        raise CheckpointError(f"{path}: agent role must be a string, got {meta['role']!r}")
-    shapes = meta.get("shapes")
-    if shapes is not None:
-        try:
-            recorded = {k: list(v) for k, v in shapes.items()} if isinstance(shapes, dict) else None
-        except TypeError:
-            recorded = None
-        if recorded != {k: list(v.shape) for k, v in arrays.items()}:
-            raise CheckpointError(f"{path}: the tables' shapes are not the ones the file records ({shapes!r})")
-    return meta, arrays
-
-
 def build_from_file(cls: type[CommandAgent] | None, meta: dict[str, Any], arrays: dict[str, np.ndarray],
                     path: str | Path, seed: int | np.random.Generator | None, engine: str = "auto") -> CommandAgent:
     cls = cls or AGENT_KINDS.get(meta["kind"])
@@ -493,14 +441,5 @@ def build_from_file(cls: type[CommandAgent] | None, meta: dict[str, Any], arrays
         agent = cls(obs_space, act_space, config, seed=seed, engine=engine)
     except (ConfigError, ValueError, TypeError) as exc:
         raise CheckpointError(f"{path}: agent file does not describe a valid agent ({exc})") from None
-    expected = agent.arrays()
-    if set(arrays) != set(expected):
-        raise CheckpointError(f"{path}: agent file has arrays {sorted(arrays)}, expected {sorted(expected)}")
-    for name, target in expected.items():
-        got = arrays[name]
-        if got.shape != target.shape or got.dtype != target.dtype:
-            raise CheckpointError(f"{path}: array '{name}' is {got.dtype}{list(got.shape)}, expected {target.dtype}{list(target.shape)}")
-        if np.isnan(got).any() or np.isposinf(got).any():
-            raise CheckpointError(f"{path}: array '{name}' holds NaN or +inf")
-        target[...] = got
+    fill_tables(agent.arrays(), arrays, path)
     return agent

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from rvq.agents.base import CommandAgent, build_from_file, read_agent_file
+from rvq.agents.agent_file import read_agent_file
+from rvq.agents.base import CommandAgent, build_from_file
 from rvq.config import to_dict
 from rvq.errors import CheckpointError
 

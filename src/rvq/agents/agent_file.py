@@ -1,0 +1,95 @@
+"""The agent file: an ``.npz`` of an agent's tables and a JSON description, no pickles.
+
+:func:`write_agent_file` writes one atomically (CommandAgent.save), :func:`read_agent_file`
+reads and checks one on its own (its version, its keys, its tables' recorded shapes), and
+:func:`fill_tables` copies its tables into a freshly built agent's, checking that they are the
+ones that agent has (rvq.agents.base.build_from_file). Anything corrupt or mismatched is a
+CheckpointError; a table that is not finite is refused on the way out and on the way in.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rvq.errors import CheckpointError, NumericError
+
+FORMAT_VERSION = 2
+"""2 records the agent's role (``master``, ``slave``, ``robot``) and its tables' shapes; 1 did not."""
+READABLE_VERSIONS = (1, 2)
+REQUIRED_KEYS = ("kind", "config", "obs_low", "obs_high", "act_low", "act_high")
+
+
+def _not_finite(table: np.ndarray) -> bool:
+    # -inf is a legal start (an SRRV record before its first reward); NaN and +inf are not
+    return bool(np.isnan(table).any() or np.isposinf(table).any())
+
+
+def write_agent_file(path: str | Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """Write ``meta`` (the description, which gains the format's version and the shapes) and ``arrays``."""
+    path = Path(path)
+    for name, table in arrays.items():
+        if _not_finite(table):
+            raise NumericError(f"cannot save {path}: the agent's '{name}' table holds NaN or +inf "
+                               "(a reward or value overflowed)")
+    meta = {"format_version": FORMAT_VERSION, **meta,
+            "shapes": {name: list(table.shape) for name, table in arrays.items()}}
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with tmp.open("wb") as fh:
+            np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in arrays.items()})
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_agent_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The description and the tables of an agent file, checked as far as the file alone allows."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"agent file not found: {path}")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            arrays = {k[len("array_"):]: data[k] for k in data.files if k.startswith("array_")}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"{path}: not a valid rvq agent file ({type(exc).__name__})") from None
+    if not isinstance(meta, dict) or meta.get("format_version") not in READABLE_VERSIONS:
+        version = meta.get("format_version") if isinstance(meta, dict) else None
+        raise CheckpointError(f"{path}: agent file format {version!r} is not one rvq reads "
+                              f"({', '.join(map(str, READABLE_VERSIONS))})")
+    for key in REQUIRED_KEYS:
+        if key not in meta:
+            raise CheckpointError(f"{path}: agent file lacks '{key}'")
+    if not isinstance(meta["kind"], str):
+        raise CheckpointError(f"{path}: agent kind must be a string, got {meta['kind']!r}")
+    if meta.get("role") is not None and not isinstance(meta["role"], str):
+        raise CheckpointError(f"{path}: agent role must be a string, got {meta['role']!r}")
+    shapes = meta.get("shapes")
+    if shapes is not None:
+        try:
+            recorded = {k: list(v) for k, v in shapes.items()} if isinstance(shapes, dict) else None
+        except TypeError:
+            recorded = None
+        if recorded != {k: list(v.shape) for k, v in arrays.items()}:
+            raise CheckpointError(f"{path}: the tables' shapes are not the ones the file records ({shapes!r})")
+    return meta, arrays
+
+
+def fill_tables(expected: dict[str, np.ndarray], arrays: dict[str, np.ndarray], path: str | Path) -> None:
+    """Copy a file's ``arrays`` into an agent's own tables ``expected``: the same names, shapes and dtypes."""
+    if set(arrays) != set(expected):
+        raise CheckpointError(f"{path}: agent file has arrays {sorted(arrays)}, expected {sorted(expected)}")
+    for name, target in expected.items():
+        got = arrays[name]
+        if got.shape != target.shape or got.dtype != target.dtype:
+            raise CheckpointError(f"{path}: array '{name}' is {got.dtype}{list(got.shape)}, "
+                                  f"expected {target.dtype}{list(target.shape)}")
+        if _not_finite(got):
+            raise CheckpointError(f"{path}: array '{name}' holds NaN or +inf")
+        target[...] = got
