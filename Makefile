@@ -7,9 +7,10 @@ STAMP_DEV := $(VENV)/.installed-dev
 
 .PHONY: demo test test-all test-baselines bench clean
 
+# The venv's own pip, not upgraded: Python 3.11 ships pip 22.3 or newer, and editable installs
+# from pyproject.toml need 21.3; the upgrade cost a fresh clone about 3 s before anything ran.
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[fast]'
