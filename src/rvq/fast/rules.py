@@ -68,6 +68,8 @@ CALLED: tuple = (
     ml_evaluation.ml_steps, learner.same_values, qlearning.boltzmann_command, qlearning.learn_q_stuck,
     srv.srv_learn, sojourn.sojourn_learn, emulated.largest, qlearning.weighted_terms,
 )
+LLVM_INLINED: tuple = (emulated.largest, qlearning.weighted_terms)
+"""Called rules that LLVM is told to inline (``alwaysinline``) wherever they are called."""
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,
     emulated.draw_index: numerics.draw_index,
@@ -90,8 +92,26 @@ def _compile_rules() -> None:
         # row a loop takes would cost an atomic increment and decrement
         options = {"inline": "always"} if inline == "always" else {"_nrt": False}
         _COMPILED[rule] = compiler(error_model="numpy", **options)(copy)
+        if rule in LLVM_INLINED:
+            _inline_in_llvm(_COMPILED[rule])
     for ns in namespaces.values():
         _replace_rules(ns)
+
+
+def _inline_in_llvm(dispatcher) -> None:
+    own = dispatcher.compile
+
+    def compile(sig):
+        entry = own(sig)
+        for result in dispatcher.overloads.values():
+            # numba links a callee's module into each caller's before LLVM optimises the caller
+            module = result.library._get_module_for_linking()
+            function = module.get_function(result.fndesc.mangled_name)
+            if b"alwaysinline" not in {bytes(a) for a in function.attributes}:
+                function.add_function_attribute("alwaysinline")
+        return entry
+
+    dispatcher.compile = compile
 
 
 def _replace_rules(namespace: dict) -> None:
