@@ -13,11 +13,9 @@ import numpy as np
 from rvq.fast.jit import kernel, leaf
 from rvq.envs.navigation import in_goal, observe, step_robot
 from rvq.features.fcmac import encode_into
-from rvq.units.commands import to_action
-from rvq.units.learner import greedy, learn, same_values
-from rvq.units.qlearning import behaviour_command, q_row, q_row_after_learn_q, reset_greedy_memory
-from rvq.units.learner import explore_offset
+from rvq.units.learner import act, greedy, learn, same_values
 from rvq.units.numerics import hypot
+from rvq.units.qlearning import reset_greedy_memory
 
 
 @leaf
@@ -43,17 +41,8 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
     # inside the step, about a tenth of it; measured in batches, the lengths overlap
     moves, unmeasured = o.moves, 0
     for steps in range(1, max_steps + 1):
-        if row_kept:  # the last update computed this row; it changed only the last command's column
-            q_row_after_learn_q(tables, indices, weights, command, ws)
-        else:
-            q_row(p, tables, home, indices, weights, ws)
-        command = behaviour_command(p, agent_rng, ws.q_row, ws)  # rvq.units.learner.act, with the row reused
-        if units_learn:
-            explore_offset(p, tables, agent_rng, home, indices, weights, command, ws)
-        else:
-            ws.offset[:] = 0.0
-        offset = ws.offset
-        to_action(p.centres, p.half_widths, p.action_low, p.action_high, p.circular, command, offset, ws.action)
+        # the last update computed this state's row but for its command's column (row_kept)
+        command = act(p, tables, ws, agent_rng, home, indices, weights, units_learn, row_kept, command)
         nx, ny, reward, terminated, bumped, _ = step_robot(world, env_rng, x, y, ws.action[0], False)
         if not bumped:
             moves[unmeasured, 0], moves[unmeasured, 1] = nx - x, ny - y
@@ -63,7 +52,7 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
         x, y = nx, ny
         observe(world, x, y, next_obs)
         next_home = encode_into(fc, next_obs, o.fcmac, next_indices, next_weights)
-        row_kept = learn(p, tables, ws, home, indices, weights, command, offset, reward, next_home, next_indices,
+        row_kept = learn(p, tables, ws, home, indices, weights, command, ws.offset, reward, next_home, next_indices,
                          next_weights, terminated, not same_values(obs, next_obs), True, units_learn)
         total += reward
         bumps += bumped

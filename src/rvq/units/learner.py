@@ -27,7 +27,8 @@ from rvq.features.fcmac import FcmacScratch, FcmacTables, encode_into
 from rvq.units.commands import locate, to_action
 from rvq.units.numerics import all_finite, copy_into
 from rvq.units.qlearning import (BELLMAN, CELL, FCMAC, behaviour_command, greedy_command, interpolated_value,
-                                 interpolated_values, learn_q, learn_q_stuck, q_row, reset_greedy_memory)
+                                 interpolated_values, learn_q, learn_q_stuck, q_row, q_row_after_learn_q,
+                                 reset_greedy_memory)
 from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
@@ -244,12 +245,17 @@ def learn_units(p, tables, home, indices, weights, command, offset, reward, next
 # --- a step ------------------------------------------------------------------------------
 
 
-def act(p, tables, ws, rng, home, indices, weights, units_learn):
+def act(p, tables, ws, rng, home, indices, weights, units_learn, row_kept, changed):
     """An exploring action into ws.action; returns the behaviour policy's command.
 
     With the units frozen (the paper's Q-first schedule) the command's centre is taken.
+    ``row_kept`` is :func:`learn`'s answer for the step into this state: ws.q_row then holds
+    this state's row but for column ``changed`` (that step's command), which alone is summed again.
     """
-    q_row(p, tables, home, indices, weights, ws)
+    if row_kept:
+        q_row_after_learn_q(tables, indices, weights, changed, ws)
+    else:
+        q_row(p, tables, home, indices, weights, ws)
     command = behaviour_command(p, rng, ws.q_row, ws)
     if units_learn:
         explore_offset(p, tables, rng, home, indices, weights, command, ws)
@@ -362,7 +368,8 @@ def agent_act(s, obs, explore):
     else:
         home = encode_into(s.fc, obs, s.scratch, pend.indices, pend.weights)
     if explore:
-        command = act(s.p, s.tables, ws, s.rng, home, pend.indices, pend.weights, pend.memory[UNITS_LEARN] == 1)
+        command = act(s.p, s.tables, ws, s.rng, home, pend.indices, pend.weights, pend.memory[UNITS_LEARN] == 1,
+                      False, 0)
     else:
         command = greedy(s.p, s.tables, ws, home, pend.indices, pend.weights, obs, s.p.greedy_unstick)
     copy_into(pend.obs, obs, obs.shape[0])
