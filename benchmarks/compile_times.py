@@ -55,7 +55,8 @@ def main(argv: list[str] | None = None) -> None:
     from rvq.fast import rules
 
     functions = [obj for name, m in list(sys.modules.items()) if name.startswith("rvq.") and m is not None
-                 for obj in vars(m).values()] + [rules.compiled(r) for r in (*rules.INLINED, *rules.CALLED)]
+                 for obj in vars(m).values()] + [rules.compiled(r) for r in
+                                                 (*rules.INLINED, *rules.NUMBA_INLINED, *rules.CALLED)]
     rows, seen = [], set()
     for obj in functions:
         if isinstance(obj, Dispatcher) and id(obj) not in seen:

@@ -125,3 +125,27 @@ def test_a_changed_fingerprint_drops_the_cached_kernels(tmp_path, monkeypatch):
         assert len(index._load_index()) == 1
     finally:
         sys.modules.pop("tiny_kernels", None)
+
+
+def test_an_inlined_rule_leaves_no_call_in_its_caller():
+    """rvq.fast.rules marks INLINED rules ``alwaysinline`` for LLVM (on the pinned numba): the caller
+    computes the same maximum, to the bit, with no call to the rule left in its machine code."""
+    import numba
+
+    from rvq.units.numerics import largest
+
+    rule = compiled(largest)
+
+    @numba.njit
+    def caller(values):
+        return rule(values, values.shape[0]) + rule(values[1:], values.shape[0] - 1)
+
+    values = np.array([0.5, -0.0, 3.0, 0.0, 2.5])
+    assert caller(values) == largest(values, 5) + largest(values[1:], 4)
+    for result in rule.overloads.values():
+        function = result.library._get_module_for_linking().get_function(result.fndesc.mangled_name)
+        assert any(b"alwaysinline" in group for group in function.attributes)
+    asm = next(iter(caller.inspect_asm().values()))
+    assert "7largest" in asm  # its environment's symbol: the name as numba mangles it
+    assert not [line for line in asm.splitlines() if "call" in line and "7largest" in line]
+    assert not [line for line in asm.splitlines() if line.startswith("_ZN3rvq5units8numerics7largest")]

@@ -54,12 +54,9 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
         next_home = encode_into(fc, next_obs, o.fcmac, next_indices, next_weights)
         row_kept = learn(p, tables, ws, home, indices, weights, command, ws.offset, reward, next_home, next_indices,
                          next_weights, terminated, not same_values(obs, next_obs), True, units_learn)
-        total += reward
-        bumps += bumped
-        obs, next_obs = next_obs, obs
-        indices, next_indices = next_indices, indices
-        weights, next_weights = next_weights, weights
-        home = next_home
+        total, bumps = total + reward, bumps + bumped
+        obs, next_obs, indices, next_indices = next_obs, obs, next_indices, indices
+        weights, next_weights, home = next_weights, weights, next_home
         if terminated:
             success = in_goal(world, x, y)
             break
