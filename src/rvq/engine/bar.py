@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -53,8 +53,9 @@ def make_team(cfg: Any, env, agent_seed: int, slave_seed: int, agent_engine: str
     return master, slave
 
 
-@dataclass(frozen=True)
-class TrialStats:
+class TrialStats(NamedTuple):
+    """A learning trial's outcome (a tuple, as the compiled trial returns it)."""
+
     steps: int
     master_return: float
     slave_return: float
@@ -120,20 +121,31 @@ def _undone_by_bar(violation: str | None) -> bool:
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
-    out: dict = {}
+    greedy = {}
     for label, flag in (("greedy", True), ("greedy_plain", False)):
         saved = (master.config, slave.config)
         master.config = dataclasses.replace(master.config, greedy_unstick=flag)
         slave.config = dataclasses.replace(slave.config, greedy_unstick=flag)
         g = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles)
         master.config, slave.config = saved
-        out[f"{label}_success"] = float(g.success)
-        out[f"{label}_steps"] = float(g.steps) if g.success else math.nan
-        out[f"{label}_step_ratio"] = g.steps / min_steps if g.success else math.nan
+        greedy[label] = (g.steps, g.success)
     eps = [run_trial(env, master, slave, mode="epsilon", max_cycles=cfg.env.max_cycles, rng=rng,
                      epsilon=cfg.eval_epsilon) for _ in range(cfg.eval_epsilon_episodes)]
-    out["epsilon_success"] = float(np.mean([e.success for e in eps]))
-    ok = [e.steps for e in eps if e.success]
+    return team_metrics(greedy, [(e.steps, e.success) for e in eps], min_steps)
+
+
+def team_metrics(greedy: dict[str, tuple[int, bool]], eps: Sequence[tuple[int, bool]], min_steps: int) -> dict:
+    """A checkpoint's metrics from its greedy trials' ``(steps, success)`` (by label) and its epsilon-policy ones.
+
+    Shared with the compiled engine (rvq.engine.fast_runs), which runs the same trials.
+    """
+    out: dict = {}
+    for label, (steps, success) in greedy.items():
+        out[f"{label}_success"] = float(success)
+        out[f"{label}_steps"] = float(steps) if success else math.nan
+        out[f"{label}_step_ratio"] = steps / min_steps if success else math.nan
+    out["epsilon_success"] = float(np.mean([success for _, success in eps]))
+    ok = [steps for steps, success in eps if success]
     out["epsilon_steps"] = float(np.median(ok)) if ok else math.nan
     return out
 
@@ -150,7 +162,8 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
                agent_engine: str = "reference"):
     """Train one team (a fresh one, or the given agents) for ``cfg.trials``; returns (SeedRun, master, slave).
 
-    Compiled twin: rvq.fast.bar_run.team_run (with the master's pretraining on rvq.fast.episodes)."""
+    The compiled engine runs the same :func:`trial_loop` (rvq.engine.fast_runs.train_team), with
+    the master's pretraining on rvq.fast.episodes."""
     env_seed, agent_seed, slave_seed, eval_seed, eval_policy_seed, pre_seed = run_seeds(cfg.base_seed, seed, 6)
     env, eval_env = cfg.env.make(**(env_overrides or {})), cfg.env.make(**eval_overrides(cfg, env_overrides))
     if master is None:
@@ -161,25 +174,42 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
     eval_rng = np.random.default_rng(eval_policy_seed)
     env.reset(seed=env_seed)
     eval_env.reset(seed=eval_seed)
-    n = cfg.trials
-    cols = {k: np.zeros(n, dtype=dtype) for k, dtype in
+
+    def learn() -> TrialStats:
+        return run_trial(env, master, slave, mode="learn", max_cycles=cfg.env.max_cycles,
+                         shares_violations=cfg.master_shares_violations, violation_reward=cfg.env.violation_reward,
+                         master_fixed=cfg.freeze_master, skip_team_undo=cfg.master_skips_team_undo)
+
+    run = trial_loop(seed, cfg.trials, cfg.checkpoints, learn,
+                     lambda: evaluate_team(cfg, eval_env, master, slave, min_steps, eval_rng))
+    return run, master, slave
+
+
+def trial_loop(seed: int, trials: int, checkpoints: Sequence[int], learn: Callable[[], tuple],
+               evaluate: Callable[[], dict]) -> SeedRun:
+    """A team's run on either engine: ``trials`` calls of ``learn`` (a trial's TrialStats, or its
+    tuple), and ``evaluate`` (a checkpoint's metrics) after each trial that ``checkpoints`` names.
+
+    The reference's trials are :func:`run_trial`'s; the compiled engine's are rvq.fast.bar_trial's.
+    """
+    cols = {k: np.zeros(trials, dtype=dtype) for k, dtype in
             (("steps", np.int64), ("return", np.float64), ("slave_return", np.float64), ("success", np.bool_),
              ("violations", np.int64))}
-    checkpoints, first_success = [], None
-    marks = set(cfg.checkpoints)
-    for trial in range(n):
-        stats = run_trial(env, master, slave, mode="learn", max_cycles=cfg.env.max_cycles,
-                          shares_violations=cfg.master_shares_violations, violation_reward=cfg.env.violation_reward,
-                          master_fixed=cfg.freeze_master, skip_team_undo=cfg.master_skips_team_undo)
-        cols["steps"][trial], cols["return"][trial], cols["slave_return"][trial] = stats.steps, stats.master_return, stats.slave_return
-        cols["success"][trial], cols["violations"][trial] = stats.success, stats.violations
-        if stats.success and first_success is None:
+    steps, master_return, slave_return = cols["steps"], cols["return"], cols["slave_return"]
+    wins, violations = cols["success"], cols["violations"]
+    rows, first_success = [], None
+    marks = set(checkpoints)
+    for trial in range(trials):
+        n, m_ret, s_ret, success, faults = learn()
+        steps[trial], master_return[trial], slave_return[trial], wins[trial], violations[trial] = (
+            n, m_ret, s_ret, success, faults)
+        if success and first_success is None:
             first_success = trial + 1
         if trial + 1 in marks:
-            checkpoints.append({"episode": trial + 1, **evaluate_team(cfg, eval_env, master, slave, min_steps, eval_rng)})
-            monitor.checkpoint_done(seed, checkpoints[-1])
+            rows.append({"episode": trial + 1, **evaluate()})
+            monitor.checkpoint_done(seed, rows[-1])
         monitor.episode_done(seed)
-    return SeedRun(seed, cols, checkpoints, first_success), master, slave
+    return SeedRun(seed, cols, rows, first_success)
 
 
 def eval_overrides(cfg: Any, env_overrides: dict | None) -> dict:

@@ -6,13 +6,13 @@ and hands them to the numba kernels, which train the agents' own arrays with the
 draws; the SeedRun and the saved agents are the reference's. ``cfg`` is the same duck-typed
 config as the reference's (see those modules for what is read).
 
-The calls into the compiled engine are :func:`run_navigation`, :func:`run_bar_team` and
-:func:`evaluate_bar_team`, one each, so a change of the kernels' signatures is adapted here alone.
+The calls into the compiled engine are :func:`run_navigation`, :func:`bar_trials` and
+:func:`pretrain_master`, so a change of the kernels' signatures is adapted here alone. A bar
+team's run is rvq.engine.bar's own loop (``trial_loop``) over the compiled trials.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -21,6 +21,7 @@ import numpy as np
 
 from rvq import fast
 from rvq.agents import make_agent
+from rvq.engine import bar
 from rvq.engine.bar import make_team
 from rvq.engine.episodes import EpisodeStats, SeedRun, save_seed_agent
 from rvq.engine.navigation import checkpoint_metrics
@@ -65,36 +66,14 @@ def run_record(episodes: int, checkpoints: int, eval_episodes: int) -> RunRecord
 
 
 class BarPlan(NamedTuple):
-    trials: int
-    pretrain: int
+    """What a compiled trial reads of a bar config's run (rvq.fast.bar_trial)."""
+
     max_cycles: int
     """run_trial's bound on a trial (and a pretraining episode's); the environment may truncate sooner."""
-    checkpoints: np.ndarray
-    eval_epsilon: float
-    eval_epsilon_episodes: int
     shares_violations: bool
     shares_reward: float
     master_fixed: bool
     skip_team_undo: bool
-
-
-class BarRecord(NamedTuple):
-    """Per trial, and per checkpoint x evaluation trial (greedy, greedy_plain, then epsilon)."""
-
-    steps: np.ndarray
-    master_return: np.ndarray
-    slave_return: np.ndarray
-    success: np.ndarray
-    violations: np.ndarray
-    eval_steps: np.ndarray
-    eval_success: np.ndarray
-
-
-def bar_record(trials: int, checkpoints: int, eval_trials: int) -> BarRecord:
-    shape = (checkpoints, eval_trials)
-    return BarRecord(np.zeros(trials, dtype=np.int64), np.zeros(trials), np.zeros(trials),
-                     np.zeros(trials, dtype=np.bool_), np.zeros(trials, dtype=np.int64),
-                     np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.bool_))
 
 
 def run_navigation(agent, env, eval_env, eval_rng: np.random.Generator, *, episodes: int, max_steps: int,
@@ -111,15 +90,14 @@ def run_navigation(agent, env, eval_env, eval_rng: np.random.Generator, *, episo
     return record
 
 
-def bar_plan(cfg: Any, trials: int, checkpoints: Sequence[int], pretrain: int) -> BarPlan:
-    """The compiled engine's plan of a bar config's run.
+def bar_plan(cfg: Any) -> BarPlan:
+    """The compiled trials' plan of a bar config's run.
 
-    ``cfg``: ``eval_epsilon``, ``eval_epsilon_episodes``, ``master_shares_violations``,
-    ``freeze_master``, ``master_skips_team_undo``, ``env.max_cycles``, ``env.violation_reward``.
+    ``cfg``: ``master_shares_violations``, ``freeze_master``, ``master_skips_team_undo``,
+    ``env.max_cycles``, ``env.violation_reward``.
     """
-    return BarPlan(int(trials), int(pretrain), int(cfg.env.max_cycles), np.asarray(checkpoints, dtype=np.int64),
-                   float(cfg.eval_epsilon), int(cfg.eval_epsilon_episodes), bool(cfg.master_shares_violations),
-                   float(cfg.env.violation_reward), bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
+    return BarPlan(int(cfg.env.max_cycles), bool(cfg.master_shares_violations), float(cfg.env.violation_reward),
+                   bool(cfg.freeze_master), bool(cfg.master_skips_team_undo))
 
 
 def _check_compiled_loop(cfg: Any) -> None:
@@ -134,34 +112,28 @@ def _check_learning(master, slave) -> None:
             raise ConfigError("the fast engine trains bar teams with Q-learning on; use --engine reference")
 
 
-def run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng: np.random.Generator, cfg: Any,
-                 checkpoints: Sequence[int], pretrain: int) -> BarRecord:
-    """train_team's loop on both agents in place, ``cfg.trials`` trials; the kernel's record (``cfg``: see bar_plan)."""
-    k = fast.kernels()
+def bar_trials(master, slave, env, eval_env, eval_rng: np.random.Generator, cfg: Any, learners=None):
+    """The compiled trials of the team (rvq.fast.bar_trial.team) on ``env`` and ``eval_env`` (after their
+    seeding resets); ``learners``: the agents' Learners, if already made. ``cfg``: see bar_plan."""
     _check_learning(master, slave)
-    m, s = master.learner(), slave.learner()
-    plan = bar_plan(cfg, cfg.trials, checkpoints, pretrain)
-    if pretrain:  # the master alone, on the navigation kernel
-        world = pretrain_env.world()
-        for _ in range(pretrain):
-            k.learn_episode(m.fc, m.p, m.tables, m.ws, world, master.rng, pretrain_env.np_random, plan.max_cycles,
-                            m.learn_units, m.o)
-    record = bar_record(plan.trials, plan.checkpoints.shape[0], 2 + plan.eval_epsilon_episodes)
-    k.team_run(env.world(), eval_env.world(), m, s, master.rng, slave.rng, env.np_random, eval_env.np_random,
-               eval_rng, plan, record)
-    return record
+    m, s = learners or (master.learner(), slave.learner())
+    return fast.kernels().team(env.world(), eval_env.world(), m, s, master.rng, slave.rng, env.np_random,
+                               eval_env.np_random, eval_rng, bar_plan(cfg))
 
 
-def evaluate_bar_team(master, slave, env, rng: np.random.Generator, cfg: Any) -> BarRecord:
-    """One evaluation of the team on ``env`` (after its seeding reset): the record's only checkpoint row."""
-    k = fast.kernels()
-    _check_learning(master, slave)
-    plan = bar_plan(cfg, 0, [0], 0)  # evaluate before any trial
-    record = bar_record(0, 1, 2 + plan.eval_epsilon_episodes)
-    world = env.world()
-    k.team_run(world, world, master.learner(), slave.learner(), master.rng, slave.rng, env.np_random, env.np_random,
-               rng, plan, record)
-    return record
+def pretrain_master(master, m, pretrain_env, episodes: int, max_cycles: int) -> None:
+    """bar.pretrain on the navigation kernel (``m`` the master's Learner), one call an episode."""
+    k, world = fast.kernels(), pretrain_env.world()
+    for _ in range(episodes):
+        k.learn_episode(m.fc, m.p, m.tables, m.ws, world, master.rng, pretrain_env.np_random, max_cycles,
+                        m.learn_units, m.o)
+
+
+def team_metrics(trials, cfg: Any, min_steps: int) -> dict:
+    """bar.evaluate_team on the compiled trials (``cfg``: ``eval_epsilon``, ``eval_epsilon_episodes``)."""
+    greedy = {"greedy": trials.evaluate(-1.0, 1), "greedy_plain": trials.evaluate(-1.0, 0)}
+    eps = [trials.evaluate(float(cfg.eval_epsilon), -1) for _ in range(cfg.eval_epsilon_episodes)]
+    return bar.team_metrics(greedy, eps, min_steps)
 
 
 # --- navigation ----------------------------------------------------------------------------
@@ -229,40 +201,22 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
     if master is None:
         master, slave = make_team(cfg, env, agent_seed, slave_seed)
         pretrain = cfg.pretrain_master
-    pretrain_env = None
+    _check_learning(master, slave)
+    learners = master.learner(), slave.learner()
     if pretrain:  # bar.pretrain's environment and seeding
         pretrain_env = cfg.env.master_alone()
         pretrain_env.reset(seed=pre_seed)
+        pretrain_master(master, learners[0], pretrain_env, pretrain, int(cfg.env.max_cycles))
     min_steps = master_min_steps(load_bar_layout(cfg.env.layout), cfg.env.master_step)
     eval_rng = np.random.default_rng(eval_policy_seed)
     env.reset(seed=env_seed)
     eval_env.reset(seed=eval_seed)
-    checkpoints = cfg.checkpoints
-    record = run_bar_team(master, slave, env, eval_env, pretrain_env, eval_rng, cfg, checkpoints, pretrain)
-    cols = {"steps": record.steps, "return": record.master_return, "slave_return": record.slave_return,
-            "success": record.success, "violations": record.violations}
-    wins = np.flatnonzero(record.success)
-    first_success = int(wins[0]) + 1 if wins.size else None
-    evaluations = [{"episode": episode, **_bar_checkpoint(record, i, min_steps)} for i, episode in enumerate(checkpoints)]
-    return SeedRun(seed, cols, evaluations, first_success), master, slave
+    trials = bar_trials(master, slave, env, eval_env, eval_rng, cfg, learners)
+    run = bar.trial_loop(seed, cfg.trials, cfg.checkpoints, trials.learn, lambda: team_metrics(trials, cfg, min_steps))
+    return run, master, slave
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
     """rvq.engine.bar.evaluate_team on the compiled engine (``env`` after its seeding reset)."""
     _check_compiled_loop(cfg)
-    return _bar_checkpoint(evaluate_bar_team(master, slave, env, rng, cfg), 0, min_steps)
-
-
-def _bar_checkpoint(record, i: int, min_steps: int) -> dict:
-    """bar.evaluate_team's metrics of checkpoint ``i`` of a kernel's record, from the same Python values."""
-    out: dict = {}
-    for e, label in enumerate(("greedy", "greedy_plain")):
-        steps, success = int(record.eval_steps[i, e]), bool(record.eval_success[i, e])
-        out[f"{label}_success"] = float(success)
-        out[f"{label}_steps"] = float(steps) if success else math.nan
-        out[f"{label}_step_ratio"] = steps / min_steps if success else math.nan
-    eps = [(int(s), bool(ok)) for s, ok in zip(record.eval_steps[i, 2:], record.eval_success[i, 2:])]
-    out["epsilon_success"] = float(np.mean([ok for _, ok in eps]))
-    wins = [s for s, ok in eps if ok]
-    out["epsilon_steps"] = float(np.median(wins)) if wins else math.nan
-    return out
+    return team_metrics(bar_trials(master, slave, env, env, rng, cfg), cfg, min_steps)

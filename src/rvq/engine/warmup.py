@@ -31,7 +31,7 @@ from rvq.envs.navigation import NavigationEnv
 
 KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
-    "bar": ("team_run", "learn_trial", "eval_trial"),
+    "bar": ("team_state", "learn_trial", "eval_trial"),
     "agent": ("agent_state", "agent_act", "agent_update", "agent_reset"),
     "batch": ("agent_act_batch", "agent_update_batch", "agent_reset_batch"),
     "vector": ("navigation_steps", "bar_joint_steps"),
@@ -105,7 +105,7 @@ SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5, 5), commands=8, q_features="fcmac", st
 
 @dataclass(frozen=True)
 class SmallestBar:
-    """The smallest bar run: the attributes of a BarConfig that rvq.engine.fast_runs.run_bar_team reads."""
+    """The smallest bar run: the attributes of a BarConfig that rvq.engine.fast_runs.bar_trials reads."""
 
     env: BarCarryConfig = field(default_factory=lambda: BarCarryConfig(max_cycles=2, slave_observation="full"))
     trials: int = 1
@@ -165,4 +165,6 @@ def _smallest_bar_run() -> None:
     slave = make_agent("rvq", env.observation_space(SLAVE), env.action_space(SLAVE), SLAVE_AGENT, seed=1)
     env.reset(seed=2)
     eval_env.reset(seed=3)
-    fast_runs.run_bar_team(master, slave, env, eval_env, None, np.random.default_rng(4), cfg, [1], 0)
+    trials = fast_runs.bar_trials(master, slave, env, eval_env, np.random.default_rng(4), cfg)
+    trials.learn()
+    trials.evaluate(-1.0, -1)

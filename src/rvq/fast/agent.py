@@ -78,15 +78,20 @@ def _payload(typingctx, state_type, address):
     signature = types.Tuple([parts_type, *fields[7:]])(state_type, address)
 
     def codegen(context, builder, sig, args):
-        payload_type = s.get_data_type()
-        value_type = context.data_model_manager[payload_type].get_value_type()
-        pointer = builder.inttoptr(args[1], value_type.as_pointer())
-        payload = cgutils.create_struct_proxy(payload_type)(context, builder, ref=pointer)
+        payload = payload_of(context, builder, s, args[1])
         values = [getattr(payload, name) for name in FIELDS]
         parts = context.make_tuple(builder, parts_type, values[:7])
         return context.make_tuple(builder, sig.return_type, [parts, *values[7:]])
 
     return signature, codegen
+
+
+def payload_of(context, builder, struct_type, address):
+    """In an intrinsic's code: the fields of the payload of type ``struct_type`` at ``address``, by name."""
+    payload_type = struct_type.get_data_type()
+    value_type = context.data_model_manager[payload_type].get_value_type()
+    pointer = builder.inttoptr(address, value_type.as_pointer())
+    return cgutils.create_struct_proxy(payload_type)(context, builder, ref=pointer)
 
 
 def entries(state) -> SimpleNamespace:
@@ -97,12 +102,12 @@ def entries(state) -> SimpleNamespace:
     float and a bool. The caller checks the types and shapes (a wrong one would be read as
     the declared one) and keeps ``state`` alive. Each is compiled, or loaded from the cache, here.
     """
-    s, bound = _bound(state)
-    out = SimpleNamespace(act={}, update={}, reset=bound(agent_reset.compile(s)))
+    s, bound_to = bound(state)
+    out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset.compile(s)))
     for dtype in (np.float32, np.float64):
         obs = types.Array(typeof(dtype(0)), 1, "A")
-        out.act[np.dtype(dtype)] = bound(agent_act.compile((*s, obs, types.boolean)))
-        out.update[np.dtype(dtype)] = bound(agent_update.compile(
+        out.act[np.dtype(dtype)] = bound_to(agent_act.compile((*s, obs, types.boolean)))
+        out.update[np.dtype(dtype)] = bound_to(agent_update.compile(
             (*s, obs, types.Array(types.float32, 1, "A"), types.float64, obs, types.boolean)))
     return out
 
@@ -115,21 +120,22 @@ def batch_entries(state, streams) -> SimpleNamespace:
     (N, d) float32 or float64, actions float32 (N, k), rewards float64, flags bool. Compiled
     apart from the single steps, at the first batch.
     """
-    s, bound = _bound(state)
+    s, bound_to = bound(state)
     st, flags = typeof(streams), types.Array(types.boolean, 1, "A")
-    out = SimpleNamespace(act={}, update={}, reset=bound(agent_reset_batch.compile((*s, st, flags))))
+    out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset_batch.compile((*s, st, flags))))
     for dtype in (np.float32, np.float64):
         obs = types.Array(typeof(dtype(0)), 2, "A")
-        out.act[np.dtype(dtype)] = bound(agent_act_batch.compile(
+        out.act[np.dtype(dtype)] = bound_to(agent_act_batch.compile(
             (*s, st, obs, types.boolean, types.Array(types.float32, 2, "C"))))
-        out.update[np.dtype(dtype)] = bound(agent_update_batch.compile(
+        out.update[np.dtype(dtype)] = bound_to(agent_update_batch.compile(
             (*s, st, obs, types.Array(types.float32, 2, "A"), types.Array(types.float64, 1, "A"), obs, flags, flags,
              flags)))
     return out
 
 
-def _bound(state):
-    # a step's first two arguments: the structure's type (a compile-time constant) and its payload's address
+def bound(state):
+    """A step's first two argument types (the structure's type, a compile-time constant, and its
+    payload's address), and a function binding a step compiled for them to ``state``."""
     t = typeof(state)
     return (types.TypeRef(t), types.uintp), lambda entry: partial(entry, t, state._meminfo.data)
 

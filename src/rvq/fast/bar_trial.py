@@ -1,25 +1,101 @@
-"""One trial of the bar team (rvq.engine.bar.run_trial) for the numba kernels.
+"""One trial of the bar team (rvq.engine.bar.run_trial) as numba kernels, called once a trial.
 
 Each robot is an rvq.units.learner.Learner (CommandAgent.learner()): the agent's
 parameters and own arrays, which it trains in place, with buffers of its own. ``act``, ``greedy`` and
 ``update`` are the reference agent's; a learning robot's observation is encoded once,
 when observed, and reused by the next act (the reference encodes it twice, to the same
 result).
+
+A team's run is rvq.engine.bar's own loop over trials, in Python (rvq.engine.fast_runs hands it
+these trials): a kernel that called the trial kernels had numba optimise their code a second
+time, linked into its own (about 20 s of the bar's compile). The team's parts travel in one
+:class:`Team`, a numba structure built once a run (:func:`team`), and the trials read it at
+its payload's address, as rvq.fast.agent's steps do: unboxing both robots' hundreds of arrays
+at every call cost about 50 us, a tenth of a trial.
 """
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 
 import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.experimental import structref
+from numba.extending import intrinsic
 
 from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step,
                                 observe_master, observe_slave, team_start)
+from rvq.fast.agent import bound, build, payload_of
 from rvq.fast.jit import helper, kernel
 from rvq.features.fcmac import encode_into
-from rvq.units.commands import to_action
-from rvq.units.learner import explore_offset, greedy, learn, same_values
+from rvq.units.learner import act, greedy, learn, same_values
 from rvq.units.numerics import copy_into
-from rvq.units.qlearning import behaviour_command, q_row, reset_greedy_memory
+from rvq.units.qlearning import reset_greedy_memory
+
+
+@structref.register
+class TeamType(types.StructRef):
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class Team(structref.StructRefProxy):
+    """A team's run as the trials read it: both worlds, both robots' Learners, the Generators, the plan."""
+
+
+TEAM = ("world", "eval_world", "master", "slave", "master_rng", "slave_rng", "env_rng", "eval_env_rng",
+        "policy_rng", "plan")
+structref.define_proxy(Team, TeamType, list(TEAM))
+
+
+@build
+def team_state(world, eval_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng, policy_rng, plan):
+    return Team(world, eval_world, master, slave, master_rng, slave_rng, env_rng, eval_env_rng, policy_rng, plan)
+
+
+def team(*parts) -> SimpleNamespace:
+    """The trials of the team made of ``parts`` (:data:`TEAM`'s, ``plan`` a fast_runs.BarPlan), bound to it.
+
+    ``learn()`` runs a learning trial, ``(steps, master_return, slave_return, success, violations)``;
+    ``evaluate(epsilon, unstick)`` an evaluation trial, ``(steps, success)``. Both release the GIL.
+    """
+    state = team_state(*parts)
+    s, entry = bound(state)
+    return SimpleNamespace(state=state, learn=entry(learn_trial.compile(s)),
+                           evaluate=entry(eval_trial.compile((*s, types.float64, types.int64))))
+
+
+@intrinsic
+def _parts(typingctx, team_type, address):
+    """The team's fields but the robots, in :data:`TEAM`'s order, read at ``address`` (no reference taken)."""
+    s = team_type.instance_type
+    names = [name for name in TEAM if name not in ("master", "slave")]
+    signature = types.Tuple([s.field_dict[name] for name in names])(team_type, address)
+
+    def codegen(context, builder, sig, args):
+        payload = payload_of(context, builder, s, args[1])
+        return context.make_tuple(builder, sig.return_type, [getattr(payload, name) for name in names])
+
+    return signature, codegen
+
+
+@intrinsic
+def _robot(typingctx, team_type, address, i):
+    """The master's (``i`` = 0) or the slave's Learner: the address is chosen, then the parts loaded.
+
+    Choosing between the two Learners (hundreds of fields each) as values had LLVM's SROA split
+    the choice at every use: a third of the learning trial's function passes."""
+    s = team_type.instance_type
+    signature = s.field_dict["master"](team_type, address, types.intp)
+
+    def codegen(context, builder, sig, args):
+        payload = payload_of(context, builder, s, args[1])
+        first = builder.icmp_signed("==", args[2], context.get_constant(sig.args[2], 0))
+        pointer = builder.select(first, payload._get_ptr_by_name("master"), payload._get_ptr_by_name("slave"))
+        return builder.load(pointer)
+
+    return signature, codegen
 
 
 @helper
@@ -79,24 +155,22 @@ def _step(world, master, slave, env_rng, mx, my, sx, sy, step):
 
 
 @kernel
-def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles, shares_violations,
-                shares_reward, master_fixed, skip_team_undo):
+def learn_trial(t, address):
     """run_trial with learning on: ``(steps, master_return, slave_return, success, violations)``.
 
     A fixed master acts greedily and does not learn. Master and slave (robots 0 and 1, of
     one numba type) take turns through one loop body, so that each agent helper is
-    inlined once. Numba copies a helper's code into every call site, and a helper's
-    helpers into it first, at a cost that grows with the square of the code copied: so
-    the agent's act and update are written out here rather than wrapped in helpers of
-    their own, and learning and evaluation trials are two kernels, not one.
+    inlined once: numba copies a helper's code into every call site.
     """
+    world, _, master_rng, slave_rng, env_rng, _, _, plan = _parts(t, address)
+    master, slave = _robot(t, address, 0), _robot(t, address, 1)
     mx, my, sx, sy = _start(world, master, slave, env_rng)
     # not literals: typed as the constants 0 and -1 first, they had numba compile every called
     # rule that takes a home or a command (the SRV and the sojourn updates) a second time
     m_home, s_home, m_command, s_command = np.int64(0), np.int64(0), np.int64(-1), np.int64(-1)
     for i in range(2):
-        if i == 1 or not master_fixed:
-            home = _encode_current(master if i == 0 else slave)
+        if i == 1 or not plan.master_fixed:
+            home = _encode_current(_robot(t, address, i))
             if i == 0:
                 m_home = home
             else:
@@ -104,41 +178,34 @@ def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles
     m_ret, s_ret = 0.0, 0.0
     violations, success = 0, False
     steps = 0
-    for steps in range(1, max_cycles + 1):
+    for steps in range(1, plan.max_cycles + 1):
         for i in range(2):  # one call site per helper: each is inlined once
-            r = master if i == 0 else slave
-            if i == 0 and master_fixed:
+            r = _robot(t, address, i)
+            if i == 0 and plan.master_fixed:
                 _greedy(r, -1)
                 continue
             # CommandAgent.act on the current observation (encoded as home)
-            o, ws = r.o, r.ws
-            rng = master_rng if i == 0 else slave_rng
-            home = m_home if i == 0 else s_home
-            q_row(r.p, r.tables, home, o.indices, o.weights, ws)
-            command = behaviour_command(r.p, rng, ws.q_row, ws)
-            if r.learn_units:
-                explore_offset(r.p, r.tables, rng, home, o.indices, o.weights, command, ws)
-            else:
-                ws.offset[:] = 0.0
-            to_action(r.p.centres, r.p.half_widths, r.p.action_low, r.p.action_high, r.p.circular, command,
-                      ws.offset, ws.action)
+            o = r.o
+            command = act(r.p, r.tables, r.ws, master_rng if i == 0 else slave_rng, m_home if i == 0 else s_home,
+                          o.indices, o.weights, r.learn_units)
             if i == 0:
                 m_command = command
             else:
                 s_command = command
         mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault = _step(
             world, master, slave, env_rng, mx, my, sx, sy, steps - 1)
-        if shares_violations and slave_fault and not master_fault:
-            m_reward += shares_reward
+        if plan.shares_violations and slave_fault and not master_fault:
+            m_reward += plan.shares_reward
         # _undone_by_bar: undone by a bar fault, and not refused for the master's own move
         undone_by_bar = (flags & MASTER_UNDONE) != 0 and (flags & (MASTER_OUT | MASTER_BUMP)) == 0
         for i in range(2):
-            r = master if i == 0 else slave
-            if i == 0 and master_fixed:
+            r = _robot(t, address, i)
+            if i == 0 and plan.master_fixed:
                 _advance(r, False)
                 continue
             if i == 0:
-                update, home, command, reward = not (skip_team_undo and undone_by_bar), m_home, m_command, m_reward
+                update = not (plan.skip_team_undo and undone_by_bar)
+                home, command, reward = m_home, m_command, m_reward
             else:
                 update, home, command, reward = True, s_home, s_command, s_reward
             # CommandAgent.update for the transition to the next observation, which becomes the current one
@@ -149,11 +216,10 @@ def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles
                       o.next_indices, o.next_weights, terminated, not same_values(o.obs, o.next_obs), True,
                       r.learn_units)
             _advance(r, True)
-            home = next_home
             if i == 0:
-                m_home = home
+                m_home = next_home
             else:
-                s_home = home
+                s_home = next_home
         m_ret += m_reward
         s_ret += s_reward
         violations += slave_fault or master_fault
@@ -166,18 +232,20 @@ def learn_trial(world, master, slave, master_rng, slave_rng, env_rng, max_cycles
 
 
 @kernel
-def eval_trial(world, master, slave, env_rng, policy_rng, epsilon, unstick, max_cycles):
-    """run_trial without learning: ``(steps, success)``.
+def eval_trial(t, address, epsilon, unstick):
+    """run_trial without learning, on the evaluation world and Generators: ``(steps, success)``.
 
     Each robot acts greedily (``unstick`` < 0 takes its config's remedy), or, with
     ``epsilon`` >= 0 (the epsilon policy), at random with that probability.
     """
+    _, world, _, _, _, env_rng, policy_rng, plan = _parts(t, address)
+    master, slave = _robot(t, address, 0), _robot(t, address, 1)
     mx, my, sx, sy = _start(world, master, slave, env_rng)
     success = False
     steps = 0
-    for steps in range(1, max_cycles + 1):
+    for steps in range(1, plan.max_cycles + 1):
         for i in range(2):
-            r = master if i == 0 else slave
+            r = _robot(t, address, i)
             if epsilon >= 0.0 and policy_rng.random() < epsilon:
                 _random_action(r, policy_rng)
             else:

@@ -1,7 +1,7 @@
 """Every kernel of the compiled engine, in one namespace (what rvq.fast.kernels() returns).
 
 ``new_state``, ``entries`` and ``batch_entries`` give the compiled agent a user calls
-(rvq.agents), ``train_run`` runs a navigation run, ``team_run`` a bar run's trials and
+(rvq.agents), ``train_run`` runs a navigation run, ``team`` a bar team's trials and
 evaluations (both called by rvq.engine.fast_runs), ``navigation_steps`` and ``bar_joint_steps``
 step the native vector environments (rvq.vector); the smaller kernels are here for tests
 and benchmarks. Importing this module first compiles the shared rules'
@@ -10,25 +10,24 @@ code (rvq.fast.rules) and drops any cached compiled code older than the sources
 """
 
 from rvq.fast import rules  # noqa: I001  (first: compiles the shared rules' code before any kernel)
-from rvq.fast import agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run
+from rvq.fast import agent, bar_trial, envs, episodes, fcmac, numerics, run
 from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state, agent_update,
                             agent_update_batch, batch_entries, entries, new_state)
-from rvq.fast.bar_run import team_run
-from rvq.fast.bar_trial import eval_trial, learn_trial
+from rvq.fast.bar_trial import eval_trial, learn_trial, team, team_state
 from rvq.fast.cache import drop_stale_caches
 from rvq.fast.envs import bar_joint_steps, entry, navigation_steps
 from rvq.fast.episodes import eval_episode, learn_episode
 from rvq.fast.numerics import generator_table, hypot
 from rvq.fast.run import train_run
 
-for _module in (agent, bar_run, bar_trial, envs, episodes, run):
+for _module in (agent, bar_trial, envs, episodes, run):
     rules.bind(_module)
-drop_stale_caches([agent, bar_run, bar_trial, envs, episodes, fcmac, numerics, run])
+drop_stale_caches([agent, bar_trial, envs, episodes, fcmac, numerics, run])
 
 __all__ = [
     "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
     "agent_state", "agent_update", "agent_update_batch", "batch_entries", "entries", "new_state",
     "bar_joint_steps", "entry", "eval_episode", "eval_trial", "generator_table", "hypot",
-    "learn_episode", "learn_trial", "navigation_steps", "team_run",
+    "learn_episode", "learn_trial", "navigation_steps", "team", "team_state",
     "train_run",
 ]
