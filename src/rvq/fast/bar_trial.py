@@ -80,42 +80,50 @@ def _parts(typingctx, team_type, address):
     return signature, codegen
 
 
-@intrinsic
-def _robot(typingctx, team_type, address, i):
-    """The master's (``i`` = 0) or the slave's Learner: the address is chosen, then the parts loaded.
+def _robot_part(name):
+    """An intrinsic ``(t, address, i)``: the field ``name`` of the master's (``i`` = 0) or the slave's Learner.
 
-    Choosing between the two Learners (hundreds of fields each) as values had LLVM's SROA split
-    the choice at every use: a third of the learning trial's function passes."""
-    s = team_type.instance_type
-    signature = s.field_dict["master"](team_type, address, types.intp)
+    The field's address is chosen, then the field loaded: a whole Learner (hundreds of numbers) in a
+    variable, or a choice between two of them, had LLVM's SROA split it at every use, which was
+    a third of the learning trial's function passes, and numba lower it at every use."""
 
-    def codegen(context, builder, sig, args):
-        payload = payload_of(context, builder, s, args[1])
-        first = builder.icmp_signed("==", args[2], context.get_constant(sig.args[2], 0))
-        pointer = builder.select(first, payload._get_ptr_by_name("master"), payload._get_ptr_by_name("slave"))
-        return builder.load(pointer)
+    @intrinsic
+    def part(typingctx, team_type, address, i):
+        learner = team_type.instance_type.field_dict["master"]
+        k = learner.fields.index(name)
 
-    return signature, codegen
+        def codegen(context, builder, sig, args):
+            payload = payload_of(context, builder, team_type.instance_type, args[1])
+            first = builder.icmp_signed("==", args[2], context.get_constant(types.intp, 0))
+            robot = builder.select(first, payload._get_ptr_by_name("master"), payload._get_ptr_by_name("slave"))
+            return builder.load(cgutils.gep_inbounds(builder, robot, 0, k))
+
+        return learner.types[k](team_type, address, types.intp), codegen
+
+    return part
+
+
+_fc, _p, _tables, _ws, _o, _units, _low, _high = (
+    _robot_part(name) for name in ("fc", "p", "tables", "ws", "o", "learn_units", "action_low", "action_high"))
 
 
 @helper
-def _encode_current(r):
-    o = r.o
-    return encode_into(r.fc, o.obs, o.fcmac, o.indices, o.weights)
+def _encode_current(t, address, i):
+    o = _o(t, address, i)
+    return encode_into(_fc(t, address, i), o.obs, o.fcmac, o.indices, o.weights)
 
 
 @helper
-def _greedy(r, unstick):
+def _greedy(t, address, i, unstick):
     """CommandAgent.greedy on the current observation; ``unstick`` < 0 takes the config's remedy."""
-    o = r.o
-    greedy(r.p, r.tables, r.ws, _encode_current(r), o.indices, o.weights, o.obs,
-           r.p.greedy_unstick if unstick < 0 else unstick == 1)
+    o, p = _o(t, address, i), _p(t, address, i)
+    greedy(p, _tables(t, address, i), _ws(t, address, i), _encode_current(t, address, i), o.indices, o.weights,
+           o.obs, p.greedy_unstick if unstick < 0 else unstick == 1)
 
 
 @helper
-def _advance(r, learning):
+def _advance(o, learning):
     """The next observation (and, when learning, its encoding) becomes the current one."""
-    o = r.o
     copy_into(o.obs, o.next_obs, o.obs.shape[0])
     if learning:
         copy_into(o.indices, o.next_indices, o.indices.shape[0])
@@ -123,32 +131,32 @@ def _advance(r, learning):
 
 
 @helper
-def _random_action(r, policy_rng):
-    """The epsilon policy's random action, into r.ws.action."""
-    action = r.ws.action
+def _random_action(t, address, i, policy_rng):
+    """The epsilon policy's random action, into the robot's ws.action."""
+    action, low, high = _ws(t, address, i).action, _low(t, address, i), _high(t, address, i)
     for j in range(action.shape[0]):
-        action[j] = np.float32(policy_rng.uniform(r.action_low[j], r.action_high[j]))
+        action[j] = np.float32(policy_rng.uniform(low[j], high[j]))
 
 
 @helper
-def _start(world, master, slave, env_rng):
+def _start(t, address, world, env_rng):
     """run_trial's reset: the team's start, both robots' first observations, fresh greedy memories."""
     mx, my, sx, sy = team_start(world, env_rng, world.master_start_x, world.master_start_y, world.slave_start_x,
                                 world.slave_start_y)
-    observe_master(world, mx, my, master.o.obs)
-    observe_slave(world, mx, my, sx, sy, slave.o.obs)
-    reset_greedy_memory(master.ws)
-    reset_greedy_memory(slave.ws)
+    observe_master(world, mx, my, _o(t, address, 0).obs)
+    observe_slave(world, mx, my, sx, sy, _o(t, address, 1).obs)
+    reset_greedy_memory(_ws(t, address, 0))
+    reset_greedy_memory(_ws(t, address, 1))
     return mx, my, sx, sy
 
 
 @helper
-def _step(world, master, slave, env_rng, mx, my, sx, sy, step):
+def _step(t, address, world, env_rng, mx, my, sx, sy, step):
     """The team's step on both robots' actions; both next observations, and who answers for a fault."""
     mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated = bar_step(
-        world, env_rng, mx, my, sx, sy, step, master.ws.action[0], slave.ws.action[0])
-    observe_master(world, mx, my, master.o.next_obs)
-    observe_slave(world, mx, my, sx, sy, slave.o.next_obs)
+        world, env_rng, mx, my, sx, sy, step, _ws(t, address, 0).action[0], _ws(t, address, 1).action[0])
+    observe_master(world, mx, my, _o(t, address, 0).next_obs)
+    observe_slave(world, mx, my, sx, sy, _o(t, address, 1).next_obs)
     master_fault = (flags & MASTER_ANSWERS) != 0
     slave_fault = (flags & SLAVE_ANSWERS) != 0
     return mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault
@@ -163,14 +171,13 @@ def learn_trial(t, address):
     inlined once: numba copies a helper's code into every call site.
     """
     world, _, master_rng, slave_rng, env_rng, _, _, plan = _parts(t, address)
-    master, slave = _robot(t, address, 0), _robot(t, address, 1)
-    mx, my, sx, sy = _start(world, master, slave, env_rng)
+    mx, my, sx, sy = _start(t, address, world, env_rng)
     # not literals: typed as the constants 0 and -1 first, they had numba compile every called
     # rule that takes a home or a command (the SRV and the sojourn updates) a second time
     m_home, s_home, m_command, s_command = np.int64(0), np.int64(0), np.int64(-1), np.int64(-1)
     for i in range(2):
         if i == 1 or not plan.master_fixed:
-            home = _encode_current(_robot(t, address, i))
+            home = _encode_current(t, address, i)
             if i == 0:
                 m_home = home
             else:
@@ -180,28 +187,28 @@ def learn_trial(t, address):
     steps = 0
     for steps in range(1, plan.max_cycles + 1):
         for i in range(2):  # one call site per helper: each is inlined once
-            r = _robot(t, address, i)
             if i == 0 and plan.master_fixed:
-                _greedy(r, -1)
+                _greedy(t, address, i, -1)
                 continue
             # CommandAgent.act on the current observation (encoded as home)
-            o = r.o
-            command = act(r.p, r.tables, r.ws, master_rng if i == 0 else slave_rng, m_home if i == 0 else s_home,
-                          o.indices, o.weights, r.learn_units)
+            o = _o(t, address, i)
+            command = act(_p(t, address, i), _tables(t, address, i), _ws(t, address, i),
+                          master_rng if i == 0 else slave_rng, m_home if i == 0 else s_home, o.indices, o.weights,
+                          _units(t, address, i))
             if i == 0:
                 m_command = command
             else:
                 s_command = command
         mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault = _step(
-            world, master, slave, env_rng, mx, my, sx, sy, steps - 1)
+            t, address, world, env_rng, mx, my, sx, sy, steps - 1)
         if plan.shares_violations and slave_fault and not master_fault:
             m_reward += plan.shares_reward
         # _undone_by_bar: undone by a bar fault, and not refused for the master's own move
         undone_by_bar = (flags & MASTER_UNDONE) != 0 and (flags & (MASTER_OUT | MASTER_BUMP)) == 0
         for i in range(2):
-            r = _robot(t, address, i)
+            o = _o(t, address, i)
             if i == 0 and plan.master_fixed:
-                _advance(r, False)
+                _advance(o, False)
                 continue
             if i == 0:
                 update = not (plan.skip_team_undo and undone_by_bar)
@@ -209,13 +216,13 @@ def learn_trial(t, address):
             else:
                 update, home, command, reward = True, s_home, s_command, s_reward
             # CommandAgent.update for the transition to the next observation, which becomes the current one
-            o, ws = r.o, r.ws
-            next_home = encode_into(r.fc, o.next_obs, o.fcmac, o.next_indices, o.next_weights)
+            ws = _ws(t, address, i)
+            next_home = encode_into(_fc(t, address, i), o.next_obs, o.fcmac, o.next_indices, o.next_weights)
             if update:
-                learn(r.p, r.tables, ws, home, o.indices, o.weights, command, ws.offset, reward, next_home,
-                      o.next_indices, o.next_weights, terminated, not same_values(o.obs, o.next_obs), True,
-                      r.learn_units)
-            _advance(r, True)
+                learn(_p(t, address, i), _tables(t, address, i), ws, home, o.indices, o.weights, command, ws.offset,
+                      reward, next_home, o.next_indices, o.next_weights, terminated,
+                      not same_values(o.obs, o.next_obs), True, _units(t, address, i))
+            _advance(o, True)
             if i == 0:
                 m_home = next_home
             else:
@@ -239,21 +246,19 @@ def eval_trial(t, address, epsilon, unstick):
     ``epsilon`` >= 0 (the epsilon policy), at random with that probability.
     """
     _, world, _, _, _, env_rng, policy_rng, plan = _parts(t, address)
-    master, slave = _robot(t, address, 0), _robot(t, address, 1)
-    mx, my, sx, sy = _start(world, master, slave, env_rng)
+    mx, my, sx, sy = _start(t, address, world, env_rng)
     success = False
     steps = 0
     for steps in range(1, plan.max_cycles + 1):
         for i in range(2):
-            r = _robot(t, address, i)
             if epsilon >= 0.0 and policy_rng.random() < epsilon:
-                _random_action(r, policy_rng)
+                _random_action(t, address, i, policy_rng)
             else:
-                _greedy(r, unstick)
+                _greedy(t, address, i, unstick)
         mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault = _step(
-            world, master, slave, env_rng, mx, my, sx, sy, steps - 1)
-        _advance(master, False)
-        _advance(slave, False)
+            t, address, world, env_rng, mx, my, sx, sy, steps - 1)
+        _advance(_o(t, address, 0), False)
+        _advance(_o(t, address, 1), False)
         if terminated:
             success = True
             break
