@@ -194,7 +194,7 @@ def learn_trial(t, address):
             o = _o(t, address, i)
             command = act(_p(t, address, i), _tables(t, address, i), _ws(t, address, i),
                           master_rng if i == 0 else slave_rng, m_home if i == 0 else s_home, o.indices, o.weights,
-                          _units(t, address, i))
+                          _units(t, address, i), False, 0)
             if i == 0:
                 m_command = command
             else:
