@@ -7,35 +7,21 @@ cache directory, so nothing is loaded from the cache, and prints the CPU and wal
 of the compile, then each compiled function's own numba timers (``compiler_lock``: its whole
 compile, the functions it calls included; ``llvm_lock``: the part in LLVM), slowest first.
 CPU seconds are the figure to compare on a shared machine; the wall seconds say how
-loaded it was. The two front-end shortcuts of rvq.fast.jit are in place (they are
-installed on import); ``--numba-own`` takes them out first, to measure numba as it is.
+loaded it was.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import os
 import sys
 import tempfile
 import time
 
 
-def _numba_own() -> None:
-    from numba.core import inline_closurecall, ssa
-
-    import rvq.fast.jit  # noqa: F401  (installs the shortcuts, which are then taken out)
-
-    inline_closurecall.copy = copy
-    worker = inline_closurecall.InlineWorker
-    worker.inline_ir = worker.inline_ir.__wrapped__
-    ssa._run_ssa, ssa._run_block_rewrite = ssa._run_ssa.__wrapped__, ssa._run_block_rewrite.__wrapped__
-
-
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("task", help="navigation, bar, agent, batch or vector")
-    parser.add_argument("--numba-own", action="store_true", help="without rvq.fast.jit's front-end shortcuts")
     args = parser.parse_args(argv)
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="rvq_cold_compile_")  # before numba is imported
     from numba.core.dispatcher import Dispatcher
@@ -43,15 +29,13 @@ def main(argv: list[str] | None = None) -> None:
     from rvq import fast
     from rvq.engine import warmup
 
-    if args.numba_own:
-        _numba_own()
     fast.kernels()
     load = os.getloadavg()[0]
     wall, cpu = time.perf_counter(), time.process_time()
     warmup.compile_task(args.task)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     print(f"{args.task}: {cpu:.1f} s CPU, {wall:.1f} s wall (load average {load:.1f} before, "
-          f"{os.getloadavg()[0]:.1f} after){' without the shortcuts' if args.numba_own else ''}")
+          f"{os.getloadavg()[0]:.1f} after)")
     from rvq.fast import rules
 
     functions = [obj for name, m in list(sys.modules.items()) if name.startswith("rvq.") and m is not None

@@ -28,9 +28,10 @@ import sys
 import types
 from pathlib import Path
 
+from numba import njit
+
 from rvq.envs import bar_joint, bar_layouts, bar_rules, geometry, navigation
 from rvq.fast import fcmac, numerics
-from rvq.fast.jit import compiler
 from rvq.features import fcmac as features
 from rvq.units import batch, commands, learner, ml_evaluation, qlearning, reinforcement, sojourn, srrv, srv
 from rvq.units import numerics as emulated
@@ -86,7 +87,7 @@ def _compile_rules() -> None:
         # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache); the apart
         # ones take rvq.fast.jit's leaf options: with reference counting, each array row taken costs two atomics
         options = {"inline": "always"} if inline == "numba" else {"_nrt": False}
-        _COMPILED[rule] = compiler(error_model="numpy", **options)(copy)
+        _COMPILED[rule] = njit(error_model="numpy", **options)(copy)
         if inline == "llvm":
             _inline_in_llvm(_COMPILED[rule])
     for ns in namespaces.values():
