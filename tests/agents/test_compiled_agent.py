@@ -143,7 +143,11 @@ def test_batched_agents_agree_over_the_native_vector_env_through_autoresets(case
             resets += int(autoreset.sum())
             actions.append(action)
             obs = next_obs
+            if t == 170:
+                agent.reset()  # every stream, and the single-step memory
         assert resets > 0  # the run went through autoresets
+        # a batch never builds (so never compiles) the single-observation steps
+        assert agent._single is None
         results.append((np.array(actions), agent))
     np.testing.assert_array_equal(results[0][0], results[1][0])
     assert_same_tables(results[0][1], results[1][1])

@@ -195,6 +195,12 @@ class CommandAgent(Sb3StyleMixin):
 
     # --- acting and learning ----------------------------------------------------------------
 
+    def _structure(self):
+        """The compiled structure over the agent's state (rvq.fast.agent.new_state), which both kinds of step share."""
+        if self._compiled_state is None:
+            self._compiled_state = fast.kernels().new_state(self._state)
+        return self._compiled_state
+
     def _steps(self) -> types.SimpleNamespace:
         """The single-observation steps bound to the agent's state (rvq.fast.agent.entries' interface)."""
         if self._single is None:
@@ -202,21 +208,23 @@ class CommandAgent(Sb3StyleMixin):
                 self._single = readable_entries(self._state)
             else:
                 k = fast.kernels()
-                note_first_compile(k)
-                self._compiled_state = k.new_state(self._state)
-                self._single = k.entries(self._compiled_state)
+                note_first_compile(k, batch=False)
+                self._single = k.entries(self._structure())
         return self._single
 
     def _batch_steps(self, n: int) -> tuple[types.SimpleNamespace, Streams]:
-        """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``."""
-        if self._single is None:
-            self._steps()  # builds the compiled structure the batch steps share
+        """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``.
+
+        Compiled apart from the single steps, which a batch never builds: a user of a vector
+        environment does not wait for both."""
         st = self._streams_for(n)
         if self._batch is None:
             if self.engine == "reference":
                 self._batch = readable_batch_entries(self._state)
             else:
-                self._batch = fast.kernels().batch_entries(self._compiled_state, st)
+                k = fast.kernels()
+                note_first_compile(k, batch=True)
+                self._batch = k.batch_entries(self._structure(), st)
         return self._batch, st
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
@@ -257,11 +265,10 @@ class CommandAgent(Sb3StyleMixin):
         return self._act(obs, False)
 
     def _act(self, obs: Any, explore: bool) -> np.ndarray:
-        single = self._single or self._steps()
         # the common cases straight to the steps: an observation, or a batch, as an env returns it
         if type(obs) is np.ndarray:
             if obs.shape == self._obs_shape:
-                entry = single.act.get(obs.dtype)
+                entry = (self._single or self._steps()).act.get(obs.dtype)
                 if entry is not None:
                     if entry(obs, explore) < 0:
                         self._bad_observation(obs)
@@ -273,7 +280,7 @@ class CommandAgent(Sb3StyleMixin):
                     return self._act_batch(entry, st, obs, explore)
         x = self._observation(obs, "observation")
         if x.ndim == 1:
-            if single.act[F64](x, explore) < 0:
+            if (self._single or self._steps()).act[F64](x, explore) < 0:
                 self._bad_observation(obs)
             return self._ws.action.copy()
         steps, st = self._batch_steps(x.shape[0])
@@ -301,12 +308,11 @@ class CommandAgent(Sb3StyleMixin):
         reset, not a transition: pass ``learn=~(terminated | truncated)`` of the step before.
         A stream's records are forgotten when its episode ends (``terminated | truncated``).
         """
-        single = self._single or self._steps()
         # the common cases straight to the steps, as for act: arrays of the types an env returns
         if (type(obs) is np.ndarray and type(next_obs) is np.ndarray and type(action) is np.ndarray
                 and next_obs.dtype == obs.dtype and next_obs.shape == obs.shape and action.dtype == F32):
             if obs.shape == self._obs_shape:
-                entry = single.update.get(obs.dtype)
+                entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
                         and math.isfinite(reward)):
                     status = entry(obs, action, reward, next_obs, bool(terminated))
@@ -329,7 +335,7 @@ class CommandAgent(Sb3StyleMixin):
                               f"got action {action!r} and reward {reward!r}") from None
         if not math.isfinite(r):
             raise ConfigError(f"reward must be finite, got {reward!r}")
-        status = single.update[F64](x, a, r, nx, bool(terminated))
+        status = (self._single or self._steps()).update[F64](x, a, r, nx, bool(terminated))
         if status:
             raise update_error(status, obs, action, next_obs, self.kind)
 
@@ -379,9 +385,11 @@ class CommandAgent(Sb3StyleMixin):
 
         ``which`` (N booleans) forgets only those streams of a batch; None forgets every one.
         """
-        single = self._single or self._steps()
         if which is None:
-            single.reset()
+            if self._single is not None:
+                self._single.reset()
+            else:  # no single step was taken: the readable reset, rather than compiling the steps for it
+                readable_entries(self._state).reset()
             if self._streams is not None:
                 steps, st = self._batch_steps(self._streams.obs.shape[0])
                 steps.reset(st, np.ones(st.obs.shape[0], dtype=np.bool_))

@@ -21,13 +21,14 @@ from rvq.units import batch, learner
 from rvq.units.learner import AgentParams
 
 
-def note_first_compile(k: Any) -> None:
-    """Say so, once, before the first step on a machine waits for numba to compile the agent's steps."""
+def note_first_compile(k: Any, *, batch: bool) -> None:
+    """Say so, once, before the first step on a machine waits for numba to compile the agent's (batch) steps."""
     from rvq.fast.cache import is_compiled  # numba's cache index: rvq.fast.kernels() imported numba already
 
-    if not all(is_compiled(kernel) for kernel in (k.agent_state, k.agent_act, k.agent_update)):
-        print("rvq: compiling the agent's steps for this machine (a minute or two, once; 'rvq compile' does it "
-              "ahead)", file=sys.stderr, flush=True)
+    kernels = (k.agent_act_batch, k.agent_update_batch) if batch else (k.agent_act, k.agent_update)
+    if not all(is_compiled(kernel) for kernel in (k.agent_state, *kernels)):
+        print(f"rvq: compiling the agent's {'batch ' if batch else ''}steps for this machine (a minute or two, "
+              "once; 'rvq compile' does it ahead)", file=sys.stderr, flush=True)
 
 
 def readable_entries(state: learner.AgentState) -> types.SimpleNamespace:
