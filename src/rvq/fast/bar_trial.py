@@ -175,6 +175,7 @@ def learn_trial(t, address):
     # not literals: typed as the constants 0 and -1 first, they had numba compile every called
     # rule that takes a home or a command (the SRV and the sojourn updates) a second time
     m_home, s_home, m_command, s_command = np.int64(0), np.int64(0), np.int64(-1), np.int64(-1)
+    m_kept, s_kept = False, False  # learn's answer: the robot's ws.q_row is its next state's row but one column
     for i in range(2):
         if i == 1 or not plan.master_fixed:
             home = _encode_current(t, address, i)
@@ -194,7 +195,7 @@ def learn_trial(t, address):
             o = _o(t, address, i)
             command = act(_p(t, address, i), _tables(t, address, i), _ws(t, address, i),
                           master_rng if i == 0 else slave_rng, m_home if i == 0 else s_home, o.indices, o.weights,
-                          _units(t, address, i), False, 0)
+                          _units(t, address, i), m_kept if i == 0 else s_kept, m_command if i == 0 else s_command)
             if i == 0:
                 m_command = command
             else:
@@ -218,15 +219,16 @@ def learn_trial(t, address):
             # CommandAgent.update for the transition to the next observation, which becomes the current one
             ws = _ws(t, address, i)
             next_home = encode_into(_fc(t, address, i), o.next_obs, o.fcmac, o.next_indices, o.next_weights)
+            kept = False
             if update:
-                learn(_p(t, address, i), _tables(t, address, i), ws, home, o.indices, o.weights, command, ws.offset,
-                      reward, next_home, o.next_indices, o.next_weights, terminated,
-                      not same_values(o.obs, o.next_obs), True, _units(t, address, i))
+                kept = learn(_p(t, address, i), _tables(t, address, i), ws, home, o.indices, o.weights, command,
+                             ws.offset, reward, next_home, o.next_indices, o.next_weights, terminated,
+                             not same_values(o.obs, o.next_obs), True, _units(t, address, i))
             _advance(o, True)
             if i == 0:
-                m_home = next_home
+                m_home, m_kept = next_home, kept
             else:
-                s_home = next_home
+                s_home, s_kept = next_home, kept
         m_ret += m_reward
         s_ret += s_reward
         violations += slave_fault or master_fault
