@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from rvq.errors import ConfigError
 from rvq.features import FCMAC
+from rvq.features.fcmac import encode_any_into, encode_plane_into
 
 # Hypothesis runs derandomized (the same examples every run), without a deadline (no timed
 # tests) and without writing an example database into the shared checkout.
@@ -208,3 +209,41 @@ def test_encode_rejects_a_non_finite_input():
     f = FCMAC([0.0, 0.0], [1.0, 1.0], [3, 3])
     with pytest.raises(ConfigError, match="finite"):
         f.encode([0.5, math.nan])
+
+
+@st.composite
+def plane_fcmacs(draw):
+    """Two-dimensional FCMACs, single-cell dimensions (dead corners) and several tilings included."""
+    low = np.array([draw(st.floats(-10, 10)) for _ in range(2)])
+    width = np.array([draw(st.floats(0.1, 10)) for _ in range(2)])
+    cells = [draw(st.integers(1, 12)) for _ in range(2)]
+    return FCMAC(low, low + width, cells, draw(st.integers(1, 6)), normalise=draw(st.booleans()))
+
+
+def plane_point(f, data):
+    """A point around the box, or one on a tiling's centre or a cell's edge (where frac is 0 or 1)."""
+    if data.draw(st.booleans()):
+        return points(f, data)
+    k = data.draw(st.integers(0, f.tilings - 1))
+    at = [data.draw(st.integers(-1, int(c) + 1)) + data.draw(st.sampled_from([0.0, 0.5 - k / f.tilings]))
+          for c in f.cells]
+    return f.low + np.array(at) * f.width
+
+
+def plane_encodings(f, x, plane, general):
+    t, scratch = f.tables(), f.scratch()
+    got = np.zeros(f.n_active, dtype=np.int64), np.zeros(f.n_active)
+    want = np.zeros(f.n_active, dtype=np.int64), np.zeros(f.n_active)
+    return plane(t, x, *got), got, general(t, x, scratch, *want), want
+
+
+@SEEDED
+@given(plane_fcmacs(), st.data())
+def test_the_plane_encoding_is_the_general_one_to_the_bit(f, data):
+    """encode_into's two-dimensional path (encode_plane_into) against its general loops, float64 and float32 input."""
+    x = plane_point(f, data)
+    for obs in (x, x.astype(np.float32)):
+        home, got, want_home, want = plane_encodings(f, obs, encode_plane_into, encode_any_into)
+        assert home == want_home
+        np.testing.assert_array_equal(got[0], want[0])
+        assert got[1].tobytes() == want[1].tobytes()

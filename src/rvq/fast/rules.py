@@ -41,7 +41,8 @@ from rvq.units import numerics as emulated
 INLINED: tuple = (
     emulated.copy_into, emulated.pairwise_sum, emulated.pairwise_block, emulated.weighted_sum_n,
     emulated.weighted_sum_gathered, emulated.largest, emulated.weighted_rows_gathered,
-    emulated.weighted_column_gathered, features.encode_into, commands.to_action, qlearning.row_value, qlearning.q_row,
+    emulated.weighted_column_gathered, features.encode_into, features.encode_any_into, features.encode_plane_into,
+    commands.to_action, qlearning.row_value, qlearning.q_row,
     qlearning.q_row_after_learn_q, qlearning.interpolated_value, qlearning.interpolated_values,
     qlearning.interpolated_cells, qlearning.weighted_terms, qlearning.behaviour_command,
     qlearning.epsilon_greedy_command, qlearning.reset_greedy_memory, qlearning.greedy_command, qlearning.learn_q,

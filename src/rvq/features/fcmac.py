@@ -214,6 +214,14 @@ def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices:
     around it get memberships ``1 - frac`` and ``frac`` (triangles), and a cell's
     membership is the product over dimensions. Inputs outside the box are clamped to it.
     """
+    if scratch.cells_from_low.shape[0] == 2 and not t.hashed:
+        return encode_plane_into(t, obs, indices, weights)
+    return encode_any_into(t, obs, scratch, indices, weights)
+
+
+def encode_any_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices: np.ndarray,
+                    weights: np.ndarray) -> int:
+    """:func:`encode_into` for any number of dimensions, hashed or not (the general loops)."""
     q, base, frac, rest, coords = scratch.cells_from_low, scratch.base, scratch.frac, scratch.rest, scratch.coords
     n = q.shape[0]
     home = 0
@@ -252,6 +260,44 @@ def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices:
             indices[i] = hashed_index(t.hash_multipliers, t.n_features, k, coords)
     if t.normalise and tilings > 1:  # x / 1 is x: one tiling needs none of these divisions
         for i in range(tilings * per):
+            weights[i] /= tilings
+    return home
+
+
+def encode_plane_into(t: FcmacTables, obs: np.ndarray, indices: np.ndarray, weights: np.ndarray) -> int:
+    """:func:`encode_into` of a two-dimensional input into an unhashed table, to the same bits.
+
+    The same arithmetic with the two dimensions written out and kept in locals: in compiled
+    code the general loops ran over the scratch arrays and the corner tables, and the
+    encoding of each observation was about a tenth of a navigation step. Corner c is
+    ``(c // 2, c % 2)`` (FCMAC's corners, itertools.product order); a corner's membership
+    ``(1.0 * a) * b`` is ``a * b`` exactly.
+    """
+    x0 = min(max(np.float64(obs[0]), t.low[0]), t.high[0])
+    x1 = min(max(np.float64(obs[1]), t.low[1]), t.high[1])
+    q0 = (x0 - t.low[0]) / t.width[0]
+    q1 = (x1 - t.low[1]) / t.width[1]
+    home = min(np.int64(q0), t.cells[0] - 1) * t.strides[0, 0] + min(np.int64(q1), t.cells[1] - 1) * t.strides[0, 1]
+    tilings = t.tiling_sizes.shape[0]
+    for k in range(tilings):
+        shift = 0.5 - t.tiling_offsets[k]
+        centres0, centres1 = t.tiling_sizes[k, 0], t.tiling_sizes[k, 1]
+        u0 = min(max(q0 - shift, 0.0), np.float64(centres0 - 1))
+        u1 = min(max(q1 - shift, 0.0), np.float64(centres1 - 1))
+        base0 = min(np.int64(np.floor(u0)), max(centres0 - 2, 0))
+        base1 = min(np.int64(np.floor(u1)), max(centres1 - 2, 0))
+        frac0, frac1 = u0 - base0, u1 - base1
+        rest0, rest1 = 1.0 - frac0, 1.0 - frac1
+        first = t.tiling_starts[k] + base0 * t.strides[k, 0] + base1 * t.strides[k, 1]
+        i = 4 * k
+        weights[i] = 0.0 if t.dead_corners[k, 0] else rest0 * rest1
+        weights[i + 1] = 0.0 if t.dead_corners[k, 1] else rest0 * frac1
+        weights[i + 2] = 0.0 if t.dead_corners[k, 2] else frac0 * rest1
+        weights[i + 3] = 0.0 if t.dead_corners[k, 3] else frac0 * frac1
+        for c in range(4):
+            indices[i + c] = first + t.corner_steps[k, c]
+    if t.normalise and tilings > 1:
+        for i in range(tilings * 4):
             weights[i] /= tilings
     return home
 
