@@ -237,13 +237,17 @@ def plane_encodings(f, x, plane, general):
     return plane(t, x, *got), got, general(t, x, scratch, *want), want
 
 
-@SEEDED
-@given(plane_fcmacs(), st.data())
-def test_the_plane_encoding_is_the_general_one_to_the_bit(f, data):
-    """encode_into's two-dimensional path (encode_plane_into) against its general loops, float64 and float32 input."""
-    x = plane_point(f, data)
+def assert_plane_is_general(f, x, plane=None, general=None):
+    """The plane path's home cell, indices and weights (to the bit) are the general path's, float64 and float32 input."""
     for obs in (x, x.astype(np.float32)):
-        home, got, want_home, want = plane_encodings(f, obs, encode_plane_into, encode_any_into)
+        home, got, want_home, want = plane_encodings(f, obs, plane or encode_plane_into, general or encode_any_into)
         assert home == want_home
         np.testing.assert_array_equal(got[0], want[0])
         assert got[1].tobytes() == want[1].tobytes()
+
+
+@SEEDED
+@given(plane_fcmacs(), st.data())
+def test_the_plane_encoding_is_the_general_one_to_the_bit(f, data):
+    """encode_into's two-dimensional path (encode_plane_into) against its general loops."""
+    assert_plane_is_general(f, plane_point(f, data))
