@@ -129,7 +129,7 @@ def pretrain_master(master, m, pretrain_env, episodes: int, max_cycles: int) -> 
                         m.learn_units, m.o)
 
 
-def team_metrics(trials, cfg: Any, min_steps: int) -> dict:
+def _team_checkpoint(trials, cfg: Any, min_steps: int) -> dict:
     """bar.evaluate_team on the compiled trials (``cfg``: ``eval_epsilon``, ``eval_epsilon_episodes``)."""
     greedy = {"greedy": trials.evaluate(-1.0, 1), "greedy_plain": trials.evaluate(-1.0, 0)}
     eps = [trials.evaluate(float(cfg.eval_epsilon), -1) for _ in range(cfg.eval_epsilon_episodes)]
@@ -212,11 +212,11 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
     env.reset(seed=env_seed)
     eval_env.reset(seed=eval_seed)
     trials = bar_trials(master, slave, env, eval_env, eval_rng, cfg, learners)
-    run = bar.trial_loop(seed, cfg.trials, cfg.checkpoints, trials.learn, lambda: team_metrics(trials, cfg, min_steps))
+    run = bar.trial_loop(seed, cfg.trials, cfg.checkpoints, trials.learn, lambda: _team_checkpoint(trials, cfg, min_steps))
     return run, master, slave
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
     """rvq.engine.bar.evaluate_team on the compiled engine (``env`` after its seeding reset)."""
     _check_compiled_loop(cfg)
-    return team_metrics(bar_trials(master, slave, env, env, rng, cfg), cfg, min_steps)
+    return _team_checkpoint(bar_trials(master, slave, env, env, rng, cfg), cfg, min_steps)

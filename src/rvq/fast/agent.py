@@ -70,7 +70,7 @@ def new_state(parts):
 @intrinsic
 def _payload(typingctx, state_type, address):
     """``(parts, x, nx)`` of the structure of type ``state_type`` whose payload is at ``address``,
-    parts an rvq.units.learner.AgentState. No reference is taken: the agent keeps the structure alive."""
+    parts an rvq.units.learner.AgentState. No reference is taken: every bound step holds the structure (bound)."""
     s = state_type.instance_type
     fields = [s.field_dict[name] for name in FIELDS]
     parts_type = types.NamedTuple(fields[:7], Parts)
@@ -99,7 +99,7 @@ def entries(state) -> SimpleNamespace:
     ``act[dtype](obs, explore)``, ``update[dtype](obs, action, reward, next_obs, terminated)``
     and ``reset()`` take one observation (1-D, float32 or float64), a float32 action, a
     float and a bool. The caller checks the types and shapes (a wrong one would be read as
-    the declared one) and keeps ``state`` alive. Each is compiled, or loaded from the cache, here.
+    the declared one); each step holds ``state``. Each is compiled, or loaded from the cache, here.
     """
     s, bound_to = bound(state)
     out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset.compile(s)))
@@ -134,9 +134,18 @@ def batch_entries(state, streams) -> SimpleNamespace:
 
 def bound(state):
     """A step's first two argument types (the structure's type, a compile-time constant, and its
-    payload's address), and a function binding a step compiled for them to ``state``."""
+    payload's address), and a function binding a step compiled for them to ``state``.
+
+    A bound step holds ``state`` (``.state``): it reads the structure's memory at that address,
+    so the structure must live as long as any step bound to it."""
     t = typeof(state)
-    return (types.TypeRef(t), types.uintp), lambda entry: partial(entry, t, state._meminfo.data)
+
+    def bind(entry):
+        step = partial(entry, t, state._meminfo.data)
+        step.state = state
+        return step
+
+    return (types.TypeRef(t), types.uintp), bind
 
 
 # The entries copy the observations into the structure's buffers and call one compiled body

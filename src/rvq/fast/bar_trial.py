@@ -21,6 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 from numba import types
 from numba.core import cgutils
+from numba.core.errors import TypingError
 from numba.experimental import structref
 from numba.extending import intrinsic
 
@@ -90,6 +91,8 @@ def _robot_part(name):
     @intrinsic
     def part(typingctx, team_type, address, i):
         learner = team_type.instance_type.field_dict["master"]
+        if team_type.instance_type.field_dict["slave"] != learner:  # one layout read at either address
+            raise TypingError("the master's and the slave's Learners must be of one numba type")
         k = learner.fields.index(name)
 
         def codegen(context, builder, sig, args):

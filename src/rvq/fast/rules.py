@@ -103,8 +103,11 @@ def _inline_in_llvm(dispatcher) -> None:
         entry = own(sig)
         for result in dispatcher.overloads.values():  # numba 0.68's CodeLibrary; another numba leaves a call
             linked = getattr(result.library, "_get_module_for_linking", None)
-            if linked is not None:  # adding it again changes nothing
-                linked().get_function(result.fndesc.mangled_name).add_function_attribute("alwaysinline")
+            try:
+                function = linked().get_function(result.fndesc.mangled_name)
+            except (TypeError, AttributeError, NameError):
+                continue
+            function.add_function_attribute("alwaysinline")  # adding it again changes nothing
         return entry
 
     dispatcher.compile = compile
