@@ -154,18 +154,9 @@ def test_an_inlined_rule_leaves_no_call_in_its_caller():
 _TRIALS_OUTLIVE_THEIR_TEAM = """
 import gc
 import numpy as np
-from rvq.agents import make_agent
-from rvq.engine import fast_runs
-from rvq.engine.warmup import MASTER_AGENT, SLAVE_AGENT, SmallestBar
-from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryEnv
+from rvq.engine.warmup import smallest_bar_trials
 
-cfg = SmallestBar()
-env, eval_env = BarCarryEnv(config=cfg.env), BarCarryEnv(config=cfg.env)
-master = make_agent("rvq", env.observation_space(MASTER), env.action_space(MASTER), MASTER_AGENT, seed=0)
-slave = make_agent("rvq", env.observation_space(SLAVE), env.action_space(SLAVE), SLAVE_AGENT, seed=1)
-env.reset(seed=2)
-eval_env.reset(seed=3)
-learn = fast_runs.bar_trials(master, slave, env, eval_env, np.random.default_rng(4), cfg).learn
+learn = smallest_bar_trials().learn
 gc.collect()
 junk = [np.full(4096, 7.7e300) for _ in range(2000)]  # what reuses a freed structure's memory
 print(learn())

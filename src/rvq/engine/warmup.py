@@ -158,13 +158,18 @@ def _smallest_vector_steps() -> None:
         envs.close()
 
 
-def _smallest_bar_run() -> None:
+def smallest_bar_trials():
+    """The compiled trials (rvq.engine.fast_runs.bar_trials) of the smallest bar run, compiled or loaded here."""
     cfg = SmallestBar()
     env, eval_env = BarCarryEnv(config=cfg.env), BarCarryEnv(config=cfg.env)
     master = make_agent("rvq", env.observation_space(MASTER), env.action_space(MASTER), MASTER_AGENT, seed=0)
     slave = make_agent("rvq", env.observation_space(SLAVE), env.action_space(SLAVE), SLAVE_AGENT, seed=1)
     env.reset(seed=2)
     eval_env.reset(seed=3)
-    trials = fast_runs.bar_trials(master, slave, env, eval_env, np.random.default_rng(4), cfg)
+    return fast_runs.bar_trials(master, slave, env, eval_env, np.random.default_rng(4), cfg)
+
+
+def _smallest_bar_run() -> None:
+    trials = smallest_bar_trials()
     trials.learn()
     trials.evaluate(-1.0, -1)
