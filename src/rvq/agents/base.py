@@ -36,7 +36,6 @@ from rvq.units.qlearning import interpolated_value
 F32, F64 = np.dtype(np.float32), np.dtype(np.float64)
 
 
-
 @runtime_checkable
 class Agent(Protocol):
     """What every rvq agent offers; environments see only actions in the action box."""

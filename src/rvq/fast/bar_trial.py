@@ -61,9 +61,8 @@ def team(*parts) -> SimpleNamespace:
     ``learn()`` runs a learning trial, ``(steps, master_return, slave_return, success, violations)``;
     ``evaluate(epsilon, unstick)`` an evaluation trial, ``(steps, success)``. Both release the GIL.
     """
-    state = team_state(*parts)
-    s, entry = bound(state)
-    return SimpleNamespace(state=state, learn=entry(learn_trial.compile(s)),
+    s, entry = bound(team_state(*parts))  # each bound trial holds the structure
+    return SimpleNamespace(learn=entry(learn_trial.compile(s)),
                            evaluate=entry(eval_trial.compile((*s, types.float64, types.int64))))
 
 
