@@ -37,10 +37,10 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{args.task}: {cpu:.1f} s CPU, {wall:.1f} s wall (load average {load:.1f} before, "
           f"{os.getloadavg()[0]:.1f} after)")
     from rvq.fast import rules
+    from rvq.rule import RULES
 
     functions = [obj for name, m in list(sys.modules.items()) if name.startswith("rvq.") and m is not None
-                 for obj in vars(m).values()] + [rules.compiled(r) for r in
-                                                 (*rules.INLINED, *rules.NUMBA_INLINED, *rules.CALLED)]
+                 for obj in vars(m).values()] + [rules.compiled(r) for r in RULES]
     rows, seen = [], set()
     for obj in functions:
         if isinstance(obj, Dispatcher) and id(obj) not in seen:

@@ -19,7 +19,7 @@ import pytest
 SRC = Path(__file__).resolve().parent.parent / "src"
 
 LAYERS: list[tuple[str, ...]] = [
-    ("rvq", "rvq.errors", "rvq.files", "rvq.progress"),
+    ("rvq", "rvq.errors", "rvq.files", "rvq.progress", "rvq.rule"),
     ("rvq.config",),
     ("rvq.features", "rvq.stats"),
     ("rvq.units",),

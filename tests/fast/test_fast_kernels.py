@@ -128,7 +128,7 @@ def test_a_changed_fingerprint_drops_the_cached_kernels(tmp_path, monkeypatch):
 
 
 def test_an_inlined_rule_leaves_no_call_in_its_caller():
-    """rvq.fast.rules marks INLINED rules ``alwaysinline`` for LLVM (on the pinned numba): the caller
+    """rvq.fast.rules marks ``"inlined"`` rules ``alwaysinline`` for LLVM (on the pinned numba): the caller
     computes the same maximum, to the bit, with no call to the rule left in its machine code."""
     import numba
 

@@ -23,6 +23,7 @@ from rvq.config import check_finite
 from rvq.envs.bar_carry import BarCarryEnv
 from rvq.envs.bar_rules import AGENTS, MASTER, SLAVE, bar_step, observe_master, observe_slave, team_start
 from rvq.errors import ActionError
+from rvq.rule import rule
 from rvq.units.numerics import generator_at, hypot
 
 
@@ -75,6 +76,7 @@ class BarCarryJointEnv(gymnasium.Env):
         self.team.close()
 
 
+@rule
 def step_teams(world, generators, slave_reward_weight, fractions, positions, steps, reset_next, obs, rewards,
                terminated, truncated, flags, lengths) -> None:
     """One step of ``n`` joint bar environments, autoreset as Gymnasium 1.x's vector envs do.

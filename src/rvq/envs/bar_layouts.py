@@ -32,6 +32,7 @@ from typing import Any
 from rvq.envs.geometry import (Point, Rect, segment_crosses_interior, segment_intersects_rect, segment_touches_any,
                                shortest_path)
 from rvq.errors import ConfigError
+from rvq.rule import rule
 from rvq.units.numerics import hypot
 
 DEFAULT_LAYOUT = "bar_gate"
@@ -107,6 +108,7 @@ def check_team_start(
             raise ConfigError(f"layout '{layout.name}': the bar at the start touches obstacle {i} {_fmt_rect(o)}")
 
 
+@rule(reach="called")
 def robot_may_stand(field, obstacles, x: float, y: float) -> bool:
     """:func:`check_robot_position` as a rule over the field and obstacle rows ``(x0, y0, x1, y1)``, without the error."""
     if not (field[0] <= x <= field[2] and field[1] <= y <= field[3]):
@@ -117,6 +119,7 @@ def robot_may_stand(field, obstacles, x: float, y: float) -> bool:
     return True
 
 
+@rule(reach="called")
 def team_may_start(field, obstacles, mx: float, my: float, sx: float, sy: float, bar_min: float,
                    bar_max: float) -> bool:
     """:func:`check_team_start` as a rule, without the error (``math.dist`` is the hypot of the differences).

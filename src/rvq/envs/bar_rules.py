@@ -15,6 +15,7 @@ import numpy as np
 
 from rvq.envs.bar_layouts import team_may_start
 from rvq.envs.geometry import plain_rects, segment_touches_any
+from rvq.rule import rule
 from rvq.units.numerics import hypot
 
 MASTER = "robot_0"
@@ -43,6 +44,7 @@ START_TRIES = 100
 # --- the transition -------------------------------------------------------------------
 
 
+@rule(reach="called")
 def bar_transition(
     mx: float,
     my: float,
@@ -100,6 +102,7 @@ def bar_transition(
     return nmx, nmy, nsx, nsy, flags
 
 
+@rule(reach="called")
 def bar_fault(mx: float, my: float, sx: float, sy: float, bar_min: float, bar_max: float, obstacles) -> int:
     length = hypot(mx - sx, my - sy)
     fault = 0
@@ -148,6 +151,7 @@ class BarWorld(NamedTuple):
         return plain_rects(self)
 
 
+@rule
 def bar_step(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx: float, sy: float, steps: int,
              master_fraction: float, slave_fraction: float):
     """:meth:`BarCarryEnv.step` from the team at ``(mx, my, sx, sy)`` after ``steps`` earlier steps.
@@ -180,18 +184,21 @@ def bar_step(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx
     return mx, my, sx, sy, flags, master_reward, slave_reward, terminated, truncated
 
 
+@rule(reach="called")
 def unit_box(v: float) -> float:
     # the observation box [-1, 1]; clipping before the float32 rounding gives what clipping
     # after it does, the rounding being monotonic and both bounds float32 numbers
     return min(max(v, -1.0), 1.0)
 
 
+@rule
 def observe_master(world: BarWorld, mx: float, my: float, obs) -> None:
     """The master's observation, into the float32 buffer ``obs`` (2 values)."""
     obs[0] = unit_box((mx - world.field[0]) * world.x_scale - 1.0)
     obs[1] = unit_box((my - world.field[1]) * world.y_scale - 1.0)
 
 
+@rule
 def observe_slave(world: BarWorld, mx: float, my: float, sx: float, sy: float, obs) -> None:
     """The slave's observation, into the float32 buffer ``obs`` (5 values, or 4 with the relative one)."""
     obs[0] = unit_box((sx - world.field[0]) * world.x_scale - 1.0)
@@ -203,6 +210,8 @@ def observe_slave(world: BarWorld, mx: float, my: float, sx: float, sy: float, o
         obs[4] = unit_box(2.0 * (length - world.bar_min) / (world.bar_max - world.bar_min) - 1.0)
 
 
+# called: it runs once a trial, and inlined into the trial it made every step slower (a run by about 7 %)
+@rule(reach="called")
 def team_start(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx: float, sy: float):
     """The reset's start around the noiseless one ``(mx, my, sx, sy)``: ``(mx, my, sx, sy)``.
 

@@ -11,6 +11,8 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from rvq.rule import rule
+
 Point = tuple[float, float]
 
 
@@ -47,6 +49,7 @@ def segment_intersects_rect(p: Point, q: Point, r: Rect) -> bool:
     return segment_touches_box(p[0], p[1], q[0], q[1], r.x0, r.y0, r.x1, r.y1)
 
 
+@rule(reach="called")
 def segment_touches_box(
     px: float, py: float, qx: float, qy: float, x0: float, y0: float, x1: float, y1: float
 ) -> bool:
@@ -80,6 +83,7 @@ def segment_touches_box(
     return max(t0, ta) <= min(t1, tb)
 
 
+@rule(reach="called")
 def segment_touches_any(px: float, py: float, qx: float, qy: float, obstacles) -> bool:
     """Whether the segment touches any of the ``obstacles`` rows ``(x0, y0, x1, y1)``.
 

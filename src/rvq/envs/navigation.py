@@ -25,6 +25,7 @@ from rvq.envs.geometry import plain_rects, segment_touches_any
 from rvq.envs.layouts import NavigationLayout, check_start, load_layout
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError
+from rvq.rule import rule
 from rvq.units.numerics import generator_at, hypot
 
 # Enough for the longest sensible episode; the cap only stops an unwrapped env run for
@@ -78,6 +79,7 @@ class World(NamedTuple):
         return plain_rects(self)
 
 
+@rule(reach="called")
 def move(
     x: float,
     y: float,
@@ -101,6 +103,7 @@ def move(
     return nx, ny, False
 
 
+@rule
 def in_goal(world: World, x: float, y: float) -> bool:
     g = world.goal
     # & rather than a chain of and: the same bool, without the branches that numba's
@@ -108,6 +111,7 @@ def in_goal(world: World, x: float, y: float) -> bool:
     return (g[0] <= x) & (x <= g[2]) & (g[1] <= y) & (y <= g[3])
 
 
+@rule
 def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fraction: float, measure: bool = True):
     """:meth:`NavigationEnv.step`'s physics from ``(x, y)`` for the action ``fraction`` (of pi; clipped to [-1, 1]).
 
@@ -136,6 +140,7 @@ def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fract
     return nx, ny, world.step_reward, False, False, moved
 
 
+@rule
 def observe(world: World, x: float, y: float, obs) -> None:
     """The observation of a robot at ``(x, y)``, into the float32 buffer ``obs`` of shape (2,)."""
     if not world.polar:
@@ -147,6 +152,7 @@ def observe(world: World, x: float, y: float, obs) -> None:
         obs[1] = math.atan2(dy, dx) / math.pi
 
 
+@rule
 def step_robots(world, generators, fractions, x, y, steps, travelled, reset_next, max_steps,
                 obs, rewards, terminated, truncated, bumped, success) -> None:
     """One step of ``n`` robots, each in its own episode, autoreset as Gymnasium 1.x's vector envs do.

@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.errors import ConfigError
+from rvq.rule import rule
 
 HASH_MULTIPLIERS = np.array(
     [0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9, 0x27D4EB2F165667C5,
@@ -205,6 +206,7 @@ def hashed_index(multipliers: np.ndarray, n_features: int, tiling: int, coords: 
     return mixed % int(n_features)
 
 
+@rule
 def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices: np.ndarray,
                 weights: np.ndarray) -> int:
     """FCMAC memberships of ``obs`` into ``indices`` and ``weights``; returns home(obs).
@@ -219,6 +221,7 @@ def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices:
     return encode_any_into(t, obs, scratch, indices, weights)
 
 
+@rule
 def encode_any_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices: np.ndarray,
                     weights: np.ndarray) -> int:
     """:func:`encode_into` for any number of dimensions, hashed or not (the general loops)."""
@@ -264,6 +267,7 @@ def encode_any_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indi
     return home
 
 
+@rule
 def encode_plane_into(t: FcmacTables, obs: np.ndarray, indices: np.ndarray, weights: np.ndarray) -> int:
     """:func:`encode_into` of a two-dimensional input into an unhashed table, to the same bits.
 

@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rvq.rule import rule
 from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentState, Pending, Workspace, agent_act, agent_reset,
                                agent_update)
 from rvq.units.numerics import copy_into
@@ -58,6 +59,7 @@ def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: 
                    np.zeros((n, obs_dims)), np.zeros(n, dtype=np.bool_))
 
 
+@rule(reach="step")
 def stream_state(s, st, i):
     """The agent as stream i sees it: the shared tables and buffers, stream i's pending step, greedy record and sojourn.
 
@@ -75,6 +77,7 @@ def stream_state(s, st, i):
     return AgentState(s.p, s.tables, stream_ws, s.fc, s.scratch, pend, s.rng)
 
 
+@rule(reach="step")
 def agent_act_batch(s, st, obs, explore, actions):
     """agent_act for each row of ``obs`` (float64, (N, d)) in order, into ``actions`` (float32, (N, k)).
 
@@ -88,6 +91,7 @@ def agent_act_batch(s, st, obs, explore, actions):
     return -1
 
 
+@rule(reach="step")
 def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done, learn):
     """agent_update for each stream with ``learn[i]``, in order; stream i's records are forgotten when ``done[i]``.
 
@@ -107,6 +111,7 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
     return 0
 
 
+@rule(reach="step")
 def batch_inputs(rewards, terminated, truncated, learn, done):
     """A batched update's flags: ``done`` = terminated or truncated; -1 when a learning stream's reward
     is not finite (nothing is to be learnt then), else 0."""
@@ -117,6 +122,7 @@ def batch_inputs(rewards, terminated, truncated, learn, done):
     return 0
 
 
+@rule(reach="step")
 def agent_reset_batch(s, st, which):
     """agent_reset for each stream with ``which[i]``."""
     for i in range(which.shape[0]):

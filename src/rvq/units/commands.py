@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from rvq.rule import rule
 
+
+@rule
 def to_action(centres, half_widths, low, high, circular, command, offset, action):
     """The action of ``command`` at ``offset`` (each entry clipped to [-1, 1]) into the float32 ``action``."""
     for j in range(action.shape[0]):
@@ -24,6 +27,7 @@ def to_action(centres, half_widths, low, high, circular, command, offset, action
         action[j] = np.float32(min(max(a, low[j]), high[j]))
 
 
+@rule(reach="called")
 def locate(centres, half_widths, low, high, circular, action, offset):
     """The command whose sub-box holds ``action`` (the nearest in half-widths); its offset into ``offset``."""
     best, best_distance = 0, np.inf
@@ -38,6 +42,7 @@ def locate(centres, half_widths, low, high, circular, action, offset):
     return best
 
 
+@rule(reach="called")
 def scaled_offset(centres, half_widths, low, high, circular, action, c, j):
     """Where ``action`` lies along dimension j relative to command c, in c's half-widths (unclipped)."""
     delta = np.float64(action[j]) - centres[c, j]

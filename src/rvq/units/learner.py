@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.features.fcmac import FcmacScratch, FcmacTables, encode_into
+from rvq.rule import rule
 from rvq.units.commands import locate, to_action
 from rvq.units.numerics import all_finite, copy_into
 from rvq.units.qlearning import (BELLMAN, CELL, FCMAC, behaviour_command, greedy_command, interpolated_value,
@@ -183,6 +184,7 @@ class Learner(NamedTuple):
 # --- the refinement units ---------------------------------------------------------------
 
 
+@rule
 def explore_offset(p, tables, rng, home, indices, weights, command, ws):
     """The exploring offset inside ``command`` into ws.offset: N(mu, sigma), clipped to the command.
 
@@ -209,6 +211,7 @@ def explore_offset(p, tables, rng, home, indices, weights, command, ws):
         offset[:] = 0.0
 
 
+@rule
 def mean_offset(p, tables, home, indices, weights, command, ws):
     """The greedy offset inside ``command`` into ws.offset: the recorded (SRRV) or mean (SRV) action."""
     offset = ws.offset
@@ -222,6 +225,7 @@ def mean_offset(p, tables, home, indices, weights, command, ws):
         offset[:] = 0.0
 
 
+@rule
 def learn_units(p, tables, home, indices, weights, command, offset, reward, next_indices, next_weights,
                 terminated, ws):
     """The refinement unit of (x, command) learns from r_s (eq. 21 or its variants), after Q learned."""
@@ -245,6 +249,7 @@ def learn_units(p, tables, home, indices, weights, command, offset, reward, next
 # --- a step ------------------------------------------------------------------------------
 
 
+@rule
 def act(p, tables, ws, rng, home, indices, weights, units_learn, row_kept, changed):
     """An exploring action into ws.action; returns the behaviour policy's command.
 
@@ -265,6 +270,7 @@ def act(p, tables, ws, rng, home, indices, weights, units_learn, row_kept, chang
     return command
 
 
+@rule
 def greedy(p, tables, ws, home, indices, weights, obs, unstick):
     """The greedy action into ws.action (with the deadlock remedy when ``unstick``); returns its command."""
     q_row(p, tables, home, indices, weights, ws)
@@ -274,6 +280,7 @@ def greedy(p, tables, ws, home, indices, weights, obs, unstick):
     return command
 
 
+@rule
 def learn(p, tables, ws, home, indices, weights, command, offset, reward, next_home, next_indices, next_weights,
           terminated, moved, q_learns, units_learn):
     """Learn from one transition: Q by eq. (20), then the refinement unit (which sees the new Q).
@@ -299,6 +306,7 @@ def learn(p, tables, ws, home, indices, weights, command, offset, reward, next_h
     return row_kept
 
 
+@rule(reach="called")
 def same_values(a, b):
     """Whether two 1-D arrays hold equal numbers (an observation that did not change)."""
     for i in range(a.shape[0]):
@@ -350,6 +358,7 @@ class AgentState(NamedTuple):
     rng: np.random.Generator
 
 
+@rule(reach="step")
 def agent_act(s, obs, explore):
     """CommandAgent.act (``explore``) or .greedy on a float64 observation; the action in s.ws.action.
 
@@ -379,6 +388,7 @@ def agent_act(s, obs, explore):
     return command
 
 
+@rule(reach="step")
 def agent_update(s, obs, action, reward, next_obs, terminated):
     """CommandAgent.update on float64 observations and a float32 action.
 
@@ -414,6 +424,7 @@ BAD_OBS, BAD_NEXT_OBS, BAD_ACTION, Q_NOT_FINITE, UNIT_NOT_FINITE = 1, 2, 3, 4, 5
 """agent_update's answers other than 0."""
 
 
+@rule
 def learnt_entries_finite(p, tables, home, indices, command):
     """0 when the entries an update of (x, command) writes are finite, else which table is not."""
     q = tables.q
@@ -439,6 +450,7 @@ def learnt_entries_finite(p, tables, home, indices, command):
     return 0
 
 
+@rule(reach="step")
 def agent_reset(s):
     """Forget the per-episode memory: the pending step and the greedy deadlock record."""
     s.pend.memory[PENDING] = 0

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from rvq.rule import rule
 from rvq.units.numerics import weighted_sum, weighted_sum_n
 
 
@@ -29,6 +30,7 @@ def ml_variance(v: np.ndarray, x: np.ndarray, v_th: float) -> float:
     return math.exp(min(50.0, max(-50.0, float(weighted_sum(x, v)) + v_th)))
 
 
+@rule(reach="called")
 def ml_steps(x, u, v, n, r, v_th, eta, beta, products):
     """The scalar steps of eq. (15) for inputs ``x[:n]``: ``(step_u, step_v)``.
 

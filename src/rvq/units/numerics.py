@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from rvq.rule import rule
+
 _libm_exp = np.frompyfunc(math.exp, 1, 1)
 
 
@@ -53,12 +55,14 @@ def draw_index(rng: np.random.Generator, n: int) -> int:
 # --- loops over the few active features (one source for both paths) ---------------------
 
 
+@rule
 def copy_into(target: np.ndarray, source: np.ndarray, n: int) -> None:
     """``target[:n] = source[:n]`` (a compiled slice assignment may copy through a temporary array)."""
     for i in range(n):
         target[i] = source[i]
 
 
+@rule
 def largest(values: np.ndarray, n: int) -> float:
     """``values[:n].max()``, NaN winning as in numpy: the first largest entry, or the last NaN.
 
@@ -96,6 +100,7 @@ def largest(values: np.ndarray, n: int) -> float:
     return second if second > first else first
 
 
+@rule
 def pairwise_sum(values: np.ndarray, n: int) -> float:
     """``values[:n].sum()``, written out in numpy's order so that compiled code gives the same bits.
 
@@ -117,6 +122,7 @@ def pairwise_sum(values: np.ndarray, n: int) -> float:
 _PAIRWISE_BLOCK = 128
 
 
+@rule
 def pairwise_block(values: np.ndarray, n: int) -> float:
     """:func:`pairwise_sum` for 8 <= n <= 128: eight running sums, combined as a tree, then the remainder."""
     r0, r1, r2, r3 = values[0], values[1], values[2], values[3]
@@ -139,6 +145,7 @@ def pairwise_block(values: np.ndarray, n: int) -> float:
     return total
 
 
+@rule(reach="called")
 def pairwise_halves(values: np.ndarray, n: int) -> float:
     """:func:`pairwise_sum` for n > 128: the two halves (the first a multiple of 8), recursively."""
     if n <= _PAIRWISE_BLOCK:
@@ -148,6 +155,7 @@ def pairwise_halves(values: np.ndarray, n: int) -> float:
     return pairwise_halves(values, half) + pairwise_halves(values[half:], n - half)
 
 
+@rule
 def weighted_sum_n(weights: np.ndarray, values: np.ndarray, n: int, products: np.ndarray) -> float:
     """``weighted_sum(weights[:n], values[:n])`` for 1-D values: one number, summed pairwise."""
     for i in range(n):
@@ -155,6 +163,7 @@ def weighted_sum_n(weights: np.ndarray, values: np.ndarray, n: int, products: np
     return pairwise_sum(products, n)
 
 
+@rule
 def weighted_sum_gathered(weights: np.ndarray, column: np.ndarray, rows: np.ndarray, n: int,
                           products: np.ndarray) -> float:
     """``weighted_sum(weights[:n], column[rows[:n]])``: one number, summed pairwise."""
@@ -163,6 +172,7 @@ def weighted_sum_gathered(weights: np.ndarray, column: np.ndarray, rows: np.ndar
     return pairwise_sum(products, n)
 
 
+@rule
 def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, out: np.ndarray,
                            products: np.ndarray) -> None:
     """``weighted_sum(weights[:n], table[rows[:n]])`` for a 2-D table, into ``out``.
@@ -185,6 +195,7 @@ def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndar
             out[k] = out[k] + w * row[k]
 
 
+@rule
 def weighted_column_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, k: int) -> float:
     """Column ``k`` of :func:`weighted_rows_gathered` for a table wider than one column, to the same bits."""
     total = weights[0] * table[rows[0], k]
@@ -193,6 +204,7 @@ def weighted_column_gathered(weights: np.ndarray, table: np.ndarray, rows: np.nd
     return total
 
 
+@rule(reach="called")
 def all_finite(values: np.ndarray) -> bool:
     """Whether every entry is a finite number (no NaN, no infinity)."""
     for i in range(values.shape[0]):

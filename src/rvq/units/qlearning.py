@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from rvq.rule import rule
 from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, weighted_column_gathered,
                                 weighted_rows_gathered, weighted_sum_gathered)
 
@@ -27,11 +28,13 @@ BELLMAN, SWITCH, REPEAT = 0, 1, 2
 """p.stuck_target: how eq. (20) values the next state of a step that left the observation unchanged."""
 
 
+@rule(reach="called")
 def q_update(q_sa: float, r: float, v_next: float, alpha: float, gamma: float) -> float:
     """Q(X, a) <- (1 - alpha) Q(X, a) + alpha (r + gamma V(X')), eq. (20), as Q + alpha (target - Q)."""
     return q_sa + alpha * ((r + gamma * v_next) - q_sa)
 
 
+@rule(reach="called")
 def boltzmann_value(row, best, temperature, z, zq):
     """sum_a pi(a) Q(a) under the Boltzmann policy, pi(a) ~ exp((Q(a) - best) / temperature)."""
     k = row.shape[0]
@@ -41,6 +44,7 @@ def boltzmann_value(row, best, temperature, z, zq):
     return pairwise_sum(zq, k) / pairwise_sum(z, k)
 
 
+@rule
 def row_value(p, row, ws):
     """V(X) = sum_a pi(X, a) Q(X, a) of one row of Q under the target policy (eqs. 20-21).
 
@@ -56,6 +60,7 @@ def row_value(p, row, ws):
     return boltzmann_value(row, best, p.temperature, ws.boltzmann, ws.boltzmann_q)
 
 
+@rule
 def q_row(p, tables, home, indices, weights, ws):
     """Q(x, .) into ws.q_row: the home cell's row, or the FCMAC-weighted rows.
 
@@ -69,6 +74,7 @@ def q_row(p, tables, home, indices, weights, ws):
         weighted_rows_gathered(weights, tables.q, indices, indices.shape[0], out, ws.products)
 
 
+@rule
 def q_row_after_learn_q(tables, indices, weights, command, ws):
     """Q(x, .) into ws.q_row, where :func:`learn_q` left it holding Q(x, .) from before its update.
 
@@ -77,6 +83,7 @@ def q_row_after_learn_q(tables, indices, weights, command, ws):
     ws.q_row[command] = weighted_column_gathered(weights, tables.q, indices, indices.shape[0], command)
 
 
+@rule
 def interpolated_value(p, tables, indices, weights, ws):
     """V_hat(x) = sum_i b_i(x) V(X_i), the FCMAC-weighted value of eq. (21); V(X_i) stays in ws.cell_values.
 
@@ -91,6 +98,7 @@ def interpolated_value(p, tables, indices, weights, ws):
     return pairwise_sum(ws.products, n)
 
 
+@rule
 def interpolated_values(p, tables, indices, weights, other_indices, other_weights, ws):
     """:func:`interpolated_value` of two states, ``(V_hat(x), V_hat(x'))``, to the same bits.
 
@@ -113,6 +121,7 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
     return value, pairwise_sum(terms, n)
 
 
+@rule
 def interpolated_cells(p, weights, n_active):
     """``(n, total, renormalise)``: how many active cells eq. (21) sums over, and the total of their
     memberships when they are renormalised (Q on home cells with more than one tiling: tiling 0's)."""
@@ -122,6 +131,7 @@ def interpolated_cells(p, weights, n_active):
     return n_active, 1.0, False
 
 
+@rule
 def weighted_terms(weights, values, n, total, renormalise, terms):
     """terms[i] = b_i V(X_i), b_i the membership (over ``total`` when renormalised); ``values`` may be ``terms``.
 
@@ -136,6 +146,7 @@ def weighted_terms(weights, values, n, total, renormalise, terms):
             terms[i] = weights[i] * values[i]
 
 
+@rule
 def behaviour_command(p, rng, row, ws):
     """The exploring command: epsilon-greedy (ties broken at random) or Boltzmann."""
     best = largest(row, row.shape[0])
@@ -144,6 +155,7 @@ def behaviour_command(p, rng, row, ws):
     return boltzmann_command(p.temperature, rng, row, best, ws.boltzmann)
 
 
+@rule
 def epsilon_greedy_command(epsilon, rng, row, best):
     """A uniform command with probability epsilon, else a greedy one; a draw only between ties."""
     k = row.shape[0]
@@ -163,6 +175,7 @@ def epsilon_greedy_command(epsilon, rng, row, best):
     return command
 
 
+@rule(reach="called")
 def boltzmann_command(temperature, rng, row, best, z):
     """A command drawn with probability ~ exp((Q - best) / temperature), by one uniform.
 
@@ -181,6 +194,7 @@ def boltzmann_command(temperature, rng, row, best, z):
     return k - 1  # a u that rounding put past the last sum
 
 
+@rule
 def reset_greedy_memory(ws):
     """Forget the greedy deadlock remedy's record and the open sojourn (a new episode)."""
     ws.greedy_memory[:] = 0
@@ -188,6 +202,7 @@ def reset_greedy_memory(ws):
     ws.sojourn_memory[0] = 0  # rvq.units.sojourn.OPEN (sojourn imports this module)
 
 
+@rule
 def greedy_command(row, obs, ws, unstick):
     """The greedy command; ``row`` is a scratch copy of Q(x, .) that may be overwritten.
 
@@ -230,6 +245,7 @@ def greedy_command(row, obs, ws, unstick):
     return command
 
 
+@rule
 def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
             terminated, ws):
     """Eq. (20) for the transition's (state, command); V(X') is 0 at a terminal state.
@@ -243,6 +259,7 @@ def learn_q(p, tables, home, indices, weights, command, reward, next_home, next_
                           next_weights, terminated, ws)
 
 
+@rule
 def learn_q_toward(p, tables, home, indices, weights, command, reward, discount, next_home, next_indices,
                    next_weights, terminated, ws):
     """:func:`learn_q` toward ``reward + discount V(X')``: eq. (20) with discount gamma, a sojourn
@@ -260,6 +277,7 @@ def learn_q_toward(p, tables, home, indices, weights, command, reward, discount,
     return p.q_features != CELL and not terminated and q.shape[1] > 1
 
 
+@rule
 def move_q(p, tables, home, indices, weights, command, reward, discount, v_next, ws):
     """Q(x, command) one step of alpha toward ``reward + discount v_next`` (eq. 20's update)."""
     q = tables.q
@@ -283,6 +301,7 @@ def move_q(p, tables, home, indices, weights, command, reward, discount, v_next,
         q[indices[i], command] += step * weights[i]
 
 
+@rule
 def stuck_value(p, row, command, reward):
     """V(x') for a step of ``command`` that left the observation as it was (x' = x), by p.stuck_target.
 
@@ -304,6 +323,7 @@ def stuck_value(p, row, command, reward):
     return best
 
 
+@rule(reach="called")
 def learn_q_stuck(p, tables, home, indices, weights, command, reward, ws):
     """Eq. (20) for a step that left the observation unchanged, toward reward + gamma stuck_value.
 

@@ -12,11 +12,14 @@ from __future__ import annotations
 
 from typing import Literal
 
+from rvq.rule import rule
+
 Reinforcement = Literal["paper", "td", "advantage"]
 PAPER, TD, ADVANTAGE = 0, 1, 2
 """The kinds as numbers, their positions in :data:`Reinforcement`."""
 
 
+@rule
 def unit_reinforcement(kind: int, reward: float, v_next: float, v_here: float, gamma: float, terminated: bool) -> float:
     """r_s for one transition; ``v_next`` and ``v_here`` are FCMAC-weighted values V_hat."""
     if kind == PAPER:

@@ -15,6 +15,7 @@ drops it (rvq.units.qlearning.reset_greedy_memory clears OPEN), so a sojourn cut
 
 from __future__ import annotations
 
+from rvq.rule import rule
 from rvq.units.numerics import copy_into
 from rvq.units.qlearning import learn_q_toward
 
@@ -24,6 +25,7 @@ GATHERED, DISCOUNT = 0, 1
 """Positions in Workspace.sojourn_sums: the discounted reward so far, and gamma^tau."""
 
 
+@rule(reach="called")
 def sojourn_learn(p, tables, ws, home, indices, weights, command, reward, next_home, next_indices, next_weights,
                   terminated):
     """Add one transition to the open sojourn, and learn from the sojourn when it ends."""

@@ -13,6 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rvq.rule import rule
+
 
 class SRRVState(NamedTuple):
     """The recorded triple of one unit: best action, its reinforcement, and v."""
@@ -22,6 +24,7 @@ class SRRVState(NamedTuple):
     v: float
 
 
+@rule(reach="called")
 def srrv_sigma(v: float) -> float:
     """sigma = 1 - 1 / (1 + exp(-v)), eq. (16) (and eq. 18 for the RVQ unit).
 
@@ -35,6 +38,7 @@ def srrv_sigma(v: float) -> float:
     return 1.0 / (1.0 + math.exp(min(700.0, v)))
 
 
+@rule
 def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, r: float, alpha: float,
                beta: float, r_max_decay: float, r_max_refresh: float, record_step: float = 1.0) -> float:
     """One update of an SRRV unit after trying ``action`` and receiving ``r``; returns the new r_max.

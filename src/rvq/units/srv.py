@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rvq.rule import rule
 from rvq.units.ml_evaluation import ml_steps
 from rvq.units.numerics import copy_into, weighted_rows_gathered, weighted_sum_gathered
 from rvq.units.qlearning import CELL
@@ -27,6 +28,7 @@ def srv_predicted_reinforcement(v: np.ndarray, x: np.ndarray) -> float:
     return min(1.0, max(0.0, float(np.dot(v, x))))
 
 
+@rule
 def srv_sigma(r_hat: float, sigma_min: float = 0.0) -> float:
     """Exploration sigma = s(r_hat) = 1 - r_hat, eq. (4), floored at ``sigma_min``.
 
@@ -44,6 +46,7 @@ def srv_sample(rng: np.random.Generator, mu: float, sigma: float, scale: float, 
     return min(high, max(low, a))
 
 
+@rule(reach="called")
 def srv_delta_w(r: float, r_hat: float, a: float, mu: float, sigma: float) -> float:
     """Delta w = (r - r_hat) (a - mu) / sigma, eq. (7): the normalised perturbation, signed by the surprise."""
     return (r - r_hat) * (a - mu) / sigma
@@ -65,6 +68,7 @@ def srv_critic_update(v: np.ndarray, x: np.ndarray, r: float, r_hat: float, beta
     return v + (beta * (r - r_hat)) * x
 
 
+@rule(reach="called")
 def map_reward(r: float, low: float, high: float) -> float:
     """Map a reward from [low, high] affinely onto [0, 1], clipping outside values.
 
@@ -77,6 +81,7 @@ def map_reward(r: float, low: float, high: float) -> float:
 # --- the SRV-Q agent's units: one per (cell, command), inputs the FCMAC memberships ---------
 
 
+@rule
 def srv_inputs(p, home, indices, weights, ws):
     """The unit's input vector into ws.unit_rows / ws.unit_weights: one-hot on the home
     cell, or the FCMAC memberships. Returns its length."""
@@ -88,11 +93,13 @@ def srv_inputs(p, home, indices, weights, ws):
     return indices.shape[0]
 
 
+@rule
 def srv_unit_mean(tables, n, command, ws):
     """mu = sum_i w_i x_i, eq. (3), over the n inputs of srv_inputs, per action dimension, into ws.mean."""
     weighted_rows_gathered(ws.unit_weights, tables.srv_w[:, command, :], ws.unit_rows, n, ws.mean, ws.products)
 
 
+@rule
 def srv_unit_r_hat(p, tables, n, command, ws):
     """The predicted reinforcement in [0, 1]: the LMS critic's v . x, or the ML critic's mu_r (eq. 9)."""
     table = tables.ml_u if p.critic == ML else tables.srv_v
@@ -100,6 +107,7 @@ def srv_unit_r_hat(p, tables, n, command, ws):
                                                    ws.products)))
 
 
+@rule(reach="called")
 def srv_learn(p, tables, home, indices, weights, command, offset, r_s, ws):
     """Eqs. (6)-(8), or the ML critic of eqs. (9)-(15), on the unit of (x, command).
 
