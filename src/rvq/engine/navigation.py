@@ -61,7 +61,7 @@ def checkpoint_metrics(greedy: dict[str, EpisodeStats], eps: list[EpisodeStats],
 
 
 def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None, agent_engine: str = "reference") -> SeedRun:
-    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.fast.run.train_run.
+    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.fast.episodes.train_run.
 
     ``agent_engine``: the agent's own steps, interpreted or compiled (``fast``, the same numbers),
     for an environment the compiled loop does not run (a moving goal; rvq.engine.runs).

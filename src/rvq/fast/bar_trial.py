@@ -164,6 +164,12 @@ def _step(t, address, world, env_rng, mx, my, sx, sy, step):
     return mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault
 
 
+@helper
+def _put(pair, i, value):
+    """``pair`` (the master's, the slave's) with robot ``i``'s entry replaced by ``value``."""
+    return (value, pair[1]) if i == 0 else (pair[0], value)
+
+
 @kernel
 def learn_trial(t, address):
     """run_trial with learning on: ``(steps, master_return, slave_return, success, violations)``.
@@ -174,17 +180,13 @@ def learn_trial(t, address):
     """
     world, _, master_rng, slave_rng, env_rng, _, _, plan = _parts(t, address)
     mx, my, sx, sy = _start(t, address, world, env_rng)
-    # not literals: typed as the constants 0 and -1 first, they had numba compile every called
+    # each robot's home cell, command, and learn's answer (its ws.q_row is its next state's row but one
+    # column). Not literals: typed as the constants 0 and -1 first, they had numba compile every called
     # rule that takes a home or a command (the SRV and the sojourn updates) a second time
-    m_home, s_home, m_command, s_command = np.int64(0), np.int64(0), np.int64(-1), np.int64(-1)
-    m_kept, s_kept = False, False  # learn's answer: the robot's ws.q_row is its next state's row but one column
+    homes, commands, kept = (np.int64(0), np.int64(0)), (np.int64(-1), np.int64(-1)), (False, False)
     for i in range(2):
         if i == 1 or not plan.master_fixed:
-            home = _encode_current(t, address, i)
-            if i == 0:
-                m_home = home
-            else:
-                s_home = home
+            homes = _put(homes, i, _encode_current(t, address, i))
     m_ret, s_ret = 0.0, 0.0
     violations, success = 0, False
     steps = 0
@@ -195,13 +197,9 @@ def learn_trial(t, address):
                 continue
             # CommandAgent.act on the current observation (encoded as home)
             o = _o(t, address, i)
-            command = act(_p(t, address, i), _tables(t, address, i), _ws(t, address, i),
-                          master_rng if i == 0 else slave_rng, m_home if i == 0 else s_home, o.indices, o.weights,
-                          _units(t, address, i), m_kept if i == 0 else s_kept, m_command if i == 0 else s_command)
-            if i == 0:
-                m_command = command
-            else:
-                s_command = command
+            commands = _put(commands, i, act(_p(t, address, i), _tables(t, address, i), _ws(t, address, i),
+                                             master_rng if i == 0 else slave_rng, homes[i], o.indices, o.weights,
+                                             _units(t, address, i), kept[i], commands[i]))
         mx, my, sx, sy, flags, m_reward, s_reward, terminated, truncated, master_fault, slave_fault = _step(
             t, address, world, env_rng, mx, my, sx, sy, steps - 1)
         if plan.shares_violations and slave_fault and not master_fault:
@@ -213,24 +211,17 @@ def learn_trial(t, address):
             if i == 0 and plan.master_fixed:
                 _advance(o, False)
                 continue
-            if i == 0:
-                update = not (plan.skip_team_undo and undone_by_bar)
-                home, command, reward = m_home, m_command, m_reward
-            else:
-                update, home, command, reward = True, s_home, s_command, s_reward
             # CommandAgent.update for the transition to the next observation, which becomes the current one
             ws = _ws(t, address, i)
             next_home = encode_into(_fc(t, address, i), o.next_obs, o.fcmac, o.next_indices, o.next_weights)
-            kept = False
-            if update:
-                kept = learn(_p(t, address, i), _tables(t, address, i), ws, home, o.indices, o.weights, command,
-                             ws.offset, reward, next_home, o.next_indices, o.next_weights, terminated,
-                             not same_values(o.obs, o.next_obs), True, _units(t, address, i))
+            learned = False
+            if i == 1 or not (plan.skip_team_undo and undone_by_bar):
+                learned = learn(_p(t, address, i), _tables(t, address, i), ws, homes[i], o.indices, o.weights,
+                                commands[i], ws.offset, m_reward if i == 0 else s_reward, next_home, o.next_indices,
+                                o.next_weights, terminated, not same_values(o.obs, o.next_obs), True,
+                                _units(t, address, i))
             _advance(o, True)
-            if i == 0:
-                m_home, m_kept = next_home, kept
-            else:
-                s_home, s_kept = next_home, kept
+            homes, kept = _put(homes, i, next_home), _put(kept, i, learned)
         m_ret += m_reward
         s_ret += s_reward
         violations += slave_fault or master_fault

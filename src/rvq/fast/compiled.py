@@ -10,24 +10,15 @@ code (rvq.fast.rules) and drops any cached compiled code older than the sources
 """
 
 from rvq.fast import rules  # noqa: I001  (first: compiles the shared rules' code before any kernel)
-from rvq.fast import agent, bar_trial, envs, episodes, fcmac, numerics, run
-from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state, agent_update,
-                            agent_update_batch, batch_entries, entries, new_state)
-from rvq.fast.bar_trial import eval_trial, learn_trial, team, team_state
+from rvq.fast import agent, bar_trial, envs, episodes, numerics
+from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state,  # noqa: F401
+                            agent_update, agent_update_batch, batch_entries, entries, new_state)
+from rvq.fast.bar_trial import eval_trial, learn_trial, team, team_state  # noqa: F401
 from rvq.fast.cache import drop_stale_caches
-from rvq.fast.envs import bar_joint_steps, entry, navigation_steps
-from rvq.fast.episodes import eval_episode, learn_episode
-from rvq.fast.numerics import generator_table, hypot
-from rvq.fast.run import train_run
+from rvq.fast.envs import bar_joint_steps, entry, navigation_steps  # noqa: F401
+from rvq.fast.episodes import eval_episode, learn_episode, train_run  # noqa: F401
+from rvq.fast.numerics import generator_table, hypot  # noqa: F401
 
-for _module in (agent, bar_trial, envs, episodes, run):
+for _module in (agent, bar_trial, envs, episodes):
     rules.bind(_module)
-drop_stale_caches([agent, bar_trial, envs, episodes, fcmac, numerics, run])
-
-__all__ = [
-    "agent_act", "agent_act_batch", "agent_reset", "agent_reset_batch",
-    "agent_state", "agent_update", "agent_update_batch", "batch_entries", "entries", "new_state",
-    "bar_joint_steps", "entry", "eval_episode", "eval_trial", "generator_table", "hypot",
-    "learn_episode", "learn_trial", "navigation_steps", "team", "team_state",
-    "train_run",
-]
+drop_stale_caches([agent, bar_trial, envs, episodes, numerics])

@@ -1,9 +1,16 @@
-"""Whole navigation episodes as numba kernels (rvq.engine.episodes.run_episode).
+"""Navigation episodes and a whole training run as numba kernels (rvq.engine.episodes.run_episode,
+rvq.engine.navigation.train_seed).
 
 ``learn_episode`` is ``mode="learn"`` (act, step, update), ``eval_episode`` is
 ``mode="greedy"`` and ``mode="epsilon"``. The robot's position is the environment's whole
 state, so a reset is placing it at the start; a state is encoded once, when observed,
 and reused by the next act (the reference encodes it twice, to the same result).
+
+:func:`train_run` takes what a run is made of as plain tuples and Generators (the agent's
+parts, the environment's world, the environments' and the epsilon policy's Generators,
+the plan and the record of rvq.engine.fast_runs), trains the agent's own arrays in place
+and fills the record, which the engine layer turns into a SeedRun. It releases the GIL, so
+runs of different seeds can share a process, one thread each.
 """
 
 from __future__ import annotations
@@ -89,3 +96,30 @@ def eval_episode(fc, p, tables, ws, world, env_rng, policy_rng, max_steps, unsti
             success = in_goal(world, x, y)
             break
     return steps, success, travelled
+
+
+@kernel
+def train_run(fc, p, tables, ws, world, agent_rng, env_rng, eval_env_rng, eval_policy_rng, plan, o, record):
+    """train_seed's loop: the training episodes, and the evaluations at the checkpoints."""
+    checkpoint = 0
+    for ep in range(plan.episodes):
+        steps, total, success, path, bumps = learn_episode(
+            fc, p, tables, ws, world, agent_rng, env_rng, plan.max_steps, ep >= plan.q_first_episodes, o)
+        record.steps[ep], record.returns[ep], record.success[ep] = steps, total, success
+        record.path_length[ep], record.bumps[ep] = path, bumps
+        if checkpoint == plan.checkpoints.shape[0] or plan.checkpoints[checkpoint] != ep + 1:
+            continue
+        for e in range(2 + plan.eval_epsilon_episodes):
+            if e == 0:  # "greedy": with the deadlock remedy
+                unstick, epsilon = True, -1.0
+            elif e == 1:  # "greedy_plain": without it
+                unstick, epsilon = False, -1.0
+            else:  # the epsilon policy, with the config's remedy
+                unstick, epsilon = p.greedy_unstick, plan.eval_epsilon
+            steps, success, path = eval_episode(fc, p, tables, ws, world, eval_env_rng, eval_policy_rng,
+                                                plan.max_steps, unstick, epsilon, plan.random_low,
+                                                plan.random_high, o)
+            record.eval_steps[checkpoint, e] = steps
+            record.eval_success[checkpoint, e] = success
+            record.eval_path_length[checkpoint, e] = path
+        checkpoint += 1

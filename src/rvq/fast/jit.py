@@ -15,10 +15,7 @@ rvq.fast.numerics.draw_index calls; tests/fast would fail on a numba without the
 ``error_model="numpy"`` makes a division by zero give inf or nan, as the reference's
 numpy arithmetic does, instead of raising. ``nogil``: seeds run on threads.
 
-The shared rules are compiled by rvq.fast.rules, most of them apart and inlined by LLVM.
-(Until they were, numba copied each rule into every caller, and two of numba's front-end
-passes cost the square of a kernel's size; this module wrapped both. With LLVM inlining
-the wrappers saved nothing measurable, and they are gone: docs/performance.md.)
+The shared rules are compiled by rvq.fast.rules, each apart, most of them inlined by LLVM.
 """
 
 from numba import njit

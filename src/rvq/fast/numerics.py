@@ -1,9 +1,11 @@
-"""The emulated twins of rvq.units.numerics: where numpy or CPython fix an algorithm.
+"""The emulated twins of rvq.units.numerics and rvq.features.fcmac: where numpy or CPython fix an algorithm.
 
 ``math.hypot`` is CPython's own algorithm, not the C library's ``hypot`` (which differs
 in the last bit about once in 200 calls); :func:`hypot` follows it for every result that
-is not subnormal. ``draw_index``
-is numpy's bounded integer draw. rvq.fast.rules compiles every rule that calls the
+is not subnormal. ``draw_index`` is numpy's bounded integer draw. :func:`hashed_index` is
+the FCMAC's hash: the readable rule hashes with Python's integers masked to 64 bits, because
+numpy's 64-bit scalars warn on the overflow the hash relies on; numba's unsigned 64-bit
+integers wrap silently, to the same bits. rvq.fast.rules compiles every rule that calls the
 readable function with these in its place (rvq.fast.rules.EMULATED).
 """
 
@@ -124,6 +126,16 @@ def draw_index(rng, n):
     if n == 1:
         return 0  # numpy draws nothing for a single value
     return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))
+
+
+@leaf
+def hashed_index(multipliers, n_features, tiling, coords):
+    mixed = np.uint64(0)
+    for d in range(coords.shape[0]):
+        mixed ^= np.uint64(coords[d]) * multipliers[d % multipliers.shape[0]]
+    mixed ^= np.uint64(tiling * 0x9E3779B1 + 1)
+    mixed ^= mixed >> np.uint64(29)
+    return np.int64(mixed % np.uint64(n_features))
 
 
 def generator_table(generators: Sequence[np.random.Generator]) -> np.ndarray:

@@ -17,8 +17,7 @@ compiled once, apart. An ``"inlined"`` rule is marked ``alwaysinline`` for LLVM 
 called: inlined by numba, each cost the front end's copying, typing and lowering again at every
 site, which was most of the compile (the navigation compile 65-67 s of CPU then, 46-47 s so).
 Where numba's arithmetic differs from CPython's or numpy's, the readable rules call one of the
-functions in :data:`EMULATED`, and compiled code runs its twin in rvq.fast.numerics or
-rvq.fast.fcmac instead.
+functions in :data:`EMULATED`, and compiled code runs its twin in rvq.fast.numerics instead.
 """
 
 from __future__ import annotations
@@ -30,7 +29,7 @@ from pathlib import Path
 from numba import njit
 
 from rvq.envs import bar_joint, navigation  # noqa: F401  (these and what they import record every rule)
-from rvq.fast import fcmac, numerics
+from rvq.fast import numerics
 from rvq.features import fcmac as features
 from rvq.rule import RULES
 from rvq.units import batch  # noqa: F401
@@ -39,7 +38,7 @@ from rvq.units import numerics as emulated
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,
     emulated.draw_index: numerics.draw_index,
-    features.hashed_index: fcmac.hashed_index,
+    features.hashed_index: numerics.hashed_index,
     emulated.generator_at: numerics.generator_at,
 }
 """Each readable function whose arithmetic compiled code must emulate, and its compiled twin."""
