@@ -154,6 +154,25 @@ def test_interpolated_values_of_two_states_are_each_ones_value_to_the_bit(data):
         assert np.array(pair).tobytes() == np.array(alone).tobytes()
 
 
+@SEEDED
+@given(st.data())
+def test_four_corners_are_valued_as_any_number_of_cells_to_the_bit(data):
+    """interpolated_value's straight-line path for a plane's four corners is the general one: each
+    cell's value (left in ws.cell_values), weighted, summed left to right from 0.0 (pairwise_sum below 8)."""
+    q = data.draw(arrays(float, (6, 5), elements=st.floats(-50, 50) | st.sampled_from([0.0, -0.0, np.nan])))
+    cells = data.draw(arrays(np.int64, 4, elements=st.integers(0, 5)))
+    weights = data.draw(arrays(float, 4, elements=st.floats(0.0, 1.0) | st.just(-0.0)))
+    ws = workspace(5, 1, 4, 2)
+    for p in (params(), params(q_features=CELL), params(target=BEHAVIOUR_TARGET, epsilon=0.2)):
+        value = interpolated_value(p, SimpleNamespace(q=q), cells, weights, ws)
+        values = [row_value(p, q[c], ws) for c in cells]
+        expected = 0.0
+        for w, v in zip(weights, values):
+            expected += w * v
+        assert np.float64(value).tobytes() == np.float64(expected).tobytes()
+        assert ws.cell_values[:4].tobytes() == np.array(values).tobytes()
+
+
 q_rows = arrays(float, st.integers(1, 8), elements=st.floats(-1e3, 1e3, allow_nan=False))
 
 

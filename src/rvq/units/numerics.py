@@ -184,6 +184,14 @@ def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndar
     if width == 1:
         out[0] = weighted_sum_gathered(weights, table[:, 0], rows, n, products)
         return
+    if n == 4:
+        # the plane's four corners (rvq.features.fcmac.encode_plane_into), in locals: each out[k]
+        # summed in a register, in the same order as below, instead of stored and reloaded per cell
+        r0, r1, r2, r3 = table[rows[0]], table[rows[1]], table[rows[2]], table[rows[3]]
+        w0, w1, w2, w3 = weights[0], weights[1], weights[2], weights[3]
+        for k in range(width):
+            out[k] = ((w0 * r0[k] + w1 * r1[k]) + w2 * r2[k]) + w3 * r3[k]
+        return
     # each row and weight taken once: in compiled code, out[k]'s stores might alias them, so
     # indexing table[rows[i], k] re-read both (and rows[i]'s sign) at every k
     row, w = table[rows[0]], weights[0]

@@ -91,9 +91,16 @@ def interpolated_value(p, tables, indices, weights, ws):
     their memberships are renormalised to sum to 1.
     """
     n, total, renormalise = interpolated_cells(p, weights, indices.shape[0])
-    values = ws.cell_values
+    values, q = ws.cell_values, tables.q
+    if n == 4 and not renormalise:
+        # the plane's four corners (rvq.features.fcmac.encode_plane_into) in one block: their values are
+        # independent, and there the CPU computes them side by side; summed as pairwise_sum sums four terms
+        v0, v1 = row_value(p, q[indices[0]], ws), row_value(p, q[indices[1]], ws)
+        v2, v3 = row_value(p, q[indices[2]], ws), row_value(p, q[indices[3]], ws)
+        values[0], values[1], values[2], values[3] = v0, v1, v2, v3
+        return (((0.0 + weights[0] * v0) + weights[1] * v1) + weights[2] * v2) + weights[3] * v3
     for i in range(n):
-        values[i] = row_value(p, tables.q[indices[i]], ws)
+        values[i] = row_value(p, q[indices[i]], ws)
     weighted_terms(weights, values, n, total, renormalise, ws.products)
     return pairwise_sum(ws.products, n)
 
