@@ -1,11 +1,11 @@
-"""largest and weighted_rows_gathered (rvq.units.numerics) against numpy and the scans they replace, to the bit."""
+"""largest, weighted_rows_gathered and weighted_sum_gathered (rvq.units.numerics) against numpy and the scans they replace, to the bit."""
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from rvq.units.numerics import largest, weighted_rows_gathered, weighted_sum
+from rvq.units.numerics import largest, pairwise_sum, weighted_rows_gathered, weighted_sum, weighted_sum_gathered
 
 SEEDED = settings(derandomize=True, database=None, deadline=None, max_examples=400)
 
@@ -59,3 +59,17 @@ def test_weighted_rows_gathered_is_numpys_weighted_sum(table, rows, data):
     cube = np.repeat(table[:, None, :], 3, axis=1)
     weighted_rows_gathered(weights, cube[:, 1, :], rows, n, out, products)
     np.testing.assert_array_equal(out, weighted_sum(weights, table[rows]))
+
+
+@SEEDED
+@given(arrays(np.float64, 7, elements=st.sampled_from(SPECIAL) | st.floats(-1e6, 1e6)),
+       st.lists(st.integers(-7, 6), min_size=1, max_size=9), st.data())
+def test_weighted_sum_gathered_is_the_products_summed_pairwise(column, rows, data):
+    """Any number of cells, four (a plane's corners, straight-line) among them: the products, summed
+    as pairwise_sum sums them (numpy's order), to the bit, NaNs and signed zeros included."""
+    rows = np.array(rows, dtype=np.int64)
+    n = rows.shape[0]
+    weights = np.array(data.draw(st.lists(st.floats(0.0, 1.0) | st.just(-0.0), min_size=n, max_size=n)))
+    with np.errstate(invalid="ignore"):  # inf * 0.0
+        products = weights * column[rows]
+    assert bits(weighted_sum_gathered(weights, column, rows, n, np.zeros(n))) == bits(pairwise_sum(products, n))

@@ -167,6 +167,9 @@ def weighted_sum_n(weights: np.ndarray, values: np.ndarray, n: int, products: np
 def weighted_sum_gathered(weights: np.ndarray, column: np.ndarray, rows: np.ndarray, n: int,
                           products: np.ndarray) -> float:
     """``weighted_sum(weights[:n], column[rows[:n]])``: one number, summed pairwise."""
+    if n == 4:  # a plane's four corners, in locals (as weighted_rows_gathered), in pairwise_sum's order
+        return (((0.0 + weights[0] * column[rows[0]]) + weights[1] * column[rows[1]]) + weights[2] * column[rows[2]]
+                + weights[3] * column[rows[3]])
     for i in range(n):
         products[i] = weights[i] * column[rows[i]]
     return pairwise_sum(products, n)

@@ -115,17 +115,30 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
     """
     value = interpolated_value(p, tables, indices, weights, ws)
     n, total, renormalise = interpolated_cells(p, other_weights, other_indices.shape[0])
-    values, terms = ws.cell_values, ws.products
+    w, cells = other_weights, other_indices
+    if n == 4 and not renormalise:  # straight-line, as interpolated_value
+        t0 = w[0] * shared_value(p, tables, indices, 4, cells[0], 0, ws)
+        t1 = w[1] * shared_value(p, tables, indices, 4, cells[1], 1, ws)
+        t2 = w[2] * shared_value(p, tables, indices, 4, cells[2], 2, ws)
+        t3 = w[3] * shared_value(p, tables, indices, 4, cells[3], 3, ws)
+        return value, (((0.0 + t0) + t1) + t2) + t3
+    terms = ws.products
     for i in range(n):
-        cell = other_indices[i]
-        j = i  # the same corner of the same cells, the usual case, first
-        if indices[j] != cell:
-            j = 0
-            while j < n and indices[j] != cell:
-                j += 1
-        terms[i] = values[j] if j < n else row_value(p, tables.q[cell], ws)
-    weighted_terms(other_weights, terms, n, total, renormalise, terms)
+        terms[i] = shared_value(p, tables, indices, n, cells[i], i, ws)
+    weighted_terms(w, terms, n, total, renormalise, terms)
     return value, pairwise_sum(terms, n)
+
+
+@rule
+def shared_value(p, tables, indices, n, cell, i, ws):
+    """V(X) of ``cell``, the second state's active cell ``i``: the value :func:`interpolated_value` left in
+    ws.cell_values when the first state's ``n`` cells hold it, else its row's."""
+    j = i  # the same corner of the same cells, the usual case, first
+    if indices[j] != cell:
+        j = 0
+        while j < n and indices[j] != cell:
+            j += 1
+    return ws.cell_values[j] if j < n else row_value(p, tables.q[cell], ws)
 
 
 @rule
