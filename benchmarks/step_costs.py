@@ -75,7 +75,7 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
         for _ in range(n):
             observe(world, 100.0 + 700.0 * rng.random(), 100.0 + 300.0 * rng.random(), o.obs)
             home = encode(fc, o.obs, o.fcmac, o.indices, o.weights)
-            total += act(p, tables, ws, rng, home, o.indices, o.weights, True)
+            total += act(p, tables, ws, rng, home, o.indices, o.weights, True, False, 0)  # no kept row
         return total
 
     @loop

@@ -36,6 +36,23 @@ def test_the_rules_live_in_units_features_and_envs_which_import_no_numba():
             "from rvq.rule import RULES\n"
             "print(len(RULES), sorted({f.__module__.split('.')[1] for f in RULES}), 'numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split(None, 1)
-    assert int(out[0]) >= 70
+    assert int(out[0]) >= 80
     assert out[1].strip() == "['envs', 'features', 'units'] False"
     assert set(RULES.values()) <= set(REACHES)
+
+
+def test_fast_rules_imports_reach_every_rule():
+    """Importing every module of units/, features/ and envs/ records no rule that rvq.fast.rules's own
+    imports left out: a rule there would not be compiled, and a kernel calling it would not type."""
+    pytest.importorskip("numba")
+    code = ("import importlib, pkgutil\n"
+            "import rvq.fast.rules\n"
+            "from rvq.rule import RULES\n"
+            "before = len(RULES)\n"
+            "for name in ('rvq.units', 'rvq.features', 'rvq.envs'):\n"
+            "    for info in pkgutil.walk_packages(importlib.import_module(name).__path__, name + '.'):\n"
+            "        importlib.import_module(info.name)\n"
+            "print(before, len(RULES))")
+    before, after = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                   check=True).stdout.split()
+    assert before == after

@@ -1,4 +1,4 @@
-"""largest, weighted_rows_gathered and weighted_sum_gathered (rvq.units.numerics) against numpy and the scans they replace, to the bit."""
+"""largest and the weighted sums of rvq.units.numerics against numpy and the scans they replace, to the bit."""
 
 import numpy as np
 from hypothesis import given, settings
@@ -45,20 +45,45 @@ def test_largest_keeps_the_first_of_equal_zeros_and_the_last_nan():
     assert largest(np.array([1e308, 1e308, -np.inf]), 3) == 1e308
 
 
+FINITE_SPECIAL = [v for v in SPECIAL if v == v]
+
+
 @SEEDED
-@given(arrays(np.float64, (7, 5), elements=st.floats(-1e6, 1e6)), st.lists(st.integers(-7, 6), min_size=1, max_size=9),
-       st.data())
+@given(arrays(np.float64, (7, 5), elements=st.sampled_from(FINITE_SPECIAL) | st.floats(-1e6, 1e6)),
+       st.lists(st.integers(-7, 6), min_size=1, max_size=9), st.data())
 def test_weighted_rows_gathered_is_numpys_weighted_sum(table, rows, data):
+    """Numpy's numbers (four rows, a plane's corners, take a straight-line path). A column whose products
+    are all -0.0 sums to -0.0 here and to 0.0 in numpy, which starts an axis-0 sum from 0.0: equal numbers."""
     rows = np.array(rows, dtype=np.int64)
     n = rows.shape[0]
-    weights = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    weights = np.array(data.draw(st.lists(st.floats(0.0, 1.0) | st.just(-0.0), min_size=n, max_size=n)))
     out, products = np.zeros(table.shape[1]), np.zeros(n)
-    weighted_rows_gathered(weights, table, rows, n, out, products)
-    np.testing.assert_array_equal(out, weighted_sum(weights, table[rows]))
-    # a strided view of a 3-D table, as the SRV unit's means take it
-    cube = np.repeat(table[:, None, :], 3, axis=1)
-    weighted_rows_gathered(weights, cube[:, 1, :], rows, n, out, products)
-    np.testing.assert_array_equal(out, weighted_sum(weights, table[rows]))
+    with np.errstate(invalid="ignore", over="ignore"):  # inf * 0.0, 1e308 + 1e308
+        expected = weighted_sum(weights, table[rows])
+        weighted_rows_gathered(weights, table, rows, n, out, products)
+        np.testing.assert_array_equal(out, expected)
+        # a strided view of a 3-D table, as the SRV unit's means take it
+        cube = np.repeat(table[:, None, :], 3, axis=1)
+        weighted_rows_gathered(weights, cube[:, 1, :], rows, n, out, products)
+    np.testing.assert_array_equal(out, expected)
+
+
+def test_four_rows_are_summed_in_order_from_the_first_product():
+    """((w0 r0 + w1 r1) + w2 r2) + w3 r3, as for any number of rows: a reordered sum, or one started
+    from 0.0 (which turns a sum of -0.0 into 0.0), gives other bits."""
+    table = np.array([[1e16, -0.0], [1.0, -0.0], [-1e16, -0.0], [1.0, -0.0]])
+    out = np.zeros(2)
+    weighted_rows_gathered(np.ones(4), table, np.arange(4), 4, out, np.zeros(4))
+    assert out.tobytes() == np.array([1.0, -0.0]).tobytes()
+
+
+def test_four_products_are_summed_left_to_right_from_zero():
+    """pairwise_sum's order for fewer than 8 terms: ((0.0 + p0) + p1) + p2) + p3. A reordered sum gives
+    0.0 for the first, and a sum not started from 0.0 keeps the -0.0 of the second."""
+    column = np.array([1e16, 1.0, -1e16, 1.0, -2.0])
+    assert weighted_sum_gathered(np.ones(4), column, np.arange(4), 4, np.zeros(4)) == 1.0
+    zero = weighted_sum_gathered(np.zeros(4), column, np.array([4, 4, 4, 4]), 4, np.zeros(4))
+    assert bits(zero) == bits(0.0)
 
 
 @SEEDED

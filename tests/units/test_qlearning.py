@@ -145,7 +145,8 @@ def test_interpolated_values_of_two_states_are_each_ones_value_to_the_bit(data):
     q = data.draw(arrays(float, (cells, 5), elements=st.floats(-50, 50) | st.sampled_from([0.0, -0.0, np.nan])))
     tables = SimpleNamespace(q=q)
     picks = [data.draw(arrays(np.int64, n, elements=st.integers(0, cells - 1))) for _ in range(2)]
-    weights = [data.draw(arrays(float, n, elements=st.floats(0.01, 1.0))) for _ in range(2)]
+    weights = [data.draw(arrays(float, n, elements=st.floats(0.01, 1.0) | st.sampled_from([0.0, -0.0])))
+               for _ in range(2)]
     ws = workspace(5, 1, n, 2)
     for p in (params(tilings=tilings), params(q_features=CELL, tilings=tilings),
               params(target=BEHAVIOUR_TARGET, exploration=BOLTZMANN, temperature=0.5)):
@@ -171,6 +172,20 @@ def test_four_corners_are_valued_as_any_number_of_cells_to_the_bit(data):
             expected += w * v
         assert np.float64(value).tobytes() == np.float64(expected).tobytes()
         assert ws.cell_values[:4].tobytes() == np.array(values).tobytes()
+
+
+def test_four_corners_are_summed_left_to_right_from_zero():
+    """A reordered sum of the four corners' terms gives 0.0 here, not 1.0; one not started from 0.0
+    keeps the -0.0 of four zero-weight corners. The same holds for the second state of a pair."""
+    q = np.array([[1e16, 0.0], [1.0, 0.0], [-1e16, -1e17], [1.0, 0.0], [-2.0, -3.0]])
+    ws, tables, corners = workspace(2, 1, 4, 2), SimpleNamespace(q=q), np.arange(4)
+    assert interpolated_value(params(), tables, corners, np.ones(4), ws) == 1.0
+    zero = interpolated_value(params(), tables, np.array([4, 4, 4, 4]), np.zeros(4), ws)
+    assert np.float64(zero).tobytes() == np.float64(0.0).tobytes()
+    pair = interpolated_values(params(), tables, np.array([4, 4, 4, 4]), np.zeros(4), corners, np.ones(4), ws)
+    assert pair[1] == 1.0
+    pair = interpolated_values(params(), tables, corners, np.ones(4), np.array([4, 4, 4, 4]), np.zeros(4), ws)
+    assert np.float64(pair[1]).tobytes() == np.float64(0.0).tobytes()
 
 
 q_rows = arrays(float, st.integers(1, 8), elements=st.floats(-1e3, 1e3, allow_nan=False))

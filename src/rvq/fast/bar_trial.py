@@ -214,14 +214,14 @@ def learn_trial(t, address):
             # CommandAgent.update for the transition to the next observation, which becomes the current one
             ws = _ws(t, address, i)
             next_home = encode_into(_fc(t, address, i), o.next_obs, o.fcmac, o.next_indices, o.next_weights)
-            learned = False
+            row_kept = False
             if i == 1 or not (plan.skip_team_undo and undone_by_bar):
-                learned = learn(_p(t, address, i), _tables(t, address, i), ws, homes[i], o.indices, o.weights,
+                row_kept = learn(_p(t, address, i), _tables(t, address, i), ws, homes[i], o.indices, o.weights,
                                 commands[i], ws.offset, m_reward if i == 0 else s_reward, next_home, o.next_indices,
                                 o.next_weights, terminated, not same_values(o.obs, o.next_obs), True,
                                 _units(t, address, i))
             _advance(o, True)
-            homes, kept = _put(homes, i, next_home), _put(kept, i, learned)
+            homes, kept = _put(homes, i, next_home), _put(kept, i, row_kept)
         m_ret += m_reward
         s_ret += s_reward
         violations += slave_fault or master_fault

@@ -130,6 +130,7 @@ def draw_index(rng, n):
 
 @leaf
 def hashed_index(multipliers, n_features, tiling, coords):
+    """rvq.features.fcmac.hashed_index on numba's wrapping unsigned 64-bit integers, to the same slot."""
     mixed = np.uint64(0)
     for d in range(coords.shape[0]):
         mixed ^= np.uint64(coords[d]) * multipliers[d % multipliers.shape[0]]

@@ -15,7 +15,7 @@ so a kernel calls a rule by its own name (``from rvq.units.learner import learn`
 The rules are the functions marked ``@rule`` where they are written (rvq.rule.RULES), each
 compiled once, apart. An ``"inlined"`` rule is marked ``alwaysinline`` for LLVM wherever it is
 called: inlined by numba, each cost the front end's copying, typing and lowering again at every
-site, which was most of the compile (the navigation compile 65-67 s of CPU then, 46-47 s so).
+site, which was most of the compile (the navigation compile took 65-67 s of CPU then, 46-47 s after).
 Where numba's arithmetic differs from CPython's or numpy's, the readable rules call one of the
 functions in :data:`EMULATED`, and compiled code runs its twin in rvq.fast.numerics instead.
 """
@@ -28,7 +28,8 @@ from pathlib import Path
 
 from numba import njit
 
-from rvq.envs import bar_joint, navigation  # noqa: F401  (these and what they import record every rule)
+# importing these and what they import records every rule (tests/test_rule.py checks that none is left out)
+from rvq.envs import bar_joint, navigation  # noqa: F401
 from rvq.fast import numerics
 from rvq.features import fcmac as features
 from rvq.rule import RULES
@@ -98,7 +99,8 @@ def compiled(rule):
 
 def source_files() -> list[Path]:
     """The files whose functions the kernels compile besides rvq.fast's own (for rvq.fast.cache)."""
-    modules = {rule.__module__ for rule in (*RULES, *EMULATED)}
+    # rvq.rule too: a rule's reach is how the kernels compile it
+    modules = {rule.__module__ for rule in (*RULES, *EMULATED)} | {"rvq.rule"}
     return sorted(Path(sys.modules[name].__file__) for name in modules)
 
 

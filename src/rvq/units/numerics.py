@@ -168,8 +168,9 @@ def weighted_sum_gathered(weights: np.ndarray, column: np.ndarray, rows: np.ndar
                           products: np.ndarray) -> float:
     """``weighted_sum(weights[:n], column[rows[:n]])``: one number, summed pairwise."""
     if n == 4:  # a plane's four corners, in locals (as weighted_rows_gathered), in pairwise_sum's order
-        return (((0.0 + weights[0] * column[rows[0]]) + weights[1] * column[rows[1]]) + weights[2] * column[rows[2]]
-                + weights[3] * column[rows[3]])
+        t0, t1 = weights[0] * column[rows[0]], weights[1] * column[rows[1]]
+        t2, t3 = weights[2] * column[rows[2]], weights[3] * column[rows[3]]
+        return (((0.0 + t0) + t1) + t2) + t3
     for i in range(n):
         products[i] = weights[i] * column[rows[i]]
     return pairwise_sum(products, n)
@@ -181,7 +182,8 @@ def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndar
     """``weighted_sum(weights[:n], table[rows[:n]])`` for a 2-D table, into ``out``.
 
     Numpy sums a 2-D product over its first axis row after row (it is not the contiguous
-    axis), except when the table is one column wide, which it sums pairwise.
+    axis), except when the table is one column wide, which it sums pairwise. The sum starts
+    from the first product, where numpy starts from 0.0: a column of -0.0 products is -0.0 here.
     """
     width = table.shape[1]
     if width == 1:

@@ -111,7 +111,8 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
 
     V(X_i) is a function of cell i's row alone, so a cell active in both states (most are:
     a step seldom leaves the cells around the robot) is valued once: the first state's
-    values are left in ws.cell_values.
+    values are left in ws.cell_values. Both states are one encoder's, so both have as many
+    active cells (eq. 21 sums over the same number of them).
     """
     value = interpolated_value(p, tables, indices, weights, ws)
     n, total, renormalise = interpolated_cells(p, other_weights, other_indices.shape[0])
