@@ -5,7 +5,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from rvq.units.numerics import largest, pairwise_sum, weighted_rows_gathered, weighted_sum, weighted_sum_gathered
+from rvq.units.numerics import (largest, pairwise_sum, weighted_column_gathered, weighted_rows_gathered, weighted_sum,
+                                weighted_sum_gathered)
 
 SEEDED = settings(derandomize=True, database=None, deadline=None, max_examples=400)
 
@@ -75,6 +76,23 @@ def test_four_rows_are_summed_in_order_from_the_first_product():
     out = np.zeros(2)
     weighted_rows_gathered(np.ones(4), table, np.arange(4), 4, out, np.zeros(4))
     assert out.tobytes() == np.array([1.0, -0.0]).tobytes()
+    # and one column of them, as the kept row's refresh sums it (rvq.units.qlearning.q_row_after_learn_q)
+    assert [bits(weighted_column_gathered(np.ones(4), table, np.arange(4), 4, k)) for k in (0, 1)] == \
+        [bits(1.0), bits(-0.0)]
+
+
+@SEEDED
+@given(arrays(np.float64, (7, 5), elements=st.sampled_from(SPECIAL) | st.floats(-1e6, 1e6)),
+       st.lists(st.integers(-7, 6), min_size=1, max_size=9), st.data())
+def test_one_column_is_its_column_of_the_rows_to_the_bit(table, rows, data):
+    rows = np.array(rows, dtype=np.int64)
+    n = rows.shape[0]
+    weights = np.array(data.draw(st.lists(st.floats(0.0, 1.0) | st.just(-0.0), min_size=n, max_size=n)))
+    out = np.zeros(5)
+    with np.errstate(invalid="ignore", over="ignore"):  # inf * 0.0, 1e308 + 1e308
+        weighted_rows_gathered(weights, table, rows, n, out, np.zeros(n))
+        columns = [weighted_column_gathered(weights, table, rows, n, k) for k in range(5)]
+    assert np.array(columns).tobytes() == out.tobytes()
 
 
 def test_four_products_are_summed_left_to_right_from_zero():

@@ -10,9 +10,10 @@ from hypothesis.extra.numpy import arrays
 
 from rvq.units import q_update, row_value
 from rvq.units.learner import workspace
+from rvq.units.numerics import pairwise_sum
 from rvq.units.qlearning import (BOLTZMANN, CELL, EPSILON, FCMAC, GREEDY_TARGET, BEHAVIOUR_TARGET, LMS_STEP,
                                  NORMALISED_STEP, behaviour_command, greedy_command, interpolated_value,
-                                 interpolated_values, learn_q,
+                                 interpolated_values, learn_q, move_q, q_row, q_row_after_learn_q,
                                  reset_greedy_memory)
 
 # Hypothesis runs derandomized (the same examples every run), without a deadline (no timed
@@ -199,3 +200,29 @@ def test_state_values_lie_between_the_rows_extremes(q, epsilon, temperature):
               params(target=BEHAVIOUR_TARGET, exploration=BOLTZMANN, temperature=temperature)):
         value = row_value(p, q, ws)
         assert q.min() - 1e-9 <= value <= q.max() + 1e-9
+
+
+@SEEDED
+@given(st.data())
+def test_move_q_spreads_the_error_cell_by_cell_and_the_kept_row_is_the_row_summed_again(data):
+    """move_q moves each active cell in turn (a cell met twice, a hash collision, moves twice, the second
+    time from where the first left it), for four cells (straight-line) as for any other number; after it,
+    q_row_after_learn_q's one column summed again gives the bits of the whole row summed again."""
+    n = data.draw(st.sampled_from([1, 2, 3, 4, 5, 8]))
+    q = data.draw(arrays(float, (5, 3), elements=st.floats(-50, 50) | st.just(-0.0)))
+    cells = data.draw(arrays(np.int64, n, elements=st.integers(0, 4)))
+    weights = data.draw(arrays(float, n, elements=st.floats(0.0, 1.0) | st.just(-0.0)))
+    command, reward, v_next = data.draw(st.integers(0, 2)), data.draw(st.floats(-5, 5)), data.draw(st.floats(-5, 5))
+    p, ws, tables = params(), workspace(3, 1, n, 2), SimpleNamespace(q=q.copy())
+    move_q(p, tables, 0, cells, weights, command, reward, p.gamma, v_next, ws)
+    expected = q.copy()
+    total = pairwise_sum(weights * expected[cells, command], n)  # numpy's order, tests/units/test_numerics.py
+    step = p.alpha * ((reward + p.gamma * v_next) - total)
+    for c, w in zip(cells, weights):
+        expected[c, command] += step * w
+    assert tables.q.tobytes() == expected.tobytes()
+    q_row(p, SimpleNamespace(q=q), 0, cells, weights, ws)  # the row before the update
+    q_row_after_learn_q(tables, cells, weights, command, ws)
+    kept = ws.q_row.copy()
+    q_row(p, tables, 0, cells, weights, ws)
+    assert kept.tobytes() == ws.q_row.tobytes()

@@ -211,6 +211,10 @@ def weighted_rows_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndar
 @rule
 def weighted_column_gathered(weights: np.ndarray, table: np.ndarray, rows: np.ndarray, n: int, k: int) -> float:
     """Column ``k`` of :func:`weighted_rows_gathered` for a table wider than one column, to the same bits."""
+    if n == 4:  # a plane's four corners, in the same order
+        t0, t1 = weights[0] * table[rows[0], k], weights[1] * table[rows[1], k]
+        t2, t3 = weights[2] * table[rows[2], k], weights[3] * table[rows[3], k]
+        return ((t0 + t1) + t2) + t3
     total = weights[0] * table[rows[0], k]
     for i in range(1, n):
         total = total + weights[i] * table[rows[i], k]

@@ -318,6 +318,12 @@ def move_q(p, tables, home, indices, weights, command, reward, discount, v_next,
         norm = pairwise_sum(ws.products, n)
         if norm > 0.0:
             step /= norm
+    if n == 4:  # a plane's four corners, one after another as below (a cell met twice moves twice)
+        q[indices[0], command] += step * weights[0]
+        q[indices[1], command] += step * weights[1]
+        q[indices[2], command] += step * weights[2]
+        q[indices[3], command] += step * weights[3]
+        return
     for i in range(n):
         q[indices[i], command] += step * weights[i]
 
