@@ -102,8 +102,9 @@ def positions(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
     """``values`` as SyncVectorEnv's infos: each key with its ``_key`` mask, unmasked entries empty."""
     out: dict[str, Any] = {}
+    absent = None if mask.all() else ~mask  # once, not per key: a step's infos cost more than its robots
     for key, value in values.items():
-        if not mask.all():
-            value[~mask] = None if value.dtype == object else 0
+        if absent is not None:
+            value[absent] = None if value.dtype == object else 0
         out[key], out[f"_{key}"] = value, mask.copy()
     return out
