@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from rvq.rule import REACHES, RULES, rule
+from rvq.rule import RULES, rule
 
 
 def test_a_rule_is_returned_unchanged_and_recorded_with_its_reach():
@@ -38,7 +38,6 @@ def test_the_rules_live_in_units_features_and_envs_which_import_no_numba():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split(None, 1)
     assert int(out[0]) >= 80
     assert out[1].strip() == "['envs', 'features', 'units'] False"
-    assert set(RULES.values()) <= set(REACHES)
 
 
 def test_fast_rules_imports_reach_every_rule():

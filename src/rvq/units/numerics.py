@@ -123,6 +123,12 @@ _PAIRWISE_BLOCK = 128
 
 
 @rule
+def pairwise_sum4(a: float, b: float, c: float, d: float) -> float:
+    """:func:`pairwise_sum` of four terms held in locals (a plane's four corners): (((0.0 + a) + b) + c) + d."""
+    return (((0.0 + a) + b) + c) + d
+
+
+@rule
 def pairwise_block(values: np.ndarray, n: int) -> float:
     """:func:`pairwise_sum` for 8 <= n <= 128: eight running sums, combined as a tree, then the remainder."""
     r0, r1, r2, r3 = values[0], values[1], values[2], values[3]
@@ -168,9 +174,8 @@ def weighted_sum_gathered(weights: np.ndarray, column: np.ndarray, rows: np.ndar
                           products: np.ndarray) -> float:
     """``weighted_sum(weights[:n], column[rows[:n]])``: one number, summed pairwise."""
     if n == 4:  # a plane's four corners, in locals (as weighted_rows_gathered), in pairwise_sum's order
-        t0, t1 = weights[0] * column[rows[0]], weights[1] * column[rows[1]]
-        t2, t3 = weights[2] * column[rows[2]], weights[3] * column[rows[3]]
-        return (((0.0 + t0) + t1) + t2) + t3
+        return pairwise_sum4(weights[0] * column[rows[0]], weights[1] * column[rows[1]],
+                             weights[2] * column[rows[2]], weights[3] * column[rows[3]])
     for i in range(n):
         products[i] = weights[i] * column[rows[i]]
     return pairwise_sum(products, n)

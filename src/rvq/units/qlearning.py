@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from rvq.rule import rule
-from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, weighted_column_gathered,
+from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, pairwise_sum4, weighted_column_gathered,
                                 weighted_rows_gathered, weighted_sum_gathered)
 
 # p.exploration, p.target and p.q_features: the positions of the config's Literal values
@@ -98,7 +98,7 @@ def interpolated_value(p, tables, indices, weights, ws):
         v0, v1 = row_value(p, q[indices[0]], ws), row_value(p, q[indices[1]], ws)
         v2, v3 = row_value(p, q[indices[2]], ws), row_value(p, q[indices[3]], ws)
         values[0], values[1], values[2], values[3] = v0, v1, v2, v3
-        return (((0.0 + weights[0] * v0) + weights[1] * v1) + weights[2] * v2) + weights[3] * v3
+        return pairwise_sum4(weights[0] * v0, weights[1] * v1, weights[2] * v2, weights[3] * v3)
     for i in range(n):
         values[i] = row_value(p, q[indices[i]], ws)
     weighted_terms(weights, values, n, total, renormalise, ws.products)
@@ -122,7 +122,7 @@ def interpolated_values(p, tables, indices, weights, other_indices, other_weight
         t1 = w[1] * shared_value(p, tables, indices, 4, cells[1], 1, ws)
         t2 = w[2] * shared_value(p, tables, indices, 4, cells[2], 2, ws)
         t3 = w[3] * shared_value(p, tables, indices, 4, cells[3], 3, ws)
-        return value, (((0.0 + t0) + t1) + t2) + t3
+        return value, pairwise_sum4(t0, t1, t2, t3)
     terms = ws.products
     for i in range(n):
         terms[i] = shared_value(p, tables, indices, n, cells[i], i, ws)
