@@ -169,6 +169,32 @@ def test_a_batch_of_one_is_the_single_observation_agent():
     assert_same_tables(single, batched)
 
 
+def test_batches_of_changing_sizes_between_single_steps_agree():
+    """Each batch size gets streams of its own (the compiled steps bound to them anew) and single steps in
+    between keep theirs: both engines give the same actions and tables."""
+    env = gym.make("rvq/Navigation-v0")
+    traces = []
+    for engine in ("fast", "reference"):
+        agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=5, engine=engine)
+        draw = np.random.default_rng(3)
+        trace = []
+        for n in (3, 1, 4, 3, 0, 2, 0, 3):
+            obs = draw.uniform(-1, 1, (max(n, 1), 2)).astype(np.float32)
+            nxt = np.clip(obs + draw.normal(0, 0.05, obs.shape), -1, 1).astype(np.float32)
+            if n == 0:  # a single step
+                action = agent.act(obs[0])
+                agent.update(obs[0], action, 0.5, nxt[0], False, False)
+            else:
+                action = agent.act(obs)
+                agent.update(obs, action, np.linspace(-1, 1, n), nxt, np.zeros(n, bool), np.zeros(n, bool))
+            trace.append(action)
+        assert agent._batch.streams.obs.shape[0] == 3
+        traces.append((trace, agent))
+    for a, b in zip(traces[0][0], traces[1][0]):
+        np.testing.assert_array_equal(a, b)
+    assert_same_tables(traces[0][1], traces[1][1])
+
+
 def test_every_config_field_reaches_the_rules_or_shapes_the_agent():
     # a new option cannot be forgotten on its way to AgentParams (and a silent default)
     step_fields = set(AgentParams._fields) - set(STRUCTURE)

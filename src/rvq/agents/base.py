@@ -33,7 +33,7 @@ from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, A
                                observations, pending, workspace)
 from rvq.units.qlearning import interpolated_value
 
-F32, F64 = np.dtype(np.float32), np.dtype(np.float64)
+F32, F64, BOOL = np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.bool_)
 
 
 @runtime_checkable
@@ -57,8 +57,9 @@ def _box(space: Any, what: str) -> spaces.Box:
     return space
 
 
-def _bool_flags(flags: Any, n: int) -> bool:
-    return type(flags) is np.ndarray and flags.dtype == np.bool_ and flags.shape == (n,)
+def _bool_flags(flags: Any, shape: tuple[int]) -> bool:
+    # ``is``: numpy's dtype of native bools is one object, and == would cost more than the check
+    return type(flags) is np.ndarray and flags.dtype is BOOL and flags.shape == shape
 
 
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -109,12 +110,10 @@ class CommandAgent(Sb3StyleMixin):
         self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
         # the steps bound to the agent's state, built at the first step: rvq.fast.agent.entries and
-        # batch_entries (compiled, over the structure in _compiled_state) or the readable ones (rvq.agents.steps)
+        # batch_entries (compiled, each over a structure of its own) or the readable ones (rvq.agents.steps)
         self._single: types.SimpleNamespace | None = None
-        self._batch: types.SimpleNamespace | None = None
-        self._compiled_state = None
+        self._batch: types.SimpleNamespace | None = None  # bound to the streams in _streams too
         self._streams: Streams | None = None  # a batch's per-stream memory (rvq.units.batch)
-        self._every_stream = np.ones(0, dtype=np.bool_)  # a batched update's default ``learn``
         self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
 
@@ -133,12 +132,12 @@ class CommandAgent(Sb3StyleMixin):
         self._params = step_params(self)
         self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
                                  self._pend, self.rng)
-        self._single = self._batch = self._compiled_state = None
+        self._single = self._batch = None
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structure is numba's, not picklable: a copy builds its own at its first step
         state = self.__dict__.copy()
-        state["_single"] = state["_batch"] = state["_compiled_state"] = None
+        state["_single"] = state["_batch"] = None
         return state
 
     def _init_units(self) -> None:
@@ -194,12 +193,6 @@ class CommandAgent(Sb3StyleMixin):
 
     # --- acting and learning ----------------------------------------------------------------
 
-    def _structure(self):
-        """The compiled structure over the agent's state (rvq.fast.agent.new_state), which both kinds of step share."""
-        if self._compiled_state is None:
-            self._compiled_state = fast.kernels().new_state(self._state)
-        return self._compiled_state
-
     def _steps(self) -> types.SimpleNamespace:
         """The single-observation steps bound to the agent's state (rvq.fast.agent.entries' interface)."""
         if self._single is None:
@@ -208,22 +201,30 @@ class CommandAgent(Sb3StyleMixin):
             else:
                 k = fast.kernels()
                 note_first_compile(k, batch=False)
-                self._single = k.entries(self._structure())
+                fc = self.fcmac
+                self._single = k.entries(k.new_state(self._state, streams(0, fc.n_dims, self.commands.dims,
+                                                                          fc.n_active, self.commands.n)))
         return self._single
 
     def _batch_steps(self, n: int) -> tuple[types.SimpleNamespace, Streams]:
         """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``.
 
         Compiled apart from the single steps, which a batch never builds: a user of a vector
-        environment does not wait for both."""
+        environment does not wait for both. A batch of another size gets other streams, and the
+        steps are bound to them anew (compiled once for every size)."""
         st = self._streams_for(n)
-        if self._batch is None:
+        if self._batch is None or self._batch.streams is not st:
             if self.engine == "reference":
-                self._batch = readable_batch_entries(self._state)
+                b = readable_batch_entries(self._state, st)
             else:
                 k = fast.kernels()
                 note_first_compile(k, batch=True)
-                self._batch = k.batch_entries(self._structure(), st)
+                b = k.batch_entries(k.new_state(self._state, st))
+            # what a batch of n must look like to go straight to the steps, and the default ``learn``
+            b.streams, b.obs_shape, b.flags_shape = st, (n, self.fcmac.n_dims), (n,)
+            b.action_shape = (n, self.commands.dims)
+            b.every_stream = np.ones(n, dtype=np.bool_)
+            self._batch = b
         return self._batch, st
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
@@ -242,7 +243,6 @@ class CommandAgent(Sb3StyleMixin):
         if self._streams is None or self._streams.obs.shape[0] != n:
             fc = self.fcmac
             self._streams = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
-            self._every_stream = np.ones(n, dtype=np.bool_)
         return self._streams
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -273,24 +273,26 @@ class CommandAgent(Sb3StyleMixin):
                         self._bad_observation(obs)
                     return self._ws.action.copy()
             elif obs.ndim == 2 and obs.shape[0] > 0 and obs.shape[1] == self._obs_shape[0]:
-                steps, st = self._batch_steps(obs.shape[0])
-                entry = steps.act.get(obs.dtype)
+                b = self._batch
+                if b is None or obs.shape != b.obs_shape:
+                    b = self._batch_steps(obs.shape[0])[0]
+                entry = b.act.get(obs.dtype)
                 if entry is not None:
-                    return self._act_batch(entry, st, obs, explore)
+                    return self._act_batch(entry, obs, explore)
         x = self._observation(obs, "observation")
         if x.ndim == 1:
             if (self._single or self._steps()).act[F64](x, explore) < 0:
                 self._bad_observation(obs)
             return self._ws.action.copy()
         steps, st = self._batch_steps(x.shape[0])
-        return self._act_batch(steps.act[F64], st, x, explore)
+        return self._act_batch(steps.act[F64], x, explore)
 
     def _bad_observation(self, obs: Any) -> None:
         raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
 
-    def _act_batch(self, entry, st: Streams, obs: np.ndarray, explore: bool) -> np.ndarray:
-        actions = np.empty((obs.shape[0], self.commands.dims), dtype=np.float32)
-        bad = entry(st, obs, explore, actions)
+    def _act_batch(self, entry, obs: np.ndarray, explore: bool) -> np.ndarray:
+        actions = np.empty(self._batch.action_shape, dtype=F32)
+        bad = entry(obs, explore, actions)
         if bad >= 0:
             raise ConfigError(f"observation {bad} of the batch must be finite numbers, got "
                               f"{np.asarray(obs[bad], dtype=np.float64).tolist()!r}")
@@ -309,7 +311,7 @@ class CommandAgent(Sb3StyleMixin):
         """
         # the common cases straight to the steps, as for act: arrays of the types an env returns
         if (type(obs) is np.ndarray and type(next_obs) is np.ndarray and type(action) is np.ndarray
-                and next_obs.dtype == obs.dtype and next_obs.shape == obs.shape and action.dtype == F32):
+                and next_obs.dtype is obs.dtype and next_obs.shape == obs.shape and action.dtype is F32):
             if obs.shape == self._obs_shape:
                 entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
@@ -319,7 +321,6 @@ class CommandAgent(Sb3StyleMixin):
                         raise update_error(status, obs, action, next_obs, self.kind)
                     return
             elif (obs.ndim == 2 and obs.shape[0] > 0 and obs.shape[1] == self._obs_shape[0]
-                  and action.shape == (obs.shape[0], self.commands.dims)
                   and self._update_batch_as_given(obs, action, reward, next_obs, terminated, truncated, learn)):
                 return
         x, nx = self._observation(obs, "observation"), self._observation(next_obs, "next observation")
@@ -340,17 +341,18 @@ class CommandAgent(Sb3StyleMixin):
 
     def _update_batch_as_given(self, obs, action, reward, next_obs, terminated, truncated, learn) -> bool:
         """The batched update on the caller's arrays when they have the steps' types; False if not (nothing done)."""
-        n = obs.shape[0]
-        if learn is None and n == self._every_stream.shape[0]:
-            learn = self._every_stream
-        if not (type(reward) is np.ndarray and reward.dtype == F64 and reward.shape == (n,)
-                and _bool_flags(terminated, n) and _bool_flags(truncated, n) and _bool_flags(learn, n)):
+        b = self._batch
+        if b is None or obs.shape != b.obs_shape:
+            b = self._batch_steps(obs.shape[0])[0]
+        n = b.flags_shape
+        if learn is None:
+            learn = b.every_stream
+        entry = b.update.get(obs.dtype)
+        if not (entry is not None and action.shape == b.action_shape and type(reward) is np.ndarray
+                and reward.dtype is F64 and reward.shape == n and _bool_flags(terminated, n)
+                and _bool_flags(truncated, n) and _bool_flags(learn, n)):
             return False
-        steps, st = self._batch_steps(n)
-        entry = steps.update.get(obs.dtype)
-        if entry is None:
-            return False
-        status = entry(st, obs, action, reward, next_obs, terminated, truncated, learn)
+        status = entry(obs, action, reward, next_obs, terminated, truncated, learn)
         self._batch_status(status, obs, action, reward, next_obs)
         return True
 
@@ -368,7 +370,7 @@ class CommandAgent(Sb3StyleMixin):
                               f"observation of {self.fcmac.n_dims} numbers, an action of {self.commands.dims}, "
                               "a reward and the terminated / truncated / learn flags") from None
         steps, st = self._batch_steps(n)
-        self._batch_status(steps.update[F64](st, x, a, r, nx, *flags), x, a, r, nx)
+        self._batch_status(steps.update[F64](x, a, r, nx, *flags), x, a, r, nx)
 
     def _batch_status(self, status: int, obs, action, reward, next_obs) -> None:
         """Raise what a batched update answered (rvq.fast.agent.agent_update_batch), if anything."""
@@ -391,11 +393,11 @@ class CommandAgent(Sb3StyleMixin):
                 readable_entries(self._state).reset()
             if self._streams is not None:
                 steps, st = self._batch_steps(self._streams.obs.shape[0])
-                steps.reset(st, np.ones(st.obs.shape[0], dtype=np.bool_))
+                steps.reset(np.ones(st.obs.shape[0], dtype=np.bool_))
             return
         which = np.ascontiguousarray(np.asarray(which, dtype=np.bool_).reshape(-1))
         steps, st = self._batch_steps(which.shape[0])
-        steps.reset(st, which)
+        steps.reset(which)
 
     # --- persistence ----------------------------------------------------------------------
 

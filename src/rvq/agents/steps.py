@@ -39,12 +39,12 @@ def readable_entries(state: learner.AgentState) -> types.SimpleNamespace:
                                  reset=functools.partial(learner.agent_reset, state))
 
 
-def readable_batch_entries(state: learner.AgentState) -> types.SimpleNamespace:
-    """rvq.fast.agent.batch_entries' interface over the readable batch steps, on float64 observations."""
+def readable_batch_entries(state: learner.AgentState, st: batch.Streams) -> types.SimpleNamespace:
+    """rvq.fast.agent.batch_entries' interface over the readable batch steps on ``st``, on float64 observations."""
     f64 = np.dtype(np.float64)
-    return types.SimpleNamespace(act={f64: functools.partial(batch.agent_act_batch, state)},
-                                 update={f64: functools.partial(_update_batch, state)},
-                                 reset=functools.partial(batch.agent_reset_batch, state))
+    return types.SimpleNamespace(act={f64: functools.partial(batch.agent_act_batch, state, st)},
+                                 update={f64: functools.partial(_update_batch, state, st)},
+                                 reset=functools.partial(batch.agent_reset_batch, state, st))
 
 
 def _update_batch(state, st, obs, actions, rewards, next_obs, terminated, truncated, learn) -> int:

@@ -3,17 +3,19 @@
 rvq.units.learner's agent_act / agent_update / agent_reset are the steps, rvq.units.batch's
 the batch steps; here they are compiled (they and every rule they call are registered in
 rvq.fast.rules). The agent's parts travel in one :class:`AgentState`, a numba structure
-built once from the agent's tuples and Generator (rvq.units.learner.AgentState): it holds
-the agent's arrays, not copies, and draws from the agent's own Generator, so the readable
-and the compiled steps of one agent can even be interleaved.
+built from the agent's tuples and Generator (rvq.units.learner.AgentState) and a batch's
+streams (rvq.units.batch.Streams): it holds the agent's arrays, not copies, and draws from
+the agent's own Generator, so the readable and the compiled steps of one agent can even be
+interleaved.
 
 :func:`entries` hands the agent the compiled steps for its structure's type, bound to it,
 which it calls without numba's dispatch (working out the structure's type took about 1 us
 a call). They run without reference counting and read the structure through
 :func:`_payload`: numba's own field access took a reference on each of its 58 arrays,
-another 1 us a call. They take the observations as the environment gives them (float32
-or float64, any strides) and copy them into the structure's float64 buffers, which is
-what converting them in Python did, for a tenth of the time.
+another 1 us a call (and a batch's streams, handed over as an argument, 0.4 us to unbox).
+They take the observations as the environment gives them (float32 or float64, any
+strides) and copy them into the structure's float64 buffers, which is what converting
+them in Python did, for a tenth of the time.
 """
 
 from __future__ import annotations
@@ -45,10 +47,11 @@ class AgentStateType(types.StructRef):
 
 
 class AgentState(structref.StructRefProxy):
-    """The compiled twin of rvq.units.learner.AgentState (same fields, same objects), with x / nx buffers."""
+    """rvq.units.learner.AgentState compiled (same fields, same objects), with x / nx buffers and streams."""
 
 
-FIELDS = ("p", "tables", "ws", "fc", "scratch", "pend", "rng", "x", "nx")
+# "streams", not "st": numba's generated constructor calls the structure it builds st
+FIELDS = ("p", "tables", "ws", "fc", "scratch", "pend", "rng", "x", "nx", "streams")
 structref.define_proxy(AgentState, AgentStateType, list(FIELDS))
 
 # Building the structure needs numba's reference counting; the steps run without it (rvq.fast.jit).
@@ -57,19 +60,20 @@ inner = njit(cache=True, error_model="numpy", _nrt=False)
 
 
 @build
-def agent_state(p, tables, ws, fc, scratch, pend, rng, x, nx):
-    return AgentState(p, tables, ws, fc, scratch, pend, rng, x, nx)
+def agent_state(p, tables, ws, fc, scratch, pend, rng, x, nx, streams):
+    return AgentState(p, tables, ws, fc, scratch, pend, rng, x, nx, streams)
 
 
-def new_state(parts):
-    """The compiled structure over an agent's parts (rvq.units.learner.AgentState), with its observation buffers."""
+def new_state(parts, streams):
+    """The compiled structure over an agent's parts (rvq.units.learner.AgentState) and ``streams``
+    (an rvq.units.batch.Streams, of no stream for the single steps), with its observation buffers."""
     d = parts.pend.obs.shape[0]
-    return agent_state(*parts, np.empty(d), np.empty(d))
+    return agent_state(*parts, np.empty(d), np.empty(d), streams)
 
 
 @intrinsic
 def _payload(typingctx, state_type, address):
-    """``(parts, x, nx)`` of the structure of type ``state_type`` whose payload is at ``address``,
+    """``(parts, x, nx, st)`` of the structure of type ``state_type`` whose payload is at ``address``,
     parts an rvq.units.learner.AgentState. No reference is taken: every bound step holds the structure (bound)."""
     s = state_type.instance_type
     fields = [s.field_dict[name] for name in FIELDS]
@@ -111,23 +115,23 @@ def entries(state) -> SimpleNamespace:
     return out
 
 
-def batch_entries(state, streams) -> SimpleNamespace:
-    """:func:`entries` for batches over ``streams`` (an rvq.units.batch.Streams of any size).
+def batch_entries(state) -> SimpleNamespace:
+    """:func:`entries` for batches over the structure's streams (N of them, see :func:`new_state`).
 
-    ``act[dtype](streams, obs, explore, actions)``, ``update[dtype](streams, obs, actions,
-    rewards, next_obs, terminated, truncated, learn)`` and ``reset(streams, which)``: obs
-    (N, d) float32 or float64, actions float32 (N, k), rewards float64, flags bool. Compiled
-    apart from the single steps, at the first batch.
+    ``act[dtype](obs, explore, actions)``, ``update[dtype](obs, actions, rewards, next_obs,
+    terminated, truncated, learn)`` and ``reset(which)``: obs (N, d) float32 or float64,
+    actions float32 (N, k), rewards float64, flags bool. Compiled apart from the single steps,
+    at the first batch; one compiled step serves every N.
     """
     s, bound_to = bound(state)
-    st, flags = typeof(streams), types.Array(types.boolean, 1, "A")
-    out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset_batch.compile((*s, st, flags))))
+    flags = types.Array(types.boolean, 1, "A")
+    out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset_batch.compile((*s, flags))))
     for dtype in (np.float32, np.float64):
         obs = types.Array(typeof(dtype(0)), 2, "A")
         out.act[np.dtype(dtype)] = bound_to(agent_act_batch.compile(
-            (*s, st, obs, types.boolean, types.Array(types.float32, 2, "C"))))
+            (*s, obs, types.boolean, types.Array(types.float32, 2, "C"))))
         out.update[np.dtype(dtype)] = bound_to(agent_update_batch.compile(
-            (*s, st, obs, types.Array(types.float32, 2, "A"), types.Array(types.float64, 1, "A"), obs, flags, flags,
+            (*s, obs, types.Array(types.float32, 2, "A"), types.Array(types.float64, 1, "A"), obs, flags, flags,
              flags)))
     return out
 
@@ -161,7 +165,7 @@ def agent_act(t, address, obs, explore):
 
 @inner
 def agent_update(t, address, obs, action, reward, next_obs, terminated):
-    parts, x, nx = _payload(t, address)
+    parts, x, nx, st = _payload(t, address)
     copy_into(x, obs, x.shape[0])
     copy_into(nx, next_obs, nx.shape[0])
     return _update(t, address, action, reward, terminated)
@@ -174,48 +178,53 @@ def agent_reset(t, address):
 
 @inner
 def _act(t, address, explore):
-    parts, x, nx = _payload(t, address)
+    parts, x, nx, st = _payload(t, address)
     return act_step(parts, x, explore)
 
 
 @inner
 def _update(t, address, action, reward, terminated):
-    parts, x, nx = _payload(t, address)
+    parts, x, nx, st = _payload(t, address)
     return update_step(parts, x, action, reward, nx, terminated)
 
 
 # --- a batch of streams (rvq.units.batch) --------------------------------------------------
 
 @inner
-def agent_act_batch(t, address, st, obs, explore, actions):
+def agent_act_batch(t, address, obs, explore, actions):
+    st = _payload(t, address)[3]
     for i in range(obs.shape[0]):
         copy_into(st.batch_obs[i], obs[i], obs.shape[1])
-    return _act_batch(t, address, st, explore, actions)
+    return _act_batch(t, address, explore, actions)
 
 
 @inner
-def agent_update_batch(t, address, st, obs, actions, rewards, next_obs, terminated, truncated, learn):
+def agent_update_batch(t, address, obs, actions, rewards, next_obs, terminated, truncated, learn):
     """-1 when a learning stream's reward is not finite (nothing learnt), else rvq.units.batch.agent_update_batch's
     answer. Readable twin: rvq.agents.steps' _update_batch, which takes float64 observations as they are."""
+    st = _payload(t, address)[3]
     if batch_inputs(rewards, terminated, truncated, learn, st.done) < 0:
         return -1
     for i in range(obs.shape[0]):
         copy_into(st.batch_obs[i], obs[i], obs.shape[1])
         copy_into(st.batch_next_obs[i], next_obs[i], obs.shape[1])
-    return _update_batch(t, address, st, actions, rewards, terminated, learn)
+    return _update_batch(t, address, actions, rewards, terminated, learn)
 
 
 @inner
-def agent_reset_batch(t, address, st, which):
-    reset_batch_step(_payload(t, address)[0], st, which)
+def agent_reset_batch(t, address, which):
+    parts, x, nx, st = _payload(t, address)
+    reset_batch_step(parts, st, which)
 
 
 @inner
-def _act_batch(t, address, st, explore, actions):
-    return act_batch_step(_payload(t, address)[0], st, st.batch_obs, explore, actions)
+def _act_batch(t, address, explore, actions):
+    parts, x, nx, st = _payload(t, address)
+    return act_batch_step(parts, st, st.batch_obs, explore, actions)
 
 
 @inner
-def _update_batch(t, address, st, actions, rewards, terminated, learn):
-    return update_batch_step(_payload(t, address)[0], st, st.batch_obs, actions, rewards, st.batch_next_obs,
-                             terminated, st.done, learn)
+def _update_batch(t, address, actions, rewards, terminated, learn):
+    parts, x, nx, st = _payload(t, address)
+    return update_batch_step(parts, st, st.batch_obs, actions, rewards, st.batch_next_obs, terminated, st.done,
+                             learn)
