@@ -1,4 +1,4 @@
-"""rvq.units.learner's agent steps: what they keep between an update and the next act."""
+"""rvq.units.single's agent steps: what they keep between an update and the next act."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 import rvq  # noqa: F401  (registers the environments)
 from rvq.agents import RVQConfig, make_agent
-from rvq.units.learner import HOME, NEXT_ENCODED, NEXT_HOME
+from rvq.units.single import HOME, NEXT_ENCODED, NEXT_HOME
 
 
 @pytest.mark.parametrize("tilings", [1, 3])

@@ -29,8 +29,8 @@ from rvq.features.fcmac import FCMAC, grid_cells
 from rvq.agents.steps import (note_first_compile, readable_batch_entries, readable_entries, step_params,
                               update_error)
 from rvq.units.batch import Streams, streams
-from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentParams, AgentState, AgentTables, Learner, Workspace,
-                               observations, pending, workspace)
+from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, observations, workspace
+from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
 
 F32, F64, BOOL = np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.bool_)

@@ -1,6 +1,6 @@
 """How a command agent runs its steps: the config as the rules' parameters, and the two engines.
 
-rvq.units.learner's steps read an AgentParams; :func:`step_params` fills it from an agent's
+rvq.units.single's steps read an AgentParams; :func:`step_params` fills it from an agent's
 config by field name. :func:`readable_entries` and :func:`readable_batch_entries` are the steps as plain Python
 (``engine="reference"``), bound to an agent's state as rvq.fast.agent's compiled ones are, and
 :func:`update_error` turns a step's answer into the error the agent raises.
@@ -17,7 +17,7 @@ from typing import Any, Literal
 import numpy as np
 
 from rvq.errors import ConfigError, NumericError, RvqError
-from rvq.units import batch, learner
+from rvq.units import batch, learner, single
 from rvq.units.learner import AgentParams
 
 
@@ -31,15 +31,15 @@ def note_first_compile(k: Any, *, batch: bool) -> None:
               "once; 'rvq compile' does it ahead)", file=sys.stderr, flush=True)
 
 
-def readable_entries(state: learner.AgentState) -> types.SimpleNamespace:
+def readable_entries(state: single.AgentState) -> types.SimpleNamespace:
     """rvq.fast.agent.entries' interface over the readable steps (``engine="reference"``), on float64 observations."""
     f64 = np.dtype(np.float64)
-    return types.SimpleNamespace(act={f64: functools.partial(learner.agent_act, state)},
-                                 update={f64: functools.partial(learner.agent_update, state)},
-                                 reset=functools.partial(learner.agent_reset, state))
+    return types.SimpleNamespace(act={f64: functools.partial(single.agent_act, state)},
+                                 update={f64: functools.partial(single.agent_update, state)},
+                                 reset=functools.partial(single.agent_reset, state))
 
 
-def readable_batch_entries(state: learner.AgentState, st: batch.Streams) -> types.SimpleNamespace:
+def readable_batch_entries(state: single.AgentState, st: batch.Streams) -> types.SimpleNamespace:
     """rvq.fast.agent.batch_entries' interface over the readable batch steps on ``st``, on float64 observations."""
     f64 = np.dtype(np.float64)
     return types.SimpleNamespace(act={f64: functools.partial(batch.agent_act_batch, state, st)},
@@ -60,13 +60,13 @@ def update_error(status: int, obs: Any, action: Any, next_obs: Any, kind: str, s
 
 
 def _update_error_of(status: int, obs: Any, action: Any, next_obs: Any, kind: str) -> RvqError:
-    if status == learner.BAD_OBS:
+    if status == single.BAD_OBS:
         return ConfigError(f"observation must be finite numbers, got {obs!r}")
-    if status == learner.BAD_NEXT_OBS:
+    if status == single.BAD_NEXT_OBS:
         return ConfigError(f"next observation must be finite numbers, got {next_obs!r}")
-    if status == learner.BAD_ACTION:
+    if status == single.BAD_ACTION:
         return ConfigError(f"action must be finite, got {action!r}")
-    table = "Q" if status == learner.Q_NOT_FINITE else {"rvq": "SRRV", "srv": "SRV"}.get(kind, "unit")
+    table = "Q" if status == single.Q_NOT_FINITE else {"rvq": "SRRV", "srv": "SRV"}.get(kind, "unit")
     return NumericError(f"the {table} table is no longer finite after this update (a reward or value overflowed)")
 
 

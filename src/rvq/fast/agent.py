@@ -1,9 +1,9 @@
 """The agent a user calls, compiled: CommandAgent's act, greedy and update over its own arrays.
 
-rvq.units.learner's agent_act / agent_update / agent_reset are the steps, rvq.units.batch's
+rvq.units.single's agent_act / agent_update / agent_reset are the steps, rvq.units.batch's
 the batch steps; here they are compiled (they and every rule they call are registered in
 rvq.fast.rules). The agent's parts travel in one :class:`AgentState`, a numba structure
-built from the agent's tuples and Generator (rvq.units.learner.AgentState) and a batch's
+built from the agent's tuples and Generator (rvq.units.single.AgentState) and a batch's
 streams (rvq.units.batch.Streams): it holds the agent's arrays, not copies, and draws from
 the agent's own Generator, so the readable and the compiled steps of one agent can even be
 interleaved.
@@ -33,10 +33,10 @@ from rvq.units.batch import agent_act_batch as act_batch_step
 from rvq.units.batch import agent_reset_batch as reset_batch_step
 from rvq.units.batch import agent_update_batch as update_batch_step
 from rvq.units.batch import batch_inputs
-from rvq.units.learner import AgentState as Parts
-from rvq.units.learner import agent_act as act_step
-from rvq.units.learner import agent_reset as reset_step
-from rvq.units.learner import agent_update as update_step
+from rvq.units.single import AgentState as Parts
+from rvq.units.single import agent_act as act_step
+from rvq.units.single import agent_reset as reset_step
+from rvq.units.single import agent_update as update_step
 from rvq.units.numerics import copy_into
 
 
@@ -47,7 +47,7 @@ class AgentStateType(types.StructRef):
 
 
 class AgentState(structref.StructRefProxy):
-    """rvq.units.learner.AgentState compiled (same fields, same objects), with x / nx buffers and streams."""
+    """rvq.units.single.AgentState compiled (same fields, same objects), with x / nx buffers and streams."""
 
 
 # "streams", not "st": numba's generated constructor calls the structure it builds st
@@ -65,7 +65,7 @@ def agent_state(p, tables, ws, fc, scratch, pend, rng, x, nx, streams):
 
 
 def new_state(parts, streams):
-    """The compiled structure over an agent's parts (rvq.units.learner.AgentState) and ``streams``
+    """The compiled structure over an agent's parts (rvq.units.single.AgentState) and ``streams``
     (an rvq.units.batch.Streams, of no stream for the single steps), with its observation buffers."""
     d = parts.pend.obs.shape[0]
     return agent_state(*parts, np.empty(d), np.empty(d), streams)
@@ -74,7 +74,7 @@ def new_state(parts, streams):
 @intrinsic
 def _payload(typingctx, state_type, address):
     """``(parts, x, nx, st)`` of the structure of type ``state_type`` whose payload is at ``address``,
-    parts an rvq.units.learner.AgentState. No reference is taken: every bound step holds the structure (bound)."""
+    parts an rvq.units.single.AgentState. No reference is taken: every bound step holds the structure (bound)."""
     s = state_type.instance_type
     fields = [s.field_dict[name] for name in FIELDS]
     parts_type = types.NamedTuple(fields[:7], Parts)

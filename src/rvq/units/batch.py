@@ -17,8 +17,8 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.rule import rule
-from rvq.units.learner import (Q_LEARNS, UNITS_LEARN, AgentState, Pending, Workspace, agent_act, agent_reset,
-                               agent_update)
+from rvq.units.learner import Workspace
+from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, Pending, agent_act, agent_reset, agent_update
 from rvq.units.numerics import copy_into
 
 
@@ -97,7 +97,7 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
 
     ``done`` is terminated or truncated: the stream's next observation starts a new episode.
     Returns 0, or ``status * N + i`` for the first stream i whose update answered ``status``
-    (rvq.units.learner.BAD_OBS and the others; the later streams not done).
+    (rvq.units.single.BAD_OBS and the others; the later streams not done).
     """
     n = obs.shape[0]
     for i in range(n):
