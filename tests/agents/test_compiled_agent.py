@@ -195,6 +195,27 @@ def test_batches_of_changing_sizes_between_single_steps_agree():
     assert_same_tables(traces[0][1], traces[1][1])
 
 
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_a_refused_batched_update_of_another_size_keeps_the_live_streams(engine):
+    """A batched update whose parts do not agree on N is refused before a new size's streams could
+    replace the live ones: the live batch's pending steps still learn as if it had not come."""
+    env = gym.make("rvq/Navigation-v0")
+    obs = np.random.default_rng(1).uniform(-1, 1, (3, 2)).astype(np.float32)
+    no = np.zeros(3, dtype=bool)
+    agents = [make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=4, engine=engine)
+              for _ in range(2)]
+    for refused in (False, True):
+        agent = agents[refused]
+        actions = agent.act(obs)
+        if refused:
+            with pytest.raises(ConfigError, match="batched update needs"):
+                agent.update(np.zeros((4, 2), np.float32), np.zeros((5, 1), np.float32), np.zeros(4),
+                             np.zeros((4, 2), np.float32), np.zeros(4, bool), np.zeros(4, bool))
+        agent.update(obs, actions, np.ones(3), obs * 0.5, no, no)
+    assert agents[1]._streams.obs.shape[0] == 3
+    assert_same_tables(*agents)
+
+
 def test_every_config_field_reaches_the_rules_or_shapes_the_agent():
     # a new option cannot be forgotten on its way to AgentParams (and a silent default)
     step_fields = set(AgentParams._fields) - set(STRUCTURE)

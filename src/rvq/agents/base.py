@@ -58,8 +58,13 @@ def _box(space: Any, what: str) -> spaces.Box:
 
 
 def _bool_flags(flags: Any, shape: tuple[int]) -> bool:
-    # ``is``: numpy's dtype of native bools is one object, and == would cost more than the check
-    return type(flags) is np.ndarray and flags.dtype is BOOL and flags.shape == shape
+    return type(flags) is np.ndarray and _is(flags.dtype, BOOL) and flags.shape == shape
+
+
+def _is(dtype: np.dtype, native: np.dtype) -> bool:
+    # an array made here has numpy's one object for the native dtype, and ``is`` costs less than
+    # ==, some 75 ns; an unpickled array has a dtype object of its own, equal to it
+    return dtype is native or dtype == native
 
 
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -211,7 +216,7 @@ class CommandAgent(Sb3StyleMixin):
 
         Compiled apart from the single steps, which a batch never builds: a user of a vector
         environment does not wait for both. A batch of another size gets other streams, and the
-        steps are bound to them anew (compiled once for every size)."""
+        steps are bound to them anew (their compiled code serves every size)."""
         st = self._streams_for(n)
         if self._batch is None or self._batch.streams is not st:
             if self.engine == "reference":
@@ -221,8 +226,7 @@ class CommandAgent(Sb3StyleMixin):
                 note_first_compile(k, batch=True)
                 b = k.batch_entries(k.new_state(self._state, st))
             # what a batch of n must look like to go straight to the steps, and the default ``learn``
-            b.streams, b.obs_shape, b.flags_shape = st, (n, self.fcmac.n_dims), (n,)
-            b.action_shape = (n, self.commands.dims)
+            b.streams, b.obs_shape, b.action_shape = st, (n, self.fcmac.n_dims), (n, self.commands.dims)
             b.every_stream = np.ones(n, dtype=np.bool_)
             self._batch = b
         return self._batch, st
@@ -311,7 +315,7 @@ class CommandAgent(Sb3StyleMixin):
         """
         # the common cases straight to the steps, as for act: arrays of the types an env returns
         if (type(obs) is np.ndarray and type(next_obs) is np.ndarray and type(action) is np.ndarray
-                and next_obs.dtype is obs.dtype and next_obs.shape == obs.shape and action.dtype is F32):
+                and _is(next_obs.dtype, obs.dtype) and next_obs.shape == obs.shape and _is(action.dtype, F32)):
             if obs.shape == self._obs_shape:
                 entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
@@ -342,17 +346,18 @@ class CommandAgent(Sb3StyleMixin):
     def _update_batch_as_given(self, obs, action, reward, next_obs, terminated, truncated, learn) -> bool:
         """The batched update on the caller's arrays when they have the steps' types; False if not (nothing done)."""
         b = self._batch
-        if b is None or obs.shape != b.obs_shape:
-            b = self._batch_steps(obs.shape[0])[0]
-        n = b.flags_shape
-        if learn is None:
-            learn = b.every_stream
-        entry = b.update.get(obs.dtype)
-        if not (entry is not None and action.shape == b.action_shape and type(reward) is np.ndarray
-                and reward.dtype is F64 and reward.shape == n and _bool_flags(terminated, n)
-                and _bool_flags(truncated, n) and _bool_flags(learn, n)):
+        n = (obs.shape[0],)
+        # checked before a new size's streams replace the live ones: a refused update changes nothing
+        if not (action.shape == (n[0], self.commands.dims) and type(reward) is np.ndarray and _is(reward.dtype, F64)
+                and reward.shape == n and _bool_flags(terminated, n) and _bool_flags(truncated, n)
+                and (learn is None or _bool_flags(learn, n))):
             return False
-        status = entry(obs, action, reward, next_obs, terminated, truncated, learn)
+        if b is None or obs.shape != b.obs_shape:
+            b = self._batch_steps(n[0])[0]
+        entry = b.update.get(obs.dtype)  # the readable steps take float64 alone
+        if entry is None:
+            return False
+        status = entry(obs, action, reward, next_obs, terminated, truncated, b.every_stream if learn is None else learn)
         self._batch_status(status, obs, action, reward, next_obs)
         return True
 

@@ -11,9 +11,9 @@ interleaved.
 :func:`entries` hands the agent the compiled steps for its structure's type, bound to it,
 which it calls without numba's dispatch (working out the structure's type took about 1 us
 a call). They run without reference counting and read the structure through
-:func:`_payload`: numba's own field access took a reference on each of its 58 arrays,
-another 1 us a call (and a batch's streams, handed over as an argument, 0.4 us to unbox).
-They take the observations as the environment gives them (float32 or float64, any
+:func:`_payload`: numba's own field access took a reference on each of its arrays
+(the parts' 58, and a batch's 19 streams), another 1 us a call, and a batch's streams
+handed over as an argument took 0.4 us to unbox. They take the observations as the environment gives them (float32 or float64, any
 strides) and copy them into the structure's float64 buffers, which is what converting
 them in Python did, for a tenth of the time.
 """
@@ -120,8 +120,10 @@ def batch_entries(state) -> SimpleNamespace:
 
     ``act[dtype](obs, explore, actions)``, ``update[dtype](obs, actions, rewards, next_obs,
     terminated, truncated, learn)`` and ``reset(which)``: obs (N, d) float32 or float64,
-    actions float32 (N, k), rewards float64, flags bool. Compiled apart from the single steps,
-    at the first batch; one compiled step serves every N.
+    actions float32 (N, k) (act's C-contiguous), rewards float64 (N,), flags bool (N,), N the
+    structure's own number of streams. The caller checks all of it: a wrong type would be
+    read as the declared one, and a longer batch past the streams' ends. Compiled apart from
+    the single steps, at the first batch; one compiled step serves every N.
     """
     s, bound_to = bound(state)
     flags = types.Array(types.boolean, 1, "A")
@@ -154,7 +156,7 @@ def bound(state):
 
 # The entries copy the observations into the structure's buffers and call one compiled body
 # for both dtypes. A body takes the structure's address, not its parts: handed over as
-# arguments, their 58 arrays are some 400 numbers to pass, about 0.2 us a call.
+# arguments, the parts' 58 arrays are some 400 numbers to pass, about 0.2 us a call.
 
 @inner
 def agent_act(t, address, obs, explore):
