@@ -57,13 +57,14 @@ def _box(space: Any, what: str) -> spaces.Box:
     return space
 
 
+# The fast paths compare dtypes by identity first: an array made here has numpy's one object for a
+# native dtype, and ``is`` costs less than ==, some 75 ns; an unpickled array has an equal one of its own.
+
 def _bool_flags(flags: Any, shape: tuple[int]) -> bool:
-    return type(flags) is np.ndarray and _is(flags.dtype, BOOL) and flags.shape == shape
+    return type(flags) is np.ndarray and (flags.dtype is BOOL or flags.dtype == BOOL) and flags.shape == shape
 
 
 def _is(dtype: np.dtype, native: np.dtype) -> bool:
-    # an array made here has numpy's one object for the native dtype, and ``is`` costs less than
-    # ==, some 75 ns; an unpickled array has a dtype object of its own, equal to it
     return dtype is native or dtype == native
 
 
@@ -348,8 +349,9 @@ class CommandAgent(Sb3StyleMixin):
         b = self._batch
         n = (obs.shape[0],)
         # checked before a new size's streams replace the live ones: a refused update changes nothing
-        if not (action.shape == (n[0], self.commands.dims) and type(reward) is np.ndarray and _is(reward.dtype, F64)
-                and reward.shape == n and _bool_flags(terminated, n) and _bool_flags(truncated, n)
+        if not (action.shape == (n[0], self.commands.dims) and type(reward) is np.ndarray
+                and (reward.dtype is F64 or reward.dtype == F64) and reward.shape == n
+                and _bool_flags(terminated, n) and _bool_flags(truncated, n)
                 and (learn is None or _bool_flags(learn, n))):
             return False
         if b is None or obs.shape != b.obs_shape:
