@@ -162,22 +162,24 @@ def step_robots(world, generators, fractions, x, y, steps, travelled, reset_next
     and is truncated at ``max_steps`` steps (``gymnasium.wrappers.TimeLimit``); a robot
     whose episode ended on its previous step (``reset_next[i]``) instead returns to the
     start with reward 0 (the next-step autoreset mode). Writes each robot's observation,
-    reward, terminated, truncated, bumped and :func:`in_goal` (into ``success``, unless it is
-    empty: only infos report it), and whether it resets next.
+    reward, terminated, truncated, bumped and whether it resets next, and, unless ``success``
+    is empty, :func:`in_goal` into it and the distance moved into ``travelled``: only infos
+    report them (the distance, CPython's hypot emulated, cost a fifth of a robot's compiled step).
     """
+    reports = success.shape[0] > 0
     for i in range(x.shape[0]):
         if reset_next[i]:
             x[i], y[i], steps[i], travelled[i] = world.start_x, world.start_y, 0, 0.0
             rewards[i], terminated[i], truncated[i], bumped[i] = 0.0, False, False, False
         else:
             nx, ny, reward, ended, bump, moved = step_robot(world, generator_at(generators, i), x[i], y[i],
-                                                            fractions[i])
+                                                            fractions[i], reports)
             x[i], y[i], steps[i] = nx, ny, steps[i] + 1
             travelled[i] += moved
             rewards[i], terminated[i], bumped[i] = reward, ended, bump
             truncated[i] = steps[i] >= max_steps
         observe(world, x[i], y[i], obs[i])
-        if success.shape[0] > 0:
+        if reports:
             success[i] = in_goal(world, x[i], y[i])
         reset_next[i] = terminated[i] or truncated[i]
 
