@@ -36,3 +36,34 @@ def test_an_act_on_the_last_next_observation_reuses_its_encoding_and_gets_the_sa
             obs, _ = env.reset()
             agent.reset()
     assert reused > 250  # the loop's every act but the episodes' first reused the update's encoding
+
+
+BAD = [  # (table, entry: "cell" = the home cell's, "row k" = the k-th active cell's; value; answer)
+    ("q", "row 0", np.nan, "q"), ("q", "row 3", np.inf, "q"), ("q", "row 1", -np.inf, "q"),
+    ("srrv_r_max", "cell", np.nan, "unit"), ("srrv_r_max", "cell", np.inf, "unit"),
+    ("srrv_r_max", "cell", -np.inf, None),  # a unit that has seen no reward yet
+    ("srrv_mu", "cell", np.inf, "unit"), ("srrv_v", "cell", np.nan, "unit"), ("srrv_mu", "cell", 1e308, None),
+    ("q", "row 2", -0.0, None),
+]
+
+
+@pytest.mark.parametrize("table, where, value, answer", BAD)
+def test_learnt_entries_finite_finds_each_entry_that_is_not(table, where, value, answer):
+    """Each entry an update writes, alone not finite, gives its table's answer, on both paths."""
+    from rvq.units.single import Q_NOT_FINITE, UNIT_NOT_FINITE, learnt_entries_finite
+
+    env = gym.make("rvq/Navigation-v0")
+    agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=0, engine="reference")
+    home, indices, _ = agent.fcmac.encode(np.array([0.3, -0.2]))
+    command = 3
+    arrays = agent.arrays()
+    at = (home, command) if where == "cell" else (indices[int(where.split()[1])], command)
+    arrays[table][at] = value
+    expected = {"q": Q_NOT_FINITE, "unit": UNIT_NOT_FINITE, None: 0}[answer]
+    rules = [learnt_entries_finite]
+    if pytest.importorskip("rvq.fast").available():
+        from rvq.fast.rules import compiled
+
+        rules.append(compiled(learnt_entries_finite))
+    for check in rules:
+        assert check(agent.params(), agent.tables(), home, indices, command) == expected

@@ -233,6 +233,8 @@ def all_finite(values: np.ndarray) -> bool:
         if not math.isfinite(values[i]):
             return False
     return True
+
+
 def generator_at(generators, i: int) -> np.random.Generator:
     """``generators[i]``, for a rule stepping many environments, each with its own Generator.
 
