@@ -18,8 +18,9 @@ import numpy as np
 
 from rvq.rule import rule
 from rvq.units.learner import Workspace
-from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, Pending, agent_act, agent_reset, agent_update
-from rvq.units.numerics import copy_into
+from rvq.units.numerics import all_finite, copy_into
+from rvq.units.single import (Q_LEARNS, UNITS_LEARN, AgentState, Pending, agent_act, agent_reset, agent_update,
+                              bad_input)
 
 
 class Streams(NamedTuple):
@@ -81,8 +82,12 @@ def stream_state(s, st, i):
 def agent_act_batch(s, st, obs, explore, actions):
     """agent_act for each row of ``obs`` (float64, (N, d)) in order, into ``actions`` (float32, (N, k)).
 
-    Returns -1, or the first stream whose observation is not finite (its act and the later ones not done).
+    Returns -1, or the first stream whose observation is not finite; then no stream acts (nothing
+    is drawn), so a refused batch leaves the agent as it was.
     """
+    for i in range(obs.shape[0]):
+        if not all_finite(obs[i]):
+            return i
     for i in range(obs.shape[0]):
         state = stream_state(s, st, i)
         if agent_act(state, obs[i], explore) < 0:
@@ -97,9 +102,16 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
 
     ``done`` is terminated or truncated: the stream's next observation starts a new episode.
     Returns 0, or ``status * N + i`` for the first stream i whose update answered ``status``
-    (rvq.units.single.BAD_OBS and the others; the later streams not done).
+    (rvq.units.single.BAD_OBS and the others). The inputs are checked first, every learning
+    stream's: a batch refused for one of them learns nothing. An entry that overflows
+    (Q_NOT_FINITE, UNIT_NOT_FINITE) is found after its stream learnt, and the later streams do not learn.
     """
     n = obs.shape[0]
+    for i in range(n):
+        if learn[i]:
+            status = bad_input(obs[i], actions[i], next_obs[i])
+            if status != 0:
+                return status * n + i
     for i in range(n):
         state = stream_state(s, st, i)
         if learn[i]:

@@ -103,15 +103,12 @@ def agent_update(s, obs, action, reward, next_obs, terminated):
     :data:`UNIT_NOT_FINITE` when the entries just learnt are not finite numbers.
     """
     p, pend, ws = s.p, s.pend, s.ws
-    if not all_finite(obs):
-        return BAD_OBS
-    if not all_finite(next_obs):
-        return BAD_NEXT_OBS
+    status = bad_input(obs, action, next_obs)
+    if status != 0:
+        return status
     if pend.memory[PENDING] == 1 and same_values(obs, pend.obs) and same_values(action, pend.action):
         command, home = pend.memory[COMMAND], pend.memory[HOME]
     else:
-        if not all_finite(action):
-            return BAD_ACTION
         command = locate(p.centres, p.half_widths, p.action_low, p.action_high, p.circular, action, pend.offset)
         home = encode_into(s.fc, obs, s.scratch, pend.indices, pend.weights)
     next_home = encode_into(s.fc, next_obs, s.scratch, pend.next_indices, pend.next_weights)
@@ -126,6 +123,18 @@ def agent_update(s, obs, action, reward, next_obs, terminated):
 
 BAD_OBS, BAD_NEXT_OBS, BAD_ACTION, Q_NOT_FINITE, UNIT_NOT_FINITE = 1, 2, 3, 4, 5
 """agent_update's answers other than 0."""
+
+
+@rule(reach="step")
+def bad_input(obs, action, next_obs):
+    """0, or the first of :data:`BAD_OBS`, :data:`BAD_NEXT_OBS`, :data:`BAD_ACTION` that a transition's inputs earn."""
+    if not all_finite(obs):
+        return BAD_OBS
+    if not all_finite(next_obs):
+        return BAD_NEXT_OBS
+    if not all_finite(action):
+        return BAD_ACTION
+    return 0
 
 
 @rule
