@@ -208,11 +208,11 @@ def test_a_refused_batched_update_of_another_size_keeps_the_live_streams(engine)
         agent = agents[refused]
         actions = agent.act(obs)
         if refused:
-            with pytest.raises(ConfigError, match="batched update needs"):
+            with pytest.raises(ConfigError, match="batched update of 4 streams needs"):
                 agent.update(np.zeros((4, 2), np.float32), np.zeros((5, 1), np.float32), np.zeros(4),
                              np.zeros((4, 2), np.float32), np.zeros(4, bool), np.zeros(4, bool))
         agent.update(obs, actions, np.ones(3), obs * 0.5, no, no)
-    assert agents[1]._streams.obs.shape[0] == 3
+    assert set(agents[1]._streams) == {3}
     assert_same_tables(*agents)
 
 
@@ -278,11 +278,11 @@ def test_a_batch_s_bad_input_is_the_same_one_line_error_in_any_dtype(engine):
         batch = np.repeat(obs[None], 3, axis=0).astype(dtype)
         bad = batch.copy()
         bad[1, 0] = np.nan
-        with pytest.raises(ConfigError, match=r"observation 1 of the batch must be finite numbers, got \[nan, "):
+        with pytest.raises(ConfigError, match=r"stream 1 of the batch: observation must be finite numbers, got \[nan"):
             agent.act(bad)
         actions = agent.act(batch)
         rewards = np.array([0.0, np.inf, 0.0])
-        with pytest.raises(ConfigError, match="rewards must be finite"):
+        with pytest.raises(ConfigError, match=r"stream 1 of the batch: reward must be finite, got inf \(nothing"):
             agent.update(batch, actions, rewards, batch, no, no)
         # a stream that does not learn may carry any reward (an autoreset step's)
         agent.update(batch, actions, rewards, batch, no, no, learn=np.array([True, False, True]))

@@ -22,18 +22,19 @@ from rvq import fast
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
+from rvq.agents.inputs import F32, F64, batch_input, bool_flags, describe, is_dtype, reset_mask, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
-from rvq.errors import CheckpointError, ConfigError
+from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
 from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.agents.steps import (note_first_compile, readable_batch_entries, readable_entries, step_params,
-                              update_error)
+from rvq.agents.steps import (CONSTRUCTION_FIELDS, note_first_compile, readable_batch_entries, readable_entries,
+                              step_params, update_error)
 from rvq.units.batch import Streams, streams
 from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, observations, workspace
 from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
 
-F32, F64, BOOL = np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.bool_)
+_FLAGS = (bool, np.bool_)
 
 
 @runtime_checkable
@@ -57,17 +58,6 @@ def _box(space: Any, what: str) -> spaces.Box:
     return space
 
 
-# The fast paths compare dtypes by identity first: an array made here has numpy's one object for a
-# native dtype, and ``is`` costs less than ==, some 75 ns; an unpickled array has an equal one of its own.
-
-def _bool_flags(flags: Any, shape: tuple[int]) -> bool:
-    return type(flags) is np.ndarray and (flags.dtype is BOOL or flags.dtype == BOOL) and flags.shape == shape
-
-
-def _is(dtype: np.dtype, native: np.dtype) -> bool:
-    return dtype is native or dtype == native
-
-
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
@@ -82,6 +72,8 @@ class CommandAgent(Sb3StyleMixin):
 
     kind: ClassVar[str] = "q"
     config_class: ClassVar[type] = CommandAgentConfig
+    _broken: str | None = None
+    """Why the tables are no longer finite, once an update overflowed: every later step is refused."""
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
                  config: Any = None, *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> None:
@@ -118,8 +110,9 @@ class CommandAgent(Sb3StyleMixin):
         # the steps bound to the agent's state, built at the first step: rvq.fast.agent.entries and
         # batch_entries (compiled, each over a structure of its own) or the readable ones (rvq.agents.steps)
         self._single: types.SimpleNamespace | None = None
-        self._batch: types.SimpleNamespace | None = None  # bound to the streams in _streams too
-        self._streams: Streams | None = None  # a batch's per-stream memory (rvq.units.batch)
+        self._batch: types.SimpleNamespace | None = None  # the last batch size's steps, one of _batches
+        self._batches: dict[int, types.SimpleNamespace] = {}  # by batch size, each bound to its _streams
+        self._streams: dict[int, Streams] = {}  # by batch size: its streams' memory (rvq.units.batch)
         self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
 
@@ -131,19 +124,27 @@ class CommandAgent(Sb3StyleMixin):
 
     @config.setter
     def config(self, config: Any) -> None:
-        """A new config of the same class (e.g. another greedy_unstick) takes effect at the next step."""
+        """A new config of the same class (e.g. another greedy_unstick) takes effect at the next step.
+
+        The fields that shaped the agent when it was built (its grid, commands, initial values) stay:
+        another grid needs another agent."""
         if not isinstance(config, self.config_class):
             raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
+        for name in sorted(CONSTRUCTION_FIELDS):
+            if hasattr(config, name) and getattr(config, name) != getattr(self._config, name):
+                raise ConfigError(f"{name} shaped the agent when it was built and cannot change "
+                                  f"({getattr(self._config, name)!r} -> {getattr(config, name)!r}): make a new agent")
         self._config = config
         self._params = step_params(self)
         self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
                                  self._pend, self.rng)
         self._single = self._batch = None
+        self._batches = {}
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structure is numba's, not picklable: a copy builds its own at its first step
         state = self.__dict__.copy()
-        state["_single"] = state["_batch"] = None
+        state.update(_single=None, _batch=None, _batches={})
         return state
 
     def _init_units(self) -> None:
@@ -216,10 +217,15 @@ class CommandAgent(Sb3StyleMixin):
         """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``.
 
         Compiled apart from the single steps, which a batch never builds: a user of a vector
-        environment does not wait for both. A batch of another size gets other streams, and the
-        steps are bound to them anew (their compiled code serves every size)."""
-        st = self._streams_for(n)
-        if self._batch is None or self._batch.streams is not st:
+        environment does not wait for both. Each batch size has streams of its own, and steps bound
+        to them (their compiled code serves every size): an evaluation on a batch of another size
+        between two training steps leaves the training streams' pending steps as they were."""
+        b = self._batches.get(n)
+        if b is None:
+            st = self._streams.get(n)
+            if st is None:
+                fc = self.fcmac
+                st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
             if self.engine == "reference":
                 b = readable_batch_entries(self._state, st)
             else:
@@ -229,26 +235,22 @@ class CommandAgent(Sb3StyleMixin):
             # what a batch of n must look like to go straight to the steps, and the default ``learn``
             b.streams, b.obs_shape, b.action_shape = st, (n, self.fcmac.n_dims), (n, self.commands.dims)
             b.every_stream = np.ones(n, dtype=np.bool_)
-            self._batch = b
-        return self._batch, st
+            self._batches[n] = b
+        self._batch = b
+        return b, b.streams
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
         """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""
         try:
-            x = np.asarray(obs, dtype=np.float64)
+            # numbers only: numpy would drop a complex number's imaginary part, or a masked array's mask
+            x = None if isinstance(obs, np.ndarray) and (obs.dtype.kind not in "biuf" or np.ma.isMaskedArray(obs)) \
+                else np.asarray(obs, dtype=np.float64)
         except (TypeError, ValueError):
             x = None
         d = self.fcmac.n_dims
         if x is not None and (x.shape == (d,) or (x.ndim == 2 and x.shape[1] == d and x.shape[0] > 0)):
             return x if x.flags.c_contiguous else np.ascontiguousarray(x)
-        raise ConfigError(f"{what} must be {d} finite numbers (or a batch of shape (N, {d})), got {obs!r}")
-
-    def _streams_for(self, n: int) -> Streams:
-        # a batch of another size is another set of streams: their pending steps start afresh
-        if self._streams is None or self._streams.obs.shape[0] != n:
-            fc = self.fcmac
-            self._streams = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
-        return self._streams
+        raise ConfigError(f"{what} must be {d} finite numbers (or a batch of shape (N, {d})), got {describe(obs)}")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """An exploring action: a behaviour-policy command, refined by the subclass's unit.
@@ -269,6 +271,8 @@ class CommandAgent(Sb3StyleMixin):
         return self._act(obs, False)
 
     def _act(self, obs: Any, explore: bool) -> np.ndarray:
+        if self._broken is not None:
+            raise NumericError(self._broken)
         # the common cases straight to the steps: an observation, or a batch, as an env returns it
         if type(obs) is np.ndarray:
             if obs.shape == self._obs_shape:
@@ -293,14 +297,14 @@ class CommandAgent(Sb3StyleMixin):
         return self._act_batch(steps.act[F64], x, explore)
 
     def _bad_observation(self, obs: Any) -> None:
-        raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {obs!r}")
+        raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {describe(obs)}")
 
     def _act_batch(self, entry, obs: np.ndarray, explore: bool) -> np.ndarray:
         actions = np.empty(self._batch.action_shape, dtype=F32)
         bad = entry(obs, explore, actions)
         if bad >= 0:
-            raise ConfigError(f"observation {bad} of the batch must be finite numbers, got "
-                              f"{np.asarray(obs[bad], dtype=np.float64).tolist()!r}")
+            raise ConfigError(f"stream {bad} of the batch: observation must be finite numbers, got "
+                              f"{np.asarray(obs[bad], dtype=np.float64).tolist()!r} (no stream acted)")
         return actions
 
     def update(self, obs: np.ndarray, action: np.ndarray, reward: float, next_obs: np.ndarray,
@@ -314,16 +318,20 @@ class CommandAgent(Sb3StyleMixin):
         reset, not a transition: pass ``learn=~(terminated | truncated)`` of the step before.
         A stream's records are forgotten when its episode ends (``terminated | truncated``).
         """
+        if self._broken is not None:
+            raise NumericError(self._broken)
         # the common cases straight to the steps, as for act: arrays of the types an env returns
         if (type(obs) is np.ndarray and type(next_obs) is np.ndarray and type(action) is np.ndarray
-                and _is(next_obs.dtype, obs.dtype) and next_obs.shape == obs.shape and _is(action.dtype, F32)):
+                and is_dtype(next_obs.dtype, obs.dtype) and next_obs.shape == obs.shape
+                and is_dtype(action.dtype, F32)):
             if obs.shape == self._obs_shape:
                 entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
-                        and math.isfinite(reward)):
+                        and math.isfinite(reward) and type(terminated) in _FLAGS and type(truncated) in _FLAGS
+                        and learn is None):
                     status = entry(obs, action, reward, next_obs, bool(terminated))
                     if status:
-                        raise update_error(status, obs, action, next_obs, self.kind)
+                        self._refuse(update_error(status, obs, action, next_obs, self.kind))
                     return
             elif (obs.ndim == 2 and obs.shape[0] > 0 and obs.shape[1] == self._obs_shape[0]
                   and self._update_batch_as_given(obs, action, reward, next_obs, terminated, truncated, learn)):
@@ -332,17 +340,24 @@ class CommandAgent(Sb3StyleMixin):
         if x.ndim == 2 or nx.ndim == 2:
             self._update_batch(x, action, reward, nx, terminated, truncated, learn)
             return
+        if learn is not None:
+            raise ConfigError("learn picks the streams of a batch that learn; a single transition is learnt when "
+                              "update is called (leave learn out)")
+        done = scalar_flag(terminated, "terminated")
+        scalar_flag(truncated, "truncated")
         try:
             a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
+            if isinstance(reward, (str, bytes)):
+                raise TypeError  # float("1.5") would read it
             r = float(reward)
         except (TypeError, ValueError):
             raise ConfigError(f"update needs an action of {self.commands.dims} numbers and a numeric reward, "
-                              f"got action {action!r} and reward {reward!r}") from None
+                              f"got action {describe(action)} and reward {describe(reward)}") from None
         if not math.isfinite(r):
             raise ConfigError(f"reward must be finite, got {reward!r}")
-        status = (self._single or self._steps()).update[F64](x, a, r, nx, bool(terminated))
+        status = (self._single or self._steps()).update[F64](x, a, r, nx, done)
         if status:
-            raise update_error(status, obs, action, next_obs, self.kind)
+            self._refuse(update_error(status, obs, action, next_obs, self.kind))
 
     def _update_batch_as_given(self, obs, action, reward, next_obs, terminated, truncated, learn) -> bool:
         """The batched update on the caller's arrays when they have the steps' types; False if not (nothing done)."""
@@ -351,58 +366,65 @@ class CommandAgent(Sb3StyleMixin):
         # checked before a new size's streams replace the live ones: a refused update changes nothing
         if not (action.shape == (n[0], self.commands.dims) and type(reward) is np.ndarray
                 and (reward.dtype is F64 or reward.dtype == F64) and reward.shape == n
-                and _bool_flags(terminated, n) and _bool_flags(truncated, n)
-                and (learn is None or _bool_flags(learn, n))):
+                and bool_flags(terminated, n) and bool_flags(truncated, n)
+                and (learn is None or bool_flags(learn, n))):
             return False
         if b is None or obs.shape != b.obs_shape:
             b = self._batch_steps(n[0])[0]
         entry = b.update.get(obs.dtype)  # the readable steps take float64 alone
         if entry is None:
             return False
-        status = entry(obs, action, reward, next_obs, terminated, truncated, b.every_stream if learn is None else learn)
-        self._batch_status(status, obs, action, reward, next_obs)
+        learn = b.every_stream if learn is None else learn
+        self._batch_status(entry(obs, action, reward, next_obs, terminated, truncated, learn), obs, action, reward,
+                           next_obs, learn)
         return True
 
     def _update_batch(self, x, action, reward, nx, terminated, truncated, learn) -> None:
         n = x.shape[0]
-        try:
-            if nx.shape != x.shape:
-                raise ValueError
-            a = np.ascontiguousarray(np.asarray(action, dtype=np.float32).reshape(n, self.commands.dims))
-            r = np.ascontiguousarray(np.asarray(reward, dtype=np.float64).reshape(n))
-            flags = [np.ascontiguousarray(np.asarray(f, dtype=np.bool_).reshape(n))
-                     for f in (terminated, truncated, np.ones(n, dtype=np.bool_) if learn is None else learn)]
-        except (TypeError, ValueError):
-            raise ConfigError(f"a batched update needs, for each of the {n} streams, an observation and a next "
-                              f"observation of {self.fcmac.n_dims} numbers, an action of {self.commands.dims}, "
-                              "a reward and the terminated / truncated / learn flags") from None
+        if nx.shape != x.shape:
+            raise ConfigError(f"a batched update needs next observations of the observations' shape {x.shape}, "
+                              f"got {nx.shape}")
+        a = batch_input(action, (n, self.commands.dims), F32, "actions")
+        r = batch_input(reward, (n,), F64, "rewards")
+        flags = [batch_input(f, (n,), np.dtype(np.bool_), name) for f, name in
+                 ((terminated, "terminated"), (truncated, "truncated"),
+                  (np.ones(n, dtype=np.bool_) if learn is None else learn, "learn"))]
         steps, st = self._batch_steps(n)
-        self._batch_status(steps.update[F64](x, a, r, nx, *flags), x, a, r, nx)
+        self._batch_status(steps.update[F64](x, a, r, nx, *flags), x, a, r, nx, flags[2])
 
-    def _batch_status(self, status: int, obs, action, reward, next_obs) -> None:
+    def _batch_status(self, status: int, obs, action, reward, next_obs, learn) -> None:
         """Raise what a batched update answered (rvq.fast.agent.agent_update_batch), if anything."""
         if status < 0:
-            raise ConfigError(f"rewards must be finite, got {reward.tolist()!r}")
+            i = int(np.flatnonzero(learn & ~np.isfinite(reward))[0])
+            raise ConfigError(f"stream {i} of the batch: reward must be finite, got {float(reward[i])!r} "
+                              "(nothing learnt)")
         if status:
             code, i = divmod(status, obs.shape[0])
-            raise update_error(code, np.asarray(obs[i], dtype=np.float64), action[i],
-                               np.asarray(next_obs[i], dtype=np.float64), self.kind, stream=i)
+            self._refuse(update_error(code, np.asarray(obs[i], dtype=np.float64), action[i],
+                                      np.asarray(next_obs[i], dtype=np.float64), self.kind, stream=i))
+
+    def _refuse(self, error: RvqError) -> None:
+        """Raise ``error``; one that says the tables overflowed leaves the agent refusing every later step."""
+        if isinstance(error, NumericError):
+            self._broken = (f"{error} at an earlier update: the agent's tables are no longer finite, so it "
+                            "refuses to act or learn further (load a saved agent)")
+        raise error
 
     def reset(self, which: Any = None) -> None:
         """Forget the per-episode memory (the last action, the greedy deadlock record).
 
-        ``which`` (N booleans) forgets only those streams of a batch; None forgets every one.
+        ``which`` (N booleans) forgets only those streams of the batches of N; None forgets every
+        stream of every batch size.
         """
         if which is None:
             if self._single is not None:
                 self._single.reset()
             else:  # no single step was taken: the readable reset, rather than compiling the steps for it
                 readable_entries(self._state).reset()
-            if self._streams is not None:
-                steps, st = self._batch_steps(self._streams.obs.shape[0])
-                steps.reset(np.ones(st.obs.shape[0], dtype=np.bool_))
+            for n in list(self._streams):
+                self._batch_steps(n)[0].reset(np.ones(n, dtype=np.bool_))
             return
-        which = np.ascontiguousarray(np.asarray(which, dtype=np.bool_).reshape(-1))
+        which = reset_mask(which, set(self._streams))
         steps, st = self._batch_steps(which.shape[0])
         steps.reset(which)
 

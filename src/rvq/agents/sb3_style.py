@@ -40,8 +40,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+from rvq.agents.inputs import describe
 from rvq.errors import ConfigError
 
 
@@ -58,7 +60,7 @@ class Sb3StyleMixin:
             x = None
         if x is None or x.ndim not in (1, 2) or x.shape[-1] != n_obs or (x.ndim == 2 and x.shape[0] < 1):
             raise ConfigError(f"predict takes one observation of {n_obs} numbers or a batch of shape (n, {n_obs}), "
-                              f"got {observation!r}")
+                              f"got {describe(observation)}")
         choose = self.greedy if deterministic else self.act
         dtype = self.action_space.dtype
         if x.ndim == 1:
@@ -84,6 +86,9 @@ class Sb3StyleMixin:
             raise ConfigError(f"callback must be callable (or None), got {callback!r}")
         if not (hasattr(env, "reset") and hasattr(env, "step")):
             raise ConfigError(f"learn needs a Gymnasium environment (reset and step), got {type(env).__name__}")
+        if isinstance(env, gym.vector.VectorEnv):
+            raise ConfigError(f"learn runs one environment, got a vector environment of {env.num_envs}: step it "
+                              "with act / update on its batches (the loop in the README)")
         done_before = getattr(self, "num_timesteps", 0)
         obs, _ = env.reset(seed=seed)
         self.reset()

@@ -1,0 +1,79 @@
+"""What a command agent accepts from its caller: the checks and conversions of act / update / reset inputs.
+
+The steps read their arrays as declared (rvq.fast.agent.entries): a wrong shape or type would be
+read as the right one, so everything a user hands over is checked here first, and refused with
+a ConfigError of one line that names the argument, its expected shape and what came instead.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rvq.errors import ConfigError
+
+F32, F64, BOOL = np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.bool_)
+
+# The fast paths compare dtypes by identity first: an array made here has numpy's one object for a
+# native dtype, and ``is`` costs less than ==, some 75 ns; an unpickled array has an equal one of its own.
+
+
+def is_dtype(dtype: np.dtype, native: np.dtype) -> bool:
+    return dtype is native or dtype == native
+
+
+def bool_flags(flags: Any, shape: tuple[int]) -> bool:
+    """Whether ``flags`` is already what a batched step takes: a bool array of ``shape``."""
+    return type(flags) is np.ndarray and is_dtype(flags.dtype, BOOL) and flags.shape == shape
+
+
+def describe(value: Any) -> str:
+    """``value`` for an error message: small ones as they are, an array by its shape and type, not its numbers."""
+    if isinstance(value, np.ndarray) and value.size > 8:
+        return f"an array of shape {value.shape} ({value.dtype})"
+    text = repr(value.tolist() if isinstance(value, np.ndarray) else value)
+    return text if len(text) <= 120 else f"{text[:100]}... ({type(value).__name__})"
+
+
+def _flag_values(v: np.ndarray) -> bool:
+    # booleans, or integers that are all 0 or 1: a string "False" or a float is not a flag
+    return v.dtype.kind == "b" or (v.dtype.kind in "iu" and bool(np.all((v == 0) | (v == 1))))
+
+
+def batch_input(value: Any, shape: tuple[int, ...], dtype: np.dtype, name: str) -> np.ndarray:
+    """``value`` as a C-contiguous array of ``dtype`` and exactly ``shape`` (one row or entry per stream).
+
+    Numbers for float arrays (no strings, no complex numbers), flags for bool ones; nothing is
+    reshaped, so a transposed action or a (2, 2) batch of rewards for four streams is refused.
+    """
+    try:
+        v = np.asarray(value)
+    except (TypeError, ValueError):
+        v = None
+    if v is not None and v.shape == shape and (
+            _flag_values(v) if dtype == BOOL else v.dtype.kind in "biuf" and not np.ma.isMaskedArray(value)):
+        return np.ascontiguousarray(v, dtype=dtype)
+    what = "booleans" if dtype == BOOL else "numbers"
+    raise ConfigError(f"a batched update of {shape[0]} streams needs {name} as {what} of shape {shape}, "
+                      f"got {describe(value)}")
+
+
+def scalar_flag(value: Any, name: str) -> bool:
+    """A single transition's ``terminated`` or ``truncated``: a bool (numpy's too, or 0 / 1)."""
+    if isinstance(value, (bool, np.bool_)) or (isinstance(value, (int, np.integer)) and value in (0, 1)):
+        return bool(value)
+    raise ConfigError(f"{name} must be a bool for a single transition, got {describe(value)}")
+
+
+def reset_mask(which: Any, sizes: set[int]) -> np.ndarray:
+    """``reset(which)``'s mask: one boolean per stream of a batch, of one of the ``sizes`` under way (if any)."""
+    try:
+        w = np.asarray(which)
+    except (TypeError, ValueError):
+        w = None
+    if (w is not None and w.ndim == 1 and w.shape[0] > 0 and w.dtype.kind == "b"
+            and (not sizes or w.shape[0] in sizes)):
+        return np.ascontiguousarray(w)
+    streams = f"for batches of {' or '.join(map(str, sorted(sizes)))}" if sizes else "N"
+    raise ConfigError(f"reset(which) takes one boolean per stream ({streams}), got {describe(which)}")
