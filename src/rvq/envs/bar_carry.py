@@ -344,7 +344,10 @@ class BarCarryEnv(ParallelEnv):
 
     def start_of(self, options: Mapping[str, Any] | None) -> tuple[Point, Point]:
         """The noiseless start (master, slave) that ``reset(options=options)`` draws around, the options checked."""
-        options = options or {}
+        options = {} if options is None else options
+        if not isinstance(options, Mapping):
+            raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
+        # other keys pass: PettingZoo's api_test resets with an option no environment knows
         master = _option_point(options, "master_start", self.master_start)
         slave = _option_point(options, "slave_start", self.slave_start)
         check_team_start(self.layout, master, slave, self.bar_min, self.bar_max)

@@ -30,12 +30,11 @@ class BarJointVectorEnv(RuleVectorEnv):
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None, engine: str = "auto",
                  infos: bool = True, **kwargs: Any) -> None:
-        self._with_infos = bool(infos)
         self._env = BarCarryJointEnv(**kwargs)  # checks the arguments; its rules' world and spaces
         if self._env.team.config.draws_gate:  # step_teams steps one fixed wall
             raise ConfigError("the native vector bar env runs the layout's gate only; for a drawn gate use "
                               "gymnasium.make_vec('rvq/BarCarryJoint-v0', vectorization_mode='sync', ...)")
-        self._begin(num_envs, render_mode, engine)
+        self._begin(num_envs, render_mode, engine, infos)
         world = self._env.team.world()
         self._world = world if self._kernels is not None else world.plain()
         self._plain_world = world.plain()
@@ -54,6 +53,10 @@ class BarJointVectorEnv(RuleVectorEnv):
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         options, mask = self._reset_mask(options)
+        # stricter than the PettingZoo env, which PettingZoo's api_test has take any option
+        unknown = sorted(set(options or {}) - {"master_start", "slave_start"}) if isinstance(options, dict) else []
+        if unknown:
+            raise ConfigError(f"unknown reset option {unknown[0]!r}; the options are 'master_start' and 'slave_start'")
         master, slave = self._env.team.start_of(options)
         self._seed(seed, mask)
         w = self._plain_world

@@ -21,9 +21,12 @@ class RuleVectorEnv(VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def _begin(self, num_envs: int, render_mode: str | None, engine: str) -> None:
+    def _begin(self, num_envs: int, render_mode: str | None, engine: str, infos: bool) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if not isinstance(infos, (bool, np.bool_)):
+            raise ConfigError(f"infos must be True or False, got {infos!r}")
+        self._with_infos = bool(infos)
         if render_mode is not None:
             raise ConfigError(f"the native vector environment renders nothing: render_mode must be None, got {render_mode!r}")
         chosen = fast.resolve_engine(engine)
@@ -35,23 +38,37 @@ class RuleVectorEnv(VectorEnv):
         self.engine = "fast" if self._kernels is not None else "reference"
         self._generators: list[np.random.Generator | None] = [None] * self.num_envs
         self._table: np.ndarray | None = None
+        self._ready = False  # every sub-environment reset once (and not closed since)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the kernels' namespace is a module, and the compiled steps and Generator table are this process's
+        state = self.__dict__.copy()
+        state.update(_kernels=None, _table=None, _entries={})
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if self.engine == "fast":
+            self._kernels = fast.kernels()
 
     def _seed(self, seed: int | Sequence[int | None] | None, mask: np.ndarray) -> None:
         """Seed the sub-environments in ``mask`` as SyncVectorEnv does: an int ``s`` gives sub-env ``i`` ``s + i``."""
         if seed is None:
             seeds: Sequence[int | None] = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        elif _is_seed(seed):
             seeds = [int(seed) + i for i in range(self.num_envs)]
             super().reset(seed=int(seed))
         else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ConfigError(f"seed must be an int, None or {self.num_envs} seeds, got {len(seeds)}")
+            seeds = list(seed) if isinstance(seed, (Sequence, np.ndarray)) and not isinstance(seed, str) else []
+            if len(seeds) != self.num_envs or not all(s is None or _is_seed(s) for s in seeds):
+                raise ConfigError(f"seed must be a non-negative int, None or a list of {self.num_envs} of them, "
+                                  f"got {seed!r}")
         for i in np.flatnonzero(mask):
             # gymnasium.Env.reset: a new Generator for a seed, or for the first reset
             if seeds[i] is not None or self._generators[i] is None:
-                self._generators[i], _ = seeding.np_random(seeds[i])
+                self._generators[i], _ = seeding.np_random(None if seeds[i] is None else int(seeds[i]))
                 self._table = None
+        self._ready = all(g is not None for g in self._generators)
 
     def _reset_mask(self, options: dict[str, Any] | None) -> tuple[dict[str, Any] | None, np.ndarray]:
         if options is None or "reset_mask" not in options:
@@ -66,6 +83,8 @@ class RuleVectorEnv(VectorEnv):
 
     def _rng_argument(self):
         """The sub-environments' Generators as the rule takes them: a table when compiled (rvq.fast.numerics)."""
+        if not self._ready:
+            raise ConfigError("reset the vector environment (every sub-environment) before stepping it")
         if self._kernels is None:
             return self._generators
         if self._table is None:
@@ -90,7 +109,21 @@ class RuleVectorEnv(VectorEnv):
         return None
 
     def close_extras(self, **kwargs: Any) -> None:
-        self._generators, self._table = [None] * self.num_envs, None
+        self._generators, self._table, self._ready = [None] * self.num_envs, None, False
+
+
+def _is_seed(seed: Any) -> bool:
+    return isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)) and seed >= 0
+
+
+def step_limit(max_episode_steps: Any) -> int:
+    """``max_episode_steps`` as TimeLimit takes it (a positive integer), or no limit for None."""
+    if max_episode_steps is None:
+        return np.iinfo(np.int64).max
+    if isinstance(max_episode_steps, (bool, np.bool_)) or not isinstance(max_episode_steps, (int, np.integer)) \
+            or not 0 < max_episode_steps < np.iinfo(np.int64).max:
+        raise ConfigError(f"max_episode_steps must be a positive integer (or None), got {max_episode_steps!r}")
+    return int(max_episode_steps)
 
 
 def positions(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -9,9 +9,8 @@ from gymnasium.vector.utils import batch_space
 
 from rvq.envs.navigation import NavigationEnv, in_goal, observe, step_robots
 from rvq.errors import ActionError
-from rvq.vector.base import RuleVectorEnv, masked, positions
+from rvq.vector.base import RuleVectorEnv, masked, positions, step_limit
 
-_NO_LIMIT = np.iinfo(np.int64).max
 _DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
@@ -30,13 +29,12 @@ class NavigationVectorEnv(RuleVectorEnv):
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, render_mode: str | None = None,
                  engine: str = "auto", infos: bool = True, **kwargs: Any) -> None:
-        self._with_infos = bool(infos)
         self._env = NavigationEnv(**kwargs)  # checks the arguments; its rules' world and spaces
-        self._begin(num_envs, render_mode, engine)
+        self._begin(num_envs, render_mode, engine, infos)
         world = self._env.world()
         self._world = world if self._kernels is not None else world.plain()
         self._plain_world = world.plain()
-        self._max_steps = _NO_LIMIT if max_episode_steps is None else int(max_episode_steps)
+        self._max_steps = step_limit(max_episode_steps)
         self.single_observation_space = self._env.observation_space
         self.single_action_space = self._env.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -69,7 +67,7 @@ class NavigationVectorEnv(RuleVectorEnv):
         n = self.num_envs
         if self._kernels is None:
             fractions = self._actions(actions, 1, self._reset_next)[:, 0].copy()
-            step_robots(self._world, self._generators, fractions, self._x, self._y, self._steps, self._travelled,
+            step_robots(self._world, self._rng_argument(), fractions, self._x, self._y, self._steps, self._travelled,
                         self._reset_next, self._max_steps, self._obs, self._rewards, self._terminated,
                         self._truncated, self._bumped, self._success if self._with_infos else self._no_success)
         else:
