@@ -67,3 +67,27 @@ def test_learnt_entries_finite_finds_each_entry_that_is_not(table, where, value,
         rules.append(compiled(learnt_entries_finite))
     for check in rules:
         assert check(agent.params(), agent.tables(), home, indices, command) == expected
+
+
+@pytest.mark.parametrize("where", ["obs", "next_obs", "actions", None])
+@pytest.mark.parametrize("learning", [True, False])
+def test_a_batch_s_finite_checks_see_every_number_of_a_learning_stream_and_none_of_another(where, learning):
+    """units.batch's one-pass checks, readable and compiled: a bad number counts where its stream learns."""
+    from rvq.units.batch import learning_inputs_finite, rows_finite
+
+    draw = np.random.default_rng(0)
+    inputs = {"obs": draw.normal(size=(5, 3)), "actions": draw.normal(size=(5, 2)).astype(np.float32),
+              "next_obs": draw.normal(size=(5, 3))}
+    learn = np.array([True, False, True, True, True])
+    learn[3] = learning
+    if where is not None:
+        inputs[where][3, -1] = np.inf if where == "actions" else np.nan
+    checks = [(learning_inputs_finite, rows_finite)]
+    if pytest.importorskip("rvq.fast").available():
+        from rvq.fast.rules import compiled
+
+        checks.append((compiled(learning_inputs_finite), compiled(rows_finite)))
+    for inputs_finite, all_rows in checks:
+        assert inputs_finite(inputs["obs"], inputs["actions"], inputs["next_obs"], learn) == (
+            where is None or not learning)
+        assert all_rows(inputs["obs"]) == (where != "obs")

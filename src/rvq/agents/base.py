@@ -113,6 +113,7 @@ class CommandAgent(Sb3StyleMixin):
         self._batch: types.SimpleNamespace | None = None  # the last batch size's steps, one of _batches
         self._batches: dict[int, types.SimpleNamespace] = {}  # by batch size, each bound to its _streams
         self._streams: dict[int, Streams] = {}  # by batch size: its streams' memory (rvq.units.batch)
+        self._broken: str | None = None  # an instance's own: a step reads it quicker than the class's default
         self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
 

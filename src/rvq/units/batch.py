@@ -85,9 +85,10 @@ def agent_act_batch(s, st, obs, explore, actions):
     Returns -1, or the first stream whose observation is not finite; then no stream acts (nothing
     is drawn), so a refused batch leaves the agent as it was.
     """
-    for i in range(obs.shape[0]):
-        if not all_finite(obs[i]):
-            return i
+    if not rows_finite(obs):
+        for i in range(obs.shape[0]):
+            if not all_finite(obs[i]):
+                return i
     for i in range(obs.shape[0]):
         state = stream_state(s, st, i)
         if agent_act(state, obs[i], explore) < 0:
@@ -107,11 +108,12 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
     (Q_NOT_FINITE, UNIT_NOT_FINITE) is found after its stream learnt, and the later streams do not learn.
     """
     n = obs.shape[0]
-    for i in range(n):
-        if learn[i]:
-            status = bad_input(obs[i], actions[i], next_obs[i])
-            if status != 0:
-                return status * n + i
+    if not learning_inputs_finite(obs, actions, next_obs, learn):
+        for i in range(n):
+            if learn[i]:
+                status = bad_input(obs[i], actions[i], next_obs[i])
+                if status != 0:
+                    return status * n + i
     for i in range(n):
         state = stream_state(s, st, i)
         if learn[i]:
@@ -121,6 +123,33 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
         if done[i]:
             agent_reset(state)
     return 0
+
+
+# Every batch takes these checks: one pass without a branch per number, so that the loops vectorise.
+# The search for the first bad input runs only when they answer False.
+
+@rule(reach="step")
+def rows_finite(values):
+    """Whether every number of the 2-D ``values`` is finite."""
+    ok = True
+    for i in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            ok = ok & math.isfinite(values[i, j])
+    return ok
+
+
+@rule(reach="step")
+def learning_inputs_finite(obs, actions, next_obs, learn):
+    """Whether every number of the inputs of the streams with ``learn[i]`` is finite."""
+    ok = True
+    for i in range(obs.shape[0]):
+        row = True
+        for j in range(obs.shape[1]):
+            row = row & math.isfinite(obs[i, j]) & math.isfinite(next_obs[i, j])
+        for j in range(actions.shape[1]):
+            row = row & math.isfinite(actions[i, j])
+        ok = ok & (row | (not learn[i]))
+    return ok
 
 
 @rule(reach="step")
