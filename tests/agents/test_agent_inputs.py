@@ -118,7 +118,7 @@ def test_after_an_overflow_the_agent_refuses_every_step(engine, batched):
     for step in (lambda: agent.act(obs), lambda: agent.greedy(obs),
                  lambda: agent.update(obs, np.zeros((N, 2) if batched else 2, np.float32), huge * 0, nxt, flags,
                                       flags)):
-        with pytest.raises(NumericError, match="at an earlier update: the agent's tables are no longer finite"):
+        with pytest.raises(NumericError, match=r"an earlier update overflowed \(.*\): the agent's tables are no"):
             step()
 
 
@@ -130,6 +130,11 @@ def test_the_fields_that_shaped_an_agent_cannot_change_in_its_config(engine):
             agent.config = dataclasses.replace(agent.config, **change)
     agent.config = dataclasses.replace(agent.config, greedy_unstick=False)  # a step's parameter: taken
     assert agent.config.greedy_unstick is False and agent.config.commands == 4
+    # the same settings in another type are no change, and an agent builds from numpy bounds
+    agent.config = dataclasses.replace(agent.config, grid=[3, 3, 3])
+    bounded = dataclasses.replace(CFG, obs_low=OBS.low, obs_high=OBS.high)
+    agent = make_agent("rvq", OBS, ACT, bounded, seed=0, engine=engine)
+    agent.config = dataclasses.replace(bounded, obs_low=tuple(OBS.low.tolist()), sigma_min=0.01)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -146,6 +151,7 @@ def test_a_single_transition_refuses_batch_arguments_and_non_bool_flags(engine):
         with pytest.raises(ConfigError, match=match):
             agent.update(obs[0], action, args["reward"], nxt[0], args["terminated"], args["truncated"], learn=learn)
     agent.update(obs[0], action, 0.5, nxt[0], np.bool_(False), 0)  # numpy's bools and 0 / 1 are flags
+    agent.update(obs[0], agent.act(obs[0]), 0.5, nxt[0], np.array(False), np.array([0]))  # and arrays of one
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -185,3 +191,45 @@ def test_a_batch_of_another_size_between_act_and_update_leaves_the_streams_alone
         obs, nxt, rewards = batch()
     assert same_tables(plain, interleaved)
     assert set(interleaved._streams) == {2, N}
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_one_other_shape_of_a_one_number_action_or_a_reward_is_taken(engine):
+    """(N,) actions for a one-number action box and (N, 1) rewards mean what (N, 1) and (N,) do."""
+    one = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+    agents = [make_agent("rvq", OBS, one, RVQConfig(grid=(3, 3, 3)), seed=2, engine=engine) for _ in range(2)]
+    obs, nxt, rewards = batch()
+    for agent, flat in zip(agents, (False, True)):
+        actions = agent.act(obs)
+        agent.update(obs, actions[:, 0].copy() if flat else actions, rewards[:, None] if flat else rewards, nxt,
+                     NO, NO)
+    assert same_tables(*agents)
+    agents[0].reset(np.array([1, 0, 0, 1]))  # a 0 / 1 mask is a mask
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_an_evaluation_of_shrinking_batches_keeps_few_streams_and_the_training_ones(engine):
+    agent, plain = agent_for(engine), agent_for(engine)
+    obs, nxt, rewards = batch()
+    for a in (agent, plain):
+        actions = a.act(obs)
+        a.update(obs, actions, rewards, nxt, NO, NO)
+    evaluation = np.random.default_rng(5).uniform(-1, 1, (40, 3))
+    for n in range(40, 0, -1):
+        agent.greedy(evaluation[:n])
+    from rvq.agents.base import KEPT_BATCH_SIZES
+    assert N in agent._streams and len(agent._streams) <= KEPT_BATCH_SIZES
+    for a in (agent, plain):
+        a.update(obs, a.act(nxt) * 0 + actions, rewards, nxt, NO, NO)
+    assert same_tables(agent, plain)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_predict_refuses_a_bad_batch_before_any_row_acts(engine):
+    agent = agent_for(engine)
+    bad = np.zeros((3, 3))
+    bad[2, 1] = np.nan
+    state = agent.rng.bit_generator.state
+    with pytest.raises(ConfigError, match="row 2 of the batch: observation must be finite"):
+        agent.predict(bad)
+    assert agent.rng.bit_generator.state == state

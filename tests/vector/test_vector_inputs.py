@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import pickle
+from types import MappingProxyType
 
 import numpy as np
 import pytest
@@ -32,6 +33,12 @@ def test_stepping_before_reset_or_after_close_is_refused(engine, cls, width):
     envs.close()
     with pytest.raises(ConfigError, match="reset the vector environment"):
         envs.step(actions)
+    envs.reset(seed=1)
+    envs.close()  # closed again after a reset: Gymnasium's close skips an env it closed before
+    with pytest.raises(ConfigError, match="reset the vector environment"):
+        envs.step(actions)
+    with pytest.raises(ConfigError, match="reset options must be a dict"):
+        envs.reset(seed=0, options=5)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -62,7 +69,8 @@ def test_the_bar_refuses_reset_options_it_does_not_know(engine):
     envs = BarJointVectorEnv(num_envs=2, engine=engine)
     for options, match in (({"master_strat": (100.0, 250.0)}, "unknown reset option 'master_strat'"),
                            ({"start": (100.0, 250.0)}, "unknown reset option 'start'"),
-                           ([1], "reset options must be a dict")):
+                           ([1], "reset options must be a dict"),
+                           (MappingProxyType({"start": (1.0, 2.0)}), "unknown reset option 'start'")):
         with pytest.raises(ConfigError, match=match):
             envs.reset(seed=0, options=options)
 

@@ -22,7 +22,8 @@ from rvq import fast
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
-from rvq.agents.inputs import F32, F64, batch_input, bool_flags, describe, is_dtype, reset_mask, scalar_flag
+from rvq.agents.inputs import (F32, F64, batch_input, bool_flags, describe, is_dtype, reset_mask, same_setting,
+                               scalar_flag)
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
@@ -34,7 +35,9 @@ from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, obse
 from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
 
-_FLAGS = (bool, np.bool_)
+_NP_BOOL = np.bool_
+KEPT_BATCH_SIZES = 8
+"""At most this many batch sizes keep their streams (CommandAgent._batch_steps)."""
 
 
 @runtime_checkable
@@ -113,6 +116,7 @@ class CommandAgent(Sb3StyleMixin):
         self._batch: types.SimpleNamespace | None = None  # the last batch size's steps, one of _batches
         self._batches: dict[int, types.SimpleNamespace] = {}  # by batch size, each bound to its _streams
         self._streams: dict[int, Streams] = {}  # by batch size: its streams' memory (rvq.units.batch)
+        self._learning_sizes: set[int] = set()  # the batch sizes an update learnt from
         self._broken: str | None = None  # an instance's own: a step reads it quicker than the class's default
         self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
@@ -131,8 +135,8 @@ class CommandAgent(Sb3StyleMixin):
         another grid needs another agent."""
         if not isinstance(config, self.config_class):
             raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
-        for name in sorted(CONSTRUCTION_FIELDS):
-            if hasattr(config, name) and getattr(config, name) != getattr(self._config, name):
+        for name in sorted(CONSTRUCTION_FIELDS) if config is not self._config else ():  # __init__'s is the first
+            if hasattr(config, name) and not same_setting(getattr(config, name), getattr(self._config, name)):
                 raise ConfigError(f"{name} shaped the agent when it was built and cannot change "
                                   f"({getattr(self._config, name)!r} -> {getattr(config, name)!r}): make a new agent")
         self._config = config
@@ -147,6 +151,14 @@ class CommandAgent(Sb3StyleMixin):
         state = self.__dict__.copy()
         state.update(_single=None, _batch=None, _batches={})
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        kept = state.get("_streams")
+        if not isinstance(kept, dict):  # pickled when a batch of another size replaced the streams
+            state["_streams"] = {} if kept is None else {kept.obs.shape[0]: kept}
+        state.setdefault("_batches", {})
+        state.setdefault("_learning_sizes", set(state["_streams"]))
+        self.__dict__.update(state)
 
     def _init_units(self) -> None:
         """Allocate the refinement units' tables."""
@@ -220,11 +232,15 @@ class CommandAgent(Sb3StyleMixin):
         Compiled apart from the single steps, which a batch never builds: a user of a vector
         environment does not wait for both. Each batch size has streams of its own, and steps bound
         to them (their compiled code serves every size): an evaluation on a batch of another size
-        between two training steps leaves the training streams' pending steps as they were."""
+        between two training steps leaves the training streams' pending steps as they were.
+        Kept are the sizes an update learnt from and the latest other one, at most
+        :data:`KEPT_BATCH_SIZES` (the oldest go first): an evaluation of shrinking batches
+        (``greedy(obs[~done])``) does not pile up streams."""
         b = self._batches.get(n)
         if b is None:
             st = self._streams.get(n)
             if st is None:
+                self._forget_batch_sizes()
                 fc = self.fcmac
                 st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
             if self.engine == "reference":
@@ -239,6 +255,15 @@ class CommandAgent(Sb3StyleMixin):
             self._batches[n] = b
         self._batch = b
         return b, b.streams
+
+    def _forget_batch_sizes(self) -> None:
+        """Make room for a new batch size's streams (see _batch_steps): the latest size stays, and those learnt from."""
+        kept = self._learning_sizes | ({self._batch.obs_shape[0]} if self._batch is not None else set())
+        for k in [k for k in self._streams if k not in kept] + list(self._streams):
+            if k in self._streams and (k not in kept or len(self._streams) >= KEPT_BATCH_SIZES):
+                del self._streams[k]
+                self._batches.pop(k, None)
+                self._learning_sizes.discard(k)
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
         """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""
@@ -328,8 +353,10 @@ class CommandAgent(Sb3StyleMixin):
             if obs.shape == self._obs_shape:
                 entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
-                        and math.isfinite(reward) and type(terminated) in _FLAGS and type(truncated) in _FLAGS
-                        and learn is None):
+                        and math.isfinite(reward) and learn is None
+                        # False first, the usual value: about 10 ns where a type check cost 50
+                        and (terminated is False or terminated is True or type(terminated) is _NP_BOOL)
+                        and (truncated is False or truncated is True or type(truncated) is _NP_BOOL)):
                     status = entry(obs, action, reward, next_obs, bool(terminated))
                     if status:
                         self._refuse(update_error(status, obs, action, next_obs, self.kind))
@@ -375,6 +402,7 @@ class CommandAgent(Sb3StyleMixin):
         entry = b.update.get(obs.dtype)  # the readable steps take float64 alone
         if entry is None:
             return False
+        self._learning_sizes.add(n[0])
         learn = b.every_stream if learn is None else learn
         self._batch_status(entry(obs, action, reward, next_obs, terminated, truncated, learn), obs, action, reward,
                            next_obs, learn)
@@ -385,12 +413,13 @@ class CommandAgent(Sb3StyleMixin):
         if nx.shape != x.shape:
             raise ConfigError(f"a batched update needs next observations of the observations' shape {x.shape}, "
                               f"got {nx.shape}")
-        a = batch_input(action, (n, self.commands.dims), F32, "actions")
-        r = batch_input(reward, (n,), F64, "rewards")
+        a = batch_input(action, (n, self.commands.dims), F32, "actions", also=(n,) if self.commands.dims == 1 else None)
+        r = batch_input(reward, (n,), F64, "rewards", also=(n, 1))
         flags = [batch_input(f, (n,), np.dtype(np.bool_), name) for f, name in
                  ((terminated, "terminated"), (truncated, "truncated"),
                   (np.ones(n, dtype=np.bool_) if learn is None else learn, "learn"))]
         steps, st = self._batch_steps(n)
+        self._learning_sizes.add(n)
         self._batch_status(steps.update[F64](x, a, r, nx, *flags), x, a, r, nx, flags[2])
 
     def _batch_status(self, status: int, obs, action, reward, next_obs, learn) -> None:
@@ -407,8 +436,8 @@ class CommandAgent(Sb3StyleMixin):
     def _refuse(self, error: RvqError) -> None:
         """Raise ``error``; one that says the tables overflowed leaves the agent refusing every later step."""
         if isinstance(error, NumericError):
-            self._broken = (f"{error} at an earlier update: the agent's tables are no longer finite, so it "
-                            "refuses to act or learn further (load a saved agent)")
+            self._broken = (f"an earlier update overflowed ({error}): the agent's tables are no longer finite, "
+                            "so it refuses to act or learn further (load a saved agent)")
         raise error
 
     def reset(self, which: Any = None) -> None:

@@ -41,16 +41,20 @@ def _flag_values(v: np.ndarray) -> bool:
     return v.dtype.kind == "b" or (v.dtype.kind in "iu" and bool(np.all((v == 0) | (v == 1))))
 
 
-def batch_input(value: Any, shape: tuple[int, ...], dtype: np.dtype, name: str) -> np.ndarray:
+def batch_input(value: Any, shape: tuple[int, ...], dtype: np.dtype, name: str,
+                also: tuple[int, ...] | None = None) -> np.ndarray:
     """``value`` as a C-contiguous array of ``dtype`` and exactly ``shape`` (one row or entry per stream).
 
-    Numbers for float arrays (no strings, no complex numbers), flags for bool ones; nothing is
-    reshaped, so a transposed action or a (2, 2) batch of rewards for four streams is refused.
+    Numbers for float arrays (no strings, no complex numbers), flags for bool ones. Nothing is
+    reshaped but from the one other shape ``also`` that means the same (``(N,)`` for ``(N, 1)``), so a
+    transposed action or a (2, 2) batch of rewards for four streams is refused.
     """
     try:
         v = np.asarray(value)
     except (TypeError, ValueError):
         v = None
+    if v is not None and also is not None and v.shape == also:
+        v = v.reshape(shape)
     if v is not None and v.shape == shape and (
             _flag_values(v) if dtype == BOOL else v.dtype.kind in "biuf" and not np.ma.isMaskedArray(value)):
         return np.ascontiguousarray(v, dtype=dtype)
@@ -60,7 +64,9 @@ def batch_input(value: Any, shape: tuple[int, ...], dtype: np.dtype, name: str) 
 
 
 def scalar_flag(value: Any, name: str) -> bool:
-    """A single transition's ``terminated`` or ``truncated``: a bool (numpy's too, or 0 / 1)."""
+    """A single transition's ``terminated`` or ``truncated``: a bool (numpy's too, or 0 / 1, or an array of one)."""
+    if isinstance(value, np.ndarray) and value.size == 1 and value.dtype.kind in "biu":
+        value = value.item()
     if isinstance(value, (bool, np.bool_)) or (isinstance(value, (int, np.integer)) and value in (0, 1)):
         return bool(value)
     raise ConfigError(f"{name} must be a bool for a single transition, got {describe(value)}")
@@ -72,8 +78,18 @@ def reset_mask(which: Any, sizes: set[int]) -> np.ndarray:
         w = np.asarray(which)
     except (TypeError, ValueError):
         w = None
-    if (w is not None and w.ndim == 1 and w.shape[0] > 0 and w.dtype.kind == "b"
+    if (w is not None and w.ndim == 1 and w.shape[0] > 0 and _flag_values(w)
             and (not sizes or w.shape[0] in sizes)):
-        return np.ascontiguousarray(w)
+        return np.ascontiguousarray(w, dtype=BOOL)
     streams = f"for batches of {' or '.join(map(str, sorted(sizes)))}" if sizes else "N"
     raise ConfigError(f"reset(which) takes one boolean per stream ({streams}), got {describe(which)}")
+
+
+def same_setting(a: Any, b: Any) -> bool:
+    """Whether two values of a config field mean the same: ``[3, 3]`` and ``(3, 3)``, or an array and its tuple."""
+    if a is None or b is None:
+        return a is b
+    try:
+        return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+    except (TypeError, ValueError):
+        return False

@@ -54,7 +54,7 @@ class BarJointVectorEnv(RuleVectorEnv):
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         options, mask = self._reset_mask(options)
         # stricter than the PettingZoo env, which PettingZoo's api_test has take any option
-        unknown = sorted(set(options or {}) - {"master_start", "slave_start"}) if isinstance(options, dict) else []
+        unknown = sorted(set(options or {}) - {"master_start", "slave_start"})
         if unknown:
             raise ConfigError(f"unknown reset option {unknown[0]!r}; the options are 'master_start' and 'slave_start'")
         master, slave = self._env.team.start_of(options)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -69,8 +69,11 @@ class RuleVectorEnv(VectorEnv):
                 self._generators[i], _ = seeding.np_random(None if seeds[i] is None else int(seeds[i]))
                 self._table = None
         self._ready = all(g is not None for g in self._generators)
+        self.closed = False  # VectorEnv.close does nothing to an env it closed before, reset or not
 
     def _reset_mask(self, options: dict[str, Any] | None) -> tuple[dict[str, Any] | None, np.ndarray]:
+        if options is not None and not isinstance(options, Mapping):
+            raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
         if options is None or "reset_mask" not in options:
             return options, np.ones(self.num_envs, dtype=np.bool_)
         options = dict(options)
