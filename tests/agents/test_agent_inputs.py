@@ -233,3 +233,21 @@ def test_predict_refuses_a_bad_batch_before_any_row_acts(engine):
     with pytest.raises(ConfigError, match="row 2 of the batch: observation must be finite"):
         agent.predict(bad)
     assert agent.rng.bit_generator.state == state
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_an_agent_pickled_with_one_set_of_streams_loads_with_them_kept_by_size(engine):
+    """Before batch sizes kept streams of their own, an agent held one Streams (or None)."""
+    agent, twin = agent_for(engine), agent_for(engine)
+    obs, nxt, rewards = batch()
+    for a in (agent, twin):
+        actions = a.act(obs)
+    state = agent.__getstate__()
+    state["_streams"] = state["_streams"][N]
+    del state["_batches"], state["_learning_sizes"]
+    old = object.__new__(type(agent))
+    old.__setstate__(state)
+    assert set(old._streams) == {N} and old._learning_sizes == {N}
+    for a in (old, twin):
+        a.update(obs, actions, rewards, nxt, NO, NO)
+    assert same_tables(old, twin)
