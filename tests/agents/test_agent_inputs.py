@@ -209,18 +209,23 @@ def test_the_one_other_shape_of_a_one_number_action_or_a_reward_is_taken(engine)
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_an_evaluation_of_shrinking_batches_keeps_few_streams_and_the_training_ones(engine):
+    """Greedy batches of 40 down to 1 between a training act and its update: at most KEPT_BATCH_SIZES
+    sizes keep streams, the training size (one an update learnt from) among them, and its streams
+    learn what they would have learnt without the evaluation."""
+    from rvq.agents.base import KEPT_BATCH_SIZES
+
     agent, plain = agent_for(engine), agent_for(engine)
     obs, nxt, rewards = batch()
-    for a in (agent, plain):
-        actions = a.act(obs)
-        a.update(obs, actions, rewards, nxt, NO, NO)
     evaluation = np.random.default_rng(5).uniform(-1, 1, (40, 3))
-    for n in range(40, 0, -1):
-        agent.greedy(evaluation[:n])
-    from rvq.agents.base import KEPT_BATCH_SIZES
+    for t in range(2):
+        for a in (agent, plain):
+            actions = a.act(obs)
+            if t == 1 and a is agent:
+                for n in [n for n in range(40, 0, -1) if n != N]:  # a batch of N is the training streams' own
+                    agent.greedy(evaluation[:n])
+            a.update(obs, actions, rewards, nxt, NO, NO)
+        obs, nxt = nxt, obs
     assert N in agent._streams and len(agent._streams) <= KEPT_BATCH_SIZES
-    for a in (agent, plain):
-        a.update(obs, a.act(nxt) * 0 + actions, rewards, nxt, NO, NO)
     assert same_tables(agent, plain)
 
 
