@@ -283,7 +283,9 @@ class CommandAgent(Sb3StyleMixin):
 
         ``obs`` of shape (N, d) is a batch, one observation per stream (a vector
         environment's): the actions come back as (N, k), chosen stream after stream from
-        the one Generator (rvq.units.batch).
+        the one Generator (rvq.units.batch). Each batch size has streams of its own: an
+        evaluation batch of the training batch's size would take the training streams' pending
+        steps, so evaluate such a batch on a copy of the agent (``copy.deepcopy``).
         """
         return self._act(obs, True)
 
