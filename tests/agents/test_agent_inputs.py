@@ -212,7 +212,7 @@ def test_an_evaluation_of_shrinking_batches_keeps_few_streams_and_the_training_o
     """Greedy batches of 40 down to 1 between a training act and its update: at most KEPT_BATCH_SIZES
     sizes keep streams, the training size (one an update learnt from) among them, and its streams
     learn what they would have learnt without the evaluation."""
-    from rvq.agents.base import KEPT_BATCH_SIZES
+    from rvq.agents.batched import KEPT_BATCH_SIZES
 
     agent, plain = agent_for(engine), agent_for(engine)
     obs, nxt, rewards = batch()

@@ -20,24 +20,21 @@ from gymnasium import spaces
 
 from rvq import fast
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
+from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
-from rvq.agents.inputs import (F32, F64, batch_input, bool_flags, describe, is_dtype, reset_mask, same_setting,
-                               scalar_flag)
+from rvq.agents.inputs import F32, F64, describe, is_dtype, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
 from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.agents.steps import (CONSTRUCTION_FIELDS, note_first_compile, readable_batch_entries, readable_entries,
-                              step_params, update_error)
-from rvq.units.batch import Streams, streams
+from rvq.agents.steps import CONSTRUCTION_FIELDS, note_first_compile, readable_entries, step_params, update_error
+from rvq.units.batch import streams
 from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, observations, workspace
 from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
 
 _NP_BOOL = np.bool_
-KEPT_BATCH_SIZES = 8
-"""At most this many batch sizes keep their streams (CommandAgent._batch_steps)."""
 
 
 @runtime_checkable
@@ -65,7 +62,7 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
-class CommandAgent(Sb3StyleMixin):
+class CommandAgent(Sb3StyleMixin, BatchedSteps):
     """Q-learning over aggregated states with commands; subclasses add a refinement unit.
 
     ``engine``: ``auto`` runs act, greedy and update as compiled code over the agent's own
@@ -113,10 +110,7 @@ class CommandAgent(Sb3StyleMixin):
         # the steps bound to the agent's state, built at the first step: rvq.fast.agent.entries and
         # batch_entries (compiled, each over a structure of its own) or the readable ones (rvq.agents.steps)
         self._single: types.SimpleNamespace | None = None
-        self._batch: types.SimpleNamespace | None = None  # the last batch size's steps, one of _batches
-        self._batches: dict[int, types.SimpleNamespace] = {}  # by batch size, each bound to its _streams
-        self._streams: dict[int, Streams] = {}  # by batch size: its streams' memory (rvq.units.batch)
-        self._learning_sizes: set[int] = set()  # the batch sizes an update learnt from
+        self._init_batches()  # rvq.agents.batched
         self._broken: str | None = None  # an instance's own: a step reads it quicker than the class's default
         self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
@@ -143,22 +137,17 @@ class CommandAgent(Sb3StyleMixin):
         self._params = step_params(self)
         self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
                                  self._pend, self.rng)
-        self._single = self._batch = None
-        self._batches = {}
+        self._single = None
+        self._unbind_batches()
 
     def __getstate__(self) -> dict[str, Any]:
-        # the compiled structure is numba's, not picklable: a copy builds its own at its first step
+        # the compiled structures are numba's, not picklable: a copy builds its own at its first step
         state = self.__dict__.copy()
         state.update(_single=None, _batch=None, _batches={})
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        kept = state.get("_streams")
-        if not isinstance(kept, dict):  # pickled when a batch of another size replaced the streams
-            state["_streams"] = {} if kept is None else {kept.obs.shape[0]: kept}
-        state.setdefault("_batches", {})
-        state.setdefault("_learning_sizes", set(state["_streams"]))
-        self.__dict__.update(state)
+        self.__dict__.update(upgraded_batch_state(state))
 
     def _init_units(self) -> None:
         """Allocate the refinement units' tables."""
@@ -226,44 +215,7 @@ class CommandAgent(Sb3StyleMixin):
                                                                           fc.n_active, self.commands.n)))
         return self._single
 
-    def _batch_steps(self, n: int) -> tuple[types.SimpleNamespace, Streams]:
-        """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``.
 
-        Compiled apart from the single steps, which a batch never builds: a user of a vector
-        environment does not wait for both. Each batch size has streams of its own, and steps bound
-        to them (their compiled code serves every size): an evaluation on a batch of another size
-        between two training steps leaves the training streams' pending steps as they were.
-        Kept are the sizes an update learnt from and the latest other one, at most
-        :data:`KEPT_BATCH_SIZES` (the oldest go first): an evaluation of shrinking batches
-        (``greedy(obs[~done])``) does not pile up streams."""
-        b = self._batches.get(n)
-        if b is None:
-            st = self._streams.get(n)
-            if st is None:
-                self._forget_batch_sizes()
-                fc = self.fcmac
-                st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
-            if self.engine == "reference":
-                b = readable_batch_entries(self._state, st)
-            else:
-                k = fast.kernels()
-                note_first_compile(k, batch=True)
-                b = k.batch_entries(k.new_state(self._state, st))
-            # what a batch of n must look like to go straight to the steps, and the default ``learn``
-            b.streams, b.obs_shape, b.action_shape = st, (n, self.fcmac.n_dims), (n, self.commands.dims)
-            b.every_stream = np.ones(n, dtype=np.bool_)
-            self._batches[n] = b
-        self._batch = b
-        return b, b.streams
-
-    def _forget_batch_sizes(self) -> None:
-        """Make room for a new batch size's streams (see _batch_steps): the latest size stays, and those learnt from."""
-        kept = self._learning_sizes | ({self._batch.obs_shape[0]} if self._batch is not None else set())
-        for k in [k for k in self._streams if k not in kept] + list(self._streams):
-            if k in self._streams and (k not in kept or len(self._streams) >= KEPT_BATCH_SIZES):
-                del self._streams[k]
-                self._batches.pop(k, None)
-                self._learning_sizes.discard(k)
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
         """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""
@@ -327,14 +279,6 @@ class CommandAgent(Sb3StyleMixin):
     def _bad_observation(self, obs: Any) -> None:
         raise ConfigError(f"observation must be {self.fcmac.n_dims} finite numbers, got {describe(obs)}")
 
-    def _act_batch(self, entry, obs: np.ndarray, explore: bool) -> np.ndarray:
-        actions = np.empty(self._batch.action_shape, dtype=F32)
-        bad = entry(obs, explore, actions)
-        if bad >= 0:
-            raise ConfigError(f"stream {bad} of the batch: observation must be finite numbers, got "
-                              f"{np.asarray(obs[bad], dtype=np.float64).tolist()!r} (no stream acted)")
-        return actions
-
     def update(self, obs: np.ndarray, action: np.ndarray, reward: float, next_obs: np.ndarray,
                terminated: bool, truncated: bool, *, learn: Any = None) -> None:
         """Learn from one transition: Q by eq. (20), then the refinement unit.
@@ -389,51 +333,9 @@ class CommandAgent(Sb3StyleMixin):
         if status:
             self._refuse(update_error(status, obs, action, next_obs, self.kind))
 
-    def _update_batch_as_given(self, obs, action, reward, next_obs, terminated, truncated, learn) -> bool:
-        """The batched update on the caller's arrays when they have the steps' types; False if not (nothing done)."""
-        b = self._batch
-        n = (obs.shape[0],)
-        # checked before a new size's streams replace the live ones: a refused update changes nothing
-        if not (action.shape == (n[0], self.commands.dims) and type(reward) is np.ndarray
-                and (reward.dtype is F64 or reward.dtype == F64) and reward.shape == n
-                and bool_flags(terminated, n) and bool_flags(truncated, n)
-                and (learn is None or bool_flags(learn, n))):
-            return False
-        if b is None or obs.shape != b.obs_shape:
-            b = self._batch_steps(n[0])[0]
-        entry = b.update.get(obs.dtype)  # the readable steps take float64 alone
-        if entry is None:
-            return False
-        self._learning_sizes.add(n[0])
-        learn = b.every_stream if learn is None else learn
-        self._batch_status(entry(obs, action, reward, next_obs, terminated, truncated, learn), obs, action, reward,
-                           next_obs, learn)
-        return True
 
-    def _update_batch(self, x, action, reward, nx, terminated, truncated, learn) -> None:
-        n = x.shape[0]
-        if nx.shape != x.shape:
-            raise ConfigError(f"a batched update needs next observations of the observations' shape {x.shape}, "
-                              f"got {nx.shape}")
-        a = batch_input(action, (n, self.commands.dims), F32, "actions", also=(n,) if self.commands.dims == 1 else None)
-        r = batch_input(reward, (n,), F64, "rewards", also=(n, 1))
-        flags = [batch_input(f, (n,), np.dtype(np.bool_), name) for f, name in
-                 ((terminated, "terminated"), (truncated, "truncated"),
-                  (np.ones(n, dtype=np.bool_) if learn is None else learn, "learn"))]
-        steps, st = self._batch_steps(n)
-        self._learning_sizes.add(n)
-        self._batch_status(steps.update[F64](x, a, r, nx, *flags), x, a, r, nx, flags[2])
 
-    def _batch_status(self, status: int, obs, action, reward, next_obs, learn) -> None:
-        """Raise what a batched update answered (rvq.fast.agent.agent_update_batch), if anything."""
-        if status < 0:
-            i = int(np.flatnonzero(learn & ~np.isfinite(reward))[0])
-            raise ConfigError(f"stream {i} of the batch: reward must be finite, got {float(reward[i])!r} "
-                              "(nothing learnt)")
-        if status:
-            code, i = divmod(status, obs.shape[0])
-            self._refuse(update_error(code, np.asarray(obs[i], dtype=np.float64), action[i],
-                                      np.asarray(next_obs[i], dtype=np.float64), self.kind, stream=i))
+
 
     def _refuse(self, error: RvqError) -> None:
         """Raise ``error``; one that says the tables overflowed leaves the agent refusing every later step."""
@@ -453,12 +355,7 @@ class CommandAgent(Sb3StyleMixin):
                 self._single.reset()
             else:  # no single step was taken: the readable reset, rather than compiling the steps for it
                 readable_entries(self._state).reset()
-            for n in list(self._streams):
-                self._batch_steps(n)[0].reset(np.ones(n, dtype=np.bool_))
-            return
-        which = reset_mask(which, set(self._streams))
-        steps, st = self._batch_steps(which.shape[0])
-        steps.reset(which)
+        self._reset_batches(which)
 
     # --- persistence ----------------------------------------------------------------------
 
