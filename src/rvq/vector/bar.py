@@ -50,6 +50,7 @@ class BarJointVectorEnv(RuleVectorEnv):
         self._obs = np.zeros((n, self.single_observation_space.shape[0]), dtype=np.float32)
         self._rewards, self._lengths = np.zeros(n), np.zeros(n)
         self._terminated, self._truncated = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+        self._entries: dict = {}  # the compiled step (rvq.fast.envs.entry)
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         options, mask = self._reset_mask(options)
@@ -72,10 +73,16 @@ class BarJointVectorEnv(RuleVectorEnv):
 
     def step(self, actions):
         fractions = self._actions(actions, 2, self._reset_next)
-        rule = step_teams if self._kernels is None else self._kernels.bar_joint_steps
-        rule(self._world, self._rng_argument(), self._weight, fractions, self._positions, self._steps,
-             self._reset_next, self._obs, self._rewards, self._terminated, self._truncated, self._flags,
-             self._lengths)
+        args = (self._world, self._rng_argument(), self._weight, fractions, self._positions, self._steps,
+                self._reset_next, self._obs, self._rewards, self._terminated, self._truncated, self._flags,
+                self._lengths)
+        if self._kernels is None:
+            step_teams(*args)
+        else:
+            # without numba's dispatch (rvq.fast.envs.entry): typing the world's fields cost 3-4 us a step
+            if "step" not in self._entries:
+                self._entries["step"] = self._kernels.entry(self._kernels.bar_joint_steps, args)
+            self._entries["step"](*args)
         return (self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(),
                 self._infos(np.ones(self.num_envs, dtype=np.bool_)))
 
