@@ -72,8 +72,6 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
     kind: ClassVar[str] = "q"
     config_class: ClassVar[type] = CommandAgentConfig
-    _broken: str | None = None
-    """Why the tables are no longer finite, once an update overflowed: every later step is refused."""
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
                  config: Any = None, *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> None:
@@ -111,7 +109,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         # batch_entries (compiled, each over a structure of its own) or the readable ones (rvq.agents.steps)
         self._single: types.SimpleNamespace | None = None
         self._init_batches()  # rvq.agents.batched
-        self._broken: str | None = None  # an instance's own: a step reads it quicker than the class's default
+        self._broken: str | None = None  # why the tables stopped being finite (an overflow): every later step refused
         self._obs_shape, self._action_shape = (fc.n_dims,), (self.commands.dims,)
         self.config = config
 
@@ -147,6 +145,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        state.setdefault("_broken", None)  # pickled before overflows were remembered
         self.__dict__.update(upgraded_batch_state(state))
 
     def _init_units(self) -> None:
@@ -214,8 +213,6 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
                 self._single = k.entries(k.new_state(self._state, streams(0, fc.n_dims, self.commands.dims,
                                                                           fc.n_active, self.commands.n)))
         return self._single
-
-
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
         """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""
@@ -300,7 +297,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
                 entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
                         and math.isfinite(reward) and learn is None
-                        # False first, the usual value: about 10 ns where a type check cost 50
+                        # identity, False first (the usual value): 17 ns where type() in a tuple took 45 (timeit)
                         and (terminated is False or terminated is True or type(terminated) is _NP_BOOL)
                         and (truncated is False or truncated is True or type(truncated) is _NP_BOOL)):
                     status = entry(obs, action, reward, next_obs, bool(terminated))
@@ -332,10 +329,6 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         status = (self._single or self._steps()).update[F64](x, a, r, nx, done)
         if status:
             self._refuse(update_error(status, obs, action, next_obs, self.kind))
-
-
-
-
 
     def _refuse(self, error: RvqError) -> None:
         """Raise ``error``; one that says the tables overflowed leaves the agent refusing every later step."""

@@ -71,8 +71,9 @@ class Sb3StyleMixin:
             if _starts(episode_start, 0):
                 self.reset()
             return np.asarray(choose(x[0]), dtype=dtype)[None, :], None
-        if not np.isfinite(x).all():  # refused before any row acts, as act refuses a batch
-            bad = int(np.flatnonzero(~np.isfinite(x).all(axis=1))[0])
+        finite = np.isfinite(x).all(axis=1)
+        if not finite.all():  # refused before any row acts, as act refuses a batch
+            bad = int(np.flatnonzero(~finite)[0])
             raise ConfigError(f"row {bad} of the batch: observation must be finite numbers, got {x[bad].tolist()!r}")
         rows = []
         for row in x:

@@ -13,9 +13,9 @@ which it calls without numba's dispatch (working out the structure's type took a
 a call). They run without reference counting and read the structure through
 :func:`_payload`: numba's own field access took a reference on each of its arrays
 (the parts' 58, and a batch's 19 streams), another 1 us a call, and a batch's streams
-handed over as an argument took 0.4 us to unbox. They take the observations as the environment gives them (float32 or float64, any
-strides) and copy them into the structure's float64 buffers, which is what converting
-them in Python did, for a tenth of the time.
+handed over as an argument took 0.4 us to unbox. They take the observations as the
+environment gives them (float32 or float64, any strides) and copy them into the structure's
+float64 buffers, which is what converting them in Python did, for a tenth of the time.
 """
 
 from __future__ import annotations

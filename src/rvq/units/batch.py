@@ -19,8 +19,8 @@ import numpy as np
 from rvq.rule import rule
 from rvq.units.learner import Workspace
 from rvq.units.numerics import all_finite, copy_into
-from rvq.units.single import (Q_LEARNS, UNITS_LEARN, AgentState, Pending, agent_act, agent_reset, agent_update,
-                              bad_input)
+from rvq.units.single import (Q_LEARNS, UNITS_LEARN, AgentState, Pending, agent_act_checked, agent_reset,
+                              agent_update_checked, bad_input)
 
 
 class Streams(NamedTuple):
@@ -91,8 +91,7 @@ def agent_act_batch(s, st, obs, explore, actions):
                 return i
     for i in range(obs.shape[0]):
         state = stream_state(s, st, i)
-        if agent_act(state, obs[i], explore) < 0:
-            return i
+        agent_act_checked(state, obs[i], explore)
         copy_into(actions[i], state.ws.action, actions.shape[1])
     return -1
 
@@ -117,7 +116,7 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
     for i in range(n):
         state = stream_state(s, st, i)
         if learn[i]:
-            status = agent_update(state, obs[i], actions[i], rewards[i], next_obs[i], terminated[i])
+            status = agent_update_checked(state, obs[i], actions[i], rewards[i], next_obs[i], terminated[i])
             if status != 0:
                 return status * n + i
         if done[i]:

@@ -69,9 +69,15 @@ def agent_act(s, obs, explore):
     ``s`` holds p, tables, ws, fc (the FCMAC's tables), scratch, pend (a Pending) and rng.
     Returns the command, or -1 (nothing done) when the observation is not finite.
     """
-    pend, ws = s.pend, s.ws
     if not all_finite(obs):
         return -1
+    return agent_act_checked(s, obs, explore)
+
+
+@rule(reach="step")
+def agent_act_checked(s, obs, explore):
+    """agent_act on an observation known to be finite (a batch checks all of its own first)."""
+    pend, ws = s.pend, s.ws
     if pend.memory[NEXT_ENCODED] == 1 and same_values(obs, pend.next_obs):
         # the observation the last update encoded as its next one (a learning loop's case):
         # an encoding is a function of the observation alone, so it is copied, not redone
@@ -102,10 +108,16 @@ def agent_update(s, obs, action, reward, next_obs, terminated):
     for an input that is not finite, and afterwards :data:`Q_NOT_FINITE` or
     :data:`UNIT_NOT_FINITE` when the entries just learnt are not finite numbers.
     """
-    p, pend, ws = s.p, s.pend, s.ws
     status = bad_input(obs, action, next_obs)
     if status != 0:
         return status
+    return agent_update_checked(s, obs, action, reward, next_obs, terminated)
+
+
+@rule(reach="step")
+def agent_update_checked(s, obs, action, reward, next_obs, terminated):
+    """agent_update on inputs known to be finite (a batch checks all of its own first)."""
+    p, pend, ws = s.p, s.pend, s.ws
     if pend.memory[PENDING] == 1 and same_values(obs, pend.obs) and same_values(action, pend.action):
         command, home = pend.memory[COMMAND], pend.memory[HOME]
     else:

@@ -50,7 +50,6 @@ class BarJointVectorEnv(RuleVectorEnv):
         self._obs = np.zeros((n, self.single_observation_space.shape[0]), dtype=np.float32)
         self._rewards, self._lengths = np.zeros(n), np.zeros(n)
         self._terminated, self._truncated = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
-        self._entries: dict = {}  # the compiled step (rvq.fast.envs.entry)
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         options, mask = self._reset_mask(options)

@@ -39,6 +39,7 @@ class RuleVectorEnv(VectorEnv):
         self._generators: list[np.random.Generator | None] = [None] * self.num_envs
         self._table: np.ndarray | None = None
         self._ready = False  # every sub-environment reset once (and not closed since)
+        self._entries: dict = {}  # compiled steps, called without numba's dispatch (rvq.fast.envs.entry)
 
     def __getstate__(self) -> dict[str, Any]:
         # the kernels' namespace is a module, and the compiled steps and Generator table are this process's

@@ -49,7 +49,6 @@ class NavigationVectorEnv(RuleVectorEnv):
         self._bumped, self._success = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
         self._fractions = np.zeros(n)
         self._no_success = np.zeros(0, dtype=np.bool_)  # infos=False: the step skips in_goal
-        self._entries: dict = {}  # the compiled step by the actions' dtype (rvq.fast.envs.entry)
 
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         options, mask = self._reset_mask(options)
