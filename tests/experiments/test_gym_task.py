@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from rvq.agents import load_agent
 from rvq.cli.main import main
 from rvq.engine.episodes import EpisodeStats
 from rvq.engine.gym import judged_success
@@ -189,3 +190,38 @@ def test_the_gym_runs_anneal_by_default_and_constant_rates_are_one_setting_away(
         runs[name] = ((out / "episodes.csv").read_text(), tomllib.loads((out / "config.toml").read_text()))
     assert runs["default"][1]["alpha_end"] == 0.1 and runs["default"][1]["epsilon_end"] == 0.1
     assert len({text for text, _ in runs.values()}) == 3  # each schedule trains differently
+
+
+def _final_checkpoint(tmp_path, name, *settings):
+    out = tmp_path / name
+    argv = ["train", "gym:Pendulum-v1", "--agent", "q", "--seeds", "1", "--episodes", "6", "--no-warmup",
+            "--set", "q.obs_low=[-1,-1,-8]", "--set", "q.obs_high=[1,1,8]", "--set", "eval_episodes=3",
+            "--engine", "reference", "--workers", "1", "--no-progress", "--out", str(out), *settings]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    return summary["checkpoints"][-1], load_agent(out / "agents" / "seed_000.npz").q
+
+
+def test_a_checkpoints_score_does_not_depend_on_the_evaluation_schedule(tmp_path):
+    # Pendulum starts at a random angle: the evaluation episodes a checkpoint plays come from its own mark
+    often, q_often = _final_checkpoint(tmp_path, "often", "--set", "eval_every=1")
+    rarely, q_rarely = _final_checkpoint(tmp_path, "rarely", "--set", "eval_every=4")
+    assert np.array_equal(q_often, q_rarely)  # evaluating never changes what is learnt
+    assert often["episode"] == rarely["episode"] == 6
+    assert often["greedy_return"] == rarely["greedy_return"]
+
+
+def test_a_step_budgets_checkpoints_do_not_depend_on_the_schedule(tmp_path):
+    budget = ["--set", "steps=1200"]
+    fine, _ = _final_checkpoint(tmp_path, "fine", *budget, "--set", "eval_every_steps=200")
+    coarse, _ = _final_checkpoint(tmp_path, "coarse", *budget, "--set", "eval_every_steps=600")
+    assert fine["env_steps"] == coarse["env_steps"] == 1200
+    assert fine["greedy_return"] == coarse["greedy_return"]
+
+
+def test_each_mark_plays_its_own_evaluation_episodes():
+    from rvq.engine.seeding import evaluation_resets
+
+    assert evaluation_resets(7, 10, 3) == evaluation_resets(7, 10, 5)[:3]  # more episodes extend, not reshuffle
+    assert evaluation_resets(7, 10, 3) != evaluation_resets(7, 20, 3)
+    assert evaluation_resets(7, 10, 3) != evaluation_resets(8, 10, 3)

@@ -26,7 +26,7 @@ from rvq.engine.episodes import SeedRun
 from rvq.engine.gym import greedy_metrics
 from rvq.engine.outputs import write_outputs
 from rvq.engine.pool import map_seeds
-from rvq.engine.seeding import run_seeds
+from rvq.engine.seeding import evaluation_resets, run_seeds
 from rvq.errors import ConfigError
 from rvq.experiments.gym_task import GymTaskConfig, success_rule
 from rvq.report.summary import summarise
@@ -80,23 +80,27 @@ class GymBaselineSeedRun(SeedRun):
 
 
 def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaselineSeedRun:
-    """Train and evaluate one seed (the seeds as rvq.baselines.sb3.train_seed draws them)."""
+    """Train and evaluate one seed: the model seeded as rvq.baselines.sb3.train_seed seeds it, the evaluation
+    episodes those of rvq's own run of the seed."""
     sb3, torch = require_sb3()
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.monitor import Monitor
 
     torch.set_num_threads(1)  # small networks: the cores belong to the seeds
     clock_start = time.perf_counter()
-    algo_seed, eval_seed, _ = run_seeds(cfg.base_seed, seed, 3)
+    # the third stream is the evaluation seed of rvq's own run of this seed (rvq.engine.gym.train_gym_seed)
+    algo_seed, _, eval_seed = run_seeds(cfg.base_seed, seed, 3)
     task = cfg.task
     train_env = Monitor(task.make_env())
     model = build_model(cfg, train_env, algo_seed, sb3)
     eval_env = task.make_env()
-    eval_env.reset(seed=eval_seed)
     cap, threshold = task.steps_cap(eval_env), task.reward_threshold(eval_env)
     policy = DeterministicPolicy(model)
+    # the same evaluation episodes at each mark as rvq's run of the same seed (rvq.engine.gym)
     callback = checkpoint_callback(
-        BaseCallback, cfg.checkpoints, lambda _model: greedy_metrics(eval_env, policy, cfg.eval_episodes, cap, threshold),
+        BaseCallback, cfg.checkpoints,
+        lambda model: greedy_metrics(eval_env, policy, evaluation_resets(eval_seed, model.num_timesteps, cfg.eval_episodes),
+                                     cap, threshold),
         clock_start)
     agent_path = learn_and_save(model, cfg.steps, callback, out, seed)
     returns = np.array([ep["r"] for ep in callback.episodes], dtype=np.float64)

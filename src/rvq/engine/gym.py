@@ -23,7 +23,7 @@ import numpy as np
 from rvq.agents import make_agent
 from rvq.engine import monitor
 from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
-from rvq.engine.seeding import run_seeds
+from rvq.engine.seeding import evaluation_resets, run_seeds
 
 
 def judged_success(stats: EpisodeStats, threshold: float | None) -> float:
@@ -35,12 +35,13 @@ def judged_success(stats: EpisodeStats, threshold: float | None) -> float:
     return math.nan
 
 
-def greedy_metrics(eval_env: Any, agent: Any, episodes: int, cap: int, threshold: float | None) -> dict:
-    """A checkpoint's metrics: the mean greedy return over ``episodes`` episodes, success where the task defines it.
+def greedy_metrics(eval_env: Any, agent: Any, resets: list[int], cap: int, threshold: float | None) -> dict:
+    """A checkpoint's metrics: the mean greedy return over one episode per seed of ``resets``
+    (rvq.engine.seeding.evaluation_resets), success where the task defines it.
 
     ``agent`` needs ``reset()`` and ``greedy(obs)``: an rvq agent, or a baseline's deterministic policy.
     """
-    evals = [run_episode(eval_env, agent, mode="greedy", max_steps=cap) for _ in range(episodes)]
+    evals = [run_episode(eval_env, agent, mode="greedy", max_steps=cap, seed=s) for s in resets]
     judged = np.array([judged_success(e, threshold) for e in evals])
     entry: dict[str, Any] = {}
     defined = judged[~np.isnan(judged)]
@@ -79,7 +80,9 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
     limit is), ``cfg.checkpoints`` are environment steps, and the agent is evaluated after the
     episode that reaches each of them (between episodes, so a training episode is never
     interrupted); each checkpoint records the ``env_steps`` actually taken by then. An episode
-    that passes two checkpoints gives both the same evaluation, so every seed has every checkpoint.
+    that passes two checkpoints is followed by both evaluations, so every seed has every checkpoint.
+    Each checkpoint plays the evaluation episodes of its own mark (rvq.engine.seeding.evaluation_resets),
+    so its score does not depend on the schedule around it.
     """
     env_seed, agent_seed, eval_seed = run_seeds(cfg.base_seed, seed, 3)
     env, eval_env = cfg.make_env(), cfg.make_env()
@@ -90,7 +93,6 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
     budget = getattr(cfg, "steps", 0)
     cols: dict[str, list] = {"steps": [], "return": [], "success": []}
     env.reset(seed=env_seed)
-    eval_env.reset(seed=eval_seed)
     checkpoints, first_success = [], None
     marks = list(cfg.checkpoints)  # episodes, or environment steps with a budget
     done = 0  # environment steps so far
@@ -106,15 +108,11 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
         if success == 1.0 and first_success is None:
             first_success = episode
         reached = done if budget else episode
-        due = 0
-        while len(checkpoints) + due < len(marks) and marks[len(checkpoints) + due] <= reached:
-            due += 1
-        if due:
-            entry = {"episode": episode, **({"env_steps": done} if budget else {}),
-                     **greedy_metrics(eval_env, agent, cfg.eval_episodes, cap, threshold)}
-            for _ in range(due):
-                checkpoints.append(dict(entry))
-                monitor.checkpoint_done(seed, checkpoints[-1])
+        while len(checkpoints) < len(marks) and marks[len(checkpoints)] <= reached:
+            resets = evaluation_resets(eval_seed, marks[len(checkpoints)], cfg.eval_episodes)
+            checkpoints.append({"episode": episode, **({"env_steps": done} if budget else {}),
+                                **greedy_metrics(eval_env, agent, resets, cap, threshold)})
+            monitor.checkpoint_done(seed, checkpoints[-1])
         monitor.episode_done(seed, stats.steps if budget else 1)
     path = save_seed_agent(agent, agent_dir, seed)
     episodes = {"steps": np.array(cols["steps"], dtype=np.int64), "return": np.array(cols["return"], dtype=np.float64),

@@ -21,3 +21,13 @@ def run_generator(base_seed: int, run: int) -> np.random.Generator:
 def run_seeds(base_seed: int, run: int, n: int) -> list[int]:
     """``n`` independent 32-bit integer seeds for run ``run`` (for APIs that take ints, like env.reset)."""
     return [int(s.generate_state(1)[0]) for s in run_seed_sequence(base_seed, run).spawn(n)]
+
+
+def evaluation_resets(eval_seed: int, mark: int, n: int) -> list[int]:
+    """The ``env.reset`` seeds of the ``n`` evaluation episodes at checkpoint ``mark`` (an episode count or an
+    environment step), from the run's evaluation seed and the mark alone.
+
+    A checkpoint's score then depends on the agent and the mark, not on how many evaluations came
+    before it: the last checkpoint of a run plays the same episodes whatever ``eval_every`` is.
+    """
+    return [int(s) for s in np.random.SeedSequence(eval_seed, spawn_key=(mark,)).generate_state(n)]
