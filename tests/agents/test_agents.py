@@ -1,6 +1,8 @@
 """The command agents (Q, SRV-Q, RVQ): actions, eq. (20), eq. (22), commands, greedy, save/load."""
 
 import json
+import struct
+import zipfile
 
 import numpy as np
 import pytest
@@ -272,7 +274,7 @@ def test_locate_inverts_to_action_for_grids(command, offset):
 
 
 def test_greedy_unstick_tries_the_next_best_command():
-    agent = make_agent("q", OBS, ACT, seed=0)
+    agent = make_agent("q", OBS, ACT, {"greedy_unstick": True}, seed=0)
     home = agent.fcmac.home(HERE)
     agent.q[home] = [0.1, 0.4, 0.3, 0.2]  # order of preference: 1, 2, 3, 0
     picks = [agent.commands.locate(agent.greedy(HERE))[0] for _ in range(5)]
@@ -283,15 +285,26 @@ def test_greedy_unstick_tries_the_next_best_command():
     assert agent.commands.locate(agent.greedy(HERE))[0] == 1
 
 
-def test_greedy_without_unstick_repeats():
-    agent = make_agent("q", OBS, ACT, {"greedy_unstick": False}, seed=0)
+def test_greedy_is_the_policy_as_learned_by_default():
+    # the aid is off unless asked for: greedy() and predict(deterministic=True) repeat the best command
+    agent = make_agent("q", OBS, ACT, seed=0)
+    assert agent.config.greedy_unstick is False
     agent.q[agent.fcmac.home(HERE)] = [0.1, 0.4, 0.3, 0.2]
     picks = [agent.commands.locate(agent.greedy(HERE))[0] for _ in range(4)]
     assert picks == [1, 1, 1, 1]
 
 
+def test_predict_deterministic_is_the_plain_greedy_action():
+    # what SB3's evaluate_policy calls: a stuck robot keeps its best command, as the policy learned it
+    agent = make_agent("rvq", OBS, ACT, seed=0)
+    agent.q[agent.fcmac.home(HERE)] = [0.1, 0.4, 0.3, 0.2]
+    actions = [agent.predict(HERE, deterministic=True)[0] for _ in range(3)]
+    assert all(np.array_equal(a, agent.greedy(HERE)) for a in actions)
+    assert {agent.commands.locate(a)[0] for a in actions} == {1}
+
+
 def test_reset_forgets_the_greedy_record():
-    agent = make_agent("q", OBS, ACT, seed=0)
+    agent = make_agent("q", OBS, ACT, {"greedy_unstick": True}, seed=0)
     agent.q[agent.fcmac.home(HERE)] = [0.1, 0.4, 0.3, 0.2]
     agent.greedy(HERE)
     agent.reset()
@@ -377,11 +390,18 @@ def test_random_bytes_are_rejected(tmp_path):
 
 
 def test_flipped_byte_is_rejected(saved, tmp_path):
-    data = bytearray(saved[0].read_bytes())
-    data[len(data) // 2] ^= 0xFF
-    bad = tmp_path / "flipped.npz"
-    bad.write_bytes(bytes(data))
-    assert_rejected(bad)
+    # a byte of each member's stored data (the header fields zip itself ignores are not a corruption)
+    data = saved[0].read_bytes()
+    with zipfile.ZipFile(saved[0]) as archive:
+        members = archive.infolist()
+    for member in members:
+        name_len, extra_len = struct.unpack("<HH", data[member.header_offset + 26:member.header_offset + 30])
+        start = member.header_offset + 30 + name_len + extra_len
+        flipped = bytearray(data)
+        flipped[start + member.compress_size // 2] ^= 0xFF
+        bad = tmp_path / f"flipped-{member.filename}.npz"
+        bad.write_bytes(bytes(flipped))
+        assert_rejected(bad)
 
 
 def test_wrong_format_version_is_rejected(saved, tmp_path):

@@ -26,7 +26,7 @@ CELL = dict(q_features="cell")
 CASES = {
     "q": ("q", QConfig(commands=4)),
     "q-cell-boltzmann-behaviour": ("q", QConfig(commands=8, exploration="boltzmann", target="behaviour", **CELL)),
-    "q-tilings3-moved": ("q", QConfig(commands=4, tilings=3, q_update="moved", greedy_unstick=False)),
+    "q-tilings3-moved-unstick": ("q", QConfig(commands=4, tilings=3, q_update="moved", greedy_unstick=True)),
     "srv": ("srv", SRVQConfig(commands=4)),
     "srv-ml-cell": ("srv", SRVQConfig(commands=4, critic="ml", **CELL)),
     "srv-paper-tilings2": ("srv", SRVQConfig(commands=8, reinforcement="paper", tilings=2)),

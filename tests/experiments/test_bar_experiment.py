@@ -311,7 +311,7 @@ def test_bar_run_writes_the_navigation_files_and_both_agents(bar_folder):
     assert len(rows) == CFG.seeds * CFG.trials
     assert all(1 <= int(r[2]) <= 120 for r in rows)
     header, cps = read_csv(out / "checkpoints.csv")
-    assert header[:3] == ["seed", "episode", "greedy_success"]
+    assert header[:3] == ["seed", "episode", "greedy_success"]  # the policy as learned leads
     assert len(cps) == CFG.seeds * len(CFG.checkpoints)
     data = json.loads((out / "summary.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
     assert data["experiment"] == "bar" and data["episode_unit"] == "trial"
@@ -321,7 +321,7 @@ def test_bar_run_writes_the_navigation_files_and_both_agents(bar_folder):
     assert data["optimal_path_length"] == pytest.approx(656.23, abs=0.01)
     assert [c["episode"] for c in data["checkpoints"]] == [2, 4]
     assert data["final"]["greedy_success"] == summary["final"]["greedy_success"]
-    for key in ("greedy_success", "greedy_plain_success", "epsilon_success", "greedy_steps"):
+    for key in ("greedy_aided_success", "greedy_success", "epsilon_success", "greedy_aided_steps"):
         assert key in data["final"]
     names = sorted(p.name for p in (out / "agents").iterdir())
     assert names == ["seed_000_master.npz", "seed_000_slave.npz", "seed_001_master.npz", "seed_001_slave.npz"]
@@ -338,20 +338,24 @@ def test_saved_team_replays_its_final_greedy_evaluation(bar_folder):
     header, cps = read_csv(out / "checkpoints.csv")
     col = {k: i for i, k in enumerate(header)}
     for seed, (master, slave) in trained.items():
-        # the trained agents evaluate with their config's unstick aid; the replay asks for it
+        # the trained agents' own greedy policy is the plain one; the aided replay matches the aided evaluation
         trace, stats, _ = greedy_team_trace(out, seed, unstick=True)
+        for agent in (master, slave):
+            agent.config = dataclasses.replace(agent.config, greedy_unstick=True)
         env = CFG.env.make()
         env.reset(seed=0)
         mine: list = []
         live = run_trial(env, master, slave, mode="greedy", max_cycles=CFG.env.max_cycles, trace=mine)
+        for agent in (master, slave):
+            agent.config = dataclasses.replace(agent.config, greedy_unstick=False)
         assert stats == live and trace == mine
         final = [r for r in cps if int(r[col["seed"]]) == seed][-1]
-        assert float(final[col["greedy_success"]]) == float(stats.success)
+        assert float(final[col["greedy_aided_success"]]) == float(stats.success)
         # by default the replay is the policy as learned, the final plain greedy evaluation
         _, plain, _ = greedy_team_trace(out, seed)
-        assert float(final[col["greedy_plain_success"]]) == float(plain.success)
+        assert float(final[col["greedy_success"]]) == float(plain.success)
         if plain.success:
-            assert float(final[col["greedy_plain_steps"]]) == plain.steps
+            assert float(final[col["greedy_steps"]]) == plain.steps
 
 
 # --- transfer ------------------------------------------------------------------------------

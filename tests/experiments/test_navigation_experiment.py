@@ -18,8 +18,8 @@ from rvq.report.summary import summarise
 
 EPISODE_COLUMNS = ["seed", "episode", "steps", "return", "success", "path_length", "bumps"]
 CHECKPOINT_KEYS = ["episode", "greedy_success", "greedy_steps", "greedy_path_length", "greedy_path_ratio",
-                   "greedy_plain_success", "greedy_plain_steps", "greedy_plain_path_length",
-                   "greedy_plain_path_ratio", "epsilon_success", "epsilon_steps"]
+                   "greedy_aided_success", "greedy_aided_steps", "greedy_aided_path_length",
+                   "greedy_aided_path_ratio", "epsilon_success", "epsilon_steps"]
 
 
 def config(**values) -> NavigationConfig:
@@ -102,7 +102,7 @@ def test_seed_run_shape_and_checkpoints(seed0):
     assert [c["episode"] for c in run.checkpoints] == [10, 20, 30]
     for c in run.checkpoints:
         assert list(c) == CHECKPOINT_KEYS
-        for label in ("greedy", "greedy_plain"):
+        for label in ("greedy_aided", "greedy"):
             assert c[f"{label}_success"] in (0.0, 1.0)
             assert math.isnan(c[f"{label}_steps"]) == (c[f"{label}_success"] == 0.0)
         assert 0.0 <= c["epsilon_success"] <= 1.0
@@ -189,7 +189,7 @@ def test_checkpoints_csv_agrees_with_the_summary(folders):
     for cp in summary["checkpoints"]:
         at = [r for r in rows if int(r[col["episode"]]) == cp["episode"]]
         assert len(at) == CFG.seeds
-        for key in ("greedy_success", "greedy_plain_success", "epsilon_success"):
+        for key in ("greedy_aided_success", "greedy_success", "epsilon_success"):
             assert cp[key] == pytest.approx(np.mean([float(r[col[key]]) for r in at]))
         steps = [float(r[col["greedy_steps"]]) for r in at if r[col["greedy_steps"]] != ""]
         assert cp["greedy_steps"]["n"] == len(steps)
@@ -209,7 +209,7 @@ def test_summary_json(folders):
     assert [c["episode"] for c in summary["checkpoints"]] == [10, 20, 30]
     assert summary["final"] == summary["checkpoints"][-1]
     for cp in summary["checkpoints"]:
-        for key in ("greedy_success", "greedy_plain_success", "epsilon_success"):
+        for key in ("greedy_aided_success", "greedy_success", "epsilon_success"):
             assert 0.0 <= cp[key] <= 1.0
         assert set(cp["greedy_steps"]) == {"median", "q25", "q75", "n"}
     # consistent with episodes.csv
@@ -244,7 +244,7 @@ def test_saved_agents_act_like_the_trained_ones(folders, seed0):
 
 def hand_run(seed, first, greedy_steps, greedy_success, steps_total=10):
     steps = np.full(2, steps_total // 2, dtype=np.int64)
-    cps = [{"episode": e, "greedy_success": s, "greedy_plain_success": 0.0, "epsilon_success": 0.5,
+    cps = [{"episode": e, "greedy_aided_success": s, "greedy_success": 0.0, "epsilon_success": 0.5,
             "greedy_steps": g} for e, g, s in zip((10, 20), greedy_steps, greedy_success)]
     return SeedRun(seed, {"steps": steps}, cps, first)
 
@@ -260,8 +260,8 @@ def test_summarise_medians_iqrs_and_rates():
     assert first["greedy_steps"] == {"median": 60.0, "q25": 50.0, "q75": 80.0, "n": 3}
     # 40, 50, 60: linear quartiles
     assert final["greedy_steps"] == {"median": 50.0, "q25": 45.0, "q75": 55.0, "n": 3}
-    assert first["greedy_success"] == 0.75 and final["greedy_success"] == 0.75
-    assert first["greedy_plain_success"] == 0.0 and first["epsilon_success"] == 0.5
+    assert first["greedy_aided_success"] == 0.75 and final["greedy_aided_success"] == 0.75
+    assert first["greedy_success"] == 0.0 and first["epsilon_success"] == 0.5
     assert "greedy_path_ratio" not in first  # only the metrics the seeds reported
     # first successes 3, never, 12, 7: the never counts as infinitely late -> median of (3, 7, 12, inf)
     assert s["first_success"] == [3, None, 12, 7]

@@ -74,8 +74,8 @@ CASES = {
     "rvq-gate": config("rvq", env=dict(layout="bar_gate", max_cycles=150), pretrain_master=5, trials=4, eval_every=2),
     # agent options with code paths of their own
     "srv-ml-cell": config("srv", master=dict(critic="ml"), slave=dict(q_features="cell")),
-    "q-cell-no-unstick": config("q", master=dict(q_features="cell", greedy_unstick=False),
-                                slave=dict(greedy_unstick=False)),
+    "q-cell-unstick": config("q", master=dict(q_features="cell", greedy_unstick=True),
+                             slave=dict(greedy_unstick=True)),
     "rvq-stuck-repeat-mean-offset": config("rvq", master=dict(stuck_target="repeat", mean_offset_rate=0.5),
                                            slave=dict(stuck_target="switch")),
     "rvq-boltzmann-tilings2": config("rvq", master=dict(exploration="boltzmann", tilings=2),
@@ -126,7 +126,7 @@ def test_cases_pass_the_gate_and_miss_it_so_every_metric_is_compared(runs):
     fast_runs = [runs(name)[1] for name in CASES]
     successes = np.concatenate([r.episodes["success"] for r in fast_runs])
     assert successes.any() and not successes.all()
-    for policy in ("greedy", "greedy_plain", "epsilon"):
+    for policy in ("greedy_aided", "greedy", "epsilon"):
         rates = {c[f"{policy}_success"] for r in fast_runs for c in r.checkpoints}
         assert 0.0 in rates and max(rates) > 0.0, policy
 

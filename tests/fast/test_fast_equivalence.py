@@ -64,7 +64,7 @@ CASES = {
     "q4-cell-tilings3-boltzmann-behaviour": config("q4", q=dict(CELL, tilings=3, exploration="boltzmann",
                                                                  target="behaviour")),
     "rvq-boltzmann-behaviour": config("rvq", rvq=dict(exploration="boltzmann", target="behaviour")),
-    "q4-moved-no-unstick": config("q4", q=dict(q_update="moved", greedy_unstick=False)),
+    "q4-moved-unstick": config("q4", q=dict(q_update="moved", greedy_unstick=True)),
     "rvq-moved": config("rvq", rvq=dict(q_update="moved")),
     # the sojourn-time (semi-Markov) Q update, and the units' reward scale
     "q8-sojourn": config("q8", q=dict(sojourn=True)),
@@ -154,7 +154,7 @@ def test_cases_reach_the_goal_and_miss_it_so_every_metric_is_compared(runs):
     fast_runs = [runs(name)[1] for name in CASES]
     successes = np.concatenate([r.episodes["success"] for r in fast_runs])
     assert successes.any() and not successes.all()
-    for policy in ("greedy", "greedy_plain", "epsilon"):
+    for policy in ("greedy_aided", "greedy", "epsilon"):
         rates = {c[f"{policy}_success"] for r in fast_runs for c in r.checkpoints}
         assert 0.0 in rates and max(rates) > 0.0, policy
 

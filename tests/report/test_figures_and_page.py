@@ -92,8 +92,8 @@ def test_filming_trace_grabs_a_frame_per_position():
 
 
 def _summary(success, ratio):
-    return {"final_per_seed": {"greedy_success": [1.0] * len(success), "greedy_plain_success": success,
-                               "greedy_path_ratio": [1.0] * len(ratio), "greedy_plain_path_ratio": ratio}}
+    return {"final_per_seed": {"greedy_aided_success": [1.0] * len(success), "greedy_success": success,
+                               "greedy_aided_path_ratio": [1.0] * len(ratio), "greedy_path_ratio": ratio}}
 
 
 def test_interval_estimates_are_the_plain_greedy_policys(tmp_path):
@@ -115,8 +115,8 @@ def test_fig7_marks_beyond_the_run_do_not_stretch_its_axis(tmp_path, monkeypatch
     folder.mkdir()
     (folder / "episodes.csv").write_text("seed,episode,steps\n" + "".join(f"0,{e},{100 - e}\n" for e in range(1, 41)))
     summary = {"agent": "rvq", "label": "short", "episode_unit": "trial", "seeds": 1, "checkpoints": [
-        {"episode": 40, "greedy_steps": {"median": 30.0, "q25": 30.0, "q75": 30.0},
-         "greedy_plain_steps": {"median": 35.0, "q25": 35.0, "q75": 35.0}}]}
+        {"episode": 40, "greedy_aided_steps": {"median": 30.0, "q25": 30.0, "q75": 30.0},
+         "greedy_steps": {"median": 35.0, "q25": 35.0, "q75": 35.0}}]}
     (folder / "summary.json").write_text(json.dumps(summary))
     axes = []
     original = plots._pyplot

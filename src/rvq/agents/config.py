@@ -44,8 +44,11 @@ class CommandAgentConfig:
     paper's literal Q-table (it learns far more slowly on the robot tasks: docs/reproduction.md)."""
     q_update: Literal["always", "moved"] = "always"
     """``moved``: skip the Q update when the observation did not change (the paper's remedy: update Q only when the move took effect)."""
-    greedy_unstick: bool = True
-    """Greedy deadlock remedy: when a greedy step left the observation unchanged, try the next-best command."""
+    greedy_unstick: bool = False
+    """An evaluation-time aid, off by default so that ``greedy()`` and ``predict(deterministic=True)`` are the
+    policy as learned: when a greedy step left the observation unchanged (a deadlock against an obstacle),
+    try the next-best command. The robot tasks report greedy success with it (``greedy_aided_*``) beside the
+    plain figure (``greedy_*``), never instead of it; it changes no training step."""
     q_step: Literal["lms", "normalised"] = "lms"
     """How eq. (20)'s error is spread over the FCMAC memberships b_i: ``lms`` adds alpha * error * b_i to
     each active cell, so Q(x, a) itself moves by alpha * error * sum_i b_i^2, a fraction that shrinks with

@@ -119,10 +119,10 @@ def _report(summary: dict, args: argparse.Namespace, out: Path, unit: str) -> No
     if args.json:
         print_json(summary)
     final = summary["final"]
-    # the policy as learned leads; the evaluation-time unstick aid stands beside it (issue 13)
-    steps = final["greedy_plain_steps"]["median"]
-    print(f"{summary['agent']}: greedy success {final['greedy_plain_success']:.2f} (with the unstick aid "
-          f"{final['greedy_success']:.2f}), median greedy steps {_shown(steps, 1)} "
+    # the policy as learned leads; the evaluation-time unstick aid stands beside it
+    steps = final["greedy_steps"]["median"]
+    print(f"{summary['agent']}: greedy success {final['greedy_success']:.2f} (with the unstick aid "
+          f"{final['greedy_aided_success']:.2f}), median greedy steps {_shown(steps, 1)} "
           f"(geometric minimum {summary['optimal_steps']}), median first success {unit} "
           f"{_shown(summary['first_success_median'])}; wrote {out}", file=sys.stderr)
 

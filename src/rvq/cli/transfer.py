@@ -42,9 +42,9 @@ def run(args: argparse.Namespace) -> int:
                                engine=args.engine, progress=not args.no_progress)
     if args.json:
         print_json(summary)
-    # plain greedy (the policy as learned) leads, the unstick aid in brackets (issue 13)
+    # plain greedy (the policy as learned) leads, the unstick aid in brackets
     def greedy(part: dict) -> str:
-        return f"{part['greedy_plain_success']:.2f} (with unstick {part['greedy_success']:.2f})"
+        return f"{part['greedy_success']:.2f} (with unstick {part['greedy_aided_success']:.2f})"
 
     z = summary["zero_shot"]
     line = f"bar x{args.bar_scale:g}: zero-shot greedy {greedy(z)}, epsilon {z['epsilon_success']:.2f}"

@@ -121,14 +121,16 @@ def _undone_by_bar(violation: str | None) -> bool:
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
-    greedy = {}
-    for label, flag in (("greedy", True), ("greedy_plain", False)):
+    played = {}
+    # the aided trial first, as it always was, so the evaluation environment's draws are unchanged
+    for label, flag in (("greedy_aided", True), ("greedy", False)):
         saved = (master.config, slave.config)
         master.config = dataclasses.replace(master.config, greedy_unstick=flag)
         slave.config = dataclasses.replace(slave.config, greedy_unstick=flag)
         g = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles)
         master.config, slave.config = saved
-        greedy[label] = (g.steps, g.success)
+        played[label] = (g.steps, g.success)
+    greedy = {"greedy": played["greedy"], "greedy_aided": played["greedy_aided"]}  # the policy as learned first
     eps = [run_trial(env, master, slave, mode="epsilon", max_cycles=cfg.env.max_cycles, rng=rng,
                      epsilon=cfg.eval_epsilon) for _ in range(cfg.eval_epsilon_episodes)]
     return team_metrics(greedy, [(e.steps, e.success) for e in eps], min_steps)

@@ -45,7 +45,7 @@ class RunPlan(NamedTuple):
 
 
 class RunRecord(NamedTuple):
-    """Per training episode, and per checkpoint x evaluation episode (greedy, greedy_plain, then epsilon)."""
+    """Per training episode, and per checkpoint x evaluation episode (greedy_aided, greedy, then epsilon)."""
 
     steps: np.ndarray
     returns: np.ndarray
@@ -131,7 +131,8 @@ def pretrain_master(master, m, pretrain_env, episodes: int, max_cycles: int) -> 
 
 def _team_checkpoint(trials, cfg: Any, min_steps: int) -> dict:
     """bar.evaluate_team on the compiled trials (``cfg``: ``eval_epsilon``, ``eval_epsilon_episodes``)."""
-    greedy = {"greedy": trials.evaluate(-1.0, 1), "greedy_plain": trials.evaluate(-1.0, 0)}
+    aided = trials.evaluate(-1.0, 1)  # played before the plain trial, as the reference engine does
+    greedy = {"greedy": trials.evaluate(-1.0, 0), "greedy_aided": aided}
     eps = [trials.evaluate(float(cfg.eval_epsilon), -1) for _ in range(cfg.eval_epsilon_episodes)]
     return bar.team_metrics(greedy, eps, min_steps)
 
@@ -173,7 +174,7 @@ def _navigation_checkpoint(record, i: int, optimal: float) -> dict:
         return EpisodeStats(int(record.eval_steps[i, e]), 0.0, bool(record.eval_success[i, e]),
                             float(record.eval_path_length[i, e]), 0)
 
-    greedy = {"greedy": stats(0), "greedy_plain": stats(1)}
+    greedy = {"greedy": stats(1), "greedy_aided": stats(0)}
     return checkpoint_metrics(greedy, [stats(e) for e in range(2, record.eval_steps.shape[1])], optimal)
 
 

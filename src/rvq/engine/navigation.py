@@ -32,12 +32,14 @@ def evaluate(cfg: Any, agent, env, optimal: float, rng: np.random.Generator) -> 
     policy's random actions.
     """
     steps_cap = cfg.env.max_episode_steps
-    greedy = {}
+    played = {}
     unstick = agent.config.greedy_unstick
-    for label, flag in (("greedy", True), ("greedy_plain", False)):
+    # the aided episode is played first, as it always was, so the evaluation environment's draws are unchanged
+    for label, flag in (("greedy_aided", True), ("greedy", False)):
         agent.config = dataclasses.replace(agent.config, greedy_unstick=flag)
-        greedy[label] = run_episode(env, agent, mode="greedy", max_steps=steps_cap)
+        played[label] = run_episode(env, agent, mode="greedy", max_steps=steps_cap)
     agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
+    greedy = {"greedy": played["greedy"], "greedy_aided": played["greedy_aided"]}  # the policy as learned first
     eps = [run_episode(env, agent, mode="epsilon", max_steps=steps_cap, rng=rng, epsilon=cfg.eval_epsilon)
            for _ in range(cfg.eval_epsilon_episodes)]
     return checkpoint_metrics(greedy, eps, optimal)

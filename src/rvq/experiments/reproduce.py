@@ -279,16 +279,12 @@ def _seed_successes(result) -> list[float]:
     return [float(ok) for ok in np.abs(final - result.maximiser) <= result.config.tolerance]
 
 
-def _plain_ratio_key(per: dict) -> str:
-    return ratio_key(per).replace("greedy_", "greedy_plain_", 1)
-
-
 def _stat_row(name: str, s: dict, extra: list | None = None) -> list:
     # the headline is the policy as learned (plain greedy); the unstick aid stands beside it
     per = s["final_per_seed"]
-    return [name, s["seeds"], f"{s['final']['greedy_plain_success']:.2f}", f"{s['final']['greedy_success']:.2f}",
-            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_plain_steps"])),
-            fmt_stat(describe(per[_plain_ratio_key(per)]), 3), "-" if s["first_success_median"] is None else s["first_success_median"], *(extra or [])]
+    return [name, s["seeds"], f"{s['final']['greedy_success']:.2f}", f"{s['final']['greedy_aided_success']:.2f}",
+            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_steps"])),
+            fmt_stat(describe(per[ratio_key(per)]), 3), "-" if s["first_success_median"] is None else s["first_success_median"], *(extra or [])]
 
 
 HEADER = ["run", "seeds", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "greedy steps",
@@ -310,7 +306,7 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
     write_gif(film[0].frames, figs / "nav_rvq.gif", **GIF)
     film_text = f"{film[2]} steps, goal reached" if film[1] else f"no goal in {film[2]} steps"
     remedies = list(NAVIGATION_REMEDIES)
-    steps = {k: nav[k]["final_per_seed"]["greedy_plain_steps"] for k in ("rvq", "srv", "q4")}
+    steps = {k: nav[k]["final_per_seed"]["greedy_steps"] for k in ("rvq", "srv", "q4")}
     r_med, s_med, q_med = (describe(steps[k])["median"] for k in ("rvq", "srv", "q4"))
     opt = rvq["optimal_steps"]
     shorter, earlier, beats = (fewer(steps["rvq"], steps["srv"]), fewer(rvq["first_success"], srv["first_success"]),
@@ -324,7 +320,7 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
         ["RVQ's continuous heading beats fixed headings (q4)",
          f"RVQ {r_med} vs q4 {q_med} greedy steps (median); {beats.interval}", beats],
     ]
-    aided = {k: nav[k]["final_per_seed"]["greedy_steps"] for k in ("rvq", "srv", "q4")}
+    aided = {k: nav[k]["final_per_seed"]["greedy_aided_steps"] for k in ("rvq", "srv", "q4")}
     aided_text = (f"with the unstick aid, P(RVQ shorter than SRV) {fewer(aided['rvq'], aided['srv']).estimate}, "
                   f"than q4 {fewer(aided['rvq'], aided['q4']).estimate}")
     return [
@@ -380,10 +376,10 @@ def _bar_section(out: Path, bars: dict) -> list:
         rows.append(_stat_row(name, s))
         fig7.append([name, _steps_window(s, 0, 100), _steps_window(s, 100, 450), _steps_window(s, 450, 10**9)])
     best = bars["rvq master first"]
-    ratio = describe(best["final_per_seed"]["greedy_plain_step_ratio"])
-    passed, aided = best["final"]["greedy_plain_success"], best["final"]["greedy_success"]
-    scratch = bars["rvq from scratch"]["final"]["greedy_plain_success"]
-    literal = bars["rvq from scratch, paper (no credit remedy)"]["final"]["greedy_plain_success"]
+    ratio = describe(best["final_per_seed"]["greedy_step_ratio"])
+    passed, aided = best["final"]["greedy_success"], best["final"]["greedy_aided_success"]
+    scratch = bars["rvq from scratch"]["final"]["greedy_success"]
+    literal = bars["rvq from scratch, paper (no credit remedy)"]["final"]["greedy_success"]
     return [
         ("h2", "Two robots and a bar (Section IV, Figs. 6-7)"),
         ("p", f"`rvq.envs.bar_carry_v0`, default gate layout; geometric minimum {best['optimal_steps']} master steps. "
@@ -417,15 +413,15 @@ def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str,
     src = out / "bar" / folder_name("rvq master first")
     s = transfer.run(src, 1.5, rc.transfer_trials, out / "transfer", workers=workers, engine=engine, progress=progress)
     z = s["zero_shot"]
-    rows = [["zero-shot", f"{z['greedy_plain_success']:.2f}", f"{z['greedy_success']:.2f}", f"{z['epsilon_success']:.2f}",
+    rows = [["zero-shot", f"{z['greedy_success']:.2f}", f"{z['greedy_aided_success']:.2f}", f"{z['epsilon_success']:.2f}",
              "-"]]
     names = {"fine_tuned": "fine-tuned, both learning", "fine_tuned_frozen": "fine-tuned, master frozen",
              "fresh": "fresh team"}
     for part in transfer.PARTS:
         if part in s:
             p = s[part]
-            rows.append([f"{names[part]} ({rc.transfer_trials} trials)", f"{p['greedy_plain_success']:.2f}",
-                         f"{p['greedy_success']:.2f}", f"{p['epsilon_success']:.2f}", f"{p['steps_per_trial_last10']['median']:.0f}"])
+            rows.append([f"{names[part]} ({rc.transfer_trials} trials)", f"{p['greedy_success']:.2f}",
+                         f"{p['greedy_aided_success']:.2f}", f"{p['epsilon_success']:.2f}", f"{p['steps_per_trial_last10']['median']:.0f}"])
     return [("h2", "The 1.5x bar (Section IV, last demonstration)"),
             ("p", "Teams trained with the normal bar (master first) face a bar 1.5 times longer: as they are, after "
                   "fine-tuning with both robots learning (the paper's retraining), after fine-tuning with the "

@@ -108,15 +108,15 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
         "bar_scale": bar_scale,
         "fine_tune_trials": trials,
         "seeds": len(rows),
-        "zero_shot": {"greedy_plain_success": rate("zero_shot", "greedy_plain_success"),
-                      "greedy_success": rate("zero_shot", "greedy_success"),
+        "zero_shot": {"greedy_success": rate("zero_shot", "greedy_success"),
+                      "greedy_aided_success": rate("zero_shot", "greedy_aided_success"),
                       "epsilon_success": rate("zero_shot", "epsilon_success"),
                       "greedy_steps": median_iqr([r["zero_shot"]["greedy_steps"] for r in rows])},
     }
     if trials > 0:
         for part in PARTS:
-            summary[part] = {"greedy_plain_success": rate(part, "greedy_plain_success"),
-                             "greedy_success": rate(part, "greedy_success"),
+            summary[part] = {"greedy_success": rate(part, "greedy_success"),
+                             "greedy_aided_success": rate(part, "greedy_aided_success"),
                              "epsilon_success": rate(part, "epsilon_success"),
                              "greedy_steps": median_iqr([r[part]["greedy_steps"] for r in rows]),
                              "steps_per_trial_last10": median_iqr([np.mean(r[f"{part}_steps_per_trial"][-10:])

@@ -56,8 +56,8 @@ def layout_runs(rc: Any) -> dict[str, dict]:
 
 def _row(name: str, s: dict, ratio: str) -> list:
     per = s["final_per_seed"]
-    return [name, s["seeds"], f"{s['final']['greedy_plain_success']:.2f}", f"{s['final']['greedy_success']:.2f}",
-            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_plain_steps"])),
+    return [name, s["seeds"], f"{s['final']['greedy_success']:.2f}", f"{s['final']['greedy_aided_success']:.2f}",
+            f"{s['final']['epsilon_success']:.2f}", fmt_stat(describe(per["greedy_steps"])),
             fmt_stat(describe(per[ratio]), 3)]
 
 
@@ -82,24 +82,24 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
     gate = from_mapping(bar.BarConfig, gate_run(rc))
     runs["bar, drawn gate, held-out band"] = (bar.run(gate, out / "bar-gate", workers=workers, engine=engine,
                                                        progress=progress, label="bar drawn gate"),
-                                              "greedy_plain_step_ratio")
+                                              "greedy_step_ratio")
     for agent, data in moving_goal_runs(rc).items():
         cfg = from_mapping(navigation.NavigationConfig, data)
         s = navigation.run(cfg, out / "moving-goal" / agent, workers=workers, engine=engine, progress=progress,
                            label=f"moving goal {agent}")
-        runs[f"moving goal, {agent}"] = (s, "greedy_plain_path_ratio")
+        runs[f"moving goal, {agent}"] = (s, "greedy_path_ratio")
     layouts = {}
     for name, data in layout_runs(rc).items():
         cfg = from_mapping(navigation.NavigationConfig, data)
         layouts[name] = navigation.run(cfg, out / "layouts" / name.replace("/", "-"), workers=workers, engine=engine,
                                        progress=progress, label=f"{name.replace('/', ' ')}")
-    steps = {name: s["final_per_seed"]["greedy_plain_steps"] for name, s in layouts.items()}
+    steps = {name: s["final_per_seed"]["greedy_steps"] for name, s in layouts.items()}
     versus = {name: (None if name.endswith("/rvq") else fewer(steps[name.split("/")[0] + "/rvq"], steps[name]))
               for name in layouts}
-    layout_rows = [[*_row(name.replace("/", ", "), s, "greedy_plain_path_ratio"),
+    layout_rows = [[*_row(name.replace("/", ", "), s, "greedy_path_ratio"),
                     "-" if versus[name] is None else versus[name].estimate] for name, s in layouts.items()]
-    held = runs["bar, drawn gate, held-out band"][0]["final"]["greedy_plain_success"]
-    moving = "; ".join(f"{a} {runs[f'moving goal, {a}'][0]['final']['greedy_plain_success']:.2f}" for a in MOVING_AGENTS)
+    held = runs["bar, drawn gate, held-out band"][0]["final"]["greedy_success"]
+    moving = "; ".join(f"{a} {runs[f'moving goal, {a}'][0]['final']['greedy_success']:.2f}" for a in MOVING_AGENTS)
     return [
         title,
         ("p", "Bar: every reset draws the gate's centre from [150, 350] (training skips [225, 275]); each robot also "

@@ -110,11 +110,11 @@ def train_run(fc, p, tables, ws, world, agent_rng, env_rng, eval_env_rng, eval_p
         if checkpoint == plan.checkpoints.shape[0] or plan.checkpoints[checkpoint] != ep + 1:
             continue
         for e in range(2 + plan.eval_epsilon_episodes):
-            if e == 0:  # "greedy": with the deadlock remedy
+            if e == 0:  # "greedy_aided": with the deadlock remedy
                 unstick, epsilon = True, -1.0
-            elif e == 1:  # "greedy_plain": without it
+            elif e == 1:  # "greedy": the policy as learned
                 unstick, epsilon = False, -1.0
-            else:  # the epsilon policy, with the config's remedy
+            else:  # the epsilon policy, with the config's remedy (off by default)
                 unstick, epsilon = p.greedy_unstick, plan.eval_epsilon
             steps, success, path = eval_episode(fc, p, tables, ws, world, eval_env_rng, eval_policy_rng,
                                                 plan.max_steps, unstick, epsilon, plan.random_low,

@@ -17,11 +17,6 @@ from rvq.report.plots import _pyplot, ratio_key
 from rvq.stats import bootstrap_ci, iqm
 
 
-def _plain(per: dict, key: str) -> str:
-    plain = key.replace("greedy_", "greedy_plain_", 1)
-    return plain if plain in per else key
-
-
 def estimates(values: Sequence[float | None], statistic: Callable, *, seed: int = 0) -> tuple[float, float, float] | None:
     """``(point, low, high)`` of ``statistic`` over the finite values; ``None`` when there are none."""
     arr = np.array([v for v in values if v is not None and np.isfinite(v)], dtype=np.float64)
@@ -35,10 +30,10 @@ def estimates(values: Sequence[float | None], statistic: Callable, *, seed: int 
 def final_intervals(summary: dict) -> dict[str, tuple[float, float, float] | None]:
     """The interval plot's aggregates of one run, by panel title."""
     per = summary["final_per_seed"]
-    ratio = _plain(per, ratio_key(per))
+    ratio = ratio_key(per)
     what = "path length" if "path" in ratio else "steps"
     return {
-        "greedy success (mean over seeds)": estimates(per[_plain(per, "greedy_success")], np.mean),
+        "greedy success (mean over seeds)": estimates(per["greedy_success"], np.mean),
         f"{what} / optimum, median": estimates(per[ratio], np.median),
         f"{what} / optimum, IQM": estimates(per[ratio], iqm),
     }

@@ -69,15 +69,6 @@ def labels_of(folders: list[Path], labels: list[str] | None = None) -> list[str]
     return run_labels(folders, [read_summary(f) for f in folders], labels)
 
 
-def greedy_key(metrics: dict, key: str = "steps") -> str:
-    """``greedy_plain_<key>`` (the policy as learned) where the run has it, else ``greedy_<key>``.
-
-    rvq's runs also report greedy with the unstick aid; baselines have no aid, so their
-    ``greedy_*`` is already plain (docs/baselines.md).
-    """
-    return f"greedy_plain_{key}" if f"greedy_plain_{key}" in metrics else f"greedy_{key}"
-
-
 def budget_text(summary: dict) -> str:
     """What a run trained for: rvq counts episodes (trials), a baseline environment steps."""
     if "algo" in summary:
@@ -154,7 +145,7 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
         left.fill_between(x, q25, q75, color=line.get_color(), alpha=0.2)
         cps = summary["checkpoints"]
         xs = [c["episode"] for c in cps]
-        key = greedy_key(cps[-1])
+        key = "greedy_steps"
         med_g = [c[key]["median"] if c[key]["median"] is not None else np.nan for c in cps]
         lo = [c[key]["q25"] if c[key]["q25"] is not None else np.nan for c in cps]
         hi = [c[key]["q75"] if c[key]["q75"] is not None else np.nan for c in cps]
@@ -257,8 +248,8 @@ def _curves_on_env_steps(folders: list[Path], path: Path, window: int, names: li
         left.fill_between(grid, q25, q75, color=colour, alpha=0.2)
         xs = checkpoint_env_steps(folder)
         cps = summary["checkpoints"]
-        middle.plot(xs, [c[greedy_key(c, "success")] for c in cps], marker="o", ms=3, color=colour, label=label)
-        q25, med, q75 = _spread(cps, greedy_key(cps[-1]))
+        middle.plot(xs, [c["greedy_success"] for c in cps], marker="o", ms=3, color=colour, label=label)
+        q25, med, q75 = _spread(cps, "greedy_steps")
         right.plot(xs, med, marker="o", ms=3, color=colour, label=label)
         right.fill_between(xs, q25, q75, color=colour, alpha=0.2)
     middle.axhline(SUCCESS_FRACTION, color="0.5", ls=":", lw=1, label=f"{SUCCESS_FRACTION:.0%} of seeds")
@@ -324,14 +315,12 @@ def summary_table(folders: list[Path], labels: list[str] | None = None) -> str:
             return missing if value is None else f"{value:.{digits}f}"
 
         steps = from_output_folder(folder)
-        # baselines have no deadlock remedy, so no greedy_plain_* and no aided column (docs/baselines.md);
+        # only the robot tasks' rvq runs report the aid: baselines and gym runs have no aided column,
         # a gym run has no epsilon evaluation, and no success at all where the task defines none
-        aided = f.get("greedy_success") if "greedy_plain_success" in f else None
-        ratio = ratio_key(f)
-        plain_ratio = ratio.replace("greedy_", "greedy_plain_", 1)
-        lines.append(f"| {label} | {s['seeds']} | {number(f.get(greedy_key(f, 'success')), digits=2)} | "
+        aided = f.get("greedy_aided_success")
+        lines.append(f"| {label} | {s['seeds']} | {number(f.get('greedy_success'), digits=2)} | "
                      f"{number(aided, digits=2)} | {number(f.get('epsilon_success'), digits=2)} | "
-                     f"{spread(greedy_key(f))} | {spread(plain_ratio if plain_ratio in f else ratio, 3)} | "
+                     f"{spread('greedy_steps')} | {spread(ratio_key(f), 3)} | "
                      f"{'-' if s.get('first_success_median') is None else s['first_success_median']} | "
                      f"{number(s.get('training_steps_total_median'))} | "
                      f"{number(steps['env_steps_to_greedy_success_095'], 'never')} / "

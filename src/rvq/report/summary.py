@@ -17,9 +17,11 @@ from rvq import __version__
 from rvq.files import finite_json
 
 SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_step_ratio",
-                  "greedy_plain_steps", "greedy_plain_path_ratio", "greedy_plain_step_ratio", "epsilon_steps")
-"""Navigation reports path length / optimal length; the bar, greedy steps / geometric minimum steps."""
-RATE_METRICS = ("greedy_success", "greedy_plain_success", "epsilon_success")
+                  "greedy_aided_steps", "greedy_aided_path_ratio", "greedy_aided_step_ratio", "epsilon_steps")
+"""Navigation reports path length / optimal length; the bar, greedy steps / geometric minimum steps.
+``greedy_*`` is the policy as learned; ``greedy_aided_*`` the same policy with the evaluation-time
+deadlock aid (``greedy_unstick``), which the robot tasks report beside it."""
+RATE_METRICS = ("greedy_success", "greedy_aided_success", "epsilon_success")
 
 
 def summarise(cfg: Any, runs: list, optimal_path_length: float, optimal_steps: int, experiment: str) -> dict:

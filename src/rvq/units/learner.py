@@ -57,7 +57,7 @@ class AgentParams(NamedTuple):
     exploration: int = 0
     target: int = 0
     q_update: int = ALWAYS
-    greedy_unstick: bool = True
+    greedy_unstick: bool = False
     q_step: int = 0
     sojourn: bool = False
     stuck_target: int = BELLMAN
