@@ -27,6 +27,16 @@ def _register_envs() -> None:
         # no max_episode_steps: the environment itself truncates at max_cycles
         register(id="rvq/BarCarryJoint-v0", entry_point="rvq.envs.bar_joint:BarCarryJointEnv",
                  vector_entry_point="rvq.vector.bar:BarJointVectorEnv")
+    # small continuous-control tasks (rvq.envs.control): (id, entry point, time limit, reward threshold)
+    for env_id, entry_point, steps, threshold in (
+        ("rvq/CartPoleContinuous-v0", "rvq.envs.cartpole_continuous:CartPoleContinuousEnv", 500, 475.0),
+        ("rvq/AcrobotContinuous-v0", "rvq.envs.acrobot_continuous:AcrobotContinuousEnv", 500, -100.0),
+        ("rvq/PointMass-v0", "rvq.envs.point_mass:PointMassEnv", 200, None),
+        ("rvq/PlanarReacher-v0", "rvq.envs.reacher:PlanarReacherEnv", 100, None),
+        ("rvq/PointMassObstacle-v0", "rvq.envs.point_mass_obstacle:PointMassObstacleEnv", 300, None),
+    ):
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, max_episode_steps=steps, reward_threshold=threshold)
 
 
 _register_envs()
