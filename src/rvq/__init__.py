@@ -31,9 +31,9 @@ def _register_envs() -> None:
     for env_id, entry_point, steps, threshold in (
         ("rvq/CartPoleContinuous-v0", "rvq.envs.cartpole_continuous:CartPoleContinuousEnv", 500, 475.0),
         ("rvq/AcrobotContinuous-v0", "rvq.envs.acrobot_continuous:AcrobotContinuousEnv", 500, -100.0),
-        ("rvq/PointMass-v0", "rvq.envs.point_mass:PointMassEnv", 200, None),
+        ("rvq/PointMass-v0", "rvq.envs.point_mass:PointMassEnv", 200, 1.0),
         ("rvq/PlanarReacher-v0", "rvq.envs.reacher:PlanarReacherEnv", 100, None),
-        ("rvq/PointMassObstacle-v0", "rvq.envs.point_mass_obstacle:PointMassObstacleEnv", 300, None),
+        ("rvq/PointMassObstacle-v0", "rvq.envs.point_mass_obstacle:PointMassObstacleEnv", 300, 1.0),
     ):
         if env_id not in registry:
             register(id=env_id, entry_point=entry_point, max_episode_steps=steps, reward_threshold=threshold)

@@ -16,9 +16,9 @@ from rvq.errors import ActionError
 TASKS = {
     "rvq/CartPoleContinuous-v0": (4, 1, 500, 475.0),
     "rvq/AcrobotContinuous-v0": (6, 1, 500, -100.0),
-    "rvq/PointMass-v0": (4, 2, 200, None),
+    "rvq/PointMass-v0": (4, 2, 200, 1.0),
     "rvq/PlanarReacher-v0": (8, 2, 100, None),
-    "rvq/PointMassObstacle-v0": (4, 2, 300, None),
+    "rvq/PointMassObstacle-v0": (4, 2, 300, 1.0),
 }
 
 

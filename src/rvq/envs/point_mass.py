@@ -64,7 +64,8 @@ class PointMassEnv(ControlEnv):
 
     Terminated when the position is within `goal_radius` of `goal` (`info["is_success"]`
     is then true). Truncated after 200 steps by the `TimeLimit` that
-    `gymnasium.make("rvq/PointMass-v0")` adds.
+    `gymnasium.make("rvq/PointMass-v0")` adds. The spec's `reward_threshold` is 1, the
+    return of an episode that reaches the goal.
 
     `info` holds `is_success` and `distance` (from the position to the goal's centre).
 

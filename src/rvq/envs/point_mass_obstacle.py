@@ -47,7 +47,8 @@ class PointMassObstacleEnv(PointMassEnv):
 
     Terminated when the position is within `goal_radius` (0.15) of the goal (-0.6, 0.6)
     (`info["is_success"]`). Truncated after 300 steps by the `TimeLimit` that
-    `gymnasium.make("rvq/PointMassObstacle-v0")` adds.
+    `gymnasium.make("rvq/PointMassObstacle-v0")` adds. The spec's `reward_threshold` is
+    1, the return of an episode that reaches the goal.
 
     ## Arguments
 
