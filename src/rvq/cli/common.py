@@ -1,4 +1,4 @@
-"""Pieces every subcommand shares: config files with ``--set`` overrides, JSON output."""
+"""Pieces every subcommand shares: the parser, config files with ``--set`` overrides, JSON output."""
 
 from __future__ import annotations
 
@@ -13,6 +13,31 @@ from rvq.errors import ConfigError
 from rvq.files import finite_json
 
 T = TypeVar("T")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with rvq's one-line usage error: ``rvq: error: MESSAGE (PROG --help)``, exit code 2.
+
+    argparse's own ``error`` prints the usage block first, so a bad flag reads differently from
+    every other bad input. Subcommand parsers are of the same class: ``add_subparsers`` makes
+    its parsers of the parent's type.
+    """
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        # a subcommand's parser returns first: the deepest one names the --help to read
+        if not hasattr(namespace, "usage_prog"):
+            namespace.usage_prog = self.prog
+        return namespace, extras
+
+    def parse_args(self, args=None, namespace=None):
+        namespace, extras = self.parse_known_args(args, namespace)
+        if extras:  # argparse finds them only at the top, but they belong to the subcommand
+            self.error(f"unrecognized arguments: {' '.join(extras)}", namespace.usage_prog)
+        return namespace
+
+    def error(self, message: str, prog: str | None = None):
+        self.exit(2, f"rvq: error: {' '.join(message.splitlines())} ({prog or self.prog} --help)\n")
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:

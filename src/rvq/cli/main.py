@@ -7,6 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from rvq import __version__
+from rvq.cli.common import Parser
 from rvq.errors import RvqError
 
 
@@ -14,7 +15,7 @@ def build_parser() -> argparse.ArgumentParser:
     from rvq.cli import (baseline, bench, compile_kernels, config_show, funcmax, plot, reproduce, suite, sweep, train,
                          transfer, watch)
 
-    parser = argparse.ArgumentParser(prog="rvq", description="Real-valued Q-learning and cooperative robot learning.")
+    parser = Parser(prog="rvq", description="Real-valued Q-learning and cooperative robot learning.")
     parser.add_argument("--version", action="version", version=f"rvq {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in (reproduce, suite, funcmax, train, plot, watch, transfer, sweep, baseline, bench, compile_kernels, config_show):
