@@ -9,7 +9,9 @@ own folders never needs them, and without them a baseline's panel says so instea
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from rvq.cli.common import folder_arg
@@ -45,7 +47,21 @@ def run(args: argparse.Namespace) -> int:
 
     labels = plots.labels_of(args.folders, args.label)
     out = check_out(args.out) or args.folders[0]
-    out.mkdir(parents=True, exist_ok=True)
+    # drawn aside and moved in at the end: a folder that fails half-way gets no figures at all
+    with tempfile.TemporaryDirectory(prefix="rvq-plot-") as stage:
+        written = _draw(Path(stage), args, experiment, baselines, labels)
+        out.mkdir(parents=True, exist_ok=True)
+        for name in written:
+            shutil.move(Path(stage) / name, out / name)
+    sys.stdout.write((out / "summary.md").read_text())
+    print("wrote " + ", ".join(str(out / name) for name in written), file=sys.stderr)
+    return 0
+
+
+def _draw(out: Path, args: argparse.Namespace, experiment: str, baselines: list[Path], labels) -> list[str]:
+    """Every figure and the table of ``args.folders`` into ``out``; the names written."""
+    from rvq.report import plots
+
     written = []
     if experiment == "navigation":
         from rvq.experiments.navigation import greedy_trace
@@ -53,24 +69,22 @@ def run(args: argparse.Namespace) -> int:
 
         greedy_paths(args.folders, out / "greedy_paths.png", greedy_trace, seed=args.seed,
                      tracers=_baseline_tracers(baselines, "navigation"), labels=labels)
-        written.append(out / "greedy_paths.png")
+        written.append("greedy_paths.png")
     elif experiment == "bar":
         from rvq.experiments.bar import greedy_team_trace
         from rvq.report.bar_plots import bar_traces
 
         bar_traces(args.folders, out / "bar_traces.png", greedy_team_trace, seed=args.seed,
                    tracers=_baseline_tracers(baselines, "bar"), labels=labels)
-        written.append(out / "bar_traces.png")
+        written.append("bar_traces.png")
     # rvq counts episodes, the baselines environment steps: a mix shares only the second axis
     x = "env_steps" if baselines else "episode"
     plots.learning_curves(args.folders, out / "learning_curves.png", x=x, labels=labels,
                           marks=plots.FIG7_MARKS if experiment == "bar" and x == "episode" else None)
-    written.append(out / "learning_curves.png")
+    written.append("learning_curves.png")
     table = plots.return_table(args.folders) if experiment == "gym" else plots.summary_table(args.folders, labels)
     (out / "summary.md").write_text(table)
-    sys.stdout.write(table)
-    print("wrote " + ", ".join(str(p) for p in written + [out / "summary.md"]), file=sys.stderr)
-    return 0
+    return [*written, "summary.md"]
 
 
 def _baseline_tracers(folders: list[Path], experiment: str) -> dict:
