@@ -1,5 +1,6 @@
 """The ``rvq`` command, called in-process, plus one run of the installed console script."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -8,7 +9,9 @@ from pathlib import Path
 import pytest
 
 import rvq
-from rvq.cli.main import main
+from cli_judge import CLEAN, cli, refuse
+from rvq.cli.common import Parser
+from rvq.cli.main import build_parser, main
 
 
 def test_funcmax_json(tmp_path, capsys):
@@ -66,20 +69,53 @@ def malformed_toml(tmp_path):
         ("malformed", "bad.toml"),
     ],
 )
-def test_bad_input_is_one_line_and_code_2(tmp_path, capsys, monkeypatch, extra, needle):
-    monkeypatch.chdir(tmp_path)  # missing.toml is looked up here, outputs would land here
+def test_bad_input_is_one_line_and_code_2(tmp_path, extra, needle):
     if extra == "malformed":
         extra = ["--config", malformed_toml(tmp_path)]
-    code = main(["funcmax", "--evals", "10", "--seeds", "1", "--out", str(tmp_path / "out"), *extra])
-    captured = capsys.readouterr()
-    assert code == 2
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("rvq: error: ")
-    assert needle in lines[0]
-    assert "Traceback" not in captured.err
-    assert captured.out == ""
-    assert not (tmp_path / "out" / "summary.json").exists()
+    # run in tmp_path: missing.toml is looked up there, and a stray output would land there
+    verdict = refuse(["funcmax", "--evals", "10", "--seeds", "1", "--out", tmp_path / "out", *extra], tmp_path, needle)
+    assert verdict.outcome == CLEAN, str(verdict)
+
+
+def _parsers(parser, path=("rvq",)):
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _parsers(sub, (*path, name))
+
+
+def test_every_parser_gives_rvq_usage_errors():
+    parsers = dict(_parsers(build_parser()))
+    assert ("rvq", "config", "show") in parsers and ("rvq", "baseline", "compare") in parsers
+    assert [" ".join(path) for path, p in parsers.items() if not isinstance(p, Parser)] == []
+
+
+@pytest.mark.parametrize(
+    "argv, needle, command",
+    [
+        ([], "COMMAND", "rvq"),
+        (["walk"], "'walk'", "rvq"),
+        (["funcmax", "--bogus"], "--bogus", "rvq funcmax"),
+        (["funcmax", "--eta", "x"], "--eta", "rvq funcmax"),
+        (["funcmax", "--out", ""], "--out", "rvq funcmax"),
+        (["config"], "ACTION", "rvq config"),
+        (["config", "show"], "task", "rvq config show"),
+        (["config", "show", "bar", "extra"], "extra", "rvq config show"),
+        (["baseline", "nowhere"], "'nowhere'", "rvq baseline"),
+    ],
+)
+def test_usage_error_is_one_line_and_code_2(tmp_path, argv, needle, command):
+    verdict = refuse(argv, tmp_path, needle)
+    assert verdict.outcome == CLEAN, str(verdict)
+    assert verdict.result.err.endswith(f" ({command} --help)\n")
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["funcmax", "--help"], ["config", "show", "--help"]])
+def test_help_is_argparse_usage_on_stdout(tmp_path, argv):
+    r = cli(argv, cwd=tmp_path)
+    assert (r.code, r.err, r.exc) == (0, "", None)
+    assert r.out.startswith(f"usage: {' '.join(['rvq', *argv[:-1]])} [-h]")
 
 
 def test_console_script_version():

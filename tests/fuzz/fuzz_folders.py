@@ -1,7 +1,8 @@
 """The fuzz suite's cases beyond an exit code: reused, concurrent and killed output folders
 (real processes, real ``kill -9``), file modes, agent files and numeric faults.
 
-Each case is ``fn(ws, tmp) -> outcome`` (fuzz_harness: clean, traceback or silent).
+Each case is ``fn(ws, tmp) -> outcome``, one of tests/cli_judge.py's; a refusal among them
+is judged by that module too.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fuzz_harness import CLEAN, NAV, SILENT, TRACEBACK, cli, has_flag, judge_refusal, proc
+from cli_judge import CLEAN, SILENT, TRACEBACK, Result, cli, judge, refuse
+from fuzz_harness import NAV, has_flag, proc
 from fuzz_cases import SPEC, write
 
 SLOW_NAV = ["--episodes", "12", "--set", "env.max_episode_steps=150", "--set", "eval_every=6",
@@ -52,12 +54,10 @@ def _consistent(folder: Path, agent: str, seeds: int) -> bool:
 def reused_out_is_refused(ws, tmp):
     out = tmp / "X"
     assert cli(["train", "navigation", "--agent", "rvq", *NAV, "--seeds", "2", "--out", out]).code == 0
-    r = cli(["train", "navigation", "--agent", "q4", *NAV, "--out", out])
-    if r.exc:
-        return TRACEBACK
-    if r.code == 2 and _consistent(out, "rvq", 2):
-        return CLEAN
-    return SILENT
+    verdict = refuse(["train", "navigation", "--agent", "q4", *NAV, "--out", out], tmp, "--overwrite")
+    if verdict.outcome == CLEAN and not _consistent(out, "rvq", 2):
+        return SILENT
+    return verdict.outcome
 
 
 def overwrite_replaces_whole(ws, tmp):
@@ -76,14 +76,16 @@ def concurrent_runs_one_refused(ws, tmp):
     first = proc(["train", "navigation", "--agent", "rvq", *SLOW_NAV, "--seeds", "2", "--out", out])
     time.sleep(0.3)
     second = proc(["train", "navigation", "--agent", "q4", *SLOW_NAV, "--seeds", "1", "--out", out])
-    codes = (first.wait(timeout=120), second.wait(timeout=120))
-    errs = first.stderr.read() + second.stderr.read()
-    if "Traceback" in errs:
+    results = [Result(p.wait(timeout=120), p.stdout.read(), p.stderr.read()) for p in (first, second)]
+    if any("Traceback" in r.err for r in results):
         return TRACEBACK
-    if sorted(codes) == [0, 2] and "rvq: error:" in errs:
-        winner = ("rvq", 2) if codes[0] == 0 else ("q4", 1)
-        return CLEAN if _consistent(out, *winner) else SILENT
-    return SILENT
+    if sorted(r.code for r in results) != [0, 2]:
+        return SILENT
+    refused = judge(next(r for r in results if r.code == 2))
+    winner = ("rvq", 2) if results[0].code == 0 else ("q4", 1)
+    if refused.outcome == CLEAN and not _consistent(out, *winner):
+        return SILENT
+    return refused.outcome
 
 
 def _kill_when_agent_saved(argv: list[str], out: Path) -> None:
@@ -122,12 +124,12 @@ def killed_bar_run_transfer(ws, tmp):
     _kill_when_agent_saved(["train", "bar", "--trials", "6", "--seeds", "3", "--set", "env.max_cycles=200",
                             "--set", "eval_every=10", "--set", "eval_epsilon_episodes=1", "--engine", "reference",
                             "--workers", "1", "--no-progress", "--out", out], out)
-    r = cli(["transfer", out, "--trials", "0", "--engine", "reference", "--workers", "1", "--no-progress",
-             "--out", tmp / "T"])
-    if r.code == 0:  # the run may have finished before the kill: then transfer saw all of it
+    verdict = refuse(["transfer", out, "--trials", "0", "--engine", "reference", "--workers", "1", "--no-progress",
+                      "--out", tmp / "T"], tmp)
+    if verdict.result.code == 0:  # the run may have finished before the kill: then transfer saw all of it
         s = _summary(out)
         return CLEAN if s is not None and s.get("seeds") == 3 and len(_agents(out)) == 6 else SILENT
-    return judge_refusal(r)
+    return verdict.outcome
 
 
 def _mode(path: Path) -> int:

@@ -1,6 +1,7 @@
-"""Issue 14's fuzz suite: every hostile input ends in one clean line and exit 2, or the safe behaviour.
+"""The fuzz suite: every hostile input ends in one clean line and exit 2, or the safe behaviour.
 
-``python tests/fuzz/tally.py -v`` runs the same cases and counts tried / clean / traceback / silent.
+Refusals are judged by tests/cli_judge.py. ``python tests/fuzz/tally.py -v`` runs the same
+cases and counts each outcome.
 """
 
 import sys
@@ -9,10 +10,12 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from cli_judge import CLEAN, refuse  # noqa: E402
 from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
-from fuzz_harness import CLEAN, Workspace, cli, judge_refusal  # noqa: E402
+from fuzz_harness import Workspace  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +25,8 @@ def ws(tmp_path_factory):
 
 @pytest.mark.parametrize(("argv", "needle"), [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES])
 def test_refused_in_one_line(ws, tmp_path, argv, needle):
-    r = cli(argv(ws, tmp_path), cwd=tmp_path)  # an empty --out once meant the current folder
-    assert judge_refusal(r, needle) == CLEAN, (r.code, r.err, r.exc)
+    verdict = refuse(argv(ws, tmp_path), tmp_path, needle)  # an empty --out once meant the current folder
+    assert verdict.outcome == CLEAN, str(verdict)
 
 
 @pytest.mark.parametrize("case", list(FUNCTION_CASES.values()), ids=list(FUNCTION_CASES))
