@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from rvq.cli.common import check_workers
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compile", help="compile the fast engine's kernels ahead of the first run (needs rvq[fast])")
@@ -14,6 +16,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from rvq import fast
 
+    check_workers(args.workers)
     fast.resolve_engine("fast")  # a one-line error where it cannot run
     from rvq.engine.warmup import TASKS, ensure_compiled, to_stderr
 

@@ -8,6 +8,7 @@ only Pillow, which matplotlib brings; MP4s need ffmpeg, and without it the error
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -32,8 +33,13 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.run.is_dir():
         raise ConfigError(f"no such folder: {args.run}")
-    if args.fps <= 0:
-        raise ConfigError(f"--fps must be positive, got {args.fps}")
+    if not math.isfinite(args.fps) or args.fps <= 0:
+        raise ConfigError(f"--fps must be a positive number, got {args.fps}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be non-negative, got {args.seed}")
+    for flag, film in (("--gif", args.gif), ("--mp4", args.mp4)):
+        if film is not None:
+            _check_film(film, flag)
     if args.mp4 is not None:
         from matplotlib import animation
 
@@ -61,3 +67,14 @@ def run(args: argparse.Namespace) -> int:
         path = write_gif(trace.frames, args.gif or args.run / f"watch_seed_{args.seed}.gif", fps=args.fps)
     print(f"seed {args.seed}: {outcome}; wrote {path} ({len(trace.frames)} frames)", file=sys.stderr)
     return 0
+
+
+def _check_film(path: Path, flag: str) -> None:
+    """Before the replay: a film's format follows its extension, and its folder must be writable."""
+    from rvq.engine.folders import check_out
+
+    if path.is_dir():
+        raise ConfigError(f"{flag} {path} is a folder, not a file")
+    if path.suffix.lower() != "." + flag[2:]:
+        raise ConfigError(f"{flag} {path} must end in .{flag[2:]}")
+    check_out(path.parent, flag)
