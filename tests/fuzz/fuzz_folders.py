@@ -89,11 +89,14 @@ def concurrent_runs_one_refused(ws, tmp):
 
 
 def _kill_when_agent_saved(argv: list[str], out: Path) -> None:
-    """Start ``rvq ARGV`` and kill -9 it once its first agent file exists (in ``out`` or a staging sibling)."""
+    """Start ``rvq ARGV`` and kill -9 it once its first agent file exists in its staging sibling.
+
+    Not in ``out`` itself: that may hold an older run's agents, which would kill it before it began.
+    """
     p = proc(argv)
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline and p.poll() is None:
-        if list(out.parent.glob(f"*{out.name}*/agents/seed_000*.npz")):
+        if list(out.parent.glob(f".{out.name}.tmp-*/agents/seed_000*.npz")):
             break
         time.sleep(0.02)
     p.send_signal(signal.SIGKILL)
