@@ -92,13 +92,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
             raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
         self.fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings)
-        if config.command_layout == "headings":
-            if act_low.shape[0] != 1:
-                raise ConfigError("command_layout 'headings' needs a 1-D action; use 'grid' for larger boxes")
-            self.commands = CommandSet.headings(config.commands, float(act_low[0]), float(act_high[0]))
-        else:
-            splits = [config.commands] + [1] * (act_low.shape[0] - 1)
-            self.commands = CommandSet.grid(act_low, act_high, splits)
+        self.commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
         self.rng = as_generator(seed)
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)
         self._init_units()

@@ -9,12 +9,17 @@ around +-1 (that is, +-pi), so four commands are RIGHT, UP, LEFT, DOWN, each +-4
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from rvq.errors import ConfigError
+
+MAX_COMMANDS = 1024
+"""The most commands an agent takes: Q holds a column per command and every step compares them all,
+so a product grid over many dimensions (3^7 = 2187) is refused rather than built."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +68,19 @@ class CommandSet:
         centres = low_a + (index + 0.5) * widths
         return cls(centres, np.broadcast_to(0.5 * widths, centres.shape).copy(), low_a, high_a)
 
+    @classmethod
+    def of_layout(cls, layout: str, commands: int | Sequence[int], low: Sequence[float],
+                  high: Sequence[float]) -> CommandSet:
+        """The commands of CommandAgentConfig's ``command_layout`` and ``commands`` over the box ``[low, high]``."""
+        dims = len(low)
+        if layout == "headings":
+            check_counts(layout, commands)
+            if dims != 1:
+                raise ConfigError(f"command_layout 'headings' needs a 1-D action, this one has {dims} dimensions: "
+                                  "set command_layout = 'product' (commands over every dimension) or 'grid'")
+            return cls.headings(int(commands), float(low[0]), float(high[0]))  # type: ignore[arg-type]
+        return cls.grid(low, high, splits_of(layout, commands, dims))
+
     def to_action(self, command: int, offset: np.ndarray) -> np.ndarray:
         """The action of ``command`` at normalised ``offset`` (each entry clipped to [-1, 1])."""
         a = self.centres[command] + np.clip(offset, -1.0, 1.0) * self.half_widths[command]
@@ -81,3 +99,41 @@ class CommandSet:
         scaled = delta / self.half_widths
         command = int(np.argmin(np.max(np.abs(scaled), axis=1)))
         return command, np.clip(scaled[command], -1.0, 1.0)
+
+
+def check_counts(layout: str, commands: int | Sequence[int]) -> None:
+    """Refuse a ``commands`` setting no action could take, before the action is known."""
+    if isinstance(commands, (list, tuple)):
+        if layout == "headings":
+            raise ConfigError(f"command_layout 'headings' takes one number of sectors, got commands = {list(commands)}: "
+                              "set commands = N, or command_layout = 'product' for counts per action dimension")
+        if not commands or any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in commands):
+            raise ConfigError(f"commands must be a positive integer or a list of positive integers (one per action "
+                              f"dimension), got {list(commands)}")
+        _check_total(list(commands))
+    elif isinstance(commands, bool) or not isinstance(commands, int) or commands < 1:
+        raise ConfigError(f"commands must be a positive integer or a list of positive integers (one per action "
+                          f"dimension), got {commands!r}")
+    elif commands > MAX_COMMANDS:
+        raise ConfigError(f"commands = {commands} is more than {MAX_COMMANDS}: set fewer")
+
+
+def splits_of(layout: str, commands: int | Sequence[int], dims: int) -> tuple[int, ...]:
+    """Parts per action dimension: a list as given; one integer n along dimension 0 (``grid``) or every one (``product``)."""
+    check_counts(layout, commands)
+    if isinstance(commands, int):
+        splits = (commands,) * dims if layout == "product" else (commands,) + (1,) * (dims - 1)
+    elif len(commands) != dims:
+        raise ConfigError(f"commands gives {len(commands)} counts for a {dims}-D action: set one per action dimension "
+                          f"(e.g. commands = {[3] * dims}) or one integer")
+    else:
+        splits = tuple(int(c) for c in commands)
+    _check_total(list(splits))
+    return splits
+
+
+def _check_total(splits: list[int]) -> None:
+    total = math.prod(splits)
+    if total > MAX_COMMANDS:
+        raise ConfigError(f"commands {splits} make {total} commands, more than {MAX_COMMANDS}: set fewer parts "
+                          "per dimension (e.g. 2 or 3)")

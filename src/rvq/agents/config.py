@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from rvq.agents.commands import check_counts
 from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 
@@ -21,10 +22,14 @@ class CommandAgentConfig:
     """Lower bounds of the aggregated box; None takes the observation space's (which must be finite)."""
     obs_high: tuple[float, ...] | None = None
     """Upper bounds of the aggregated box; None takes the observation space's."""
-    commands: int = 4
-    """How many commands Q-learning chooses between (4 headings for the robot, 8 for the slave)."""
-    command_layout: Literal["headings", "grid"] = "headings"
-    """``headings``: a circular 1-D action split into sectors; ``grid``: the box cut along dimension 0."""
+    commands: int | tuple[int, ...] = 4
+    """How many commands Q-learning chooses between (4 headings for the robot, 8 for the slave): one
+    integer, or a list of parts per action dimension (``grid`` and ``product`` only; at most 1024 in all)."""
+    command_layout: Literal["headings", "grid", "product"] = "headings"
+    """``headings``: a circular 1-D action split into ``commands`` sectors; ``grid``: the box cut into
+    ``commands[i]`` equal parts along dimension i, one integer n cutting dimension 0 alone (the other
+    dimensions stay at their centre unless a unit refines them); ``product``: the same, one integer n
+    cutting every dimension into n parts (n^d commands on a d-D action). A list means the same in both."""
     alpha: float = 0.5
     """Q-learning rate of eq. (20)."""
     gamma: float = 0.95
@@ -67,8 +72,7 @@ class CommandAgentConfig:
             raise ConfigError(f"grid must be a list of positive integers, got {list(self.grid)}")
         if self.tilings < 1:
             raise ConfigError(f"tilings must be at least 1, got {self.tilings}")
-        if self.commands < 1:
-            raise ConfigError(f"commands must be at least 1, got {self.commands}")
+        check_counts(self.command_layout, self.commands)
         check_unit_interval("alpha", self.alpha)
         check_unit_interval("gamma", self.gamma)
         check_unit_interval("epsilon", self.epsilon)

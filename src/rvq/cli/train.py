@@ -27,7 +27,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--base-seed", type=int, help="base seed (default 0)")
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
     p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
-    p.add_argument("--commands", type=int, help="gym: commands the action box is split into (default 4)")
+    p.add_argument("--commands", help="gym: commands the action box is split into, N or N,N,... parts per action "
+                                      "dimension (default: 4 along a 1-D action, 3 per dimension of a larger one)")
     p.add_argument("--env-kwargs", dest="env_kwargs", action="append", default=[], metavar="KEY=VALUE",
                    help="gym: a keyword argument of gymnasium.make (repeatable), e.g. --env-kwargs g=9.81")
     p.add_argument("--no-warmup", action="store_true",
@@ -79,12 +80,10 @@ def _gym(args: argparse.Namespace) -> int:
     agent = _given(args, explicit).get("agent", "rvq")
     table: dict = {}
     if args.grid:
-        try:
-            table["grid"] = [int(n) for n in args.grid.split(",")]
-        except ValueError:
-            raise ConfigError(f"--grid must be N or N,N,..., got '{args.grid}'") from None
+        table["grid"] = _counts("--grid", args.grid)
     if args.commands is not None:
-        table["commands"] = args.commands
+        counts = _counts("--commands", args.commands)
+        table["commands"] = counts[0] if len(counts) == 1 else counts  # one integer keeps its layout's meaning
     if table:
         explicit[agent] = table
     cfg = resolve_config(gym_task.GymTaskConfig, args, explicit)
@@ -106,6 +105,13 @@ def _gym(args: argparse.Namespace) -> int:
     print(f"{cfg.env_id} {cfg.agent}: {success}median greedy return {_shown(ret, 2)}; "
           f"wrote {out}", file=sys.stderr)
     return 0
+
+
+def _counts(flag: str, text: str) -> list[int]:
+    try:
+        return [int(n) for n in text.split(",")]
+    except ValueError:
+        raise ConfigError(f"{flag} must be N or N,N,..., got '{text}'") from None
 
 
 def _given(args: argparse.Namespace, explicit: dict) -> dict:

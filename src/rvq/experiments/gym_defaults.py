@@ -20,14 +20,15 @@ import numpy as np
 
 from rvq.errors import ConfigError
 
-DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings")
+DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings", "commands")
 DEFAULT_DERIVE = DERIVABLE
 """What a run derives unless told: everything. ``tilings`` was opt-in while Q's step was plain LMS, whose
 move of Q(x, a) shrinks as 1 / tilings; with the gym agents' normalised step (``q_step``, rvq.experiments.gym_task)
 4 tilings made Pendulum better on the tuning seeds (base 1000) and kept MountainCar (docs/gym.md)."""
 FIELDS = {"gamma": ("gamma",), "reward_scale": ("reward_scale",), "q_init": ("q_init",),
-          "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",)}
-"""The agent-config fields each derivation sets: a user who sets one of them keeps it."""
+          "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",), "commands": ("commands", "command_layout")}
+"""The agent-config fields each derivation sets: a user who sets one of them keeps it (``--commands 5``
+alone on a 2-D action is the ``grid`` layout's: 5 parts along dimension 0)."""
 
 HORIZON_FRACTION = 0.1
 """gamma = 1 - 1 / (HORIZON_FRACTION * time limit): the discount's horizon is a tenth of an episode."""
@@ -35,6 +36,12 @@ GAMMA_RANGE = (0.9, 0.999)
 MAX_TILINGS_DIMS = 4
 """Each tiling adds 2^dims active cells (their cost per step): beyond 4 dimensions one tiling is kept."""
 TILINGS = 4
+PRODUCT_PARTS = ((3, 3), (2, 6))
+"""(parts per dimension, up to this many action dimensions) of the ``product`` commands a d-D action
+(d >= 2) gets: 3 x 3 or 3 x 3 x 3 for d = 2, 3 (a low, a middle and a high value of every coordinate),
+2^d, at most 64, for d = 4-6. Q holds a column per command in every cell, each learnt from its own
+visits, so a larger action keeps the ``grid`` layout's parts along dimension 0 alone; a 1-D action keeps
+its 4 parts and the run it had before this derivation."""
 BOUNDS_MARGIN = 0.1
 """Bounds seen in the warm-up rollout are widened by this fraction of their range on each side."""
 
@@ -149,7 +156,20 @@ def derive_agent_config(cfg: Any, env: Any, agent_cfg: Any) -> tuple[Any, list[s
     if "tilings" in derive and low.shape[0] <= MAX_TILINGS_DIMS:
         changes["tilings"] = TILINGS
         notes.append(f"tilings = {TILINGS} ({low.shape[0]} observation dimensions)")
+    act_dims = env.action_space.shape[0]
+    parts = product_parts(act_dims)
+    if "commands" in derive and parts:
+        changes["command_layout"], changes["commands"] = "product", parts
+        notes.append(f"commands = {parts} per dimension (command_layout product: {parts ** act_dims} commands "
+                     f"over the {act_dims}-D action)")
     return dataclasses.replace(agent_cfg, **changes), notes
+
+
+def product_parts(act_dims: int) -> int | None:
+    """Parts per dimension of a ``act_dims``-D action's product commands (PRODUCT_PARTS), None: keep the agent's."""
+    if act_dims < 2:
+        return None
+    return next((parts for parts, most in PRODUCT_PARTS if act_dims <= most), None)
 
 
 def without_given(derive: tuple[str, ...], given: set[str]) -> tuple[str, ...]:

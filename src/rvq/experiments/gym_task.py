@@ -1,7 +1,8 @@
 """rvq's agents on any registered Gymnasium environment with box spaces (``rvq train gym:ENV_ID``).
 
 The observation box (flattened when its rank is above 1) is aggregated by the FCMAC grid
-and the action box is cut into ``commands`` sub-boxes along its first dimension. The
+and the action box is cut into ``commands`` sub-boxes, over every dimension of a d-D action
+(the ``product`` layout, rvq.experiments.gym_defaults.PRODUCT_PARTS). The
 values that depend on the task's scale are derived from it (rvq.experiments.gym_defaults)
 unless given. One seed's run is rvq.engine.gym's.
 """
@@ -18,7 +19,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from rvq.agents import QConfig, RVQConfig, SRVQConfig
+from rvq.agents import CommandSet, QConfig, RVQConfig, SRVQConfig
 from rvq.config import task_config
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.choice import resolve_engine
@@ -65,7 +66,8 @@ class GymTaskConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of ``gymnasium.make`` (``--env-kwargs KEY=VALUE`` or an ``[env_kwargs]`` table)."""
     derive: tuple[str, ...] = DEFAULT_DERIVE
-    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings.
+    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings,
+    commands (a product over every dimension of a d-D action).
     The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
     alpha_end: float = 0.1
     """Q's learning rate at the end of training, as a fraction of the agent's ``alpha``: it falls linearly with
@@ -159,6 +161,8 @@ def resolve(cfg: GymTaskConfig) -> tuple[GymTaskConfig, list[str]]:
         agent_cfg, notes = derive_agent_config(cfg, env, agent_cfg)
     else:
         notes = []
+    # a count per dimension that does not fit the action is one line now, not an error in every seed's process
+    CommandSet.of_layout(agent_cfg.command_layout, agent_cfg.commands, env.action_space.low, env.action_space.high)
     return dataclasses.replace(cfg, derive=(), **{cfg.agent: agent_cfg}), notes
 
 
