@@ -58,7 +58,8 @@ def test_gym_and_baseline_tasks_show_their_own_configs():
 def test_config_show_from_the_command_line(capsys):
     assert main(["config", "show", "bar", "--agent", "q"]) == 0
     out = capsys.readouterr().out
-    assert "master.q.commands = 4  (int)" in out and "slave.q.commands = 8  (int)" in out
+    # one integer, or a list of parts per action dimension (the grid and product layouts)
+    assert "master.q.commands = 4  (int | tuple[int, ...])" in out and "slave.q.commands = 8  (int | tuple[int, ...])" in out
     assert main(["config", "show", "nowhere"]) == 2
     assert "unknown task 'nowhere'" in capsys.readouterr().err
     assert main(["config", "show", "navigation", "--agent", "dqn"]) == 2

@@ -16,13 +16,13 @@ from rvq.experiments.gym_task import GymTaskConfig, resolve
 
 
 class TinyEnv(gym.Env):
-    """A 1-D walk; ``shape`` (the observation box's), ``unbounded`` and ``space`` vary the spaces."""
+    """A 1-D walk; ``shape`` (the observation box's), ``unbounded``, ``space`` and ``act_dims`` vary the spaces."""
 
-    def __init__(self, shape=(2,), unbounded=False, space="box", falls=False):
+    def __init__(self, shape=(2,), unbounded=False, space="box", falls=False, act_dims=1):
         bound = np.inf if unbounded else 1.0
         self.observation_space = (gym.spaces.Dict({"x": gym.spaces.Box(-1, 1, (1,))}) if space == "dict"
                                   else gym.spaces.Box(-bound, bound, shape, dtype=np.float32))
-        self.action_space = gym.spaces.Discrete(2) if space == "discrete" else gym.spaces.Box(-1, 1, (1,), np.float32)
+        self.action_space = gym.spaces.Discrete(2) if space == "discrete" else gym.spaces.Box(-1, 1, (act_dims,), np.float32)
         self.shape, self.falls = shape, falls
 
     def reset(self, *, seed=None, options=None):
@@ -42,7 +42,8 @@ class TinyEnv(gym.Env):
 
 for name, kwargs in {"Tiny": {}, "TinyGrid": {"shape": (2, 2)}, "TinyOpen": {"unbounded": True},
                      "TinyDict": {"space": "dict"}, "TinyDiscrete": {"space": "discrete"},
-                     "TinyFalls": {"falls": True}, "TinyWide": {"shape": (5,)}}.items():
+                     "TinyFalls": {"falls": True}, "TinyWide": {"shape": (5,)},
+                     "TinyPlane": {"act_dims": 2}, "TinyArm": {"act_dims": 7}}.items():
     if f"rvqtest/{name}-v0" not in gym.registry:
         gym.register(f"rvqtest/{name}-v0", entry_point=TinyEnv, kwargs=kwargs, max_episode_steps=10)
 
@@ -118,6 +119,29 @@ def test_tilings_follow_the_observation_dimensions_and_the_gym_step_is_normalise
     assert resolve(GymTaskConfig(env_id="rvqtest/Tiny-v0", derive=no_tilings))[0].rvq.tilings == 1
 
 
+def test_an_action_of_2_or_more_dimensions_gets_commands_over_every_one():
+    for env_id, layout, commands in (("rvqtest/Tiny-v0", "grid", 4), ("rvqtest/TinyPlane-v0", "product", 3),
+                                     ("rvqtest/TinyArm-v0", "grid", 4)):  # 7-D: a product would be 2^7 commands
+        for agent in ("rvq", "srv", "q"):
+            cfg, notes = resolve(GymTaskConfig(env_id=env_id, agent=agent))
+            agent_cfg = getattr(cfg, agent)
+            assert (agent_cfg.command_layout, agent_cfg.commands) == (layout, commands), (env_id, agent)
+            assert any(n.startswith("commands = 3 per dimension") for n in notes) == (layout == "product")
+    assert [gym_defaults.product_parts(d) for d in range(1, 8)] == [None, 3, 3, 2, 2, 2, None]
+    kept = resolve(GymTaskConfig(env_id="rvqtest/TinyPlane-v0", derive=()))[0].rvq
+    assert (kept.command_layout, kept.commands) == ("grid", 4)
+
+
+@pytest.mark.parametrize("extra, layout, commands", [
+    ([], "product", 3), (["--commands", "5"], "grid", 5), (["--commands", "2,3"], "grid", [2, 3]),
+    (["--set", "rvq.commands=[3, 2]"], "grid", [3, 2]), (["--set", "rvq.command_layout=product"], "product", 4)])
+def test_given_counts_or_layout_win_over_the_derived_product(tmp_path, capsys, extra, layout, commands):
+    code, out = train(tmp_path, "rvqtest/TinyPlane-v0", *extra)
+    assert code == 0, capsys.readouterr().err
+    cfg = tomllib.loads((out / "config.toml").read_text())
+    assert (cfg["rvq"]["command_layout"], cfg["rvq"]["commands"]) == (layout, commands)
+
+
 def test_rank_2_observations_are_flattened_and_env_kwargs_reach_the_env(tmp_path, capsys):
     code, out = train(tmp_path, "rvqtest/TinyGrid-v0", "--env-kwargs", "falls=true")
     assert code == 0, capsys.readouterr().err
@@ -143,6 +167,9 @@ def test_an_unbounded_box_takes_the_warm_up_range_with_a_warning(tmp_path, capsy
     ("rvqtest/Tiny-v0", ["--set", "rvq.reward_scale=nan"], ["reward_scale", "nan"]),
     ("rvqtest/Tiny-v0", ["--set", "derive=['nope']"], ["derive", "nope"]),
     ("rvqtest/Tiny-v0", ["--set", "alpha_end=2"], ["alpha_end", "[0, 1]"]),
+    ("rvqtest/TinyPlane-v0", ["--commands", "3,3,3"], ["3 counts for a 2-D action", "commands = [3, 3]"]),
+    ("rvqtest/TinyPlane-v0", ["--commands", "3,x"], ["--commands must be N or N,N,...", "3,x"]),
+    ("rvqtest/Tiny-v0", ["--set", "rvq.commands=[40, 40]", "--set", "rvq.command_layout=product"], ["1600 commands"]),
 ])
 def test_bad_gym_input_is_one_line_and_code_2(tmp_path, capsys, env_id, extra, needles):
     code, out = train(tmp_path, env_id, *extra)
