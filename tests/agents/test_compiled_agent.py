@@ -19,6 +19,7 @@ from rvq.agents import AGENT_KINDS, QConfig, RVQConfig, SRVQConfig, make_agent
 from rvq.agents.steps import CONSTRUCTION_FIELDS, step_params
 from rvq.errors import ConfigError, NumericError
 from rvq.units.learner import STRUCTURE, AgentParams
+from tests.agents.loops import drive
 
 pytest.importorskip("numba", reason="the compiled agent needs numba (pip install -e '.[fast]')")
 
@@ -36,20 +37,6 @@ CASES = {
     "rvq-cell-tilings3-epsilon-behaviour": ("rvq", RVQConfig(commands=8, tilings=3, target="behaviour", **CELL)),
     "rvq-normalised-tilings3": ("rvq", RVQConfig(commands=4, tilings=3, q_step="normalised")),
 }
-
-
-def drive(agent, env, steps: int, seed: int, trace: list) -> None:
-    """A learning loop as a user writes it, with a greedy step now and then."""
-    obs, _ = env.reset(seed=seed)
-    for t in range(steps):
-        action = agent.greedy(obs) if t % 7 == 3 else agent.act(obs)
-        next_obs, reward, terminated, truncated, _ = env.step(action)
-        agent.update(obs, action, reward, next_obs, terminated, truncated)
-        trace.append(action.copy())
-        obs = next_obs
-        if terminated or truncated:
-            obs, _ = env.reset()
-            agent.reset()
 
 
 def pair(kind, cfg, obs_space, act_space, seed=0):

@@ -9,6 +9,7 @@ from rvq.agents import CommandSet, QConfig, RVQConfig, SRVQConfig, load_agent, m
 from rvq.agents.checked import load_run_agent
 from rvq.config import from_mapping, parse_overrides
 from rvq.errors import CheckpointError, ConfigError
+from tests.agents.loops import drive
 
 OBS = Box(-1.0, 1.0, (2,))
 PLANE = Box(np.array([-1.0, 0.0], np.float32), np.array([1.0, 3.0], np.float32))
@@ -154,19 +155,6 @@ def test_an_agent_with_a_list_of_counts_saves_and_loads(kind, tmp_path):
 
 
 # --- both engines -------------------------------------------------------------------------
-
-
-def drive(agent, env, steps, seed, trace):
-    obs, _ = env.reset(seed=seed)
-    for t in range(steps):
-        action = agent.greedy(obs) if t % 7 == 3 else agent.act(obs)
-        next_obs, reward, terminated, truncated, _ = env.step(action)
-        agent.update(obs, action, reward, next_obs, terminated, truncated)
-        trace.append(action.copy())
-        obs = next_obs
-        if terminated or truncated:
-            obs, _ = env.reset()
-            agent.reset()
 
 
 @pytest.mark.parametrize("kind, extra", [("q", {}), ("srv", {"tilings": 2}), ("rvq", {"q_step": "normalised"}),
