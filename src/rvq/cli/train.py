@@ -28,7 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
     p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
     p.add_argument("--commands", help="gym: commands the action box is split into, N or N,N,... parts per action "
-                                      "dimension (default: 4 along a 1-D action, 3 per dimension of a larger one)")
+                                      "dimension (default: 4 on a 1-D action, 3 per dimension of a 2-D or 3-D one; docs/gym.md)")
     p.add_argument("--env-kwargs", dest="env_kwargs", action="append", default=[], metavar="KEY=VALUE",
                    help="gym: a keyword argument of gymnasium.make (repeatable), e.g. --env-kwargs g=9.81")
     p.add_argument("--no-warmup", action="store_true",
