@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rvq.cli.main import main
-from rvq.experiments import gym_task
+from rvq.experiments import gym_task, suite
 from rvq.stats import iqm
 
 
@@ -61,6 +61,8 @@ def test_bad_step_budgets_are_one_line_errors(capsys):
                    "rvq: error: eval_every_steps must be at least 1, got 0"]
 
 
+QUICK_CONFIG = suite.quick(suite.SuiteConfig(seeds=2))
+task_of = {t.env_id: t for t in QUICK_CONFIG.tasks}
 QUICK = ["suite", "--quick", "--agents", "rvq,srv,q", "--engine", "reference", "--workers", "1", "--no-progress"]
 
 
@@ -73,11 +75,12 @@ def quick_suite(tmp_path_factory):
 
 def test_the_quick_suite_table_is_its_runs_summaries(quick_suite):
     table = json.loads((quick_suite / "suite.json").read_text())["rows"]
-    assert [(r["task"], r["agent"]) for r in table] == [(t, a) for t in ("Pendulum-v1", "MountainCarContinuous-v0")
+    assert [(r["task"], r["agent"]) for r in table] == [(t.env_id, a) for t in suite.DEFAULT_TASKS
                                                         for a in ("rvq", "srv", "q")]
-    budgets = {"Pendulum-v1": 1000, "MountainCarContinuous-v0": 2000}
+    assert {r["task"] for r in table if r["held_out"]} == {"rvq/PointMassObstacle-v0"}
+    budgets = {t.env_id: 2000 if t.env_id == "MountainCarContinuous-v0" else 1000 for t in suite.DEFAULT_TASKS}
     for r in table:
-        folder = quick_suite / r["task"] / r["agent"]
+        folder = quick_suite / r["task"].replace("/", "-") / r["agent"]
         summary = json.loads((folder / "summary.json").read_text())
         returns = summary["final_per_seed"]["greedy_return"]
         assert r["seeds"] == summary["seeds"] == len(returns) == 2
@@ -90,17 +93,22 @@ def test_the_quick_suite_table_is_its_runs_summaries(quick_suite):
             episodes = list(csv.DictReader(fh))
         steps = [sum(int(e["steps"]) for e in episodes if e["seed"] == s) for s in ("0", "1")]
         assert steps == [budgets[r["task"]]] * 2  # every agent, every seed: the task's budget exactly
-        if r["task"] == "Pendulum-v1":  # no success defined: none reported
-            assert r["greedy_success"] is None and r["seeds_at_threshold"] is None
+        threshold = gym.spec(r["task"]).reward_threshold
+        if threshold is None:  # Pendulum, the reacher: no threshold, no count of seeds past it
+            assert r["seeds_at_threshold"] is None
         else:
-            assert r["greedy_success"] == summary["final"]["greedy_success"]
-            assert r["seeds_at_threshold"] == sum(v >= 90 for v in returns)
+            assert r["seeds_at_threshold"] == sum(v >= threshold for v in returns)
+        assert r["greedy_success"] == summary["final"].get("greedy_success")
+        assert r["random_return"] == pytest.approx(np.mean(suite.random_returns(QUICK_CONFIG, task_of[r["task"]])))
+        assert r["normalised_iqm"] is None  # no SAC in this suite: nothing to normalise by
     with (quick_suite / "suite.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert [float(c["return_median"]) for c in rows] == [r["return_median"] for r in table]
     text = (quick_suite / "suite.md").read_text()
     for r in table:
         assert f"| {r['task']} | {r['agent']} | 2 | {r['env_steps']} | {r['return_median']:.1f} |" in text
+    tuned, held = text.split("Held-out tasks")
+    assert "| rvq/PointMassObstacle-v0 |" in held and "| rvq/PointMassObstacle-v0 |" not in tuned
     assert "rvq train gym:Pendulum-v1 --agent srv --seeds 2 --base-seed 0 --set steps=1000" in text
     assert f"--out {quick_suite}/MountainCarContinuous-v0/q" in text
     assert (quick_suite / "returns.png").stat().st_size > 0 and (quick_suite / "final_returns.png").stat().st_size > 0
@@ -110,7 +118,7 @@ def test_a_second_suite_keeps_the_complete_runs_and_refuses_other_budgets(quick_
     before = {p: p.stat().st_mtime_ns for p in quick_suite.glob("*/*/summary.json")}
     table = (quick_suite / "suite.json").read_text()
     assert main([*QUICK, "--out", str(quick_suite)]) == 0
-    assert capsys.readouterr().err.count("kept the complete run") == 6
+    assert capsys.readouterr().err.count("kept the complete run") == 3 * len(suite.DEFAULT_TASKS)
     assert {p: p.stat().st_mtime_ns for p in quick_suite.glob("*/*/summary.json")} == before
     assert (quick_suite / "suite.json").read_text() == table
     assert main([*QUICK, "--seeds", "1", "--out", str(quick_suite)]) == 2
@@ -155,3 +163,24 @@ def test_a_step_budget_on_fixed_length_episodes_trains_what_an_episode_count_doe
     for cfg, name in ((by_episodes, "e"), (by_steps, "s")):
         gym_task.run(cfg, tmp_path / name, workers=1, engine="reference", progress=False)
     assert (tmp_path / "e" / "episodes.csv").read_text() == (tmp_path / "s" / "episodes.csv").read_text()
+
+
+def test_normalised_scores_put_the_random_policy_at_0_and_sacs_iqm_at_1(tmp_path):
+    from rvq.report import suite as suite_report
+
+    rows = []
+    for agent, returns in (("sac", [-200.0, -150.0, -100.0, -150.0]), ("rvq", [-700.0, -400.0, -400.0, -400.0])):
+        folder = tmp_path / agent
+        folder.mkdir()
+        summary = {"agent": agent, "seeds": 4, "final": {"greedy_return": {"median": float(np.median(returns))}},
+                   "final_per_seed": {"greedy_return": returns}}
+        (folder / "summary.json").write_text(json.dumps(summary))
+        rows.append(suite_report.row("T", folder, None, random_return=-1150.0))
+    rows.append({**rows[1], "task": "U", "agent": "rvq"})  # a task without SAC keeps no normalised score
+    suite_report.normalise(rows)
+    sac, rvq, alone = rows
+    assert sac["return_iqm"] == -150.0 and sac["normalised_iqm"] == pytest.approx(1.0)
+    # rvq's IQM -400 sits (-400 + 1150) / (-150 + 1150) = 0.75 of the way from random to SAC
+    assert rvq["normalised_iqm"] == pytest.approx(0.75)
+    assert rvq["normalised_ci_low"] <= 0.75 <= rvq["normalised_ci_high"]
+    assert alone["normalised_iqm"] is None

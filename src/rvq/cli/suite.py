@@ -17,9 +17,9 @@ from rvq.errors import ConfigError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("suite", help="rvq, srv and q (and SB3 SAC with the extra) on Pendulum-v1 and "
-                                     "MountainCarContinuous-v0 on equal env-step budgets: a table and figures")
-    p.add_argument("--quick", action="store_true", help="tiny budgets: a smoke run of a few seconds")
+    p = sub.add_parser("suite", help="rvq, srv and q (and SB3 SAC with the extra) on seven low-dimensional "
+                                     "control tasks on equal env-step budgets: a table and figures")
+    p.add_argument("--quick", action="store_true", help="tiny budgets: a smoke run of every task")
     p.add_argument("--out", type=folder_arg, default=Path("results/suite"), help="output folder (default results/suite)")
     p.add_argument("--seeds", type=int, default=5, help="seeds per task and agent (default 5; --quick at most 2)")
     p.add_argument("--base-seed", type=int, default=0, help="base seed (default 0; tune on 1000)")
@@ -35,6 +35,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from rvq.engine.folders import check_out
     from rvq.experiments import suite
     from rvq.report import suite as suite_report
@@ -51,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
         runs = suite.run(sc, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
                          overwrite=args.overwrite, baseline=baseline)
         thresholds = {t.env_id: _threshold(t.env_id) for t in sc.tasks}
-        rows = [suite_report.row(r.task.env_id, r.folder, thresholds[r.task.env_id]) for r in runs]
+        random = {t.env_id: float(np.mean(suite.random_returns(sc, t))) for t in sc.tasks}
+        rows = [suite_report.row(r.task.env_id, r.folder, thresholds[r.task.env_id], held_out=r.task.held_out,
+                                 random_return=random[r.task.env_id]) for r in runs]
+        suite_report.normalise(rows)
         head = (f"rvq suite: {', '.join(f'{t.env_id} {t.steps} env steps' for t in sc.tasks)} per seed, "
                 f"{sc.seeds} seeds (base seed {sc.base_seed}), evaluated every "
                 f"{', '.join(str(t.eval_every_steps) for t in sc.tasks)} steps on {sc.eval_episodes} greedy episodes. "

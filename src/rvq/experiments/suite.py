@@ -23,9 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from rvq.config import check_seed, from_mapping, load_toml
 from rvq.engine.folders import FolderLock, check_out
 from rvq.errors import ConfigError
+from rvq.engine.seeding import evaluation_resets, run_seeds
 from rvq.experiments import gym_task
 
 RVQ_AGENTS = ("rvq", "srv", "q")
@@ -41,12 +44,28 @@ class SuiteTask:
     """Training environment steps per seed."""
     eval_every_steps: int
     """Environment steps between greedy evaluations (each of ``SuiteConfig.eval_episodes`` episodes)."""
+    held_out: bool = False
+    """A task kept out of every choice of rvq's defaults, reported in a table of its own: how the defaults
+    do on a task nobody tuned them for."""
+
+    @property
+    def folder(self) -> str:
+        """The task's folder in the suite's output: its id, with a namespace's ``/`` as ``-``."""
+        return self.env_id.replace("/", "-")
 
 
-DEFAULT_TASKS = (SuiteTask("Pendulum-v1", 100_000, 10_000), SuiteTask("MountainCarContinuous-v0", 100_000, 10_000))
-"""100 000 steps: Pendulum's 500 episodes, the budget of issue 12's first Pendulum target, and about 5 times
-what SAC needs there; on MountainCar 660-910 episodes with the derived defaults. rvq's three agents
-train all of it in about 5 minutes on 2 shared cores (docs/gym.md)."""
+DEFAULT_TASKS = (
+    SuiteTask("Pendulum-v1", 100_000, 10_000),
+    SuiteTask("MountainCarContinuous-v0", 100_000, 10_000),
+    SuiteTask("rvq/CartPoleContinuous-v0", 100_000, 10_000),
+    SuiteTask("rvq/AcrobotContinuous-v0", 100_000, 10_000),
+    SuiteTask("rvq/PointMass-v0", 100_000, 10_000),
+    SuiteTask("rvq/PlanarReacher-v0", 100_000, 10_000),
+    SuiteTask("rvq/PointMassObstacle-v0", 100_000, 10_000, held_out=True),
+)
+"""Low-dimensional box tasks of 2 to 8 observation dimensions and 1- or 2-D actions, dense and sparse rewards.
+100 000 steps each: Pendulum's 500 episodes, about 5 times what SAC needs there; at least 200 episodes of
+the cart-pole. The last task is held out of every tuning."""
 
 
 @dataclass(frozen=True)
@@ -78,8 +97,9 @@ class SuiteConfig:
                 raise ConfigError(f"{task.env_id}: steps and eval_every_steps must be at least 1")
 
 
-QUICK_TASKS = (SuiteTask("Pendulum-v1", 1_000, 500), SuiteTask("MountainCarContinuous-v0", 2_000, 1_000))
-"""``--quick``: a smoke run of a few seconds (5 Pendulum episodes; MountainCar's first two or three)."""
+QUICK_TASKS = tuple(dataclasses.replace(t, steps=2_000 if t.env_id.startswith("MountainCar") else 1_000,
+                                         eval_every_steps=500) for t in DEFAULT_TASKS)
+"""``--quick``: a smoke run of every task on a few episodes each (MountainCar's first two or three)."""
 
 
 def quick(cfg: SuiteConfig) -> SuiteConfig:
@@ -120,8 +140,35 @@ class PlannedRun:
 
 
 def plan(sc: SuiteConfig, out: Path) -> list[PlannedRun]:
-    return [PlannedRun(task, agent, out / task.env_id / agent, command(sc, task, agent, out / task.env_id / agent))
+    return [PlannedRun(task, agent, out / task.folder / agent, command(sc, task, agent, out / task.folder / agent))
             for task in sc.tasks for agent in sc.agents]
+
+
+def random_returns(sc: SuiteConfig, task: SuiteTask) -> list[float]:
+    """Per seed, the mean return of uniformly random actions over the final checkpoint's evaluation episodes.
+
+    The normalised score's zero: the same episodes (rvq.engine.seeding.evaluation_resets of the run's
+    evaluation seed and its last mark) that every agent's final greedy return is measured on.
+    """
+    import gymnasium as gym
+
+    out = []
+    for seed in range(sc.seeds):
+        eval_seed = run_seeds(sc.base_seed, seed, 3)[2]  # rvq.engine.gym.train_gym_seed's evaluation seed
+        rng = np.random.default_rng(np.random.SeedSequence(eval_seed, spawn_key=(task.steps, 1)))
+        env = gym.make(task.env_id)
+        low, high = env.action_space.low, env.action_space.high
+        returns = []
+        for reset in evaluation_resets(eval_seed, task.steps, sc.eval_episodes):
+            env.reset(seed=reset)
+            total, done = 0.0, False
+            while not done:
+                _, reward, terminated, truncated, _ = env.step(rng.uniform(low, high).astype(env.action_space.dtype))
+                total, done = total + float(reward), terminated or truncated
+            returns.append(total)
+        env.close()
+        out.append(float(np.mean(returns)))
+    return out
 
 
 def kept(folder: Path, cls: type, wanted: Any) -> bool:
@@ -177,7 +224,7 @@ def claim(out: Path, sc: SuiteConfig):
     out.absolute().parent.mkdir(parents=True, exist_ok=True)
     with FolderLock(out.absolute().parent / f".{out.name}.lock",
                     f"another rvq suite is writing into {out}; wait for it or stop it"):
-        mine = SUITE_FILES | {t.env_id for t in sc.tasks} | {t.env_id for t in DEFAULT_TASKS}
+        mine = SUITE_FILES | {t.folder for t in sc.tasks} | {t.folder for t in DEFAULT_TASKS}
         if out.is_dir():
             foreign = sorted(p.name for p in out.iterdir() if not p.name.startswith(".") and p.name not in mine)
             if foreign:

@@ -24,20 +24,28 @@ from rvq.report.intervals import estimates
 from rvq.report.plots import _pyplot, read_summary, run_label
 from rvq.stats import iqm
 
-COLUMNS = ("task", "agent", "seeds", "env_steps", "training_env_steps_median", "return_median", "return_iqm",
+COLUMNS = ("task", "held_out", "agent", "seeds", "env_steps", "training_env_steps_median", "return_median", "return_iqm",
            "return_iqm_ci_low", "return_iqm_ci_high", "return_worst", "greedy_success", "seeds_at_threshold",
-           "reward_threshold", "wall_clock_s", "folder")
+           "reward_threshold", "random_return", "normalised_iqm", "normalised_ci_low", "normalised_ci_high",
+           "wall_clock_s", "folder")
 """The columns of suite.csv and the keys of each row of suite.json."""
 
 
-def row(task: str, folder: Path, threshold: float | None, *, seed: int = 0) -> dict[str, Any]:
-    """One table row from one run's folder."""
+def final_returns(folder: Path) -> list[float]:
+    """Each seed's final greedy return (its mean over the last evaluation's episodes)."""
+    return [float(v) for v in read_summary(folder)["final_per_seed"]["greedy_return"]]
+
+
+def row(task: str, folder: Path, threshold: float | None, *, held_out: bool = False,
+        random_return: float | None = None, seed: int = 0) -> dict[str, Any]:
+    """One table row from one run's folder; ``random_return``: the task's random policy on the same episodes."""
     summary = read_summary(folder)
-    returns = [float(v) for v in summary["final_per_seed"]["greedy_return"]]
+    returns = final_returns(folder)
     got = estimates(returns, iqm, seed=seed)
     success = summary["final"].get("greedy_success")
     return {
         "task": task,
+        "held_out": held_out,
         "agent": run_label(summary),
         "seeds": summary["seeds"],
         "env_steps": summary.get("steps"),
@@ -50,31 +58,59 @@ def row(task: str, folder: Path, threshold: float | None, *, seed: int = 0) -> d
         "greedy_success": success,
         "seeds_at_threshold": None if threshold is None else int(sum(r >= threshold for r in returns)),
         "reward_threshold": threshold,
+        "random_return": random_return,
+        "normalised_iqm": None, "normalised_ci_low": None, "normalised_ci_high": None,
         "wall_clock_s": read_timing(folder, summary).get("wall_clock_s"),
         "folder": str(folder),
     }
+
+
+def normalise(rows: Sequence[dict], by: str = "sac", *, seed: int = 0) -> None:
+    """Fill each row's normalised score: every seed's return mapped so that the random policy is 0 and ``by``'s
+    IQM is 1, then the IQM over seeds with its 95% bootstrap interval. Tasks without a ``by`` row are left empty."""
+    for r in rows:
+        top = next((o for o in rows if o["task"] == r["task"] and o["agent"] == by), None)
+        if top is None or r["random_return"] is None or top["return_iqm"] == r["random_return"]:
+            continue
+        zero, span = r["random_return"], top["return_iqm"] - r["random_return"]
+        got = estimates([(v - zero) / span for v in final_returns(Path(r["folder"]))], iqm, seed=seed)
+        if got is not None:
+            r["normalised_iqm"], r["normalised_ci_low"], r["normalised_ci_high"] = got
 
 
 def _num(value: float | None, digits: int = 1) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
-def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "") -> str:
-    """The table as Markdown; ``commands``: the ones that trained each row on its own."""
-    lines = [head] if head else []
-    lines += ["| task | agent | seeds | env steps per seed | final greedy return: median | IQM [95% CI] | worst seed "
-              "| greedy success | seeds >= threshold | wall clock (s) |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+def _table(rows: Sequence[dict]) -> list[str]:
+    lines = ["| task | agent | seeds | env steps per seed | final greedy return: median | IQM [95% CI] | worst seed "
+             "| greedy success | seeds >= threshold | random policy | normalised IQM (random 0, SAC 1) [95% CI] "
+             "| wall clock (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ci = f"{_num(r['return_iqm'])} [{_num(r['return_iqm_ci_low'])}, {_num(r['return_iqm_ci_high'])}]"
         at = "-" if r["seeds_at_threshold"] is None else f"{r['seeds_at_threshold']}/{r['seeds']} (>= {r['reward_threshold']:g})"
+        normalised = ("-" if r["normalised_iqm"] is None else
+                      f"{_num(r['normalised_iqm'], 2)} [{_num(r['normalised_ci_low'], 2)}, {_num(r['normalised_ci_high'], 2)}]")
         lines.append(f"| {r['task']} | {r['agent']} | {r['seeds']} | {_num(r['env_steps'], 0)} | "
                      f"{_num(r['return_median'])} | {ci} | {_num(r['return_worst'])} | {_num(r['greedy_success'], 2)} | "
-                     f"{at} | {_num(r['wall_clock_s'], 0)} |")
-    lines += ["", "Final greedy return: each seed's mean return over its last evaluation's greedy episodes; median, "
-                  "IQM and worst over seeds; the CI is a 95% percentile bootstrap of the IQM over seeds. Greedy "
-                  "success: the mean over seeds of the fraction of those episodes that succeed, where the task "
-                  "defines success (`-`: it does not)."]
+                     f"{at} | {_num(r['random_return'])} | {normalised} | {_num(r['wall_clock_s'], 0)} |")
+    return lines
+
+
+def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "") -> str:
+    """The table as Markdown, held-out tasks apart; ``commands``: the ones that trained each row on its own."""
+    lines = [head] if head else []
+    lines += _table([r for r in rows if not r["held_out"]])
+    held = [r for r in rows if r["held_out"]]
+    if held:
+        lines += ["", "Held-out tasks, kept out of every choice of rvq's defaults:", "", *_table(held)]
+    lines += ["", "Final greedy return: each seed's mean return over its last evaluation's greedy episodes (the "
+                  "policy as learned, with no evaluation aid); median, IQM and worst over seeds; the CI is a 95% "
+                  "percentile bootstrap of the IQM over seeds. Greedy success: the mean over seeds of the fraction "
+                  "of those episodes that succeed, where the task defines success (`-`: it does not). Random "
+                  "policy: uniform random actions on the same evaluation episodes, mean over seeds. Normalised: "
+                  "each seed's return with the random policy at 0 and SAC's IQM at 1, where SAC ran."]
     if commands:
         lines += ["", "Each row on its own:", "", "```sh", *commands, "```"]
     return "\n".join(lines) + "\n"
