@@ -36,6 +36,9 @@ CASES = {
     "rvq-td-decay-sigma-min": ("rvq", RVQConfig(commands=8, reinforcement="td", r_max_decay=0.1, sigma_min=0.05)),
     "rvq-cell-tilings3-epsilon-behaviour": ("rvq", RVQConfig(commands=8, tilings=3, target="behaviour", **CELL)),
     "rvq-normalised-tilings3": ("rvq", RVQConfig(commands=4, tilings=3, q_step="normalised")),
+    "q-traces": ("q", QConfig(commands=4, trace_lambda=0.8)),
+    "rvq-traces-normalised-tilings2": ("rvq", RVQConfig(commands=4, tilings=2, q_step="normalised", trace_lambda=0.9,
+                                                        trace_cutoff=0.05)),
 }
 
 
@@ -111,7 +114,7 @@ def test_agents_agree_on_a_hashed_table_and_a_two_dimensional_action():
     assert_same_tables(*agents)
 
 
-@pytest.mark.parametrize("case", ["q-cell-boltzmann-behaviour", "srv", "rvq"])
+@pytest.mark.parametrize("case", ["q-cell-boltzmann-behaviour", "srv", "rvq", "rvq-traces-normalised-tilings2"])
 def test_batched_agents_agree_over_the_native_vector_env_through_autoresets(case):
     kind, cfg = CASES[case]
     n = 5

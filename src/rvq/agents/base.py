@@ -33,6 +33,7 @@ from rvq.units.batch import streams
 from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, observations, workspace
 from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
+from rvq.units.traces import trace_capacity
 
 _NP_BOOL = np.bool_
 
@@ -97,7 +98,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)
         self._init_units()
         fc = self.fcmac
-        self._ws = workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
+        self._ws = self.new_workspace(config)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
         # the steps bound to the agent's state, built at the first step: rvq.fast.agent.entries and
         # batch_entries (compiled, each over a structure of its own) or the readable ones (rvq.agents.steps)
@@ -125,6 +126,11 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
             if hasattr(config, name) and not same_setting(getattr(config, name), getattr(self._config, name)):
                 raise ConfigError(f"{name} shaped the agent when it was built and cannot change "
                                   f"({getattr(self._config, name)!r} -> {getattr(config, name)!r}): make a new agent")
+        if self.trace_capacity(config) > len(self._ws.trace_rows):
+            # a longer trace than the buffers hold: new buffers, and a new episode's memory with them
+            self._ws = self.new_workspace(config)
+            self._streams.clear()
+            self._learning_sizes.clear()
         self._config = config
         self._params = step_params(self)
         self._state = AgentState(self._params, self.tables(), self._ws, self.fcmac.tables(), self.fcmac.scratch(),
@@ -162,10 +168,15 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
                            srv_v=arrays.get("srv_v", none2), ml_u=arrays.get("ml_u", none2),
                            ml_v=arrays.get("ml_v", none2))
 
-    def new_workspace(self) -> Workspace:
+    def trace_capacity(self, config: Any = None) -> int:
+        """The live-trace list's size for ``config`` (the agent's own by default): 0 without traces."""
+        c = config if config is not None else self.config
+        return trace_capacity(c.trace_lambda, c.gamma, c.trace_cutoff, self.fcmac.n_active)
+
+    def new_workspace(self, config: Any = None) -> Workspace:
         """Fresh buffers for a loop that runs this agent's steps (a compiled episode, say)."""
         fc = self.fcmac
-        return workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims)
+        return workspace(self.commands.n, self.commands.dims, fc.n_active, fc.n_dims, self.trace_capacity(config))
 
     def learner(self) -> Learner:
         """The agent as a compiled loop runs it: its parameters and own tables, with fresh buffers."""

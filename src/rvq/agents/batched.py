@@ -64,7 +64,8 @@ class BatchedSteps:
             if st is None:
                 self._forget_batch_sizes()
                 fc = self.fcmac
-                st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n)
+                st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n,
+                                                    len(self._ws.trace_rows))
             if self.engine == "reference":
                 b = readable_batch_entries(self._state, st)
             else:

@@ -60,6 +60,11 @@ class CommandAgentConfig:
     the number of active cells (1 / 2^n midway between centres in n dimensions, 1 / tilings more);
     ``normalised`` divides by sum_i b_i^2 (normalised LMS), so Q(x, a) moves by alpha * error wherever x
     lies and however many dimensions the grid has. Unused with ``q_features = cell``."""
+    trace_lambda: float = 0.0
+    """Watkins's Q(lambda) (rvq.units.traces): how far back along the episode eq. (20)'s error is credited,
+    through replacing eligibility traces cut at every exploratory command. 0: the one-step update."""
+    trace_cutoff: float = 0.01
+    """A trace that decays below this is dropped from the live list (its size follows from it)."""
     sojourn: bool = False
     """The semi-Markov update (the paper's Section V, rvq.units.sojourn): Q learns once per stay in a cell
     with one command, toward the reward gathered there plus gamma^tau V(x'); ``q_update`` is then unused."""
@@ -84,5 +89,16 @@ class CommandAgentConfig:
         if self.stuck_target != "bellman" and self.gamma >= 1.0:
             raise ConfigError(f"stuck_target {self.stuck_target!r} needs gamma < 1 (it values a stay as "
                               f"reward / (1 - gamma)), got gamma = {self.gamma}")
+        check_unit_interval("trace_lambda", self.trace_lambda)
+        if not 0.0 < self.trace_cutoff <= 1.0:
+            raise ConfigError(f"trace_cutoff must be in (0, 1], got {self.trace_cutoff}")
+        if self.trace_lambda > 0.0:
+            clashes = [name for name, on in (("q_features = 'cell'", self.q_features == "cell"),
+                                             ("sojourn = true", self.sojourn),
+                                             (f"stuck_target = '{self.stuck_target}'", self.stuck_target != "bellman"))
+                       if on]
+            if clashes:
+                raise ConfigError(f"trace_lambda > 0 (Q(lambda) over the FCMAC) does not combine with {clashes[0]}: "
+                                  "set trace_lambda = 0 or drop that option")
         if (self.obs_low is None) != (self.obs_high is None):
             raise ConfigError("obs_low and obs_high must be given together")

@@ -33,6 +33,7 @@ from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
 from rvq.units.srv import LMS, srv_inputs, srv_learn, srv_sigma, srv_unit_mean, srv_unit_r_hat
+from rvq.units.traces import learn_q_traced
 
 Q, SRV, RVQ = 0, 1, 2
 """AgentParams.kind: which unit refines the command."""
@@ -65,6 +66,8 @@ class AgentParams(NamedTuple):
     gamma: float = 0.95
     epsilon: float = 0.1
     temperature: float = 0.05
+    trace_lambda: float = 0.0
+    trace_cutoff: float = 0.01
     # the refinement units (SRVQConfig, RVQConfig)
     reinforcement: int = ADVANTAGE
     sigma_min: float = 0.0
@@ -125,9 +128,15 @@ class Workspace(NamedTuple):
     sojourn_sums: np.ndarray
     """The open sojourn (rvq.units.sojourn): its entry state's encoding, [open, home, command],
     [discounted reward gathered, gamma^tau]."""
+    trace_rows: np.ndarray
+    trace_cols: np.ndarray
+    trace_values: np.ndarray
+    trace_count: np.ndarray
+    """The live eligibility traces (rvq.units.traces): entry k is (cell, command, value) for k < trace_count[0]."""
 
 
-def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int) -> Workspace:
+def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int, traces: int = 0) -> Workspace:
+    """Buffers for one agent's steps; ``traces``: the live-trace list's size (rvq.units.traces.trace_capacity)."""
     k, d, m = n_commands, action_dims, n_active
     return Workspace(
         q_row=np.zeros(k), boltzmann=np.zeros(k), boltzmann_q=np.zeros(k), products=np.zeros(max(m, k)),
@@ -137,6 +146,8 @@ def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int) -
         greedy_tried=np.zeros(k, dtype=np.bool_), greedy_memory=np.zeros(3, dtype=np.int64),
         sojourn_indices=np.zeros(m, dtype=np.int64), sojourn_weights=np.zeros(m),
         sojourn_memory=np.zeros(3, dtype=np.int64), sojourn_sums=np.zeros(2),
+        trace_rows=np.zeros(traces, dtype=np.int64), trace_cols=np.zeros(traces, dtype=np.int64),
+        trace_values=np.zeros(traces), trace_count=np.zeros(1, dtype=np.int64),
     )
 
 
@@ -285,7 +296,8 @@ def learn(p, tables, ws, home, indices, weights, command, offset, reward, next_h
     """Learn from one transition: Q by eq. (20), then the refinement unit (which sees the new Q).
 
     With ``q_update = moved`` Q learns only from a move that changed the observation (the
-    paper's remedy); with ``sojourn`` Q learns once per stay in a cell (rvq.units.sojourn); a step
+    paper's remedy); with ``trace_lambda`` > 0 by Watkins's Q(lambda) (rvq.units.traces), whose update
+    may move any row, so it keeps none; with ``sojourn`` Q learns once per stay in a cell (rvq.units.sojourn); a step
     that left the observation unchanged (not ``moved``) bootstraps by ``p.stuck_target``
     (rvq.units.qlearning.stuck_value). Returns :func:`learn_q`'s answer: whether ws.q_row holds the next
     state's row as it was before the update.
@@ -296,6 +308,9 @@ def learn(p, tables, ws, home, indices, weights, command, offset, reward, next_h
                       terminated)
     elif q_learns and not moved and not terminated and p.stuck_target != BELLMAN and p.q_update == ALWAYS:
         row_kept = learn_q_stuck(p, tables, home, indices, weights, command, reward, ws)
+    elif q_learns and (p.q_update == ALWAYS or moved) and p.trace_lambda > 0.0:
+        learn_q_traced(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
+                       terminated, ws)
     elif q_learns and (p.q_update == ALWAYS or moved):
         row_kept = learn_q(p, tables, home, indices, weights, command, reward, next_home, next_indices,
                            next_weights, terminated, ws)

@@ -217,10 +217,11 @@ def boltzmann_command(temperature, rng, row, best, z):
 
 @rule
 def reset_greedy_memory(ws):
-    """Forget the greedy deadlock remedy's record and the open sojourn (a new episode)."""
+    """Forget the greedy deadlock remedy's record, the open sojourn and the eligibility traces (a new episode)."""
     ws.greedy_memory[:] = 0
     ws.greedy_tried[:] = False
     ws.sojourn_memory[0] = 0  # rvq.units.sojourn.OPEN (sojourn imports this module)
+    ws.trace_count[0] = 0  # rvq.units.traces (which imports this module)
 
 
 @rule

@@ -1,0 +1,112 @@
+"""Watkins's Q(lambda) over the FCMAC's memberships, with replacing traces kept as a sparse list.
+
+An eligibility trace e(i, c) says how much of the current TD error cell i's Q value for
+command c takes. Only the entries touched in the last few steps are non-zero, so they are
+kept as a list of live (cell, command, value) entries in the Workspace (per-episode memory,
+as the greedy record is), and a step costs the list's length, not the table's size
+(Sutton and Barto, 2nd ed., sections 12.7 and 12.10).
+
+One transition (x, a, r, x'):
+
+1. Watkins's cut: when a was not greedy at x (by Q before this update), every trace is
+   dropped: what follows an exploratory command says nothing of the greedy policy before it.
+2. Replacing traces: each active cell i of x gets e(i, a) = max(e(i, a), b_i(x)).
+3. delta = r + gamma V(x') - Q(x, a), with V(x') = 0 at a terminal state, and every live
+   entry moves: Q(i, c) += alpha delta e(i, c) (divided by sum_i b_i(x)^2 with the
+   normalised step, as eq. (20)'s one-step update is).
+4. Every trace decays by gamma lambda, and one that falls below ``trace_cutoff`` is dropped;
+   a terminal state drops them all, and so does a new episode (qlearning.reset_greedy_memory).
+
+At lambda = 0 the agent takes the one-step update (rvq.units.qlearning.learn_q), bit for bit.
+The refinement units are not traced: each SRRV or SRV unit learns from its own step's
+reinforcement (rvq.units.learner.learn_units), and the trace carries only Q.
+"""
+
+from __future__ import annotations
+
+import math
+
+from rvq.rule import rule
+from rvq.units.numerics import largest, pairwise_sum
+from rvq.units.qlearning import NORMALISED_STEP, q_row, row_value
+
+MAX_TRACE_STEPS = 1000
+"""The most steps a trace is kept alive for the list's size, whatever gamma lambda and the cutoff say."""
+
+
+def trace_capacity(trace_lambda: float, gamma: float, cutoff: float, n_active: int) -> int:
+    """How many live entries the list holds: each step adds at most ``n_active``, and an entry added
+    with a value of at most 1 falls below ``cutoff`` after log(cutoff) / log(gamma lambda) steps. 0 without traces."""
+    if trace_lambda <= 0.0:
+        return 0
+    decay = gamma * trace_lambda
+    steps = MAX_TRACE_STEPS if decay >= 1.0 else min(MAX_TRACE_STEPS, math.ceil(math.log(cutoff) / math.log(decay)))
+    return n_active * (steps + 1)
+
+
+@rule
+def add_trace(ws, row, col, value):
+    """e(row, col) = max(e(row, col), value) in the live list; a new entry is appended, or takes the place
+    of the smallest one when the list is full (only a lambda raised after the agent was built fills it)."""
+    if value <= 0.0 or ws.trace_rows.shape[0] == 0:
+        return
+    count = ws.trace_count[0]
+    for k in range(count):
+        if ws.trace_rows[k] == row and ws.trace_cols[k] == col:
+            if value > ws.trace_values[k]:
+                ws.trace_values[k] = value
+            return
+    slot = count
+    if count < ws.trace_rows.shape[0]:
+        ws.trace_count[0] = count + 1
+    else:
+        slot = 0
+        for k in range(1, count):
+            if ws.trace_values[k] < ws.trace_values[slot]:
+                slot = k
+        if ws.trace_values[slot] >= value:
+            return
+    ws.trace_rows[slot] = row
+    ws.trace_cols[slot] = col
+    ws.trace_values[slot] = value
+
+
+@rule(reach="called")
+def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
+                   terminated, ws):
+    """Eq. (20)'s error for (x, command), spread over every live trace (the module's steps 1-4)."""
+    q = tables.q
+    q_row(p, tables, home, indices, weights, ws)
+    q_here = ws.q_row[command]
+    if q_here < largest(ws.q_row, ws.q_row.shape[0]):
+        ws.trace_count[0] = 0
+    n = indices.shape[0]
+    for i in range(n):
+        add_trace(ws, indices[i], command, weights[i])
+    v_next = 0.0
+    if not terminated:
+        q_row(p, tables, next_home, next_indices, next_weights, ws)
+        v_next = row_value(p, ws.q_row, ws)
+    step = p.alpha * (reward + p.gamma * v_next - q_here)
+    if p.q_step == NORMALISED_STEP:
+        for i in range(n):
+            ws.products[i] = weights[i] * weights[i]
+        norm = pairwise_sum(ws.products, n)
+        if norm > 0.0:
+            step /= norm
+    count = ws.trace_count[0]
+    for k in range(count):
+        q[ws.trace_rows[k], ws.trace_cols[k]] += step * ws.trace_values[k]
+    if terminated:
+        ws.trace_count[0] = 0
+        return
+    decay = p.gamma * p.trace_lambda
+    kept = 0
+    for k in range(count):
+        value = ws.trace_values[k] * decay
+        if value >= p.trace_cutoff:
+            ws.trace_rows[kept] = ws.trace_rows[k]
+            ws.trace_cols[kept] = ws.trace_cols[k]
+            ws.trace_values[kept] = value
+            kept += 1
+    ws.trace_count[0] = kept
