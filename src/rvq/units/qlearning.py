@@ -300,6 +300,23 @@ def learn_q_toward(p, tables, home, indices, weights, command, reward, discount,
 
 
 @rule
+def spread_step(p, weights, n, step, ws):
+    """Eq. (20)'s ``step`` (alpha times the error) as each active cell takes it, times its membership b_i.
+
+    With the normalised step, Q(x, a) would move by step * sum_i b_i^2: dividing by it makes the move
+    alpha * error (normalised LMS). Exact unless two entries share a cell (a hash collision), whose
+    weights a cell-by-cell norm would add before squaring; a zero-weight corner adds nothing.
+    """
+    if p.q_step == NORMALISED_STEP:
+        for i in range(n):
+            ws.products[i] = weights[i] * weights[i]
+        norm = pairwise_sum(ws.products, n)
+        if norm > 0.0:
+            step /= norm
+    return step
+
+
+@rule
 def move_q(p, tables, home, indices, weights, command, reward, discount, v_next, ws):
     """Q(x, command) one step of alpha toward ``reward + discount v_next`` (eq. 20's update)."""
     q = tables.q
@@ -309,16 +326,7 @@ def move_q(p, tables, home, indices, weights, command, reward, discount, v_next,
     target = reward + discount * v_next
     n = indices.shape[0]
     error = target - weighted_sum_gathered(weights, q[:, command], indices, n, ws.products)
-    step = p.alpha * error
-    if p.q_step == NORMALISED_STEP:
-        # Q(x, a) moves by step * sum_i b_i^2: dividing by it makes the move alpha * error (normalised LMS).
-        # Exact unless two entries share a cell (a hash collision), whose weights a cell-by-cell norm
-        # would add before squaring; a zero-weight corner adds nothing.
-        for i in range(n):
-            ws.products[i] = weights[i] * weights[i]
-        norm = pairwise_sum(ws.products, n)
-        if norm > 0.0:
-            step /= norm
+    step = spread_step(p, weights, n, p.alpha * error, ws)
     if n == 4:  # a plane's four corners, one after another as below (a cell met twice moves twice)
         q[indices[0], command] += step * weights[0]
         q[indices[1], command] += step * weights[1]

@@ -27,8 +27,8 @@ from __future__ import annotations
 import math
 
 from rvq.rule import rule
-from rvq.units.numerics import largest, pairwise_sum
-from rvq.units.qlearning import NORMALISED_STEP, q_row, row_value
+from rvq.units.numerics import largest
+from rvq.units.qlearning import q_row, row_value, spread_step
 
 MAX_TRACE_STEPS = 1000
 """The most steps a trace is kept alive for the list's size, whatever gamma lambda and the cutoff say."""
@@ -87,13 +87,7 @@ def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home
     if not terminated:
         q_row(p, tables, next_home, next_indices, next_weights, ws)
         v_next = row_value(p, ws.q_row, ws)
-    step = p.alpha * (reward + p.gamma * v_next - q_here)
-    if p.q_step == NORMALISED_STEP:
-        for i in range(n):
-            ws.products[i] = weights[i] * weights[i]
-        norm = pairwise_sum(ws.products, n)
-        if norm > 0.0:
-            step /= norm
+    step = spread_step(p, weights, n, p.alpha * (reward + p.gamma * v_next - q_here), ws)
     count = ws.trace_count[0]
     for k in range(count):
         q[ws.trace_rows[k], ws.trace_cols[k]] += step * ws.trace_values[k]
