@@ -26,9 +26,18 @@ $(STAMP_DEV): pyproject.toml | $(BIN)/python
 demo: $(STAMP_RUN)
 	$(BIN)/rvq reproduce --quick --out results/demo
 
+# The default run compares the engines on short runs; then one full-length default run of each
+# paper task, the cheapest case of its full_equivalence tier (tests/fast), each named in the log
+# with its outcome (-rA). A case renamed here and not there is an error, not a silent skip.
+FULL_EQUIVALENCE_CASES := \
+	'tests/fast/test_fast_equivalence.py::test_fast_engine_matches_long_runs_on_many_seeds[q4]' \
+	'tests/fast/test_bar_equivalence.py::test_fast_engine_matches_the_paper_task_on_several_seeds[rvq]'
+
 test: $(STAMP_DEV)
 	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -m full_equivalence -rA $(FULL_EQUIVALENCE_CASES)
 
+# Every tier but baselines: the full_equivalence cases and the slow statistical checks too (pyproject.toml).
 test-all: $(STAMP_DEV)
 	$(BIN)/python -m pytest -m 'not baselines'
 
