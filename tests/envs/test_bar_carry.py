@@ -434,7 +434,7 @@ def test_joint_env_episode_matches_the_parallel_env():
 
 
 def test_joint_env_registered_by_rvq():
-    if "rvq/BarCarryJoint-v0" not in gymnasium.registry:
-        pytest.skip("rvq/__init__.py does not register rvq/BarCarryJoint-v0 yet")
+    # importing rvq registers it (rvq/__init__.py): a registration that broke fails here
+    assert "rvq/BarCarryJoint-v0" in gymnasium.registry
     env = gymnasium.make("rvq/BarCarryJoint-v0")
     assert isinstance(env.unwrapped, BarCarryJointEnv)
