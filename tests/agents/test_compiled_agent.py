@@ -20,6 +20,7 @@ from rvq.agents.steps import CONSTRUCTION_FIELDS, step_params
 from rvq.errors import ConfigError, NumericError
 from rvq.units.learner import STRUCTURE, AgentParams
 from tests.agents.loops import drive
+from tests.same_bits import assert_jit_on, assert_same_bits
 
 pytest.importorskip("numba", reason="the compiled agent needs numba (pip install -e '.[fast]')")
 
@@ -39,13 +40,24 @@ CASES = {
 }
 
 
+def agent_on(engine, kind, obs_space, act_space, cfg, seed):
+    """``make_agent`` on one engine; on ``fast`` with numba's JIT asserted on, so its steps are compiled."""
+    if engine == "fast":
+        assert_jit_on()
+    agent = make_agent(kind, obs_space, act_space, cfg, seed=seed, engine=engine)
+    assert agent.engine == engine
+    return agent
+
+
 def pair(kind, cfg, obs_space, act_space, seed=0):
-    return [make_agent(kind, obs_space, act_space, cfg, seed=seed, engine=e) for e in ("fast", "reference")]
+    return [agent_on(e, kind, obs_space, act_space, cfg, seed) for e in ("fast", "reference")]
 
 
 def assert_same_tables(a, b):
+    b_arrays = b.arrays()
+    assert a.arrays().keys() == b_arrays.keys()
     for name, array in a.arrays().items():
-        np.testing.assert_array_equal(array, b.arrays()[name], err_msg=name)
+        assert_same_bits(array, b_arrays[name], name)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -57,7 +69,7 @@ def test_compiled_and_interpreted_agents_agree_on_navigation(case):
     for agent in agents:
         traces.append([])
         drive(agent, env, 600, seed=5, trace=traces[-1])
-    np.testing.assert_array_equal(np.array(traces[0]), np.array(traces[1]))
+    assert_same_bits(np.array(traces[0]), np.array(traces[1]), "actions")
     assert_same_tables(*agents)
     assert np.any(agents[0].q != agents[0].config.q_init)  # the run learnt something
 
@@ -83,7 +95,7 @@ def test_every_form_of_observation_takes_the_same_step():
             if terminated or truncated:
                 obs, _ = env.reset()
                 agent.reset()
-    np.testing.assert_array_equal(np.array(traces[0]), np.array(traces[1]))
+    assert_same_bits(np.array(traces[0]), np.array(traces[1]), "actions")
     assert_same_tables(*agents)
 
 
@@ -93,7 +105,7 @@ def test_agents_agree_on_a_hashed_table_and_a_two_dimensional_action():
     cfg = RVQConfig(grid=(40, 40, 40), tilings=2, commands=3, command_layout="grid", obs_low=(-1.2, -0.07, 0.0),
                     obs_high=(0.6, 0.07, 1.0))
     obs_space = gym.spaces.Box(np.array([-1.2, -0.07, 0.0], np.float32), np.array([0.6, 0.07, 1.0], np.float32))
-    agents = [make_agent("rvq", obs_space, box, cfg, seed=3, engine=e) for e in ("fast", "reference")]
+    agents = pair("rvq", cfg, obs_space, box, seed=3)
     agents_fcmac = agents[0].fcmac
     assert not agents_fcmac.hashed or agents_fcmac.n_features <= 1 << 20
     traces = []
@@ -107,7 +119,7 @@ def test_agents_agree_on_a_hashed_table_and_a_two_dimensional_action():
             agent.update(x, action, reward, np.append(next_obs, (t + 1) / 300.0), terminated, truncated)
             traces[-1].append(action)
             obs = next_obs
-    np.testing.assert_array_equal(np.array(traces[0]), np.array(traces[1]))
+    assert_same_bits(np.array(traces[0]), np.array(traces[1]), "actions")
     assert_same_tables(*agents)
 
 
@@ -119,7 +131,7 @@ def test_batched_agents_agree_over_the_native_vector_env_through_autoresets(case
     for engine in ("fast", "reference"):
         envs = gym.make_vec("rvq/Navigation-v0", num_envs=n, vectorization_mode="vector_entry_point",
                             heading_noise=0.1, max_episode_steps=60)
-        agent = make_agent(kind, envs.single_observation_space, envs.single_action_space, cfg, seed=2, engine=engine)
+        agent = agent_on(engine, kind, envs.single_observation_space, envs.single_action_space, cfg, seed=2)
         obs, _ = envs.reset(seed=4)
         autoreset, actions, resets = np.zeros(n, dtype=bool), [], 0
         for t in range(250):
@@ -136,7 +148,7 @@ def test_batched_agents_agree_over_the_native_vector_env_through_autoresets(case
         # a batch never builds (so never compiles) the single-observation steps
         assert agent._single is None
         results.append((np.array(actions), agent))
-    np.testing.assert_array_equal(results[0][0], results[1][0])
+    assert_same_bits(results[0][0], results[1][0], "actions")
     assert_same_tables(results[0][1], results[1][1])
 
 
@@ -162,7 +174,7 @@ def test_batches_of_changing_sizes_between_single_steps_agree():
     env = gym.make("rvq/Navigation-v0")
     traces = []
     for engine in ("fast", "reference"):
-        agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=5, engine=engine)
+        agent = agent_on(engine, "rvq", env.observation_space, env.action_space, RVQConfig(), seed=5)
         draw = np.random.default_rng(3)
         trace = []
         for n in (3, 1, 4, 3, 0, 2, 0, 3):
@@ -178,7 +190,7 @@ def test_batches_of_changing_sizes_between_single_steps_agree():
         assert agent._batch.streams.obs.shape[0] == 3
         traces.append((trace, agent))
     for a, b in zip(traces[0][0], traces[1][0]):
-        np.testing.assert_array_equal(a, b)
+        assert_same_bits(a, b, "actions")
     assert_same_tables(traces[0][1], traces[1][1])
 
 
@@ -189,8 +201,7 @@ def test_a_refused_batched_update_of_another_size_keeps_the_live_streams(engine)
     env = gym.make("rvq/Navigation-v0")
     obs = np.random.default_rng(1).uniform(-1, 1, (3, 2)).astype(np.float32)
     no = np.zeros(3, dtype=bool)
-    agents = [make_agent("rvq", env.observation_space, env.action_space, RVQConfig(), seed=4, engine=engine)
-              for _ in range(2)]
+    agents = [agent_on(engine, "rvq", env.observation_space, env.action_space, RVQConfig(), seed=4) for _ in range(2)]
     for refused in (False, True):
         agent = agents[refused]
         actions = agent.act(obs)

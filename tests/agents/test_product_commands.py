@@ -10,6 +10,7 @@ from rvq.agents.checked import load_run_agent
 from rvq.config import from_mapping, parse_overrides
 from rvq.errors import CheckpointError, ConfigError
 from tests.agents.loops import drive
+from tests.same_bits import assert_same_bits
 
 OBS = Box(-1.0, 1.0, (2,))
 PLANE = Box(np.array([-1.0, 0.0], np.float32), np.array([1.0, 3.0], np.float32))
@@ -170,9 +171,8 @@ def test_compiled_and_interpreted_agents_agree_on_product_commands(kind, extra):
         drive(agent, env, 400, seed=3, trace=traces[-1])
         agents.append(agent)
     actions = np.array(traces[0])
-    np.testing.assert_array_equal(actions, np.array(traces[1]))
-    for name, table in agents[0].arrays().items():
-        np.testing.assert_array_equal(table, agents[1].arrays()[name], err_msg=name)
+    assert_same_bits(actions, np.array(traces[1]), "actions")
+    assert_same_bits(agents[0].arrays(), agents[1].arrays(), "tables")
     assert np.any(agents[0].q != config.q_init)
     # the commands moved both coordinates: each took more than one value of its command centres
     chosen = [agents[1].commands.locate(a)[0] for a in actions]

@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import json
 
-import numpy as np
 import pytest
 
 from rvq.config import from_mapping
@@ -19,6 +18,7 @@ from rvq.errors import ConfigError
 from rvq.experiments.bar import BarConfig
 from rvq.experiments.navigation import NavigationConfig
 from tests.cli.test_cli_train import call
+from tests.same_bits import assert_same_bits
 
 GATE = {"gate_y": [150, 350], "gate_y_held_out": [225, 275], "max_cycles": 60}
 GRIDS = {}  # in the gate's frame (the default) the robots observe as many numbers as on the fixed gate
@@ -36,9 +36,8 @@ def nav_config(**kw) -> NavigationConfig:
 
 
 def same_runs(a, b) -> None:
-    for key in a.episodes:
-        np.testing.assert_array_equal(a.episodes[key], b.episodes[key], err_msg=key)
-    assert json.dumps(a.checkpoints) == json.dumps(b.checkpoints)
+    assert_same_bits(b.episodes, a.episodes, "episodes")
+    assert_same_bits(b.checkpoints, a.checkpoints, "checkpoints")
 
 
 def test_variants_run_the_python_loop_the_paper_s_tasks_the_compiled_one():

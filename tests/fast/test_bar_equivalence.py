@@ -12,7 +12,6 @@ output folder.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ from rvq.engine import runs as bar_engine  # noqa: E402
 from rvq.experiments import bar, transfer  # noqa: E402
 from rvq.experiments.bar import BarConfig, BarEnvConfig  # noqa: E402
 from test_fast_equivalence import assert_same_agent_files, assert_same_run  # noqa: E402
+from tests.same_bits import assert_same_bits, compiled_rule  # noqa: E402
 
 # near_gate.toml: a wide gate a few steps ahead and the goal behind it, so that short
 # runs both pass and miss; one case runs on the paper's field.
@@ -112,7 +112,7 @@ def assert_same_agents(reference: tuple, fast: tuple) -> None:
         fast_arrays = fast_agent.arrays()
         assert ref_arrays.keys() == fast_arrays.keys()
         for name, array in ref_arrays.items():
-            np.testing.assert_array_equal(fast_arrays[name], array, err_msg=name)
+            assert_same_bits(fast_arrays[name], array, name)
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -156,7 +156,7 @@ def test_given_agents_with_env_overrides_evaluate_and_fine_tune_alike(runs):
         run, master, slave = bar_engine.train_team(cfg, SEED, master, slave, env_overrides=overrides, engine=engine)
         results[engine] = (zero_shot, run, (master, slave))
     (ref_zero, ref_run, ref_team), (fast_zero, fast_run, fast_team) = results["reference"], results["fast"]
-    assert json.dumps(ref_zero) == json.dumps(fast_zero)
+    assert_same_bits(fast_zero, ref_zero, "zero-shot evaluation")
     assert_same_run(ref_run, fast_run)
     assert ref_run.episodes["steps"].max() <= 25
     assert_same_agents(ref_team, fast_team)
@@ -197,12 +197,8 @@ def test_start_noise_override_on_a_fresh_team():
 def test_transition_is_bar_transition_for_every_violation():
     # random teams around the gate of the paper's field, so that every flag comes up
     from rvq.envs.bar_carry import bar_transition
-    from rvq.fast import kernels
 
-    kernels()  # compiles the rules' code
-    from rvq.fast.rules import compiled
-
-    transition = compiled(bar_transition)
+    transition = compiled_rule(bar_transition)
 
     env = BarEnvConfig().make()
     obstacles, (fx0, fy0, fx1, fy1) = env.obstacle_array, env.world().field.tolist()
@@ -215,12 +211,12 @@ def test_transition_is_bar_transition_for_every_violation():
         args = (float(mx), float(my), float(sx), float(sy), float(rng.uniform(-4, 4)), float(rng.uniform(-4, 4)),
                 20.0, 24.0, env.bar_min, env.bar_max, fx0, fy0, fx1, fy1)
         expected = bar_transition(*args, obstacles.tolist())
-        assert transition(*args, obstacles) == expected, args
+        assert_same_bits(transition(*args, obstacles), expected, str(args))
         seen |= expected[4]
     assert seen == 511  # all nine flags
 
 
-@pytest.mark.slow
+@pytest.mark.full_equivalence
 @pytest.mark.parametrize("agent", ["rvq", "srv", "q"])
 def test_fast_engine_matches_the_paper_task_on_several_seeds(agent, tmp_path):
     # the paper's field at full length: long trials, values far from their start

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'r
 
 from rvq.engine.runs import train_navigation_seed, train_navigation_seeds  # noqa: E402
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig  # noqa: E402
+from tests.same_bits import assert_same_bits  # noqa: E402
 
 # Short runs on a short task (near_goal.toml: the default goal, a nearer start, one box),
 # so that a few episodes both reach the goal and miss it.
@@ -105,16 +105,11 @@ def assert_same_run(reference, fast) -> None:
     assert reference.seed == fast.seed
     assert reference.episodes.keys() == fast.episodes.keys()
     for name, column in reference.episodes.items():
-        assert column.dtype == fast.episodes[name].dtype, name
-        np.testing.assert_array_equal(fast.episodes[name], column, err_msg=name)
-    assert reference.first_success == fast.first_success
+        assert_same_bits(fast.episodes[name], column, name)
+    assert_same_bits(fast.first_success, reference.first_success, "first_success")
     assert len(reference.checkpoints) == len(fast.checkpoints)
     for ref_point, fast_point in zip(reference.checkpoints, fast.checkpoints):
-        assert list(ref_point) == list(fast_point)
-        for key, value in ref_point.items():
-            other = fast_point[key]
-            both_nan = isinstance(value, float) and math.isnan(value) and math.isnan(other)
-            assert both_nan or value == other, (ref_point["episode"], key, value, other)
+        assert_same_bits(fast_point, ref_point, f"checkpoint at episode {ref_point['episode']}")
 
 
 def assert_same_agent_files(reference_path: str, fast_path: str) -> None:
@@ -123,7 +118,7 @@ def assert_same_agent_files(reference_path: str, fast_path: str) -> None:
         assert json.loads(str(ref["meta"])) == json.loads(str(fast["meta"]))
         for name in ref.files:
             if name != "meta":
-                np.testing.assert_array_equal(fast[name], ref[name], err_msg=name)
+                assert_same_bits(fast[name], ref[name], name)
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +169,7 @@ def test_seeds_do_not_depend_on_the_number_of_threads():
         assert_same_run(a, b)
 
 
-@pytest.mark.slow
+@pytest.mark.full_equivalence
 @pytest.mark.parametrize("name", ["q4", "q8-tilings3", "srv-ml", "rvq", "rvq-noise", "rvq-paper-unit"])
 def test_fast_engine_matches_long_runs_on_many_seeds(name, tmp_path):
     # the paper's task at full length: hundreds of steps per episode, values far from their start

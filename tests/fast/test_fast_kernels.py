@@ -18,9 +18,10 @@ from rvq.envs.navigation import NavigationEnv, observe, step_robot  # noqa: E402
 from rvq.fast import kernels  # noqa: E402
 from rvq.features.fcmac import FCMAC, encode_into  # noqa: E402
 from rvq.units.numerics import pairwise_sum, weighted_sum  # noqa: E402
+from tests.same_bits import assert_jit_on, assert_jitted, assert_same_bits, compiled_rule  # noqa: E402
 
+assert_jit_on()  # the compiled side must be numba's code: fail, not compare Python with itself
 K = kernels()
-from rvq.fast.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
 
 
 @pytest.mark.parametrize("cells, tilings, normalise, max_table_size", [
@@ -40,24 +41,26 @@ def test_encoding_matches_the_reference_fcmac_features_and_home(cells, tilings, 
     assert fcmac.hashed == (max_table_size < 1 << 20)
     tables, scratch = fcmac.tables(), fcmac.scratch()
     indices, weights = np.zeros(fcmac.n_active, dtype=np.int64), np.zeros(fcmac.n_active)
-    encode = compiled(encode_into)
+    encode = compiled_rule(encode_into)
     rng = np.random.default_rng(len(cells) * 10 + tilings)
     points = rng.uniform(low - 0.3, high + 0.3, size=(400, n))
     points[:20] = low + (high - low) * rng.integers(0, 2, size=(20, n))  # corners of the box
     for x in points:
         ref_indices, ref_weights = fcmac.features(x)
         home = encode(tables, x, scratch, indices, weights)
-        np.testing.assert_array_equal(indices, ref_indices)
-        np.testing.assert_array_equal(weights, ref_weights)
+        assert_same_bits(indices, ref_indices, "indices")
+        assert_same_bits(weights, ref_weights, "weights")
         assert home == fcmac.home(x)
 
 
 def test_hypot_is_cpythons():
+    assert_jitted(K.hypot)
     rng = np.random.default_rng(0)
     for scale in (20.0, 1.0, 1e-150, 1e150):
         for x, y in rng.standard_normal((20_000, 2)) * scale * rng.random((20_000, 1)):
             assert K.hypot(x, y) == math.hypot(x, y)
-    assert K.hypot(0.0, -0.0) == 0.0 and K.hypot(math.inf, math.nan) == math.inf
+    assert_same_bits(K.hypot(0.0, -0.0), math.hypot(0.0, -0.0))
+    assert K.hypot(math.inf, math.nan) == math.inf
     assert math.isnan(K.hypot(math.nan, 1.0))
     # the exponents where the bit-level scaling hands over to frexp and ldexp: the smallest normal
     # coordinates (a smaller one is subnormal, as the result may be), and the largest, whose 2 ** -max_e is subnormal
@@ -68,12 +71,13 @@ def test_hypot_is_cpythons():
 
 
 def test_pairwise_sum_compiled_is_numpys():
+    compiled_sum = compiled_rule(pairwise_sum)
     rng = np.random.default_rng(1)
     for n in (0, 1, 7, 8, 9, 15, 16, 17, 128, 129, 1000, 4099):
         values = rng.standard_normal(n) * 10.0 ** rng.integers(-6, 6, n)
-        assert compiled(pairwise_sum)(values, n) == values.sum()
+        assert_same_bits(compiled_sum(values, n), values.sum(), f"sum of {n}")
         weights = rng.random(n)
-        assert compiled(pairwise_sum)(weights * values, n) == weighted_sum(weights, values)
+        assert_same_bits(compiled_sum(weights * values, n), weighted_sum(weights, values), f"weighted sum of {n}")
 
 
 @pytest.mark.parametrize("observation", ["cartesian", "polar"])
@@ -81,20 +85,22 @@ def test_step_and_observe_match_the_environment(observation):
     env = NavigationEnv(layout="cluttered", heading_noise=0.3, distance_noise=0.4, observation=observation)
     env.reset(seed=5)
     world, obs = env.world(), np.zeros(2, dtype=np.float32)
+    step, look = compiled_rule(step_robot), compiled_rule(observe)
     actions = np.random.default_rng(2).uniform(-1.2, 1.2, size=(3000, 1)).astype(np.float32)
     bumps = 0
     for action in actions:
         x, y = env.position
         rng = copy.deepcopy(env.np_random)
         ref_obs, ref_reward, ref_terminated, _, info = env.step(action)
-        nx, ny, reward, terminated, bumped, moved = compiled(step_robot)(world, rng, x, y, action[0])
-        compiled(observe)(world, nx, ny, obs)
-        assert (nx, ny) == info["position"] and bumped == info["bumped"]
-        assert (reward, terminated) == (ref_reward, ref_terminated)
-        np.testing.assert_array_equal(obs, ref_obs)
+        nx, ny, reward, terminated, bumped, moved = step(world, rng, x, y, action[0])
+        look(world, nx, ny, obs)
+        assert_same_bits((nx, ny), info["position"], "position")
+        assert bumped == info["bumped"] and terminated == ref_terminated
+        assert_same_bits(reward, ref_reward, "reward")
+        assert_same_bits(obs, ref_obs, "observation")
         assert rng.random() == env.np_random.random()  # the same number of draws
         if not bumped:
-            assert moved == math.hypot(nx - x, ny - y)
+            assert_same_bits(moved, math.hypot(nx - x, ny - y), "distance moved")
         bumps += bumped
         if terminated:
             env.reset()
@@ -134,7 +140,7 @@ def test_an_inlined_rule_leaves_no_call_in_its_caller():
 
     from rvq.units.numerics import largest
 
-    rule = compiled(largest)
+    rule = compiled_rule(largest)
 
     @numba.njit
     def caller(values):

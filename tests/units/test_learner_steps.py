@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib.util
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -9,6 +11,10 @@ import pytest
 import rvq  # noqa: F401  (registers the environments)
 from rvq.agents import RVQConfig, make_agent
 from rvq.units.single import HOME, NEXT_ENCODED, NEXT_HOME
+from tests.same_bits import compiled_rule
+
+# where numba is installed the compiled side runs too, and must be numba's code (not NUMBA_DISABLE_JIT's Python)
+NUMBA = importlib.util.find_spec("numba") is not None
 
 
 @pytest.mark.parametrize("tilings", [1, 3])
@@ -61,10 +67,8 @@ def test_learnt_entries_finite_finds_each_entry_that_is_not(table, where, value,
     arrays[table][at] = value
     expected = {"q": Q_NOT_FINITE, "unit": UNIT_NOT_FINITE, None: 0}[answer]
     rules = [learnt_entries_finite]
-    if pytest.importorskip("rvq.fast").available():
-        from rvq.fast.rules import compiled
-
-        rules.append(compiled(learnt_entries_finite))
+    if NUMBA:
+        rules.append(compiled_rule(learnt_entries_finite))
     for check in rules:
         assert check(agent.params(), agent.tables(), home, indices, command) == expected
 
@@ -83,10 +87,8 @@ def test_a_batch_s_finite_checks_see_every_number_of_a_learning_stream_and_none_
     if where is not None:
         inputs[where][3, -1] = np.inf if where == "actions" else np.nan
     checks = [(learning_inputs_finite, rows_finite)]
-    if pytest.importorskip("rvq.fast").available():
-        from rvq.fast.rules import compiled
-
-        checks.append((compiled(learning_inputs_finite), compiled(rows_finite)))
+    if NUMBA:
+        checks.append((compiled_rule(learning_inputs_finite), compiled_rule(rows_finite)))
     for inputs_finite, all_rows in checks:
         assert inputs_finite(inputs["obs"], inputs["actions"], inputs["next_obs"], learn) == (
             where is None or not learning)
