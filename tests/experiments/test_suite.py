@@ -184,3 +184,19 @@ def test_normalised_scores_put_the_random_policy_at_0_and_sacs_iqm_at_1(tmp_path
     assert rvq["normalised_iqm"] == pytest.approx(0.75)
     assert rvq["normalised_ci_low"] <= 0.75 <= rvq["normalised_ci_high"]
     assert alone["normalised_iqm"] is None
+
+
+def test_suite_settings_reach_every_run_of_their_agent_and_are_not_derived(tmp_path):
+    sc = suite.SuiteConfig(seeds=1, settings=("q.trace_lambda=0.5", "q.q_init=3.0", "alpha_end=0.5"))
+    cfg = suite.gym_config(sc, suite.DEFAULT_TASKS[0], "q")
+    assert cfg.q.trace_lambda == 0.5 and cfg.q.q_init == 3.0 and cfg.alpha_end == 0.5
+    assert "q_init" not in cfg.derive and "gamma" in cfg.derive
+    assert suite.gym_config(sc, suite.DEFAULT_TASKS[0], "rvq").rvq.trace_lambda == 0.0
+    assert "--set q.trace_lambda=0.5 --set q.q_init=3.0" in suite.command(sc, suite.DEFAULT_TASKS[0], "q")
+
+
+def test_a_wrong_suite_setting_is_one_line_before_anything_trains(tmp_path, capsys):
+    assert main(["suite", "--quick", "--set", "q.nonsense=1", "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rvq: error:") and "nonsense" in err[0]
+    assert not (tmp_path / "s").exists()

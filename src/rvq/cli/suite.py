@@ -31,6 +31,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="train every run again (without it, complete runs of the same configuration are kept)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="a setting of every rvq run, as rvq train gym: takes it (repeatable), e.g. "
+                        "--set rvq.trace_lambda=0.9; a deep baseline's runs ignore it")
     p.set_defaults(handler=run)
 
 
@@ -44,7 +47,11 @@ def run(args: argparse.Namespace) -> int:
     check_out(args.out)
     check_workers(args.workers)
     agents = _agents(args.agents)
-    sc = suite.SuiteConfig(seeds=args.seeds, base_seed=args.base_seed, agents=agents)
+    sc = suite.SuiteConfig(seeds=args.seeds, base_seed=args.base_seed, agents=agents, settings=tuple(args.overrides))
+    for task in sc.tasks[:1]:  # a wrong key or value: one line before anything trains
+        for agent in sc.agents:
+            if agent in suite.RVQ_AGENTS:
+                suite.gym_config(sc, task, agent)
     if args.quick:
         sc = suite.quick(sc)
     baseline = _sac_runner(args) if any(a in suite.BASELINE_AGENTS for a in agents) else None
@@ -125,5 +132,7 @@ def _command(args: argparse.Namespace) -> str:
             parts += [flag, str(value)]
     if args.agents:
         parts += ["--agents", args.agents]
+    for setting in args.overrides:
+        parts += ["--set", setting]
     return shlex.join(parts)
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from rvq.config import check_seed, from_mapping, load_toml
+from rvq.config import check_seed, from_mapping, load_toml, merge, parse_overrides
 from rvq.engine.folders import FolderLock, check_out
 from rvq.errors import ConfigError
 from rvq.engine.seeding import evaluation_resets, run_seeds
@@ -79,6 +79,10 @@ class SuiteConfig:
     tasks: tuple[SuiteTask, ...] = DEFAULT_TASKS
     eval_episodes: int = 20
     """Greedy episodes per evaluation; a seed's final return is their mean."""
+    settings: tuple[str, ...] = ()
+    """``KEY=VALUE`` settings laid over every rvq run's configuration, as ``rvq train gym: --set`` takes them
+    (``rvq.trace_lambda=0.9``); a setting of an agent's table applies to that agent's runs, and a value
+    set is never derived. What a sweep of the whole suite varies."""
 
     def __post_init__(self) -> None:
         if self.seeds < 1:
@@ -109,15 +113,17 @@ def quick(cfg: SuiteConfig) -> SuiteConfig:
 
 def gym_config(sc: SuiteConfig, task: SuiteTask, agent: str) -> gym_task.GymTaskConfig:
     """The run as ``rvq train gym:`` would build it from the command of :func:`command`."""
-    return from_mapping(gym_task.GymTaskConfig, {
+    overrides = parse_overrides(sc.settings)
+    cfg = from_mapping(gym_task.GymTaskConfig, merge({
         "env_id": task.env_id, "agent": agent, "seeds": sc.seeds, "base_seed": sc.base_seed, "steps": task.steps,
-        "eval_every_steps": task.eval_every_steps, "eval_episodes": sc.eval_episodes})
+        "eval_every_steps": task.eval_every_steps, "eval_episodes": sc.eval_episodes}, overrides))
+    return gym_task.keep_given(cfg, set(overrides.get(agent, {})))
 
 
 def command(sc: SuiteConfig, task: SuiteTask, agent: str, folder: Path | None = None) -> str:
     """The command line that trains the same run on its own (into ``folder``, where given)."""
     budget = ["--set", f"steps={task.steps}", "--set", f"eval_every_steps={task.eval_every_steps}",
-              "--set", f"eval_episodes={sc.eval_episodes}"]
+              "--set", f"eval_episodes={sc.eval_episodes}", *(x for s in sc.settings for x in ("--set", s))]
     if agent in BASELINE_AGENTS:  # rvq baseline knows rvq's own tasks only; the suite's runner is a function
         call = (f"from rvq.baselines.gym import GymBaselineConfig, run; run(GymBaselineConfig(env_id={json.dumps(task.env_id)}, "
                 f"algo={json.dumps(agent)}, seeds={sc.seeds}, base_seed={sc.base_seed}, steps={task.steps}, "
