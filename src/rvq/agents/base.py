@@ -92,7 +92,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
         if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
             raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
-        self.fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings)
+        self.fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
+                           max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
         self.commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
         self.rng = as_generator(seed)
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)

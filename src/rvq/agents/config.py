@@ -17,7 +17,26 @@ class CommandAgentConfig:
     grid: tuple[int, ...] = (9, 5)
     """Cells per observation dimension; the paper's Q-table is 9 x 5 over the 900 x 500 field."""
     tilings: int = 1
-    """FCMAC tilings, offset along the hyperdiagonal; the paper does not say, 1 reproduces its 9 x 5 table."""
+    """FCMAC tilings, offset along the hyperdiagonal; the paper does not say, 1 reproduces its 9 x 5 table.
+    With ``features = tiles``, the tilings over all dimensions (tile coding's K, about 8; a power of 2 of at
+    least 4 x the dimensions keeps the asymmetric displacements apart)."""
+    features: Literal["fcmac", "tiles"] = "fcmac"
+    """How the observation is aggregated: ``fcmac`` the paper's triangular memberships, 2^n active cells per
+    tiling (rvq.features.fcmac); ``tiles`` binary tile coding (Sutton & Barto 2nd ed., 9.5.4), one active
+    tile per tiling, so a step reads ``tilings`` cells whatever the dimensions (rvq.features.tiles). A tile's
+    membership is 1 / tilings, so Q(x, a) is the mean of the active tiles' values, eq. (21)'s V_hat a mean of
+    theirs, and ``q_step = normalised`` moves each active tile by alpha * error (tiles3's alpha / tilings
+    on binary features)."""
+    offsets: Literal["auto", "diagonal", "asymmetric"] = "auto"
+    """Tiling k's shift along dimension d, in 1 / tilings of a cell: ``diagonal`` k (the hyperdiagonal),
+    ``asymmetric`` k (2d + 1) mod tilings (tile coding's displacements 1, 3, 5, ...); ``auto`` is diagonal
+    for the FCMAC and asymmetric for tiles."""
+    tile_groups: Literal["joint", "single", "pairs"] = "joint"
+    """Tiles only: ``joint`` tilings over all dimensions; ``single`` adds ``tilings`` tilings over each
+    dimension alone, ``pairs`` those and ``tilings`` over each pair of dimensions (each tiling one read)."""
+    memory: int = 1 << 20
+    """Table rows: when the exact cells of all tilings would exceed this, they are hashed into this many
+    (collisions share a row, as tiles3's memory); the agent's tables have this many rows then."""
     obs_low: tuple[float, ...] | None = None
     """Lower bounds of the aggregated box; None takes the observation space's (which must be finite)."""
     obs_high: tuple[float, ...] | None = None
@@ -102,3 +121,8 @@ class CommandAgentConfig:
                                   "set trace_lambda = 0 or drop that option")
         if (self.obs_low is None) != (self.obs_high is None):
             raise ConfigError("obs_low and obs_high must be given together")
+        if self.memory < 1:
+            raise ConfigError(f"memory must be at least 1 table row, got {self.memory}")
+        if self.tile_groups != "joint" and self.features != "tiles":
+            raise ConfigError(f"tile_groups {self.tile_groups!r} needs features = tiles (an FCMAC tiling over "
+                              "fewer dimensions would still excite 2^n cells)")

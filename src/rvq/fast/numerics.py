@@ -1,9 +1,9 @@
-"""The emulated twins of rvq.units.numerics and rvq.features.fcmac: where numpy or CPython fix an algorithm.
+"""The emulated twins of rvq.units.numerics and rvq.features.hashing: where numpy or CPython fix an algorithm.
 
 ``math.hypot`` is CPython's own algorithm, not the C library's ``hypot`` (which differs
 in the last bit about once in 200 calls); :func:`hypot` follows it for every result that
 is not subnormal. ``draw_index`` is numpy's bounded integer draw. :func:`hashed_index` is
-the FCMAC's hash: the readable rule hashes with Python's integers masked to 64 bits, because
+the FCMAC's and the tiles' hash: the readable rule hashes with Python's integers masked to 64 bits, because
 numpy's 64-bit scalars warn on the overflow the hash relies on; numba's unsigned 64-bit
 integers wrap silently, to the same bits. rvq.fast.rules compiles every rule that calls the
 readable function with these in its place (rvq.fast.rules.EMULATED).
@@ -130,7 +130,7 @@ def draw_index(rng, n):
 
 @leaf
 def hashed_index(multipliers, n_features, tiling, coords):
-    """rvq.features.fcmac.hashed_index on numba's wrapping unsigned 64-bit integers, to the same slot."""
+    """rvq.features.hashing.hashed_index on numba's wrapping unsigned 64-bit integers, to the same slot."""
     mixed = np.uint64(0)
     for d in range(coords.shape[0]):
         mixed ^= np.uint64(coords[d]) * multipliers[d % multipliers.shape[0]]

@@ -31,7 +31,7 @@ from numba import njit
 # importing these and what they import records every rule (tests/test_rule.py checks that none is left out)
 from rvq.envs import bar_joint, navigation  # noqa: F401
 from rvq.fast import numerics
-from rvq.features import fcmac as features
+from rvq.features import hashing
 from rvq.rule import RULES
 from rvq.units import batch  # noqa: F401
 from rvq.units import numerics as emulated
@@ -39,7 +39,7 @@ from rvq.units import numerics as emulated
 EMULATED: dict = {
     emulated.hypot: numerics.hypot,
     emulated.draw_index: numerics.draw_index,
-    features.hashed_index: numerics.hashed_index,
+    hashing.hashed_index: numerics.hashed_index,
     emulated.generator_at: numerics.generator_at,
 }
 """Each readable function whose arithmetic compiled code must emulate, and its compiled twin."""

@@ -4,12 +4,15 @@ The input box is cut into a grid of cells per dimension. Each cell owns a triang
 membership that is 1 at the cell centre and falls linearly to 0 at the neighbouring
 centres; in n dimensions the membership is the product of the per-dimension triangles,
 so a point excites the 2^n cells whose centres surround it (a multilinear interpolation).
-With K tilings, tiling k is the same grid shifted by k/K of a cell along the hyperdiagonal,
-and the point excites 2^n cells in each. Memberships are normalised to sum to 1 by default.
+With K tilings, tiling k is the same grid shifted by k/K of a cell along the hyperdiagonal
+(or asymmetrically, by k (2d + 1) mod K of K along dimension d: ``offsets``), and the point
+excites 2^n cells in each. Memberships are normalised to sum to 1 by default. The same
+class holds tile coding (``kind = "tiles"``, rvq.features.tiles), one binary tile per tiling,
+over the same tables and layout, so everything downstream reads one kind of encoding.
 
 Indices: tiling 0 comes first and has exactly ``prod(cells)`` cells, indexed in C order,
 so ``home(x)`` (the tiling-0 cell containing x: the paper's aggregated state X) is also a
-feature index. Shifted tilings need one more cell per dimension to cover the box. When the
+feature index. A shifted dimension needs one more cell to cover the box. When the
 table would exceed ``max_table_size`` the indices are hashed into that many slots, so
 storage does not grow with the product of cells.
 """
@@ -23,15 +26,13 @@ from typing import NamedTuple
 import numpy as np
 
 from rvq.errors import ConfigError
+from rvq.features.hashing import HASH_MULTIPLIERS, hashed_index
+from rvq.features.tiles import displacements, encode_tiles_into, tiling_dims
 from rvq.rule import rule
 
-HASH_MULTIPLIERS = np.array(
-    [0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9, 0x27D4EB2F165667C5,
-     0x85EBCA77C2B2AE63, 0xFF51AFD7ED558CCD, 0xC4CEB9FE1A85EC53, 0x94D049BB133111EB],
-    dtype=np.uint64,
-)
-"""Odd 64-bit constants that spread a hashed table's cell coordinates over its slots."""
-
+FCMAC_KIND, TILES_KIND = 0, 1
+"""FcmacTables.kind: triangular memberships over 2^n corners per tiling, or one binary tile per tiling."""
+KINDS = ("fcmac", "tiles")
 
 class FcmacTables(NamedTuple):
     """An FCMAC's constants as plain arrays and numbers (FCMAC.tables), what encode_into reads."""
@@ -43,6 +44,7 @@ class FcmacTables(NamedTuple):
     tiling_sizes: np.ndarray
     """(tilings, n_dims) centres per dimension in each tiling."""
     tiling_offsets: np.ndarray
+    """(tilings, n_dims) each tiling's shift per dimension, in cells."""
     tiling_starts: np.ndarray
     strides: np.ndarray
     """(tilings, n_dims) C-order strides of each tiling's cells."""
@@ -56,6 +58,14 @@ class FcmacTables(NamedTuple):
     n_features: int
     normalise: bool
     hash_multipliers: np.ndarray
+    kind: int
+    """FCMAC_KIND or TILES_KIND (rvq.features.tiles): which encoding :func:`encode_into` runs."""
+    tile_steps: int
+    """Tiles: a cell is cut into this many steps, the unit of ``tile_shifts`` (the tilings of a group)."""
+    tile_shifts: np.ndarray
+    """(tilings, n_dims) each tiling's displacement per dimension in steps (``tiling_offsets`` times tile_steps)."""
+    tiling_cuts: np.ndarray
+    """(tilings, n_dims) whether a tiling cuts each dimension (tiles over fewer dimensions leave the rest whole)."""
 
 
 class FcmacScratch(NamedTuple):
@@ -77,6 +87,15 @@ class FCMAC:
         tilings: the number of tilings K, offset by 1/K cell along the hyperdiagonal.
         normalise: divide memberships by K so that they sum to 1.
         max_table_size: above this many cells in total, indices are hashed into this many.
+        kind: ``fcmac`` (triangular memberships, 2^n active cells per tiling) or ``tiles``
+            (binary tile coding, one active tile per tiling: rvq.features.tiles).
+        offsets: tiling k's shift along dimension d, in 1/K of a cell: ``diagonal`` k (the
+            hyperdiagonal), ``asymmetric`` k (2d + 1) mod K (tile coding's displacements);
+            ``auto``: diagonal for the FCMAC, asymmetric for tiles.
+        groups: tiles only: ``joint`` (every tiling cuts every dimension), ``single`` (K more
+            tilings over each dimension alone), ``pairs`` (and K over each pair of dimensions).
+
+    With tiles, ``tilings`` is then the number of all the tilings (K times the groups).
     """
 
     def __init__(
@@ -87,6 +106,9 @@ class FCMAC:
         tilings: int = 1,
         normalise: bool = True,
         max_table_size: int = 1 << 20,
+        kind: str = "fcmac",
+        offsets: str = "auto",
+        groups: str = "joint",
     ) -> None:
         self.low = np.asarray(low, dtype=np.float64)
         self.high = np.asarray(high, dtype=np.float64)
@@ -101,13 +123,28 @@ class FCMAC:
             raise ConfigError(f"FCMAC needs low < high in every dimension, got low={list(low)} high={list(high)}")
         if np.any(self.cells < 1) or tilings < 1:
             raise ConfigError("FCMAC needs at least one cell per dimension and one tiling")
+        if kind not in KINDS:
+            raise ConfigError(f"features must be one of {', '.join(KINDS)}, got {kind!r}")
+        if kind == "fcmac" and groups != "joint":
+            raise ConfigError(f"tile groups {groups!r} need features = tiles: an FCMAC tiling over fewer "
+                              "dimensions would still excite 2^n cells")
+        if max_table_size < 1:
+            raise ConfigError(f"the table's memory must be at least 1 slot, got {max_table_size}")
         self.n_dims = n
-        self.tilings = int(tilings)
+        if offsets == "auto":
+            offsets = "asymmetric" if kind == "tiles" else "diagonal"
+        self.kind, self.offsets, self.groups = kind, offsets, groups
+        self.tile_steps = int(tilings)
+        cuts = tiling_dims(self.tile_steps, n, groups)
+        self.tilings = cuts.shape[0]
+        self._cuts = cuts
+        self._shifts = np.tile(displacements(self.tile_steps, n, offsets), (self.tilings // self.tile_steps, 1))
         self.normalise = bool(normalise)
         self.width = (self.high - self.low) / self.cells
-        # tiling k: centres at low + (j + 0.5 - k/K) * width, j = 0 .. cells (k > 0) or cells - 1 (k = 0)
-        self.tiling_sizes = [self.cells.copy()] + [self.cells + 1 for _ in range(1, self.tilings)]
-        self.tiling_offsets = np.array([k / self.tilings for k in range(self.tilings)])
+        # FCMAC tiling k: centres at low + (j + 0.5 - offset) * width, j = 0 .. cells (shifted) or cells - 1;
+        # tiles: a displaced dimension needs one tile more, a dimension left whole is one tile
+        self.tiling_sizes = [np.where(cut, self.cells + (shift > 0), 1) for cut, shift in zip(cuts, self._shifts)]
+        self.tiling_offsets = self._shifts / self.tile_steps
         counts = [int(np.prod(s)) for s in self.tiling_sizes]
         self.n_home_cells = counts[0]
         self.tiling_starts = np.cumsum([0] + counts[:-1]).astype(np.int64)
@@ -115,14 +152,16 @@ class FCMAC:
         self.hashed = exact > max_table_size
         self.n_features = int(max_table_size) if self.hashed else exact
         self._strides = [np.array([int(np.prod(s[d + 1:])) for d in range(n)], dtype=np.int64) for s in self.tiling_sizes]
-        self._corners = np.array(list(itertools.product((0, 1), repeat=n)), dtype=np.int64)  # (2^n, n)
+        # (2^n, n) an FCMAC tiling's corners; a tile is a tiling of one corner, at 0
+        corners = itertools.product((0, 1), repeat=n) if kind == "fcmac" else [(0,) * n]
+        self._corners = np.array(list(corners), dtype=np.int64)
         self.n_active = self.tilings * self._corners.shape[0]
         self._tables: FcmacTables | None = None
         self._scratch: FcmacScratch | None = None
 
     def __repr__(self) -> str:
         return (f"FCMAC(cells={self.cells.tolist()}, tilings={self.tilings}, n_features={self.n_features}"
-                f"{', hashed' if self.hashed else ''})")
+                f"{', hashed' if self.hashed else ''}{', tiles' if self.kind == 'tiles' else ''})")
 
     def tables(self) -> FcmacTables:
         """The encoding's constants as plain arrays, what :func:`encode_into` reads (a fresh copy)."""
@@ -137,10 +176,12 @@ class FCMAC:
                         dtype=np.bool_).reshape(self.tilings, -1)
         return FcmacTables(
             low=self.low.copy(), high=self.high.copy(), width=self.width.copy(), cells=self.cells.copy(),
-            tiling_sizes=sizes, tiling_offsets=np.asarray(self.tiling_offsets, dtype=np.float64),
+            tiling_sizes=sizes, tiling_offsets=np.array(self.tiling_offsets, dtype=np.float64).reshape(self.tilings, -1),
             tiling_starts=np.asarray(self.tiling_starts, dtype=np.int64), strides=strides, corners=corners,
             corner_steps=corner_steps, dead_corners=dead, hashed=bool(self.hashed), n_features=int(self.n_features),
-            normalise=bool(self.normalise), hash_multipliers=HASH_MULTIPLIERS.copy(),
+            normalise=bool(self.normalise), hash_multipliers=HASH_MULTIPLIERS.copy(), kind=KINDS.index(self.kind),
+            tile_steps=self.tile_steps, tile_shifts=np.array(self._shifts, dtype=np.int64).reshape(self.tilings, -1),
+            tiling_cuts=np.array(self._cuts, dtype=np.bool_).reshape(self.tilings, -1),
         )
 
     def scratch(self) -> FcmacScratch:
@@ -190,22 +231,6 @@ class FCMAC:
 # --- the encoding, one rule for the readable path and the compiled engine (rvq.fast.rules) ---
 
 
-def hashed_index(multipliers: np.ndarray, n_features: int, tiling: int, coords: np.ndarray) -> int:
-    """The slot of a hashed table's cell at integer ``coords`` in ``tiling``.
-
-    Emulated: Python's integers here, and in compiled code rvq.fast.numerics.hashed_index,
-    the same arithmetic on 64-bit unsigned integers (numpy's would warn on the overflow
-    that the hash relies on).
-    """
-    mask = (1 << 64) - 1
-    mixed = 0
-    for d in range(coords.shape[0]):
-        mixed ^= (int(coords[d]) * int(multipliers[d % multipliers.shape[0]])) & mask
-    mixed ^= (tiling * 0x9E3779B1 + 1) & mask
-    mixed ^= mixed >> 29
-    return mixed % int(n_features)
-
-
 @rule
 def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices: np.ndarray,
                 weights: np.ndarray) -> int:
@@ -215,7 +240,10 @@ def encode_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indices:
     ``u = (x - low) / width - (0.5 - k / K)``, clamped to the centres; the two centres
     around it get memberships ``1 - frac`` and ``frac`` (triangles), and a cell's
     membership is the product over dimensions. Inputs outside the box are clamped to it.
+    Tiles (``t.kind``) are rvq.features.tiles.encode_tiles_into's.
     """
+    if t.kind == TILES_KIND:
+        return encode_tiles_into(t, obs, scratch, indices, weights)
     if scratch.cells_from_low.shape[0] == 2 and not t.hashed:
         return encode_plane_into(t, obs, indices, weights)
     return encode_any_into(t, obs, scratch, indices, weights)
@@ -238,11 +266,10 @@ def encode_any_into(t: FcmacTables, obs: np.ndarray, scratch: FcmacScratch, indi
     tilings = t.tiling_sizes.shape[0]
     per = t.corners.shape[0]
     for k in range(tilings):
-        shift = 0.5 - t.tiling_offsets[k]
         first = t.tiling_starts[k]
         for d in range(n):
             centres = t.tiling_sizes[k, d]
-            u = min(max(q[d] - shift, 0.0), np.float64(centres - 1))
+            u = min(max(q[d] - (0.5 - t.tiling_offsets[k, d]), 0.0), np.float64(centres - 1))
             base[d] = min(np.int64(np.floor(u)), max(centres - 2, 0))
             frac[d] = u - base[d]
             rest[d] = 1.0 - frac[d]
@@ -284,10 +311,9 @@ def encode_plane_into(t: FcmacTables, obs: np.ndarray, indices: np.ndarray, weig
     home = min(np.int64(q0), t.cells[0] - 1) * t.strides[0, 0] + min(np.int64(q1), t.cells[1] - 1) * t.strides[0, 1]
     tilings = t.tiling_sizes.shape[0]
     for k in range(tilings):
-        shift = 0.5 - t.tiling_offsets[k]
         centres0, centres1 = t.tiling_sizes[k, 0], t.tiling_sizes[k, 1]
-        u0 = min(max(q0 - shift, 0.0), np.float64(centres0 - 1))
-        u1 = min(max(q1 - shift, 0.0), np.float64(centres1 - 1))
+        u0 = min(max(q0 - (0.5 - t.tiling_offsets[k, 0]), 0.0), np.float64(centres0 - 1))
+        u1 = min(max(q1 - (0.5 - t.tiling_offsets[k, 1]), 0.0), np.float64(centres1 - 1))
         base0 = min(np.int64(np.floor(u0)), max(centres0 - 2, 0))
         base1 = min(np.int64(np.floor(u1)), max(centres1 - 2, 0))
         frac0, frac1 = u0 - base0, u1 - base1
