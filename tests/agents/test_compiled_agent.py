@@ -39,6 +39,13 @@ CASES = {
     "q-traces": ("q", QConfig(commands=4, trace_lambda=0.8)),
     "rvq-traces-normalised-tilings2": ("rvq", RVQConfig(commands=4, tilings=2, q_step="normalised", trace_lambda=0.9,
                                                         trace_cutoff=0.05)),
+    "q-fcmac-asymmetric": ("q", QConfig(commands=4, tilings=4, offsets="asymmetric")),
+    "q-tiles8": ("q", QConfig(commands=4, features="tiles", tilings=8)),
+    "srv-tiles4-single-ml": ("srv", SRVQConfig(commands=4, features="tiles", tilings=4, tile_groups="single",
+                                               critic="ml")),
+    "rvq-tiles8-normalised": ("rvq", RVQConfig(commands=8, features="tiles", tilings=8, q_step="normalised")),
+    "rvq-tiles-cell": ("rvq", RVQConfig(commands=4, features="tiles", tilings=4, **CELL)),
+    "q-tiles8-traces": ("q", QConfig(commands=4, features="tiles", tilings=8, q_step="normalised", trace_lambda=0.8)),
 }
 
 
