@@ -58,6 +58,11 @@ CASES = {
     "rvq-tilings3": config("rvq", rvq=dict(tilings=3)),
     "rvq-cell-tilings3": config("rvq", rvq=dict(CELL, tilings=3)),
     "rvq-one-command-tilings2": config("rvq", rvq=dict(commands=1, tilings=2)),
+    # tile coding (rvq.features.tiles): one tile per tiling, over every dimension or also each alone
+    "q8-tiles8": config("q8", q=dict(features="tiles", tilings=8)),
+    "rvq-tiles4-single-normalised": config("rvq", rvq=dict(features="tiles", tilings=4, tile_groups="single",
+                                                           q_step="normalised")),
+    "rvq-fcmac-asymmetric-tilings4": config("rvq", rvq=dict(tilings=4, offsets="asymmetric")),
     # exploration and the target policy of V
     "q8-cell-boltzmann": config("q8", q=dict(CELL, exploration="boltzmann", temperature=0.02)),
     "q8-epsilon-behaviour": config("q8", q=dict(target="behaviour")),
