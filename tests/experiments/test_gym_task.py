@@ -102,8 +102,15 @@ def test_derivations():
     roll = gym_defaults.Rollout(np.array([-2.0, -1.0, -0.5]), np.array([-3.5]), np.zeros(1), np.ones(1))
     assert gym_defaults.reward_scale_for(90.0, roll)[0] == 90.0
     assert gym_defaults.reward_scale_for(None, roll)[0] == 1.5
-    assert gym_defaults.q_init_for(None, roll, 0.9)[0] == pytest.approx(-5.0)
+    # costs only (no positive reward seen): 0, or a positive threshold, bounds every value from above
+    assert gym_defaults.q_init_for(None, roll, 0.9)[0] == 0.0
+    assert gym_defaults.q_init_for(-100.0, roll, 0.9)[0] == 0.0
     assert gym_defaults.q_init_for(90.0, roll, 0.9)[0] == 90.0
+    # +1 a step (a cart-pole): 1 / (1 - 0.98) = 50 is the bound, below the undiscounted threshold 475
+    paid = gym_defaults.Rollout(np.ones(3), np.array([3.0]), np.zeros(1), np.ones(1))
+    assert gym_defaults.q_init_for(475.0, paid, 0.98)[0] == pytest.approx(50.0)
+    assert gym_defaults.q_init_for(20.0, paid, 0.98)[0] == 20.0
+    assert gym_defaults.q_init_for(None, paid, 0.98)[0] == pytest.approx(50.0)
     flat = gym_defaults.Rollout(np.zeros(4), np.zeros(1), np.zeros(1), np.ones(1))
     with pytest.raises(Exception, match="reward scale"):
         gym_defaults.reward_scale_for(None, flat)

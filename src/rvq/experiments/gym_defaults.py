@@ -94,15 +94,26 @@ def reward_scale_for(threshold: float | None, rollout: Rollout | None) -> tuple[
 
 
 def q_init_for(threshold: float | None, rollout: Rollout, gamma: float) -> tuple[float, str]:
-    """An optimistic start: the larger of the reward threshold and the best random reward kept up forever.
+    """An optimistic start: the tightest upper bound on the discounted value that the warm-up and the spec give.
 
-    Q-values above any return that is reached make every untried command look better than
-    a tried one, so the greedy choice explores until values fall to what is achievable.
+    Q-values above any value that is reached make every untried command look better than a
+    tried one, so the greedy choice explores until values fall to what is achievable; the
+    further above, the longer that takes. Where random steps earned a positive reward r, no
+    state is worth more than r / (1 - gamma) if r is the most a step earns, nor more than a
+    positive reward threshold (an undiscounted return): the smaller of the two. Where no
+    positive reward was seen, the task's rewards may be costs (a cost per step until a goal):
+    0, or a positive threshold, is then above every value a policy can reach without it.
     """
-    forever = float(rollout.rewards.max()) / (1.0 - gamma)
-    if threshold is not None and math.isfinite(threshold) and threshold > forever:
-        return float(threshold), f"reward_threshold = {threshold:g}"
-    return forever, f"best random reward / (1 - gamma) = {forever:.4g}"
+    best = float(rollout.rewards.max())
+    limit = float(threshold) if threshold is not None and math.isfinite(threshold) and threshold > 0.0 else None
+    if best > 0.0:
+        forever = best / (1.0 - gamma)
+        if limit is not None and limit < forever:
+            return limit, f"reward_threshold = {limit:g}, below the best random reward / (1 - gamma) = {forever:.4g}"
+        return forever, f"best random reward / (1 - gamma) = {forever:.4g}"
+    if limit is not None:
+        return limit, f"reward_threshold = {limit:g} (no random step earned a positive reward)"
+    return 0.0, "0 (no random step earned a positive reward, and no positive reward_threshold)"
 
 
 def derive_agent_config(cfg: Any, env: Any, agent_cfg: Any) -> tuple[Any, list[str]]:
