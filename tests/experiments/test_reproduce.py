@@ -12,6 +12,7 @@ import pytest
 
 from rvq.cli.main import main
 from rvq.experiments import reproduce
+from rvq.report.claims import CLAIMS, NotJudged, claims_blocks
 from rvq.report.document import summary_lines, to_html, to_markdown
 from rvq.report.verdicts import judge
 
@@ -47,32 +48,53 @@ def test_summary_blocks_stay_off_the_page():
     assert "terminal" not in to_markdown(blocks) and "terminal" not in to_html(blocks, "t")
 
 
+def test_a_section_that_leaves_a_claim_out_is_refused():
+    navigation = {c.key: ("measured", NotJudged("a reason")) for c in CLAIMS if c.section == "navigation"}
+    assert len(claims_blocks("navigation", navigation)) == 1 + len(navigation)
+    navigation.pop("fig4 shorter")
+    with pytest.raises(ValueError, match="fig4 shorter"):
+        claims_blocks("navigation", navigation)
+
+
 VERDICT = r"(reproduced|not reproduced|inconclusive at this budget)"
 INTERVAL = r"P\(improvement\) ([\d.]+) \[([\d.]+), ([\d.]+)\]"
 
 
-def test_reproduce_prints_each_sections_verdict_and_the_report(tiny):
+def test_reproduce_prints_each_sections_lines_and_the_report(tiny):
     out, printed = tiny
     lines = (out / "summary.txt").read_text().splitlines()
     assert printed == [*lines, f"report: {out / 'report.html'}  (and {out / 'report.md'})"]
-    assert [line.split(":")[0] for line in lines] == ["function maximisation", *["navigation"] * 3, "bar", "bar x1.5",
-                                                      "variants"]
-    # every verdict is the one its printed interval gives
-    funcmax = [judge(float(lo), float(hi)) for _, lo, hi in re.findall(INTERVAL, lines[0])]
-    assert len(funcmax) == 2
-    verdict = re.search(r"SRRV beats SRV, " + VERDICT, lines[0]).group(1)
-    expected = ("reproduced" if set(funcmax) == {"reproduced"} else
-                "not reproduced" if "not reproduced" in funcmax else "inconclusive at this budget")
-    assert verdict == expected
-    for line in lines[1:4]:
-        said = re.search(": " + VERDICT + r" \(", line).group(1)
-        (_, lo, hi), = re.findall(INTERVAL, line)
-        assert said == judge(float(lo), float(hi)), line
-    assert "fine-tuned, master frozen (2 trials)" in lines[5]
+    # one line per claim, and after each robot section's claims a line of its own
+    claimed = [c.section for c in CLAIMS]
+    assert [line.split(":")[0] for line in lines] == [*claimed[:claimed.index("bar x1.5")], "bar",
+                                                      *claimed[claimed.index("bar x1.5"):], "bar x1.5", "variants"]
+    assert "fine-tuned, master frozen (2 trials)" in lines[-2]
     assert re.fullmatch(r"variants: drawn gate, greedy success on held-out gates [\d.]+ \(plain\); moving goal, "
                         r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+; other layouts, P\(rvq fewer steps\) "
-                        r"against srv / q8: empty [\d.]+ / [\d.]+, cluttered [\d.]+ / [\d.]+", lines[6]), lines[6]
-    assert (out / "report.html").is_file() and "Claim" in (out / "report.md").read_text()
+                        r"against srv / q8: empty [\d.]+ / [\d.]+, cluttered [\d.]+ / [\d.]+", lines[-1]), lines[-1]
+    assert (out / "report.html").is_file()
+
+
+def test_every_claim_gets_the_verdict_its_interval_gives_or_a_reason(tiny):
+    out, _ = tiny
+    lines = (out / "summary.txt").read_text().splitlines()
+    md = (out / "report.md").read_text()
+    reasons = []
+    for claim in CLAIMS:
+        prefix = f"{claim.section}: {claim.text}: "
+        line, = [line for line in lines if line.startswith(prefix)]
+        said = line[len(prefix):]
+        if said.startswith("not judged, because "):
+            reasons.append(claim.key)
+            assert len(said) > len("not judged, because ") + 10 and f"| {claim.text} | {claim.judged_on} |" in md
+            continue
+        verdict = re.match(VERDICT + r" \(", said).group(1)
+        (_, lo, hi), = re.findall(INTERVAL, said)
+        assert verdict == judge(float(lo), float(hi)), line
+        # the report's table row: the claim, what it is judged on, the measurement, the verdict
+        assert re.search(re.escape(f"| {claim.text} | {claim.judged_on} | ") + r"[^|]*" + INTERVAL, md), claim.key
+    # 4 trials per seed: the later windows of Fig. 7 are empty, and its step counts never carry over
+    assert {"smoother", "fig7 level", "fig7 after 100", "fig7 after 450"} <= set(reasons)
 
 
 def test_runs_carry_their_row_names_into_summaries_and_legends(tiny):

@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 
 from rvq.report.labels import derive_labels, run_labels
-from rvq.report.verdicts import INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, combine, fewer, higher, judge
+from rvq.report.verdicts import INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, fewer, higher, judge
 
 
 @pytest.mark.parametrize("low, high, verdict", [
     (0.51, 1.0, REPRODUCED), (0.5, 1.0, INCONCLUSIVE), (0.2, 0.9, INCONCLUSIVE),
-    (0.0, 0.5, NOT_REPRODUCED), (0.5, 0.5, NOT_REPRODUCED), (0.1, 0.4, NOT_REPRODUCED)])
+    (0.0, 0.5, INCONCLUSIVE), (0.5, 0.5, INCONCLUSIVE), (0.1, 0.4, NOT_REPRODUCED), (0.0, 0.49, NOT_REPRODUCED)])
 def test_judge_reads_the_interval_of_the_probability_of_improvement(low, high, verdict):
     assert judge(low, high) == verdict
 
@@ -21,9 +21,12 @@ def test_the_issue_cases_are_no_longer_reproduced():
     srv_first = [3, 3, 4, 4, 6, 6]
     v = fewer(rvq_first, srv_first)
     assert v.verdict == INCONCLUSIVE and v.low < 0.5 < v.high
-    # a tie was 'reproduced' under <=; now it excludes the paper's effect
+    # a tie decides nothing either way: identical agents would otherwise be 'not reproduced' whenever they tie
     tie = fewer([4, 4, 4], [4, 4, 4])
-    assert (tie.p, tie.low, tie.high, tie.verdict) == (0.5, 0.5, 0.5, NOT_REPRODUCED)
+    assert (tie.p, tie.low, tie.high, tie.verdict) == (0.5, 0.5, 0.5, INCONCLUSIVE)
+    # every seed of b succeeds, 4 of 6 of a: the interval touches 0.5 (resamples of a that all succeed)
+    touching = higher([1, 1, 0, 1, 0, 1], [1] * 6)
+    assert touching.high == 0.5 and touching.verdict == INCONCLUSIVE
 
 
 def test_a_clear_difference_is_reproduced_and_its_opposite_is_not():
@@ -39,13 +42,10 @@ def test_a_failed_seed_counts_as_the_worst():
     assert v.p == pytest.approx(2 / 3)
 
 
-def test_higher_on_success_indicators_and_combined_claims():
+def test_higher_on_success_indicators():
     assert higher([1] * 50, [0] * 50).verdict == REPRODUCED
+    assert higher([0] * 9, [1] * 9).verdict == NOT_REPRODUCED
     assert higher([1, 0] * 25, [0, 1] * 25).verdict == INCONCLUSIVE
-    r, n, i = higher([1] * 9, [0] * 9), higher([0] * 9, [1] * 9), higher([1, 0] * 5, [0, 1] * 5)
-    assert combine([r, r]) == REPRODUCED
-    assert combine([r, i]) == INCONCLUSIVE
-    assert combine([r, i, n]) == NOT_REPRODUCED
 
 
 def test_labels_name_what_differs_among_runs_of_one_kind():

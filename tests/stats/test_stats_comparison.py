@@ -52,3 +52,25 @@ def test_bad_input_is_a_one_line_value_error(x, y, message):
     with pytest.raises(ValueError, match=message) as info:
         probability_of_improvement(x, y)
     assert "\n" not in str(info.value)
+
+
+def _interval_one_resample_at_a_time(x, y, rng, n_resamples):
+    # the bootstrap written out plainly: each resample drawn, then scored over all pairs
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    replicates = []
+    for _ in range(n_resamples):
+        rx, ry = x[rng.integers(0, len(x), size=len(x))], y[rng.integers(0, len(y), size=len(y))]
+        wins = ((rx[:, None] > ry[None, :]) + 0.5 * (rx[:, None] == ry[None, :])).sum()
+        replicates.append(float(wins) / (len(x) * len(y)))
+    low, high = np.quantile(replicates, [0.025, 0.975])
+    return float(low), float(high)
+
+
+@pytest.mark.parametrize("x, y", [
+    (np.random.default_rng(4).normal(size=7), np.random.default_rng(5).normal(size=11)),
+    ([1.0, 0.0, 1.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0, 1.0, 1.0]),  # 0/1 outcomes: ties everywhere
+    ([-1e9, -40.0, -42.0, -1e9], [-41.0, -1e9, -40.0, -39.0, -44.0]),  # failed seeds tie at the worst
+])
+def test_the_interval_is_the_plain_bootstrap_bit_for_bit(x, y):
+    _, low, high = probability_of_improvement(x, y, rng=np.random.default_rng(9), n_resamples=300)
+    assert (low, high) == _interval_one_resample_at_a_time(x, y, np.random.default_rng(9), 300)

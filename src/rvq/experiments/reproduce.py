@@ -33,11 +33,13 @@ from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
 from rvq.report.bar_plots import bar_traces
+from rvq.report.claims import (FIG7_WINDOWS, bar_claims, claims_blocks, funcmax_claims, navigation_claims,
+                               transfer_claims, trial_steps, window_medians)
 from rvq.report.document import describe, fmt_stat, summary_lines, write_report
 from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
-from rvq.report.verdicts import combine, fewer, higher
+from rvq.report.verdicts import RULE, fewer
 
 
 @dataclass(frozen=True)
@@ -210,7 +212,8 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
                           f"budgets: `{json.dumps(dataclasses.asdict(rc))}`. Every number below was measured by "
                           "this run; seeds are SeedSequence(base_seed, spawn_key=(i,)) for i = 0..seeds-1. "
                           "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM]; failed seeds are "
-                          "left out of step counts and counted in the success rates.")]
+                          "left out of step counts and counted in the success rates. Each section judges the "
+                          f"paper's claims in one table: {RULE}")]
     blocks += _funcmax_section(out / "funcmax", rc)
     nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,
                         engine, progress, name) for name, cfg in navigation_runs(rc).items()}
@@ -248,7 +251,7 @@ def _funcmax_section(out: Path, rc: ReproduceConfig) -> list:
                     ("p", "y(x) = x sin(1/(eta x)) on [0.1, 1]; success: the final mean within 1e-3 of the global "
                           "maximiser (found numerically). The paper claims the SRRV unit, by recording the best "
                           "solution, escapes the local maxima the LMS-based SRV unit is trapped in.")]
-    verdicts = []
+    successes = {}
     for eta in (0.2, 0.1):
         results = [funcmax.run(funcmax.FuncMaxConfig(agent=a, eta=eta, seeds=rc.funcmax_seeds, base_seed=rc.base_seed))
                    for a in ("srrv", "srv", "random")]
@@ -260,18 +263,10 @@ def _funcmax_section(out: Path, rc: ReproduceConfig) -> list:
                          s["success_rate_at"].get("100", "-"), s["success_rate_at"].get("200", "-"),
                          f"{s['final_error_median']:.2e}"])
         blocks.append(("img", f"funcmax/eta_{eta:g}/funcmax.png", f"eta = {eta:g}: final means and success rate"))
-        srrv, srv = results[0].summary()["success_rate"], results[1].summary()["success_rate"]
-        judged = higher(_seed_successes(results[0]), _seed_successes(results[1]))
-        verdicts.append((judged, f"eta={eta:g}: SRRV {srrv:.2f} vs SRV {srv:.2f}, {judged.interval}"))
+        successes[f"{eta:g}"] = (_seed_successes(results[0]), _seed_successes(results[1]))
     blocks.insert(2, ("table", ["eta", "agent", "successes (500 evals)", "rate at 100", "rate at 200",
                                 "median final error"], rows))
-    measured = "; ".join(text for _, text in verdicts)
-    verdict = combine([judged for judged, _ in verdicts])
-    blocks.append(("p", f"**Claim {verdict}**: the SRRV unit beats the SRV unit ({measured}; P(improvement): "
-                        "the chance that a seed of SRRV succeeds where one of SRV fails, ties half, with its 95% "
-                        "bootstrap interval)."))
-    blocks.append(("summary", f"function maximisation: SRRV beats SRV, {verdict} (success rate {measured})"))
-    return blocks
+    return blocks + claims_blocks("function maximisation", funcmax_claims(successes))
 
 
 def _seed_successes(result) -> list[float]:
@@ -306,20 +301,7 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
     write_gif(film[0].frames, figs / "nav_rvq.gif", **GIF)
     film_text = f"{film[2]} steps, goal reached" if film[1] else f"no goal in {film[2]} steps"
     remedies = list(NAVIGATION_REMEDIES)
-    steps = {k: nav[k]["final_per_seed"]["greedy_steps"] for k in ("rvq", "srv", "q4")}
-    r_med, s_med, q_med = (describe(steps[k])["median"] for k in ("rvq", "srv", "q4"))
-    opt = rvq["optimal_steps"]
-    shorter, earlier, beats = (fewer(steps["rvq"], steps["srv"]), fewer(rvq["first_success"], srv["first_success"]),
-                               fewer(steps["rvq"], steps["q4"]))
-    claims = [
-        ["Fig. 4: SRV path 126 steps, RVQ path 105 steps (RVQ ~17% shorter)",
-         f"SRV {s_med}, RVQ {r_med} greedy steps (median; geometric minimum {opt}); {shorter.interval}", shorter],
-        ["RVQ needs fewer learning episodes than SRV",
-         f"first success (median episode): RVQ {rvq['first_success_median']}, SRV {srv['first_success_median']}; "
-         f"{earlier.interval}", earlier],
-        ["RVQ's continuous heading beats fixed headings (q4)",
-         f"RVQ {r_med} vs q4 {q_med} greedy steps (median); {beats.interval}", beats],
-    ]
+    judged = navigation_claims(rvq, srv, q4, fig5["rvq"], fig5["srv"])
     aided = {k: nav[k]["final_per_seed"]["greedy_aided_steps"] for k in ("rvq", "srv", "q4")}
     aided_text = (f"with the unstick aid, P(RVQ shorter than SRV) {fewer(aided['rvq'], aided['srv']).estimate}, "
                   f"than q4 {fewer(aided['rvq'], aided['q4']).estimate}")
@@ -329,14 +311,9 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
               "literal method (Q on the 9 x 5 table of home cells, r_s by eq. 21); the others use rvq's defaults "
               "(Q over the FCMAC memberships). Greedy steps and path ratios are over the seeds that reached the goal."),
         ("table", HEADER, [_stat_row(k, nav[k]) for k in main]),
-        ("table", ["paper's claim", "rvq measured", "verdict"],
-         [[claim, measured, judged.marked] for claim, measured, judged in claims]),
-        *(("summary", f"navigation: {claim}: {judged.verdict} ({measured})") for claim, measured, judged in claims),
-        ("p", "Each verdict rests on P(improvement): the chance that a seed of RVQ does better than a seed of the "
-              "other agent (ties half; a seed that never reached the goal counts as the worst), with its 95% "
-              "bootstrap interval over seeds. Reproduced only when the interval lies above 0.5 (no effect), not "
-              "reproduced when it reaches no higher than 0.5, otherwise inconclusive at this budget. Steps are the "
-              f"plain greedy policy's, as learned; {aided_text}."),
+        *claims_blocks("navigation", judged),
+        ("p", "Steps are the plain greedy policy's, as learned (a seed that never reached the goal counts as the "
+              f"worst); {aided_text}."),
         ("img", "figures/fig4_paths.png", f"Fig. 4 counterpart: greedy paths of every seed (faint; seed 0 bold) after {rvq['episodes']} episodes, SRV beside RVQ"),
         ("img", "figures/fig5_paths.png", "Fig. 5 counterpart: greedy paths after 95 episodes, SRV beside RVQ"),
         ("img", "figures/paths_q4_paper.png", "q4 and the paper's literal RVQ"),
@@ -356,12 +333,6 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
     ]
 
 
-def _steps_window(summary: dict, lo: int, hi: int) -> float | None:
-    steps = np.loadtxt(summary["folder"] / "episodes.csv", delimiter=",", skiprows=1, usecols=(1, 2))
-    window = steps[(steps[:, 0] > lo) & (steps[:, 0] <= hi), 1]
-    return float(np.median(window)) if window.size else None
-
-
 def _bar_section(out: Path, bars: dict) -> list:
     figs = out / "figures"
     bar_traces([bars["srv master first"]["folder"], bars["rvq master first"]["folder"]], figs / "fig6_traces.png",
@@ -371,11 +342,14 @@ def _bar_section(out: Path, bars: dict) -> list:
     trace, stats, _ = bar.greedy_team_trace(bars["rvq master first"]["folder"], 0, film=True)
     write_gif(trace.frames, figs / "bar_rvq.gif", **GIF)
     film_text = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
-    rows, fig7 = [], []
+    rows, fig7, windows = [], [], {}
     for name, s in bars.items():
         rows.append(_stat_row(name, s))
-        fig7.append([name, _steps_window(s, 0, 100), _steps_window(s, 100, 450), _steps_window(s, 450, 10**9)])
+        runs = trial_steps(s["folder"])
+        windows[name] = [window_medians(runs, lo, hi) for lo, hi in FIG7_WINDOWS]
+        fig7.append([name, *("-" if not w else f"{np.median(w):.0f}" for w in windows[name])])
     best = bars["rvq master first"]
+    judged = bar_claims(best, bars["srv master first"], bars["rvq from scratch"], windows["rvq master first"])
     ratio = describe(best["final_per_seed"]["greedy_step_ratio"])
     passed, aided = best["final"]["greedy_success"], best["final"]["greedy_aided_success"]
     scratch = bars["rvq from scratch"]["final"]["greedy_success"]
@@ -387,10 +361,11 @@ def _bar_section(out: Path, bars: dict) -> list:
               "then stops learning while the slave learns. The ratio column here is greedy steps / geometric "
               "minimum steps."),
         ("table", HEADER, rows),
-        ("table", ["run", "median steps per trial, trials 1-100", "trials 101-450", "after 450"],
-         [[r[0], *("-" if v is None else f"{v:.0f}" for v in r[1:])] for r in fig7]),
-        ("p", "The paper's Fig. 7: more than 500 steps per trial in the first 100 trials, about 200 after 100, "
-              f"about 10 after 450 (on its own field and step length, which it does not give). rvq: master-first teams "
+        ("table", ["run", "steps per training trial (median over seeds of each seed's median), trials 1-100",
+                   "trials 101-450", "after 450"], fig7),
+        *claims_blocks("bar", judged),
+        ("p", "Fig. 6 is drawn after 100 trials, these teams after "
+              f"{best['episodes']}; the team claims count plain greedy passes. rvq: master-first teams "
               f"pass greedily on {passed:.0%} of seeds (with the unstick aid {aided:.0%}) in {fmt_stat(ratio, 2)} "
               "times the "
               f"geometric minimum; from scratch with rvq's credit remedy (the master skips its update when the bar "
@@ -422,11 +397,13 @@ def _transfer_section(out: Path, rc: ReproduceConfig, workers: int, engine: str,
             p = s[part]
             rows.append([f"{names[part]} ({rc.transfer_trials} trials)", f"{p['greedy_success']:.2f}",
                          f"{p['greedy_aided_success']:.2f}", f"{p['epsilon_success']:.2f}", f"{p['steps_per_trial_last10']['median']:.0f}"])
+    judged = transfer_claims(json.loads((out / "transfer" / "transfer.json").read_text())["seeds"])
     return [("h2", "The 1.5x bar (Section IV, last demonstration)"),
             ("p", "Teams trained with the normal bar (master first) face a bar 1.5 times longer: as they are, after "
                   "fine-tuning with both robots learning (the paper's retraining), after fine-tuning with the "
                   "master frozen while the slave adapts (rvq's remedy, the paper's Section V applied to the "
                   "retraining), and beside a fresh team trained for as many trials on the long bar. The paper shows "
-                  "the long-bar trace without numbers."),
+                  "the long-bar trace without numbers, so the claims below are comparisons between these teams."),
             ("table", ["team", "greedy success", "with unstick (eval aid)", "eps=0.05 success", "steps per trial (last 10, median)"], rows),
+            *claims_blocks("bar x1.5", judged),
             ("summary", "bar x1.5: greedy success " + "; ".join(f"{row[0]} {row[1]}" for row in rows))]

@@ -3,9 +3,12 @@
 A comparative claim ("A takes fewer steps than B") is judged on the probability of
 improvement P(A better than B) over seeds (Agarwal et al. 2021) and its 95% bootstrap
 interval: no effect is 0.5, the paper's effect lies above it. The claim is reproduced only
-when the interval excludes no effect (its lower end is above 0.5); not reproduced when it
-excludes the paper's effect (its upper end is at most 0.5, so ties count against the claim);
-otherwise the budget did not decide it, and the report says so with the interval.
+when the interval lies wholly above 0.5 (its lower end is above 0.5), and not reproduced only
+when it lies wholly below (its upper end is below 0.5: the other agent does better);
+otherwise, an interval that holds 0.5 or touches it, the budget did not decide it, and the
+report says so with the interval. The rule is symmetric: ties make no verdict either way, so
+two identical agents come out decisive, either way, at about the interval's error rate
+(``python -m rvq.report.false_positives`` measures it; docs/reproduction.md gives the table).
 """
 
 from __future__ import annotations
@@ -20,6 +23,12 @@ from rvq.stats import probability_of_improvement
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
 INCONCLUSIVE = "inconclusive at this budget"
+
+RULE = ("each verdict rests on P(improvement), the chance that a seed of one agent does better than a seed of "
+        "the other (ties half), with its 95% bootstrap interval over seeds: reproduced only when the interval lies "
+        "above 0.5 (no effect), not reproduced only when it lies below 0.5, otherwise (an interval that holds or "
+        "touches 0.5, as ties do) inconclusive at this budget. Where a claim cannot be judged, the table says why.")
+"""The rule as the report states it."""
 
 FAILED = 1e9
 """A seed that never got there counts as later / longer than any seed that did."""
@@ -50,7 +59,7 @@ def judge(low: float, high: float) -> str:
     """The verdict of a 95% interval of P(improvement), whose no-effect value is 0.5."""
     if low > 0.5:
         return REPRODUCED
-    if high <= 0.5:
+    if high < 0.5:
         return NOT_REPRODUCED
     return INCONCLUSIVE
 
@@ -74,13 +83,3 @@ def higher(a: Sequence[float], b: Sequence[float], *, seed: int = 0) -> Verdict:
 def _verdict(x: list[float], y: list[float], seed: int) -> Verdict:
     p, low, high = probability_of_improvement(x, y, rng=np.random.default_rng(seed))
     return Verdict(judge(low, high), p, low, high)
-
-
-def combine(verdicts: Sequence[Verdict]) -> str:
-    """A claim made of parts: reproduced when every part is, not reproduced when any part is not."""
-    kinds = {v.verdict for v in verdicts}
-    if kinds == {REPRODUCED}:
-        return REPRODUCED
-    if NOT_REPRODUCED in kinds:
-        return NOT_REPRODUCED
-    return INCONCLUSIVE

@@ -8,6 +8,7 @@ from rvq.stats.aggregate import iqm, median_iqr
 from rvq.stats.bootstrap import bootstrap_ci, resample_indices
 from rvq.stats.comparison import probability_of_improvement
 from rvq.stats.curves import curve_band
+from rvq.stats.proportions import wilson_interval
 
 __all__ = [
     "bootstrap_ci",
@@ -16,4 +17,5 @@ __all__ = [
     "median_iqr",
     "probability_of_improvement",
     "resample_indices",
+    "wilson_interval",
 ]
