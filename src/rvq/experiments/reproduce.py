@@ -2,9 +2,10 @@
 
 Runs function maximisation (Sec. III), the single robot (Figs. 4-5), the paper's remedies,
 the bar (Figs. 6-7) and the 1.5x bar, each over many seeds, and writes ``report.md`` and
-``report.html`` with figures, medians, IQMs and 95% bootstrap confidence intervals, the
-paper's claims beside rvq's numbers, and a plain statement wherever a claim is not
-reproduced. Each run's folder is an ordinary ``rvq train`` output (``rvq plot`` works on it).
+``report.html`` with figures, medians, IQMs and 95% bootstrap confidence intervals, and in
+each section a table of the paper's claims (rvq.report.claims) beside rvq's numbers, each
+with its verdict or the reason it has none. Each run's folder is an ordinary ``rvq train``
+output (``rvq plot`` works on it).
 A last section sets rvq beside the deep RL baselines of ``rvq baseline`` folders given with
 ``baselines`` (:mod:`rvq.report.baselines`); without them it says none was run.
 """
