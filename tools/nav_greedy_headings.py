@@ -1,6 +1,6 @@
-"""How RVQ's greedy headings differ from fixed commands' along the greedy path (issue 13, item 3).
+"""How RVQ's greedy headings differ from fixed commands' along the greedy path.
 
-Usage: python scripts/nav_greedy_headings.py FOLDER [FOLDER ...]   (``rvq train navigation`` folders, default layout)
+Usage: python tools/nav_greedy_headings.py FOLDER [FOLDER ...]   (``rvq train navigation`` folders, default layout)
 
 Replays each seed's saved agent greedily (plain, no unstick aid) and, for every move, compares
 its heading with the direction of the shortest way to the goal from where it stands (over the

@@ -1,12 +1,12 @@
-"""Where and why the plain greedy teams of a `rvq train bar` folder stop (issue 13).
+"""Where and why the plain greedy teams of a `rvq train bar` folder stop.
 
-Usage: python scripts/greedy_deadlocks.py FOLDER
+Usage: python tools/greedy_deadlocks.py FOLDER
 
 Replays every seed's saved team greedily without the unstick aid and, for each team that
 does not reach the goal, prints how it stopped (a fixed point: both robots' moves undone
 every step, or a cycle of N states), the bar fault, the bar length, and at the fixed point
 the slave headings (every 15 degrees) that would pass with the master's greedy move, and
-both robots' Q rows there. docs/reproduction.md's diagnosis was made with it.
+both robots' Q rows there.
 """
 
 import collections

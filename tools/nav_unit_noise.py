@@ -1,6 +1,6 @@
 """What an SRRV record of a navigation RVQ agent measures: the heading, or where in the cell it was tried.
 
-Usage: python scripts/nav_unit_noise.py FOLDER   (a ``rvq train navigation --agent rvq`` folder, default layout)
+Usage: python tools/nav_unit_noise.py FOLDER   (a ``rvq train navigation --agent rvq`` folder, default layout)
 
 For every unit (home cell, greedy command) that a seed's plain greedy path uses, takes the
 path's positions in that cell, jitters each by up to +-30 units (positions staying in the same
@@ -32,7 +32,7 @@ def main(folder: Path) -> None:
         kind, acfg = cfg.agent_kind_and_config()
         agent = load_run_agent(f, kind=kind, role="robot", config=acfg, obs_dims=2, act_dims=1, engine="reference")
         env = cfg.env.make()
-        world = env.unwrapped._world
+        world = env.unwrapped.world()
         gamma = acfg.gamma
 
         def encode(x, y):

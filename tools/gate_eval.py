@@ -1,6 +1,6 @@
 """Greedy success of a drawn-gate bar run's saved teams on many gates: held-out against trained-on.
 
-Usage: python scripts/gate_eval.py FOLDER [--gates N]
+Usage: python tools/gate_eval.py FOLDER [--gates N]
 
 For every seed's saved team (``rvq train bar`` with ``env.gate_y_held_out``), N greedy trials
 on gates drawn from the held-out band and N on gates drawn as in training, each with the

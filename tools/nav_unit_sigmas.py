@@ -1,6 +1,6 @@
 """sigma and |mu| of the SRRV units of `rvq train navigation --agent rvq` folders, over every unit ever tried.
 
-Usage: python scripts/nav_unit_sigmas.py FOLDER [FOLDER ...]   (docs/reproduction.md, issue 13, item 3)
+Usage: python tools/nav_unit_sigmas.py FOLDER [FOLDER ...]
 """
 import sys
 from pathlib import Path
