@@ -1,4 +1,4 @@
-"""The drawn gate (issue 13 item 4): seeded draws within their ranges, the held-out band, the wall, the observation."""
+"""The drawn gate : seeded draws within their ranges, the held-out band, the wall, the observation."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The moving goal (issue 13 item 5): its path, its jumps, the polar observation, reaching it."""
+"""The moving goal : its path, its jumps, the polar observation, reaching it."""
 
 from __future__ import annotations
 

@@ -405,7 +405,7 @@ def test_learning_curve_x_is_the_episode(folders, tmp_path, monkeypatch, window,
 
 
 def test_rvq_navigates_on_the_finer_grid_and_the_literal_rows_keep_the_papers_table():
-    """Issue 13: RVQ's 9 x 5 cells stall at the box's corner; the paper's literal rows stay on its 9 x 5 table."""
+    """RVQ's 9 x 5 cells stall at the box's corner; the paper's literal rows stay on its 9 x 5 table."""
     from rvq.experiments.reproduce import QUICK, navigation_runs
 
     default = NavigationConfig()

@@ -1,4 +1,4 @@
-"""Issue 13's variants through the experiments and ``rvq train``: the drawn gate, the moving goal.
+"""The Section V variants through the experiments and ``rvq train``: the drawn gate, the moving goal.
 
 Neither has a compiled loop; ``fast`` runs the reference loop with the agents' compiled steps,
 which must give the reference's numbers.

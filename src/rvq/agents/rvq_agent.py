@@ -46,7 +46,7 @@ class RVQConfig(CommandAgentConfig):
     """How far a trial better than the record moves it, mu <- mu + record_step (a_s - mu), r_max likewise
     (1: the paper's eq. 22, the record jumps to the trial). Below 1 the record averages the trials that beat
     it instead of keeping the luckiest, for a reinforcement as noisy as the navigation's (docs/reproduction.md,
-    issue 13, item 3)."""
+    the record step)."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
     reward_scale: float = 1.0

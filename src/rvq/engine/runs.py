@@ -9,8 +9,8 @@ threads share the compiled code) and on processes for the reference; each seed i
 function of (config, seed), so the results do not depend on the number of workers.
 ``cfg`` is an experiment's config, duck-typed as the reference modules describe.
 
-The compiled loops run the paper's tasks (``cfg.env.compiled_loop``); the variants of issue 13
-(a drawn gate, a moving goal) step their environment in Python. For those, ``fast`` (and
+The compiled loops run the paper's tasks (``cfg.env.compiled_loop``); the variants of the
+paper's Section V (a drawn gate, a moving goal) step their environment in Python. For those, ``fast`` (and
 ``auto`` with numba) runs the reference loop with the agents' compiled steps, 5-10 times faster than
 interpreted ones and the same numbers, and ``reference`` runs everything interpreted.
 """

@@ -194,7 +194,7 @@ class BarCarryEnv(ParallelEnv):
     ``reset(options={"master_start": (x, y), "slave_start": (x, y)})`` overrides the
     (noiseless) starts; other option keys are ignored.
 
-    ## Drawn gate (issue 13)
+    ## Drawn gate
 
     With ``gate_y = (low, high)`` and/or ``gate_width = (low, high)``, every reset draws the
     gate from ``self.np_random`` before the start: its centre's y uniformly from ``gate_y``

@@ -1,4 +1,4 @@
-"""The bar task with a gate drawn at every reset (issue 13's "cooperation elsewhere").
+"""The bar task with a gate drawn at every reset (Section V's "cooperation may fail at some other cases").
 
 The paper trains and tests the team on one gate. Section V warns that "the master doesn't
 know the existence of the slave ... this cooperation may fail at some other cases"; drawing

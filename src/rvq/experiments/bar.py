@@ -48,8 +48,7 @@ class BarEnvConfig(BarCarryConfig):
     length (the environment's default too). The paper's slave state is ``relative``, without
     the length; over a 5 x 5 grid of the relative position the slave cannot tell a bar near
     its longest from one at its mid length, and its greedy policy stalls the team with the
-    bar too long (docs/reproduction.md, issue 13: plain greedy success 0.40 against 0.05 with
-    ``relative``, 1.00 with the slave's stuck target and the master's narrow unit).
+    bar too long (docs/reproduction.md, the bar's defaults).
     """
 
     slave_observation: Literal["full", "relative"] = "full"
@@ -73,12 +72,12 @@ def _master_defaults() -> dict:
 MASTER_RVQ = {"v_init": 4.0, "srrv_beta": 0.0}
 """The master's SRRV units start narrow (sigma 0.018 of the half-width) and do not widen: its greedy
 heading is then the one it explored with, not a record taken from draws up to the sector's edge, which
-led the bar into the wall at the gate (docs/reproduction.md, issue 13)."""
+led the bar into the wall at the gate (docs/reproduction.md, the bar's defaults)."""
 
 
 def _slave_defaults() -> dict:
     # stuck_target: a move the bar undid earns the slave 0, and repeating it would for ever, so its Q
-    # falls to 0 rather than by one step's reward (rvq.units.qlearning.stuck_value, issue 13)
+    # falls to 0 rather than by one step's reward (rvq.units.qlearning.stuck_value)
     return {"grid": (9, 5, 5, 5, 5), "commands": 8, "q_features": "fcmac", "stuck_target": "repeat"}
 
 

@@ -130,7 +130,7 @@ class NavigationConfig:
     """RVQ refines 8 heading sectors by default: the best of the tuning sweep (4 sectors, as in the
     paper's robot, is ``--set rvq.commands=4``); its FCMAC grid is RVQ_GRID (15 x 9), not the paper's 9 x 5
     (``--set 'rvq.grid=[9,5]'``), and its records move RVQ_RECORD_STEP of the way to a better trial
-    (``--set rvq.record_step=1``: the paper's jump): docs/reproduction.md, issue 13, items 1 and 3."""
+    (``--set rvq.record_step=1``: the paper's jump): docs/reproduction.md, the navigation defaults."""
 
     def __post_init__(self) -> None:
         for name in ("seeds", "episodes", "eval_every", "eval_epsilon_episodes"):

@@ -65,7 +65,7 @@ class ReproduceConfig:
     """The paper's simultaneous learning, without rvq's credit remedy (docs/reproduction.md: 5 x 200)."""
     transfer_trials: int = 100
     variant_seeds: int = 20
-    """Seeds of each run of issue 13's variants (rvq.experiments.variants), on the bar's and navigation's budgets.
+    """Seeds of each run of the Section V variants (rvq.experiments.variants), on the bar's and navigation's budgets.
 
     0 leaves them out, as --quick does: they run the compiled agent in a Python loop (the
     fast loops do not move gates or goals), whose first compile alone would double a
@@ -141,17 +141,17 @@ def bar_runs(rc: ReproduceConfig) -> dict[str, dict]:
         "rvq master first, frozen": {**first, "agent": "rvq", "freeze_master": True},
         "rvq from scratch": {**base, "agent": "rvq"},
         "rvq from scratch, paper (no credit remedy)": literal | {"agent": "rvq"},
-        # the bar's defaults before issue 13, whose teams passed greedily only with the unstick aid
-        "rvq master first, before issue 13": {**first, "agent": "rvq", **BEFORE_ISSUE_13,
-                                             "env": {**first["env"], **BEFORE_ISSUE_13["env"]}},
+        # the bar's earlier defaults, whose teams passed greedily only with the unstick aid
+        "rvq master first, earlier bar defaults": {**first, "agent": "rvq", **EARLIER_BAR_DEFAULTS,
+                                             "env": {**first["env"], **EARLIER_BAR_DEFAULTS["env"]}},
     }
 
 
-BEFORE_ISSUE_13 = {"env": {"slave_observation": "relative"},
+EARLIER_BAR_DEFAULTS = {"env": {"slave_observation": "relative"},
                    "slave": {"rvq": {"grid": [9, 5, 5, 5], "stuck_target": "bellman"}},
                    "master": {"rvq": {"v_init": 0.0, "srrv_beta": 3.0}}}
 """The paper's slave state without the bar length, eq. (20) for the slave's undone moves, the master's
-units wide (docs/reproduction.md, issue 13)."""
+units wide (docs/reproduction.md, the bar's defaults)."""
 
 
 def folder_name(name: str) -> str:

@@ -1,4 +1,4 @@
-"""Issue 13's variants in ``rvq reproduce``: the bar with a drawn gate, the single robot with a moving goal,
+"""The Section V variants in ``rvq reproduce``: the bar with a drawn gate, the single robot with a moving goal,
 and rvq against srv and q8 on the built-in layouts other than the paper's (item 3).
 
 The paper's Section V names both as open: "the master doesn't know the existence of the
@@ -42,7 +42,7 @@ def moving_goal_runs(rc: Any) -> dict[str, dict]:
 
 
 OTHER_LAYOUTS = ("empty", "cluttered")
-"""Issue 13, item 3: does RVQ's refinement beat fixed commands and SRV-Q off the paper's field? These run
+"""Does RVQ's refinement beat fixed commands and SRV-Q off the paper's field? These run
 the compiled loop (the layout's goal stays), about 4 s per 20 seeds each."""
 
 
@@ -73,7 +73,7 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
 
     With ``rc.variant_seeds = 0`` (``--quick``) nothing is trained and the section says so.
     """
-    title = ("h2", "Issue 13's variants: a drawn gate, a moving goal (Section V's open problems)")
+    title = ("h2", "Section V's open problems: a drawn gate, a moving goal")
     if rc.variant_seeds == 0:
         return [title, ("p", "Not run in this reproduction (variant_seeds = 0, as in --quick): rvq reproduce "
                              "without --quick runs them, and docs/reproduction.md gives their rvq train commands."),
@@ -108,7 +108,7 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
               "125 to 375 and back, 4 units a step; the robot observes its position and the goal's distance and "
               "bearing. Ratios are against the layout's fixed gate / goal (a reference, not the moving optimum)."),
         ("table", HEADER, [_row(name, s, ratio) for name, (s, ratio) in runs.items()]),
-        ("p", "RVQ's refinement off the paper's field (issue 13, item 3): rvq, srv and q8 with their defaults on the "
+        ("p", "RVQ's refinement off the paper's field: rvq, srv and q8 with their defaults on the "
               "empty and the cluttered layout. The last column is P(a seed of rvq takes fewer plain greedy steps "
               "than one of the row's agent) with its 95% bootstrap interval; a failed seed counts as the worst, "
               "0.5 is no difference."),

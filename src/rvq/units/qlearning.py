@@ -344,7 +344,7 @@ def stuck_value(p, row, command, reward):
     Eq. (20) bootstraps such a step from max Q(x, .), which is Q(x, command) itself when the
     command is the greedy one: each bump then lowers it by only (1 - gamma) of its value, so
     over aggregated states a command that bumps from here can stay the greedy one, and the
-    greedy policy repeats it forever (docs/reproduction.md, issue 13). ``repeat`` is that
+    greedy policy repeats it forever (docs/reproduction.md, the greedy deadlocks). ``repeat`` is that
     policy's own value, reward / (1 - gamma): the command repeated from an unchanged state
     earns its reward for ever. ``switch`` is the Bellman fixed point of the self-loop, the
     best of switching to another command and repeating, max(max_{b != a} Q(x, b), reward / (1 - gamma)).
