@@ -37,7 +37,7 @@ from rvq.report.summary import summarise
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised"}
 """The gym agents' own defaults. ``q_step = normalised``: alpha is the fraction of its error that Q(x, a)
 corrects whatever the observation's dimensions and tilings (the navigation and bar agents keep the paper's
-plain LMS step, on which their results were measured); docs/gym.md measures both."""
+plain LMS step, on which their results were measured); docs/gym.md explains both."""
 
 
 @task_config("gym")

@@ -64,8 +64,6 @@ def section(out: Path, rvq_runs: dict[str, dict[str, dict]], baselines: Path | N
                   "the same tasks and metrics, install the extra, train them, and point the report at their "
                   "folders:"),
             ("pre", HOW_TO),
-            ("p", "docs/baselines.md shows one such comparison, measured on the project's development machine at "
-                  "an earlier commit; it is not repeated here because this run did not measure it."),
         ]
     found = find_baselines(baselines)
     blocks.append(("p", f"The baselines are the `rvq baseline` folders under `{baselines}`, read as they are: "
