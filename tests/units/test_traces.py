@@ -18,8 +18,8 @@ CFG = {"grid": [3], "commands": 2, "command_layout": "grid", "epsilon": 0.0, "al
 
 def traces(agent):
     ws = agent._ws
-    n = int(ws.trace_count[0])
-    return {(int(r), int(c)): float(v) for r, c, v in zip(ws.trace_rows[:n], ws.trace_cols[:n], ws.trace_values[:n])}
+    n = int(ws.traces[0, 0])
+    return {(int(r), int(c)): float(v) for r, c, v in ws.traces[1:n + 1]}
 
 
 def hand_episode(engine):
@@ -73,7 +73,7 @@ def test_both_engines_give_the_same_bits():
 
 def test_lambda_zero_is_the_one_step_update():
     agent = make_agent("q", OBS, ACT, {**CFG, "trace_lambda": 0.0}, seed=0, engine="reference")
-    assert len(agent._ws.trace_rows) == 0
+    assert agent._ws.traces.shape == (1, 3)  # the count alone
     agent.update(X2, RIGHT, 1.0, X2, True, False)
     agent.update(X1, RIGHT, 0.0, X2, False, False)
     assert agent.q[1, 1] == pytest.approx(0.5 * 0.9 * 0.5)
@@ -82,7 +82,7 @@ def test_lambda_zero_is_the_one_step_update():
 def test_a_longer_lambda_set_later_gets_room_for_its_traces():
     agent = make_agent("q", OBS, ACT, {**CFG, "trace_lambda": 0.0}, seed=0, engine="reference")
     agent.config = agent.config.__class__(**{**CFG, "trace_lambda": 0.9, "grid": (3,), "commands": 2})
-    assert len(agent._ws.trace_rows) == trace_capacity(0.9, 0.9, 0.01, agent.fcmac.n_active) > 0
+    assert len(agent._ws.traces) - 1 == trace_capacity(0.9, 0.9, 0.01, agent.fcmac.n_active) > 0
 
 
 def test_capacity_bounds_the_live_entries():

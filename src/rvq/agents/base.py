@@ -127,7 +127,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
             if hasattr(config, name) and not same_setting(getattr(config, name), getattr(self._config, name)):
                 raise ConfigError(f"{name} shaped the agent when it was built and cannot change "
                                   f"({getattr(self._config, name)!r} -> {getattr(config, name)!r}): make a new agent")
-        if self.trace_capacity(config) > len(self._ws.trace_rows):
+        if self.trace_capacity(config) > len(self._ws.traces) - 1:
             # a longer trace than the buffers hold: new buffers, and a new episode's memory with them
             self._ws = self.new_workspace(config)
             self._streams.clear()

@@ -65,7 +65,7 @@ class BatchedSteps:
                 self._forget_batch_sizes()
                 fc = self.fcmac
                 st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n,
-                                                    len(self._ws.trace_rows))
+                                                    len(self._ws.traces) - 1)
             if self.engine == "reference":
                 b = readable_batch_entries(self._state, st)
             else:

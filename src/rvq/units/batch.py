@@ -44,10 +44,7 @@ class Streams(NamedTuple):
     sojourn_weights: np.ndarray
     sojourn_memory: np.ndarray
     sojourn_sums: np.ndarray
-    trace_rows: np.ndarray
-    trace_cols: np.ndarray
-    trace_values: np.ndarray
-    trace_count: np.ndarray
+    traces: np.ndarray
     batch_obs: np.ndarray
     batch_next_obs: np.ndarray
     done: np.ndarray
@@ -61,8 +58,7 @@ def streams(n: int, obs_dims: int, action_dims: int, n_active: int, n_commands: 
                    np.zeros((n, m), dtype=np.int64), np.zeros((n, m)), np.zeros((n, m), dtype=np.int64),
                    np.zeros((n, m)), np.zeros((n, obs_dims)), memory, np.zeros((n, obs_dims)), np.zeros((n, n_commands), dtype=np.bool_),
                    np.zeros((n, 3), dtype=np.int64), np.zeros((n, m), dtype=np.int64), np.zeros((n, m)),
-                   np.zeros((n, 3), dtype=np.int64), np.zeros((n, 2)), np.zeros((n, traces), dtype=np.int64),
-                   np.zeros((n, traces), dtype=np.int64), np.zeros((n, traces)), np.zeros((n, 1), dtype=np.int64),
+                   np.zeros((n, 3), dtype=np.int64), np.zeros((n, 2)), np.zeros((n, 1 + traces, 3)),
                    np.zeros((n, obs_dims)),
                    np.zeros((n, obs_dims)), np.zeros(n, dtype=np.bool_))
 
@@ -77,8 +73,7 @@ def stream_state(s, st, i):
     stream_ws = Workspace(ws.q_row, ws.boltzmann, ws.boltzmann_q, ws.products, ws.offset, ws.mean, ws.action,
                           ws.unit_rows, ws.unit_weights, ws.gathered, ws.gathered_v, ws.cell_values,
                           st.greedy_last_obs[i], st.greedy_tried[i], st.greedy_memory[i], st.sojourn_indices[i],
-                          st.sojourn_weights[i], st.sojourn_memory[i], st.sojourn_sums[i], st.trace_rows[i],
-                          st.trace_cols[i], st.trace_values[i], st.trace_count[i])
+                          st.sojourn_weights[i], st.sojourn_memory[i], st.sojourn_sums[i], st.traces[i])
     pend = Pending(st.obs[i], st.action[i], st.offset[i], st.indices[i], st.weights[i], st.next_indices[i],
                    st.next_weights[i], st.next_obs[i], st.memory[i])
     pend.memory[Q_LEARNS] = s.pend.memory[Q_LEARNS]

@@ -33,7 +33,7 @@ from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
 from rvq.units.srv import LMS, srv_inputs, srv_learn, srv_sigma, srv_unit_mean, srv_unit_r_hat
-from rvq.units.traces import learn_q_traced
+from rvq.units.traces import learn_q_traced, traces_buffer
 
 Q, SRV, RVQ = 0, 1, 2
 """AgentParams.kind: which unit refines the command."""
@@ -128,11 +128,8 @@ class Workspace(NamedTuple):
     sojourn_sums: np.ndarray
     """The open sojourn (rvq.units.sojourn): its entry state's encoding, [open, home, command],
     [discounted reward gathered, gamma^tau]."""
-    trace_rows: np.ndarray
-    trace_cols: np.ndarray
-    trace_values: np.ndarray
-    trace_count: np.ndarray
-    """The live eligibility traces (rvq.units.traces): entry k is (cell, command, value) for k < trace_count[0]."""
+    traces: np.ndarray
+    """The live eligibility traces (rvq.units.traces.traces_buffer): [count, 0, 0], then (cell, command, value) rows."""
 
 
 def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int, traces: int = 0) -> Workspace:
@@ -146,8 +143,7 @@ def workspace(n_commands: int, action_dims: int, n_active: int, obs_dims: int, t
         greedy_tried=np.zeros(k, dtype=np.bool_), greedy_memory=np.zeros(3, dtype=np.int64),
         sojourn_indices=np.zeros(m, dtype=np.int64), sojourn_weights=np.zeros(m),
         sojourn_memory=np.zeros(3, dtype=np.int64), sojourn_sums=np.zeros(2),
-        trace_rows=np.zeros(traces, dtype=np.int64), trace_cols=np.zeros(traces, dtype=np.int64),
-        trace_values=np.zeros(traces), trace_count=np.zeros(1, dtype=np.int64),
+        traces=traces_buffer(traces),
     )
 
 

@@ -221,7 +221,7 @@ def reset_greedy_memory(ws):
     ws.greedy_memory[:] = 0
     ws.greedy_tried[:] = False
     ws.sojourn_memory[0] = 0  # rvq.units.sojourn.OPEN (sojourn imports this module)
-    ws.trace_count[0] = 0  # rvq.units.traces (which imports this module)
+    ws.traces[0, 0] = 0.0  # the live traces' count (rvq.units.traces, which imports this module)
 
 
 @rule

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from rvq.rule import rule
 from rvq.units.numerics import largest
 from rvq.units.qlearning import q_row, row_value, spread_step
@@ -44,31 +46,41 @@ def trace_capacity(trace_lambda: float, gamma: float, cutoff: float, n_active: i
     return n_active * (steps + 1)
 
 
+def traces_buffer(capacity: int) -> np.ndarray:
+    """The live list of ``capacity`` entries: (1 + capacity, 3) float64, row 0 holding [count, 0, 0] and
+    rows 1 to count the entries (cell, command, value). One array, not four: every rule that takes the
+    Workspace is handed each of its arrays, and so pays for each one at every call."""
+    return np.zeros((1 + capacity, 3))
+
+
 @rule
 def add_trace(ws, row, col, value):
     """e(row, col) = max(e(row, col), value) in the live list; a new entry is appended, or takes the place
     of the smallest one when the list is full (only a lambda raised after the agent was built fills it)."""
-    if value <= 0.0 or ws.trace_rows.shape[0] == 0:
+    t = ws.traces
+    capacity = t.shape[0] - 1
+    if value <= 0.0 or capacity == 0:
         return
-    count = ws.trace_count[0]
-    for k in range(count):
-        if ws.trace_rows[k] == row and ws.trace_cols[k] == col:
-            if value > ws.trace_values[k]:
-                ws.trace_values[k] = value
+    count = int(t[0, 0])
+    r, c = float(row), float(col)
+    for k in range(1, count + 1):
+        if t[k, 0] == r and t[k, 1] == c:
+            if value > t[k, 2]:
+                t[k, 2] = value
             return
-    slot = count
-    if count < ws.trace_rows.shape[0]:
-        ws.trace_count[0] = count + 1
+    slot = count + 1
+    if count < capacity:
+        t[0, 0] = count + 1
     else:
-        slot = 0
-        for k in range(1, count):
-            if ws.trace_values[k] < ws.trace_values[slot]:
+        slot = 1
+        for k in range(2, count + 1):
+            if t[k, 2] < t[slot, 2]:
                 slot = k
-        if ws.trace_values[slot] >= value:
+        if t[slot, 2] >= value:
             return
-    ws.trace_rows[slot] = row
-    ws.trace_cols[slot] = col
-    ws.trace_values[slot] = value
+    t[slot, 0] = r
+    t[slot, 1] = c
+    t[slot, 2] = value
 
 
 @rule(reach="called")
@@ -78,8 +90,9 @@ def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home
     q = tables.q
     q_row(p, tables, home, indices, weights, ws)
     q_here = ws.q_row[command]
+    t = ws.traces
     if q_here < largest(ws.q_row, ws.q_row.shape[0]):
-        ws.trace_count[0] = 0
+        t[0, 0] = 0.0
     n = indices.shape[0]
     for i in range(n):
         add_trace(ws, indices[i], command, weights[i])
@@ -88,19 +101,19 @@ def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home
         q_row(p, tables, next_home, next_indices, next_weights, ws)
         v_next = row_value(p, ws.q_row, ws)
     step = spread_step(p, weights, n, p.alpha * (reward + p.gamma * v_next - q_here), ws)
-    count = ws.trace_count[0]
-    for k in range(count):
-        q[ws.trace_rows[k], ws.trace_cols[k]] += step * ws.trace_values[k]
+    count = int(t[0, 0])
+    for k in range(1, count + 1):
+        q[int(t[k, 0]), int(t[k, 1])] += step * t[k, 2]
     if terminated:
-        ws.trace_count[0] = 0
+        t[0, 0] = 0.0
         return
     decay = p.gamma * p.trace_lambda
     kept = 0
-    for k in range(count):
-        value = ws.trace_values[k] * decay
+    for k in range(1, count + 1):
+        value = t[k, 2] * decay
         if value >= p.trace_cutoff:
-            ws.trace_rows[kept] = ws.trace_rows[k]
-            ws.trace_cols[kept] = ws.trace_cols[k]
-            ws.trace_values[kept] = value
             kept += 1
-    ws.trace_count[0] = kept
+            t[kept, 0] = t[k, 0]
+            t[kept, 1] = t[k, 1]
+            t[kept, 2] = value
+    t[0, 0] = kept
