@@ -12,8 +12,10 @@ One transition (x, a, r, x'):
    dropped: what follows an exploratory command says nothing of the greedy policy before it.
 2. Replacing traces: each active cell i of x gets e(i, a) = max(e(i, a), b_i(x)).
 3. delta = r + gamma V(x') - Q(x, a), with V(x') = 0 at a terminal state, and every live
-   entry moves: Q(i, c) += alpha delta e(i, c) (divided by sum_i b_i(x)^2 with the
-   normalised step, as eq. (20)'s one-step update is).
+   entry moves: Q(i, c) += alpha delta e(i, c), divided with the normalised step by
+   sum_i b_i(x) e(i, a), so that Q(x, a) itself moves by alpha delta as in eq. (20)'s
+   normalised one-step update (dividing by sum_i b_i(x)^2 would move it by more wherever an
+   earlier state left a larger trace on x's cells).
 4. Every trace decays by gamma lambda, and one that falls below ``trace_cutoff`` is dropped;
    a terminal state drops them all, and so does a new episode (qlearning.reset_greedy_memory).
 
@@ -29,8 +31,8 @@ import math
 import numpy as np
 
 from rvq.rule import rule
-from rvq.units.numerics import largest
-from rvq.units.qlearning import q_row, row_value, spread_step
+from rvq.units.numerics import largest, pairwise_sum
+from rvq.units.qlearning import NORMALISED_STEP, q_row, row_value
 
 MAX_TRACE_STEPS = 1000
 """The most steps a trace is kept alive for the list's size, whatever gamma lambda and the cutoff say."""
@@ -55,19 +57,20 @@ def traces_buffer(capacity: int) -> np.ndarray:
 
 @rule
 def add_trace(ws, row, col, value):
-    """e(row, col) = max(e(row, col), value) in the live list; a new entry is appended, or takes the place
-    of the smallest one when the list is full (only a lambda raised after the agent was built fills it)."""
+    """e(row, col) = max(e(row, col), value) in the live list; returns the entry's trace after it (0 for a
+    zero membership). A new entry is appended, or takes the place of the smallest one when the list is
+    full (only a lambda raised after the agent was built fills it)."""
     t = ws.traces
     capacity = t.shape[0] - 1
     if value <= 0.0 or capacity == 0:
-        return
+        return 0.0
     count = int(t[0, 0])
     r, c = float(row), float(col)
     for k in range(1, count + 1):
         if t[k, 0] == r and t[k, 1] == c:
             if value > t[k, 2]:
                 t[k, 2] = value
-            return
+            return t[k, 2]
     slot = count + 1
     if count < capacity:
         t[0, 0] = count + 1
@@ -77,10 +80,11 @@ def add_trace(ws, row, col, value):
             if t[k, 2] < t[slot, 2]:
                 slot = k
         if t[slot, 2] >= value:
-            return
+            return 0.0
     t[slot, 0] = r
     t[slot, 1] = c
     t[slot, 2] = value
+    return value
 
 
 @rule(reach="called")
@@ -95,12 +99,17 @@ def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home
         t[0, 0] = 0.0
     n = indices.shape[0]
     for i in range(n):
-        add_trace(ws, indices[i], command, weights[i])
+        ws.products[i] = weights[i] * add_trace(ws, indices[i], command, weights[i])
+    # with the normalised step, Q(x, a) itself moves by alpha * error: it takes sum_i b_i e_i of the step,
+    # at least sum_i b_i^2 (a cell that an earlier state excited more keeps that larger trace)
+    norm = pairwise_sum(ws.products, n)
     v_next = 0.0
     if not terminated:
         q_row(p, tables, next_home, next_indices, next_weights, ws)
         v_next = row_value(p, ws.q_row, ws)
-    step = spread_step(p, weights, n, p.alpha * (reward + p.gamma * v_next - q_here), ws)
+    step = p.alpha * (reward + p.gamma * v_next - q_here)
+    if p.q_step == NORMALISED_STEP and norm > 0.0:
+        step /= norm
     count = int(t[0, 0])
     for k in range(1, count + 1):
         q[int(t[k, 0]), int(t[k, 1])] += step * t[k, 2]
