@@ -36,7 +36,7 @@ def canonical_json(data: Any) -> str:
 
 
 def job_id(experiment: str, params: dict[str, Any], base_seed: int, seed_index: int) -> str:
-    """A stable 16-hex-digit name for one job, the same in every process and session.
+    """A stable 16-hex-digit name for one job, the same in every process and on every machine.
 
     ``base_seed`` is part of it so that jobs of sweeps that differ only in their base seed
     never share a name, e.g. when result folders are merged.
