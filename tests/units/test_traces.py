@@ -103,15 +103,17 @@ def test_bad_trace_settings_say_what_to_set(extra, message):
 
 
 @pytest.mark.parametrize("engine", ["reference", "fast"])
-def test_the_normalised_step_moves_q_of_x_by_alpha_times_the_error(engine):
+def test_the_normalised_step_moves_no_state_by_more_than_alpha_times_the_error(engine):
     # centres 1/6, 1/2, 5/6: x = 0.4 has memberships 0.3 (cell 0) and 0.7 (cell 1), and cell 0 still carries
-    # 0.45 from the step at 0. Q(x, right) = 0.3 dQ_0 + 0.7 dQ_1 = step (0.3 * 0.45 + 0.7 * 0.7): dividing the
-    # step by that sum (0.625), not by sum b^2 = 0.58, makes Q(x, right) move by alpha * error exactly
+    # 0.45 from the step at 0, so the live traces are e_0 = 0.45 and e_1 = 0.7. The step is divided by the
+    # largest trace times x's total membership, 0.7 * 1: a state at cell 1's centre moves by alpha * error
+    # exactly, Q(x, right) = 0.3 dQ_0 + 0.7 dQ_1 by alpha * error * (0.3 * 0.45 + 0.7 * 0.7) / 0.7
     agent = make_agent("q", OBS, ACT, {**CFG, "q_step": "normalised"}, seed=0, engine=engine)
     x = np.array([0.4], np.float32)
     agent.update(X0, RIGHT, 0.0, x, False, False)
     agent.update(x, RIGHT, 1.0, x, True, False)
     _, idx, w = agent.fcmac.encode(x)
     assert w.tolist() == pytest.approx([0.3, 0.7])
-    assert float(w @ agent.q[idx, 1]) == pytest.approx(0.5)  # alpha * (1 - 0)
-    assert agent.q[0, 1] == pytest.approx(0.5 * 0.45 / 0.625)
+    assert float(w @ agent.q[idx, 1]) == pytest.approx(0.5 * 0.625 / 0.7)
+    assert agent.q[1, 1] == pytest.approx(0.5)  # a state at cell 1's centre: alpha * (1 - 0)
+    assert agent.q[0, 1] == pytest.approx(0.5 * 0.45 / 0.7)

@@ -13,9 +13,14 @@ One transition (x, a, r, x'):
 2. Replacing traces: each active cell i of x gets e(i, a) = max(e(i, a), b_i(x)).
 3. delta = r + gamma V(x') - Q(x, a), with V(x') = 0 at a terminal state, and every live
    entry moves: Q(i, c) += alpha delta e(i, c), divided with the normalised step by
-   sum_i b_i(x) e(i, a), so that Q(x, a) itself moves by alpha delta as in eq. (20)'s
-   normalised one-step update (dividing by sum_i b_i(x)^2 would move it by more wherever an
-   earlier state left a larger trace on x's cells).
+   max_k e_k * sum_i b_i(x), the largest live trace times x's total membership. A state y
+   moves by the step times sum_k b_k(y) e_k, which is at most that product (every state's
+   memberships have the same total), so no state's Q moves by more than alpha delta: the
+   bound eq. (20)'s normalised one-step update gives Q(x, a). Dividing by sum_i b_i(x) e_i
+   instead, as the one-step step's sum_i b_i^2 generalises, moves Q(x, a) by exactly alpha
+   delta but a state on an earlier cell of large trace by up to max_k e_k / sum_i b_i e_i
+   times that: with 2^6 corners of small membership (a 6-D observation) tens of times, at
+   every step of the trace, and the acrobot's Q diverged under it (docs/gym.md).
 4. Every trace decays by gamma lambda, and one that falls below ``trace_cutoff`` is dropped;
    a terminal state drops them all, and so does a new episode (qlearning.reset_greedy_memory).
 
@@ -87,6 +92,19 @@ def add_trace(ws, row, col, value):
     return value
 
 
+@rule
+def bounded_norm(ws, weights, n):
+    """The normalised step's divisor (the module's step 3): the largest live trace times sum_i b_i(x)."""
+    t = ws.traces
+    top = 0.0
+    for k in range(1, int(t[0, 0]) + 1):
+        if t[k, 2] > top:
+            top = t[k, 2]
+    for i in range(n):
+        ws.products[i] = weights[i]
+    return top * pairwise_sum(ws.products, n)
+
+
 @rule(reach="called")
 def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home, next_indices, next_weights,
                    terminated, ws):
@@ -99,10 +117,8 @@ def learn_q_traced(p, tables, home, indices, weights, command, reward, next_home
         t[0, 0] = 0.0
     n = indices.shape[0]
     for i in range(n):
-        ws.products[i] = weights[i] * add_trace(ws, indices[i], command, weights[i])
-    # with the normalised step, Q(x, a) itself moves by alpha * error: it takes sum_i b_i e_i of the step,
-    # at least sum_i b_i^2 (a cell that an earlier state excited more keeps that larger trace)
-    norm = pairwise_sum(ws.products, n)
+        add_trace(ws, indices[i], command, weights[i])
+    norm = bounded_norm(ws, weights, n)
     v_next = 0.0
     if not terminated:
         q_row(p, tables, next_home, next_indices, next_weights, ws)
