@@ -12,7 +12,7 @@ from rvq.agents import load_agent
 from rvq.cli.main import main
 from rvq.engine.episodes import EpisodeStats
 from rvq.engine.gym import judged_success
-from rvq.experiments import gym_defaults
+from rvq.agents import gym_defaults
 from rvq.experiments.gym_task import GymTaskConfig, resolve
 
 

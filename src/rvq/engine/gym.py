@@ -13,7 +13,6 @@ no success: falling off a task also terminates it.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from rvq.agents import make_agent
+from rvq.agents.schedule import Anneal
 from rvq.engine import monitor
 from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
 from rvq.engine.seeding import evaluation_resets, run_seeds
@@ -51,26 +51,6 @@ def greedy_metrics(eval_env: Any, agent: Any, resets: list[int], cap: int, thres
     ok = [e.steps for e, s in zip(evals, judged) if s == 1.0]
     entry["greedy_steps"] = float(np.median(ok)) if ok else math.nan
     return entry
-
-
-class Anneal:
-    """Q's alpha and the exploration rate falling linearly over training, to fractions of the agent's own.
-
-    Set between episodes through the agent's config (its tables are kept), so the steps' rules do
-    not change; at fractions of 1 nothing is touched and a run is bit-identical to a constant one.
-    """
-
-    def __init__(self, agent: Any, alpha_end: float, epsilon_end: float) -> None:
-        self.agent, self.start = agent, agent.config
-        self.alpha_end, self.epsilon_end = alpha_end, epsilon_end
-
-    def to(self, progress: float) -> None:
-        if self.alpha_end == 1.0 and self.epsilon_end == 1.0:
-            return
-        cfg = self.start
-        self.agent.config = dataclasses.replace(
-            cfg, alpha=cfg.alpha * (1.0 - (1.0 - self.alpha_end) * progress),
-            epsilon=cfg.epsilon * (1.0 - (1.0 - self.epsilon_end) * progress))
 
 
 def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> SeedRun:

@@ -2,9 +2,10 @@
 
 The observation box (flattened when its rank is above 1) is aggregated by the FCMAC grid
 and the action box is cut into ``commands`` sub-boxes, over every dimension of a d-D action
-(the ``product`` layout, rvq.experiments.gym_defaults.PRODUCT_PARTS). The
-values that depend on the task's scale are derived from it (rvq.experiments.gym_defaults)
-unless given. One seed's run is rvq.engine.gym's.
+(the ``product`` layout, rvq.agents.gym_defaults.PRODUCT_PARTS). The
+values that depend on the task's scale are derived from it (rvq.agents.gym_defaults)
+unless given. The agent's part of the config, with the annealing, is rvq.agents.from_env.EnvSetup,
+which ``make_agent(kind, env)`` derives from as well. One seed's run is rvq.engine.gym's.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from rvq.agents import CommandSet, QConfig, RVQConfig, SRVQConfig
+from rvq.agents import CommandSet
+from rvq.agents.from_env import EnvSetup
+from rvq.agents.gym_defaults import derive_agent_config, without_given
 from rvq.config import task_config
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.choice import resolve_engine
@@ -31,19 +34,13 @@ from rvq.engine.pool import map_seeds
 from rvq.config import check_budget, check_seed
 from rvq.engine.warmup import to_stderr
 from rvq.errors import ConfigError
-from rvq.experiments.gym_defaults import DEFAULT_DERIVE, derive_agent_config, without_given
 from rvq.report.summary import summarise
-
-_GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised"}
-"""The gym agents' own defaults. ``q_step = normalised``: alpha is the fraction of its error that Q(x, a)
-corrects whatever the observation's dimensions and tilings (the navigation and bar agents keep the paper's
-plain LMS step, on which their results were measured); docs/gym.md explains both."""
 
 
 @task_config("gym")
 @dataclass(frozen=True)
-class GymTaskConfig:
-    """``rvq train gym:ENV_ID``: an agent on a Gymnasium environment, over seeds."""
+class GymTaskConfig(EnvSetup):
+    """``rvq train gym:ENV_ID``: an agent on a Gymnasium environment, over seeds (the agent's keys: EnvSetup's)."""
 
     env_id: str = "MountainCarContinuous-v0"
     agent: Literal["rvq", "srv", "q"] = "rvq"
@@ -61,43 +58,16 @@ class GymTaskConfig:
     many environment steps, and at the end."""
     eval_episodes: int = 20
     """Greedy evaluation episodes per checkpoint (resets differ, so more than one)."""
-    max_episode_steps: int = 0
-    """0: the environment's own time limit."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of ``gymnasium.make`` (``--env-kwargs KEY=VALUE`` or an ``[env_kwargs]`` table)."""
-    derive: tuple[str, ...] = DEFAULT_DERIVE
-    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings,
-    commands (a product over every dimension of a d-D action).
-    The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
-    alpha_end: float = 0.1
-    """Q's learning rate at the end of training, as a fraction of the agent's ``alpha``: it falls linearly with
-    the share of the budget (episodes, or ``steps``) done, set before each training episode. 1: constant.
-    A constant step keeps Q, and with it the greedy policy, moving by alpha times each error to the end;
-    a falling one lets the last episodes settle it (docs/gym.md)."""
-    epsilon_end: float = 0.1
-    """The exploration rate at the end of training, as a fraction of the agent's ``epsilon``, falling as
-    ``alpha_end`` does. 1: constant."""
-    warmup_episodes: int = 5
-    """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
-    observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high."""
-    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**_GRID_AGENT))
-    srv: SRVQConfig = field(default_factory=lambda: SRVQConfig(**_GRID_AGENT))
-    q: QConfig = field(default_factory=lambda: QConfig(**_GRID_AGENT))
-    """Grids of one entry are repeated over every observation dimension."""
 
     def __post_init__(self) -> None:
-        if self.warmup_episodes < 0:
-            raise ConfigError(f"warmup_episodes must be non-negative, got {self.warmup_episodes}")
+        super().__post_init__()
         for name in ("seeds", "episodes", "eval_every", "eval_episodes", "eval_every_steps"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.steps < 0:
             raise ConfigError(f"steps must be non-negative (0: count episodes), got {self.steps}")
-        if self.max_episode_steps < 0:
-            raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}")
-        for name in ("alpha_end", "epsilon_end"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ConfigError(f"{name} must be in [0, 1] (a fraction of the agent's value), got {getattr(self, name)}")
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.episodes)
 
@@ -132,16 +102,7 @@ class GymTaskConfig:
         return env.spec.reward_threshold if env.spec is not None else None
 
     def agent_config(self, n_obs: int):
-        cfg = {"rvq": self.rvq, "srv": self.srv, "q": self.q}[self.agent]
-        if len(cfg.grid) == 1 and n_obs > 1:
-            cfg = dataclasses.replace(cfg, grid=cfg.grid * n_obs)
-        return cfg
-
-    def steps_cap(self, env) -> int:
-        if self.max_episode_steps:
-            return self.max_episode_steps
-        spec_limit = env.spec.max_episode_steps if env.spec is not None else None
-        return int(spec_limit or 1000)
+        return self.kind_config(self.agent, n_obs)
 
 
 def _one_line(exc: Exception) -> str:
