@@ -465,7 +465,7 @@ def test_missing_file_is_rejected(tmp_path):
         ("rvq", {"srrv_gamma": 1}, "srrv_gamma"),
         ("q", {"alpha": "abc"}, "alpha"),
         ("q", {"greedy_unstick": 1}, "greedy_unstick"),
-        ("q", {"grid": 9}, "grid"),
+        ("q", {"grid": 0}, "grid"),  # one number is every dimension; 0 cells is none
         ("q", {"alpha": -0.1}, "alpha"),
         ("q", {"epsilon": 1.5}, "epsilon"),
         ("q", {"temperature": 0.0}, "temperature"),
@@ -478,7 +478,7 @@ def test_missing_file_is_rejected(tmp_path):
         ("srv", {"reward_high": float("inf")}, "reward_high"),
         ("q", {"q_init": float("nan")}, "q_init"),  # a NaN table could never be saved and loaded
         ("rvq", {"v_init": float("inf")}, "v_init"),
-        ("rvq", {"grid": [3]}, "grid"),  # 1 entry for a 2-D observation
+        ("rvq", {"grid": [3, 3, 3]}, "grid"),  # 3 entries for a 2-D observation (1 is every dimension)
         ("rvq", {"obs_low": [-1.0, -1.0]}, "obs_low"),  # without obs_high
     ],
 )

@@ -11,7 +11,10 @@ from rvq.agents.agent_file import read_agent_file
 from rvq.agents.base import AGENT_KINDS, Agent, CommandAgent, build_from_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
+from rvq.agents.from_env import GYM_AGENT, EnvSetup, config_for_env
+from rvq.agents.inputs import is_env, is_space
 from rvq.agents.rvq_agent import RVQAgent, RVQConfig
+from rvq.agents.schedule import LearnSchedule
 from rvq.agents.srv_q import SRVQAgent, SRVQConfig
 from rvq.config import from_mapping
 from rvq.errors import ConfigError
@@ -19,8 +22,9 @@ from rvq.errors import ConfigError
 QAgent = CommandAgent
 QConfig = CommandAgentConfig
 
-__all__ = ["AGENT_KINDS", "Agent", "CommandSet", "QAgent", "QConfig", "RVQAgent", "RVQConfig",
-           "SRVQAgent", "SRVQConfig", "config_class", "load_agent", "make_agent"]
+__all__ = ["AGENT_KINDS", "GYM_AGENT", "Agent", "CommandSet", "EnvSetup", "LearnSchedule", "QAgent", "QConfig",
+           "RVQAgent", "RVQConfig", "SRVQAgent", "SRVQConfig", "config_class", "config_for_env", "load_agent",
+           "make_agent"]
 
 
 def config_class(kind: str) -> type:
@@ -29,22 +33,54 @@ def config_class(kind: str) -> type:
     return AGENT_KINDS[kind].config_class
 
 
-def make_agent(kind: str, observation_space: Any, action_space: Any, config: Any = None,
-               *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> CommandAgent:
-    """An agent of ``kind`` (``q``, ``srv`` or ``rvq``); ``config`` a dataclass, a mapping or None.
+def make_agent(kind: str, env_or_observation_space: Any, action_space: Any = None, config: Any = None,
+               *, seed: int | np.random.Generator | None = None, engine: str = "auto",
+               setup: EnvSetup | None = None) -> CommandAgent:
+    """An agent of ``kind`` (``q``, ``srv`` or ``rvq``) for an environment, or for its two spaces.
 
-    ``engine``: ``auto`` (compiled steps when numba is importable), ``fast`` or ``reference``.
+    ``make_agent(kind, env)``: the config ``rvq train gym:`` derives for ``env`` (rvq.agents.from_env:
+    the warm-up rollout plays on ``env``, from base seed ``seed``, 0 unless an int), ``learn`` runs that
+    command's annealing and time limit, and ``env`` is the one ``learn`` trains on unless given another.
+    ``setup`` (an EnvSetup) changes what is derived and the annealing.
+
+    ``make_agent(kind, observation_space, action_space)``: the agent kind's own defaults (the paper's
+    robot; rvq.experiments.presets lists every named set), ``learn`` the plain loop.
+
+    ``config``: a dataclass (taken as given), a mapping (over the defaults; with an env, the keys it
+    sets are not derived) or None. ``engine``: ``auto`` (compiled steps when numba is importable),
+    ``fast`` or ``reference``.
     """
     cls = AGENT_KINDS.get(kind)
     if cls is None:
         raise ConfigError(f"unknown agent '{kind}' (known: {', '.join(sorted(AGENT_KINDS))})")
-    if isinstance(config, dict):
-        config = from_mapping(cls.config_class, config)
-    return cls(observation_space, action_space, config, seed=seed, engine=engine)
+    if not is_env(env_or_observation_space):
+        if action_space is None:
+            raise ConfigError("make_agent takes an environment, or an observation space and an action space: "
+                              "pass env, or env.observation_space and env.action_space")
+        if setup is not None:
+            raise ConfigError("setup applies to an agent built from an environment: pass env instead of its spaces")
+        if isinstance(config, dict):
+            config = from_mapping(cls.config_class, config)
+        return cls(env_or_observation_space, action_space, config, seed=seed, engine=engine)
+    env = env_or_observation_space
+    if action_space is not None:
+        if config is not None or is_space(action_space):
+            raise ConfigError("make_agent(kind, env, config): an environment brings its own action space")
+        config = action_space  # make_agent(kind, env, config), positionally
+    setup = setup if setup is not None else EnvSetup()
+    base_seed = int(seed) if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) else 0
+    config, _ = config_for_env(kind, env, config, setup=setup, seed=base_seed)
+    agent = cls(env.observation_space, env.action_space, config, seed=seed, engine=engine)
+    agent.schedule = setup.schedule(env)
+    agent.env = env
+    return agent
 
 
-def load_agent(path: str | Path, *, seed: int | np.random.Generator | None = None,
+def load_agent(path: str | Path, env: Any = None, *, seed: int | np.random.Generator | None = None,
                engine: str = "auto") -> CommandAgent:
-    """Read any agent written by ``save``; a corrupt or mismatched file is a CheckpointError."""
+    """Read any agent written by ``save``; a corrupt or mismatched file is a CheckpointError.
+
+    ``env``: the environment ``learn`` trains on, whose spaces must be the file's.
+    """
     meta, arrays = read_agent_file(path)
-    return build_from_file(None, meta, arrays, path, seed, engine)
+    return build_from_file(None, meta, arrays, path, seed, engine, env)

@@ -371,17 +371,20 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
             "obs_high": self.observation_space.high.tolist(),
             "act_low": self.action_space.low.tolist(),
             "act_high": self.action_space.high.tolist(),
+            **self.learn_meta(),
         }
         write_agent_file(path, meta, self.arrays())
 
     @classmethod
-    def load(cls, path: str | Path, *, seed: int | np.random.Generator | None = None,
+    def load(cls, path: str | Path, env: Any = None, *, seed: int | np.random.Generator | None = None,
              engine: str = "auto") -> CommandAgent:
-        """Read an agent written by :meth:`save`; anything corrupt or mismatched is a CheckpointError."""
+        """Read an agent written by :meth:`save`; anything corrupt or mismatched is a CheckpointError.
+
+        ``env``: the environment ``learn`` trains on (``set_env``), whose spaces must be the file's."""
         meta, arrays = read_agent_file(path)
         if meta["kind"] != cls.kind and cls is not CommandAgent:
             raise CheckpointError(f"{path}: holds a '{meta['kind']}' agent, not a '{cls.kind}' agent")
-        return build_from_file(cls if cls.kind == meta["kind"] else None, meta, arrays, path, seed, engine)
+        return build_from_file(cls if cls.kind == meta["kind"] else None, meta, arrays, path, seed, engine, env)
 
 
 AGENT_KINDS: dict[str, type[CommandAgent]] = {}
@@ -396,7 +399,8 @@ register_kind(CommandAgent)
 
 
 def build_from_file(cls: type[CommandAgent] | None, meta: dict[str, Any], arrays: dict[str, np.ndarray],
-                    path: str | Path, seed: int | np.random.Generator | None, engine: str = "auto") -> CommandAgent:
+                    path: str | Path, seed: int | np.random.Generator | None, engine: str = "auto",
+                    env: Any = None) -> CommandAgent:
     cls = cls or AGENT_KINDS.get(meta["kind"])
     if cls is None:
         raise CheckpointError(f"{path}: unknown agent kind {meta['kind']!r}")
@@ -408,4 +412,7 @@ def build_from_file(cls: type[CommandAgent] | None, meta: dict[str, Any], arrays
     except (ConfigError, ValueError, TypeError) as exc:
         raise CheckpointError(f"{path}: agent file does not describe a valid agent ({exc})") from None
     fill_tables(agent.arrays(), arrays, path)
+    agent.restore_learn_meta(meta, path)
+    if env is not None:
+        agent.set_env(env)
     return agent

@@ -14,8 +14,10 @@ from rvq.errors import ConfigError
 class CommandAgentConfig:
     """Q-learning over FCMAC-aggregated states with a box action split into commands."""
 
-    grid: tuple[int, ...] = (9, 5)
-    """Cells per observation dimension; the paper's Q-table is 9 x 5 over the 900 x 500 field."""
+    grid: int | tuple[int, ...] = (9, 5)
+    """Cells per observation dimension, one number for every dimension or a list of one per dimension
+    (a list of one entry is that number for every dimension); the paper's Q-table is 9 x 5 over the
+    900 x 500 field."""
     tilings: int = 1
     """FCMAC tilings, offset along the hyperdiagonal; the paper does not say, 1 reproduces its 9 x 5 table.
     With ``features = tiles``, the tilings over all dimensions (tile coding's K, about 8; a power of 2 of at
@@ -95,8 +97,12 @@ class CommandAgentConfig:
     Not used by the sojourn update."""
 
     def __post_init__(self) -> None:
-        if not self.grid or any((not isinstance(c, int)) or c < 1 for c in self.grid):
-            raise ConfigError(f"grid must be a list of positive integers, got {list(self.grid)}")
+        if isinstance(self.grid, int) and not isinstance(self.grid, bool):
+            object.__setattr__(self, "grid", (self.grid,))  # one number for every dimension, stored as a list
+        if (not isinstance(self.grid, (tuple, list)) or not self.grid
+                or any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in self.grid)):
+            raise ConfigError(f"grid must be a positive integer or a list of them, got {self.grid!r}: "
+                              "set grid = 9 for 9 cells along every dimension, or grid = [9, 5] per dimension")
         if self.tilings < 1:
             raise ConfigError(f"tilings must be at least 1, got {self.tilings}")
         check_counts(self.command_layout, self.commands)

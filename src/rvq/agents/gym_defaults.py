@@ -23,7 +23,7 @@ from rvq.errors import ConfigError
 DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings", "commands")
 DEFAULT_DERIVE = DERIVABLE
 """What a run derives unless told: everything. ``tilings`` was opt-in while Q's step was plain LMS, whose
-move of Q(x, a) shrinks as 1 / tilings; the gym agents' normalised step (``q_step``, rvq.experiments.gym_task)
+move of Q(x, a) shrinks as 1 / tilings; the gym agents' normalised step (``q_step``, rvq.agents.from_env.GYM_AGENT)
 moves it by alpha times its error however many tilings there are (docs/gym.md)."""
 FIELDS = {"gamma": ("gamma",), "reward_scale": ("reward_scale",), "q_init": ("q_init",),
           "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",), "commands": ("commands", "command_layout")}

@@ -93,3 +93,12 @@ def same_setting(a: Any, b: Any) -> bool:
         return bool(np.array_equal(np.asarray(a), np.asarray(b)))
     except (TypeError, ValueError):
         return False
+
+
+def is_env(value: Any) -> bool:
+    """A Gymnasium environment (or anything shaped like one): its spaces, reset and step."""
+    return all(hasattr(value, name) for name in ("observation_space", "action_space", "reset", "step"))
+
+
+def is_space(value: Any) -> bool:
+    return hasattr(value, "shape") and hasattr(value, "sample") and hasattr(value, "contains")

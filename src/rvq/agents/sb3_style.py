@@ -19,36 +19,62 @@ and other tools written against SB3's ``predict`` take an rvq agent unchanged.
   deadlock remedy's memory (evaluate one environment at a time to keep it).
 - ``state`` is SB3's recurrent state; rvq's agents have none, so it is ignored and None comes back.
 
-``learn(env, total_timesteps, callback=None, *, seed=None) -> self``: ``total_timesteps``
-environment steps of reset / ``act`` / step / ``update`` on a single-agent Gymnasium env, a
-new episode whenever one ends. ``seed`` seeds the environment at its first reset (Gymnasium's
-convention). The callback contract:
+``learn(total_timesteps, env=None, callback=None, progress_bar=False, log_interval=4,
+reset_num_timesteps=True, *, seed=None) -> self``: ``total_timesteps`` environment steps of reset /
+``act`` / step / ``update`` on a single-agent Gymnasium env, a new episode whenever one ends. ``env``
+is the one given here, else the agent's own (``make_agent(kind, env)``, ``load(path, env=env)``,
+``set_env``). ``seed`` seeds the environment at its first reset (Gymnasium's convention).
+
+- ``reset_num_timesteps=True`` counts ``num_timesteps`` from 0 and starts a new episode; ``False``
+  counts on and carries on the episode the last call left unfinished on the same env, as SB3 does.
+  ``num_timesteps`` is saved with the agent.
+- The agent's ``schedule`` (rvq.agents.schedule.LearnSchedule) anneals alpha and epsilon over each
+  call's ``total_timesteps`` and cuts episodes at its time limit, as ``rvq train gym:`` does for an
+  agent built from an env; the agent's own values are back when the call returns. An agent built from
+  spaces has the schedule that changes nothing.
+- ``progress_bar=True`` draws rvq's own bar (rvq.progress) over the steps; the agent's ``logger``
+  (``set_logger(rvq.agents.logger.configure(...))``) gets the rollout's statistics every
+  ``log_interval`` episodes.
+- The older form ``learn(env, total_timesteps, callback)`` still works, and counts
+  ``num_timesteps`` on across calls as it always did (unless ``reset_num_timesteps`` is given).
+
+The callback contract:
 
 - ``callback(step)`` is called after every ``update``, with ``step`` a dict holding
-  ``timestep`` (1 for the first step of this call), ``num_timesteps`` (every learn call's steps
-  so far), ``episode`` (episodes finished in this call), ``obs``, ``action``, ``reward``,
-  ``next_obs``, ``terminated``, ``truncated``, ``info``, ``episode_return`` and
-  ``episode_steps`` (of the episode so far, this step included);
+  ``timestep`` (1 for the first step of this call), ``num_timesteps``, ``episode`` (episodes
+  finished in this call), ``obs``, ``action``, ``reward``, ``next_obs``, ``terminated``,
+  ``truncated``, ``info``, ``episode_return`` and ``episode_steps`` (of the episode so far, this
+  step included), and ``agent``;
 - returning ``False`` (exactly, as SB3's ``_on_step``) stops learning after that step;
-  any other return value (``None`` included) continues.
+  any other return value (``None`` included) continues;
+- a list of callbacks calls each in turn, and stops when any says stop;
+- rvq.agents.callbacks holds an evaluation callback and a checkpoint callback of this shape.
 
-SB3's ``BaseCallback`` objects need an SB3 model (a logger, a training env) and are not taken.
+SB3's ``BaseCallback`` objects need an SB3 model (its logger, a VecEnv) and are not taken.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from rvq.agents.inputs import describe
-from rvq.errors import ConfigError
+from rvq.agents.learn_loop import check_env, learn_arguments, run_learn
+from rvq.agents.schedule import LearnSchedule
+from rvq.config import from_mapping, to_dict
+from rvq.errors import CheckpointError, ConfigError
 
 
 class Sb3StyleMixin:
     """SB3-style ``predict`` and ``learn`` for any class with the agent protocol's public methods."""
+
+    num_timesteps: int = 0
+    """Environment steps ``learn`` has taken (saved with the agent)."""
+    schedule: LearnSchedule = LearnSchedule()
+    env: Any = None
+    logger: Any = None
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = False) -> tuple[np.ndarray, None]:
@@ -81,48 +107,50 @@ class Sb3StyleMixin:
             rows.append(np.asarray(choose(row), dtype=dtype))
         return np.stack(rows), None
 
-    def learn(self, env: Any, total_timesteps: int, callback: Callable[[dict], Any] | None = None,
-              *, seed: int | None = None):
-        """Train on ``env`` for ``total_timesteps`` steps; returns the agent (see the module docstring)."""
-        if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, (int, np.integer)) or total_timesteps < 1:
-            raise ConfigError(f"total_timesteps must be a positive integer, got {total_timesteps!r}")
-        if callback is not None and not callable(callback):
-            raise ConfigError(f"callback must be callable (or None), got {callback!r}")
-        if not (hasattr(env, "reset") and hasattr(env, "step")):
-            raise ConfigError(f"learn needs a Gymnasium environment (reset and step), got {type(env).__name__}")
-        if isinstance(env, gym.vector.VectorEnv):
-            raise ConfigError(f"learn runs one environment, got a vector environment of {env.num_envs}: step it "
-                              "with act / update on its batches (the loop in the README)")
-        done_before = getattr(self, "num_timesteps", 0)
-        obs, _ = env.reset(seed=seed)
-        self.reset()
-        episode, episode_return, episode_steps = 0, 0.0, 0
-        for t in range(1, int(total_timesteps) + 1):
-            action = self.act(obs)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            self.update(obs, action, reward, next_obs, terminated, truncated)
-            episode_return += float(reward)
-            episode_steps += 1
-            self.num_timesteps = done_before + t
-            ended = bool(terminated or truncated)
-            episode += ended
-            keep_going = True
-            if callback is not None:
-                keep_going = callback({
-                    "timestep": t, "num_timesteps": self.num_timesteps, "episode": episode, "obs": obs,
-                    "action": action, "reward": float(reward), "next_obs": next_obs,
-                    "terminated": bool(terminated), "truncated": bool(truncated), "info": info,
-                    "episode_return": episode_return, "episode_steps": episode_steps,
-                }) is not False
-            if not keep_going:
-                break
-            if ended:
-                obs, _ = env.reset()
-                self.reset()
-                episode_return, episode_steps = 0.0, 0
-            else:
-                obs = next_obs
-        return self
+    def learn(self, total_timesteps: Any = None, /, env: Any = None, callback: Any = None, progress_bar: bool = False,
+              log_interval: int = 4, reset_num_timesteps: bool | None = None, **kwargs: Any):
+        """Train for ``total_timesteps`` environment steps; returns the agent (see the module docstring)."""
+        return run_learn(self, *learn_arguments(self, total_timesteps, env, callback, log_interval,
+                                                reset_num_timesteps, kwargs), progress_bar=progress_bar)
+
+    def set_env(self, env: Any) -> None:
+        """The environment ``learn`` trains on when it is given none; its spaces must be the agent's."""
+        check_env(self, env)
+        self.env = env
+
+    def get_env(self) -> Any:
+        return self.env
+
+    def set_logger(self, logger: Any) -> None:
+        """Where ``learn`` records its statistics (rvq.agents.logger.configure); None: nowhere."""
+        self.logger = logger
+
+    def learn_meta(self) -> dict[str, Any]:
+        """What ``save`` records of training besides the tables: the step count and the schedule."""
+        return {"num_timesteps": int(self.num_timesteps), "schedule": to_dict(self.schedule)}
+
+    def restore_learn_meta(self, meta: dict[str, Any], path: Any) -> None:
+        steps = meta.get("num_timesteps", 0)
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+            raise CheckpointError(f"{path}: num_timesteps must be a non-negative integer, got {steps!r}")
+        try:
+            self.schedule = from_mapping(LearnSchedule, meta.get("schedule") or {})
+        except ConfigError as exc:
+            raise CheckpointError(f"{path}: the agent file's schedule is not valid ({exc})") from None
+        self.num_timesteps = steps
+
+    def __repr__(self) -> str:
+        cfg = self.config
+        default = type(cfg)()
+        changed = ", ".join(f"{f.name}={getattr(cfg, f.name)!r}" for f in dataclasses.fields(cfg)
+                            if getattr(cfg, f.name) != getattr(default, f.name))
+        parts = [f"kind={self.kind!r}", f"observation_shape={self.observation_space.shape}",
+                 f"action_shape={self.action_space.shape}", f"commands={self.commands.n}",
+                 f"engine={self.engine!r}", f"num_timesteps={self.num_timesteps}"]
+        if self.schedule != LearnSchedule():
+            parts.append(f"schedule={self.schedule!r}")
+        parts.append(f"config={type(cfg).__name__}({changed})")
+        return f"{type(self).__name__}({', '.join(parts)})"
 
 
 def _starts(episode_start: Any, i: int) -> bool:

@@ -40,7 +40,7 @@ def make_team(cfg: Any, env, agent_seed: int, slave_seed: int, agent_engine: str
     for name, robot, agents in (("master", MASTER, cfg.master), ("slave", SLAVE, cfg.slave)):
         dims = env.observation_space(robot).shape[0]
         grid = agents.for_kind(cfg.agent).grid
-        if len(grid) != dims:  # the slave's state depends on env.slave_observation: say so, not just the sizes
+        if len(grid) not in (1, dims):  # the slave's state depends on env.slave_observation: say so, not just the sizes
             raise ConfigError(
                 f"{name}.{cfg.agent}.grid has {len(grid)} entries but the {name} observes {dims} numbers "
                 f"(env.slave_observation = {cfg.env.slave_observation!r}); give one per number, e.g. "

@@ -333,10 +333,13 @@ def encode_plane_into(t: FcmacTables, obs: np.ndarray, indices: np.ndarray, weig
 
 
 def grid_cells(spec: int | Sequence[int], n_dims: int) -> tuple[int, ...]:
-    """A grid given as one number for every dimension, or one number per dimension."""
+    """A grid given as one number for every dimension (or a list of that one), or one number per dimension."""
     cells = (spec,) * n_dims if isinstance(spec, int) else tuple(spec)
+    if len(cells) == 1:
+        cells = cells * n_dims
     if len(cells) != n_dims:
-        raise ConfigError(f"grid has {len(cells)} entries but the observation has {n_dims} dimensions")
+        raise ConfigError(f"grid has {len(cells)} entries but the observation has {n_dims} dimensions: set grid "
+                          f"to one number for every dimension (grid = {cells[0]}) or to {n_dims} numbers")
     if any((not isinstance(c, int)) or c < 1 for c in cells):
         raise ConfigError(f"grid entries must be positive integers, got {list(cells)}")
     return cells
