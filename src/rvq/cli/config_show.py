@@ -14,14 +14,15 @@ import typing
 
 from rvq.errors import ConfigError
 
-TASKS = ("navigation", "bar", "gym", "funcmax", "baseline:navigation", "baseline:bar")
+TASKS = ("navigation", "bar", "gym", "funcmax", "baseline:navigation", "baseline:bar", "presets")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("config", help="every configuration key of a task, with its default and meaning")
     actions = p.add_subparsers(dest="action", required=True, metavar="ACTION")
     s = actions.add_parser("show", help="print every key of TASK's config (what --set and --config take)")
-    s.add_argument("task", help=f"{', '.join(TASKS)}; gym:ENV_ID shows that environment's id as the default")
+    s.add_argument("task", help=f"{', '.join(TASKS)}; gym:ENV_ID shows that environment's id as the default; "
+                                "presets lists the named agent configs side by side")
     s.add_argument("--agent", help="show this agent's (or baseline algorithm's) tables only, and it as the default")
     s.set_defaults(handler=show)
 
@@ -54,6 +55,10 @@ def lines(task: str, agent: str | None = None) -> list[str]:
     """What ``rvq config show`` prints: ``key = default  (type)`` and the key's docstring under it."""
     from rvq.config import describe, from_mapping, toml_value
 
+    if task == "presets":
+        from rvq.experiments.presets import preset_lines
+
+        return preset_lines(agent or "rvq")
     cls = config_class(task)
     names = {f.name for f in dataclasses.fields(cls)}
     selector = "agent" if "agent" in names else "algo"
