@@ -50,25 +50,25 @@ def show_hint(cls: type) -> str:
 
 def check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        raise ConfigError(f"{name} must be a positive number, got {value!r}: set {name} above 0")
 
 
 def check_non_negative(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-        raise ConfigError(f"{name} must be a non-negative number, got {value!r}")
+        raise ConfigError(f"{name} must be a non-negative number, got {value!r}: set {name} to 0 or more")
 
 
 def check_unit_interval(name: str, value: float, *, open_right: bool = False) -> None:
     ok = isinstance(value, (int, float)) and 0 <= value and (value < 1 if open_right else value <= 1)
     if not ok:
         bound = "[0, 1)" if open_right else "[0, 1]"
-        raise ConfigError(f"{name} must lie in {bound}, got {value!r}")
+        raise ConfigError(f"{name} must lie in {bound}, got {value!r}: set {name} to a number in {bound}")
 
 
 def check_seed(name: str, value: int) -> None:
     """numpy's SeedSequence takes non-negative integers only."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
+        raise ConfigError(f"{name} must be a non-negative integer, got {value!r}: set {name} to 0, 1, 2, ...")
 
 
 def check_budget(seeds: int, episodes: int, bytes_per_episode: int = 200, bytes_per_seed: int = 2_000_000) -> None:
@@ -90,12 +90,13 @@ def check_budget(seeds: int, episodes: int, bytes_per_episode: int = 200, bytes_
 def check_reward_scale(value: float) -> None:
     """A reward scale divides the units' reinforcement: 0, NaN, a negative or an infinite one would wreck it."""
     if not (math.isfinite(value) and value > 0.0):
-        raise ConfigError(f"reward_scale must be a finite positive number, got {value!r}")
+        raise ConfigError(f"reward_scale must be a finite positive number, got {value!r}: set reward_scale to the size "
+                          "of the task's rewards (1 leaves them as they are)")
 
 
 def check_finite(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value)):
-        raise ConfigError(f"{name} must be a finite number, got {value!r}")
+        raise ConfigError(f"{name} must be a finite number, got {value!r}: set {name} to a finite number")
 
 
 # --- building a dataclass from plain data ------------------------------------------------
@@ -163,7 +164,7 @@ def _coerce(name: str, tp: Any, value: Any) -> Any:
             raise ConfigError(f"{name} must be a number, got {value!r}")
         # TOML spells nan and inf; no rvq setting means either, and both poison every result downstream
         if not math.isfinite(value):
-            raise ConfigError(f"{name} must be a finite number, got {value!r}")
+            raise ConfigError(f"{name} must be a finite number, got {value!r}: set {name} to a finite number")
         return float(value)
     if tp is str:
         if not isinstance(value, str):

@@ -55,7 +55,9 @@ def _box(space: Any, what: str) -> spaces.Box:
         kind = type(space).__name__
         raise ConfigError(f"{what} space must be a Box, got {kind}: rvq's agents aggregate boxes only")
     if len(space.shape) != 1:
-        raise ConfigError(f"{what} space must be 1-D, got shape {space.shape}")
+        fix = ("wrap the environment in gymnasium.wrappers.FlattenObservation" if what == "observation"
+               else "rvq cuts a 1-D action box into commands")
+        raise ConfigError(f"{what} space must be 1-D, got shape {space.shape}: {fix}")
     return space
 
 

@@ -51,7 +51,7 @@ class CommandSet:
     def headings(cls, n: int, low: float = -1.0, high: float = 1.0) -> CommandSet:
         """``n`` equal heading sectors on a circular 1-D action; sector 0 centred on 0."""
         if n < 1:
-            raise ConfigError(f"commands must be at least 1, got {n}")
+            raise ConfigError(f"commands must be at least 1, got {n}: set commands = 4, say")
         span = high - low
         # sector 0 is centred on the middle of the range (heading 0), the others follow counter-clockwise
         centres = np.array([[low + ((0.5 * span + k * span / n) % span)] for k in range(n)])
@@ -62,7 +62,8 @@ class CommandSet:
         """The box cut into ``splits[i]`` equal parts along dimension i (C order)."""
         low_a, high_a = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
         if len(splits) != low_a.shape[0] or any(s < 1 for s in splits):
-            raise ConfigError(f"command splits {list(splits)} do not fit a {low_a.shape[0]}-D action box")
+            raise ConfigError(f"command splits {list(splits)} do not fit a {low_a.shape[0]}-D action box: set commands to one "
+                              "integer or one count per action dimension")
         widths = (high_a - low_a) / np.asarray(splits)
         index = np.stack(np.meshgrid(*[np.arange(s) for s in splits], indexing="ij"), -1).reshape(-1, len(splits))
         centres = low_a + (index + 0.5) * widths
@@ -109,11 +110,11 @@ def check_counts(layout: str, commands: int | Sequence[int]) -> None:
                               "set commands = N, or command_layout = 'product' for counts per action dimension")
         if not commands or any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in commands):
             raise ConfigError(f"commands must be a positive integer or a list of positive integers (one per action "
-                              f"dimension), got {list(commands)}")
+                              f"dimension), got {list(commands)}: set commands = 4 or commands = [3, 3]")
         _check_total(list(commands))
     elif isinstance(commands, bool) or not isinstance(commands, int) or commands < 1:
         raise ConfigError(f"commands must be a positive integer or a list of positive integers (one per action "
-                          f"dimension), got {commands!r}")
+                          f"dimension), got {commands!r}: set commands = 4 or commands = [3, 3]")
     elif commands > MAX_COMMANDS:
         raise ConfigError(f"commands = {commands} is more than {MAX_COMMANDS}: set fewer")
 

@@ -104,7 +104,7 @@ class CommandAgentConfig:
             raise ConfigError(f"grid must be a positive integer or a list of them, got {self.grid!r}: "
                               "set grid = 9 for 9 cells along every dimension, or grid = [9, 5] per dimension")
         if self.tilings < 1:
-            raise ConfigError(f"tilings must be at least 1, got {self.tilings}")
+            raise ConfigError(f"tilings must be at least 1, got {self.tilings}: set tilings = 1 (one grid) or more")
         check_counts(self.command_layout, self.commands)
         check_unit_interval("alpha", self.alpha)
         check_unit_interval("gamma", self.gamma)
@@ -113,10 +113,10 @@ class CommandAgentConfig:
         check_finite("q_init", self.q_init)
         if self.stuck_target != "bellman" and self.gamma >= 1.0:
             raise ConfigError(f"stuck_target {self.stuck_target!r} needs gamma < 1 (it values a stay as "
-                              f"reward / (1 - gamma)), got gamma = {self.gamma}")
+                              f"reward / (1 - gamma)), got gamma = {self.gamma}: set gamma below 1 or stuck_target = 'bellman'")
         check_unit_interval("trace_lambda", self.trace_lambda)
         if not 0.0 < self.trace_cutoff <= 1.0:
-            raise ConfigError(f"trace_cutoff must be in (0, 1], got {self.trace_cutoff}")
+            raise ConfigError(f"trace_cutoff must be in (0, 1], got {self.trace_cutoff}: set trace_cutoff = 0.01, say")
         if self.trace_lambda > 0.0:
             clashes = [name for name, on in (("q_features = 'cell'", self.q_features == "cell"),
                                              ("sojourn = true", self.sojourn),
@@ -126,9 +126,10 @@ class CommandAgentConfig:
                 raise ConfigError(f"trace_lambda > 0 (Q(lambda) over the FCMAC) does not combine with {clashes[0]}: "
                                   "set trace_lambda = 0 or drop that option")
         if (self.obs_low is None) != (self.obs_high is None):
-            raise ConfigError("obs_low and obs_high must be given together")
+            raise ConfigError("obs_low and obs_high must be given together: set both (a bound per observation dimension) "
+                              "or neither (the observation space's)")
         if self.memory < 1:
-            raise ConfigError(f"memory must be at least 1 table row, got {self.memory}")
+            raise ConfigError(f"memory must be at least 1 table row, got {self.memory}: set memory = 1048576, say")
         if self.tile_groups != "joint" and self.features != "tiles":
             raise ConfigError(f"tile_groups {self.tile_groups!r} needs features = tiles (an FCMAC tiling over "
-                              "fewer dimensions would still excite 2^n cells)")
+                              "fewer dimensions would still excite 2^n cells): set features = 'tiles' or tile_groups = 'joint'")

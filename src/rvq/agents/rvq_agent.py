@@ -63,7 +63,8 @@ class RVQConfig(CommandAgentConfig):
         check_unit_interval("sigma_min", self.sigma_min)
         check_unit_interval("mean_offset_rate", self.mean_offset_rate)
         if not 0.0 < self.record_step <= 1.0:
-            raise ConfigError(f"record_step must lie in (0, 1], got {self.record_step}")
+            raise ConfigError(f"record_step must lie in (0, 1], got {self.record_step}: set record_step = 1 (move the "
+                              "record to a better trial) or a fraction of that")
         check_reward_scale(self.reward_scale)
 
 

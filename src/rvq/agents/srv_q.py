@@ -51,7 +51,8 @@ class SRVQConfig(CommandAgentConfig):
         check_finite("reward_low", self.reward_low)
         check_finite("reward_high", self.reward_high)
         if not self.reward_low < self.reward_high:
-            raise ConfigError(f"reward_low must be below reward_high, got {self.reward_low} and {self.reward_high}")
+            raise ConfigError(f"reward_low must be below reward_high, got {self.reward_low} and {self.reward_high}: "
+                              "set reward_low below reward_high")
         check_positive("srv_alpha", self.srv_alpha)
         check_positive("srv_beta", self.srv_beta)
         check_unit_interval("sigma_min", self.sigma_min)
