@@ -35,3 +35,27 @@ def test_evaluate_policy_takes_an_rvq_agent_unchanged():
     expected = [run_episode(env, agents[1], mode="greedy", max_steps=CAP) for _ in range(3)]
     assert list(lengths) == [e.steps for e in expected]
     np.testing.assert_allclose(returns, [e.episode_return for e in expected], rtol=1e-5)
+
+
+def test_evaluate_policy_on_an_agent_built_from_its_env_and_trained_by_learn():
+    evaluation = pytest.importorskip("stable_baselines3.common.evaluation")
+    monitor = pytest.importorskip("stable_baselines3.common.monitor")
+    import gymnasium as gym
+
+    from rvq.agents.callbacks import evaluate
+    from tests.agents.point_mass4 import ENV_ID
+
+    agents = []
+    for _ in range(2):
+        agent = make_agent("rvq", gym.make(ENV_ID), seed=3, engine="reference")
+        agent.learn(300)
+        agents.append(agent)
+    eval_env = monitor.Monitor(gym.make(ENV_ID))
+    eval_env.reset(seed=7)
+    returns, lengths = evaluation.evaluate_policy(agents[0], eval_env, n_eval_episodes=3, deterministic=True,
+                                                  return_episode_rewards=True)
+    env = gym.make(ENV_ID)
+    env.reset(seed=7)
+    expected_returns, expected_lengths = evaluate(agents[1], env, 3)
+    assert list(lengths) == expected_lengths
+    np.testing.assert_allclose(returns, expected_returns, rtol=1e-5)
