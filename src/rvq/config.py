@@ -374,7 +374,9 @@ def describe(config: Any, *, skip: Callable[[str], bool] = lambda key: False, pr
     hints = typing.get_type_hints(cls)
     docs = field_docs(cls)
     out: list[KeyDoc] = []
-    for f in dataclasses.fields(cls):
+    # plain keys before tables, as a TOML file lays them out (an inherited table would come first otherwise)
+    ordered = sorted(dataclasses.fields(cls), key=lambda f: dataclasses.is_dataclass(getattr(config, f.name)))
+    for f in ordered:
         key = prefix + f.name
         if not f.init or skip(key):
             continue

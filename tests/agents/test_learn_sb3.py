@@ -184,3 +184,16 @@ def test_progress_bar_counts_the_steps(capsys):
     env_agent().learn(LIMIT, progress_bar=True)
     err = capsys.readouterr().err
     assert f"{LIMIT}/{LIMIT} steps" in err
+
+
+def test_a_copy_leaves_the_env_and_the_logger_behind(tmp_path):
+    import copy
+    import pickle
+
+    agent = env_agent()
+    agent.set_logger(configure(tmp_path, ["csv"]))
+    agent.learn(LIMIT // 2)
+    for twin in (copy.deepcopy(agent), pickle.loads(pickle.dumps(agent))):
+        assert twin.env is None and twin.logger is None and twin.num_timesteps == LIMIT // 2
+        np.testing.assert_array_equal(twin.q, agent.q)
+    assert agent.env is not None and agent.logger is not None

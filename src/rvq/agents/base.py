@@ -23,7 +23,7 @@ from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
-from rvq.agents.inputs import F32, F64, describe, is_dtype, same_setting, scalar_flag
+from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
@@ -50,17 +50,6 @@ class Agent(Protocol):
     def save(self, path: str | Path) -> None: ...
 
 
-def _box(space: Any, what: str) -> spaces.Box:
-    if not isinstance(space, spaces.Box):
-        kind = type(space).__name__
-        raise ConfigError(f"{what} space must be a Box, got {kind}: rvq's agents aggregate boxes only")
-    if len(space.shape) != 1:
-        fix = ("wrap the environment in gymnasium.wrappers.FlattenObservation" if what == "observation"
-               else "rvq cuts a 1-D action box into commands")
-        raise ConfigError(f"{what} space must be 1-D, got shape {space.shape}: {fix}")
-    return space
-
-
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
@@ -85,8 +74,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
             raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
         self.engine = fast.resolve_engine(engine)
         self._config = config  # the setter below needs the tables; _init_units needs the config
-        self.observation_space = _box(observation_space, "observation")
-        self.action_space = _box(action_space, "action")
+        self.observation_space = box_space(observation_space, "observation")
+        self.action_space = box_space(action_space, "action")
         low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
         high = np.asarray(config.obs_high if config.obs_high is not None else observation_space.high, dtype=np.float64)
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
@@ -142,9 +131,12 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         self._unbind_batches()
 
     def __getstate__(self) -> dict[str, Any]:
-        # the compiled structures are numba's, not picklable: a copy builds its own at its first step
+        # the compiled structures are numba's, not picklable: a copy builds its own at its first step;
+        # the env and the logger are the caller's (open files, windows), as SB3 leaves them out of a copy
         state = self.__dict__.copy()
         state.update(_single=None, _batch=None, _batches={})
+        for name in ("env", "logger", "_unfinished"):
+            state.pop(name, None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:

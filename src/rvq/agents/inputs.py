@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 
 from rvq.errors import ConfigError
 
@@ -102,3 +103,15 @@ def is_env(value: Any) -> bool:
 
 def is_space(value: Any) -> bool:
     return hasattr(value, "shape") and hasattr(value, "sample") and hasattr(value, "contains")
+
+
+def box_space(space: Any, what: str) -> spaces.Box:
+    """``space`` if it is a 1-D Gymnasium Box; refused in one line otherwise."""
+    if not isinstance(space, spaces.Box):
+        kind = type(space).__name__
+        raise ConfigError(f"{what} space must be a Box, got {kind}: rvq's agents aggregate boxes only")
+    if len(space.shape) != 1:
+        fix = ("wrap the environment in gymnasium.wrappers.FlattenObservation" if what == "observation"
+               else "rvq cuts a 1-D action box into commands")
+        raise ConfigError(f"{what} space must be 1-D, got shape {space.shape}: {fix}")
+    return space
