@@ -103,3 +103,11 @@ def test_the_gym_agents_own_defaults_are_the_cli_tables():
     for kind in ("rvq", "srv", "q"):
         table = getattr(cfg, kind)
         assert {k: getattr(table, k) for k in GYM_AGENT} == GYM_AGENT
+
+
+def test_a_mapping_overlays_the_setups_own_table():
+    setup = EnvSetup(rvq=dataclasses.replace(EnvSetup().rvq, alpha=0.2))
+    agent = make_agent("rvq", gym.make(ENV_ID), {"epsilon": 0.3}, setup=setup, seed=0, engine="reference")
+    assert (agent.config.alpha, agent.config.epsilon) == (0.2, 0.3)
+    with pytest.raises(ConfigError, match="unknown config key 'alpah'"):
+        make_agent("rvq", gym.make(ENV_ID), {"alpah": 0.3}, seed=0)

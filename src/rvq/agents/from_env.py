@@ -20,7 +20,7 @@ from rvq.agents.gym_defaults import DEFAULT_DERIVE, derive_agent_config, without
 from rvq.agents.rvq_agent import RVQConfig
 from rvq.agents.schedule import LearnSchedule
 from rvq.agents.srv_q import SRVQConfig
-from rvq.config import from_mapping
+from rvq.config import from_mapping, to_dict
 from rvq.errors import ConfigError
 
 GYM_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised"}
@@ -107,8 +107,9 @@ def config_for_env(kind: str, env: Any, config: Any = None, *, setup: EnvSetup |
         return config, []
     given = dict(config or {})
     if given:
+        table = getattr(setup, kind)
         setup = dataclasses.replace(setup, derive=without_given(setup.derive, set(given)),
-                                    **{kind: from_mapping(EnvSetup, {kind: given}).kind_config(kind, 1)})
+                                    **{kind: from_mapping(type(table), {**to_dict(table), **given})})
     agent_cfg = setup.kind_config(kind, shape[0])
     if not setup.derive:
         return agent_cfg, []
