@@ -62,7 +62,8 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
     interrupted); each checkpoint records the ``env_steps`` actually taken by then. An episode
     that passes two checkpoints is followed by both evaluations, so every seed has every checkpoint.
     Each checkpoint plays the evaluation episodes of its own mark (rvq.engine.seeding.evaluation_resets),
-    so its score does not depend on the schedule around it.
+    so its score does not depend on the schedule around it. An agent's ``learn`` runs the same budget
+    a step at a time (rvq.agents.learn_loop.run_learn; tests/agents/test_from_env.py keeps them equal).
     """
     env_seed, agent_seed, eval_seed = run_seeds(cfg.base_seed, seed, 3)
     env, eval_env = cfg.make_env(), cfg.make_env()
