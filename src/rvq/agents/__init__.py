@@ -43,8 +43,9 @@ def make_agent(kind: str, env_or_observation_space: Any, action_space: Any = Non
     command's annealing and time limit, and ``env`` is the one ``learn`` trains on unless given another.
     ``setup`` (an EnvSetup) changes what is derived and the annealing.
 
-    ``make_agent(kind, observation_space, action_space)``: the agent kind's own defaults (the paper's
-    robot; rvq.experiments.presets lists every named set), ``learn`` the plain loop.
+    ``make_agent(kind, observation_space, action_space)``: the config class's own defaults (``RVQConfig()``:
+    the paper's 9 x 5 grid and 4 headings; rvq.experiments.presets lists every named set beside them),
+    ``learn`` the plain loop.
 
     ``config``: a dataclass (taken as given), a mapping (over the defaults; with an env, the keys it
     sets are not derived) or None. ``engine``: ``auto`` (compiled steps when numba is importable),
@@ -65,7 +66,8 @@ def make_agent(kind: str, env_or_observation_space: Any, action_space: Any = Non
     env = env_or_observation_space
     if action_space is not None:
         if config is not None or is_space(action_space):
-            raise ConfigError("make_agent(kind, env, config): an environment brings its own action space")
+            raise ConfigError("an environment brings its own action space: pass make_agent(kind, env, config), or "
+                              "make_agent(kind, env.observation_space, env.action_space, config)")
         config = action_space  # make_agent(kind, env, config), positionally
     setup = setup if setup is not None else EnvSetup()
     base_seed = int(seed) if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) else 0
