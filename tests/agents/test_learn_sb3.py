@@ -40,6 +40,18 @@ def test_reset_num_timesteps_false_counts_on_and_carries_on_the_episode():
     assert seen[-5:] == [1, 2, 3, 4, 5] and agent.num_timesteps == 5
 
 
+def test_the_older_form_counts_on_but_starts_a_new_episode_as_it_did():
+    agent, twin = env_agent(), env_agent()
+    seen = []
+    agent.learn(agent.env, LIMIT // 2)
+    agent.learn(agent.env, 10, callback=lambda s: seen.append(s["episode_steps"]))
+    assert seen == list(range(1, 11)) and agent.num_timesteps == LIMIT // 2 + 10
+    twin.learn(LIMIT // 2)
+    twin.learn(10)  # the new form's default: a new episode, counted from 0
+    np.testing.assert_array_equal(agent.q, twin.q)
+    assert twin.num_timesteps == 10
+
+
 def test_the_older_call_forms_still_work_and_count_on():
     env = PointMass4()
     agent = make_agent("q", env.observation_space, env.action_space, {"command_layout": "product", "grid": 3}, seed=0,

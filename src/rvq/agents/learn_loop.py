@@ -45,7 +45,8 @@ def check_env(agent: Any, env: Any) -> None:
 
 def learn_arguments(agent: Any, first: Any, env: Any, callback: Any, log_interval: Any, reset: bool | None,
                     kwargs: dict) -> tuple:
-    """``(env, total_timesteps, callbacks, log_interval, reset, seed)`` from any of ``learn``'s call forms."""
+    """``(env, total_timesteps, callbacks, log_interval, (from_zero, carry_on), seed)`` from any of ``learn``'s
+    call forms."""
     seed = kwargs.pop("seed", None)
     if "total_timesteps" in kwargs:
         if first is not None and not is_env(first):
@@ -75,7 +76,9 @@ def learn_arguments(agent: Any, first: Any, env: Any, callback: Any, log_interva
     else:
         check_env(agent, env)
         agent.env = env
-    return env, int(total), callbacks_of(callback), int(log_interval), (not legacy) if reset is None else bool(reset), seed
+    # (count from 0, carry on the unfinished episode): the older form counted on from a new episode
+    counting = (not legacy, False) if reset is None else (bool(reset), not reset)
+    return env, int(total), callbacks_of(callback), int(log_interval), counting, seed
 
 
 def callbacks_of(callback: Any) -> list[Callable[[dict], Any]]:
@@ -89,21 +92,22 @@ def callbacks_of(callback: Any) -> list[Callable[[dict], Any]]:
     return found
 
 
-def run_learn(agent: Any, env: Any, total: int, callbacks: list, log_interval: int, reset: bool, seed: Any,
-              *, progress_bar: bool = False) -> Any:
+def run_learn(agent: Any, env: Any, total: int, callbacks: list, log_interval: int, counting: tuple[bool, bool],
+              seed: Any, *, progress_bar: bool = False) -> Any:
     schedule = agent.schedule
     cap = schedule.episode_steps
     anneal = Anneal(agent, schedule.alpha_end, schedule.epsilon_end)
     carried = getattr(agent, "_unfinished", None)
     agent._unfinished = None
-    if reset:
+    from_zero, carry_on = counting
+    if from_zero:
         agent.num_timesteps = 0
     bar = ProgressBar(total, enabled=bool(progress_bar), label="learn", unit="steps")
     stats = RolloutStats(agent, log_interval)
     done_before = agent.num_timesteps
     try:
         anneal.to(0.0)
-        if carried is not None and not reset and carried[0] is env:
+        if carried is not None and carry_on and carried[0] is env:
             _, obs, episode_return, episode_steps = carried
         else:
             obs, _ = env.reset(seed=seed)

@@ -35,8 +35,9 @@ is the one given here, else the agent's own (``make_agent(kind, env)``, ``load(p
 - ``progress_bar=True`` draws rvq's own bar (rvq.progress) over the steps; the agent's ``logger``
   (``set_logger(rvq.agents.logger.configure(...))``) gets the rollout's statistics every
   ``log_interval`` episodes.
-- The older form ``learn(env, total_timesteps, callback)`` still works, and counts
-  ``num_timesteps`` on across calls as it always did (unless ``reset_num_timesteps`` is given).
+- The older form ``learn(env, total_timesteps, callback)`` still works as it always did: each call
+  starts a new episode and counts ``num_timesteps`` on from the last (unless ``reset_num_timesteps``
+  is given).
 
 The callback contract:
 
