@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any, TypeVar
@@ -66,6 +67,18 @@ def folder_arg(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("must name a folder, got an empty path")
     return Path(text)
+
+
+def working_dir_importable() -> None:
+    """Modules in the working directory importable, as ``python -m`` makes them, before an env id's MODULE is imported.
+
+    The ``rvq`` script's folder is the one Python puts first on ``sys.path``, so without this
+    ``gym:MODULE:ID`` would find a module of the user's only under ``PYTHONPATH=.``. Seeds'
+    processes are spawned with the parent's ``sys.path``, so they import it too.
+    """
+    here = os.getcwd()
+    if here not in sys.path:
+        sys.path.insert(0, here)
 
 
 def check_workers(value: int | None, flag: str = "--workers", minimum: int = 0) -> None:

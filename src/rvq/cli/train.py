@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from rvq.cli.common import add_config_arguments, check_workers, folder_arg, print_json, resolve_config
+from rvq.cli.common import (add_config_arguments, check_workers, folder_arg, print_json, resolve_config,
+                            working_dir_importable)
 from rvq.config import load_toml, merge, parse_overrides
 from rvq.errors import ConfigError
 
@@ -17,7 +18,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train an agent on a task over many seeds",
                        epilog="Every key --set and --config take, with its default and meaning: "
                               "rvq config show TASK [--agent A].")
-    p.add_argument("task", help="navigation, bar, or gym:ENV_ID (any Gymnasium environment with box spaces)")
+    p.add_argument("task", help="navigation, bar, or gym:ENV_ID (any Gymnasium environment with box spaces); "
+                                "gym:MODULE:ENV_ID imports MODULE first (from the working directory or the Python "
+                                "path), which registers ENV_ID: a custom env (docs/gym.md)")
     p.add_argument("--agent", help="rvq, srv or q on every task (default rvq); navigation also takes q4 / q8, "
                                    "aliases of q with 4 / 8 commands")
     p.add_argument("--seeds", type=int, help="independent runs (default 20; gym tasks 5)")
@@ -62,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     if args.task == "bar":
         return _bar(args)
     if args.task.startswith("gym:"):
+        working_dir_importable()
         return _gym(args)
     raise ConfigError(f"unknown task '{args.task}' (known: {', '.join(TASKS)}, gym:ENV_ID)")
 

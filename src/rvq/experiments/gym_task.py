@@ -10,18 +10,23 @@ unless given. One seed's run is rvq.engine.gym's.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import math
 import sys
 import time
+import traceback
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from rvq.agents import CommandSet, QConfig, RVQConfig, SRVQConfig
-from rvq.config import task_config
-from rvq.engine.episodes import checkpoint_schedule
+from rvq.agents.checked import load_run_agent
+from rvq.config import from_mapping, load_toml, task_config
+from rvq.engine.episodes import checkpoint_schedule, run_episode
+from rvq.engine.seeding import evaluation_resets, run_seeds
 from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import output_folder
 from rvq.engine.gym import train_gym_seed
@@ -32,6 +37,7 @@ from rvq.config import check_budget, check_seed
 from rvq.engine.warmup import to_stderr
 from rvq.errors import ConfigError
 from rvq.experiments.gym_defaults import DEFAULT_DERIVE, derive_agent_config, without_given
+from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
 _GRID_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised"}
@@ -108,11 +114,12 @@ class GymTaskConfig:
             return checkpoint_schedule(self.steps, self.eval_every_steps)
         return checkpoint_schedule(self.episodes, self.eval_every)
 
-    def make_env(self):
+    def make_env(self, render_mode: str | None = None):
         import gymnasium as gym
 
+        import_env_module(self.env_id)
         try:
-            env = gym.make(self.env_id, **self.env_kwargs)
+            env = gym.make(self.env_id, **self.env_kwargs, **({"render_mode": render_mode} if render_mode else {}))
         except gym.error.Error as exc:
             raise ConfigError(f"cannot make Gymnasium environment '{self.env_id}': {_one_line(exc)}") from None
         except (TypeError, ValueError) as exc:
@@ -146,6 +153,39 @@ class GymTaskConfig:
 
 def _one_line(exc: Exception) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def import_env_module(env_id: str) -> None:
+    """Import MODULE of an env id ``MODULE:ID`` (Gymnasium's form), the module that registers ID.
+
+    Gymnasium would import it too, but a module that is missing or fails while it is imported
+    would then end the run in a traceback from inside Gymnasium: here either is one line that
+    names the module and, for a broken one, the file and line where it failed.
+    """
+    if ":" not in env_id:
+        return
+    module = env_id.split(":", 1)[0]
+    try:
+        importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name is not None and (module == exc.name or module.startswith(exc.name + ".")):
+            raise ConfigError(f"env id '{env_id}' imports module '{module}', which is neither in the working "
+                              f"directory ({Path.cwd()}) nor on the Python path; MODULE:ID wants a MODULE.py "
+                              "or package that registers ID") from None
+        raise ConfigError(f"importing module '{module}' for '{env_id}' failed: {_failure(exc)}") from None
+    except Exception as exc:  # the user's module broke: its own error, in one line
+        raise ConfigError(f"importing module '{module}' for '{env_id}' failed: {_failure(exc)}") from None
+
+
+def _failure(exc: Exception) -> str:
+    """An import's error and the place it was raised: the file and line of a syntax error, else the last frame."""
+    if isinstance(exc, SyntaxError) and exc.filename:
+        return f"{type(exc).__name__}: {exc.msg} ({exc.filename}, line {exc.lineno})"
+    frames = traceback.extract_tb(exc.__traceback__)
+    # importlib's own frames come last for an import inside the module; the user's line is the last of theirs
+    mine = [f for f in frames if "importlib" not in f.filename]
+    where = f" ({mine[-1].filename}, line {mine[-1].lineno})" if mine else ""
+    return f"{type(exc).__name__}: {_one_line(exc)}{where}"
 
 
 def keep_given(cfg: GymTaskConfig, given: set[str]) -> GymTaskConfig:
@@ -219,6 +259,31 @@ def on_steps(summary: dict, runs: list, steps: int) -> None:
     summary["final"] = dict(summary["checkpoints"][-1])
     completed = [len(r.episodes["steps"]) for r in runs]
     summary.update(steps=steps, episodes=min(completed), episodes_completed=completed)
+
+
+def greedy_film(folder: Path, seed: int = 0, *, until: Callable[[Any], bool] | None = None):
+    """Seed ``seed``'s saved agent of a ``rvq train gym:`` folder in one greedy episode, filmed.
+
+    The episode is the first of the run's last evaluation (rvq.engine.seeding.evaluation_resets),
+    so the film is one of the episodes the final greedy return averages. Returns the
+    rvq.report.animation.FilmingTrace (its ``frames`` the env's rgb_array renders), the
+    episode's rvq.engine.episodes.EpisodeStats and the run's config. ``until``: run_episode's.
+    """
+    cfg = from_mapping(GymTaskConfig, load_toml(folder / "config.toml"))
+    env = cfg.make_env(render_mode="rgb_array")
+    modes = env.metadata.get("render_modes", [])
+    if "rgb_array" not in modes:
+        raise ConfigError(f"{cfg.env_id} draws no rgb_array frames (its render modes: {', '.join(modes) or 'none'}), "
+                          "so rvq watch cannot film it")
+    n_obs, n_act = env.observation_space.shape[0], env.action_space.shape[0]
+    # one episode: interpreted steps, where compiling the agent's would take minutes
+    agent = load_run_agent(folder / "agents" / f"seed_{seed:03d}.npz", kind=cfg.agent, role="robot",
+                           config=cfg.agent_config(n_obs), obs_dims=n_obs, act_dims=n_act, engine="reference")
+    eval_seed = run_seeds(cfg.base_seed, seed, 3)[2]
+    first = evaluation_resets(eval_seed, cfg.checkpoints[-1], 1)[0]
+    trace = FilmingTrace(env)
+    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.steps_cap(env), seed=first, trace=trace, until=until)
+    return trace, stats, cfg
 
 
 def success_rule(cfg: GymTaskConfig, runs: list) -> str | None:
