@@ -1,8 +1,11 @@
 """``rvq watch RUN [--seed K] [--gif FILE | --mp4 FILE]``: a trained run's greedy episode as a film.
 
 The frames are the environment's own ``rgb_array`` renders of the saved agent of seed K
-(the policy as learned; ``--unstick`` adds the evaluation-time deadlock aid). GIFs need
-only Pillow, which matplotlib brings; MP4s need ffmpeg, and without it the error says so.
+(the policy as learned; ``--unstick`` adds the evaluation-time deadlock aid), on the
+navigation and bar tasks and on any ``rvq train gym:`` task whose env renders ``rgb_array``.
+A single robot's episode (navigation, gym) stops where it goes round a loop
+(rvq.engine.episodes.CycleWatch), and the line printed says so. GIFs need only Pillow, which
+matplotlib brings; MP4s need ffmpeg, and without it the error says so.
 """
 
 from __future__ import annotations
@@ -12,22 +15,29 @@ import math
 import sys
 from pathlib import Path
 
+from rvq.cli.common import working_dir_importable
 from rvq.errors import ConfigError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("watch", help="film a trained run's greedy episode as a GIF or MP4")
-    p.add_argument("run", type=Path, help="an output folder of 'rvq train navigation' or 'rvq train bar'")
+    p.add_argument("run", type=Path, help="an output folder of 'rvq train navigation', 'rvq train bar' or "
+                                          "'rvq train gym:ENV_ID' (an env that renders rgb_array)")
     p.add_argument("--seed", type=int, default=0, help="whose agent to film (default 0)")
     group = p.add_mutually_exclusive_group()
     group.add_argument("--gif", type=Path, metavar="FILE", help="write a GIF (default: RUN/watch_seed_K.gif)")
     group.add_argument("--mp4", type=Path, metavar="FILE", help="write an MP4 (needs ffmpeg)")
     p.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
-    p.add_argument("--unstick", action="store_true", help="with the evaluation-time deadlock aid (greedy_unstick)")
+    p.add_argument("--unstick", action="store_true", help="with the evaluation-time deadlock aid (greedy_unstick); "
+                                                          "the episode then runs to its end")
+    p.add_argument("--whole", action="store_true",
+                   help="film to the episode's end even where it goes round a loop (by default a navigation or "
+                        "gym episode stops once its observations have repeated the same loop twice)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from rvq.engine.episodes import CycleWatch
     from rvq.report.animation import FFMPEG_HINT, write_gif, write_mp4
     from rvq.report.plots import read_summary, run_kind
 
@@ -49,18 +59,32 @@ def run(args: argparse.Namespace) -> int:
     if run_kind(args.run, summary) == "baseline":
         raise ConfigError(f"{args.run} is a baseline's folder: rvq watch films rvq's own agents")
     experiment = summary["experiment"]
+    # the aid remembers what it tried, so a repeated observation need not repeat the loop
+    watch = None if args.whole or args.unstick else CycleWatch()
     if experiment == "navigation":
         from rvq.experiments.navigation import greedy_trace
 
-        trace, success, steps, _ = greedy_trace(args.run, args.seed, unstick=args.unstick, film=True)
+        trace, success, steps, _ = greedy_trace(args.run, args.seed, unstick=args.unstick, film=True, until=watch)
         outcome = f"reached the goal in {steps} steps" if success else f"no goal in {steps} steps"
     elif experiment == "bar":
         from rvq.experiments.bar import greedy_team_trace
 
         trace, stats, _ = greedy_team_trace(args.run, args.seed, unstick=args.unstick, film=True)
         outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
+    elif experiment == "gym":
+        from rvq.experiments.gym_task import greedy_film
+
+        working_dir_importable()  # a run of gym:MODULE:ID imports MODULE again
+        if args.unstick:
+            raise ConfigError("--unstick is the navigation and bar agents' aid; a gym run is filmed as learned")
+        trace, stats, cfg = greedy_film(args.run, args.seed, until=watch)
+        outcome = f"{cfg.env_id}: return {stats.episode_return:.4g} in {stats.steps} steps"
     else:
-        raise ConfigError(f"rvq watch films navigation and bar runs; {args.run} is a {experiment} run")
+        raise ConfigError(f"rvq watch films navigation, bar and gym runs; {args.run} is a {experiment} run")
+    if watch is not None and watch.cycle is not None:
+        start, period = watch.cycle
+        outcome += (f", stopped: from step {start} the same {period}-step loop came round twice (a greedy "
+                    "policy goes round it to the time limit; --whole films it all)")
     if args.mp4 is not None:
         path = write_mp4(trace.frames, args.mp4, fps=args.fps)
     else:

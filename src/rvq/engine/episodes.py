@@ -8,6 +8,7 @@ A :class:`SeedRun` is what one seed of any task produced, on either engine.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -56,16 +57,50 @@ def save_seed_agent(agent: Any, agent_dir: Path | None, seed: int) -> str | None
     return path
 
 
+class CycleWatch:
+    """Tells a greedy replay that it goes round a loop: its observations repeat with a period.
+
+    A greedy policy without memory, in a deterministic environment whose observation is its
+    state, that meets an observation again goes round the same loop to the time limit (a robot
+    pushing into a wall, a heading swinging between two sectors). The watch waits until the
+    loop has gone round twice, the last 2p + 1 observations showing period p, so that one
+    repetition by chance in an observation that hides part of the state does not end it.
+    Called with the observation after the reset and after every step; True: stop here.
+    """
+
+    def __init__(self) -> None:
+        self.history: list[bytes] = []
+        self.last_seen: dict[bytes, int] = {}
+        self.cycle: tuple[int, int] | None = None
+        """(the step the loop was first entered, its period in steps), once found."""
+
+    def __call__(self, obs: Any) -> bool:
+        key = np.ascontiguousarray(obs, dtype=np.float64).tobytes()
+        t = len(self.history)
+        self.history.append(key)
+        before = self.last_seen.get(key)
+        self.last_seen[key] = t
+        if before is None:
+            return False
+        period = t - before
+        start = t - 2 * period
+        if start < 0 or self.history[start:before + 1] != self.history[before:t + 1]:
+            return False
+        self.cycle = (start, period)
+        return True
+
+
 def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int | None = None,
                 rng: np.random.Generator | None = None, epsilon: float = 0.05,
-                trace: list | None = None) -> EpisodeStats:
+                trace: list | None = None, until: Callable[[Any], bool] | None = None) -> EpisodeStats:
     """One episode; ``learn`` explores and updates, ``greedy`` and ``epsilon`` only evaluate.
 
     The compiled twins of a navigation episode are rvq.fast.episodes.learn_episode and eval_episode.
 
     ``epsilon`` replaces the greedy action by a uniform random one with that probability
     (drawn from ``rng``), the usual epsilon = 0.05 evaluation policy. ``trace``, when given,
-    collects the positions the environment reports in ``info["position"]``.
+    collects the positions the environment reports in ``info["position"]``. ``until``, when given,
+    sees every observation and ends the episode (as a truncation) where it answers True.
     """
     obs, info = env.reset(seed=seed)
     agent.reset()
@@ -73,6 +108,8 @@ def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int |
     low, high = env.action_space.low, env.action_space.high
     if trace is not None:
         trace.append(info.get("position"))
+    if until is not None:
+        until(obs)
     steps = 0
     for steps in range(1, max_steps + 1):
         if mode == "learn":
@@ -93,7 +130,7 @@ def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int |
         if terminated:
             success = bool(info.get("is_success", True))
             break
-        if truncated:
+        if truncated or (until is not None and until(obs)):
             break
     path = info.get("distance_travelled", math.nan)
     reported = bool(info["is_success"]) if "is_success" in info else None

@@ -12,7 +12,8 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from collections.abc import Callable
+from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
@@ -185,13 +186,14 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
     return summary
 
 
-def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
-                 film: bool = False) -> tuple[list, bool, int, NavigationConfig]:
+def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False, film: bool = False,
+                 until: Callable[[Any], bool] | None = None) -> tuple[list, bool, int, NavigationConfig]:
     """Seed ``seed``'s saved agent of a ``rvq train navigation`` folder in one greedy episode.
 
     The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws: the policy as
     learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
     is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
+    ``until``: run_episode's (a rvq.engine.episodes.CycleWatch ends the episode on a loop).
     """
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
     env = cfg.env.make(render_mode="rgb_array" if film else None)
@@ -203,5 +205,5 @@ def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
     agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     trace: list = FilmingTrace(env) if film else []
     env.reset(seed=0)
-    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace)
+    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace, until=until)
     return trace, stats.success, stats.steps, cfg

@@ -38,21 +38,45 @@ class FilmingTrace(list):
 
 def thin(frames: Sequence[np.ndarray], max_frames: int) -> list[np.ndarray]:
     """At most ``max_frames`` frames, evenly spaced, always keeping the first and the last."""
-    if max_frames < 2 or len(frames) <= max_frames:
-        return list(frames)
-    keep = np.unique(np.linspace(0, len(frames) - 1, max_frames).round().astype(int))
-    return [frames[i] for i in keep]
+    return [frames[i] for i in kept(len(frames), max_frames)]
+
+
+def kept(n: int, max_frames: int) -> list[int]:
+    """The indices :func:`thin` keeps of ``n`` frames."""
+    if max_frames < 2 or n <= max_frames:
+        return list(range(n))
+    return [int(i) for i in np.unique(np.linspace(0, n - 1, max_frames).round().astype(int))]
+
+
+def with_step(frame: np.ndarray, step: int, total: int) -> np.ndarray:
+    """The frame with "step N / TOTAL" in its top-left corner, dark on a light box, so that it reads on any field.
+
+    A FilmingTrace's frame i is the state after i steps (frame 0 the reset), so a frame's index is its step.
+    """
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(np.ascontiguousarray(frame[..., :3]).astype(np.uint8))
+    draw = ImageDraw.Draw(image)
+    text = f"step {step} / {total}"
+    left, top, right, bottom = draw.textbbox((3, 2), text)
+    draw.rectangle((left - 2, top - 1, right + 2, bottom + 1), fill=(255, 255, 255))
+    draw.text((3, 2), text, fill=(0, 0, 0))
+    return np.asarray(image)
 
 
 def write_gif(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10, scale: int = 1,
               max_frames: int | None = None, hold_last_s: float = 1.0) -> Path:
-    """Frames (H x W x 3 uint8) as a looping GIF; ``scale`` keeps every scale-th pixel, ``max_frames`` thins."""
+    """Frames (H x W x 3 uint8) as a looping GIF; ``scale`` keeps every scale-th pixel, ``max_frames`` thins.
+
+    Each frame carries its step (:func:`with_step`): frame i of ``frames`` is step i, also when thinned.
+    """
     from PIL import Image
 
     if not frames:
         raise ConfigError("no frames to animate")
-    chosen = thin(frames, max_frames) if max_frames else list(frames)
-    images = [Image.fromarray(np.ascontiguousarray(f[::scale, ::scale, :3]).astype(np.uint8)) for f in chosen]
+    total = len(frames) - 1
+    chosen = kept(len(frames), max_frames) if max_frames else range(len(frames))
+    images = [Image.fromarray(with_step(frames[i][::scale, ::scale], i, total)) for i in chosen]
     # one palette for the whole film, from a stack of frames spread over it (the last holds the
     # whole trail): the fields are a handful of flat colours, and a shared palette keeps them steady
     sample = thin(images, 8)
@@ -81,6 +105,7 @@ def write_mp4(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10) -> P
         raise ConfigError("no frames to animate")
     if not animation.writers.is_available("ffmpeg"):
         raise ConfigError(FFMPEG_HINT)
+    frames = [with_step(f, i, len(frames) - 1) for i, f in enumerate(frames)]
     height, width = frames[0].shape[:2]
     fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
     ax = fig.add_axes((0, 0, 1, 1))
