@@ -16,8 +16,20 @@ def _clock(seconds: float) -> str:
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
 
 
+def _rate(per_second: float) -> str:
+    """Three significant digits or so, without a run of zeros: 1234, 56.7, 0.891."""
+    if per_second >= 100:
+        return f"{per_second:.0f}"
+    return f"{per_second:.1f}" if per_second >= 10 else f"{per_second:.3g}"
+
+
 class ProgressBar:
-    """Redraws itself in place on a terminal; elsewhere (logs, CI) prints a line per 10%."""
+    """Redraws itself in place on a terminal; elsewhere (logs, CI) prints a line per 10%.
+
+    The line shows the rate (``unit`` per second) over the whole run so far, so where work
+    arrives in lumps (a compiled seed's episodes at once) it is still the run's pace; on a
+    terminal :meth:`tick` moves the clock while nothing is counted.
+    """
 
     def __init__(self, total: int, *, enabled: bool = True, stream: TextIO | None = None, label: str = "sweep",
                  unit: str = "") -> None:
@@ -51,6 +63,11 @@ class ProgressBar:
             self.stream.write(self._line() + "\n")
             self.stream.flush()
 
+    def tick(self) -> None:
+        """Redraw the clock on a terminal, where nothing has been counted for a while."""
+        if self.enabled and self.interactive and time.monotonic() - self._last_draw >= 1.0:
+            self._draw()
+
     def _line(self) -> str:
         filled = _WIDTH * self.done // self.total
         bar = "#" * filled + "." * (_WIDTH - filled)
@@ -60,7 +77,10 @@ class ProgressBar:
             parts.append(f"{self.failed} failed")
         if self.done:
             remaining = elapsed / self.done * (self.total - self.done)
-            parts.append(f"{_clock(elapsed)} elapsed, {_clock(remaining)} left")
+            rate = f"{_rate(self.done / elapsed)} {self.unit or 'done'}/s" if elapsed > 0 else ""
+            parts.append(f"{rate}, {_clock(elapsed)} elapsed, {_clock(remaining)} left".lstrip(", "))
+        else:
+            parts.append(f"{_clock(elapsed)} elapsed")
         return "  ".join(parts)
 
     def _draw(self) -> None:

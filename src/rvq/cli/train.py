@@ -45,12 +45,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--label", help="the run's name in legends and tables (default: its agent and what sets it apart)")
     p.add_argument("--json", action="store_true", help="print the summary on stdout")
     p.add_argument("--no-progress", action="store_true",
-                   help="no progress bar (it counts episodes, or the bar's trials, across seeds; on the compiled "
-                        "engine a seed's whole training is one kernel call, so its episodes count when it finishes)")
+                   help="no progress bar (it counts episodes, or the bar's trials, across seeds, and shows their "
+                        "rate per second; on the compiled engine a seed's whole training is one kernel call, so its "
+                        "episodes count when it finishes)")
     p.add_argument("--stream-metrics", action="store_true",
-                   help="write each evaluation as it happens: a row of OUT/checkpoints_live.csv and, where the "
-                        "tensorboard extra is installed, TensorBoard scalars in OUT/tensorboard (compiled "
-                        "engine: a seed's rows when it finishes)")
+                   help="write each evaluation as it happens: a row of OUT.live/checkpoints_live.csv and, where "
+                        "the tensorboard extra is installed, TensorBoard scalars in OUT.live/tensorboard (compiled "
+                        "engine: a seed's rows when it finishes); once the run is complete the files are in OUT "
+                        "and OUT.live links to it")
     add_config_arguments(p)
     p.set_defaults(handler=run)
 

@@ -12,6 +12,10 @@ never two runs mixed nor half of one:
   the sibling take the folder's name. With ``overwrite``, the previous run stays readable
   until then and is removed after. A killed run leaves only its sibling, which the next
   run into that folder removes (under the lock, so never another live run's).
+- What a run streams while it trains (``--stream-metrics``) cannot be in that hidden sibling,
+  which vanishes: it goes to ``NAME.live/`` beside the folder (:func:`live_folder`). When the
+  run is complete its files move into the folder and ``NAME.live`` becomes a link to it, so
+  the path a user was given holds the same files during the run and after it.
 """
 
 from __future__ import annotations
@@ -24,9 +28,12 @@ from pathlib import Path
 from rvq.errors import ConfigError
 from rvq.files import FILE_MODE
 
+LIVE_FILES = frozenset({"checkpoints_live.csv", "tensorboard"})
+"""What a run streams while it trains (rvq.engine.monitor.metric_streams)."""
+
 RUN_FILES = frozenset({"config.toml", "summary.json", "episodes.csv", "checkpoints.csv", "timing.json",
                        "agents", "transfer.json", "funcmax.png", "greedy_paths.png", "bar_traces.png",
-                       "learning_curves.png", "summary.md", "monitor"})
+                       "learning_curves.png", "summary.md", "monitor", *LIVE_FILES})
 """Names an rvq output folder holds: ``overwrite`` replaces only a folder made of these (and
 transfer and plot outputs inside it), never a folder of someone else's files."""
 
@@ -136,8 +143,21 @@ class OutputFolder:
         for pattern in (f".{self.name}.tmp-*", f".{self.name}.old-*"):
             for stale in self.parent.glob(pattern):
                 shutil.rmtree(stale, ignore_errors=True)
+        live = self.parent / f"{self.name}.live"
+        if live.is_symlink():
+            live.unlink()  # a finished run's link: this run streams afresh or not at all
+        elif live.is_dir():
+            if {p.name for p in live.iterdir()} - LIVE_FILES:
+                raise ConfigError(f"{live} holds files that no rvq run streams; the run would stream into it: "
+                                  "move it or choose another --out")
+            shutil.rmtree(live)
 
     def _commit(self) -> None:
+        live = self.parent / f"{self.name}.live"
+        streamed = live.is_dir() and not live.is_symlink()
+        if streamed:  # the same inodes: a reader following a file keeps following it
+            for entry in live.iterdir():
+                os.rename(entry, self.stage / entry.name)
         old = None
         if self.path.exists():
             old = self.parent / f".{self.name}.old-{os.getpid()}"
@@ -145,12 +165,26 @@ class OutputFolder:
         os.rename(self.stage, self.path)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+        if streamed:
+            os.rmdir(live)
+            with contextlib.suppress(OSError):  # where links cannot be made, the files are in the folder alone
+                os.symlink(self.name, live, target_is_directory=True)
         with contextlib.suppress(OSError):
             fd = os.open(self.parent, os.O_RDONLY)
             try:
                 os.fsync(fd)
             finally:
                 os.close(fd)
+
+
+def live_folder(stage: Path | None) -> Path | None:
+    """Where the run being written into ``stage`` (an OutputFolder's) streams: ``NAME.live`` beside its folder."""
+    if stage is None:
+        return None
+    name = stage.name[1:].rsplit(".tmp-", 1)[0]
+    live = stage.parent / f"{name}.live"
+    live.mkdir(exist_ok=True)
+    return live
 
 
 def output_folder(path: Path | None, overwrite: bool = False):

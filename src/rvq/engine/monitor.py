@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from rvq.engine.folders import live_folder
 from rvq.errors import ConfigError
 from rvq.progress import ProgressBar
 
@@ -114,6 +115,11 @@ class RunMonitor:
             self.bar.advance(step)
         elif kind == "checkpoint":
             self._stream(seed, payload)
+
+    def tick(self) -> None:
+        """Nothing new yet: let the bar's clock move (a compiled seed tells nothing until it ends)."""
+        if self._bar is not None:
+            self._bar.tick()
 
     def seed_done(self, seed: int, result: Any = None) -> None:
         """``seed`` finished with ``result``: count the rest of its episodes, stream its unstreamed checkpoints."""
@@ -214,12 +220,26 @@ class TensorBoardStream:
 def metric_streams(folder: Path | None, *, tensorboard: bool | None = None,
                    note: Callable[[str], None] | None = None) -> list:
     """The streams of a run writing to ``folder``: ``checkpoints_live.csv`` and, where it is installed
-    (``tensorboard=None``) or insisted on (``True``), TensorBoard events under ``tensorboard/``."""
+    (``tensorboard=None``) or insisted on (``True``), TensorBoard events under ``tensorboard/``.
+    ``note`` is told where they go."""
     if folder is None:
         return []
     streams: list = [CsvStream(folder / "checkpoints_live.csv")]
+    where = f"streaming each evaluation to {folder / 'checkpoints_live.csv'}"
     if tensorboard or (tensorboard is None and tensorboard_available()):
         streams.append(TensorBoardStream(folder / "tensorboard"))
-    elif tensorboard is None and note is not None:
-        note(f"streaming checkpoints to {folder / 'checkpoints_live.csv'}; {TENSORBOARD_MISSING}")
+        where += f" and TensorBoard scalars to {folder / 'tensorboard'}"
+    elif tensorboard is None:
+        where += f"; {TENSORBOARD_MISSING}"
+    if note is not None:
+        note(where)
     return streams
+
+
+def live_streams(stage: Path | None, note: Callable[[str], None] | None = None) -> list:
+    """``--stream-metrics``: the streams of the run being written into ``stage`` (an OutputFolder's), in
+    ``NAME.live`` beside its folder, which outlives the run as a link to it (rvq.engine.folders)."""
+    live = live_folder(stage)
+    told = (lambda text: note(f"{text} (the path stays: once the run is complete, {live.name} links to its "
+                              "folder)")) if note is not None and live is not None else note
+    return metric_streams(live, note=told)

@@ -65,6 +65,7 @@ def _on_processes(fn: Callable[..., T], seeds: list[int], args: tuple, workers: 
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             if events is not None:
                 drain(events, monitor.handle)
+            monitor.tick()
             for future in done:
                 seed = futures[future]
                 results[seed] = future.result()

@@ -18,7 +18,7 @@ interpreted ones and the same numbers, and ``reference`` runs everything interpr
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -94,8 +94,13 @@ def _on_threads(fn: Callable[..., T], seeds: list[int], before: tuple, after: tu
     try:
         with ThreadPoolExecutor(workers) as pool:
             futures = {pool.submit(fn, *before, seed, *after): seed for seed in seeds}
-            for future in as_completed(futures):
-                monitor.seed_done(futures[future], future.result())
+            pending = set(futures)
+            while pending:
+                # short waits: the kernels release the GIL, and the bar's clock moves between seeds
+                done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                for future in done:
+                    monitor.seed_done(futures[future], future.result())
+                monitor.tick()
         return [future.result() for future in futures]
     finally:
         monitor.close()

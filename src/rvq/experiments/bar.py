@@ -28,7 +28,7 @@ from rvq.engine.bar import run_trial
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
-from rvq.engine.monitor import metric_streams
+from rvq.engine.monitor import live_streams
 from rvq.engine.runs import engine_label, train_bar_seeds
 from rvq.engine.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
@@ -157,13 +157,13 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
         progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run.
 
-    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams), into
-    the run's folder while it is being written (the hidden sibling rvq.engine.folders renames into place).
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.live_streams), into
+    ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
-        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
+        streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
                                progress=progress, streams=streams)

@@ -30,7 +30,7 @@ from rvq.engine.seeding import evaluation_resets, run_seeds
 from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import output_folder
 from rvq.engine.gym import train_gym_seed
-from rvq.engine.monitor import RunMonitor, metric_streams
+from rvq.engine.monitor import RunMonitor, live_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.pool import map_seeds
 from rvq.config import check_budget, check_seed
@@ -213,8 +213,8 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
     The derived defaults are resolved first and printed; the summary's ``success_rule`` says
     how success was judged (None: the task defines none, and only returns are reported).
     The loop is Python on either engine, so the bar counts episodes and ``stream_metrics`` writes
-    each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams) into the run's folder
-    while it is being written (rvq.engine.folders).
+    each checkpoint as it is evaluated (rvq.engine.monitor.live_streams) into ``OUT.live`` beside
+    the folder, which links to it once the run is complete (rvq.engine.folders).
     """
     started = time.perf_counter()
     cfg, notes = resolve(cfg)
@@ -224,7 +224,7 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
     with output_folder(out, overwrite) as stage:  # written whole or not at all (rvq.engine.folders)
         agent_dir = stage / "agents" if stage is not None else None
         seeds = list(range(cfg.seeds))
-        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
+        streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         monitor = RunMonitor(seeds, cfg.steps or cfg.episodes, label=f"{cfg.env_id} {cfg.agent}", progress=progress,
                              unit="env steps" if cfg.steps else "episodes", streams=streams)
         runs = map_seeds(train_gym_seed, seeds, cfg, agent_dir, engine, workers=workers, monitor=monitor)

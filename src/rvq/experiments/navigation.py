@@ -20,7 +20,7 @@ from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.episodes import run_episode
 from rvq.engine.folders import output_folder
-from rvq.engine.monitor import metric_streams
+from rvq.engine.monitor import live_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import engine_label, train_navigation_seeds
 from rvq.engine.warmup import to_stderr
@@ -166,13 +166,13 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
 
     ``out`` is written whole or not at all (rvq.engine.folders); one that holds a run is
     refused before any training unless ``overwrite``, which replaces it once the new run is complete.
-    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams),
-    into the run's folder while it is being written.
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.live_streams),
+    into ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
-        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
+        streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
                                       progress=progress, streams=streams)
