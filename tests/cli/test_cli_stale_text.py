@@ -1,7 +1,9 @@
 """Text the command line prints or the docs say, held to what the code does."""
 
+import ast
 import contextlib
 import io
+import re
 from pathlib import Path
 
 from rvq.cli.main import build_parser, main
@@ -58,3 +60,31 @@ def test_install_wording_installs_from_a_checkout_never_from_the_index():
     assert "pip install -e '.[baselines]'" in (ROOT / "docs" / "baselines.md").read_text()
     readme = (ROOT / "README.md").read_text()
     assert ". .venv/bin/activate" in readme and ".venv/bin/rvq" in readme
+
+
+TRACKER = re.compile(r"\b(issues?|sessions?|branch(es)?|engineers?|helpers?|tracker|ticket)\b|#\d+\b", re.I)
+"""Words of a work log, which no explanation a user reads leans on: each stands on its own."""
+
+
+def _parsers(parser, path=("rvq",)):
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(getattr(action, "choices", None), dict):
+            for name, sub in action.choices.items():
+                yield from _parsers(sub, (*path, name))
+
+
+def test_no_help_and_no_config_docstring_names_a_tracker():
+    for path, parser in _parsers(build_parser()):
+        assert TRACKER.findall(parser.format_help()) == [], " ".join(path)
+    for task in ("navigation", "bar", "funcmax", "gym:Pendulum-v1"):
+        code, shown, _ = call(["config", "show", task])
+        assert code == 0 and TRACKER.findall(shown) == [], task
+    # every string in the body of a dataclass: its docstring and its fields'
+    for path in (ROOT / "src" / "rvq").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef) and any("dataclass" in ast.unparse(d) for d in node.decorator_list):
+                for item in node.body:
+                    if isinstance(item, ast.Expr) and isinstance(item.value, ast.Constant) and \
+                            isinstance(item.value.value, str):
+                        assert TRACKER.findall(item.value.value) == [], f"{path.name}: {node.name}"

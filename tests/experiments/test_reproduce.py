@@ -14,7 +14,7 @@ from rvq.cli.main import main
 from rvq.experiments import reproduce
 from rvq.report.claims import CLAIMS, NotJudged, claims_blocks
 from rvq.report.document import summary_lines, to_html, to_markdown
-from rvq.report.verdicts import judge
+from rvq.report.verdicts import TOO_FEW, judge
 
 TINY = dataclasses.replace(reproduce.QUICK, funcmax_seeds=3, navigation_seeds=2, navigation_episodes=20,
                            fig5_episodes=5, bar_seeds=2, bar_trials=4, bar_pretrain=3, bar_max_cycles=50,
@@ -56,14 +56,17 @@ def test_a_section_that_leaves_a_claim_out_is_refused():
         claims_blocks("navigation", navigation)
 
 
-VERDICT = r"(reproduced|not reproduced|inconclusive at this budget)"
+VERDICT = r"(reproduced|not reproduced|inconclusive at this budget|too few seeds to judge)"
 INTERVAL = r"P\(improvement\) ([\d.]+) \[([\d.]+), ([\d.]+)\]"
+ESTIMATE = r"P\(improvement\) ([\d.]+) \(no interval under 5 seeds\)"
 
 
 def test_reproduce_prints_each_sections_lines_and_the_report(tiny):
     out, printed = tiny
     lines = (out / "summary.txt").read_text().splitlines()
-    assert printed == [*lines, f"report: {out / 'report.html'}  (and {out / 'report.md'})"]
+    assert printed == [*lines, f"report: {out / 'report.html'}  (and {out / 'report.md'}); a smoke budget: its "
+                               "verdicts are indicative"]
+    assert lines.pop(0) == reproduce.banner(TINY)
     # one line per claim, and after each robot section's claims a line of its own
     claimed = [c.section for c in CLAIMS]
     assert [line.split(":")[0] for line in lines] == [*claimed[:claimed.index("bar x1.5")], "bar",
@@ -89,6 +92,10 @@ def test_every_claim_gets_the_verdict_its_interval_gives_or_a_reason(tiny):
             assert len(said) > len("not judged, because ") + 10 and f"| {claim.text} | {claim.judged_on} |" in md
             continue
         verdict = re.match(VERDICT + r" \(", said).group(1)
+        if verdict == TOO_FEW:  # under 5 seeds a side: the estimate, no interval and no verdict
+            assert re.search(ESTIMATE, said) and not re.search(INTERVAL, said), line
+            assert re.search(re.escape(f"| {claim.text} | {claim.judged_on} | ") + r"[^|]*" + ESTIMATE, md)
+            continue
         (_, lo, hi), = re.findall(INTERVAL, said)
         assert verdict == judge(float(lo), float(hi)), line
         # the report's table row: the claim, what it is judged on, the measurement, the verdict
@@ -221,3 +228,54 @@ def test_the_browser_check_sees_a_broken_image_and_a_console_error(tmp_path):
     assert [(i["alt"], i["width"]) for i in result["images"]] == [("gone", 0)]
     assert "rvq-test-error" in result["errors"]
     assert any("rvq-test-error" in line for line in result["console"])
+
+
+def test_a_quick_report_says_it_is_a_smoke_run_on_the_page_and_the_terminal(tiny):
+    out, printed = tiny
+    banner = reproduce.banner(TINY)
+    assert banner.startswith("smoke budget: 2 seeds x 20 episodes; verdicts are indicative (the bar: 2 seeds x 4 "
+                             "trials; without --quick, 20 x 1000 and 20 x 600)")
+    assert printed[0] == banner and printed[-1].endswith("a smoke budget: its verdicts are indicative")
+    md = (out / "report.md").read_text()
+    assert md.splitlines()[2] == f"> **{banner}**"
+    page = (out / "report.html").read_text()
+    shown = re.search(r'<div class="banner">(.*?)</div>', page).group(1)
+    assert shown == banner.replace("'", "&#x27;") and page.index(shown) < page.index("<h2>")
+    # the budgets are a table beside the full run's, not a blob of JSON
+    assert "| budget | this run | rvq reproduce (the full run) |" in md
+    assert "| `navigation_seeds` | 2 | 20 |" in md and "| `bar_trials` | 4 | 600 |" in md
+    assert '{"funcmax_seeds"' not in md and "smoke" not in md.split("| budget |")[1].split("\n\n")[0]
+
+
+def test_a_full_report_has_no_banner():
+    blocks = reproduce.head(reproduce.ReproduceConfig())
+    assert [b[0] for b in blocks] == ["h1", "p", "table"]
+    assert not any("smoke" in str(b) for b in blocks)
+
+
+PAIR = r"\[-?\d+\.\d+, -?\d+\.\d+\]"  # as the tables print an interval: [1.15, 1.21] (a field's range is integers)
+
+
+def test_no_interval_is_printed_under_five_seeds(tiny):
+    out, _ = tiny
+    # every run of the tiny reproduction has at most 3 seeds
+    for text in ((out / "report.md").read_text(), (out / "summary.txt").read_text()):
+        body = re.sub(r"!\[[^]]*\]\([^)]*\)", "", text)  # image captions name no intervals either
+        assert re.findall(PAIR, body) == []
+        assert "no interval under 5 seeds" in body
+
+
+def test_the_fig4_row_says_the_step_lengths_differ(tiny):
+    out, _ = tiny
+    row, = [line for line in (out / "report.md").read_text().splitlines() if line.startswith("| Fig. 4:")]
+    assert "The step lengths differ: the paper's 126 and 105 are steps of its robot" in row
+    assert "the shortest path, 774 field units, takes 39 of them" in row
+
+
+TRACKER = re.compile(r"\b(issues?|sessions?|branch(es)?|engineers?|helpers?|tracker|ticket)\b|#\d+\b", re.I)
+
+
+def test_the_report_names_no_tracker(tiny):
+    out, printed = tiny
+    for text in ((out / "report.md").read_text(), "\n".join(printed)):
+        assert TRACKER.findall(re.sub(r"\(data:[^)]*\)", "", text)) == []

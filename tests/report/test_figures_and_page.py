@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,10 +98,12 @@ def _summary(success, ratio):
 
 
 def test_interval_estimates_are_the_plain_greedy_policys(tmp_path):
-    got = final_intervals(_summary([1.0, 0.0, 1.0, 1.0], [1.2, None, 1.4, 1.3]))
+    got = final_intervals(_summary([1.0, 0.0, 1.0, 1.0, 1.0], [1.2, None, 1.4, 1.3, 1.1]))
     point, low, high = got["greedy success (mean over seeds)"]
-    assert point == 0.75 and 0.0 <= low <= point <= high <= 1.0
-    assert got["path length / optimum, median"][0] == pytest.approx(1.3)
+    assert point == 0.8 and 0.0 <= low <= point <= high <= 1.0
+    # four seeds that got there: the estimate, and no interval under five
+    point, low, high = got["path length / optimum, median"]
+    assert point == pytest.approx(1.25) and np.isnan(low) and np.isnan(high)
     assert final_intervals(_summary([0.0, 0.0], [None, None]))["path length / optimum, IQM"] is None
     path = interval_plot([_summary([1.0, 0.0], [1.2, None]), _summary([0.0, 0.0], [None, None])], ["a", "b"],
                          tmp_path / "i.png")
@@ -145,3 +148,80 @@ def test_fig7_marks_beyond_the_run_do_not_stretch_its_axis(tmp_path, monkeypatch
     # the right panel is the policy as learned (35), not the unstick aid's (30)
     assert list(right.lines[0].get_ydata()) == [35.0]
     assert [t.get_text() for t in left.get_legend().get_texts()] == ["short"]
+
+
+def _inside(fig):
+    """Every label, title and tick label inside the figure, every drawn point, bar and tick inside its axes."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    frame = fig.bbox
+    for ax in fig.axes:
+        (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+        # matplotlib draws the tick labels within the view only
+        ticks = [t.label1 for axis, lo, hi in ((ax.xaxis, x0, x1), (ax.yaxis, y0, y1))
+                 for t in axis.get_major_ticks() if lo <= t.get_loc() <= hi]
+        texts = [ax.title, ax.xaxis.label, ax.yaxis.label, *ticks, *ax.texts]
+        for text in texts:
+            if text.get_visible() and text.get_text():
+                box = text.get_window_extent(renderer)
+                assert frame.x0 - 0.5 <= box.x0 and box.x1 <= frame.x1 + 0.5, text.get_text()
+                assert frame.y0 - 0.5 <= box.y0 and box.y1 <= frame.y1 + 0.5, text.get_text()
+        points = [line.get_xydata() for line in ax.lines if line.get_transform() == ax.transData]
+        points += [np.concatenate(c.get_segments()) for c in ax.collections if hasattr(c, "get_segments")]
+        points += [np.array([[p.get_x(), p.get_y()], [p.get_x() + p.get_width(), p.get_y() + p.get_height()]])
+                   for p in ax.patches]
+        for xy in points:
+            xy = xy[np.isfinite(xy).all(axis=1)]
+            span_x, span_y = x1 - x0, y1 - y0
+            # a tick drawn on the frame is half cut: strictly inside, by a hair of the span
+            assert (xy[:, 0] > x0 + 0.005 * span_x).all() and (xy[:, 0] < x1 - 0.005 * span_x).all(), ax.get_title()
+            assert (xy[:, 1] >= y0).all() and (xy[:, 1] <= y1).all(), ax.get_title()
+
+
+@pytest.fixture
+def checked_figures(monkeypatch):
+    """Every figure saved while the test runs is checked by _inside first; the names of those saved."""
+    from matplotlib.figure import Figure
+
+    saved, real = [], Figure.savefig
+
+    def savefig(fig, path, *args, **kwargs):
+        _inside(fig)
+        saved.append(Path(path).name)
+        return real(fig, path, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return saved
+
+
+def test_interval_plots_never_cut_a_lone_seed_or_a_label(tmp_path, checked_figures):
+    # one team passed on a single seed (its tick the smallest ratio), another on five
+    lone = _summary([1.0, 0.0], [1.121, None])
+    five = _summary([1.0] * 5, [1.15, 1.18, 1.2, 1.21, 1.19])
+    interval_plot([five, lone, _summary([0.0, 0.0], [None, None])], ["rvq master first", "srv master first", "q"],
+                  tmp_path / "bar_intervals.png")
+    assert checked_figures == ["bar_intervals.png"]
+
+
+def _gym_run(folder, returns):
+    """A gym run's folder as ``rvq plot`` and the suite read it: 2 seeds, 3 episodes, checkpoints at 2 and 3."""
+    folder.mkdir(parents=True)
+    rows = ["seed,episode,steps,return,success"]
+    rows += [f"{s},{e},100,{r - 30 * e},"for s, r in enumerate(returns) for e in (1, 2, 3)]
+    (folder / "episodes.csv").write_text("\n".join(rows) + "\n")
+    spread = {"median": float(np.median(returns)), "q25": min(returns), "q75": max(returns)}
+    summary = {"experiment": "gym", "env_id": "pointmass:PointMass-v0", "agent": "rvq", "seeds": len(returns),
+               "episodes": 3, "steps": 300, "checkpoints": [{"episode": e, "env_steps": 100.0 * e, "greedy_return": spread}
+                                                            for e in (2, 3)],
+               "final_per_seed": {"greedy_return": returns}}
+    (folder / "summary.json").write_text(json.dumps(summary))
+    return folder
+
+
+def test_gym_curves_and_the_suites_final_returns_keep_every_label_and_point(tmp_path, checked_figures):
+    from rvq.report import suite
+
+    runs = [_gym_run(tmp_path / "a", [-84.4, -97.4]), _gym_run(tmp_path / "b", [-1234.5, -1234.5])]
+    learning_curves(runs[:1], tmp_path / "learning_curves.png", window=10)
+    suite.figures(tmp_path, {"pointmass:PointMass-v0": runs}, {"pointmass:PointMass-v0": None})
+    assert checked_figures == ["learning_curves.png", "returns.png", "final_returns.png"]

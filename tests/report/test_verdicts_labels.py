@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from rvq.report.labels import derive_labels, run_labels
-from rvq.report.verdicts import INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, fewer, higher, judge
+from rvq.report.verdicts import INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, TOO_FEW, fewer, higher, judge
 
 
 @pytest.mark.parametrize("low, high, verdict", [
@@ -22,7 +24,7 @@ def test_the_issue_cases_are_no_longer_reproduced():
     v = fewer(rvq_first, srv_first)
     assert v.verdict == INCONCLUSIVE and v.low < 0.5 < v.high
     # a tie decides nothing either way: identical agents would otherwise be 'not reproduced' whenever they tie
-    tie = fewer([4, 4, 4], [4, 4, 4])
+    tie = fewer([4] * 5, [4] * 5)
     assert (tie.p, tie.low, tie.high, tie.verdict) == (0.5, 0.5, 0.5, INCONCLUSIVE)
     # every seed of b succeeds, 4 of 6 of a: the interval touches 0.5 (resamples of a that all succeed)
     touching = higher([1, 1, 0, 1, 0, 1], [1] * 6)
@@ -34,6 +36,15 @@ def test_a_clear_difference_is_reproduced_and_its_opposite_is_not():
     assert fewer(fast, slow).verdict == REPRODUCED
     assert fewer(slow, fast).verdict == NOT_REPRODUCED
     assert fewer(fast, slow).interval == "P(improvement) 1.00 [1.00, 1.00]"
+
+
+def test_under_five_seeds_a_side_there_is_the_estimate_and_no_interval_nor_verdict():
+    fast, slow = [10, 11, 12, 13, 14], [30, 31, 32, 33, 34]
+    assert fewer(fast, slow).verdict == REPRODUCED
+    few = fewer(fast[:4], slow)
+    assert (few.verdict, few.p) == (TOO_FEW, 1.0) and math.isnan(few.low) and math.isnan(few.high)
+    assert few.interval == "P(improvement) 1.00 (no interval under 5 seeds)" and few.marked == f"**{TOO_FEW}**"
+    assert higher([1, 1], [0, 0]).verdict == TOO_FEW
 
 
 def test_a_failed_seed_counts_as_the_worst():

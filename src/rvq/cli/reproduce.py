@@ -17,7 +17,8 @@ from rvq.errors import ConfigError
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="run every experiment of the paper and write report.html / report.md")
-    p.add_argument("--quick", action="store_true", help="small budgets: a smoke run of a couple of minutes")
+    p.add_argument("--quick", action="store_true", help="small budgets: a smoke run of a couple of minutes, whose "
+                                                         "report says so (its verdicts are indicative)")
     p.add_argument("--out", type=folder_arg, default=Path("results/reproduce"), help="output folder")
     p.add_argument("--workers", type=int, default=0, help="processes (default: every core)")
     p.add_argument("--overwrite", action="store_true", help="clear what --out holds first (a previous reproduction)")
@@ -52,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
         page = reproduce.run(args.out, rc, workers=args.workers, engine=args.engine, progress=not args.no_progress,
                              baselines=baselines, command=_command(args))
     print((args.out / "summary.txt").read_text(), end="")
-    print(f"report: {page}  (and {page.with_suffix('.md')})")
+    smoke = "; a smoke budget: its verdicts are indicative" if rc.smoke else ""
+    print(f"report: {page}  (and {page.with_suffix('.md')}){smoke}")
     return 0
 
 

@@ -41,6 +41,7 @@ from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
 from rvq.report.verdicts import RULE, fewer
+from rvq.stats import MIN_INTERVAL_SEEDS
 
 
 @dataclass(frozen=True)
@@ -75,12 +76,39 @@ class ReproduceConfig:
     baseline_steps: int = 10_000
     """Environment steps per seed of each SB3 baseline that ``--run-baselines`` trains."""
     baseline_eval_every: int = 1_000
+    smoke: bool = False
+    """A smoke run (``--quick``): the report and the terminal open with a banner that gives its budget
+    and says that its verdicts are indicative, not findings."""
 
 
 QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
                         bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
                         bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
-                        variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
+                        variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500, smoke=True)
+
+
+def banner(rc: ReproduceConfig) -> str:
+    """The smoke run's notice, on the page and the terminal's first line."""
+    full = ReproduceConfig()
+    return (f"smoke budget: {rc.navigation_seeds} seeds x {rc.navigation_episodes} episodes; verdicts are "
+            f"indicative (the bar: {rc.bar_seeds} seeds x {rc.bar_trials} trials; without --quick, "
+            f"{full.navigation_seeds} x {full.navigation_episodes} and {full.bar_seeds} x {full.bar_trials})")
+
+
+def head(rc: ReproduceConfig) -> list:
+    """The report's title, its banner on a smoke run, what it ran on and its budgets as a table."""
+    full = dataclasses.asdict(ReproduceConfig())
+    rows = [[f"`{name}`", value, full[name]] for name, value in dataclasses.asdict(rc).items() if name != "smoke"]
+    blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation")]
+    if rc.smoke:
+        blocks.append(("banner", banner(rc)))
+    return blocks + [
+        ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}. Every number below "
+              "was measured by this run; seeds are SeedSequence(base_seed, spawn_key=(i,)) for i = 0..seeds-1. "
+              "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM], the interval only from "
+              f"{MIN_INTERVAL_SEEDS} seeds up; failed seeds are left out of step counts and counted in the success "
+              f"rates. Each section judges the paper's claims in one table: {RULE}"),
+        ("table", ["budget", "this run", "rvq reproduce (the full run)"], rows)]
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4,
                  "grid": [9, 5], "record_step": 1.0}
@@ -208,13 +236,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     started = time.monotonic()
     if resolve_engine(engine) == "fast":  # both tasks' kernels side by side, not one after the other
         ensure_compiled(("navigation", "bar"), workers=workers, note=to_stderr if progress else None)
-    blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation"),
-                    ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
-                          f"budgets: `{json.dumps(dataclasses.asdict(rc))}`. Every number below was measured by "
-                          "this run; seeds are SeedSequence(base_seed, spawn_key=(i,)) for i = 0..seeds-1. "
-                          "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM]; failed seeds are "
-                          "left out of step counts and counted in the success rates. Each section judges the "
-                          f"paper's claims in one table: {RULE}")]
+    blocks = head(rc)
     blocks += _funcmax_section(out / "funcmax", rc)
     nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,
                         engine, progress, name) for name, cfg in navigation_runs(rc).items()}
@@ -373,7 +395,7 @@ def _bar_section(out: Path, bars: dict) -> list:
               f"undid its move) {scratch:.0%}; the paper's simultaneous learning without it {literal:.0%}."),
         ("summary", f"bar: master first, {passed:.0%} of seeds pass greedily (with the unstick aid {aided:.0%}) "
                     "in "
-                    f"{fmt_stat(ratio, 2)} x the minimum (median / IQM [95% CI]); from scratch {scratch:.0%} with rvq's credit remedy, "
+                    f"{fmt_stat(ratio, 2)} x the minimum (median / IQM{' [95% CI]' if ratio['ci'] else ''}); from scratch {scratch:.0%} with rvq's credit remedy, "
                     f"{literal:.0%} without it (the paper's simultaneous learning)"),
         ("img", "figures/fig6_traces.png", "Fig. 6 counterpart: a greedy trial, SRV beside RVQ (master first)"),
         ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's "

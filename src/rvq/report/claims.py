@@ -46,6 +46,12 @@ class NotJudged:
         return f"**not judged**, because {self.reason}"
 
 
+STEP_LENGTHS = ("The step lengths differ: the paper's 126 and 105 are steps of its robot, whose length it gives only "
+                "as 'a distance', on a field it draws; rvq's are rvq/Navigation-v0's (the shortest path, {length:.0f} "
+                "field units, takes {steps} of them), so only SRV against RVQ within each carries over, not the "
+                "counts themselves.")
+"""Why the Fig. 4 row's step counts stand side by side without being compared with each other."""
+
 STEPS = "P(a seed of {a} takes fewer plain greedy steps than one of {b}; a failed seed is the worst)"
 PASSES = "P(a seed of {a} passes greedily where one of {b} does not; ties half)"
 
@@ -139,7 +145,8 @@ def navigation_claims(rvq: dict, srv: dict, q4: dict, rvq_95: dict, srv_95: dict
     med = {k: _median(v) for k, v in steps.items()}
     return {
         "fig4 shorter": (f"SRV {med['srv']}, RVQ {med['rvq']} greedy steps (median; geometric minimum "
-                         f"{rvq['optimal_steps']}); {shorter.interval}", shorter),
+                         f"{rvq['optimal_steps']}); {shorter.interval}. "
+                         + STEP_LENGTHS.format(length=rvq["optimal_path_length"], steps=rvq["optimal_steps"]), shorter),
         "fig5 shorter": (f"after 95 episodes: SRV {med['srv_95']}, RVQ {med['rvq_95']} greedy steps (median); "
                          f"{short_95.interval}", short_95),
         "smoother": ("the Fig. 4 and Fig. 5 panels below draw every seed's greedy path",

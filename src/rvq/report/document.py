@@ -1,8 +1,9 @@
 """A small document model rendered to Markdown and HTML, for ``rvq reproduce``'s report.
 
 Blocks are plain tuples so the report reads as data: ("h1"/"h2"/"h3", text), ("p", text),
-("table", header, rows), ("img", relative_path, caption), ("pre", text), and
-("summary", text): a line of the summary printed on the terminal, not part of the page.
+("table", header, rows), ("img", relative_path, caption), ("pre", text),
+("summary", text): a line of the summary printed on the terminal, not part of the page, and
+("banner", text): a notice that heads both, boxed on the page and the terminal's first line.
 The HTML page carries its images inside it as data URIs, so ``report.html`` alone is the
 whole report (mailed, attached, moved); the Markdown links the files beside it.
 """
@@ -17,18 +18,19 @@ from typing import Any
 
 import numpy as np
 
-from rvq.stats import bootstrap_ci, iqm
+from rvq.stats import MIN_INTERVAL_SEEDS, bootstrap_ci, iqm
 
 Block = tuple
 
 
 def describe(values: Sequence[float | None], *, seed: int = 0) -> dict[str, Any]:
-    """Median, IQM and a 95% bootstrap CI of the IQM over the finite values (failed seeds excluded)."""
+    """Median, IQM and a 95% bootstrap CI of the IQM over the finite values (failed seeds excluded);
+    the CI only from ``MIN_INTERVAL_SEEDS`` values up (rvq.stats.bootstrap says why)."""
     arr = np.array([v for v in values if v is not None and np.isfinite(v)], dtype=np.float64)
     if arr.size == 0:
         return {"n": 0, "median": None, "iqm": None, "ci": None}
     out: dict[str, Any] = {"n": int(arr.size), "median": float(np.median(arr)), "iqm": float(iqm(arr)), "ci": None}
-    if arr.size >= 2:
+    if arr.size >= MIN_INTERVAL_SEEDS:
         _, low, high = bootstrap_ci(arr, iqm, rng=np.random.default_rng(seed), n_resamples=2000)
         out["ci"] = (float(low), float(high))
     return out
@@ -48,6 +50,8 @@ def to_markdown(blocks: list[Block]) -> str:
         kind = block[0]
         if kind in ("h1", "h2", "h3"):
             out.append("#" * int(kind[1]) + " " + block[1])
+        elif kind == "banner":
+            out.append(f"> **{block[1]}**")
         elif kind == "p":
             out.append(block[1])
         elif kind == "pre":
@@ -89,6 +93,8 @@ def to_html(blocks: list[Block], title: str, root: Path | None = None) -> str:
         kind = block[0]
         if kind in ("h1", "h2", "h3"):
             body.append(f"<{kind}>{_inline(block[1])}</{kind}>")
+        elif kind == "banner":
+            body.append(f'<div class="banner">{_inline(block[1])}</div>')
         elif kind == "p":
             body.append(f"<p>{_inline(block[1])}</p>")
         elif kind == "pre":
@@ -103,14 +109,16 @@ def to_html(blocks: list[Block], title: str, root: Path | None = None) -> str:
                         f"<figcaption>{_inline(block[2])}</figcaption></figure>")
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}"
-             "th{background:#eee}img{max-width:100%}figcaption{font-size:85%;color:#555}code{background:#f3f3f3}")
+             "th{background:#eee}img{max-width:100%}figcaption{font-size:85%;color:#555}code{background:#f3f3f3}"
+             ".banner{border:2px solid #c98a00;background:#fff4d6;padding:.6em 1em;margin:1em 0;font-weight:bold}")
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
 
 
 def summary_lines(blocks: list[Block]) -> list[str]:
-    """The ("summary", text) blocks' texts, in order."""
-    return [block[1] for block in blocks if block[0] == "summary"]
+    """The terminal's summary: the banners' texts first, then the ("summary", text) blocks', in order."""
+    return [block[1] for block in blocks if block[0] == "banner"] + [block[1] for block in blocks
+                                                                    if block[0] == "summary"]
 
 
 def write_report(out: Path, blocks: list[Block], title: str) -> tuple[Path, Path]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +30,23 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def two_lines(label: str) -> str:
+    """An axis label "what (how)" as "what" over "(how)": on one line the long ones outgrow a panel's height."""
+    what, sep, how = label.partition(" (")
+    return f"{what}\n({how}" if sep else label
+
+
+def limits(values: Sequence[float], *, pad: float = 0.06) -> tuple[float, float]:
+    """An axis span holding every finite value with ``pad`` of the span to spare each side (a lone value: a
+    span around it), so no point, bar end or tick is drawn on the frame."""
+    finite = [float(v) for v in values if v is not None and np.isfinite(v)]
+    if not finite:
+        return 0.0, 1.0
+    lo, hi = min(finite), max(finite)
+    spare = pad * (hi - lo) if hi > lo else max(abs(lo) * 0.05, 0.05)
+    return lo - spare, hi + spare
 
 
 def read_summary(folder: Path) -> dict:
@@ -165,8 +183,8 @@ def learning_curves(folders: list[Path], path: Path, *, window: int = 10, marks:
                   transform=left.transAxes, ha="left", va="bottom", fontsize=7, color="0.3")
     for ax in (left, right):  # the runs' own span, even where no seed succeeded (an empty panel)
         ax.set_xlim(0, last * 1.02 + 1)
-    left.set(xlabel=unit, ylabel=f"steps per {unit} (median, IQR; {window}-{unit} mean)", yscale="log")
-    right.set(xlabel=unit, ylabel="greedy steps to goal (median, IQR; successful seeds)")
+    left.set(xlabel=unit, ylabel=two_lines(f"steps per {unit} (median, IQR; {window}-{unit} mean)"), yscale="log")
+    right.set(xlabel=unit, ylabel=two_lines("greedy steps to goal (median, IQR; successful seeds)"))
     left.set_title(f"training: steps per {unit}", fontsize=9)
     right.set_title("greedy policy as learned, at each evaluation", fontsize=9)
     left.legend(fontsize=8)
@@ -211,8 +229,9 @@ def _return_curves(folders: list[Path], path: Path, window: int) -> None:
         right.plot(at, med, marker="o", ms=3, color=line.get_color(), label=label)
         right.fill_between(at, q25, q75, color=line.get_color(), alpha=0.2)
     unit = "training environment steps" if on_steps else "episode"
-    left.set(xlabel=unit, ylabel=f"training return (median, IQR over seeds; {window}-episode mean)")
-    right.set(xlabel=unit + (" (median over seeds)" if on_steps else ""), ylabel="greedy return (median, IQR over seeds)")
+    left.set(xlabel=unit, ylabel=two_lines(f"training return (median, IQR over seeds; {window}-episode mean)"))
+    right.set(xlabel=unit + (" (median over seeds)" if on_steps else ""),
+              ylabel=two_lines("greedy return (median, IQR over seeds)"))
     left.legend(fontsize=8)
     right.legend(fontsize=8)
     fig.tight_layout()
@@ -257,12 +276,12 @@ def _curves_on_env_steps(folders: list[Path], path: Path, window: int, names: li
     if optimum:
         right.axhline(optimum, color="0.5", ls=":", lw=1, label=f"geometric minimum ({optimum})")
     unit = read_summary(folders[0]).get("episode_unit", "episode")
-    left.set(xlabel="training environment steps", ylabel=f"steps per {unit} (median, IQR; {window}-{unit} mean)",
-             yscale="log")
-    middle.set(xlabel="training environment steps (median over seeds)", ylabel="greedy success (fraction of seeds)",
-               ylim=(-0.03, 1.03))
+    left.set(xlabel="training environment steps",
+             ylabel=two_lines(f"steps per {unit} (median, IQR; {window}-{unit} mean)"), yscale="log")
+    middle.set(xlabel="training environment steps (median over seeds)",
+               ylabel=two_lines("greedy success (fraction of seeds)"), ylim=(-0.03, 1.03))
     right.set(xlabel="training environment steps (median over seeds)",
-              ylabel="greedy steps to goal (median, IQR; successful seeds)")
+              ylabel=two_lines("greedy steps to goal (median, IQR; successful seeds)"))
     for ax in (left, middle, right):
         ax.legend(fontsize=8)
     fig.tight_layout()

@@ -21,8 +21,8 @@ import numpy as np
 from rvq.engine.outputs import read_timing
 from rvq.files import write_json_atomic, write_text_atomic
 from rvq.report.intervals import estimates
-from rvq.report.plots import _pyplot, read_summary, run_label
-from rvq.stats import iqm
+from rvq.report.plots import _pyplot, limits, read_summary, run_label, two_lines
+from rvq.stats import MIN_INTERVAL_SEEDS, iqm
 
 COLUMNS = ("task", "held_out", "agent", "seeds", "env_steps", "training_env_steps_median", "return_median", "return_iqm",
            "return_iqm_ci_low", "return_iqm_ci_high", "return_worst", "greedy_success", "seeds_at_threshold",
@@ -88,9 +88,11 @@ def _table(rows: Sequence[dict]) -> list[str]:
              "| wall clock (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        ci = f"{_num(r['return_iqm'])} [{_num(r['return_iqm_ci_low'])}, {_num(r['return_iqm_ci_high'])}]"
+        shown = r["seeds"] >= MIN_INTERVAL_SEEDS  # suite.json keeps the interval of fewer; the table does not print it
+        ci = f"{_num(r['return_iqm'])} [{_num(r['return_iqm_ci_low'])}, {_num(r['return_iqm_ci_high'])}]" if shown \
+            else _num(r["return_iqm"])
         at = "-" if r["seeds_at_threshold"] is None else f"{r['seeds_at_threshold']}/{r['seeds']} (>= {r['reward_threshold']:g})"
-        normalised = ("-" if r["normalised_iqm"] is None else
+        normalised = ("-" if r["normalised_iqm"] is None else _num(r["normalised_iqm"], 2) if not shown else
                       f"{_num(r['normalised_iqm'], 2)} [{_num(r['normalised_ci_low'], 2)}, {_num(r['normalised_ci_high'], 2)}]")
         lines.append(f"| {r['task']} | {r['agent']} | {r['seeds']} | {_num(r['env_steps'], 0)} | "
                      f"{_num(r['return_median'])} | {ci} | {_num(r['return_worst'])} | {_num(r['greedy_success'], 2)} | "
@@ -107,7 +109,7 @@ def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "")
         lines += ["", "Held-out tasks, kept out of every choice of rvq's defaults:", "", *_table(held)]
     lines += ["", "Final greedy return: each seed's mean return over its last evaluation's greedy episodes (the "
                   "policy as learned, with no evaluation aid); median, IQM and worst over seeds; the CI is a 95% "
-                  "percentile bootstrap of the IQM over seeds. Greedy success: the mean over seeds of the fraction "
+                  f"percentile bootstrap of the IQM over seeds, printed from {MIN_INTERVAL_SEEDS} seeds up. Greedy success: the mean over seeds of the fraction "
                   "of those episodes that succeed, where the task defines success (`-`: it does not). Random "
                   "policy: uniform random actions on the same evaluation episodes, mean over seeds. Normalised: "
                   "each seed's return with the random policy at 0 and SAC's IQM at 1, where SAC ran."]
@@ -146,7 +148,7 @@ def figures(out: Path, tasks: dict[str, list[Path]], thresholds: dict[str, float
         if thresholds.get(task) is not None:
             ax.axhline(thresholds[task], color="0.5", ls=":", lw=1, label=f"reward_threshold {thresholds[task]:g}")
         ax.set(title=task, xlabel="training environment steps (median over seeds)",
-               ylabel="greedy return (median, IQR over seeds)")
+               ylabel=two_lines("greedy return (median, IQR over seeds)"))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
@@ -157,19 +159,26 @@ def figures(out: Path, tasks: dict[str, list[Path]], thresholds: dict[str, float
                              squeeze=False)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, task in zip(axes[0], names):
-        labels = []
+        labels, drawn = [], []
         for i, folder in enumerate(tasks[task]):
             summary = read_summary(folder)
             returns = [float(v) for v in summary["final_per_seed"]["greedy_return"]]
             y = len(tasks[task]) - 1 - i
             point, low, high = estimates(returns, iqm)
-            ax.barh(y, max(high - low, 1e-9), left=low, height=0.6, color=colours[i % len(colours)], alpha=0.6)
+            if len(returns) >= MIN_INTERVAL_SEEDS:
+                ax.barh(y, max(high - low, 1e-9), left=low, height=0.6, color=colours[i % len(colours)], alpha=0.6)
+            else:
+                low = high = point
             ax.vlines(point, y - 0.35, y + 0.35, color="k", lw=1.6)
             ax.plot(returns, [y] * len(returns), "k.", ms=4, alpha=0.7)
             labels.append(run_label(summary))
+            drawn += [point, low, high, *returns]
         ax.set_yticks(range(len(labels))[::-1], labels, fontsize=8)
-        ax.set(title=task, xlabel="final greedy return: IQM (tick), 95% bootstrap CI (bar), seeds (dots)")
-        ax.margins(x=0.05)
+        ax.set(title=task, xlabel=f"final greedy return: IQM (tick), seeds (dots),\n"
+                                  f"95% bootstrap CI (bar, from {MIN_INTERVAL_SEEDS} seeds)")
+        # every dot, tick and bar end inside the frame, with room for the dots' radius
+        ax.set_xlim(*limits(drawn))
+        ax.set_ylim(-0.6, len(labels) - 0.4)
         ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "final_returns.png", dpi=120)

@@ -6,28 +6,34 @@ interval: no effect is 0.5, the paper's effect lies above it. The claim is repro
 when the interval lies wholly above 0.5 (its lower end is above 0.5), and not reproduced only
 when it lies wholly below (its upper end is below 0.5: the other agent does better);
 otherwise, an interval that holds 0.5 or touches it, the budget did not decide it, and the
-report says so with the interval. The rule is symmetric: ties make no verdict either way, so
-two identical agents come out decisive, either way, at about the interval's error rate
-(``python -m rvq.report.false_positives`` measures it; docs/reproduction.md gives the table).
+report says so with the interval. Under ``MIN_INTERVAL_SEEDS`` seeds on either side there is
+no interval to read, so no verdict either: the estimate alone, marked too few seeds. The rule
+is symmetric: ties make no verdict either way, so two identical agents come out decisive,
+either way, at about the interval's error rate (``python -m rvq.report.false_positives``
+measures it; docs/reproduction.md gives the table).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from rvq.stats import probability_of_improvement
+from rvq.stats import MIN_INTERVAL_SEEDS, probability_of_improvement
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
 INCONCLUSIVE = "inconclusive at this budget"
+TOO_FEW = "too few seeds to judge"
 
 RULE = ("each verdict rests on P(improvement), the chance that a seed of one agent does better than a seed of "
         "the other (ties half), with its 95% bootstrap interval over seeds: reproduced only when the interval lies "
         "above 0.5 (no effect), not reproduced only when it lies below 0.5, otherwise (an interval that holds or "
-        "touches 0.5, as ties do) inconclusive at this budget. Where a claim cannot be judged, the table says why.")
+        f"touches 0.5, as ties do) inconclusive at this budget. Under {MIN_INTERVAL_SEEDS} seeds a side there is no "
+        "interval, only the estimate, and no verdict ('too few seeds to judge'). Where a claim cannot be judged, "
+        "the table says why.")
 """The rule as the report states it."""
 
 FAILED = 1e9
@@ -43,6 +49,8 @@ class Verdict:
 
     @property
     def estimate(self) -> str:
+        if self.verdict == TOO_FEW:
+            return f"{self.p:.2f} (no interval under {MIN_INTERVAL_SEEDS} seeds)"
         return f"{self.p:.2f} [{self.low:.2f}, {self.high:.2f}]"
 
     @property
@@ -82,4 +90,6 @@ def higher(a: Sequence[float], b: Sequence[float], *, seed: int = 0) -> Verdict:
 
 def _verdict(x: list[float], y: list[float], seed: int) -> Verdict:
     p, low, high = probability_of_improvement(x, y, rng=np.random.default_rng(seed))
+    if min(len(x), len(y)) < MIN_INTERVAL_SEEDS:
+        return Verdict(TOO_FEW, p, math.nan, math.nan)
     return Verdict(judge(low, high), p, low, high)

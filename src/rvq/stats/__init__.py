@@ -5,12 +5,13 @@ input raises ``ValueError`` with a one-line message naming the function.
 """
 
 from rvq.stats.aggregate import iqm, median_iqr
-from rvq.stats.bootstrap import bootstrap_ci, resample_indices
+from rvq.stats.bootstrap import MIN_INTERVAL_SEEDS, bootstrap_ci, resample_indices
 from rvq.stats.comparison import probability_of_improvement
 from rvq.stats.curves import curve_band
 from rvq.stats.proportions import wilson_interval
 
 __all__ = [
+    "MIN_INTERVAL_SEEDS",
     "bootstrap_ci",
     "curve_band",
     "iqm",

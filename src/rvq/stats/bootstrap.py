@@ -16,6 +16,11 @@ import numpy as np
 from rvq.stats._checks import check_confidence, check_generator, check_resamples, finite_sample
 from rvq.stats.aggregate import iqm
 
+MIN_INTERVAL_SEEDS = 5
+"""The fewest values a report gives an interval for. Below it a percentile bootstrap resamples a
+handful of distinct samples (2 values have 3, 4 have 35), so its 95% interval is little more than
+the values' range, and any interval-based verdict on it would read as a finding it is not."""
+
 # Resample indices are drawn in blocks of about this many entries so that memory stays
 # bounded for large samples. Fixed, so a seed always gives the same draws.
 _BLOCK_ENTRIES = 1 << 20
