@@ -225,3 +225,22 @@ def test_gym_curves_and_the_suites_final_returns_keep_every_label_and_point(tmp_
     learning_curves(runs[:1], tmp_path / "learning_curves.png", window=10)
     suite.figures(tmp_path, {"pointmass:PointMass-v0": runs}, {"pointmass:PointMass-v0": None})
     assert checked_figures == ["learning_curves.png", "returns.png", "final_returns.png"]
+
+
+def test_a_gif_counts_the_steps_of_its_frames_also_when_thinned(tmp_path):
+    frames = [np.full((120, 240, 3), 255, np.uint8) for _ in range(41)]
+    path = animation.write_gif(frames, tmp_path / "f.gif", max_frames=5)
+    corners, rest = [], []
+    with Image.open(path) as gif:
+        for i in range(gif.n_frames):
+            gif.seek(i)
+            pixels = np.asarray(gif.convert("L"))
+            corners.append(pixels[:16, :100].copy())
+            rest.append(pixels[40:, :])
+    # the field is untouched (white, to the shared palette's nearest); each corner holds its own step's text
+    assert all((r >= 245).all() for r in rest)
+    assert all(c.min() < 100 for c in corners)
+    expected = [animation.with_step(frames[i], i, 40)[:16, :100] for i in (0, 10, 20, 30, 40)]
+    for got, want in zip(corners, expected):
+        assert (np.abs(got.astype(int) - want.mean(axis=2)) < 60).mean() > 0.97
+    assert len({c.tobytes() for c in corners}) == 5

@@ -13,23 +13,20 @@ A last section sets rvq beside the deep RL baselines of ``rvq baseline`` folders
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
-import platform
 import shutil
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from rvq import __version__
 from rvq.config import from_mapping, merge
 from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import FolderLock, check_out, holds_files
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer, variants
+from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
@@ -40,75 +37,8 @@ from rvq.report.document import describe, fmt_stat, summary_lines, write_report
 from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
-from rvq.report.verdicts import RULE, fewer
-from rvq.stats import MIN_INTERVAL_SEEDS
+from rvq.report.verdicts import fewer
 
-
-@dataclass(frozen=True)
-class ReproduceConfig:
-    """Budgets of ``rvq reproduce``; ``--quick`` shrinks them to a smoke run of a couple of minutes."""
-
-    funcmax_seeds: int = 100
-    navigation_seeds: int = 20
-    navigation_episodes: int = 1000
-    fig5_episodes: int = 95
-    """The paper's Fig. 5 shows paths 'after 95 times learning cycles'."""
-    bar_seeds: int = 20
-    bar_trials: int = 600
-    bar_pretrain: int = 300
-    bar_max_cycles: int = 1000
-    bar_checkpoints: int = 12
-    """Evaluations per run: every 50 trials, as ``rvq train bar`` does."""
-    bar_eval_episodes: int = 10
-    """Epsilon-policy trials per checkpoint."""
-    literal_bar_seeds: int = 5
-    literal_bar_trials: int = 200
-    """The paper's simultaneous learning, without rvq's credit remedy (docs/reproduction.md: 5 x 200)."""
-    transfer_trials: int = 100
-    variant_seeds: int = 20
-    """Seeds of each run of the Section V variants (rvq.experiments.variants), on the bar's and navigation's budgets.
-
-    0 leaves them out, as --quick does: they run the compiled agent in a Python loop (the
-    fast loops do not move gates or goals), whose first compile alone would double a
-    fresh machine's demo, and about 30 s more when compiled."""
-    base_seed: int = 0
-    baseline_seeds: int = 3
-    baseline_steps: int = 10_000
-    """Environment steps per seed of each SB3 baseline that ``--run-baselines`` trains."""
-    baseline_eval_every: int = 1_000
-    smoke: bool = False
-    """A smoke run (``--quick``): the report and the terminal open with a banner that gives its budget
-    and says that its verdicts are indicative, not findings."""
-
-
-QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
-                        bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
-                        bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
-                        variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500, smoke=True)
-
-
-def banner(rc: ReproduceConfig) -> str:
-    """The smoke run's notice, on the page and the terminal's first line."""
-    full = ReproduceConfig()
-    return (f"smoke budget: {rc.navigation_seeds} seeds x {rc.navigation_episodes} episodes; verdicts are "
-            f"indicative (the bar: {rc.bar_seeds} seeds x {rc.bar_trials} trials; without --quick, "
-            f"{full.navigation_seeds} x {full.navigation_episodes} and {full.bar_seeds} x {full.bar_trials})")
-
-
-def head(rc: ReproduceConfig) -> list:
-    """The report's title, its banner on a smoke run, what it ran on and its budgets as a table."""
-    full = dataclasses.asdict(ReproduceConfig())
-    rows = [[f"`{name}`", value, full[name]] for name, value in dataclasses.asdict(rc).items() if name != "smoke"]
-    blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation")]
-    if rc.smoke:
-        blocks.append(("banner", banner(rc)))
-    return blocks + [
-        ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}. Every number below "
-              "was measured by this run; seeds are SeedSequence(base_seed, spawn_key=(i,)) for i = 0..seeds-1. "
-              "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM], the interval only from "
-              f"{MIN_INTERVAL_SEEDS} seeds up; failed seeds are left out of step counts and counted in the success "
-              f"rates. Each section judges the paper's claims in one table: {RULE}"),
-        ("table", ["budget", "this run", "rvq reproduce (the full run)"], rows)]
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4,
                  "grid": [9, 5], "record_step": 1.0}

@@ -49,7 +49,8 @@ def kept(n: int, max_frames: int) -> list[int]:
 
 
 def with_step(frame: np.ndarray, step: int, total: int) -> np.ndarray:
-    """The frame with "step N / TOTAL" in its top-left corner, dark on a light box, so that it reads on any field.
+    """The frame with "step N / TOTAL" in its top-left corner, dark on a light box, so that it reads on any field
+    (not on a frame so small that the counter would cover a quarter of it).
 
     A FilmingTrace's frame i is the state after i steps (frame 0 the reset), so a frame's index is its step.
     """
@@ -59,6 +60,8 @@ def with_step(frame: np.ndarray, step: int, total: int) -> np.ndarray:
     draw = ImageDraw.Draw(image)
     text = f"step {step} / {total}"
     left, top, right, bottom = draw.textbbox((3, 2), text)
+    if right > image.width / 2 or bottom > image.height / 4:
+        return np.asarray(image)  # a thumbnail: the counter would hide what it counts
     draw.rectangle((left - 2, top - 1, right + 2, bottom + 1), fill=(255, 255, 255))
     draw.text((3, 2), text, fill=(0, 0, 0))
     return np.asarray(image)

@@ -4,7 +4,7 @@ One panel per aggregate (greedy success as a mean over seeds; the path or step r
 median and IQM over the seeds that got there), one row per run: a bar spanning the 95%
 percentile-bootstrap interval over seeds and a tick at the point estimate (Agarwal et al.
 2021, Fig. 9). All of it from ``summary.json``'s ``final_per_seed``, the policy as learned.
-A run of fewer than ``MIN_INTERVAL_SEEDS`` seeds gets its tick and no bar, and says so.
+A run of fewer than ``MIN_INTERVAL_SEEDS`` seeds gets its tick and no bar, as the axis label says.
 """
 
 from __future__ import annotations
@@ -63,14 +63,12 @@ def interval_plot(summaries: Sequence[dict], labels: Sequence[str], path: Path) 
                         transform=ax.get_yaxis_transform())
                 continue
             point, low, high = got
-            if np.isnan(low):
-                ax.text(0.98, y, f"under {MIN_INTERVAL_SEEDS} seeds: no interval", va="center", ha="right",
-                        fontsize=7, color="0.4", transform=ax.get_yaxis_transform())
-            else:
+            if not np.isnan(low):
                 ax.barh(y, max(high - low, 1e-9), left=low, height=0.6, color=colour, alpha=0.75)
             ax.vlines(point, y - 0.35, y + 0.35, color="k", lw=1.6)
         ax.set_title(title, fontsize=9)
-        ax.set_xlabel(f"value (95% bootstrap CI over seeds, from {MIN_INTERVAL_SEEDS} seeds)", fontsize=8)
+        ax.set_xlabel(f"value: tick, and 95% bootstrap CI over seeds (bar)\nfor {MIN_INTERVAL_SEEDS} seeds or more; "
+                      "a tick alone: fewer", fontsize=8)
         ax.grid(axis="x", alpha=0.3)
         if title.startswith("greedy success"):
             ax.set_xlim(-0.03, 1.03)
