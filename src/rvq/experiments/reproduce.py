@@ -38,6 +38,7 @@ from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
 from rvq.report.verdicts import fewer
+from rvq.stats import MIN_INTERVAL_SEEDS
 
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4,
@@ -272,7 +273,8 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
         ("img", "figures/paths_q4_paper.png", "q4 and the paper's literal RVQ"),
         ("img", "figures/nav_curves.png", "Learning curves: steps per training episode and greedy steps (median, IQR)"),
         ("img", "figures/nav_intervals.png", "Final greedy success and path ratio of every run: point estimate (tick) "
-                                             "and 95% bootstrap interval over seeds (bar), as rliable draws them"),
+                                             f"and 95% bootstrap interval over seeds (bar, from {MIN_INTERVAL_SEEDS} "
+                                             "seeds up), as rliable draws them"),
         ("img", "figures/nav_rvq.gif", f"The rvq robot of seed 0, greedy after {rvq['episodes']} episodes: {film_text}"),
         ("h3", "The paper's remedies and rvq's (Section V)"),
         ("p", "Q-if-moved: Q updates only when the move changed the state (the paper: update Q when the state "
@@ -331,7 +333,8 @@ def _bar_section(out: Path, bars: dict) -> list:
         ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's "
                                           "marks (those beyond this run's trials are listed, not drawn)"),
         ("img", "figures/bar_intervals.png", "Final greedy success and step ratio of every team: point estimate (tick) "
-                                             "and 95% bootstrap interval over seeds (bar)"),
+                                             f"and 95% bootstrap interval over seeds (bar, from {MIN_INTERVAL_SEEDS} "
+                                             "seeds up)"),
         ("img", "figures/bar_rvq.gif", f"The rvq team (master first) of seed 0, greedy after {best['episodes']} trials: "
                                        f"{film_text}"),
     ]
