@@ -46,9 +46,9 @@ class Slide(gym.Env):
         return np.array([self.x, 0.0]), -abs(self.x - 0.5) - 0.1 * abs(float(action[0])), False, False, {}
 
     def render(self):
-        frame = np.full((48, 96, 3), 255, np.uint8)
-        col = int((self.x + 1.0) * 47.5)
-        frame[20:28, max(col - 3, 0):col + 4] = (200, 30, 30)
+        frame = np.full((120, 240, 3), 255, np.uint8)
+        col = int((self.x + 1.0) * 119.5)
+        frame[56:64, max(col - 3, 0):col + 4] = (200, 30, 30)
         return frame
 
 
@@ -126,7 +126,7 @@ def test_watch_films_a_gym_run(slide_run, tmp_path):
     line = watched.stderr.strip().splitlines()[-1]
     assert line.startswith("seed 0: slide:Slide-v0: return ") and str(gif) in line
     n = int(line.rsplit("(", 1)[1].split()[0])
-    assert frames_of(gif) == (n, (96, 48))
+    assert frames_of(gif) == (n, (240, 120))  # each frame its own: the step counter tells them apart
     assert 2 <= n <= 31  # the reset and at most the time limit's 30 steps
 
 
