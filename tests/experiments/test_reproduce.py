@@ -279,3 +279,23 @@ def test_the_report_names_no_tracker(tiny):
     out, printed = tiny
     for text in ((out / "report.md").read_text(), "\n".join(printed)):
         assert TRACKER.findall(re.sub(r"\(data:[^)]*\)", "", text)) == []
+
+
+def test_a_replay_ends_where_its_watch_says(tiny):
+    from rvq.experiments.bar import greedy_team_trace
+    from rvq.experiments.navigation import greedy_trace
+
+    out, _ = tiny
+    seen = []
+
+    def third_step(obs):  # the reset's observation, then one per step
+        seen.append(obs)
+        return len(seen) > 3
+
+    trace, success, steps, _ = greedy_trace(out / "navigation" / "rvq", 0, until=third_step)
+    assert (steps, success, len(trace)) == (3, False, 4)  # the shortest path takes 39
+    assert [len(o) for o in seen] == [2] * 4
+    seen.clear()
+    trace, stats, _ = greedy_team_trace(out / "bar" / "rvq_master_first", 0, until=third_step)
+    assert (stats.steps, stats.success, len(trace)) == (3, False, 4)
+    assert len({len(o) for o in seen}) == 1 and len(seen[0]) > 2  # both robots' observations, one after the other

@@ -3,7 +3,7 @@
 The frames are the environment's own ``rgb_array`` renders of the saved agent of seed K
 (the policy as learned; ``--unstick`` adds the evaluation-time deadlock aid), on the
 navigation and bar tasks and on any ``rvq train gym:`` task whose env renders ``rgb_array``.
-A single robot's episode (navigation, gym) stops where it goes round a loop
+An episode (or the bar's trial) stops where it goes round a loop
 (rvq.engine.episodes.CycleWatch), and the line printed says so. GIFs need only Pillow, which
 matplotlib brings; MP4s need ffmpeg, and without it the error says so.
 """
@@ -31,8 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--unstick", action="store_true", help="with the evaluation-time deadlock aid (greedy_unstick); "
                                                           "the episode then runs to its end")
     p.add_argument("--whole", action="store_true",
-                   help="film to the episode's end even where it goes round a loop (by default a navigation or "
-                        "gym episode stops once its observations have repeated the same loop twice)")
+                   help="film to the episode's end even where it goes round a loop (by default an episode or "
+                        "trial stops once its observations have gone round the same loop twice)")
     p.set_defaults(handler=run)
 
 
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     elif experiment == "bar":
         from rvq.experiments.bar import greedy_team_trace
 
-        trace, stats, _ = greedy_team_trace(args.run, args.seed, unstick=args.unstick, film=True)
+        trace, stats, _ = greedy_team_trace(args.run, args.seed, unstick=args.unstick, film=True, until=watch)
         outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
     elif experiment == "gym":
         from rvq.experiments.gym_task import greedy_film

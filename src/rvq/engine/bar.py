@@ -65,19 +65,24 @@ class TrialStats(NamedTuple):
 
 def run_trial(env, master, slave, *, mode: str, max_cycles: int, shares_violations: bool = False,
               violation_reward: float = 0.0, rng: np.random.Generator | None = None, epsilon: float = 0.05,
-              trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False) -> TrialStats:
+              trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False,
+              until: Callable[[Any], bool] | None = None) -> TrialStats:
     """One trial of the team; ``learn`` explores and updates both, ``greedy``/``epsilon`` evaluate.
 
     Compiled twins: rvq.fast.bar_trial.learn_trial and eval_trial.
 
     ``master_fixed`` (learning mode only): the master acts greedily and does not learn.
     ``skip_team_undo``: the master does not learn from a step that the bar undid.
+    ``until``: sees both robots' observations, one after the other, after the reset and every step,
+    and ends the trial (as a truncation) where it answers True (rvq.engine.episodes.CycleWatch).
     """
     obs, infos = env.reset()
     master.reset()
     slave.reset()
     if trace is not None:
         trace.append((infos[MASTER]["position"], infos[SLAVE]["position"]))
+    if until is not None:
+        until(np.concatenate([obs[MASTER], obs[SLAVE]]))
     m_ret = s_ret = 0.0
     violations = 0
     success = False
@@ -110,7 +115,7 @@ def run_trial(env, master, slave, *, mode: str, max_cycles: int, shares_violatio
         if terms[MASTER]:
             success = True
             break
-        if truncs[MASTER]:
+        if truncs[MASTER] or (until is not None and until(np.concatenate([obs[MASTER], obs[SLAVE]]))):
             break
     return TrialStats(steps, m_ret, s_ret, success, violations)
 

@@ -19,7 +19,8 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from collections.abc import Callable
+from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
@@ -182,12 +183,13 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
 
 
 def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None, *, unstick: bool = False,
-                      film: bool = False):
+                      film: bool = False, until: Callable[[Any], bool] | None = None):
     """Seed ``seed``'s saved team of a ``rvq train bar`` folder in one greedy trial.
 
     The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws: the policy as
     learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
     is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
+    ``until``: run_trial's (a rvq.engine.episodes.CycleWatch ends the trial on a loop).
     """
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
@@ -198,7 +200,7 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
         agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     env.reset(seed=0)
     trace: list = FilmingTrace(env) if film else []
-    stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace)
+    stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace, until=until)
     return trace, stats, env
 
 
