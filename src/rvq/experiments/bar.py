@@ -19,7 +19,8 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from collections.abc import Callable
+from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
@@ -28,7 +29,7 @@ from rvq.engine.bar import run_trial
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
-from rvq.engine.monitor import metric_streams
+from rvq.engine.monitor import live_streams
 from rvq.engine.runs import engine_label, train_bar_seeds
 from rvq.engine.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
@@ -157,13 +158,13 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
         progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run.
 
-    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams), into
-    the run's folder while it is being written (the hidden sibling rvq.engine.folders renames into place).
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.live_streams), into
+    ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
-        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
+        streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
                                progress=progress, streams=streams)
@@ -182,12 +183,13 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
 
 
 def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = None, *, unstick: bool = False,
-                      film: bool = False):
+                      film: bool = False, until: Callable[[Any], bool] | None = None):
     """Seed ``seed``'s saved team of a ``rvq train bar`` folder in one greedy trial.
 
     The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws: the policy as
     learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
     is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
+    ``until``: run_trial's (a rvq.engine.episodes.CycleWatch ends the trial on a loop).
     """
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
@@ -198,7 +200,7 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
         agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     env.reset(seed=0)
     trace: list = FilmingTrace(env) if film else []
-    stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace)
+    stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace, until=until)
     return trace, stats, env
 
 

@@ -12,14 +12,15 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from collections.abc import Callable
+from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.episodes import run_episode
 from rvq.engine.folders import output_folder
-from rvq.engine.monitor import metric_streams
+from rvq.engine.monitor import live_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.runs import engine_label, train_navigation_seeds
 from rvq.engine.warmup import to_stderr
@@ -165,13 +166,13 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
 
     ``out`` is written whole or not at all (rvq.engine.folders); one that holds a run is
     refused before any training unless ``overwrite``, which replaces it once the new run is complete.
-    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.metric_streams),
-    into the run's folder while it is being written.
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.live_streams),
+    into ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
-        streams = metric_streams(stage, note=to_stderr) if stream_metrics else []
+        streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_navigation_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
                                       progress=progress, streams=streams)
@@ -185,13 +186,14 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
     return summary
 
 
-def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
-                 film: bool = False) -> tuple[list, bool, int, NavigationConfig]:
+def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False, film: bool = False,
+                 until: Callable[[Any], bool] | None = None) -> tuple[list, bool, int, NavigationConfig]:
     """Seed ``seed``'s saved agent of a ``rvq train navigation`` folder in one greedy episode.
 
     The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws: the policy as
     learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
     is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
+    ``until``: run_episode's (a rvq.engine.episodes.CycleWatch ends the episode on a loop).
     """
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
     env = cfg.env.make(render_mode="rgb_array" if film else None)
@@ -203,5 +205,5 @@ def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False,
     agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     trace: list = FilmingTrace(env) if film else []
     env.reset(seed=0)
-    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace)
+    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.env.max_episode_steps, trace=trace, until=until)
     return trace, stats.success, stats.steps, cfg

@@ -13,23 +13,20 @@ A last section sets rvq beside the deep RL baselines of ``rvq baseline`` folders
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
-import platform
 import shutil
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from rvq import __version__
 from rvq.config import from_mapping, merge
 from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import FolderLock, check_out, holds_files
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer, variants
+from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
@@ -40,47 +37,9 @@ from rvq.report.document import describe, fmt_stat, summary_lines, write_report
 from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
-from rvq.report.verdicts import RULE, fewer
+from rvq.report.verdicts import fewer
+from rvq.stats import MIN_INTERVAL_SEEDS
 
-
-@dataclass(frozen=True)
-class ReproduceConfig:
-    """Budgets of ``rvq reproduce``; ``--quick`` shrinks them to a smoke run of a couple of minutes."""
-
-    funcmax_seeds: int = 100
-    navigation_seeds: int = 20
-    navigation_episodes: int = 1000
-    fig5_episodes: int = 95
-    """The paper's Fig. 5 shows paths 'after 95 times learning cycles'."""
-    bar_seeds: int = 20
-    bar_trials: int = 600
-    bar_pretrain: int = 300
-    bar_max_cycles: int = 1000
-    bar_checkpoints: int = 12
-    """Evaluations per run: every 50 trials, as ``rvq train bar`` does."""
-    bar_eval_episodes: int = 10
-    """Epsilon-policy trials per checkpoint."""
-    literal_bar_seeds: int = 5
-    literal_bar_trials: int = 200
-    """The paper's simultaneous learning, without rvq's credit remedy (docs/reproduction.md: 5 x 200)."""
-    transfer_trials: int = 100
-    variant_seeds: int = 20
-    """Seeds of each run of the Section V variants (rvq.experiments.variants), on the bar's and navigation's budgets.
-
-    0 leaves them out, as --quick does: they run the compiled agent in a Python loop (the
-    fast loops do not move gates or goals), whose first compile alone would double a
-    fresh machine's demo, and about 30 s more when compiled."""
-    base_seed: int = 0
-    baseline_seeds: int = 3
-    baseline_steps: int = 10_000
-    """Environment steps per seed of each SB3 baseline that ``--run-baselines`` trains."""
-    baseline_eval_every: int = 1_000
-
-
-QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
-                        bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
-                        bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
-                        variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500)
 
 PAPER_LITERAL = {"q_features": "cell", "reinforcement": "paper", "r_max_refresh": 0.0, "commands": 4,
                  "grid": [9, 5], "record_step": 1.0}
@@ -208,13 +167,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     started = time.monotonic()
     if resolve_engine(engine) == "fast":  # both tasks' kernels side by side, not one after the other
         ensure_compiled(("navigation", "bar"), workers=workers, note=to_stderr if progress else None)
-    blocks: list = [("h1", "rvq reproduces Hwang, Lo and Chen, Real-Valued Q-learning in Multi-agent Cooperation"),
-                    ("p", f"rvq {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
-                          f"budgets: `{json.dumps(dataclasses.asdict(rc))}`. Every number below was measured by "
-                          "this run; seeds are SeedSequence(base_seed, spawn_key=(i,)) for i = 0..seeds-1. "
-                          "Statistics over seeds: median / IQM [95% bootstrap CI of the IQM]; failed seeds are "
-                          "left out of step counts and counted in the success rates. Each section judges the "
-                          f"paper's claims in one table: {RULE}")]
+    blocks = head(rc)
     blocks += _funcmax_section(out / "funcmax", rc)
     nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,
                         engine, progress, name) for name, cfg in navigation_runs(rc).items()}
@@ -320,7 +273,8 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
         ("img", "figures/paths_q4_paper.png", "q4 and the paper's literal RVQ"),
         ("img", "figures/nav_curves.png", "Learning curves: steps per training episode and greedy steps (median, IQR)"),
         ("img", "figures/nav_intervals.png", "Final greedy success and path ratio of every run: point estimate (tick) "
-                                             "and 95% bootstrap interval over seeds (bar), as rliable draws them"),
+                                             f"and 95% bootstrap interval over seeds (bar, from {MIN_INTERVAL_SEEDS} "
+                                             "seeds up), as rliable draws them"),
         ("img", "figures/nav_rvq.gif", f"The rvq robot of seed 0, greedy after {rvq['episodes']} episodes: {film_text}"),
         ("h3", "The paper's remedies and rvq's (Section V)"),
         ("p", "Q-if-moved: Q updates only when the move changed the state (the paper: update Q when the state "
@@ -373,13 +327,14 @@ def _bar_section(out: Path, bars: dict) -> list:
               f"undid its move) {scratch:.0%}; the paper's simultaneous learning without it {literal:.0%}."),
         ("summary", f"bar: master first, {passed:.0%} of seeds pass greedily (with the unstick aid {aided:.0%}) "
                     "in "
-                    f"{fmt_stat(ratio, 2)} x the minimum (median / IQM [95% CI]); from scratch {scratch:.0%} with rvq's credit remedy, "
+                    f"{fmt_stat(ratio, 2)} x the minimum (median / IQM{' [95% CI]' if ratio['ci'] else ''}); from scratch {scratch:.0%} with rvq's credit remedy, "
                     f"{literal:.0%} without it (the paper's simultaneous learning)"),
         ("img", "figures/fig6_traces.png", "Fig. 6 counterpart: a greedy trial, SRV beside RVQ (master first)"),
         ("img", "figures/fig7_steps.png", "Fig. 7 counterpart: steps per trial against the trial number, with the paper's "
                                           "marks (those beyond this run's trials are listed, not drawn)"),
         ("img", "figures/bar_intervals.png", "Final greedy success and step ratio of every team: point estimate (tick) "
-                                             "and 95% bootstrap interval over seeds (bar)"),
+                                             f"and 95% bootstrap interval over seeds (bar, from {MIN_INTERVAL_SEEDS} "
+                                             "seeds up)"),
         ("img", "figures/bar_rvq.gif", f"The rvq team (master first) of seed 0, greedy after {best['episodes']} trials: "
                                        f"{film_text}"),
     ]
