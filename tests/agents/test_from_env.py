@@ -34,7 +34,7 @@ def test_make_agent_on_an_env_has_the_config_rvq_train_gym_derives(kind):
     plain = EnvSetup().kind_config(kind, 4)
     changed = {f.name for f in dataclasses.fields(plain) if getattr(plain, f.name) != getattr(agent.config, f.name)}
     assert {"gamma", "tilings", "commands", "command_layout"} <= changed
-    assert agent.config.gamma == gym_defaults.gamma_for(LIMIT) and agent.config.grid == (9, 9, 9, 9)
+    assert agent.config.gamma == gym_defaults.gamma_for(LIMIT) and agent.config.grid == (6, 6, 6, 6) and agent.config.features == "tiles"
     assert agent.config.commands == gym_defaults.product_parts(2) and agent.config.q_step == "normalised"
     setup = gym_task.GymTaskConfig()
     assert agent.schedule == LearnSchedule(setup.alpha_end, setup.epsilon_end, LIMIT) != LearnSchedule()

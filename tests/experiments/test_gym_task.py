@@ -13,6 +13,7 @@ from rvq.cli.main import main
 from rvq.engine.episodes import EpisodeStats
 from rvq.engine.gym import judged_success
 from rvq.agents import gym_defaults
+from rvq.config import from_mapping
 from rvq.experiments.gym_task import GymTaskConfig, resolve
 
 
@@ -84,7 +85,7 @@ def test_derived_defaults_land_in_config_toml_and_given_values_win(tmp_path, cap
     assert code == 0, capsys.readouterr().err
     cfg = tomllib.loads((out / "config.toml").read_text())
     assert cfg["derive"] == [] and cfg["rvq"]["gamma"] == 0.5
-    assert cfg["rvq"]["tilings"] == 4  # derived: 2 observation dimensions
+    assert cfg["rvq"]["tilings"] == 8 and cfg["rvq"]["grid"] == [8, 8]  # derived: tile coding, 2 dimensions
     assert cfg["rvq"]["q_step"] == "normalised"  # the gym agents' step
     assert cfg["rvq"]["reward_scale"] > 0 and cfg["rvq"]["q_init"] <= 0.0  # every reward here is <= 0
     again = tmp_path / "again"
@@ -117,12 +118,22 @@ def test_derivations():
 
 
 def test_tilings_follow_the_observation_dimensions_and_the_gym_step_is_normalised():
-    for env_id, tilings in (("rvqtest/Tiny-v0", 4), ("rvqtest/TinyGrid-v0", 4), ("rvqtest/TinyWide-v0", 1)):
+    fcmac = "features=fcmac"
+    for env_id, dims, tilings in (("rvqtest/Tiny-v0", 2, 4), ("rvqtest/TinyGrid-v0", 4, 4), ("rvqtest/TinyWide-v0", 5, 1)):
         for agent in ("rvq", "srv", "q"):
             cfg, notes = resolve(GymTaskConfig(env_id=env_id, agent=agent))
             agent_cfg = getattr(cfg, agent)
-            assert agent_cfg.tilings == tilings and agent_cfg.q_step == "normalised", (env_id, agent)
+            # tile coding, the default: 8 tilings, and wider tiles as the dimensions grow
+            assert agent_cfg.features == "tiles" and agent_cfg.tilings == 8, (env_id, agent)
+            assert agent_cfg.grid == ({2: 8, 4: 6, 5: 4}[dims],) * dims and agent_cfg.q_step == "normalised"
+            assert "tilings = 8 (tile coding)" in notes
+            # the FCMAC's 2^dims cells per tiling keep one tiling beyond 4 dimensions, and its grid of 9
+            cfg, notes = resolve(from_mapping(GymTaskConfig, {"env_id": env_id, "agent": agent,
+                                                              agent: dict([fcmac.split("=")])}))
+            agent_cfg = getattr(cfg, agent)
+            assert (agent_cfg.tilings, agent_cfg.grid) == (tilings, (9,) * dims), (env_id, agent)
             assert any(n.startswith("tilings = 4") for n in notes) == (tilings == 4)
+    assert [gym_defaults.tile_grid(d) for d in range(1, 9)] == [8, 8, 8, 6, 4, 4, 4, 4]
     no_tilings = tuple(d for d in gym_defaults.DEFAULT_DERIVE if d != "tilings")
     assert resolve(GymTaskConfig(env_id="rvqtest/Tiny-v0", derive=no_tilings))[0].rvq.tilings == 1
 

@@ -191,7 +191,7 @@ def test_suite_settings_reach_every_run_of_their_agent_and_are_not_derived(tmp_p
     cfg = suite.gym_config(sc, suite.DEFAULT_TASKS[0], "q")
     assert cfg.q.trace_lambda == 0.5 and cfg.q.q_init == 3.0 and cfg.alpha_end == 0.5
     assert "q_init" not in cfg.derive and "gamma" in cfg.derive
-    assert suite.gym_config(sc, suite.DEFAULT_TASKS[0], "rvq").rvq.trace_lambda == 0.0
+    assert suite.gym_config(sc, suite.DEFAULT_TASKS[0], "rvq").rvq.trace_lambda == 0.9  # the default: the setting was q's
     assert "--set q.trace_lambda=0.5 --set q.q_init=3.0" in suite.command(sc, suite.DEFAULT_TASKS[0], "q")
 
 

@@ -23,10 +23,14 @@ from rvq.agents.srv_q import SRVQConfig
 from rvq.config import from_mapping, to_dict
 from rvq.errors import ConfigError
 
-GYM_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised"}
-"""The gym agents' own defaults. ``q_step = normalised``: alpha is the fraction of its error that Q(x, a)
-corrects whatever the observation's dimensions and tilings (the navigation and bar agents keep the paper's
-plain LMS step, on which their results were measured); docs/gym.md explains both."""
+GYM_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised",
+             "features": "tiles", "memory": 1 << 16, "trace_lambda": 0.9}
+"""The gym agents' own defaults, chosen across the suite on its tuning seeds (docs/gym.md). ``q_step =
+normalised``: alpha is the fraction of its error that Q(x, a) corrects whatever the observation's dimensions
+and tilings (the navigation and bar agents keep the paper's plain LMS step and FCMAC, on which their results
+were measured). Tile coding (``features = tiles``, its grid and tilings derived from the dimensions) hashed
+into 2^16 rows, and Watkins's Q(lambda) at 0.9. ``grid = [9]`` is the FCMAC's, where a user sets
+``features = fcmac``."""
 
 
 @dataclass(frozen=True)

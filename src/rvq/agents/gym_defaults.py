@@ -20,13 +20,14 @@ import numpy as np
 
 from rvq.errors import ConfigError
 
-DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings", "commands")
+DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings", "grid", "commands")
 DEFAULT_DERIVE = DERIVABLE
 """What a run derives unless told: everything. ``tilings`` was opt-in while Q's step was plain LMS, whose
 move of Q(x, a) shrinks as 1 / tilings; the gym agents' normalised step (``q_step``, rvq.agents.from_env.GYM_AGENT)
 moves it by alpha times its error however many tilings there are (docs/gym.md)."""
 FIELDS = {"gamma": ("gamma",), "reward_scale": ("reward_scale",), "q_init": ("q_init",),
-          "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",), "commands": ("commands", "command_layout")}
+          "obs_bounds": ("obs_low", "obs_high"), "tilings": ("tilings",), "grid": ("grid",),
+          "commands": ("commands", "command_layout")}
 """The agent-config fields each derivation sets: a user who sets one of them keeps it (``--commands 5``
 alone on a 2-D action is the ``grid`` layout's: 5 parts along dimension 0)."""
 
@@ -34,8 +35,16 @@ HORIZON_FRACTION = 0.1
 """gamma = 1 - 1 / (HORIZON_FRACTION * time limit): the discount's horizon is a tenth of an episode."""
 GAMMA_RANGE = (0.9, 0.999)
 MAX_TILINGS_DIMS = 4
-"""Each tiling adds 2^dims active cells (their cost per step): beyond 4 dimensions one tiling is kept."""
+"""The FCMAC: each tiling adds 2^dims active cells (their cost per step): beyond 4 dimensions one tiling is kept."""
 TILINGS = 4
+TILE_TILINGS = 8
+"""Tile coding reads one row per tiling whatever the dimensions: tile coding's usual 8 (Sutton & Barto 2nd
+ed., 9.5.4), on every task."""
+TILE_GRID = (4, 8)
+TILES_PER_TILING = 1296
+"""Tiles per dimension: the largest n in TILE_GRID with n^dims <= TILES_PER_TILING = 6^4 (8 up to 3-D,
+6 in 4-D, 4 from 5-D on). A tile is as wide as generalisation reaches, so more dimensions get wider tiles: the
+same budget of visits then meets each tile about as often (docs/gym.md's choice across the suite)."""
 PRODUCT_PARTS = ((3, 3), (2, 6))
 """(parts per dimension, up to this many action dimensions) of the ``product`` commands a d-D action
 (d >= 2) gets: 3 x 3 or 3 x 3 x 3 for d = 2, 3 (a low, a middle and a high value of every coordinate),
@@ -164,9 +173,16 @@ def derive_agent_config(cfg: Any, env: Any, agent_cfg: Any) -> tuple[Any, list[s
                       f"{cfg.warmup_episodes} random episodes visited (plus {BOUNDS_MARGIN:.0%} each side), "
                       "and clamps what lies outside: give AGENT.obs_low / obs_high to choose", stacklevel=2)
         notes.append("obs_low / obs_high from the warm-up rollout (unbounded space)")
-    if "tilings" in derive and low.shape[0] <= MAX_TILINGS_DIMS:
+    dims = low.shape[0]
+    if "tilings" in derive and agent_cfg.features == "tiles":
+        changes["tilings"] = TILE_TILINGS
+        notes.append(f"tilings = {TILE_TILINGS} (tile coding)")
+    elif "tilings" in derive and dims <= MAX_TILINGS_DIMS:
         changes["tilings"] = TILINGS
-        notes.append(f"tilings = {TILINGS} ({low.shape[0]} observation dimensions)")
+        notes.append(f"tilings = {TILINGS} ({dims} observation dimensions)")
+    if "grid" in derive and agent_cfg.features == "tiles":
+        changes["grid"] = (tile_grid(dims),) * dims
+        notes.append(f"grid = {tile_grid(dims)} tiles per dimension ({dims} observation dimensions)")
     act_dims = env.action_space.shape[0]
     parts = product_parts(act_dims)
     if "commands" in derive and parts:
@@ -174,6 +190,12 @@ def derive_agent_config(cfg: Any, env: Any, agent_cfg: Any) -> tuple[Any, list[s
         notes.append(f"commands = {parts} per dimension (command_layout product: {parts ** act_dims} commands "
                      f"over the {act_dims}-D action)")
     return dataclasses.replace(agent_cfg, **changes), notes
+
+
+def tile_grid(dims: int) -> int:
+    """Tiles per dimension of a ``dims``-D observation (TILES_PER_TILING)."""
+    low, high = TILE_GRID
+    return next((n for n in range(high, low, -1) if n ** dims <= TILES_PER_TILING), low)
 
 
 def product_parts(act_dims: int) -> int | None:
