@@ -1,8 +1,9 @@
-"""Two robots joined by a bar pass a gate: the PettingZoo parallel environment.
+"""Robots joined by a bar pass a gate: the PettingZoo parallel environment.
 
 :class:`BarCarryEnv` calls the task's rules (rvq.envs.bar_rules: :func:`bar_transition`,
-:func:`bar_step`, the observations and the start draw), which the compiled engine compiles
-too, and adds actions, infos and drawing around them.
+:func:`bar_step`, the observations and the start draw, or rvq.envs.bar_chain's for three or
+more robots), which the compiled engine compiles too, and adds actions, infos and drawing
+around them.
 """
 
 from __future__ import annotations
@@ -10,16 +11,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import gymnasium
 import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
-from rvq.config import check_finite, check_non_negative, check_positive, from_mapping
-from rvq.envs.bar_layouts import DEFAULT_LAYOUT, BarLayout, check_team_start, load_bar_layout, scaled_slave_start
+from rvq.config import from_mapping
+from rvq.envs.bar_chain import agent_names, chain_start, chain_starts, chain_step, check_chain_start, describe_robot
+from rvq.envs.bar_config import BarCarryConfig
+from rvq.envs.bar_layouts import BarLayout, check_team_start, load_bar_layout, scaled_slave_start
 from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this module's public names too)
     AGENTS, BAR_FAULTS, BAR_OBSTACLE, BAR_TOO_LONG, BAR_TOO_SHORT, MASTER, MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT,
     MASTER_UNDONE, SLAVE, SLAVE_ANSWERS, SLAVE_BUMP, SLAVE_OUT, SLAVE_UNDONE, START_TRIES, BarWorld, bar_step,
@@ -30,97 +32,7 @@ from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (i
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
 
-
-# --- configuration --------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class BarCarryConfig:
-    """Parameters of :class:`BarCarryEnv`; see its docstring for their meaning."""
-
-    layout: str = DEFAULT_LAYOUT
-    """A shipped layout name (``bar_gate``) or a layout TOML file."""
-    bar_min: float = 200.0
-    bar_max: float = 282.8427
-    bar_scale: float = 1.0
-    """Multiplies both bar limits: the paper's transfer test uses 1.5."""
-    master_step: float = 20.0
-    slave_step: float = 24.0
-    """Slightly above the master's, so the slave can catch up (Section IV)."""
-    goal_reward: float = 1.0
-    step_reward: float = -0.01
-    violation_reward: float = -0.1
-    max_cycles: int = 1000
-    """Truncation of a trial."""
-    start_noise: float = 0.0
-    """Each robot starts up to this far (uniformly, per coordinate) from its layout start (see reset)."""
-    heading_noise: float = 0.0
-    """Standard deviation, in radians, of Gaussian noise added to each heading."""
-    slave_observation: Literal["full", "relative"] = "full"
-    """``relative``: own position and the master's relative position (the paper's slave state)."""
-    gate_y: tuple[float, float] | None = None
-    """Range ``[low, high]`` of the gate centre's y, drawn at every reset (the wall is redrawn around
-    it); None, the default, keeps the layout's gate, the paper's task, and draws nothing."""
-    gate_width: tuple[float, float] | None = None
-    """Range ``[low, high]`` of the gate's width, drawn at every reset after the centre; None keeps
-    the layout's width. Either range turns the drawn gate on, and each robot then observes it."""
-    gate_y_held_out: tuple[float, float] | None = None
-    """A band of gate centres inside ``gate_y`` that training draws never take (the held-out positions)."""
-    gate_draw: Literal["train", "held_out"] = "train"
-    """``train`` draws centres from ``gate_y`` minus ``gate_y_held_out``; ``held_out`` from the band
-    alone (the evaluation on gates never seen in training)."""
-    gate_frame: bool = True
-    """With a drawn gate: each robot observes its height from the gate's centre instead of from the field's
-    floor, in place of its absolute y (so a gate seen at another height is the same state), and the gate's
-    height is not appended; a drawn width still is. False appends the gate's height relative to the robot
-    after its absolute position (held-out gates: 0.57 plain greedy success against 0.83 in the frame,
-    docs/reproduction.md). Without a drawn gate it changes nothing."""
-
-    def __post_init__(self) -> None:
-        for name in ("bar_min", "bar_max", "bar_scale", "master_step", "slave_step"):
-            check_positive(name, getattr(self, name))
-        if self.bar_max <= self.bar_min:
-            raise ConfigError(f"bar_max must exceed bar_min, got bar_min={self.bar_min}, bar_max={self.bar_max}")
-        for name in ("goal_reward", "step_reward", "violation_reward"):
-            check_finite(name, getattr(self, name))
-        for name in ("start_noise", "heading_noise"):
-            check_non_negative(name, getattr(self, name))
-        if isinstance(self.max_cycles, bool) or not isinstance(self.max_cycles, int) or self.max_cycles < 1:
-            raise ConfigError(f"max_cycles must be a positive integer, got {self.max_cycles!r}")
-        if self.slave_observation not in ("full", "relative"):
-            raise ConfigError(f"slave_observation must be 'full' or 'relative', got {self.slave_observation!r}")
-        for name in ("gate_y", "gate_width", "gate_y_held_out"):
-            _check_range(name, getattr(self, name))
-        if self.gate_width is not None and self.gate_width[0] <= 0:
-            raise ConfigError(f"gate_width must be positive, got {list(self.gate_width)}")
-        if self.gate_draw not in ("train", "held_out"):
-            raise ConfigError(f"gate_draw must be 'train' or 'held_out', got {self.gate_draw!r}")
-        held = self.gate_y_held_out
-        if held is not None:
-            y = self.gate_y
-            if y is None or not (y[0] <= held[0] and held[1] <= y[1]) or (held[0] - y[0]) + (y[1] - held[1]) <= 0:
-                raise ConfigError(f"gate_y_held_out {list(held)} must lie inside gate_y "
-                                  f"{list(y) if y is not None else None} and leave some of it to train on")
-        elif self.gate_draw == "held_out":
-            raise ConfigError("gate_draw = 'held_out' needs gate_y_held_out, the band to draw from")
-
-    @property
-    def draws_gate(self) -> bool:
-        """Whether a reset draws the gate (rvq.envs.bar_gates) rather than keeping the layout's."""
-        return self.gate_y is not None or self.gate_width is not None
-
-    @property
-    def compiled_loop(self) -> bool:
-        """Whether rvq.fast's compiled loops run this task: the layout's gate only (rvq.engine.runs)."""
-        return not self.draws_gate
-
-
-def _check_range(name: str, value) -> None:
-    if value is None:
-        return
-    if len(value) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value) \
-            or value[0] > value[1]:
-        raise ConfigError(f"{name} must be a range [low, high] of finite numbers with low <= high, got {list(value)}")
+__all__ = ["AGENTS", "MASTER", "SLAVE", "BarCarryConfig", "BarCarryEnv", "BarWorld"]
 
 
 # --- the environment ------------------------------------------------------------------
@@ -129,6 +41,9 @@ _MASTER_COLOUR = (31, 119, 180)
 _SLAVE_COLOUR = (230, 120, 20)
 _MASTER_TRAIL = (150, 190, 225)
 _SLAVE_TRAIL = (245, 195, 150)
+# the third robot on: the next colours of matplotlib's tab10, their trails halfway to white
+_MORE_COLOURS = ((44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75), (227, 119, 194), (127, 127, 127),
+                 (188, 189, 34), (23, 190, 207))
 _BAR_COLOUR = (30, 30, 30)
 _WALL_COLOUR = (90, 90, 90)
 _GOAL_COLOUR = (200, 235, 200)
@@ -154,6 +69,35 @@ class BarCarryEnv(ParallelEnv):
     ``infos[agent]["violation"]`` names it (``"out_of_field"``, ``"obstacle"``,
     ``"bar_obstacle"``, ``"bar_too_short"``, ``"bar_too_long"``, joined by ``+``) or is None.
 
+    ## More robots
+
+    ``n_robots = N >= 3`` makes the load a chain: ``robot_0`` (the master) leads, and each
+    ``robot_k`` holds link ``k``, a stretchable bar to ``robot_{k-1}`` with the same limits
+    ``[L_min, L_max]`` (the paper's 200 to 282.8427, times ``bar_scale``). A chain rather than
+    robots at the corners of a stretching polygon, because: each link is exactly the paper's
+    bar, so the paper's slave (a robot keeping one bar valid behind the robot it follows)
+    carries over to every link, and a team of N is N - 1 master-slave pairs in a row; the
+    chain can thread the paper's gate (100 wide, narrower than the shortest link, so every
+    link must turn to pass, as the bar does), whereas a triangle whose sides keep those
+    limits is at least 141.42 wide in every direction and would need its own, wider gate
+    (the smallest altitude over side lengths in the limits, by Heron's formula); and for
+    N >= 4 the sides do not fix a polygon's shape (it can fold flat or cross itself), so the
+    corners would need limits the paper does not give. So the gate stays the layout's for any
+    N: sized for the load's narrowest cross-section, a link held along +x. A drawn gate
+    (below) works for any N.
+
+    The rules (rvq.envs.bar_chain) extend the paper's: a robot's own move is refused as
+    before; then links are checked from the master outward, and a faulty link undoes its
+    follower's move, or, when the follower stood still, its leader's (the master leads, so
+    the chain gives way at the tail first). Robot ``k >= 1`` observes, is rewarded and
+    answers for link ``k`` as the slave does for the bar, with ``robot_{k-1}`` in the
+    master's place; the master's observation and reward are the paper's. The episode
+    terminates when every robot is past the wall and the master is in the goal. The start is
+    a zigzag: even robots on the master's start row, odd ones on the slave's, each
+    ``chain_stagger`` further back in x than the one before, the last at the master's start
+    x (at most 8 robots fit before the paper's gate at the default stagger). ``N = 2`` is
+    the paper's task, bit for bit, the rules of rvq.envs.bar_rules.
+
     ## Observation Space
 
     ``Box(-1, 1, float32)``, per agent:
@@ -165,7 +109,8 @@ class BarCarryEnv(ParallelEnv):
       ``slave_observation="relative"`` drops the length (shape ``(4,)``): the paper's slave
       state is its position plus the master's relative position.
 
-    Raw field coordinates are in ``infos[agent]["position"]``, the bar length in ``"bar_length"``.
+    Raw field coordinates are in ``infos[agent]["position"]``, the bar length in ``"bar_length"``
+    (with more robots, the length of the agent's link; the master's is link 1's).
 
     ## Action Space
 
@@ -192,7 +137,8 @@ class BarCarryEnv(ParallelEnv):
     robot is moved by a uniform offset in ``[-start_noise, start_noise]`` per coordinate,
     redrawn until the start is valid (up to 100 draws, then the noiseless start).
     ``reset(options={"master_start": (x, y), "slave_start": (x, y)})`` overrides the
-    (noiseless) starts; other option keys are ignored.
+    (noiseless) starts, ``{"starts": [(x, y), ...]}`` the N starts of a chain; other option
+    keys are ignored.
 
     ## Drawn gate
 
@@ -214,14 +160,14 @@ class BarCarryEnv(ParallelEnv):
 
     ## Episode End
 
-    Terminated (both agents) when both robots are past the wall (``x > gate.x1``) and the
+    Terminated (every agent) when every robot is past the wall (``x > gate.x1``) and the
     master is inside the goal region. Truncated (both) after ``max_cycles`` steps.
 
     ## Arguments
 
     ``bar_carry_v0.parallel_env(render_mode=None, **kwargs)`` with the fields of
     :class:`BarCarryConfig`: ``layout`` (a shipped layout name such as ``"bar_gate"`` or
-    a TOML path), ``bar_min=200``, ``bar_max=282.8427``, ``bar_scale=1`` (the paper's
+    a TOML path), ``n_robots=2``, ``chain_stagger=40``, ``bar_min=200``, ``bar_max=282.8427``, ``bar_scale=1`` (the paper's
     transfer test uses 1.5), ``master_step=20``, ``slave_step=24``, ``goal_reward=1``,
     ``step_reward=-0.01``, ``violation_reward=-0.1``, ``max_cycles=1000``,
     ``start_noise=0``, ``heading_noise=0`` (standard deviation in radians of Gaussian noise
@@ -243,9 +189,15 @@ class BarCarryEnv(ParallelEnv):
         self.bar_min = cfg.bar_min * cfg.bar_scale
         self.bar_max = cfg.bar_max * cfg.bar_scale
         self._max_cycles = cfg.max_cycles
+        self.n_robots = n = cfg.n_robots
         self.master_start: Point = self.layout.master_start
         self.slave_start: Point = scaled_slave_start(self.layout, cfg.bar_scale)
-        check_team_start(self.layout, self.master_start, self.slave_start, self.bar_min, self.bar_max)
+        if n == 2:
+            self.starts: tuple[Point, ...] = (self.master_start, self.slave_start)
+            check_team_start(self.layout, self.master_start, self.slave_start, self.bar_min, self.bar_max)
+        else:
+            self.starts = chain_starts(self.layout, self.slave_start, n, cfg.chain_stagger)
+            check_chain_start(self.layout, self.starts, self.bar_min, self.bar_max)
         self.obstacle_array = np.array([[o.x0, o.y0, o.x1, o.y1] for o in self.layout.obstacles], dtype=np.float64).reshape(-1, 4)
         gate = self.layout.gate
         self.gate_centre, self.gate_width = 0.5 * (gate.y0 + gate.y1), gate.y1 - gate.y0
@@ -261,21 +213,25 @@ class BarCarryEnv(ParallelEnv):
             gate_dims = gate_observations(width_range[0], width_range[1], cfg.gate_frame)
         self._world = self.world().plain()
 
-        self.possible_agents = list(AGENTS)
+        self.possible_agents = list(agent_names(n))
         self.agents: list[str] = []
         self._base_slave_dim = 5 if cfg.slave_observation == "full" else 4
         self._master_dim, self._slave_dim = 2 + gate_dims, self._base_slave_dim + gate_dims
         self._observation_spaces = {
-            MASTER: gymnasium.spaces.Box(-1.0, 1.0, (self._master_dim,), np.float32),
-            SLAVE: gymnasium.spaces.Box(-1.0, 1.0, (self._slave_dim,), np.float32),
+            a: gymnasium.spaces.Box(-1.0, 1.0, (self._master_dim if k == 0 else self._slave_dim,), np.float32)
+            for k, a in enumerate(self.possible_agents)
         }
-        self._action_spaces = {a: gymnasium.spaces.Box(-1.0, 1.0, (1,), np.float32) for a in AGENTS}
+        self._action_spaces = {a: gymnasium.spaces.Box(-1.0, 1.0, (1,), np.float32) for a in self.possible_agents}
 
         self.np_random: np.random.Generator | None = None
         self.np_random_seed: int | None = None
         self.num_steps = 0
-        (self._mx, self._my), (self._sx, self._sy) = self.master_start, self.slave_start
-        self._trails: tuple[list[Point], list[Point]] = ([], [])
+        self._pos = np.array(self.starts, dtype=np.float64)  # (n, 2): the rules' form of the team
+        # the chain rules' buffers (two robots step bar_step on plain floats instead)
+        self._prev, self._fractions, self._headings = np.zeros((n, 2)), np.zeros(n), np.zeros(n)
+        self._flags, self._faults = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self._rewards = np.zeros(n)
+        self._trails: tuple[list[Point], ...] = tuple([] for _ in range(n))
         self._viewer: dict = {}
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
@@ -285,9 +241,9 @@ class BarCarryEnv(ParallelEnv):
         return self._action_spaces[agent]
 
     @property
-    def positions(self) -> tuple[Point, Point]:
-        """Master and slave positions in field units."""
-        return (self._mx, self._my), (self._sx, self._sy)
+    def positions(self) -> tuple[Point, ...]:
+        """Every robot's position in field units, master first (master and slave for two robots)."""
+        return tuple((x, y) for x, y in self._pos.tolist())
 
     @property
     def max_cycles(self) -> int:
@@ -302,21 +258,29 @@ class BarCarryEnv(ParallelEnv):
 
     @property
     def bar_length(self) -> float:
-        return math.hypot(self._mx - self._sx, self._my - self._sy)
+        """The bar's length; with more robots, link 1's (between the master and ``robot_1``)."""
+        return self.link_lengths[0]
+
+    @property
+    def link_lengths(self) -> tuple[float, ...]:
+        """Each link's length, link 1 (master to ``robot_1``) first; two robots have the bar only."""
+        p = self._pos.tolist()
+        return tuple(math.hypot(p[k - 1][0] - p[k][0], p[k - 1][1] - p[k][1]) for k in range(1, len(p)))
 
     def world(self) -> BarWorld:
         """This environment's geometry and parameters as the rules read them, rectangles as float64 arrays.
 
         What the compiled engine (rvq.fast) and the native vector environment
-        (rvq.vector) step; a fresh copy each call.
+        (rvq.vector) step; a fresh copy each call. With more robots, ``master_start`` and
+        ``slave_start`` are robots 0 and 1's: the chain's starts are :attr:`starts`.
         """
         cfg, layout = self.config, self.layout
         f, g = layout.field, layout.goal
+        (msx, msy), (ssx, ssy) = self.starts[0], self.starts[1]
         return BarWorld(
             field=np.array([f.x0, f.y0, f.x1, f.y1], dtype=np.float64), obstacles=self.obstacle_array.copy(),
             goal=np.array([g.x0, g.y0, g.x1, g.y1], dtype=np.float64), finish_x=float(layout.finish_x),
-            master_start_x=float(self.master_start[0]), master_start_y=float(self.master_start[1]),
-            slave_start_x=float(self.slave_start[0]), slave_start_y=float(self.slave_start[1]),
+            master_start_x=float(msx), master_start_y=float(msy), slave_start_x=float(ssx), slave_start_y=float(ssy),
             master_step=float(cfg.master_step), slave_step=float(cfg.slave_step),
             bar_min=float(self.bar_min), bar_max=float(self.bar_max), goal_reward=float(cfg.goal_reward),
             step_reward=float(cfg.step_reward), violation_reward=float(cfg.violation_reward),
@@ -332,22 +296,27 @@ class BarCarryEnv(ParallelEnv):
             self.np_random, self.np_random_seed = seeding.np_random(seed)
         if self._gate_draw is not None:  # before the start, whose check reads the wall
             self._place_gate(*draw_gate(self._gate_draw, self.np_random))
-        master, slave = self._start(options or {})
-        (self._mx, self._my), (self._sx, self._sy) = master, slave
-        self.agents = list(AGENTS)
+        self._start(options or {})
+        self.agents = list(self.possible_agents)
         self.num_steps = 0
-        self._trails = ([master], [slave])
-        infos = {a: self._info(a, None) for a in AGENTS}
+        self._trails = tuple([p] for p in self.positions)
+        infos = {a: self._info(k, None) for k, a in enumerate(self.possible_agents)}
         if self.render_mode == "human":
             self.render()
         return self._observations(), infos
 
-    def start_of(self, options: Mapping[str, Any] | None) -> tuple[Point, Point]:
-        """The noiseless start (master, slave) that ``reset(options=options)`` draws around, the options checked."""
+    def start_of(self, options: Mapping[str, Any] | None) -> tuple[Point, ...]:
+        """The noiseless start (master, slave, ...) that ``reset(options=options)`` draws around, the options checked."""
         options = {} if options is None else options
         if not isinstance(options, Mapping):
             raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
         # other keys pass: PettingZoo's api_test resets with an option no environment knows
+        if self.n_robots > 2:
+            if "starts" not in options:
+                return self.starts
+            points = _option_points(options["starts"], self.n_robots)
+            check_chain_start(self.layout, points, self.bar_min, self.bar_max)
+            return points
         master = _option_point(options, "master_start", self.master_start)
         slave = _option_point(options, "slave_start", self.slave_start)
         check_team_start(self.layout, master, slave, self.bar_min, self.bar_max)
@@ -366,32 +335,46 @@ class BarCarryEnv(ParallelEnv):
         g = self.layout.gate
         return Rect(g.x0, self.gate_centre - 0.5 * self.gate_width, g.x1, self.gate_centre + 0.5 * self.gate_width)
 
-    def _start(self, options: Mapping[str, Any]) -> tuple[Point, Point]:
-        master, slave = self.start_of(options)
-        mx, my, sx, sy = team_start(self._world, self.np_random, master[0], master[1], slave[0], slave[1])
-        return (mx, my), (sx, sy)
+    def _start(self, options: Mapping[str, Any]) -> None:
+        starts = self.start_of(options)
+        if self.n_robots == 2:
+            (mx, my), (sx, sy) = starts
+            self._pos[:] = np.reshape(team_start(self._world, self.np_random, mx, my, sx, sy), (2, 2))
+        else:
+            chain_start(self._world, self.np_random, np.array(starts, dtype=np.float64), self._pos)
 
     def step(self, actions: Mapping[str, Any]):
         if not self.agents:
             raise RvqError("step() called on a finished episode; call reset() first")
-        unknown = [a for a in actions if a not in AGENTS]
+        unknown = [a for a in actions if a not in self.possible_agents]
         if unknown:
-            raise ActionError(f"action given for unknown agent {unknown[0]!r} (agents: {', '.join(AGENTS)})")
-        (self._mx, self._my, self._sx, self._sy, flags, master_reward, slave_reward, terminated,
-         truncated) = bar_step(self._world, self.np_random, self._mx, self._my, self._sx, self._sy, self.num_steps,
-                               _action_value(MASTER, actions), _action_value(SLAVE, actions))
+            raise ActionError(f"action given for unknown agent {unknown[0]!r} (agents: {', '.join(self.possible_agents)})")
+        values = [_action_value(a, actions) for a in self.possible_agents]
+        if self.n_robots == 2:
+            (mx, my), (sx, sy) = self.positions
+            (mx, my, sx, sy, flags, master_reward, slave_reward, terminated,
+             truncated) = bar_step(self._world, self.np_random, mx, my, sx, sy, self.num_steps, values[0], values[1])
+            self._pos[:] = ((mx, my), (sx, sy))
+            violations = [describe_violation(flags, MASTER), describe_violation(flags, SLAVE)]
+            reward_values = [master_reward, slave_reward]
+        else:
+            self._fractions[:] = values
+            terminated, truncated = chain_step(self._world, self.np_random, self._pos, self._prev, self.num_steps,
+                                               self._fractions, self._headings, self._flags, self._faults, self._rewards)
+            terminated, truncated = bool(terminated), bool(truncated)
+            violations = [describe_robot(f) for f in self._flags.tolist()]
+            reward_values = self._rewards.tolist()
         self.num_steps += 1
         if self.render_mode is not None:
-            self._trails[0].append((self._mx, self._my))
-            self._trails[1].append((self._sx, self._sy))
+            for trail, point in zip(self._trails, self.positions):
+                trail.append(point)
 
-        master_violation = describe_violation(flags, MASTER)
-        slave_violation = describe_violation(flags, SLAVE)
+        agents = self.possible_agents
         observations = self._observations()
-        rewards = {MASTER: master_reward, SLAVE: slave_reward}
-        terminations = {MASTER: terminated, SLAVE: terminated}
-        truncations = {MASTER: truncated, SLAVE: truncated}
-        infos = {MASTER: self._info(MASTER, master_violation), SLAVE: self._info(SLAVE, slave_violation)}
+        rewards = dict(zip(agents, reward_values))
+        terminations = {a: terminated for a in agents}
+        truncations = {a: truncated for a in agents}
+        infos = {a: self._info(k, violations[k]) for k, a in enumerate(agents)}
         if terminated or truncated:
             self.agents = []
         if self.render_mode == "human":
@@ -399,20 +382,26 @@ class BarCarryEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _observations(self) -> dict[str, np.ndarray]:
-        master, slave = np.empty(self._master_dim, dtype=np.float32), np.empty(self._slave_dim, dtype=np.float32)
-        observe_master(self._world, self._mx, self._my, master)
-        observe_slave(self._world, self._mx, self._my, self._sx, self._sy, slave)
-        d = self._gate_draw
-        if d is not None:  # each robot sees the gate relative to itself
-            w, frame = self._world, self.config.gate_frame
-            for obs, y, base in ((master, self._my, 2), (slave, self._sy, self._base_slave_dim)):
-                observe_gate(obs, 1 if frame else base, base if frame else base + 1, y, self.gate_centre,
+        p, w, d = self._pos.tolist(), self._world, self._gate_draw
+        observations = {}
+        for k, agent in enumerate(self.possible_agents):
+            if k == 0:
+                obs, base = np.empty(self._master_dim, dtype=np.float32), 2
+                observe_master(w, p[0][0], p[0][1], obs)
+            else:
+                obs, base = np.empty(self._slave_dim, dtype=np.float32), self._base_slave_dim
+                observe_slave(w, p[k - 1][0], p[k - 1][1], p[k][0], p[k][1], obs)
+            if d is not None:  # each robot sees the gate relative to itself
+                frame = self.config.gate_frame
+                observe_gate(obs, 1 if frame else base, base if frame else base + 1, p[k][1], self.gate_centre,
                              self.gate_width, w.y_scale, d.width_low, d.width_high)
-        return {MASTER: master, SLAVE: slave}
+            observations[agent] = obs
+        return observations
 
-    def _info(self, agent: str, violation: str | None) -> dict[str, Any]:
-        x, y = (self._mx, self._my) if agent == MASTER else (self._sx, self._sy)
-        info = {"violation": violation, "position": (x, y), "bar_length": self.bar_length, "past_wall": x > self.layout.finish_x}
+    def _info(self, k: int, violation: str | None) -> dict[str, Any]:
+        x, y = self._pos[k].tolist()
+        info = {"violation": violation, "position": (x, y), "bar_length": self.link_lengths[max(k, 1) - 1],
+                "past_wall": x > self.layout.finish_x}
         if self._gate_draw is not None:
             info["gate"] = (self.gate_centre, self.gate_width)
         return info
@@ -434,13 +423,15 @@ class BarCarryEnv(ParallelEnv):
         canvas.rect(self.layout.goal, _GOAL_COLOUR)
         for o in self.obstacle_array:  # the current wall, which a drawn gate moves
             canvas.rect(Rect(*(float(v) for v in o)), _WALL_COLOUR)
-        master_trail, slave_trail = self._trails
-        if len(master_trail) > 1:
-            canvas.polyline(master_trail, _MASTER_TRAIL, width=2)
-            canvas.polyline(slave_trail, _SLAVE_TRAIL, width=2)
-        canvas.line((self._mx, self._my), (self._sx, self._sy), _BAR_COLOUR, width=3)
-        canvas.disc((self._sx, self._sy), _ROBOT_RADIUS_DRAWN, _SLAVE_COLOUR)
-        canvas.disc((self._mx, self._my), _ROBOT_RADIUS_DRAWN, _MASTER_COLOUR)
+        colours = [robot_colours(k) for k in range(self.n_robots)]
+        if len(self._trails[0]) > 1:
+            for trail, (_, trail_colour) in zip(self._trails, colours):
+                canvas.polyline(trail, trail_colour, width=2)
+        points = self.positions
+        for k in range(1, len(points)):
+            canvas.line(points[k - 1], points[k], _BAR_COLOUR, width=3)
+        for k in reversed(range(len(points))):  # the master on top, as with two robots
+            canvas.disc(points[k], _ROBOT_RADIUS_DRAWN, colours[k][0])
         return canvas.to_array()
 
     def close(self) -> None:
@@ -475,3 +466,21 @@ def _option_point(options: Mapping[str, Any], key: str, default: Point) -> Point
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ConfigError(f"reset option {key} must be finite, got {value!r}")
     return (x, y)
+
+
+def _option_points(value: Any, n_robots: int) -> tuple[Point, ...]:
+    try:
+        points = tuple((float(x), float(y)) for x, y in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"reset option starts must be {n_robots} pairs of numbers (x, y), got {value!r}") from None
+    if len(points) != n_robots or not all(math.isfinite(v) for p in points for v in p):
+        raise ConfigError(f"reset option starts must be {n_robots} finite pairs (x, y), got {value!r}")
+    return points
+
+
+def robot_colours(k: int) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    """Robot ``k``'s colour and its trail's, as :class:`BarCarryEnv` draws them."""
+    if k < 2:
+        return ((_MASTER_COLOUR, _MASTER_TRAIL), (_SLAVE_COLOUR, _SLAVE_TRAIL))[k]
+    colour = _MORE_COLOURS[(k - 2) % len(_MORE_COLOURS)]
+    return colour, tuple((c + 255) // 2 for c in colour)

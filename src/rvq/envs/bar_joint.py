@@ -4,12 +4,16 @@ Gymnasium id ``rvq/BarCarryJoint-v0``. The action is ``[master, slave]`` (each t
 heading command of :class:`rvq.envs.bar_carry.BarCarryEnv`), the observation the two
 agents' observations concatenated (master first: 2 + 5 values, or 2 + 4 with
 ``slave_observation="relative"``) and the reward ``master + slave_reward_weight * slave``.
+With ``n_robots = N``, the action is the N robots' in chain order, the observation their
+N observations concatenated (2 + 5 (N - 1) values) and the reward the master's plus
+``slave_reward_weight`` times the mean of the other robots' (the slave's alone for N = 2).
 ``info`` holds each agent's info under its name and ``is_success`` (the episode ended in
 the goal), which Stable-Baselines3 logs as a success rate. Truncation at ``max_cycles``
 comes from the wrapped environment, so the registration needs no ``max_episode_steps``.
 
 :func:`step_teams` is the rule the native vector environment (rvq.vector.bar) steps
-``n`` of these with, in plain Python or compiled (rvq.fast.rules).
+``n`` of these with, in plain Python or compiled (rvq.fast.rules); with more robots it steps
+them with :func:`rvq.envs.bar_chain.step_chains`, in plain Python.
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ import numpy as np
 
 from rvq.config import check_finite
 from rvq.envs.bar_carry import BarCarryEnv
-from rvq.envs.bar_rules import AGENTS, MASTER, SLAVE, bar_step, observe_master, observe_slave, team_start
+from rvq.envs.bar_chain import step_chains  # noqa: F401  (imported here so that rvq.fast.rules reaches its rules)
+from rvq.envs.bar_rules import MASTER, bar_step, observe_master, observe_slave, team_start
 from rvq.errors import ActionError
 from rvq.rule import rule
 from rvq.units.numerics import generator_at, hypot
@@ -37,10 +42,10 @@ class BarCarryJointEnv(gymnasium.Env):
         self.slave_reward_weight = float(slave_reward_weight)
         self.team = BarCarryEnv(render_mode=render_mode, **kwargs)
         self.render_mode = render_mode
-        master_dim = self.team.observation_space(MASTER).shape[0]
-        slave_dim = self.team.observation_space(SLAVE).shape[0]
-        self.observation_space = gymnasium.spaces.Box(-1.0, 1.0, (master_dim + slave_dim,), np.float32)
-        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (len(AGENTS),), np.float32)
+        self.robots = tuple(self.team.possible_agents)
+        width = sum(self.team.observation_space(a).shape[0] for a in self.robots)
+        self.observation_space = gymnasium.spaces.Box(-1.0, 1.0, (width,), np.float32)
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (len(self.robots),), np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         observations, infos = self.team.reset(seed=seed, options=options)
@@ -52,18 +57,21 @@ class BarCarryJointEnv(gymnasium.Env):
         try:
             values = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):  # a string, a dict, a ragged list: not two numbers
-            raise ActionError(f"joint action must be two numbers [master, slave], got {action!r}") from None
-        if values.shape != (len(AGENTS),):
-            raise ActionError(f"joint action must have shape (2,) [master, slave], got shape {values.shape}")
-        master_action, slave_action = values.tolist()
-        observations, rewards, terminations, truncations, infos = self.team.step({MASTER: master_action, SLAVE: slave_action})
-        reward = rewards[MASTER] + self.slave_reward_weight * rewards[SLAVE]
+            raise ActionError(f"joint action must be {len(self.robots)} numbers, one heading a robot (master first), "
+                              f"got {action!r}") from None
+        if values.shape != (len(self.robots),):
+            raise ActionError(f"joint action must have shape ({len(self.robots)},), one heading a robot (master first), "
+                              f"got shape {values.shape}")
+        observations, rewards, terminations, truncations, infos = self.team.step(dict(zip(self.robots, values.tolist())))
+        total = 0.0
+        for agent in self.robots[1:]:  # step_chains' sum, in its order
+            total += rewards[agent]
+        reward = rewards[MASTER] + self.slave_reward_weight * (total / (len(self.robots) - 1))
         terminated = terminations[MASTER]
         return self._joint(observations), reward, terminated, truncations[MASTER], self._joint_info(infos, success=terminated)
 
-    @staticmethod
-    def _joint(observations: dict[str, np.ndarray]) -> np.ndarray:
-        return np.concatenate([observations[MASTER], observations[SLAVE]])
+    def _joint(self, observations: dict[str, np.ndarray]) -> np.ndarray:
+        return np.concatenate([observations[a] for a in self.robots])
 
     @staticmethod
     def _joint_info(infos: dict[str, dict], success: bool) -> dict[str, Any]:

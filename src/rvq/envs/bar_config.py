@@ -1,0 +1,107 @@
+"""The bar task's parameters: :class:`BarCarryConfig`, read by :class:`rvq.envs.bar_carry.BarCarryEnv`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from rvq.config import check_finite, check_non_negative, check_positive
+from rvq.envs.bar_layouts import DEFAULT_LAYOUT
+from rvq.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class BarCarryConfig:
+    """Parameters of :class:`BarCarryEnv`; see its docstring for their meaning."""
+
+    layout: str = DEFAULT_LAYOUT
+    """A shipped layout name (``bar_gate``) or a layout TOML file."""
+    n_robots: int = 2
+    """Robots in the team: 2 is the paper's bar; 3 or more hold a chain of links, each one such bar."""
+    chain_stagger: float = 40.0
+    """With 3 or more robots: how far (in x) each robot starts behind the one before it."""
+    bar_min: float = 200.0
+    bar_max: float = 282.8427
+    bar_scale: float = 1.0
+    """Multiplies both bar limits: the paper's transfer test uses 1.5."""
+    master_step: float = 20.0
+    slave_step: float = 24.0
+    """Slightly above the master's, so the slave can catch up (Section IV)."""
+    goal_reward: float = 1.0
+    step_reward: float = -0.01
+    violation_reward: float = -0.1
+    max_cycles: int = 1000
+    """Truncation of a trial."""
+    start_noise: float = 0.0
+    """Each robot starts up to this far (uniformly, per coordinate) from its layout start (see reset)."""
+    heading_noise: float = 0.0
+    """Standard deviation, in radians, of Gaussian noise added to each heading."""
+    slave_observation: Literal["full", "relative"] = "full"
+    """``relative``: own position and the master's relative position (the paper's slave state)."""
+    gate_y: tuple[float, float] | None = None
+    """Range ``[low, high]`` of the gate centre's y, drawn at every reset (the wall is redrawn around
+    it); None, the default, keeps the layout's gate, the paper's task, and draws nothing."""
+    gate_width: tuple[float, float] | None = None
+    """Range ``[low, high]`` of the gate's width, drawn at every reset after the centre; None keeps
+    the layout's width. Either range turns the drawn gate on, and each robot then observes it."""
+    gate_y_held_out: tuple[float, float] | None = None
+    """A band of gate centres inside ``gate_y`` that training draws never take (the held-out positions)."""
+    gate_draw: Literal["train", "held_out"] = "train"
+    """``train`` draws centres from ``gate_y`` minus ``gate_y_held_out``; ``held_out`` from the band
+    alone (the evaluation on gates never seen in training)."""
+    gate_frame: bool = True
+    """With a drawn gate: each robot observes its height from the gate's centre instead of from the field's
+    floor, in place of its absolute y (so a gate seen at another height is the same state), and the gate's
+    height is not appended; a drawn width still is. False appends the gate's height relative to the robot
+    after its absolute position (held-out gates: 0.57 plain greedy success against 0.83 in the frame,
+    docs/reproduction.md). Without a drawn gate it changes nothing."""
+
+    def __post_init__(self) -> None:
+        for name in ("bar_min", "bar_max", "bar_scale", "master_step", "slave_step"):
+            check_positive(name, getattr(self, name))
+        if self.bar_max <= self.bar_min:
+            raise ConfigError(f"bar_max must exceed bar_min, got bar_min={self.bar_min}, bar_max={self.bar_max}")
+        for name in ("goal_reward", "step_reward", "violation_reward"):
+            check_finite(name, getattr(self, name))
+        for name in ("start_noise", "heading_noise"):
+            check_non_negative(name, getattr(self, name))
+        if isinstance(self.n_robots, bool) or not isinstance(self.n_robots, int) or self.n_robots < 2:
+            raise ConfigError(f"n_robots must be an integer of at least 2, got {self.n_robots!r}")
+        check_non_negative("chain_stagger", self.chain_stagger)
+        if isinstance(self.max_cycles, bool) or not isinstance(self.max_cycles, int) or self.max_cycles < 1:
+            raise ConfigError(f"max_cycles must be a positive integer, got {self.max_cycles!r}")
+        if self.slave_observation not in ("full", "relative"):
+            raise ConfigError(f"slave_observation must be 'full' or 'relative', got {self.slave_observation!r}")
+        for name in ("gate_y", "gate_width", "gate_y_held_out"):
+            _check_range(name, getattr(self, name))
+        if self.gate_width is not None and self.gate_width[0] <= 0:
+            raise ConfigError(f"gate_width must be positive, got {list(self.gate_width)}")
+        if self.gate_draw not in ("train", "held_out"):
+            raise ConfigError(f"gate_draw must be 'train' or 'held_out', got {self.gate_draw!r}")
+        held = self.gate_y_held_out
+        if held is not None:
+            y = self.gate_y
+            if y is None or not (y[0] <= held[0] and held[1] <= y[1]) or (held[0] - y[0]) + (y[1] - held[1]) <= 0:
+                raise ConfigError(f"gate_y_held_out {list(held)} must lie inside gate_y "
+                                  f"{list(y) if y is not None else None} and leave some of it to train on")
+        elif self.gate_draw == "held_out":
+            raise ConfigError("gate_draw = 'held_out' needs gate_y_held_out, the band to draw from")
+
+    @property
+    def draws_gate(self) -> bool:
+        """Whether a reset draws the gate (rvq.envs.bar_gates) rather than keeping the layout's."""
+        return self.gate_y is not None or self.gate_width is not None
+
+    @property
+    def compiled_loop(self) -> bool:
+        """Whether rvq.fast's compiled loops run this task: the layout's gate only (rvq.engine.runs)."""
+        return not self.draws_gate
+
+
+def _check_range(name: str, value) -> None:
+    if value is None:
+        return
+    if len(value) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value) \
+            or value[0] > value[1]:
+        raise ConfigError(f"{name} must be a range [low, high] of finite numbers with low <= high, got {list(value)}")
