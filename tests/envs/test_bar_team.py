@@ -223,7 +223,7 @@ def test_the_drawn_gate_for_a_team():
 
 
 def test_render_draws_every_robot_and_every_link():
-    from rvq.envs.bar_carry import robot_colours
+    from rvq.envs.bar_drawing import robot_colours
 
     env = BarCarryEnv(n_robots=6, render_mode="rgb_array")
     env.reset(seed=0)

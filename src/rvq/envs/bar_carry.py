@@ -21,6 +21,8 @@ from pettingzoo import ParallelEnv
 from rvq.config import from_mapping
 from rvq.envs.bar_chain import agent_names, chain_start, chain_starts, chain_step, check_chain_start, describe_robot
 from rvq.envs.bar_config import BarCarryConfig
+from rvq.envs.bar_drawing import draw_team
+from rvq.envs.bar_inputs import action_value, option_point, option_points
 from rvq.envs.bar_layouts import BarLayout, check_team_start, load_bar_layout, scaled_slave_start
 from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this module's public names too)
     AGENTS, BAR_FAULTS, BAR_OBSTACLE, BAR_TOO_LONG, BAR_TOO_SHORT, MASTER, MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT,
@@ -29,25 +31,11 @@ from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this mo
 )
 from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
 from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (its home before geometry)
-from rvq.envs.render import Canvas, close_human, show_human
+from rvq.envs.render import close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
-
-__all__ = ["AGENTS", "MASTER", "SLAVE", "BarCarryConfig", "BarCarryEnv", "BarWorld"]
 
 
 # --- the environment ------------------------------------------------------------------
-
-_MASTER_COLOUR = (31, 119, 180)
-_SLAVE_COLOUR = (230, 120, 20)
-_MASTER_TRAIL = (150, 190, 225)
-_SLAVE_TRAIL = (245, 195, 150)
-# the third robot on: the next colours of matplotlib's tab10, their trails halfway to white
-_MORE_COLOURS = ((44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75), (227, 119, 194), (127, 127, 127),
-                 (188, 189, 34), (23, 190, 207))
-_BAR_COLOUR = (30, 30, 30)
-_WALL_COLOUR = (90, 90, 90)
-_GOAL_COLOUR = (200, 235, 200)
-_ROBOT_RADIUS_DRAWN = 9.0  # field units; robots are points for collisions, discs only on screen
 
 
 class BarCarryEnv(ParallelEnv):
@@ -314,11 +302,11 @@ class BarCarryEnv(ParallelEnv):
         if self.n_robots > 2:
             if "starts" not in options:
                 return self.starts
-            points = _option_points(options["starts"], self.n_robots)
+            points = option_points(options["starts"], self.n_robots)
             check_chain_start(self.layout, points, self.bar_min, self.bar_max)
             return points
-        master = _option_point(options, "master_start", self.master_start)
-        slave = _option_point(options, "slave_start", self.slave_start)
+        master = option_point(options, "master_start", self.master_start)
+        slave = option_point(options, "slave_start", self.slave_start)
         check_team_start(self.layout, master, slave, self.bar_min, self.bar_max)
         return master, slave
 
@@ -349,7 +337,7 @@ class BarCarryEnv(ParallelEnv):
         unknown = [a for a in actions if a not in self.possible_agents]
         if unknown:
             raise ActionError(f"action given for unknown agent {unknown[0]!r} (agents: {', '.join(self.possible_agents)})")
-        values = [_action_value(a, actions) for a in self.possible_agents]
+        values = [action_value(a, actions) for a in self.possible_agents]
         if self.n_robots == 2:
             (mx, my), (sx, sy) = self.positions
             (mx, my, sx, sy, flags, master_reward, slave_reward, terminated,
@@ -412,75 +400,11 @@ class BarCarryEnv(ParallelEnv):
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
-        frame = self._draw()
+        frame = draw_team(self.layout, self.obstacle_array, self._trails, self.positions)
         if self.render_mode == "rgb_array":
             return frame
         show_human(frame, self._viewer)
         return None
 
-    def _draw(self) -> np.ndarray:
-        canvas = Canvas(self.layout.field)
-        canvas.rect(self.layout.goal, _GOAL_COLOUR)
-        for o in self.obstacle_array:  # the current wall, which a drawn gate moves
-            canvas.rect(Rect(*(float(v) for v in o)), _WALL_COLOUR)
-        colours = [robot_colours(k) for k in range(self.n_robots)]
-        if len(self._trails[0]) > 1:
-            for trail, (_, trail_colour) in zip(self._trails, colours):
-                canvas.polyline(trail, trail_colour, width=2)
-        points = self.positions
-        for k in range(1, len(points)):
-            canvas.line(points[k - 1], points[k], _BAR_COLOUR, width=3)
-        for k in reversed(range(len(points))):  # the master on top, as with two robots
-            canvas.disc(points[k], _ROBOT_RADIUS_DRAWN, colours[k][0])
-        return canvas.to_array()
-
     def close(self) -> None:
         close_human(self._viewer)
-
-
-def _action_value(agent: str, actions: Mapping[str, Any]) -> float:
-    """``agent``'s action as a float (the heading in fractions of pi), refusing malformed input."""
-    if agent not in actions:
-        raise ActionError(f"no action given for {agent}")
-    action = actions[agent]
-    try:
-        values = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ActionError(f"action for {agent} must be a number or an array of shape (1,), got {action!r}") from None
-    if values.size != 1 or values.ndim > 1:
-        raise ActionError(f"action for {agent} must have shape (1,), got shape {values.shape}")
-    value = float(values.reshape(-1)[0])
-    if not math.isfinite(value):
-        raise ActionError(f"action for {agent} is not finite: {value}")
-    return value
-
-
-def _option_point(options: Mapping[str, Any], key: str, default: Point) -> Point:
-    if key not in options:
-        return default
-    value = options[key]
-    try:
-        x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"reset option {key} must be a pair of numbers (x, y), got {value!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ConfigError(f"reset option {key} must be finite, got {value!r}")
-    return (x, y)
-
-
-def _option_points(value: Any, n_robots: int) -> tuple[Point, ...]:
-    try:
-        points = tuple((float(x), float(y)) for x, y in value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"reset option starts must be {n_robots} pairs of numbers (x, y), got {value!r}") from None
-    if len(points) != n_robots or not all(math.isfinite(v) for p in points for v in p):
-        raise ConfigError(f"reset option starts must be {n_robots} finite pairs (x, y), got {value!r}")
-    return points
-
-
-def robot_colours(k: int) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
-    """Robot ``k``'s colour and its trail's, as :class:`BarCarryEnv` draws them."""
-    if k < 2:
-        return ((_MASTER_COLOUR, _MASTER_TRAIL), (_SLAVE_COLOUR, _SLAVE_TRAIL))[k]
-    colour = _MORE_COLOURS[(k - 2) % len(_MORE_COLOURS)]
-    return colour, tuple((c + 255) // 2 for c in colour)
