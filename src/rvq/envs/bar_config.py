@@ -95,8 +95,8 @@ class BarCarryConfig:
 
     @property
     def compiled_loop(self) -> bool:
-        """Whether rvq.fast's compiled loops run this task: the layout's gate only (rvq.engine.runs)."""
-        return not self.draws_gate
+        """Whether rvq.fast's compiled loops run this task: the layout's gate and two robots only (rvq.engine.runs)."""
+        return not self.draws_gate and self.n_robots == 2
 
 
 def _check_range(name: str, value) -> None:
