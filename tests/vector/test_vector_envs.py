@@ -32,6 +32,10 @@ CASES = [
            "max_episode_steps": 40}, 8, 300),
     (BAR, {"heading_noise": 0.2, "start_noise": 10.0, "max_cycles": 60}, 6, 300),
     (BAR, {"slave_observation": "relative", "slave_reward_weight": 0.5, "bar_scale": 1.5, "max_cycles": 25}, 5, 200),
+    # teams of more robots: a chain of bars (rvq.envs.bar_chain)
+    (BAR, {"n_robots": 3, "heading_noise": 0.2, "start_noise": 10.0, "max_cycles": 40}, 4, 200),
+    (BAR, {"n_robots": 6, "slave_observation": "relative", "slave_reward_weight": 0.5, "bar_scale": 1.2,
+           "chain_stagger": 30.0, "start_noise": 5.0, "max_cycles": 30}, 4, 150),
 ]
 
 
@@ -159,3 +163,15 @@ def test_without_infos_the_steps_are_the_same():
         assert none == {} and "position" in infos
         for x, y in zip(first, second):
             np.testing.assert_array_equal(x, y)
+
+
+def test_chain_starts_option_and_auto_engine():
+    env = BarJointVectorEnv(num_envs=2, n_robots=3)
+    assert env.engine == "reference"  # no cached kernel holds the chain step: compiled only when asked for
+    starts = [(220.0, 380.0), (180.0, 150.0), (140.0, 380.0)]
+    obs, infos = env.reset(seed=0, options={"starts": starts})
+    assert infos["robot_2"]["position"][1] == (140.0, 380.0)
+    with pytest.raises(ConfigError, match="unknown reset option 'master_start'"):
+        env.reset(options={"master_start": (100.0, 100.0)})
+    with pytest.raises(ConfigError, match="3 finite pairs"):
+        env.reset(options={"starts": starts[:2]})
