@@ -265,7 +265,8 @@ def test_bad_team_arguments_are_config_errors():
     for bad in (1, 0, 2.5, True, "3"):
         with pytest.raises(ConfigError, match="n_robots must be an integer"):
             BarCarryEnv(n_robots=bad)
-    with pytest.raises(ConfigError, match="must lie before the gate|inside obstacle"):
+    assert BarCarryEnv(n_robots=8).starts[0] == (400.0, 400.0)  # the most that start before the gate
+    with pytest.raises(ConfigError, match="inside obstacle"):
         BarCarryEnv(n_robots=9)
     with pytest.raises(ConfigError, match="chain_stagger"):
         BarCarryEnv(n_robots=3, chain_stagger=-1.0)

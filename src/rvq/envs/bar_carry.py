@@ -67,12 +67,14 @@ class BarCarryEnv(ParallelEnv):
     carries over to every link, and a team of N is N - 1 master-slave pairs in a row; the
     chain can thread the paper's gate (100 wide, narrower than the shortest link, so every
     link must turn to pass, as the bar does), whereas a triangle whose sides keep those
-    limits is at least 141.42 wide in every direction and would need its own, wider gate
-    (the smallest altitude over side lengths in the limits, by Heron's formula); and for
-    N >= 4 the sides do not fix a polygon's shape (it can fold flat or cross itself), so the
-    corners would need limits the paper does not give. So the gate stays the layout's for any
-    N: sized for the load's narrowest cross-section, a link held along +x. A drawn gate
-    (below) works for any N.
+    limits is at least 141.42 across in every direction (the thinnest is the right isosceles
+    one, legs 200 and hypotenuse 282.8427: 200 * 200 / 282.8427 across) and would need its
+    own, wider gate; and for N >= 4 the sides do not fix a polygon's shape (it can fold flat
+    or cross itself), so the corners would need limits the paper does not give. So the gate
+    stays the layout's for any N: sized for the load's narrowest cross-section, a link held
+    along +x. A drawn gate (below) works for any N. The chain is at least ``(N - 1) L_min``
+    long (1000 for N = 6), so beyond the wall (420 x 500 on ``bar_gate``) a long team has to
+    fold to fit.
 
     The rules (rvq.envs.bar_chain) extend the paper's: a robot's own move is refused as
     before; then links are checked from the master outward, and a faulty link undoes its

@@ -32,5 +32,5 @@ def raw_env(**kwargs: Any) -> AECEnv:
 
 
 def env(**kwargs: Any) -> AECEnv:
-    """The AEC environment: robots act in turn (master first), the move happens after the slave's turn."""
+    """The AEC environment: robots act in turn (master first), the move happens after the last robot's turn."""
     return parallel_to_aec(BarCarryEnv(**kwargs))

@@ -1,4 +1,4 @@
-"""The bar-carrying task as one Gymnasium agent steering both robots (centralised baselines).
+"""The bar-carrying task as one Gymnasium agent steering every robot (centralised baselines).
 
 Gymnasium id ``rvq/BarCarryJoint-v0``. The action is ``[master, slave]`` (each the
 heading command of :class:`rvq.envs.bar_carry.BarCarryEnv`), the observation the two
@@ -33,7 +33,7 @@ from rvq.units.numerics import generator_at, hypot
 
 
 class BarCarryJointEnv(gymnasium.Env):
-    """Both robots of the bar task driven by one policy; keyword arguments as in :class:`BarCarryEnv`."""
+    """Every robot of the bar task driven by one policy; keyword arguments as in :class:`BarCarryEnv`."""
 
     metadata = {"render_modes": BarCarryEnv.metadata["render_modes"], "render_fps": BarCarryEnv.metadata["render_fps"]}
 
