@@ -81,7 +81,9 @@ class BarCarryEnv(ParallelEnv):
     follower's move, or, when the follower stood still, its leader's (the master leads, so
     the chain gives way at the tail first). Robot ``k >= 1`` observes, is rewarded and
     answers for link ``k`` as the slave does for the bar, with ``robot_{k-1}`` in the
-    master's place; the master's observation and reward are the paper's. The episode
+    master's place (and for link ``k + 1`` too on a step that link undid its move); the
+    master's observation and reward are the paper's. Links may cross and
+    robots share a point: only the obstacles and the field stop them. The episode
     terminates when every robot is past the wall and the master is in the goal. The start is
     a zigzag: even robots on the master's start row, odd ones on the slave's, each
     ``chain_stagger`` further back in x than the one before, the last at the master's start
