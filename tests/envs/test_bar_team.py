@@ -286,3 +286,37 @@ def test_bad_team_arguments_are_config_errors():
     joint.reset(seed=0)
     with pytest.raises(ActionError, match=r"shape \(3,\)"):
         joint.step(np.zeros(2))
+
+
+def _to_go(x: float, y: float) -> float:
+    """A robot's distance to the goal's centre through the gate's centre (the bar_gate layout)."""
+    if x < 420.0:
+        return math.dist((x, y), (400.0, 250.0)) + 100.0 + 300.0
+    if x <= 480.0:
+        return 3.0 * abs(y - 250.0) + (500.0 - x) + 300.0
+    return math.dist((x, y), (800.0, 250.0))
+
+
+@pytest.mark.parametrize("n, within", [(2, 60), (3, 60), (4, 70), (6, 90)])
+def test_every_team_can_pass_the_paper_gate_from_its_start(n, within):
+    """The layout's gate is sized for any chain: a one-step lookahead over sampled joint actions, scored by
+    the robots' distance to go and their violations, takes the team from its start to the goal."""
+    env = BarCarryEnv(n_robots=n)
+    env.reset(seed=0)
+    world, rng = env.world().plain(), np.random.default_rng(0)
+    prev, headings = np.zeros((n, 2)), np.zeros(n)
+    flags, faults, rewards = np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n)
+    for step in range(1, within + 1):
+        best, best_score = None, math.inf
+        for fractions in rng.uniform(-1.0, 1.0, size=(200, n)):
+            pos = np.array(env.positions)
+            ends, _ = chain_step(world, rng, pos, prev, 0, fractions, headings, flags, faults, rewards)
+            score = -math.inf if ends else (sum(_to_go(*p) * (1.0 if k == 0 else 0.6) for k, p in enumerate(pos))
+                                            + 30.0 * np.count_nonzero(flags))
+            if score < best_score:
+                best, best_score = fractions, score
+        _, _, terminations, _, infos = env.step(_acts(*best))
+        if terminations["robot_0"]:
+            break
+    assert terminations["robot_0"], env.positions
+    assert all(info["past_wall"] for info in infos.values())
