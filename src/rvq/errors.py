@@ -2,8 +2,13 @@
 
 Everything a user can get wrong (a config key, a file, an action) raises a subclass of
 :class:`RvqError`; the command-line interface prints its message and exits with code 2.
-Anything else escaping is a bug in rvq and keeps its traceback.
+What the operating system refuses (a full disk, a read-only folder, a name too long) is not
+rvq's bug either: :func:`reporting` turns it into a :class:`PathError` that names the path and
+what was being done.
 """
+
+import contextlib
+from pathlib import Path
 
 
 class RvqError(Exception):
@@ -28,3 +33,24 @@ class ActionError(RvqError, ValueError):
 
 class NumericError(RvqError, ArithmeticError):
     """Learning produced a number that is not finite (an overflowing reward or value); the message names the table."""
+
+
+class PathError(RvqError):
+    """A file or folder could not be read or written; the message names the path, what was being done and why."""
+
+
+def os_failure(exc: OSError, doing: str, path: "str | Path") -> PathError:
+    """``exc`` as one line: ``cannot DOING PATH: REASON`` (and the file it struck, when not PATH itself)."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    where = exc.filename if exc.filename is not None and str(exc.filename) != str(path) else None
+    text = f"cannot {doing} {path}: {reason}" + (f" ({where})" if where is not None else "")
+    return PathError(" ".join(text.splitlines()))
+
+
+@contextlib.contextmanager
+def reporting(doing: str, path: "str | Path"):
+    """An OSError in the block as os_failure's PathError; rvq's own errors pass as they are."""
+    try:
+        yield
+    except OSError as exc:
+        raise os_failure(exc, doing, path) from None

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 from rvq import __version__
 from rvq.cli.common import Parser
-from rvq.errors import RvqError
+from rvq.errors import RvqError, os_failure
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,6 +38,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("rvq: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        # what the system refused where no step named its operation (a read, most often)
+        print(f"rvq: error: {os_failure(exc, 'use', exc.filename or 'a file')}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
