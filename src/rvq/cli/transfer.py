@@ -37,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
     check_workers(args.workers)
     out = check_out(args.out) or args.folder / f"transfer-{args.bar_scale:g}"
     transfer.check_source(args.folder)  # before the lock: a wrong folder is refused whatever --out is
-    with OutputFolder(out, overwrite=args.overwrite) as stage:
+    # the trained teams are read while the run writes: --out may not be their folder, nor hold it
+    with OutputFolder(out, overwrite=args.overwrite, inputs=(args.folder,)) as stage:
         summary = transfer.run(args.folder, args.bar_scale, args.trials, stage, workers=args.workers,
                                engine=args.engine, progress=not args.no_progress)
     if args.json:

@@ -21,11 +21,13 @@ never two runs mixed nor half of one:
 from __future__ import annotations
 
 import contextlib
+import errno
+import fnmatch
 import os
 import shutil
 from pathlib import Path
 
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, os_failure, reporting
 from rvq.files import FILE_MODE
 
 LIVE_FILES = frozenset({"checkpoints_live.csv", "tensorboard"})
@@ -37,25 +39,107 @@ RUN_FILES = frozenset({"config.toml", "summary.json", "episodes.csv", "checkpoin
 """Names an rvq output folder holds: ``overwrite`` replaces only a folder made of these (and
 transfer and plot outputs inside it), never a folder of someone else's files."""
 
+RUN_FILE_PATTERNS = ("transfer-*", "watch_seed_*.gif", "watch_seed_*.mp4", "*.live", ".*")
+"""Names of files that rvq writes into a run folder after the run (transfer, watch) or while it writes it."""
 
-def check_out(path: str | Path | None, flag: str = "--out") -> Path | None:
-    """``path`` as a Path when a run can write a folder there, else a ConfigError naming it."""
+NAME_MAX = 255
+"""Bytes in one file name on Linux, macOS and Windows file systems."""
+PATH_MAX = 4096
+"""Bytes in a whole path on Linux."""
+SIBLING_BYTES = len(".") + len(".tmp-") + 7
+"""What a staged run's hidden sibling ``.NAME.tmp-PID`` adds to NAME (process ids have up to 7 digits)."""
+INSIDE_BYTES = 200
+"""Room the longest path inside a run folder takes (``agents/seed_000_master.npz``, tensorboard's files)."""
+
+
+def check_out(path: str | Path | None, flag: str = "--out", *, whole: bool = False,
+              inputs: tuple[Path, ...] = ()) -> Path | None:
+    """``path`` as a Path when a command can write there, else a ConfigError naming it.
+
+    ``whole``: the command writes a run folder aside and renames it into ``path`` (OutputFolder),
+    which needs a name of its own: not ``.``, ``..``, the current folder or one holding it, nor
+    one of ``inputs``, a folder holding one of them, or a folder among an input's own files.
+    """
     if path is None:
         return None
     if not str(path).strip():
         raise ConfigError(f"{flag} must name a folder, got an empty path")
     path = Path(path)
+    check_lengths(path, flag, SIBLING_BYTES if whole else 0)
+    if path.is_symlink() and not path.exists():
+        if _loops(path):
+            raise ConfigError(f"{flag} {path} is a link that leads round in a loop")
+        raise ConfigError(f"{flag} {path} is a link to {os.readlink(path)}, which does not exist: "
+                          "make that folder or choose another")
     if path.exists() and not path.is_dir():
         raise ConfigError(f"{flag} {path} is a file, not a folder")
     for place in [path, *path.absolute().parents]:
         if not place.exists():
+            if place.is_symlink():
+                raise ConfigError(f"{flag} {path}: {place} is a link to {os.readlink(place)}, which does not exist")
             continue
         if not place.is_dir():
             raise ConfigError(f"{flag} {path}: {place} is a file, not a folder")
         if not os.access(place, os.W_OK | os.X_OK):
-            raise ConfigError(f"{flag} {path}: cannot write into {place} (permission denied)")
+            why = "a read-only file system" if os.statvfs(place).f_flag & os.ST_RDONLY else "permission denied"
+            raise ConfigError(f"{flag} {path}: cannot write into {place} ({why})")
         break
+    if whole:
+        _check_own_name(path, flag, inputs)
     return path
+
+
+def _loops(path: Path) -> bool:
+    try:
+        os.stat(path)
+    except OSError as exc:
+        return exc.errno == errno.ELOOP
+    return False
+
+
+def check_lengths(path: Path, flag: str, sibling: int = 0) -> None:
+    """Names the file system would refuse with ENAMETOOLONG, refused before any work with what fits."""
+    parts = path.absolute().parts
+    for i, part in enumerate(parts):
+        limit = NAME_MAX - (sibling if i == len(parts) - 1 else 0)
+        size = len(os.fsencode(part))
+        if size > limit:
+            room = f"{limit} bytes, the hidden sibling the run is written in needing the rest of 255 bytes" \
+                if limit < NAME_MAX else "255 bytes"
+            raise ConfigError(f"{flag} {path}: the name '{part[:40]}...' is {size} bytes; a file system takes "
+                              f"names of at most {room}")
+    size = len(os.fsencode(str(path.absolute())))
+    if size + INSIDE_BYTES > PATH_MAX:
+        raise ConfigError(f"{flag} {path} is {size} bytes long; with the files a run writes inside it, paths must "
+                          f"stay under {PATH_MAX} bytes: choose a shorter one")
+
+
+def _check_own_name(path: Path, flag: str, inputs: tuple[Path, ...]) -> None:
+    """A folder a run can be renamed into: a name of its own, neither the current folder nor an input's."""
+    if path.name in ("", ".", ".."):
+        raise ConfigError(f"{flag} {path} names a folder by '.' or '..'; the run is written aside and renamed into "
+                          "place, so give the folder its name (e.g. --out runs/nav)")
+    target = Path(os.path.realpath(path))
+    here = Path(os.path.realpath(os.getcwd()))
+    if here.is_relative_to(target):
+        what = "is the current folder" if here == target else "holds the current folder"
+        raise ConfigError(f"{flag} {path} {what}, which a run cannot replace: name a folder inside it")
+    for source in inputs:
+        source_target = Path(os.path.realpath(source))
+        if source_target == target:
+            raise ConfigError(f"{flag} {path} is the input folder {source}: the run would replace what it reads; "
+                              "choose another folder")
+        if source_target.is_relative_to(target):
+            raise ConfigError(f"{flag} {path} holds the input folder {source}: the run would replace it; "
+                              "choose another folder")
+        if target.is_relative_to(source_target) and target.relative_to(source_target).parts[0] in RUN_FILES:
+            raise ConfigError(f"{flag} {path} is among the files of the input folder {source}: choose a new name "
+                              "inside it or another folder")
+
+
+def run_file(name: str) -> bool:
+    """Whether an entry of an output folder named ``name`` is one rvq writes."""
+    return name in RUN_FILES or any(fnmatch.fnmatchcase(name, pattern) for pattern in RUN_FILE_PATTERNS)
 
 
 def holds_files(path: Path) -> bool:
@@ -95,45 +179,73 @@ class FolderLock:
 
 
 class OutputFolder:
-    """``with OutputFolder(out, overwrite=...) as stage:`` write the run into ``stage``; it becomes ``out`` at the end."""
+    """``with OutputFolder(out, overwrite=...) as stage:`` write the run into ``stage``; it becomes ``out`` at the end.
 
-    def __init__(self, path: str | Path, *, overwrite: bool = False, flag: str = "--out") -> None:
-        self.path = check_out(path, flag)
+    ``out`` may be a link to a folder: the run replaces the folder it leads to, and the link stays.
+    An OSError on the way (a full disk, a folder that cannot be written) leaves the previous run
+    as it was, removes what this run made, and is reported as a PathError naming ``out``.
+    """
+
+    def __init__(self, path: str | Path, *, overwrite: bool = False, flag: str = "--out",
+                 inputs: tuple[Path, ...] = ()) -> None:
+        self.path = check_out(path, flag, whole=True, inputs=inputs)
         self.overwrite, self.flag = overwrite, flag
-        self.parent, self.name = self.path.absolute().parent, self.path.name
+        self.target = Path(os.path.realpath(self.path))
+        self.parent, self.name = self.target.parent, self.target.name
         self.stage = self.parent / f".{self.name}.tmp-{os.getpid()}"
 
     def __enter__(self) -> Path:
-        self.parent.mkdir(parents=True, exist_ok=True)
-        self.lock = FolderLock(self.parent / f".{self.name}.lock",
-                               f"another rvq run is writing into {self.path}; wait for it or stop it")
-        self.lock.__enter__()
+        self.made = [p for p in [self.parent, *self.parent.parents] if not p.exists()]
+        try:
+            with reporting("make the folder for", self.path):
+                self.parent.mkdir(parents=True, exist_ok=True)
+            self.lock = FolderLock(self.parent / f".{self.name}.lock",
+                                   f"another rvq run is writing into {self.path}; wait for it or stop it")
+            with reporting("lock", self.path):
+                self.lock.__enter__()
+        except BaseException:
+            self._remove_made()
+            raise
         try:
             self._check_previous()
-            self._remove_stale()
-            os.mkdir(self.stage)
+            with reporting("make the folder for", self.path):
+                self._remove_stale()
+                os.mkdir(self.stage)
         except BaseException:
             self.lock.__exit__(None, None, None)
+            self._remove_made()
             raise
         return self.stage
 
     def __exit__(self, exc_type, exc, tb) -> None:
+        committed = False
         try:
             if exc_type is None:
-                self._commit()
-            else:
-                shutil.rmtree(self.stage, ignore_errors=True)
+                with reporting("move the finished run into", self.path):
+                    self._commit()
+                committed = True
         finally:
+            if not committed:
+                shutil.rmtree(self.stage, ignore_errors=True)
             self.lock.__exit__(None, None, None)
+            if not committed:
+                self._remove_made()
+        if isinstance(exc, OSError):
+            raise os_failure(exc, "write the run into", self.path) from None
+
+    def _remove_made(self) -> None:
+        """The folders above the run that this run made, when nothing else went into them."""
+        for folder in self.made:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
 
     def _check_previous(self) -> None:
-        if not holds_files(self.path):
+        if not holds_files(self.target):
             return
         if not self.overwrite:
             raise ConfigError(f"{self.flag} {self.path} already holds files (a previous run?); pass --overwrite "
                               "to replace it or choose another folder")
-        foreign = sorted(p.name for p in self.path.iterdir() if p.name not in RUN_FILES
-                         and not p.name.startswith(("transfer-", "."))) if self.path.is_dir() else []
+        foreign = sorted(p.name for p in self.target.iterdir() if not run_file(p.name))
         if foreign:
             raise ConfigError(f"{self.flag} {self.path} holds '{foreign[0]}', which no rvq run writes; "
                               "--overwrite replaces rvq output folders only: choose another folder")
@@ -142,7 +254,10 @@ class OutputFolder:
         """What killed runs into this folder left beside it (under the lock: none of them is alive)."""
         for pattern in (f".{self.name}.tmp-*", f".{self.name}.old-*"):
             for stale in self.parent.glob(pattern):
-                shutil.rmtree(stale, ignore_errors=True)
+                if stale.is_symlink():  # what an older rvq left of a link named by --out
+                    stale.unlink()
+                else:
+                    shutil.rmtree(stale, ignore_errors=True)
         live = self.parent / f"{self.name}.live"
         if live.is_symlink():
             live.unlink()  # a finished run's link: this run streams afresh or not at all
@@ -159,10 +274,15 @@ class OutputFolder:
             for entry in live.iterdir():
                 os.rename(entry, self.stage / entry.name)
         old = None
-        if self.path.exists():
+        if self.target.exists():
             old = self.parent / f".{self.name}.old-{os.getpid()}"
-            os.rename(self.path, old)
-        os.rename(self.stage, self.path)
+            os.rename(self.target, old)
+        try:
+            os.rename(self.stage, self.target)
+        except OSError:
+            if old is not None:
+                os.rename(old, self.target)
+            raise
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
         if streamed:
@@ -187,6 +307,6 @@ def live_folder(stage: Path | None) -> Path | None:
     return live
 
 
-def output_folder(path: Path | None, overwrite: bool = False):
+def output_folder(path: Path | None, overwrite: bool = False, inputs: tuple[Path, ...] = ()):
     """An OutputFolder for ``path``, or a stand-in that yields None when a run writes nothing."""
-    return contextlib.nullcontext(None) if path is None else OutputFolder(path, overwrite=overwrite)
+    return contextlib.nullcontext(None) if path is None else OutputFolder(path, overwrite=overwrite, inputs=inputs)
