@@ -29,6 +29,25 @@ FILE_MODE = 0o666 & ~UMASK
 """The mode ``open()`` gives a new file: result files are as readable as the CSVs beside them."""
 
 
+@contextlib.contextmanager
+def staged_file(path: Path):
+    """``with staged_file(path) as temp:`` write ``temp`` (beside ``path``, of its suffix); it replaces ``path`` at the end.
+
+    A failure in the block leaves ``path`` as it was and no temporary file.
+    """
+    path = Path(path)
+    fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)
+    os.close(fd)
+    try:
+        yield Path(temp_name)
+        os.chmod(temp_name, FILE_MODE)
+        os.replace(temp_name, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temp_name)
+        raise
+
+
 def write_text_atomic(path: Path, text: str) -> None:
     path = Path(path)
     fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)

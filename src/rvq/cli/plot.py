@@ -9,13 +9,15 @@ own folders never needs them, and without them a baseline's panel says so instea
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import tempfile
 from pathlib import Path
 
 from rvq.cli.common import folder_arg
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, reporting
+from rvq.files import TEMP_PREFIX
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -46,13 +48,24 @@ def run(args: argparse.Namespace) -> int:
     from rvq.engine.folders import check_out
 
     labels = plots.labels_of(args.folders, args.label)
-    out = check_out(args.out) or args.folders[0]
-    # drawn aside and moved in at the end: a folder that fails half-way gets no figures at all
-    with tempfile.TemporaryDirectory(prefix="rvq-plot-") as stage:
-        written = _draw(Path(stage), args, experiment, baselines, labels)
+    out = check_out(args.out or args.folders[0], "--out" if args.out else "the run folder")
+    made = not out.exists()
+    with reporting("write the figures into", out):
         out.mkdir(parents=True, exist_ok=True)
-        for name in written:
-            shutil.move(Path(stage) / name, out / name)
+        # drawn beside the figures they replace, then renamed over them: a plot that fails half-way
+        # changes none of them, and one that succeeds changes all of them at once
+        stage = Path(tempfile.mkdtemp(dir=out, prefix=TEMP_PREFIX))
+    try:
+        with reporting("write the figures into", out):
+            written = _draw(stage, args, experiment, baselines, labels)
+            for name in written:
+                os.replace(stage / name, out / name)
+    except BaseException:
+        if made:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
     sys.stdout.write((out / "summary.md").read_text())
     print("wrote " + ", ".join(str(out / name) for name in written), file=sys.stderr)
     return 0

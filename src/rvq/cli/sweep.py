@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 
 from rvq.cli.common import folder_arg
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, reporting
+from rvq.files import staged_file
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -53,17 +54,22 @@ def _summary(args: argparse.Namespace) -> int:
     if not rows:
         raise ConfigError(f"{args.summary} holds no finished jobs")
     names = swept or ["(one configuration)"]
-    print("| " + " | ".join(names + ["runs", f"{args.metric} IQM", "median", "q25", "q75"]) + " |")
-    print("|" + "---|" * (len(names) + 5))
+    lines = ["| " + " | ".join(names + ["runs", f"{args.metric} IQM", "median", "q25", "q75"]) + " |",
+             "|" + "---|" * (len(names) + 5)]
     for row in rows:
         cells = [str(row.get(n, "")) for n in swept] or ["-"]
         stats = [row.get(k) for k in ("iqm", "median", "q25", "q75")]
         cells += [str(row["runs"])] + ["-" if v is None else f"{v:.4g}" for v in stats]
-        print("| " + " | ".join(cells) + " |")
+        lines.append("| " + " | ".join(cells) + " |")
+    figure = None
     if swept:
-        path = plot_summary(rows, swept[0], swept[1] if len(swept) > 1 else None, "iqm",
-                            args.summary / f"summary_{args.metric}.png")
-        print(f"wrote {path}", file=sys.stderr)
+        # drawn aside and renamed over the old figure: a failed summary prints nothing and leaves it whole
+        figure = args.summary / f"summary_{args.metric}.png"
+        with reporting("write", figure), staged_file(figure) as temp:
+            plot_summary(rows, swept[0], swept[1] if len(swept) > 1 else None, "iqm", temp)
+    print("\n".join(lines))
+    if figure is not None:
+        print(f"wrote {figure}", file=sys.stderr)
     n_results = len(load_results(args.summary))
     print(f"{n_results} job records in {args.summary}", file=sys.stderr)
     return 0

@@ -16,7 +16,8 @@ import sys
 from pathlib import Path
 
 from rvq.cli.common import working_dir_importable
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, reporting
+from rvq.files import staged_file
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seed must be non-negative, got {args.seed}")
     for flag, film in (("--gif", args.gif), ("--mp4", args.mp4)):
         if film is not None:
-            _check_film(film, flag)
+            _check_film(film, flag)  # before a summary is read: a wrong film is wrong whatever the run
     if args.mp4 is not None:
         from matplotlib import animation
 
@@ -59,44 +60,49 @@ def run(args: argparse.Namespace) -> int:
     if run_kind(args.run, summary) == "baseline":
         raise ConfigError(f"{args.run} is a baseline's folder: rvq watch films rvq's own agents")
     experiment = summary["experiment"]
-    # the aid remembers what it tried, so a repeated observation need not repeat the loop
-    watch = None if args.whole or args.unstick else CycleWatch()
-    if experiment == "navigation":
-        from rvq.experiments.navigation import greedy_trace
+    film = args.mp4 or args.gif or args.run / f"watch_seed_{args.seed}.gif"
+    _check_film(film, "--mp4" if args.mp4 is not None else "--gif")
+    # written aside and renamed over the film at the end: a failed film leaves the old one whole
+    with reporting("write", film), staged_file(film) as temp:
+        # the aid remembers what it tried, so a repeated observation need not repeat the loop
+        watch = None if args.whole or args.unstick else CycleWatch()
+        if experiment == "navigation":
+            from rvq.experiments.navigation import greedy_trace
 
-        trace, success, steps, _ = greedy_trace(args.run, args.seed, unstick=args.unstick, film=True, until=watch)
-        outcome = f"reached the goal in {steps} steps" if success else f"no goal in {steps} steps"
-    elif experiment == "bar":
-        from rvq.experiments.bar import greedy_team_trace
+            trace, success, steps, _ = greedy_trace(args.run, args.seed, unstick=args.unstick, film=True, until=watch)
+            outcome = f"reached the goal in {steps} steps" if success else f"no goal in {steps} steps"
+        elif experiment == "bar":
+            from rvq.experiments.bar import greedy_team_trace
 
-        trace, stats, _ = greedy_team_trace(args.run, args.seed, unstick=args.unstick, film=True, until=watch)
-        outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
-    elif experiment == "gym":
-        from rvq.experiments.gym_task import greedy_film
+            trace, stats, _ = greedy_team_trace(args.run, args.seed, unstick=args.unstick, film=True, until=watch)
+            outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
+        elif experiment == "gym":
+            from rvq.experiments.gym_task import greedy_film
 
-        working_dir_importable()  # a run of gym:MODULE:ID imports MODULE again
-        if args.unstick:
-            raise ConfigError("--unstick is the navigation and bar agents' aid; a gym run is filmed as learned")
-        trace, stats, cfg = greedy_film(args.run, args.seed, until=watch)
-        outcome = f"{cfg.env_id}: return {stats.episode_return:.4g} in {stats.steps} steps"
-    else:
-        raise ConfigError(f"rvq watch films navigation, bar and gym runs; {args.run} is a {experiment} run")
-    if watch is not None and watch.cycle is not None:
-        start, period = watch.cycle
-        outcome += (f", stopped: from step {start} the same {period}-step loop came round twice (a greedy "
-                    "policy goes round it to the time limit; --whole films it all)")
-    if args.mp4 is not None:
-        path = write_mp4(trace.frames, args.mp4, fps=args.fps)
-    else:
-        path = write_gif(trace.frames, args.gif or args.run / f"watch_seed_{args.seed}.gif", fps=args.fps)
-    print(f"seed {args.seed}: {outcome}; wrote {path} ({len(trace.frames)} frames)", file=sys.stderr)
+            working_dir_importable()  # a run of gym:MODULE:ID imports MODULE again
+            if args.unstick:
+                raise ConfigError("--unstick is the navigation and bar agents' aid; a gym run is filmed as learned")
+            trace, stats, cfg = greedy_film(args.run, args.seed, until=watch)
+            outcome = f"{cfg.env_id}: return {stats.episode_return:.4g} in {stats.steps} steps"
+        else:
+            raise ConfigError(f"rvq watch films navigation, bar and gym runs; {args.run} is a {experiment} run")
+        if watch is not None and watch.cycle is not None:
+            start, period = watch.cycle
+            outcome += (f", stopped: from step {start} the same {period}-step loop came round twice (a greedy "
+                        "policy goes round it to the time limit; --whole films it all)")
+        if args.mp4 is not None:
+            write_mp4(trace.frames, temp, fps=args.fps)
+        else:
+            write_gif(trace.frames, temp, fps=args.fps)
+    print(f"seed {args.seed}: {outcome}; wrote {film} ({len(trace.frames)} frames)", file=sys.stderr)
     return 0
 
 
 def _check_film(path: Path, flag: str) -> None:
     """Before the replay: a film's format follows its extension, and its folder must be writable."""
-    from rvq.engine.folders import check_out
+    from rvq.engine.folders import check_lengths, check_out
 
+    check_lengths(path, flag)
     if path.is_dir():
         raise ConfigError(f"{flag} {path} is a folder, not a file")
     if path.suffix.lower() != "." + flag[2:]:

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import contextlib
 import json
+import shutil
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from rvq.errors import CheckpointError, ConfigError
+from rvq.errors import CheckpointError, ConfigError, os_failure, reporting
 from rvq.files import TEMP_PREFIX, write_json_atomic
 from rvq.sweep.jobs import canonical_json
 
@@ -57,7 +58,21 @@ class SweepFolder:
         stale lock behind.
         """
         self._refuse_foreign_folder()
-        self.root.mkdir(parents=True, exist_ok=True)
+        made = [p for p in [self.root.absolute(), *self.root.absolute().parents] if not p.exists()]
+        try:
+            with reporting("make the sweep folder", self.root):
+                self.root.mkdir(parents=True, exist_ok=True)
+            with self._flock():
+                yield
+        except OSError as exc:
+            self._remove_if_empty(made)
+            raise os_failure(exc, "write the sweep into", self.root) from None
+        except BaseException:
+            self._remove_if_empty(made)
+            raise
+
+    @contextlib.contextmanager
+    def _flock(self) -> Iterator[None]:
         try:
             import fcntl
         except ImportError:  # no advisory locks on this platform: run unguarded
@@ -69,6 +84,15 @@ class SweepFolder:
             except BlockingIOError:
                 raise ConfigError(f"another sweep run is writing into {self.root}; wait for it or stop it") from None
             yield
+
+    def _remove_if_empty(self, made: list[Path]) -> None:
+        """A folder this run made and that holds no finished job: a failed first run leaves nothing."""
+        if not made or self.record_paths():
+            return
+        shutil.rmtree(self.root, ignore_errors=True)
+        for folder in made[1:]:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
 
     def _refuse_foreign_folder(self) -> None:
         if not self.root.exists() or self.spec_path.exists():
