@@ -2,14 +2,23 @@
 
 Seeds are independent: each is a pure function of (config, seed index), so the results
 do not depend on how many processes ran them or in which order they finished.
+
+A run on processes stops whole: SIGTERM and SIGHUP are taken as SIGINT while it runs
+(:func:`terminations_interrupt`), an interrupt or a failed seed terminates the workers instead
+of waiting for their seeds (:func:`stop_workers`), and a worker whose parent died, even by
+SIGKILL, exits (:func:`exit_with_parent`). No worker outlives the run, and none holds the
+caller's stdout open after it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import multiprocessing.connection
 import os
+import signal
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
@@ -23,6 +32,66 @@ def available_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+TERMINATIONS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+"""The signals that end a run the way Ctrl-C does: ``kill PID`` and a closed terminal."""
+
+
+@contextlib.contextmanager
+def terminations_interrupt() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise KeyboardInterrupt while the block runs, so its cleanup stops its workers.
+
+    Their default ends the process at once, and its workers with no one to stop them. Off the
+    main thread, where no handler can be set, the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    saved = {sig: signal.signal(sig, interrupt) for sig in TERMINATIONS}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate ``pool``'s worker processes now, whatever they run, and wait for them."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+    else:
+        # before 3.14 the executor offers no public way to give up on running calls
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def exit_with_parent() -> None:
+    """In a worker process: exit once the parent is gone.
+
+    A worker blocks on its task queue forever if the parent is killed (SIGKILL, OOM): it holds
+    the queue's write end itself, so it never sees end-of-file.
+    """
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_exit_on, args=(parent.sentinel,), daemon=True).start()
+
+
+def _exit_on(sentinel: int) -> None:
+    multiprocessing.connection.wait([sentinel])
+    os._exit(1)
+
+
+def _start_worker(events: Any) -> None:
+    exit_with_parent()
+    if events is not None:
+        install(events)
 
 
 def map_seeds(fn: Callable[..., T], seeds: Sequence[int], *args: Any, workers: int = 0,
@@ -52,31 +121,32 @@ def map_seeds(fn: Callable[..., T], seeds: Sequence[int], *args: Any, workers: i
 
 
 def _on_processes(fn: Callable[..., T], seeds: list[int], args: tuple, workers: int, monitor: RunMonitor) -> list[T]:
-    context = multiprocessing.get_context("spawn")
-    events = context.Queue() if monitor.live else None
-    results: dict[int, T] = {}
-    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=install if events else None,
-                               initargs=(events,) if events else ())
-    futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
-    pending = set(futures)
-    try:
-        while pending:
-            # short waits, so that the bar and the streams move while seeds run
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            if events is not None:
-                drain(events, monitor.handle)
-            monitor.tick()
-            for future in done:
-                seed = futures[future]
-                results[seed] = future.result()
-                monitor.seed_done(seed, results[seed])
-    except BaseException:
-        for f in futures:
-            f.cancel()
-        raise
-    finally:
-        _shut_down(pool, events, monitor)
-    return [results[s] for s in seeds]
+    with terminations_interrupt():
+        context = multiprocessing.get_context("spawn")
+        events = context.Queue() if monitor.live else None
+        results: dict[int, T] = {}
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker, initargs=(events,))
+        finished = False
+        try:
+            futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
+            pending = set(futures)
+            while pending:
+                # short waits, so that the bar and the streams move while seeds run
+                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                if events is not None:
+                    drain(events, monitor.handle)
+                monitor.tick()
+                for future in done:
+                    seed = futures[future]
+                    results[seed] = future.result()
+                    monitor.seed_done(seed, results[seed])
+            finished = True
+        finally:
+            if finished:
+                _shut_down(pool, events, monitor)
+            else:  # interrupted, or a seed failed: the other seeds' results would be thrown away
+                stop_workers(pool)
+        return [results[s] for s in seeds]
 
 
 def _shut_down(pool: ProcessPoolExecutor, events: Any, monitor: RunMonitor) -> None:

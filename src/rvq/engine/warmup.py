@@ -25,7 +25,7 @@ import numpy as np
 from rvq import fast
 from rvq.agents import RVQConfig, make_agent
 from rvq.engine import fast_runs
-from rvq.engine.pool import available_cores
+from rvq.engine.pool import available_cores, exit_with_parent, stop_workers, terminations_interrupt
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 
@@ -70,8 +70,16 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, workers: int = 0, now: bool
              "cached for the next)")
     workers = min(available_cores() if workers <= 0 else workers, len(todo))
     if workers >= 2:
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            return dict(zip(todo, pool.map(compile_task, todo)))
+        with terminations_interrupt():
+            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=exit_with_parent)
+            try:
+                seconds = dict(zip(todo, pool.map(compile_task, todo)))
+            except BaseException:
+                stop_workers(pool)  # an interrupt ends the compiling processes too, not only this one
+                raise
+            pool.shutdown()
+            return seconds
     return {task: compile_task(task) for task in todo} if now else {}
 
 

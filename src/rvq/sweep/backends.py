@@ -5,17 +5,16 @@ of completion; closing it early (Ctrl-C, an error in the caller) stops its worke
 from __future__ import annotations
 
 import multiprocessing
-import multiprocessing.connection
 import os
 import pickle
 import signal
-import threading
 from collections import deque
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from rvq.engine.pool import exit_with_parent, stop_workers
 from rvq.sweep.execute import JobFn, error_outcome, execute_job
 from rvq.sweep.jobs import Job
 
@@ -40,16 +39,7 @@ def _prepare_worker() -> None:
     # Ctrl-C reaches the whole process group; only the driver should react to it, by
     # stopping the workers, instead of every worker printing its own traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # A worker blocks on its task queue forever if the driver is killed (SIGKILL, OOM): it
-    # holds the queue's write end itself, so it never sees end-of-file. Watch the parent.
-    parent = multiprocessing.parent_process()
-    if parent is not None:
-        threading.Thread(target=_exit_with_parent, args=(parent.sentinel,), daemon=True).start()
-
-
-def _exit_with_parent(parent_sentinel: int) -> None:
-    multiprocessing.connection.wait([parent_sentinel])
-    os._exit(1)
+    exit_with_parent()
 
 
 def _start_pool(workers: int) -> ProcessPoolExecutor:
@@ -61,14 +51,9 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
 
 def _stop_pool(pool: ProcessPoolExecutor, *, abandon_running: bool) -> None:
     if abandon_running:
-        terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-        if terminate is not None:
-            terminate()
-        else:
-            # Before 3.14 the executor offers no public way to give up on running calls.
-            for process in list((getattr(pool, "_processes", None) or {}).values()):
-                process.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
+        stop_workers(pool)
+    else:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def run_process(jobs: Sequence[Job], job_fn: JobFn, *, workers: int | None = None, address: str | None = None) -> Completed:

@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import signal
-import threading
 from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
+from rvq.engine.pool import terminations_interrupt
 from rvq.errors import ConfigError
 from rvq.sweep.backends import Completed
 from rvq.sweep.execute import JobFn, error_outcome, execute_job, one_line
@@ -53,7 +52,7 @@ def run_ray(jobs: Sequence[Job], job_fn: JobFn, *, workers: int | None = None, a
             options["num_cpus"] = workers
         ray.init(address=address, **options)
     in_flight: dict[Any, Job] = {}
-    restore = _exit_on_termination() if started_here else contextlib.nullcontext()
+    restore = terminations_interrupt() if started_here else contextlib.nullcontext()
     try:
         restore.__enter__()
         remote_execute = ray.remote(num_cpus=1)(execute_job)
@@ -80,21 +79,3 @@ def run_ray(jobs: Sequence[Job], job_fn: JobFn, *, workers: int | None = None, a
         if started_here:
             ray.shutdown()
         restore.__exit__(None, None, None)
-
-
-@contextlib.contextmanager
-def _exit_on_termination():
-    """SIGTERM and SIGHUP as KeyboardInterrupt, so the ``finally`` above stops the local runtime."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    saved = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
-    try:
-        yield
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
