@@ -111,10 +111,11 @@ def judge(r: Result, needle: str | None = None, new_paths: list[str] = ()) -> Ve
 def refuse(argv: list, cwd: Path, needle: str | None = None) -> Verdict:
     """Run ``rvq ARGV`` in ``cwd`` (made beforehand, holding the case's inputs) and judge its refusal."""
     cwd = Path(cwd)
-    outs = [p for p in out_paths(argv, cwd) if not p.exists()]
+    # lexists: False, not an OSError, for a name too long; True for a link that leads nowhere
+    outs = [p for p in out_paths(argv, cwd) if not os.path.lexists(p)]
     before = snapshot(cwd)
     r = cli(argv, cwd=cwd)
-    new = sorted(snapshot(cwd) - before) + [str(p) for p in outs if p.exists() and not p.is_relative_to(cwd)]
+    new = sorted(snapshot(cwd) - before) + [str(p) for p in outs if os.path.lexists(p) and not p.is_relative_to(cwd)]
     verdict = judge(r, needle, new)
     verdict.result = r
     return verdict

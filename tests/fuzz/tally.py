@@ -22,14 +22,17 @@ from cli_judge import OUTCOMES, TRACEBACK, Verdict, refuse  # noqa: E402
 from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
+from fuzz_paths import PATH_CASES, PATH_FUNCTION_CASES  # noqa: E402
 
 
 def all_cases():
     """``(module, id, fn(ws, tmp) -> Verdict)`` for every case."""
-    for name, argv, needle in CLI_CASES:
-        yield "fuzz_cases", name, lambda ws, tmp, argv=argv, needle=needle: refuse(argv(ws, tmp), tmp, needle)
-    for name, fn in FUNCTION_CASES.items():
-        yield "fuzz_folders", name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
+    for module, cases in (("fuzz_cases", CLI_CASES), ("fuzz_paths", PATH_CASES)):
+        for name, argv, needle in cases:
+            yield module, name, lambda ws, tmp, argv=argv, needle=needle: refuse(argv(ws, tmp), tmp, needle)
+    for module, cases in (("fuzz_folders", FUNCTION_CASES), ("fuzz_paths", PATH_FUNCTION_CASES)):
+        for name, fn in cases.items():
+            yield module, name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
 
 
 def row(label: str, counts: Counter) -> str:

@@ -16,6 +16,7 @@ from cli_judge import CLEAN, refuse  # noqa: E402
 from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
+from fuzz_paths import PATH_CASES, PATH_FUNCTION_CASES  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -23,13 +24,17 @@ def ws(tmp_path_factory):
     return Workspace(tmp_path_factory.mktemp("fuzz_ws"))
 
 
-@pytest.mark.parametrize(("argv", "needle"), [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES])
+REFUSALS = [*CLI_CASES, *PATH_CASES]
+CASES = {**FUNCTION_CASES, **PATH_FUNCTION_CASES}
+
+
+@pytest.mark.parametrize(("argv", "needle"), [c[1:] for c in REFUSALS], ids=[c[0] for c in REFUSALS])
 def test_refused_in_one_line(ws, tmp_path, argv, needle):
     verdict = refuse(argv(ws, tmp_path), tmp_path, needle)  # an empty --out once meant the current folder
     assert verdict.outcome == CLEAN, str(verdict)
 
 
-@pytest.mark.parametrize("case", list(FUNCTION_CASES.values()), ids=list(FUNCTION_CASES))
+@pytest.mark.parametrize("case", list(CASES.values()), ids=list(CASES))
 def test_case_is_clean(ws, tmp_path, case):
     assert case(ws, tmp_path) == CLEAN
 
