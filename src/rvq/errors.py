@@ -8,6 +8,7 @@ what was being done.
 """
 
 import contextlib
+import errno
 from pathlib import Path
 
 
@@ -43,6 +44,8 @@ def os_failure(exc: OSError, doing: str, path: "str | Path") -> PathError:
     """``exc`` as one line: ``cannot DOING PATH: REASON`` (and the file it struck, when not PATH itself)."""
     reason = exc.strerror or str(exc) or type(exc).__name__
     where = exc.filename if exc.filename is not None and str(exc.filename) != str(path) else None
+    if where is not None and ".tmp-" in str(where):
+        where = None  # a file rvq writes aside and renames: the user knows only ``path``
     text = f"cannot {doing} {path}: {reason}" + (f" ({where})" if where is not None else "")
     return PathError(" ".join(text.splitlines()))
 
@@ -54,3 +57,12 @@ def reporting(doing: str, path: "str | Path"):
         yield
     except OSError as exc:
         raise os_failure(exc, doing, path) from None
+
+
+WRITE_ERRNOS = frozenset(getattr(errno, name) for name in ("ENOSPC", "EFBIG", "EROFS", "EDQUOT") if hasattr(errno, name))
+"""What only a write is refused with: a full disk, a file too large, a read-only file system, a quota."""
+
+
+def operation_of(exc: OSError) -> str:
+    """What an OSError that no step named was doing, as far as its errno tells."""
+    return "write" if exc.errno in WRITE_ERRNOS else "open"

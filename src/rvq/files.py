@@ -50,8 +50,9 @@ def staged_file(path: Path):
 
 def write_text_atomic(path: Path, text: str) -> None:
     path = Path(path)
-    fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)
+    temp_name = None
     try:
+        fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)
         # mkstemp makes the file 0600, private to its owner; the results are meant to be shared
         os.fchmod(fd, FILE_MODE)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -59,11 +60,21 @@ def write_text_atomic(path: Path, text: str) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(temp_name, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temp_name)
+    except BaseException as exc:
+        if temp_name is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(temp_name)
+        if isinstance(exc, OSError):
+            raise named(exc, path) from None
         raise
     _fsync_dir(path.parent)
+
+
+def named(exc: OSError, path: Path) -> OSError:
+    """``exc`` naming ``path`` where it names no file or one of the files written aside (a full disk names none)."""
+    if exc.errno is None or (exc.filename is not None and TEMP_PREFIX not in Path(exc.filename).name):
+        return exc
+    return OSError(exc.errno, exc.strerror, str(path))
 
 
 def _fsync_dir(folder: Path) -> None:

@@ -303,8 +303,8 @@ PATH_FUNCTION_CASES = {
                                         lambda ws, tmp: ["plot", tmp / "run"], "run"),
     "read-only-watch": refused_read_only(lambda ws, tmp: ws.copy("nav_rvq", tmp / "run"),
                                          lambda ws, tmp: ["watch", tmp / "run"], "run"),
-    "read-only-sweep-summary": refused_read_only(_sweep_folder, lambda ws, tmp: ["sweep", "--summary", tmp / "s"],
-                                                 "s"),
+    "read-only-sweep-summary": refused_read_only(
+        _sweep_folder, lambda ws, tmp: ["sweep", "--summary", tmp / "s", "--metric", "final_error"], "s"),
     "read-only-train-parent": refused_read_only(lambda ws, tmp: (tmp / "ro").mkdir() or tmp / "ro",
                                                 lambda ws, tmp: ["train", "navigation", *NAV, "--out",
                                                                  tmp / "ro" / "X"], "ro"),

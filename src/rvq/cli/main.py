@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 from rvq import __version__
 from rvq.cli.common import Parser
-from rvq.errors import RvqError, os_failure
+from rvq.errors import RvqError, operation_of, os_failure
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,8 +39,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("rvq: interrupted", file=sys.stderr)
         return 130
     except OSError as exc:
-        # what the system refused where no step named its operation (a read, most often)
-        print(f"rvq: error: {os_failure(exc, 'use', exc.filename or 'a file')}", file=sys.stderr)
+        # what the system refused where no step named its operation
+        print(f"rvq: error: {os_failure(exc, operation_of(exc), exc.filename or 'a file')}", file=sys.stderr)
         return 2
 
 

@@ -43,7 +43,7 @@ RUN_FILE_PATTERNS = ("transfer-*", "watch_seed_*.gif", "watch_seed_*.mp4", "*.li
 """Names of files that rvq writes into a run folder after the run (transfer, watch) or while it writes it."""
 
 NAME_MAX = 255
-"""Bytes in one file name on Linux, macOS and Windows file systems."""
+"""Bytes in one file name on the common file systems (ext4, XFS, Btrfs, tmpfs, APFS)."""
 PATH_MAX = 4096
 """Bytes in a whole path on Linux."""
 SIBLING_BYTES = len(".") + len(".tmp-") + 7
