@@ -255,9 +255,9 @@ POOL_NAV = ["--episodes", "400", "--seeds", "2", "--set", "env.max_episode_steps
 """Two seeds on two processes that train for minutes: a kill finds them running."""
 
 
-def killed_pool_leaves_no_child(sig: signal.Signals, argv: list):
+def killed_pool_leaves_no_child(sig: signal.Signals, argv_of):
     def case(ws, tmp):
-        p = proc([*argv, "--out", tmp / "X"], start_new_session=True)
+        p = proc([*argv_of(ws), "--out", tmp / "X"], start_new_session=True)
         try:
             deadline = time.monotonic() + 120
             children = {}
@@ -311,9 +311,14 @@ PATH_FUNCTION_CASES = {
     "overwrite-own-files": overwrite_takes_own_files,
     "overwrite-through-link": overwrite_through_link,
     "transfer-into-itself-keeps-run": transfer_into_itself_keeps_run,
-    "kill-term-navigation-pool": killed_pool_leaves_no_child(signal.SIGTERM, ["train", "navigation", *POOL_NAV]),
-    "kill-hup-navigation-pool": killed_pool_leaves_no_child(signal.SIGHUP, ["train", "navigation", *POOL_NAV]),
+    "kill-term-navigation-pool": killed_pool_leaves_no_child(signal.SIGTERM, lambda ws: ["train", "navigation",
+                                                                                         *POOL_NAV]),
+    "kill-hup-navigation-pool": killed_pool_leaves_no_child(signal.SIGHUP, lambda ws: ["train", "navigation",
+                                                                                       *POOL_NAV]),
     "kill-term-bar-pool": killed_pool_leaves_no_child(
-        signal.SIGTERM, ["train", "bar", "--trials", "400", "--seeds", "2", "--set", "env.max_cycles=200",
-                         "--engine", "reference", "--workers", "2", "--no-progress"]),
+        signal.SIGTERM, lambda ws: ["train", "bar", "--trials", "400", "--seeds", "2", "--set", "env.max_cycles=200",
+                                    "--engine", "reference", "--workers", "2", "--no-progress"]),
+    "kill-term-transfer-pool": killed_pool_leaves_no_child(
+        signal.SIGTERM, lambda ws: ["transfer", ws.folder("bar_rvq"), "--trials", "2000", "--engine", "reference",
+                                    "--workers", "2", "--no-progress"]),
 }

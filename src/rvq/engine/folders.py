@@ -3,8 +3,10 @@
 A reader (``rvq plot``, ``rvq transfer``, ``rvq reproduce``) sees a whole run or no folder,
 never two runs mixed nor half of one:
 
-- ``check_out`` refuses an empty path, a file, a folder under a file and an unwritable
-  place before anything is trained.
+- ``check_out`` refuses an empty path, a file, a folder under a file, an unwritable place, a
+  link that leads nowhere and a name too long for the file system before anything is
+  trained; for a folder renamed into place, also ``.``, ``..``, the current folder, and an
+  input folder or one holding it (``rvq transfer BAR --out BAR`` would replace what it reads).
 - ``OutputFolder`` holds a lock beside the folder (``.NAME.lock``, an ``flock`` that the
   kernel releases when its holder dies), so a second run into the same folder is refused
   at once. It refuses a folder that already holds a run unless ``overwrite``.
