@@ -180,6 +180,13 @@ class FolderLock:
         os.close(self.fd)
 
 
+def lock_for(path: Path, busy: str) -> FolderLock:
+    """The lock of the folder ``path`` beside its real place, so that every spelling of one folder
+    (``.``, ``../x``, a link to it) takes the same lock; ``busy`` is the refusal while another holds it."""
+    target = Path(os.path.realpath(path))
+    return FolderLock(target.parent / f".{target.name}.lock", busy)
+
+
 class OutputFolder:
     """``with OutputFolder(out, overwrite=...) as stage:`` write the run into ``stage``; it becomes ``out`` at the end.
 
@@ -201,8 +208,7 @@ class OutputFolder:
         try:
             with reporting("make the folder for", self.path):
                 self.parent.mkdir(parents=True, exist_ok=True)
-            self.lock = FolderLock(self.parent / f".{self.name}.lock",
-                                   f"another rvq run is writing into {self.path}; wait for it or stop it")
+            self.lock = lock_for(self.target, f"another rvq run is writing into {self.path}; wait for it or stop it")
             with reporting("lock", self.path):
                 self.lock.__enter__()
         except BaseException:

@@ -22,7 +22,7 @@ import numpy as np
 
 from rvq.config import from_mapping, merge
 from rvq.engine.choice import resolve_engine
-from rvq.engine.folders import FolderLock, check_out, holds_files
+from rvq.engine.folders import check_out, holds_files, lock_for
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer, variants
@@ -139,8 +139,7 @@ def claim(out: Path, *, overwrite: bool = False):
     """
     out = check_out(out)
     out.absolute().parent.mkdir(parents=True, exist_ok=True)
-    with FolderLock(out.absolute().parent / f".{out.name}.lock",
-                    f"another rvq reproduce is writing into {out}; wait for it or stop it"):
+    with lock_for(out, f"another rvq reproduce is writing into {out}; wait for it or stop it"):
         if holds_files(out):
             names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
             if not overwrite:
