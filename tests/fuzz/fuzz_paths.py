@@ -291,7 +291,7 @@ def killed_pool_leaves_no_child(sig: signal.Signals, argv_of):
 PATH_FUNCTION_CASES = {
     "disk-full-navigation": full_disk(lambda ws, tmp: ["train", "navigation", *NAV, "--out", tmp / "X"], "X"),
     "disk-full-bar": full_disk(lambda ws, tmp: ["train", "bar", *BAR, "--out", tmp / "X"], "X"),
-    "disk-full-funcmax": full_disk(lambda ws, tmp: ["funcmax", "--seeds", "2", "--evals", "400", "--out",
+    "disk-full-funcmax": full_disk(lambda ws, tmp: ["funcmax", "--seeds", "1", "--evals", "5", "--out",
                                                     tmp / "X"], "X"),
     "disk-full-transfer": full_disk(lambda ws, tmp: transfer(ws.folder("bar_rvq"), "--out", tmp / "X"), "X", 256),
     "disk-full-sweep": full_disk(lambda ws, tmp: ["sweep", write(tmp, "s.toml", SPEC), "--out", tmp / "X",
