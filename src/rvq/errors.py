@@ -59,7 +59,8 @@ def reporting(doing: str, path: "str | Path"):
         raise os_failure(exc, doing, path) from None
 
 
-WRITE_ERRNOS = frozenset(getattr(errno, name) for name in ("ENOSPC", "EFBIG", "EROFS", "EDQUOT") if hasattr(errno, name))
+WRITE_ERRNOS = frozenset(getattr(errno, name) for name in ("ENOSPC", "EFBIG", "EROFS", "EDQUOT")
+                         if hasattr(errno, name))
 """What only a write is refused with: a full disk, a file too large, a read-only file system, a quota."""
 
 

@@ -144,6 +144,30 @@ def run_file(name: str) -> bool:
     return name in RUN_FILES or any(fnmatch.fnmatchcase(name, pattern) for pattern in RUN_FILE_PATTERNS)
 
 
+def missing_folders(path: Path) -> list[Path]:
+    """``path`` and the folders above it that do not exist yet, deepest first: what making it makes."""
+    path = Path(path).absolute()
+    return [p for p in [path, *path.parents] if not os.path.lexists(p)]
+
+
+def remove_empty(folders: list[Path]) -> None:
+    """Each of ``folders`` (deepest first) that nothing went into: what a failed command made, undone."""
+    for folder in folders:
+        with contextlib.suppress(OSError):
+            folder.rmdir()
+
+
+@contextlib.contextmanager
+def made_for(path: Path):
+    """Within the block, ``path``'s missing folders may be made; if the block fails they are removed when empty."""
+    made = missing_folders(path)
+    try:
+        yield
+    except BaseException:
+        remove_empty(made)
+        raise
+
+
 def holds_files(path: Path) -> bool:
     return path.is_dir() and any(path.iterdir())
 
@@ -204,7 +228,7 @@ class OutputFolder:
         self.stage = self.parent / f".{self.name}.tmp-{os.getpid()}"
 
     def __enter__(self) -> Path:
-        self.made = [p for p in [self.parent, *self.parent.parents] if not p.exists()]
+        self.made = missing_folders(self.parent)
         try:
             with reporting("make the folder for", self.path):
                 self.parent.mkdir(parents=True, exist_ok=True)
@@ -212,7 +236,7 @@ class OutputFolder:
             with reporting("lock", self.path):
                 self.lock.__enter__()
         except BaseException:
-            self._remove_made()
+            remove_empty(self.made)
             raise
         try:
             self._check_previous()
@@ -221,7 +245,7 @@ class OutputFolder:
                 os.mkdir(self.stage)
         except BaseException:
             self.lock.__exit__(None, None, None)
-            self._remove_made()
+            remove_empty(self.made)
             raise
         return self.stage
 
@@ -237,15 +261,9 @@ class OutputFolder:
                 shutil.rmtree(self.stage, ignore_errors=True)
             self.lock.__exit__(None, None, None)
             if not committed:
-                self._remove_made()
+                remove_empty(self.made)
         if isinstance(exc, OSError):
             raise os_failure(exc, "write the run into", self.path) from None
-
-    def _remove_made(self) -> None:
-        """The folders above the run that this run made, when nothing else went into them."""
-        for folder in self.made:
-            with contextlib.suppress(OSError):
-                folder.rmdir()
 
     def _check_previous(self) -> None:
         if not holds_files(self.target):

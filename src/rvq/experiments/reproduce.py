@@ -22,7 +22,7 @@ import numpy as np
 
 from rvq.config import from_mapping, merge
 from rvq.engine.choice import resolve_engine
-from rvq.engine.folders import check_out, holds_files, lock_for
+from rvq.engine.folders import OutputFolder, check_out, holds_files, lock_for, made_for
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, transfer, variants
@@ -138,23 +138,24 @@ def claim(out: Path, *, overwrite: bool = False):
     reproduction leaves complete runs and no report; ``overwrite`` clears it first.
     """
     out = check_out(out)
-    out.absolute().parent.mkdir(parents=True, exist_ok=True)
-    with lock_for(out, f"another rvq reproduce is writing into {out}; wait for it or stop it"):
-        if holds_files(out):
-            names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
-            if not overwrite:
-                raise ConfigError(f"--out {out} already holds files (a previous reproduction?); pass --overwrite "
-                                  "to clear it first or choose another folder")
-            foreign = [n for n in names if n not in REPRODUCTION_FILES]
-            if foreign:
-                raise ConfigError(f"--out {out} holds '{foreign[0]}', which rvq reproduce does not write; "
-                                  "--overwrite clears reproduction folders only: choose another folder")
-            for entry in out.iterdir():
-                if entry.is_dir() and not entry.is_symlink():
-                    shutil.rmtree(entry)
-                else:
-                    entry.unlink()
-        yield out
+    with made_for(out):  # a reproduction that fails before its first run leaves no folder
+        out.absolute().parent.mkdir(parents=True, exist_ok=True)
+        with lock_for(out, f"another rvq reproduce is writing into {out}; wait for it or stop it"):
+            if holds_files(out):
+                names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+                if not overwrite:
+                    raise ConfigError(f"--out {out} already holds files (a previous reproduction?); pass --overwrite "
+                                      "to clear it first or choose another folder")
+                foreign = [n for n in names if n not in REPRODUCTION_FILES]
+                if foreign:
+                    raise ConfigError(f"--out {out} holds '{foreign[0]}', which rvq reproduce does not write; "
+                                      "--overwrite clears reproduction folders only: choose another folder")
+                for entry in out.iterdir():
+                    if entry.is_dir() and not entry.is_symlink():
+                        shutil.rmtree(entry)
+                    else:
+                        entry.unlink()
+            yield out
 
 
 def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto", progress: bool = True,
@@ -208,8 +209,8 @@ def _funcmax_section(out: Path, rc: ReproduceConfig) -> list:
     for eta in (0.2, 0.1):
         results = [funcmax.run(funcmax.FuncMaxConfig(agent=a, eta=eta, seeds=rc.funcmax_seeds, base_seed=rc.base_seed))
                    for a in ("srrv", "srv", "random")]
-        folder = out / f"eta_{eta:g}"
-        funcmax.write(results, folder)
+        with OutputFolder(out / f"eta_{eta:g}") as stage:  # whole, as every run of the reproduction is
+            funcmax.write(results, stage)
         for r in results:
             s = r.summary()
             rows.append([f"{eta:g}", r.config.agent, f"{s['successes']}/{r.config.seeds}",

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from rvq.config import check_seed, from_mapping, load_toml, merge, parse_overrides
-from rvq.engine.folders import check_out, lock_for
+from rvq.engine.folders import check_out, lock_for, made_for
 from rvq.errors import ConfigError
 from rvq.engine.seeding import evaluation_resets, run_seeds
 from rvq.experiments import gym_task
@@ -227,13 +227,14 @@ SUITE_FILES = frozenset({"suite.md", "suite.json", "suite.csv", "returns.png", "
 def claim(out: Path, sc: SuiteConfig):
     """Hold ``out`` for one suite: refused while another suite writes there, or when it holds others' files."""
     out = check_out(out)
-    out.absolute().parent.mkdir(parents=True, exist_ok=True)
-    with lock_for(out, f"another rvq suite is writing into {out}; wait for it or stop it"):
-        mine = SUITE_FILES | {t.folder for t in sc.tasks} | {t.folder for t in DEFAULT_TASKS}
-        if out.is_dir():
-            foreign = sorted(p.name for p in out.iterdir() if not p.name.startswith(".") and p.name not in mine)
-            if foreign:
-                raise ConfigError(f"--out {out} holds '{foreign[0]}', which rvq suite does not write: "
-                                  "choose another folder")
-        out.mkdir(parents=True, exist_ok=True)
-        yield out
+    with made_for(out):  # a suite that fails before its first run leaves no folder
+        out.absolute().parent.mkdir(parents=True, exist_ok=True)
+        with lock_for(out, f"another rvq suite is writing into {out}; wait for it or stop it"):
+            mine = SUITE_FILES | {t.folder for t in sc.tasks} | {t.folder for t in DEFAULT_TASKS}
+            if out.is_dir():
+                foreign = sorted(p.name for p in out.iterdir() if not p.name.startswith(".") and p.name not in mine)
+                if foreign:
+                    raise ConfigError(f"--out {out} holds '{foreign[0]}', which rvq suite does not write: "
+                                      "choose another folder")
+            out.mkdir(parents=True, exist_ok=True)
+            yield out

@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from rvq.engine.folders import missing_folders, remove_empty
 from rvq.errors import CheckpointError, ConfigError, os_failure, reporting
 from rvq.files import TEMP_PREFIX, write_json_atomic
 from rvq.sweep.jobs import canonical_json
@@ -58,7 +59,7 @@ class SweepFolder:
         stale lock behind.
         """
         self._refuse_foreign_folder()
-        made = [p for p in [self.root.absolute(), *self.root.absolute().parents] if not p.exists()]
+        made = missing_folders(self.root)
         try:
             with reporting("make the sweep folder", self.root):
                 self.root.mkdir(parents=True, exist_ok=True)
@@ -90,9 +91,7 @@ class SweepFolder:
         if not made or self.record_paths():
             return
         shutil.rmtree(self.root, ignore_errors=True)
-        for folder in made[1:]:
-            with contextlib.suppress(OSError):
-                folder.rmdir()
+        remove_empty(made[1:])
 
     def _refuse_foreign_folder(self) -> None:
         if not self.root.exists() or self.spec_path.exists():
