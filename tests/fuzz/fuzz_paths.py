@@ -255,7 +255,9 @@ POOL_NAV = ["--episodes", "400", "--seeds", "2", "--set", "env.max_episode_steps
 """Two seeds on two processes that train for minutes: a kill finds them running."""
 
 
-def killed_pool_leaves_no_child(sig: signal.Signals, argv_of):
+def killed_pool_leaves_no_child(sig: signal.Signals, argv_of, group: bool = False):
+    """``rvq ARGV`` on two worker processes, sent ``sig`` (the main process alone, or its whole group as a
+    terminal's Ctrl-C is): it ends, no process it started is alive 5 s later, and it leaves no file."""
     def case(ws, tmp):
         p = proc([*argv_of(ws), "--out", tmp / "X"], start_new_session=True)
         try:
@@ -266,7 +268,10 @@ def killed_pool_leaves_no_child(sig: signal.Signals, argv_of):
                 time.sleep(0.05)
             if len(children) < 3:  # two workers and multiprocessing's resource tracker
                 return SILENT  # never saw the pool: the case tried nothing
-            p.send_signal(sig)
+            if group:
+                os.killpg(p.pid, sig)
+            else:
+                p.send_signal(sig)
             try:
                 p.wait(timeout=60)
             except subprocess.TimeoutExpired:
@@ -323,9 +328,14 @@ PATH_FUNCTION_CASES = {
                                                                                          *POOL_NAV]),
     "kill-hup-navigation-pool": killed_pool_leaves_no_child(signal.SIGHUP, lambda ws: ["train", "navigation",
                                                                                        *POOL_NAV]),
+    "kill-int-group-navigation-pool": killed_pool_leaves_no_child(
+        signal.SIGINT, lambda ws: ["train", "navigation", *POOL_NAV], group=True),
     "kill-term-bar-pool": killed_pool_leaves_no_child(
         signal.SIGTERM, lambda ws: ["train", "bar", "--trials", "400", "--seeds", "2", "--set", "env.max_cycles=200",
                                     "--engine", "reference", "--workers", "2", "--no-progress"]),
+    "kill-term-gym-pool": killed_pool_leaves_no_child(
+        signal.SIGTERM, lambda ws: ["train", "gym:Pendulum-v1", "--seeds", "2", "--set", "steps=1000000", "--set",
+                                    "derive=[]", "--engine", "reference", "--workers", "2", "--no-progress"]),
     "kill-term-transfer-pool": killed_pool_leaves_no_child(
         signal.SIGTERM, lambda ws: ["transfer", ws.folder("bar_rvq"), "--trials", "2000", "--engine", "reference",
                                     "--workers", "2", "--no-progress"]),
