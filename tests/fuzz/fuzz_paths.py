@@ -163,6 +163,18 @@ def read_only(folder: Path):
             subprocess.run(["umount", folder], check=True, capture_output=True)
 
 
+def out_on_mount_point(ws, tmp):
+    """``--out M``, M a mount point: refused before the run, whose rename onto M would fail (EBUSY) and lose it."""
+    folder = tmp / "M"
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", folder], capture_output=True).returncode:
+        return CLEAN  # nothing to try where nothing can be mounted
+    try:
+        return refuse(["funcmax", "--seeds", "1", "--evals", "5", "--out", folder], tmp, "mount point").outcome
+    finally:
+        subprocess.run(["umount", folder], check=True, capture_output=True)
+
+
 def refused_read_only(make, argv_of, needle: str):
     """``rvq ARGV`` where the folder ``make(ws, tmp)`` gives cannot be written: refused in one line, no trace."""
     def case(ws, tmp):
@@ -321,6 +333,7 @@ PATH_FUNCTION_CASES = {
     "read-only-train-parent": refused_read_only(lambda ws, tmp: (tmp / "ro").mkdir() or tmp / "ro",
                                                 lambda ws, tmp: ["train", "navigation", *NAV, "--out",
                                                                  tmp / "ro" / "X"], "ro"),
+    "out-mount-point": out_on_mount_point,
     "overwrite-own-files": overwrite_takes_own_files,
     "overwrite-through-link": overwrite_through_link,
     "transfer-into-itself-keeps-run": transfer_into_itself_keeps_run,

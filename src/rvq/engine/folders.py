@@ -75,7 +75,8 @@ def check_out(path: str | Path | None, flag: str = "--out", *, whole: bool = Fal
                           "make that folder or choose another")
     if path.exists() and not path.is_dir():
         raise ConfigError(f"{flag} {path} is a file, not a folder")
-    for place in [path, *path.absolute().parents]:
+    # a run renamed into place is written beside the folder, so it is the folder above that must take it
+    for place in [*([] if whole else [path]), *path.absolute().parents]:
         if not place.exists():
             if place.is_symlink():
                 raise ConfigError(f"{flag} {path}: {place} is a link to {os.readlink(place)}, which does not exist")
@@ -126,6 +127,9 @@ def _check_own_name(path: Path, flag: str, inputs: tuple[Path, ...]) -> None:
     if here.is_relative_to(target):
         what = "is the current folder" if here == target else "holds the current folder"
         raise ConfigError(f"{flag} {path} {what}, which a run cannot replace: name a folder inside it")
+    if os.path.ismount(target):
+        raise ConfigError(f"{flag} {path} is a mount point, which a run written aside cannot be renamed onto: "
+                          "name a folder inside it")
     for source in inputs:
         source_target = Path(os.path.realpath(source))
         if source_target == target:
