@@ -300,7 +300,8 @@ def killed_pool_leaves_no_child(sig: signal.Signals, argv_of, group: bool = Fals
             p.wait()
         if "Traceback" in p.stderr.read():
             return TRACEBACK
-        leftovers = [q.name for q in tmp.iterdir()]
+        # a SIGKILL leaves the hidden sibling the run was written in, which the next run into X removes
+        leftovers = [q.name for q in tmp.iterdir() if not (sig == signal.SIGKILL and q.name.startswith(".X."))]
         return CLEAN if not alive and not leftovers and p.returncode != 0 else SILENT
     return case
 
@@ -343,6 +344,8 @@ PATH_FUNCTION_CASES = {
                                                                                        *POOL_NAV]),
     "kill-int-group-navigation-pool": killed_pool_leaves_no_child(
         signal.SIGINT, lambda ws: ["train", "navigation", *POOL_NAV], group=True),
+    "kill-9-navigation-pool": killed_pool_leaves_no_child(signal.SIGKILL, lambda ws: ["train", "navigation",
+                                                                                     *POOL_NAV]),
     "kill-term-bar-pool": killed_pool_leaves_no_child(
         signal.SIGTERM, lambda ws: ["train", "bar", "--trials", "400", "--seeds", "2", "--set", "env.max_cycles=200",
                                     "--engine", "reference", "--workers", "2", "--no-progress"]),
