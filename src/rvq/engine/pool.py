@@ -5,8 +5,9 @@ do not depend on how many processes ran them or in which order they finished.
 
 A run on processes stops whole: SIGTERM and SIGHUP are taken as SIGINT while it runs
 (:func:`terminations_interrupt`), an interrupt or a failed seed terminates the workers instead
-of waiting for their seeds (:func:`stop_workers`), and a worker whose parent died, even by
-SIGKILL, exits (:func:`exit_with_parent`). No worker outlives the run, and none holds the
+of waiting for their seeds (:func:`stop_workers`), workers leave a terminal's Ctrl-C to the
+parent (:func:`interrupts_not_inherited`), and a worker whose parent died, even by SIGKILL,
+exits (:func:`exit_with_parent`). No worker outlives the run, and none holds the
 caller's stdout open after it.
 """
 
@@ -58,6 +59,24 @@ def terminations_interrupt() -> Iterator[None]:
     finally:
         for sig, handler in saved.items():
             signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
+def interrupts_not_inherited() -> Iterator[None]:
+    """SIGINT blocked in this thread while the block starts worker processes, which keep the mask for good.
+
+    A terminal's Ctrl-C reaches the whole process group: only the parent should act on it, by
+    stopping its workers, not every worker with a traceback of its own, even one still starting.
+    Blocked, not ignored: a Ctrl-C in the meantime reaches the parent when the block ends.
+    """
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def stop_workers(pool: ProcessPoolExecutor) -> None:
@@ -128,7 +147,8 @@ def _on_processes(fn: Callable[..., T], seeds: list[int], args: tuple, workers: 
         pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker, initargs=(events,))
         finished = False
         try:
-            futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
+            with interrupts_not_inherited():  # the workers start as the seeds are submitted
+                futures = {pool.submit(fn, *args, seed): seed for seed in seeds}
             pending = set(futures)
             while pending:
                 # short waits, so that the bar and the streams move while seeds run

@@ -25,7 +25,8 @@ import numpy as np
 from rvq import fast
 from rvq.agents import RVQConfig, make_agent
 from rvq.engine import fast_runs
-from rvq.engine.pool import available_cores, exit_with_parent, stop_workers, terminations_interrupt
+from rvq.engine.pool import (available_cores, exit_with_parent, interrupts_not_inherited, stop_workers,
+                             terminations_interrupt)
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 
@@ -74,7 +75,9 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, workers: int = 0, now: bool
             pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                        initializer=exit_with_parent)
             try:
-                seconds = dict(zip(todo, pool.map(compile_task, todo)))
+                with interrupts_not_inherited():  # map submits every task, and the workers start, at once
+                    calls = pool.map(compile_task, todo)
+                seconds = dict(zip(todo, calls))
             except BaseException:
                 stop_workers(pool)  # an interrupt ends the compiling processes too, not only this one
                 raise

@@ -14,7 +14,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from rvq.engine.pool import exit_with_parent, stop_workers
+from rvq.engine.pool import exit_with_parent, interrupts_not_inherited, stop_workers
 from rvq.sweep.execute import JobFn, error_outcome, execute_job
 from rvq.sweep.jobs import Job
 
@@ -47,6 +47,12 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
     # never inherits locks or threads of the driver the way fork can.
     context = multiprocessing.get_context("spawn")
     return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_prepare_worker)
+
+
+def _submit(pool: ProcessPoolExecutor, fn, *args) -> Future:
+    # a submit may start a worker, which must not take a Ctrl-C meant for the driver while it starts
+    with interrupts_not_inherited():
+        return pool.submit(fn, *args)
 
 
 def _stop_pool(pool: ProcessPoolExecutor, *, abandon_running: bool) -> None:
@@ -89,7 +95,7 @@ def _check_workers_start() -> None:
     # a broken environment), every job would be retried alone and blamed; say so instead.
     pool = _start_pool(1)
     try:
-        pool.submit(_no_op).result()
+        _submit(pool, _no_op).result()
     except BrokenProcessPool:
         raise RuntimeError(
             "process-pool workers die on start-up (see their output above); backend='serial' runs the jobs in this process"
@@ -107,7 +113,7 @@ def _run_until_broken(queue: deque[Job], pickled_fn: bytes, workers: int) -> Ite
         while queue or in_flight:
             while queue and len(in_flight) < workers:
                 try:
-                    future = pool.submit(execute_job, pickled_fn, queue[0].params, queue[0].seed)
+                    future = _submit(pool, execute_job, pickled_fn, queue[0].params, queue[0].seed)
                 except BrokenProcessPool:  # broke since the last wait; queue[0] never started
                     return (yield from _harvest_broken(in_flight))
                 in_flight[future] = queue.popleft()
@@ -148,7 +154,7 @@ def _run_alone(job: Job, pickled_fn: bytes) -> Iterator[tuple[Job, dict[str, Any
     finished = False
     try:
         try:
-            outcome = pool.submit(execute_job, pickled_fn, job.params, job.seed).result()
+            outcome = _submit(pool, execute_job, pickled_fn, job.params, job.seed).result()
         except BrokenProcessPool:
             outcome = error_outcome(WORKER_DIED, "")
         finished = True
