@@ -271,6 +271,8 @@ def killed_pool_leaves_no_child(sig: signal.Signals, argv_of, group: bool = Fals
     """``rvq ARGV`` on two worker processes, sent ``sig`` (the main process alone, or its whole group as a
     terminal's Ctrl-C is): it ends, no process it started is alive 5 s later, and it leaves no file."""
     def case(ws, tmp):
+        if not Path("/proc/self/stat").exists():
+            return CLEAN  # processes are counted from /proc: nothing to try without it
         p = proc([*argv_of(ws), "--out", tmp / "X"], start_new_session=True)
         try:
             deadline = time.monotonic() + 120
