@@ -45,27 +45,23 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"the folders come from different experiments ({', '.join(sorted(experiments))}); plot them apart")
     experiment = experiments.pop()
     baselines = [f for f, kind in kinds.items() if kind == "baseline"]
-    from rvq.engine.folders import check_out
+    from rvq.engine.folders import check_out, made_for
 
     labels = plots.labels_of(args.folders, args.label)
     out = check_out(args.out or args.folders[0], "--out" if args.out else "the run folder")
-    made = not out.exists()
-    with reporting("write the figures into", out):
-        out.mkdir(parents=True, exist_ok=True)
-        # drawn beside the figures they replace, then renamed over them: a plot that fails half-way
-        # changes none of them, and one that succeeds changes all of them at once
-        stage = Path(tempfile.mkdtemp(dir=out, prefix=TEMP_PREFIX))
-    try:
+    with made_for(out):  # a plot into a new folder that fails leaves no folder
         with reporting("write the figures into", out):
-            written = _draw(stage, args, experiment, baselines, labels)
-            for name in written:
-                os.replace(stage / name, out / name)
-    except BaseException:
-        if made:
-            shutil.rmtree(out, ignore_errors=True)
-        raise
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+            out.mkdir(parents=True, exist_ok=True)
+            # drawn beside the figures they replace, then renamed over them: a plot that fails half-way
+            # changes none of them, and one that succeeds changes all of them at once
+            stage = Path(tempfile.mkdtemp(dir=out, prefix=TEMP_PREFIX))
+        try:
+            with reporting("write the figures into", out):
+                written = _draw(stage, args, experiment, baselines, labels)
+                for name in written:
+                    os.replace(stage / name, out / name)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
     sys.stdout.write((out / "summary.md").read_text())
     print("wrote " + ", ".join(str(out / name) for name in written), file=sys.stderr)
     return 0
