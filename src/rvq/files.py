@@ -29,10 +29,30 @@ FILE_MODE = 0o666 & ~UMASK
 """The mode ``open()`` gives a new file: result files are as readable as the CSVs beside them."""
 
 
-def write_text_atomic(path: Path, text: str) -> None:
+@contextlib.contextmanager
+def staged_file(path: Path):
+    """``with staged_file(path) as temp:`` write ``temp`` (beside ``path``, of its suffix); it replaces ``path`` at the end.
+
+    A failure in the block leaves ``path`` as it was and no temporary file.
+    """
     path = Path(path)
     fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)
+    os.close(fd)
     try:
+        yield Path(temp_name)
+        os.chmod(temp_name, FILE_MODE)
+        os.replace(temp_name, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temp_name)
+        raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    path = Path(path)
+    temp_name = None
+    try:
+        fd, temp_name = tempfile.mkstemp(dir=path.parent, prefix=TEMP_PREFIX, suffix=path.suffix)
         # mkstemp makes the file 0600, private to its owner; the results are meant to be shared
         os.fchmod(fd, FILE_MODE)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -40,11 +60,21 @@ def write_text_atomic(path: Path, text: str) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(temp_name, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temp_name)
+    except BaseException as exc:
+        if temp_name is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(temp_name)
+        if isinstance(exc, OSError):
+            raise named(exc, path) from None
         raise
     _fsync_dir(path.parent)
+
+
+def named(exc: OSError, path: Path) -> OSError:
+    """``exc`` naming ``path`` where it names no file or one of the files written aside (a full disk names none)."""
+    if exc.errno is None or (exc.filename is not None and TEMP_PREFIX not in Path(exc.filename).name):
+        return exc
+    return OSError(exc.errno, exc.strerror, str(path))
 
 
 def _fsync_dir(folder: Path) -> None:

@@ -5,17 +5,16 @@ of completion; closing it early (Ctrl-C, an error in the caller) stops its worke
 from __future__ import annotations
 
 import multiprocessing
-import multiprocessing.connection
 import os
 import pickle
 import signal
-import threading
 from collections import deque
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from rvq.engine.pool import exit_with_parent, interrupts_not_inherited, stop_workers
 from rvq.sweep.execute import JobFn, error_outcome, execute_job
 from rvq.sweep.jobs import Job
 
@@ -40,16 +39,7 @@ def _prepare_worker() -> None:
     # Ctrl-C reaches the whole process group; only the driver should react to it, by
     # stopping the workers, instead of every worker printing its own traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # A worker blocks on its task queue forever if the driver is killed (SIGKILL, OOM): it
-    # holds the queue's write end itself, so it never sees end-of-file. Watch the parent.
-    parent = multiprocessing.parent_process()
-    if parent is not None:
-        threading.Thread(target=_exit_with_parent, args=(parent.sentinel,), daemon=True).start()
-
-
-def _exit_with_parent(parent_sentinel: int) -> None:
-    multiprocessing.connection.wait([parent_sentinel])
-    os._exit(1)
+    exit_with_parent()
 
 
 def _start_pool(workers: int) -> ProcessPoolExecutor:
@@ -59,16 +49,17 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_prepare_worker)
 
 
+def _submit(pool: ProcessPoolExecutor, fn, *args) -> Future:
+    # a submit may start a worker, which must not take a Ctrl-C meant for the driver while it starts
+    with interrupts_not_inherited():
+        return pool.submit(fn, *args)
+
+
 def _stop_pool(pool: ProcessPoolExecutor, *, abandon_running: bool) -> None:
     if abandon_running:
-        terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-        if terminate is not None:
-            terminate()
-        else:
-            # Before 3.14 the executor offers no public way to give up on running calls.
-            for process in list((getattr(pool, "_processes", None) or {}).values()):
-                process.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
+        stop_workers(pool)
+    else:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def run_process(jobs: Sequence[Job], job_fn: JobFn, *, workers: int | None = None, address: str | None = None) -> Completed:
@@ -104,7 +95,7 @@ def _check_workers_start() -> None:
     # a broken environment), every job would be retried alone and blamed; say so instead.
     pool = _start_pool(1)
     try:
-        pool.submit(_no_op).result()
+        _submit(pool, _no_op).result()
     except BrokenProcessPool:
         raise RuntimeError(
             "process-pool workers die on start-up (see their output above); backend='serial' runs the jobs in this process"
@@ -122,7 +113,7 @@ def _run_until_broken(queue: deque[Job], pickled_fn: bytes, workers: int) -> Ite
         while queue or in_flight:
             while queue and len(in_flight) < workers:
                 try:
-                    future = pool.submit(execute_job, pickled_fn, queue[0].params, queue[0].seed)
+                    future = _submit(pool, execute_job, pickled_fn, queue[0].params, queue[0].seed)
                 except BrokenProcessPool:  # broke since the last wait; queue[0] never started
                     return (yield from _harvest_broken(in_flight))
                 in_flight[future] = queue.popleft()
@@ -163,7 +154,7 @@ def _run_alone(job: Job, pickled_fn: bytes) -> Iterator[tuple[Job, dict[str, Any
     finished = False
     try:
         try:
-            outcome = pool.submit(execute_job, pickled_fn, job.params, job.seed).result()
+            outcome = _submit(pool, execute_job, pickled_fn, job.params, job.seed).result()
         except BrokenProcessPool:
             outcome = error_outcome(WORKER_DIED, "")
         finished = True
