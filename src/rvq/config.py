@@ -58,6 +58,13 @@ def check_non_negative(name: str, value: float) -> None:
         raise ConfigError(f"{name} must be a non-negative number, got {value!r}: set {name} to 0 or more")
 
 
+def check_noise(name: str, value: float, most: float) -> None:
+    """A noise's std is non-negative and at most ``most`` (its module's named bound)."""
+    check_non_negative(name, value)
+    if value > most:
+        raise ConfigError(f"{name} must be at most {most:g}, got {value!r}: set {name} between 0 and {most:g}")
+
+
 def check_unit_interval(name: str, value: float, *, open_right: bool = False) -> None:
     ok = isinstance(value, (int, float)) and 0 <= value and (value < 1 if open_right else value <= 1)
     if not ok:
@@ -85,6 +92,30 @@ def check_budget(seeds: int, episodes: int, bytes_per_episode: int = 200, bytes_
     if need > have:
         raise ConfigError(f"seeds = {seeds} x {episodes} episodes needs about {need / 2**30:.3g} GiB of memory, "
                           f"more than this machine's {have / 2**30:.3g} GiB; run fewer seeds (or several sweeps)")
+
+
+MAX_EPISODE_STEPS = 1_000_000
+"""The longest step limit of an episode or trial (``env.max_episode_steps``, ``env.max_cycles``): two thousand
+times the paper's, and short enough that an episode that never ends still reports within the hour."""
+MAX_RUN_STEPS = 10**10
+"""The most environment steps one run may schedule (seeds x episodes x the step limit): a thousand times the
+paper's largest experiment, so a mistyped budget is refused before it starts rather than left running for years."""
+
+
+def check_step_limit(name: str, value: int) -> None:
+    """A step limit is a whole number of steps in [1, MAX_EPISODE_STEPS]."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_EPISODE_STEPS:
+        raise ConfigError(f"{name} must be an integer in [1, {MAX_EPISODE_STEPS}] (MAX_EPISODE_STEPS), got {value!r}: "
+                          f"set {name} to the longest episode worth waiting for (500, say)")
+
+
+def check_run_steps(seeds: int, episodes: int, step_limit: int) -> None:
+    """Refuse a run whose budget could schedule more than MAX_RUN_STEPS environment steps."""
+    total = seeds * episodes * step_limit
+    if total > MAX_RUN_STEPS:
+        raise ConfigError(f"seeds = {seeds} x {episodes} episodes x {step_limit} steps is up to {total:.3g} environment "
+                          f"steps, more than {MAX_RUN_STEPS:.0e} (MAX_RUN_STEPS): run fewer seeds or episodes, "
+                          "or a shorter step limit")
 
 
 def check_reward_scale(value: float) -> None:
@@ -238,6 +269,8 @@ def parse_value(text: str) -> Any:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise ConfigError(f"--set value {text[:40]!r}... is nested too deeply: give a flat value or list") from None
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
@@ -279,22 +312,48 @@ def merge(base: Mapping[str, Any], extra: Mapping[str, Any], *, strict: bool = T
     return out
 
 
-def load_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; a missing or malformed file is a one-line ConfigError."""
+MAX_TOML_BYTES = 1 << 20
+"""The largest TOML file rvq reads (a config, a layout, a sweep spec): 1 MiB is thousands of times any real one,
+and a bound keeps ``--config /dev/zero`` or a runaway file from filling memory before a line is parsed."""
+
+
+def read_text_file(path: str | Path, what: str = "file", limit: int = MAX_TOML_BYTES) -> str:
+    """A regular UTF-8 file's text, at most ``limit`` bytes; anything else is a one-line ConfigError naming ``path``."""
     path = Path(path)
     try:
+        # a device or a pipe (/dev/zero, a FIFO) has no size to check and may never end
+        if path.exists() and not path.is_file():
+            kind = "a folder" if path.is_dir() else "not a regular file"
+            raise ConfigError(f"{what} {path} is {kind}: give the path of a TOML file")
         with path.open("rb") as fh:
-            return tomllib.load(fh)
+            data = fh.read(limit + 1)
     except FileNotFoundError:
-        raise ConfigError(f"config file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"malformed TOML in {path}: {exc}") from None
+        raise ConfigError(f"{what} not found: {path}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{what} {path} is a folder, not a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what} {path}: {exc.strerror}") from None
+    if len(data) > limit:
+        raise ConfigError(f"{what} {path} is larger than {limit} bytes (MAX_TOML_BYTES): give a smaller file")
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path} is not UTF-8 text (byte {exc.start}); TOML files must be UTF-8") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path} is a folder, not a TOML file") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
+
+
+def parse_toml(text: str, source: str) -> dict[str, Any]:
+    """TOML text as data; malformed or absurdly nested text is a one-line ConfigError naming ``source``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"malformed TOML in {source}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"malformed TOML in {source}: nested too deeply; flatten its arrays or tables") from None
+
+
+def load_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """Read a TOML file; a missing, oversized or malformed file is a one-line ConfigError."""
+    return parse_toml(read_text_file(path, what), str(path))
 
 
 def _toml_literal(value: Any) -> str:

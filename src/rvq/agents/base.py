@@ -22,7 +22,7 @@ from rvq import fast
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
-from rvq.agents.config import CommandAgentConfig
+from rvq.agents.config import CommandAgentConfig, check_obs_bounds, check_table_size
 from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
@@ -51,7 +51,12 @@ class Agent(Protocol):
 
 
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, bool) or (isinstance(seed, (int, np.integer)) and seed < 0):
+        raise ConfigError(f"seed must be a non-negative integer, a numpy Generator or None, got {seed!r}: "
+                          "set seed = 0, 1, 2, ...")
+    return np.random.default_rng(seed)
 
 
 class CommandAgent(Sb3StyleMixin, BatchedSteps):
@@ -78,14 +83,14 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         self.action_space = box_space(action_space, "action")
         low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
         high = np.asarray(config.obs_high if config.obs_high is not None else observation_space.high, dtype=np.float64)
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
-            raise ConfigError("the observation space is unbounded: give obs_low and obs_high in the agent config")
+        check_obs_bounds(config, low, high, self.observation_space.shape[0])
         act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
         if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
             raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
         self.fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
                            max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
         self.commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
+        check_table_size(self.fcmac.n_features, self.commands.n, self.commands.dims)
         self.rng = as_generator(seed)
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)
         self._init_units()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -10,16 +11,29 @@ from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 
 
+MAX_GRID_CELLS = 1 << 20
+"""The most cells along one dimension of ``grid``: the tables are hashed into ``memory`` rows anyway, and a
+bound keeps a grid's cell count a machine integer."""
+MAX_TILINGS = 256
+"""The most tilings: every step reads and writes each tiling's cells, so thousands of tilings make a step
+thousands of times slower for no gain (tile coding uses about 8 to 32)."""
+MAX_MEMORY = 1 << 24
+"""The most table rows ``memory`` may ask for (16 Mi rows; the default is 1 Mi)."""
+MAX_TABLE_ENTRIES = 1 << 27
+"""The most entries of one table, rows x commands (x action dimensions for a unit's table): 1 GiB of float64,
+checked when the agent is built, before the tables are allocated."""
+
+
 @dataclass(frozen=True)
 class CommandAgentConfig:
     """Q-learning over FCMAC-aggregated states with a box action split into commands."""
 
     grid: int | tuple[int, ...] = (9, 5)
-    """Cells per observation dimension, one number for every dimension or a list of one per dimension
+    """Cells per observation dimension (each at most MAX_GRID_CELLS), one number for every dimension or a list of one per dimension
     (a list of one entry is that number for every dimension); the paper's Q-table is 9 x 5 over the
     900 x 500 field."""
     tilings: int = 1
-    """FCMAC tilings, offset along the hyperdiagonal; the paper does not say, 1 reproduces its 9 x 5 table.
+    """FCMAC tilings (at most MAX_TILINGS), offset along the hyperdiagonal; the paper does not say, 1 reproduces its 9 x 5 table.
     With ``features = tiles``, the tilings over all dimensions (tile coding's K, about 8; a power of 2 of at
     least 4 x the dimensions keeps the asymmetric displacements apart)."""
     features: Literal["fcmac", "tiles"] = "fcmac"
@@ -37,7 +51,7 @@ class CommandAgentConfig:
     """Tiles only: ``joint`` tilings over all dimensions; ``single`` adds ``tilings`` tilings over each
     dimension alone, ``pairs`` those and ``tilings`` over each pair of dimensions (each tiling one read)."""
     memory: int = 1 << 20
-    """Table rows: when the exact cells of all tilings would exceed this, they are hashed into this many
+    """Table rows (at most MAX_MEMORY): when the exact cells of all tilings would exceed this, they are hashed into this many
     (collisions share a row, as tiles3's memory); the agent's tables have this many rows then."""
     obs_low: tuple[float, ...] | None = None
     """Lower bounds of the aggregated box; None takes the observation space's (which must be finite)."""
@@ -100,11 +114,13 @@ class CommandAgentConfig:
         if isinstance(self.grid, int) and not isinstance(self.grid, bool):
             object.__setattr__(self, "grid", (self.grid,))  # one number for every dimension, stored as a list
         if (not isinstance(self.grid, (tuple, list)) or not self.grid
-                or any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in self.grid)):
-            raise ConfigError(f"grid must be a positive integer or a list of them, got {self.grid!r}: "
-                              "set grid = 9 for 9 cells along every dimension, or grid = [9, 5] per dimension")
-        if self.tilings < 1:
-            raise ConfigError(f"tilings must be at least 1, got {self.tilings}: set tilings = 1 (one grid) or more")
+                or any(isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= MAX_GRID_CELLS for c in self.grid)):
+            raise ConfigError(f"grid must be a positive integer (at most {MAX_GRID_CELLS}, MAX_GRID_CELLS) or a list of "
+                              f"them, got {self.grid!r}: set grid = 9 for 9 cells along every dimension, or grid = [9, 5] "
+                              "per dimension")
+        if isinstance(self.tilings, bool) or not isinstance(self.tilings, int) or not 1 <= self.tilings <= MAX_TILINGS:
+            raise ConfigError(f"tilings must be an integer in [1, {MAX_TILINGS}] (MAX_TILINGS), got {self.tilings!r}: "
+                              "set tilings = 1 (one grid) or 8, say")
         check_counts(self.command_layout, self.commands)
         check_unit_interval("alpha", self.alpha)
         check_unit_interval("gamma", self.gamma)
@@ -128,8 +144,34 @@ class CommandAgentConfig:
         if (self.obs_low is None) != (self.obs_high is None):
             raise ConfigError("obs_low and obs_high must be given together: set both (a bound per observation dimension) "
                               "or neither (the observation space's)")
-        if self.memory < 1:
-            raise ConfigError(f"memory must be at least 1 table row, got {self.memory}: set memory = 1048576, say")
+        if isinstance(self.memory, bool) or not isinstance(self.memory, int) or not 1 <= self.memory <= MAX_MEMORY:
+            raise ConfigError(f"memory must be an integer in [1, {MAX_MEMORY}] table rows (MAX_MEMORY), got "
+                              f"{self.memory!r}: set memory = 1048576, say")
         if self.tile_groups != "joint" and self.features != "tiles":
             raise ConfigError(f"tile_groups {self.tile_groups!r} needs features = tiles (an FCMAC tiling over "
                               "fewer dimensions would still excite 2^n cells): set features = 'tiles' or tile_groups = 'joint'")
+
+
+def check_table_size(rows: int, commands: int, width: int = 1) -> None:
+    """Refuse a table of ``rows`` x ``commands`` x ``width`` entries above MAX_TABLE_ENTRIES, before it is allocated."""
+    entries = rows * commands * width
+    if entries > MAX_TABLE_ENTRIES:
+        raise ConfigError(f"the agent's table would hold {rows} rows x {commands} commands"
+                          f"{f' x {width} action dimensions' if width > 1 else ''} = {entries} entries, more than "
+                          f"{MAX_TABLE_ENTRIES} (MAX_TABLE_ENTRIES): set a smaller memory, fewer grid cells or fewer commands")
+
+
+def check_obs_bounds(config: CommandAgentConfig, low, high, dims: int) -> None:
+    """The aggregated box: one finite bound per observation dimension, low below high, named by the keys that set it."""
+    given = config.obs_low is not None
+    names = "obs_low and obs_high" if given else "the observation space's bounds"
+    if given and not (len(low) == len(high) == dims):
+        raise ConfigError(f"obs_low has {len(low)} entries and obs_high {len(high)}, but the observation has {dims} "
+                          f"dimensions: give obs_low and obs_high {dims} numbers each")
+    if not all(map(math.isfinite, [*map(float, low), *map(float, high)])):
+        raise ConfigError("the observation space is unbounded: give obs_low and obs_high in the agent config" if not given
+                          else "obs_low and obs_high must be finite numbers: give finite bounds")
+    for d, (lo, hi) in enumerate(zip(map(float, low), map(float, high))):
+        if not lo < hi:
+            raise ConfigError(f"{names} need low < high in every dimension; dimension {d} has low {lo:g}, high {hi:g}: "
+                              "give obs_low below obs_high")

@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
-from rvq.config import check_finite, check_non_negative, check_positive, from_mapping
+from rvq.config import check_finite, check_noise, check_non_negative, check_positive, check_step_limit, from_mapping
 from rvq.envs.bar_layouts import DEFAULT_LAYOUT, BarLayout, check_team_start, load_bar_layout, scaled_slave_start
 from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this module's public names too)
     AGENTS, BAR_FAULTS, BAR_OBSTACLE, BAR_TOO_LONG, BAR_TOO_SHORT, MASTER, MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT,
@@ -27,6 +27,8 @@ from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this mo
 )
 from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
 from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (its home before geometry)
+from rvq.envs.layouts import check_step_scale
+from rvq.envs.navigation import MAX_HEADING_NOISE
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
 
@@ -51,11 +53,12 @@ class BarCarryConfig:
     step_reward: float = -0.01
     violation_reward: float = -0.1
     max_cycles: int = 1000
-    """Truncation of a trial."""
+    """Truncation of a trial, at most rvq.config.MAX_EPISODE_STEPS."""
     start_noise: float = 0.0
     """Each robot starts up to this far (uniformly, per coordinate) from its layout start (see reset)."""
     heading_noise: float = 0.0
-    """Standard deviation, in radians, of Gaussian noise added to each heading."""
+    """Standard deviation, in radians, of Gaussian noise added to each heading (at most
+    rvq.envs.navigation.MAX_HEADING_NOISE)."""
     slave_observation: Literal["full", "relative"] = "full"
     """``relative``: own position and the master's relative position (the paper's slave state)."""
     gate_y: tuple[float, float] | None = None
@@ -83,10 +86,9 @@ class BarCarryConfig:
             raise ConfigError(f"bar_max must exceed bar_min, got bar_min={self.bar_min}, bar_max={self.bar_max}")
         for name in ("goal_reward", "step_reward", "violation_reward"):
             check_finite(name, getattr(self, name))
-        for name in ("start_noise", "heading_noise"):
-            check_non_negative(name, getattr(self, name))
-        if isinstance(self.max_cycles, bool) or not isinstance(self.max_cycles, int) or self.max_cycles < 1:
-            raise ConfigError(f"max_cycles must be a positive integer, got {self.max_cycles!r}")
+        check_non_negative("start_noise", self.start_noise)
+        check_noise("heading_noise", self.heading_noise, MAX_HEADING_NOISE)
+        check_step_limit("max_cycles", self.max_cycles)
         if self.slave_observation not in ("full", "relative"):
             raise ConfigError(f"slave_observation must be 'full' or 'relative', got {self.slave_observation!r}")
         for name in ("gate_y", "gate_width", "gate_y_held_out"):
@@ -240,6 +242,8 @@ class BarCarryEnv(ParallelEnv):
         self.render_mode = render_mode
         cfg = self.config
         self.layout: BarLayout = load_bar_layout(cfg.layout)
+        for name in ("master_step", "slave_step"):
+            check_step_scale(f"layout '{self.layout.name}'", name, getattr(cfg, name), self.layout.field)
         self.bar_min = cfg.bar_min * cfg.bar_scale
         self.bar_max = cfg.bar_max * cfg.bar_scale
         self._max_cycles = cfg.max_cycles

@@ -22,13 +22,14 @@ must also be turned and dragged through the gate.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from rvq.config import parse_toml, read_text_file
+from rvq.envs.layouts import check_obstacle_count
 from rvq.envs.geometry import (Point, Rect, segment_crosses_interior, segment_intersects_rect, segment_touches_any,
                                shortest_path)
 from rvq.errors import ConfigError
@@ -48,6 +49,7 @@ class BarLayout:
     name: str
     field: Rect
     obstacles: tuple[Rect, ...]
+    """The obstacles, the wall's included, at most rvq.envs.layouts.MAX_OBSTACLES."""
     gate: Rect
     goal: Rect
     master_start: Point
@@ -56,6 +58,7 @@ class BarLayout:
 
     def __post_init__(self) -> None:
         where = f"layout '{self.name}'"
+        check_obstacle_count(where, len(self.obstacles))
         for label, r in (("gate", self.gate), ("goal", self.goal)):
             if not _inside(r, self.field):
                 raise ConfigError(f"{where}: {label} {_fmt_rect(r)} is not inside the field {_fmt_rect(self.field)}")
@@ -165,8 +168,12 @@ def master_shortest_distance(layout: BarLayout) -> float:
 
 def master_min_steps(layout: BarLayout, master_step: float) -> int:
     """The layout's geometric minimum number of master steps (see the module docstring)."""
+    distance = master_shortest_distance(layout)
+    if not math.isfinite(distance):
+        raise ConfigError(f"layout '{layout.name}': the goal cannot be reached from master_start {_fmt_point(layout.master_start)} "
+                          "around the obstacles: leave a way through the gate to the goal")
     # The small slack keeps a distance that is a whole number of steps from rounding up.
-    return math.ceil(master_shortest_distance(layout) / master_step - 1e-9)
+    return math.ceil(distance / master_step - 1e-9)
 
 
 def _nearest_point(r: Rect, p: Point) -> Point:
@@ -187,14 +194,7 @@ def load_bar_layout(source: str | Path = DEFAULT_LAYOUT) -> BarLayout:
     text_source = str(source)
     if isinstance(source, Path) or text_source.endswith(".toml") or "/" in text_source:
         path = Path(source)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ConfigError(f"bar layout file not found: {path}") from None
-        except UnicodeDecodeError as exc:
-            raise ConfigError(f"bar layout {path} is not UTF-8 text (byte {exc.start}); TOML files must be UTF-8") from None
-        except OSError as exc:
-            raise ConfigError(f"cannot read bar layout {path}: {exc.strerror}") from None
+        text = read_text_file(path, "bar layout file")
         return parse_bar_layout(_parse_toml(text, str(path)), default_name=path.stem)
     names = layout_names()
     if text_source not in names:
@@ -218,6 +218,7 @@ def parse_bar_layout(data: Mapping[str, Any], default_name: str = "custom") -> B
     obstacles = data["obstacles"]
     if not isinstance(obstacles, list):
         raise ConfigError(f"{where}: obstacles must be a list of [x0, y0, x1, y1], got {obstacles!r}")
+    check_obstacle_count(where, len(obstacles))
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ConfigError(f"{where}: description must be a string, got {description!r}")
@@ -234,10 +235,7 @@ def parse_bar_layout(data: Mapping[str, Any], default_name: str = "custom") -> B
 
 
 def _parse_toml(text: str, source: str) -> dict[str, Any]:
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"malformed TOML in bar layout {source}: {exc}") from None
+    return parse_toml(text, f"bar layout {source}")
 
 
 def _numbers(where: str, key: str, value: Any, count: int) -> tuple[float, ...]:

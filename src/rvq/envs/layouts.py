@@ -33,6 +33,13 @@ _LAYOUT_DIR = Path(__file__).with_name("layouts")
 _REQUIRED_KEYS = ("start", "goal")
 _OPTIONAL_KEYS = ("name", "description", "field", "obstacles")
 
+MAX_FIELD_STEPS = 1_000_000
+"""The most steps (``step_length``, ``master_step``, ``slave_step``) across a field's diagonal."""
+MAX_OBSTACLES = 128
+"""The most obstacles a layout (navigation or bar) takes: checking a layout and finding its shortest path
+grow with the cube of the obstacles, so a few thousand would hang; ``tests/envs/test_layout_bounds.py`` times nothing
+but holds this bound."""
+
 
 @dataclass(frozen=True, kw_only=True)
 class NavigationLayout:
@@ -41,6 +48,7 @@ class NavigationLayout:
     name: str
     field: Rect = PAPER_FIELD
     obstacles: tuple[Rect, ...] = dataclass_field(default=())
+    """The obstacles, at most MAX_OBSTACLES."""
     start: Point
     goal: Rect
     description: str = ""
@@ -48,6 +56,7 @@ class NavigationLayout:
     def __post_init__(self) -> None:
         # Accept lists for convenience but store tuples of floats, keeping the layout hashable.
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        check_obstacle_count(f"layout {self.name!r}", len(self.obstacles))
         object.__setattr__(self, "start", (float(self.start[0]), float(self.start[1])))
 
     def validate(self) -> NavigationLayout:
@@ -129,7 +138,7 @@ def load_layout(name_or_path: str | Path | NavigationLayout) -> NavigationLayout
         return _load_builtin(text)
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
-        return layout_from_mapping(load_toml(path), source=str(path), default_name=path.stem).validate()
+        return layout_from_mapping(load_toml(path, "layout file"), source=str(path), default_name=path.stem).validate()
     raise ConfigError(
         f"unknown layout {text!r}; built-in layouts: {', '.join(BUILTIN_LAYOUTS)} (or a path to a .toml file)"
     )
@@ -158,6 +167,7 @@ def layout_from_mapping(data: dict[str, Any], source: str, default_name: str) ->
     obstacles = data.get("obstacles", [])
     if not isinstance(obstacles, list):
         raise ConfigError(f"{source}: obstacles must be a list of [x0, y0, x1, y1], got {obstacles!r}")
+    check_obstacle_count(source, len(obstacles))
     return NavigationLayout(
         name=name,
         description=description,
@@ -166,6 +176,30 @@ def layout_from_mapping(data: dict[str, Any], source: str, default_name: str) ->
         start=_numbers(source, "start", data["start"], 2),
         goal=_rect(source, "goal", data["goal"]),
     )
+
+
+def check_step_scale(where: str, name: str, step: float, field: Rect) -> None:
+    """Refuse a step no run on ``field`` could use: one that leaves the field from anywhere, or one so short
+    that crossing the field takes more than MAX_FIELD_STEPS steps (its observations, float32 in [-1, 1],
+    would no longer tell one step from the next)."""
+    width, height = field.x1 - field.x0, field.y1 - field.y0
+    diagonal = math.hypot(width, height)
+    if not math.isfinite(diagonal):
+        raise ConfigError(f"{where}: the field {_fmt_rect(field)} is too large for float64 arithmetic: "
+                          "give a field of finite size (the paper's is 900 x 500)")
+    if step > diagonal:
+        raise ConfigError(f"{where}: {name} = {step:g} is longer than the field's diagonal ({diagonal:g}): "
+                          f"set {name} below it (20 on the paper's 900 x 500 field)")
+    if diagonal > step * MAX_FIELD_STEPS:
+        raise ConfigError(f"{where}: the field's diagonal ({diagonal:g}) is more than {MAX_FIELD_STEPS} steps of "
+                          f"{name} = {step:g} (MAX_FIELD_STEPS): set {name} larger or the field smaller")
+
+
+def check_obstacle_count(where: str, count: int) -> None:
+    """Refuse more than MAX_OBSTACLES obstacles before any geometry is done with them."""
+    if count > MAX_OBSTACLES:
+        raise ConfigError(f"{where}: {count} obstacles is more than {MAX_OBSTACLES} (MAX_OBSTACLES): "
+                          "merge neighbouring obstacles into larger rectangles")
 
 
 def _numbers(source: str, key: str, value: Any, count: int) -> tuple[float, ...]:

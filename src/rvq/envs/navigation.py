@@ -20,9 +20,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from rvq.config import check_finite, check_non_negative, check_positive
+from rvq.config import check_finite, check_noise, check_positive
 from rvq.envs.geometry import plain_rects, segment_touches_any
-from rvq.envs.layouts import NavigationLayout, check_start, load_layout
+from rvq.envs.layouts import NavigationLayout, check_start, check_step_scale, load_layout
 from rvq.envs.render import Canvas, close_human, show_human
 from rvq.errors import ActionError, ConfigError
 from rvq.rule import rule
@@ -30,6 +30,11 @@ from rvq.units.numerics import generator_at, hypot
 
 # Enough for the longest sensible episode; the cap only stops an unwrapped env run for
 # millions of steps from growing its rendering trail without bound.
+MAX_HEADING_NOISE = 2 * math.pi
+"""The largest std of the heading noise, radians: beyond a full turn the executed heading is all but
+uniform, and far beyond it the noisy heading overflows."""
+MAX_DISTANCE_NOISE = 10.0
+"""The largest relative std of the executed distance: ten steps' worth of noise per step is already noise alone."""
 TRAIL_LIMIT = 10_000
 OBSERVATIONS = ("cartesian", "polar")
 
@@ -276,8 +281,8 @@ class NavigationEnv(gym.Env):
         render_mode: str | None = None,
     ) -> None:
         check_positive("step_length", step_length)
-        check_non_negative("heading_noise", heading_noise)
-        check_non_negative("distance_noise", distance_noise)
+        check_noise("heading_noise", heading_noise, MAX_HEADING_NOISE)
+        check_noise("distance_noise", distance_noise, MAX_DISTANCE_NOISE)
         check_finite("goal_reward", goal_reward)
         check_finite("step_reward", step_reward)
         check_finite("bump_reward", bump_reward)
@@ -289,6 +294,7 @@ class NavigationEnv(gym.Env):
             raise ConfigError(f"render_mode must be None, 'human' or 'rgb_array', got {render_mode!r}")
 
         self.layout = load_layout(layout)
+        check_step_scale(f"layout {self.layout.name!r}", "step_length", float(step_length), self.layout.field)
         self.step_length = float(step_length)
         self.heading_noise = float(heading_noise)
         self.distance_noise = float(distance_noise)

@@ -24,7 +24,7 @@ from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
-from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
+from rvq.config import check_budget, check_run_steps, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.bar import run_trial
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
@@ -139,6 +139,7 @@ class BarConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials + self.pretrain_master)
+        check_run_steps(self.seeds, self.trials + self.pretrain_master, self.env.max_cycles)
         if self.eval_held_out and self.env.gate_y_held_out is None:
             raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
         if self.env.draws_gate and self.pretrain_master:

@@ -21,6 +21,14 @@ from rvq.files import write_json_atomic
 from rvq.units import SRRVState, map_reward, srrv_sigma, srrv_update, srv_sigma
 
 
+MAX_HIGH = 1000.0
+"""The largest right end of the domain: the global maximiser is refined to 1e-12 (golden-section search),
+and float64's spacing exceeds that a little above 4096, where the search would never end."""
+MAX_FREQUENCY = 1e6
+"""The largest 1 / (eta low), the function's angular frequency at the domain's left end: beyond it the peaks
+near low are finer than the grid that brackets the maximiser, and 1 / (eta x) overflows as eta nears 0."""
+
+
 @task_config("funcmax")
 @dataclass(frozen=True)
 class FuncMaxConfig:
@@ -33,7 +41,7 @@ class FuncMaxConfig:
     low: float = 0.1
     """Left end of the domain (the function oscillates without bound near 0)."""
     high: float = 1.0
-    """Right end of the domain."""
+    """Right end of the domain, at most MAX_HIGH."""
     evals: int = 500
     """Function evaluations per seed."""
     seeds: int = 100
@@ -59,6 +67,11 @@ class FuncMaxConfig:
         check_positive("eta", self.eta)
         if not (math.isfinite(self.low) and math.isfinite(self.high) and 0 < self.low < self.high):
             raise ConfigError(f"domain must satisfy 0 < low < high, got low={self.low}, high={self.high}")
+        if self.high > MAX_HIGH:
+            raise ConfigError(f"high = {self.high:g} is more than {MAX_HIGH:g} (MAX_HIGH): set high to {MAX_HIGH:g} or less")
+        if not self.eta * self.low >= 1.0 / MAX_FREQUENCY:
+            raise ConfigError(f"eta x low = {self.eta * self.low:g} is below {1.0 / MAX_FREQUENCY:g} (1 / MAX_FREQUENCY): "
+                              f"y(x) = x sin(1 / (eta x)) oscillates too fast to maximise; set eta or low larger")
         if self.evals < 1:
             raise ConfigError(f"evals must be at least 1, got {self.evals}")
         if self.seeds < 1:

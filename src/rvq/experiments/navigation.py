@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
-from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
+from rvq.config import check_budget, check_run_steps, check_seed, check_step_limit, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.episodes import run_episode
 from rvq.engine.folders import output_folder
 from rvq.engine.monitor import live_streams
@@ -63,7 +63,7 @@ class NavigationEnvConfig:
     observation: Literal["cartesian", "polar", "cartesian_polar"] = "cartesian"
     """``cartesian_polar`` (position, then the goal's distance and bearing) is the moving goal's only."""
     max_episode_steps: int = 500
-    """Truncation of training and evaluation episodes."""
+    """Truncation of training and evaluation episodes, at most rvq.config.MAX_EPISODE_STEPS."""
     goal_motion: Literal["none", "path", "jump"] = "none"
     """The moving goal (rvq.envs.moving_goal): ``path`` travels goal_path to and fro, ``jump`` jumps to a
     random point of it at random times; ``none``, the paper's task, keeps the layout's goal."""
@@ -78,8 +78,7 @@ class NavigationEnvConfig:
     """Where an episode starts the goal: the path's first point or a point drawn along it."""
 
     def __post_init__(self) -> None:
-        if self.max_episode_steps < 1:
-            raise ConfigError(f"env.max_episode_steps must be at least 1, got {self.max_episode_steps}")
+        check_step_limit("env.max_episode_steps", self.max_episode_steps)
         if self.goal_motion == "none":
             if self.observation == "cartesian_polar":
                 raise ConfigError("env.observation = 'cartesian_polar' is the moving goal's; give env.goal_motion "
@@ -142,6 +141,7 @@ class NavigationConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.episodes)
+        check_run_steps(self.seeds, self.episodes, self.env.max_episode_steps)
         count = Q_ALIASES.get(self.agent)
         if count is not None and self.q.commands not in (count, QConfig.commands):
             raise ConfigError(f"agent '{self.agent}' is q with q.commands = {count}, but q.commands is "

@@ -20,6 +20,7 @@ storage does not grow with the product of cells.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -78,6 +79,12 @@ class FcmacScratch(NamedTuple):
     coords: np.ndarray
 
 
+MAX_ACTIVE_CELLS = 4096
+"""The most cells one observation excites (tilings x 2^n for the FCMAC over n dimensions, the tilings for
+tiles): each step reads and writes them all, so an FCMAC over many dimensions is refused, not built
+(tiles, one cell per tiling, take any number of dimensions)."""
+
+
 class FCMAC:
     """Sparse fuzzy features over the box ``[low, high]`` with ``cells`` per dimension.
 
@@ -120,7 +127,8 @@ class FCMAC:
         if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high))):
             raise ConfigError("FCMAC bounds must be finite (give bounds for an unbounded observation space)")
         if np.any(self.high <= self.low):
-            raise ConfigError(f"FCMAC needs low < high in every dimension, got low={list(low)} high={list(high)}")
+            raise ConfigError(f"FCMAC needs low < high in every dimension, got low={self.low.tolist()} "
+                              f"high={self.high.tolist()}")
         if np.any(self.cells < 1) or tilings < 1:
             raise ConfigError("FCMAC needs at least one cell per dimension and one tiling")
         if kind not in KINDS:
@@ -135,6 +143,15 @@ class FCMAC:
             offsets = "asymmetric" if kind == "tiles" else "diagonal"
         self.kind, self.offsets, self.groups = kind, offsets, groups
         self.tile_steps = int(tilings)
+        corners_per_tiling = 2 ** n if kind == "fcmac" else 1
+        if int(tilings) * corners_per_tiling > MAX_ACTIVE_CELLS:
+            raise ConfigError(f"{tilings} tilings x {corners_per_tiling} cells each would excite "
+                              f"{int(tilings) * corners_per_tiling} cells per step, more than {MAX_ACTIVE_CELLS} "
+                              f"(MAX_ACTIVE_CELLS): set fewer tilings{', or features = tiles' if kind == 'fcmac' else ''}")
+        subsets = 1 + (n if groups != "joint" and n > 1 else 0) + (n * (n - 1) // 2 if groups == "pairs" and n > 2 else 0)
+        if int(tilings) * subsets > MAX_ACTIVE_CELLS:
+            raise ConfigError(f"tile groups {groups!r} over {n} dimensions make {int(tilings) * subsets} tilings, more "
+                              f"than {MAX_ACTIVE_CELLS} (MAX_ACTIVE_CELLS): set tile_groups = 'joint' or fewer tilings")
         cuts = tiling_dims(self.tile_steps, n, groups)
         self.tilings = cuts.shape[0]
         self._cuts = cuts
@@ -145,7 +162,7 @@ class FCMAC:
         # tiles: a displaced dimension needs one tile more, a dimension left whole is one tile
         self.tiling_sizes = [np.where(cut, self.cells + (shift > 0), 1) for cut, shift in zip(cuts, self._shifts)]
         self.tiling_offsets = self._shifts / self.tile_steps
-        counts = [int(np.prod(s)) for s in self.tiling_sizes]
+        counts = [math.prod(int(v) for v in s) for s in self.tiling_sizes]  # Python ints: no int64 overflow
         self.n_home_cells = counts[0]
         self.tiling_starts = np.cumsum([0] + counts[:-1]).astype(np.int64)
         exact = int(sum(counts))
