@@ -15,7 +15,6 @@ slave's exploring moves on the longer bar keep failing (docs/reproduction.md).
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import CheckpointError, ConfigError
 from rvq.experiments.bar import BarConfig, load_team, run_seeds
 from rvq.files import write_json_atomic
+from rvq.report.plots import read_summary
 from rvq.report.summary import median_iqr
 
 TRANSFER_STREAM = 1_000_001
@@ -72,10 +72,7 @@ def check_source(folder: Path) -> BarConfig:
     """``folder``'s config when it holds a whole ``rvq train bar`` run, else a CheckpointError naming what is wrong."""
     if not (folder / "config.toml").is_file() or not (folder / "summary.json").is_file():
         raise CheckpointError(f"{folder} is not the output folder of 'rvq train bar' (no config.toml or summary.json)")
-    try:
-        experiment = json.loads((folder / "summary.json").read_text()).get("experiment")
-    except (OSError, ValueError, AttributeError):
-        experiment = None  # unreadable: the config and the agents decide below
+    experiment = read_summary(folder).get("experiment")  # an unreadable or misshapen summary is refused
     if experiment not in (None, "bar"):
         raise CheckpointError(f"{folder} is a {experiment} run, not a bar run: transfer needs the output folder "
                               "of 'rvq train bar'")

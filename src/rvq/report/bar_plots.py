@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-from rvq.report.nav_plots import _no_trace
+from rvq.report.nav_plots import MODEL_REFUSED, _no_trace, model_replay_refused
 from rvq.report.plots import _pyplot, budget_text, draw_field, labels_of, read_summary
 
 TeamTracer = Callable[[Path, int], "tuple[list, object, object] | str"]
@@ -16,12 +16,14 @@ MASTER, SLAVE, BAR = "#1f5fbf", "#d2691e", "#888888"
 
 
 def bar_traces(folders: list[Path], path: Path, replay: TeamTracer, seed: int = 0,
-               tracers: Mapping[Path, TeamTracer] | None = None, labels: list[str] | None = None) -> None:
+               tracers: Mapping[Path, TeamTracer] | None = None, labels: list[str] | None = None,
+               replay_models: bool = False) -> None:
     """One panel per run: master (solid), slave (dashed) and the bar at sampled steps, numbered.
 
     Seed ``seed``'s team is drawn in full; the other seeds' master tracks lie under it, faint.
     ``replay`` replays rvq's folders (rvq.experiments.bar.greedy_team_trace); ``tracers`` the
     folders whose teams are not rvq's (a baseline's joint policy). ``labels`` name the panels.
+    A baseline's tracer is called only with ``replay_models`` (rvq.report.nav_plots.model_replay_refused).
     """
     from matplotlib.lines import Line2D
 
@@ -30,7 +32,7 @@ def bar_traces(folders: list[Path], path: Path, replay: TeamTracer, seed: int = 
     for ax, folder, label in zip(axes[0], folders, labels_of(folders, labels)):
         summary = read_summary(folder)
         tracer = (tracers or {}).get(folder, replay)
-        traced = tracer(folder, seed)
+        traced = MODEL_REFUSED if model_replay_refused(folder, summary, replay_models) else tracer(folder, seed)
         if isinstance(traced, str):
             _no_trace(ax, f"{label}: {traced}")
             continue

@@ -13,18 +13,20 @@ Tracer = Callable[[Path, int], "tuple[list, bool, int, Any] | str"]
 
 
 def greedy_paths(folders: list[Path], path: Path, replay: Tracer, seed: int = 0,
-                 tracers: Mapping[Path, Tracer] | None = None, labels: list[str] | None = None) -> None:
+                 tracers: Mapping[Path, Tracer] | None = None, labels: list[str] | None = None,
+                 replay_models: bool = False) -> None:
     """One panel per run: every seed's greedy path, faint, seed ``seed``'s in bold, and the optimal path.
 
     ``replay`` replays rvq's folders (rvq.experiments.navigation.greedy_trace); ``tracers``
     the folders whose agents are not rvq's (a baseline's SB3 model). ``labels`` name the panels.
+    A baseline's tracer is called only with ``replay_models`` (see :func:`model_replay_refused`).
     """
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(folders), figsize=(5.6 * len(folders), 4.0), squeeze=False)
     for ax, folder, label in zip(axes[0], folders, labels_of(folders, labels)):
         summary = read_summary(folder)
         tracer = (tracers or {}).get(folder, replay)
-        traced = tracer(folder, seed)
+        traced = MODEL_REFUSED if model_replay_refused(folder, summary, replay_models) else tracer(folder, seed)
         if isinstance(traced, str):
             _no_trace(ax, f"{label}: {traced}")
             continue
@@ -52,6 +54,17 @@ def greedy_paths(folders: list[Path], path: Path, replay: Tracer, seed: int = 0,
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+MODEL_REFUSED = ("no greedy path: a baseline's SB3 model file holds pickled objects, which can run code when "
+                 "loaded, so plots read its CSV and JSON only")
+"""What a baseline's panel says instead of its greedy path unless the caller trusts its model files."""
+
+
+def model_replay_refused(folder: Path, summary: dict, replay_models: bool) -> bool:
+    """Whether replaying ``folder``'s greedy episode would load a baseline's model (an SB3 zip, a pickle) that the
+    caller did not ask to trust: plotting someone else's folder must never run code from it."""
+    return "algo" in summary and not replay_models
 
 
 def _no_trace(ax, text: str) -> None:

@@ -21,6 +21,7 @@ from rvq.engine.outputs import read_timing
 from rvq.errors import CheckpointError
 from rvq.report.env_steps import SUCCESS_FRACTION, checkpoint_env_steps, from_output_folder
 from rvq.report.labels import run_labels
+from rvq.report.summary import summary_problem
 
 
 def _pyplot():
@@ -61,6 +62,9 @@ def read_summary(folder: Path) -> dict:
         raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
     if not isinstance(summary, dict):
         raise CheckpointError(f"{path}: not a summary (a JSON object) of 'rvq train' or 'rvq baseline'")
+    problem = summary_problem(summary)
+    if problem:
+        raise CheckpointError(f"{path}: not a summary of 'rvq train' or 'rvq baseline' ({problem})")
     return summary
 
 

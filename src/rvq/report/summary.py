@@ -75,3 +75,42 @@ def median_first_success(first: Sequence[int | None]) -> float | None:
     values = sorted(math.inf if f is None else f for f in first)
     med = float(np.median(values)) if values else math.inf
     return None if math.isinf(med) else med
+
+
+def _number_or_none(value: Any) -> bool:
+    return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool))
+
+
+def _metric(value: Any) -> bool:
+    """A summary's metric: a number (or null), or its spread over seeds, a table of them."""
+    return _number_or_none(value) or (isinstance(value, dict) and all(map(_number_or_none, value.values())))
+
+
+def summary_problem(s: dict) -> str | None:
+    """What in a summary.json is not of the shape rvq writes (the keys readers use, with their types), or None.
+
+    Keys it lacks are left to the reader that needs them, which names them; a key of the wrong type is refused
+    here, before any reader trips on it.
+    """
+    def whole(key: str, least: int) -> bool:
+        v = s[key]
+        return isinstance(v, int) and not isinstance(v, bool) and v >= least
+
+    for key, least in (("seeds", 1), ("episodes", 1), ("steps", 0), ("base_seed", 0)):
+        if key in s and not whole(key, least):
+            return f"{key} must be an integer of at least {least}, got {s[key]!r}"
+    for key in ("experiment", "agent", "algo", "episode_unit"):
+        if key in s and not isinstance(s[key], str):
+            return f"{key} must be a string, got {s[key]!r}"
+    if s.get("label") is not None and not isinstance(s["label"], str):
+        return f"label must be a string, got {s['label']!r}"
+    if "final" in s and not (isinstance(s["final"], dict) and all(map(_metric, s["final"].values()))):
+        return "final must be a table of numbers"
+    if "checkpoints" in s and not (isinstance(s["checkpoints"], list) and all(
+            isinstance(c, dict) and all(map(_metric, c.values())) for c in s["checkpoints"])):
+        return "checkpoints must be a list of tables of numbers"
+    per_seed = s.get("final_per_seed")
+    if per_seed is not None and not (isinstance(per_seed, dict) and all(
+            isinstance(v, list) and all(map(_number_or_none, v)) for v in per_seed.values())):
+        return "final_per_seed must be a table of lists of numbers"
+    return None

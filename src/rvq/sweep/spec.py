@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,10 @@ from rvq.errors import ConfigError
 from rvq.sweep.jobs import Job, canonical_json, job_id, job_seed
 
 Validator = Callable[[str, dict[str, Any]], None]
+
+MAX_SWEEP_JOBS = 100_000
+"""The most jobs (configurations x seeds) a sweep may list: each job is a file in the sweep's folder and a
+line of its progress, so a mistyped seeds or grid is refused before the first job is listed."""
 
 _FILE_KEYS = ("experiment", "seeds", "base_seed", "base", "grid", "list")
 
@@ -69,6 +74,7 @@ class SweepSpec:
 
     experiment: str
     seeds: int
+    """Seeds per configuration; configurations x seeds is at most MAX_SWEEP_JOBS."""
     validate: Validator = field(repr=False, compare=False)
     base_seed: int = 0
     base: Mapping[str, Any] = field(default_factory=dict)
@@ -90,6 +96,11 @@ class SweepSpec:
         configs = tuple(_table(entry, f"list[{i}]") for i, entry in enumerate(self.configs))
         if not grid and not configs:
             raise ConfigError("the sweep has no configurations: give a [grid] table or [[list]] entries")
+        count = (math.prod(len(v) for v in grid.values()) if grid else 0) + len(configs)
+        if count * self.seeds > MAX_SWEEP_JOBS:
+            raise ConfigError(f"the sweep lists {count} configurations x {self.seeds} seeds = {count * self.seeds} jobs, "
+                              f"more than {MAX_SWEEP_JOBS} (MAX_SWEEP_JOBS): set fewer seeds or grid values, "
+                              "or split it into several sweeps")
         object.__setattr__(self, "base", base)
         object.__setattr__(self, "grid", grid)
         object.__setattr__(self, "configs", configs)
@@ -146,7 +157,7 @@ class SweepSpec:
     @classmethod
     def from_toml(cls, path: str | Path, *, validate: Validator) -> SweepSpec:
         """A spec read from a sweep file; any problem is a one-line ConfigError naming the file."""
-        data = load_toml(path)
+        data = load_toml(path, "sweep file")
         try:
             return cls.from_mapping(data, validate=validate)
         except ConfigError as exc:

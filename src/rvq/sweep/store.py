@@ -34,6 +34,38 @@ def read_json(path: Path) -> Any:
         raise CheckpointError(f"corrupt JSON in {path}: {exc}") from None
 
 
+def _whole(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def checked_spec(data: Any, path: Path) -> dict[str, Any]:
+    """``data`` read from ``path`` if it has sweep.json's shape: the spec's keys with their types."""
+    def bad(what: str) -> CheckpointError:
+        return CheckpointError(f"{path} is not an rvq sweep record: {what}")
+
+    if not isinstance(data, dict):
+        raise bad(f"it holds {type(data).__name__}, not a table")
+    if not isinstance(data.get("experiment"), str):
+        raise bad(f"experiment must be a name, got {data.get('experiment')!r}")
+    for key in ("seeds", "base_seed"):
+        if not _whole(data.get(key)) or data[key] < (1 if key == "seeds" else 0):
+            raise bad(f"{key} must be a {'positive' if key == 'seeds' else 'non-negative'} integer, got {data.get(key)!r}")
+    configurations = data.get("configurations")
+    if not isinstance(configurations, list) or not all(isinstance(c, dict) for c in configurations):
+        raise bad("configurations must be a list of tables")
+    return data
+
+
+def checked_record(record: Any, path: Path) -> dict[str, Any]:
+    """A job record from ``path`` if it has the keys and types run_sweep writes."""
+    if (not isinstance(record, dict) or not {"params", "seed_index", "status"} <= record.keys()
+            or not isinstance(record["params"], dict) or not _whole(record["seed_index"])
+            or not isinstance(record["status"], str)
+            or not isinstance(record.get("result") if record.get("result") is not None else {}, dict)):
+        raise CheckpointError(f"{path} is not a sweep job record")
+    return record
+
+
 def _first_difference(old: dict[str, Any], new: dict[str, Any]) -> str:
     for key in dict.fromkeys([*old, *new]):
         if canonical_json(old.get(key)) != canonical_json(new.get(key)):
@@ -94,9 +126,10 @@ class SweepFolder:
         self.jobs_dir.mkdir(exist_ok=True)
 
     def spec(self) -> dict[str, Any]:
+        """``sweep.json``, checked against the shape SweepSpec.to_dict writes (any other is a CheckpointError)."""
         if not self.spec_path.exists():
             raise CheckpointError(f"no sweep in {self.root}: {SPEC_FILE} is missing")
-        return read_json(self.spec_path)
+        return checked_spec(read_json(self.spec_path), self.spec_path)
 
     def remove_stale_temp_files(self) -> None:
         """Temporary files of a run that was killed mid-write; only called under the lock."""

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from rvq.errors import CheckpointError, ConfigError
+from rvq.errors import ConfigError
 from rvq.stats import iqm, median_iqr
 from rvq.sweep.jobs import canonical_json
-from rvq.sweep.store import SweepFolder, read_json
+from rvq.sweep.store import SweepFolder, checked_record, read_json
 
 
 def load_results(out_dir: str | Path) -> list[dict[str, Any]]:
@@ -24,10 +24,7 @@ def load_results(out_dir: str | Path) -> list[dict[str, Any]]:
     order = {canonical_json(p): i for i, p in enumerate(folder.spec().get("configurations", []))}
     records = []
     for path in folder.record_paths():
-        record = read_json(path)
-        if not isinstance(record, dict) or not {"params", "seed_index", "status"} <= record.keys():
-            raise CheckpointError(f"{path} is not a sweep job record")
-        records.append(record)
+        records.append(checked_record(read_json(path), path))
     # Configurations not in the spec cannot come from run_sweep; they sort last, not lost.
     records.sort(key=lambda r: (order.get(canonical_json(r["params"]), len(order)), r["seed_index"], r.get("id", "")))
     return records
