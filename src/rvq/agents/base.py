@@ -23,6 +23,7 @@ from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig, check_obs_bounds, check_table_size
+from rvq.agents.table_slot import Table, upgraded_tables
 from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
@@ -36,6 +37,8 @@ from rvq.units.qlearning import interpolated_value
 from rvq.units.traces import trace_capacity
 
 _NP_BOOL = np.bool_
+TABLE_NAMES = ("q", "srrv_mu", "srrv_v", "srrv_r_max", "srv_w", "srv_v", "ml_u", "ml_v")
+"""Every table an agent kind may learn (AgentTables' fields), each a Table attribute of its class."""
 
 
 @runtime_checkable
@@ -69,6 +72,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
     kind: ClassVar[str] = "q"
     config_class: ClassVar[type] = CommandAgentConfig
+    q = Table()
+    """(rows, commands) Q-values: written in place, never rebound (rvq.agents.table_slot)."""
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
                  config: Any = None, *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> None:
@@ -146,7 +151,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state.setdefault("_broken", None)  # pickled before overflows were remembered
-        self.__dict__.update(upgraded_batch_state(state))
+        self.__dict__.update(upgraded_batch_state(upgraded_tables(state, TABLE_NAMES)))
 
     def _init_units(self) -> None:
         """Allocate the refinement units' tables."""

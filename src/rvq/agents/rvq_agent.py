@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rvq.agents.table_slot import Table
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
 from rvq.config import check_reward_scale, check_finite, check_non_negative, check_unit_interval
@@ -72,6 +73,10 @@ class RVQConfig(CommandAgentConfig):
 class RVQAgent(CommandAgent):
     kind = "rvq"
     config_class = RVQConfig
+
+    srrv_mu = Table()
+    srrv_v = Table()
+    srrv_r_max = Table()
 
     def _init_units(self) -> None:
         rows, k, d = self.fcmac.n_features, self.commands.n, self.commands.dims

@@ -11,6 +11,7 @@ from typing import Literal
 
 import numpy as np
 
+from rvq.agents.table_slot import Table
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
 from rvq.config import check_reward_scale, check_finite, check_positive, check_unit_interval
@@ -64,6 +65,11 @@ class SRVQConfig(CommandAgentConfig):
 class SRVQAgent(CommandAgent):
     kind = "srv"
     config_class = SRVQConfig
+
+    srv_w = Table()
+    srv_v = Table()
+    ml_u = Table()
+    ml_v = Table()
 
     def _init_units(self) -> None:
         rows, k, d = self.fcmac.n_features, self.commands.n, self.commands.dims
