@@ -328,8 +328,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         scalar_flag(truncated, "truncated")
         try:
             a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
-            if isinstance(reward, (str, bytes)):
-                raise TypeError  # float("1.5") would read it
+            if isinstance(reward, (str, bytes, bool, np.bool_)):
+                raise TypeError  # float("1.5") would read it; a bool is a flag passed in the reward's place
             r = float(reward)
         except (TypeError, ValueError):
             raise ConfigError(f"update needs an action of {self.commands.dims} numbers and a numeric reward, "

@@ -86,6 +86,10 @@ def reward_scale_for(threshold: float | None, rollout: Rollout | None) -> tuple[
     if threshold is not None and math.isfinite(threshold) and threshold != 0.0:
         return abs(float(threshold)), f"|reward_threshold| = {abs(threshold):g}"
     assert rollout is not None
+    if not np.isfinite(rollout.rewards).all():
+        bad = float(rollout.rewards[~np.isfinite(rollout.rewards)][0])
+        raise ConfigError(f"a random rollout of the environment returned a reward of {bad!r}: the environment (or "
+                          "its env_kwargs) gives rewards that are not finite numbers")
     scale = float(rollout.rewards.max() - rollout.rewards.min()) if rollout.rewards.size else 0.0
     if not (math.isfinite(scale) and scale > 0.0):
         raise ConfigError(f"the reward scale from a random rollout is {scale!r} (every reward was the same): "

@@ -82,9 +82,11 @@ def _agents(text: str | None) -> tuple[str, ...]:
 
     if text is None:
         return suite.RVQ_AGENTS + (("sac",) if _sb3_importable() else ())
-    agents = tuple(a.strip() for a in text.split(",") if a.strip())
-    if not agents:
+    agents = tuple(a.strip() for a in text.split(","))
+    if not any(agents):
         raise ConfigError(f"--agents must name at least one agent, got '{text}'")
+    if not all(agents):
+        raise ConfigError(f"--agents {text!r} has an empty item: give names separated by single commas (rvq,srv,q)")
     return agents
 
 

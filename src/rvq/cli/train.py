@@ -62,6 +62,10 @@ def run(args: argparse.Namespace) -> int:
 
     check_out(args.out)  # a folder that cannot be written fails now, not after the training
     check_workers(args.workers)
+    if args.label is not None:
+        from rvq.report.labels import check_label
+
+        check_label(args.label)
     if args.task == "navigation":
         return _navigation(args)
     if args.task == "bar":
@@ -113,6 +117,18 @@ def _gym(args: argparse.Namespace) -> int:
     return 0
 
 
+GYM_ONLY = (("grid", "--grid"), ("commands", "--commands"), ("env_kwargs", "--env-kwargs"),
+            ("no_warmup", "--no-warmup"))
+"""The flags only gym tasks take: navigation and bar set their agents with --set and their env with --layout."""
+
+
+def _refuse_gym_flags(args: argparse.Namespace, task: str) -> None:
+    given = [flag for dest, flag in GYM_ONLY if getattr(args, dest)]
+    if given:
+        raise ConfigError(f"{given[0]} applies to gym tasks only, not to {task}: set the agent with "
+                          f"--set AGENT.KEY=VALUE (e.g. --set rvq.grid=[9,5]); 'rvq config show {task}' lists the keys")
+
+
 def _counts(flag: str, text: str) -> list[int]:
     try:
         return [int(n) for n in text.split(",")]
@@ -151,6 +167,7 @@ def _navigation(args: argparse.Namespace) -> int:
 
     if args.trials is not None or args.pretrain_master is not None:
         raise ConfigError("--trials and --pretrain-master belong to the bar task")
+    _refuse_gym_flags(args, "navigation")
     explicit = {"agent": args.agent, "seeds": args.seeds, "episodes": args.episodes, "base_seed": args.base_seed}
     if args.layout:
         explicit["env"] = {"layout": args.layout}
@@ -169,6 +186,7 @@ def _bar(args: argparse.Namespace) -> int:
 
     if args.episodes is not None:
         raise ConfigError("the bar task counts trials: use --trials")
+    _refuse_gym_flags(args, "bar")
     explicit = {"agent": args.agent, "seeds": args.seeds, "trials": args.trials, "base_seed": args.base_seed,
                 "pretrain_master": args.pretrain_master}
     if args.layout:

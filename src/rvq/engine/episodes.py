@@ -15,6 +15,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from rvq.errors import ConfigError, NumericError
+
 Mode = Literal["learn", "greedy", "epsilon"]
 
 
@@ -90,6 +92,20 @@ class CycleWatch:
         return True
 
 
+def env_reward(reward: Any) -> float:
+    """An environment's reward as a float: a bool, a string or a non-finite value is the environment's mistake,
+    refused before it reaches a return (episodes.csv) or a table."""
+    try:
+        if isinstance(reward, (bool, np.bool_, str, bytes)):
+            raise TypeError
+        value = float(reward)
+    except (TypeError, ValueError):
+        raise ConfigError(f"the environment's reward must be a number, got {reward!r}") from None
+    if not math.isfinite(value):
+        raise NumericError(f"the environment returned a reward of {value}: rewards must be finite")
+    return value
+
+
 def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int | None = None,
                 rng: np.random.Generator | None = None, epsilon: float = 0.05,
                 trace: list | None = None, until: Callable[[Any], bool] | None = None) -> EpisodeStats:
@@ -122,7 +138,7 @@ def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int |
         truncated = truncated or steps == max_steps
         if mode == "learn":
             agent.update(obs, action, reward, next_obs, terminated, truncated)
-        total += float(reward)
+        total += env_reward(reward)
         bumps += bool(info.get("bumped", False))
         if trace is not None:
             trace.append(info.get("position"))
@@ -132,6 +148,9 @@ def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int |
             break
         if truncated or (until is not None and until(obs)):
             break
+    if not math.isfinite(total):
+        raise NumericError(f"the episode's return overflowed to {total}: the environment's rewards are too large "
+                           "to add up; scale them down (a reward_scale or a wrapper)")
     path = info.get("distance_travelled", math.nan)
     reported = bool(info["is_success"]) if "is_success" in info else None
     return EpisodeStats(steps, total, success, float(path), bumps, reported)

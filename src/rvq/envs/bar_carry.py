@@ -377,7 +377,10 @@ class BarCarryEnv(ParallelEnv):
 
     def step(self, actions: Mapping[str, Any]):
         if not self.agents:
-            raise RvqError("step() called on a finished episode; call reset() first")
+            when = "on a finished episode" if self.num_steps else "before reset()"
+            raise RvqError(f"step() called {when}; call reset() first")
+        if not isinstance(actions, Mapping):
+            raise ActionError(f"step() takes a dict of actions by agent ({', '.join(AGENTS)}), got {describe_action(actions)}")
         unknown = [a for a in actions if a not in AGENTS]
         if unknown:
             raise ActionError(f"action given for unknown agent {unknown[0]!r} (agents: {', '.join(AGENTS)})")
@@ -449,6 +452,11 @@ class BarCarryEnv(ParallelEnv):
 
     def close(self) -> None:
         close_human(self._viewer)
+
+
+def describe_action(value: Any) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text[:60]}" if len(text) <= 60 else f"{type(value).__name__} {text[:57]}..."
 
 
 def _action_value(agent: str, actions: Mapping[str, Any]) -> float:

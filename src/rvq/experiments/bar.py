@@ -163,14 +163,14 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
     ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
+    layout = load_bar_layout(cfg.env.layout)
+    min_steps = master_min_steps(layout, cfg.env.master_step)  # an unreachable goal is refused before training
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
         streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
                                progress=progress, streams=streams)
-        layout = load_bar_layout(cfg.env.layout)
-        min_steps = master_min_steps(layout, cfg.env.master_step)
         summary = summarise(cfg, runs, master_shortest_distance(layout), min_steps, "bar")
         summary["episode_unit"] = "trial"
         summary["pretrain_master"] = cfg.pretrain_master

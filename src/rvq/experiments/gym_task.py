@@ -10,12 +10,14 @@ which ``make_agent(kind, env)`` derives from as well. One seed's run is rvq.engi
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib
 import math
 import sys
 import time
 import traceback
+import warnings
 from dataclasses import dataclass, field
 from collections.abc import Callable
 from pathlib import Path
@@ -36,9 +38,9 @@ from rvq.engine.gym import train_gym_seed
 from rvq.engine.monitor import RunMonitor, live_streams
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.pool import map_seeds
-from rvq.config import check_budget, check_seed
+from rvq.config import check_budget, check_run_steps, check_seed
 from rvq.engine.warmup import to_stderr
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, RvqError
 from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
@@ -76,6 +78,11 @@ class GymTaskConfig(EnvSetup):
             raise ConfigError(f"steps must be non-negative (0: count episodes), got {self.steps}")
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.episodes)
+        if self.steps:
+            check_run_steps(self.seeds, 1, self.steps)
+        if "render_mode" in self.env_kwargs:
+            raise ConfigError("env_kwargs.render_mode is rvq's to set (training renders nothing; 'rvq watch' films "
+                              "a run): leave render_mode out of --env-kwargs")
 
     @property
     def checkpoints(self) -> list[int]:
@@ -93,8 +100,7 @@ class GymTaskConfig(EnvSetup):
         except gym.error.Error as exc:
             raise ConfigError(f"cannot make Gymnasium environment '{self.env_id}': {_one_line(exc)}") from None
         except (TypeError, ValueError) as exc:
-            kwargs = ", ".join(f"{k}={v!r}" for k, v in self.env_kwargs.items()) or "no env kwargs"
-            raise ConfigError(f"{self.env_id} rejects {kwargs}: {_one_line(exc)}") from None
+            raise ConfigError(f"{self.env_id} rejects {self.kwargs_text()}: {_one_line(exc)}") from None
         for what, space in (("observation", env.observation_space), ("action", env.action_space)):
             if not isinstance(space, gym.spaces.Box):
                 raise ConfigError(f"{self.env_id}: the {what} space is {type(space).__name__}, not a Box; "
@@ -104,6 +110,35 @@ class GymTaskConfig(EnvSetup):
         if len(env.observation_space.shape) != 1:
             env = gym.wrappers.FlattenObservation(env)  # the FCMAC aggregates a vector
         return env
+
+    def kwargs_text(self) -> str:
+        return ", ".join(f"{k}={v!r}" for k, v in self.env_kwargs.items()) or "no env kwargs"
+
+    def check_env(self) -> None:
+        """Make the environment, reset it and take one step on a copy of its own, so that ``env_kwargs`` that
+        break reset or step (a value of the wrong type, a window rvq cannot open) are one ConfigError before any
+        work, not a traceback from a worker."""
+        env = self.make_env()
+        stage = "reset"
+        try:
+            with warnings.catch_warnings():  # Gymnasium's checker warns of what training then refuses in one line
+                warnings.simplefilter("ignore")
+                env.reset(seed=0)
+                stage = "step"
+                box = env.action_space
+                obs, reward, *_ = env.step(((box.low.astype(np.float64) + box.high) / 2).astype(box.dtype))
+            finite = bool(np.isfinite(np.asarray(obs, dtype=np.float64)).all()) and math.isfinite(float(reward))
+        except RvqError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a user's env or kwargs can fail any way at all
+            raise ConfigError(f"{self.env_id} with {self.kwargs_text()} fails at {stage}: {type(exc).__name__}: "
+                              f"{_one_line(exc)}") from None
+        finally:
+            with contextlib.suppress(Exception):
+                env.close()
+        if not finite:
+            raise ConfigError(f"{self.env_id} with {self.kwargs_text()} returns an observation or reward that is not finite "
+                              "after one step: check the env kwargs")
 
     def reward_threshold(self, env) -> float | None:
         return env.spec.reward_threshold if env.spec is not None else None
@@ -178,6 +213,7 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
     the folder, which links to it once the run is complete (rvq.engine.folders).
     """
     started = time.perf_counter()
+    cfg.check_env()
     cfg, notes = resolve(cfg)
     if notes:
         print(f"{cfg.env_id} {cfg.agent}: derived " + "; ".join(notes), file=sys.stderr)

@@ -9,14 +9,35 @@ the folder name.
 
 from __future__ import annotations
 
-import tomllib
+import unicodedata
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from rvq.config import load_toml
 from rvq.errors import ConfigError
 
 NOT_SET = "-"
+MAX_LABEL_CHARS = 80
+"""The longest run label: it names a legend entry and a table row."""
+
+
+def label_problem(label: str) -> str | None:
+    """Why ``label`` cannot name a run (a table's cell, a legend, a terminal line), or None."""
+    if not label.strip():
+        return "it is empty"
+    if len(label) > MAX_LABEL_CHARS:
+        return f"it has {len(label)} characters, more than {MAX_LABEL_CHARS} (MAX_LABEL_CHARS)"
+    bad = next((c for c in label if c == "|" or unicodedata.category(c).startswith("C")), None)
+    if bad is not None:
+        return f"it holds {bad!r}, which would break summary.md's table or reach the terminal as a control code"
+    return None
+
+
+def check_label(label: str, flag: str = "--label") -> None:
+    problem = label_problem(label)
+    if problem:
+        raise ConfigError(f"{flag} {label[:MAX_LABEL_CHARS]!r} cannot name a run: {problem}; give a short plain name")
 
 
 def _flat(data: dict, prefix: str = "") -> dict[str, Any]:
@@ -33,8 +54,8 @@ def _flat(data: dict, prefix: str = "") -> dict[str, Any]:
 def _config(folder: Path) -> dict[str, Any]:
     path = folder / "config.toml"
     try:
-        return _flat(tomllib.loads(path.read_text()))
-    except (OSError, tomllib.TOMLDecodeError):
+        return _flat(load_toml(path))
+    except ConfigError:  # no readable config: the label is derived from the summary alone
         return {}
 
 
@@ -82,5 +103,7 @@ def run_labels(folders: Sequence[Path], summaries: Sequence[dict], given: Sequen
     if given:
         if len(given) != len(folders):
             raise ConfigError(f"--label: give one per folder ({len(folders)}), got {len(given)}")
+        for label in given:
+            check_label(label)
         summaries = [{**s, "label": g} for s, g in zip(summaries, given)]
     return derive_labels(summaries, [_config(f) for f in folders], [f.name for f in folders])

@@ -120,6 +120,9 @@ def read_episode_seeds(folder: Path, column: str) -> list[np.ndarray]:
                 rows.setdefault(int(row["seed"]), []).append(float(row[column]) if row[column] != "" else np.nan)
         if not rows:
             raise ValueError("no rows")
+        seeds = read_summary(folder).get("seeds") if (folder / "summary.json").is_file() else None
+        if seeds is not None and sorted(rows) != list(range(seeds)):
+            raise ValueError(f"rows for seeds {sorted(rows)[:8]}, but the run has seeds 0 to {seeds - 1}")
         return [np.array(rows[s], dtype=np.float64) for s in sorted(rows)]
     except (KeyError, ValueError, TypeError, UnicodeDecodeError, csv.Error) as exc:
         detail = f"no column {exc}" if isinstance(exc, KeyError) else str(exc)

@@ -15,6 +15,7 @@ import numpy as np
 
 from rvq import __version__
 from rvq.files import finite_json
+from rvq.report.labels import label_problem
 
 SPREAD_METRICS = ("greedy_return", "greedy_steps", "greedy_path_length", "greedy_path_ratio", "greedy_step_ratio",
                   "greedy_aided_steps", "greedy_aided_path_ratio", "greedy_aided_step_ratio", "epsilon_steps")
@@ -104,6 +105,8 @@ def summary_problem(s: dict) -> str | None:
             return f"{key} must be a string, got {s[key]!r}"
     if s.get("label") is not None and not isinstance(s["label"], str):
         return f"label must be a string, got {s['label']!r}"
+    if s.get("label") is not None and label_problem(s["label"]):
+        return f"label {s['label'][:80]!r}: {label_problem(s['label'])}"
     if "final" in s and not (isinstance(s["final"], dict) and all(map(_metric, s["final"].values()))):
         return "final must be a table of numbers"
     if "checkpoints" in s and not (isinstance(s["checkpoints"], list) and all(
