@@ -109,13 +109,17 @@ def check_step_limit(name: str, value: int) -> None:
                           f"set {name} to the longest episode worth waiting for (500, say)")
 
 
-def check_run_steps(seeds: int, episodes: int, step_limit: int) -> None:
-    """Refuse a run whose budget could schedule more than MAX_RUN_STEPS environment steps."""
-    total = seeds * episodes * step_limit
+def check_run_steps(seeds: int, episodes: int, step_limit: int, eval_every: int = 0, eval_episodes: int = 0) -> None:
+    """Refuse a run whose budget could schedule more than MAX_RUN_STEPS environment steps: its training
+    episodes and, every ``eval_every`` of them, ``eval_episodes`` evaluation episodes (and two greedy ones)."""
+    evaluated = -(-episodes // eval_every) * (eval_episodes + 2) if eval_every else 0
+    total = seeds * (episodes + evaluated) * step_limit
     if total > MAX_RUN_STEPS:
-        raise ConfigError(f"seeds = {seeds} x {episodes} episodes x {step_limit} steps is up to {total:.3g} environment "
-                          f"steps, more than {MAX_RUN_STEPS:.0e} (MAX_RUN_STEPS): run fewer seeds or episodes, "
-                          "or a shorter step limit")
+        also = f" + {evaluated} evaluation" if evaluated else ""
+        raise ConfigError(f"seeds = {seeds} x ({episodes} training{also}) episodes x {step_limit} steps is up to "
+                          f"{total:.3g} environment steps, more than {MAX_RUN_STEPS:.0e} (MAX_RUN_STEPS): run fewer "
+                          "seeds, episodes or evaluation episodes (eval_epsilon_episodes, eval_episodes), or a "
+                          "shorter step limit")
 
 
 def check_reward_scale(value: float) -> None:

@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cli_judge import OUTCOMES, TRACEBACK, Verdict, refuse  # noqa: E402
+from fuzz_bounds import BOUNDS_CLI_CASES, BOUNDS_FUNCTION_CASES  # noqa: E402
 from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
@@ -30,6 +31,10 @@ def all_cases():
         yield "fuzz_cases", name, lambda ws, tmp, argv=argv, needle=needle: refuse(argv(ws, tmp), tmp, needle)
     for name, fn in FUNCTION_CASES.items():
         yield "fuzz_folders", name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
+    for name, argv, needle in BOUNDS_CLI_CASES:
+        yield "fuzz_bounds", name, lambda ws, tmp, argv=argv, needle=needle: refuse(argv(ws, tmp), tmp, needle)
+    for name, fn in BOUNDS_FUNCTION_CASES.items():
+        yield "fuzz_bounds", name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
 
 
 def row(label: str, counts: Counter) -> str:

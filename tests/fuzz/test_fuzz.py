@@ -13,6 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cli_judge import CLEAN, refuse  # noqa: E402
+from fuzz_bounds import BOUNDS_CLI_CASES, BOUNDS_FUNCTION_CASES  # noqa: E402
 from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
@@ -31,6 +32,17 @@ def test_refused_in_one_line(ws, tmp_path, argv, needle):
 
 @pytest.mark.parametrize("case", list(FUNCTION_CASES.values()), ids=list(FUNCTION_CASES))
 def test_case_is_clean(ws, tmp_path, case):
+    assert case(ws, tmp_path) == CLEAN
+
+
+@pytest.mark.parametrize(("argv", "needle"), [c[1:] for c in BOUNDS_CLI_CASES], ids=[c[0] for c in BOUNDS_CLI_CASES])
+def test_sizes_shapes_and_flags_refused_in_one_line(ws, tmp_path, argv, needle):
+    verdict = refuse(argv(ws, tmp_path), tmp_path, needle)
+    assert verdict.outcome == CLEAN, str(verdict)
+
+
+@pytest.mark.parametrize("case", list(BOUNDS_FUNCTION_CASES.values()), ids=list(BOUNDS_FUNCTION_CASES))
+def test_library_bound_is_clean(ws, tmp_path, case):
     assert case(ws, tmp_path) == CLEAN
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
-from rvq.config import check_positive, check_seed, check_unit_interval, task_config
+from rvq.config import check_positive, check_run_steps, check_seed, check_unit_interval, task_config
 from rvq.errors import ConfigError
 from rvq.experiments.bar import BarEnvConfig
 from rvq.experiments.navigation import NavigationEnvConfig
@@ -89,6 +89,7 @@ class _BaselineRun:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
+        check_run_steps(self.seeds, self.steps, 1)
         hyper = self.hyperparameters
         if any(width < 1 for width in hyper.net_arch):
             raise ConfigError(f"{self.algo}.net_arch must list positive layer widths, got {list(hyper.net_arch)}")

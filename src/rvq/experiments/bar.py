@@ -139,7 +139,8 @@ class BarConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials + self.pretrain_master)
-        check_run_steps(self.seeds, self.trials + self.pretrain_master, self.env.max_cycles)
+        check_run_steps(self.seeds, self.trials + self.pretrain_master, self.env.max_cycles, self.eval_every,
+                        self.eval_epsilon_episodes)
         if self.eval_held_out and self.env.gate_y_held_out is None:
             raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
         if self.env.draws_gate and self.pretrain_master:

@@ -14,7 +14,7 @@ from typing import Literal
 
 import numpy as np
 
-from rvq.config import check_budget, check_finite, check_positive, check_seed, check_unit_interval, task_config, to_dict
+from rvq.config import check_budget, check_finite, check_run_steps, check_positive, check_seed, check_unit_interval, task_config, to_dict
 from rvq.engine.seeding import run_generator
 from rvq.errors import ConfigError
 from rvq.files import write_json_atomic
@@ -86,6 +86,7 @@ class FuncMaxConfig:
         check_seed("base_seed", self.base_seed)
         # every seed keeps its mean after each evaluation: seeds x evals float64s
         check_budget(self.seeds, self.evals, bytes_per_episode=16, bytes_per_seed=1_000)
+        check_run_steps(self.seeds, self.evals, 1)
 
 
 def objective(x: float, eta: float) -> float:

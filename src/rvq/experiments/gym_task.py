@@ -80,6 +80,8 @@ class GymTaskConfig(EnvSetup):
         check_budget(self.seeds, self.episodes)
         if self.steps:
             check_run_steps(self.seeds, 1, self.steps)
+        # an episode's length is the env's: each counts as one step here, a bound from below
+        check_run_steps(self.seeds, self.episodes, 1, self.eval_every, self.eval_episodes)
         if "render_mode" in self.env_kwargs:
             raise ConfigError("env_kwargs.render_mode is rvq's to set (training renders nothing; 'rvq watch' films "
                               "a run): leave render_mode out of --env-kwargs")

@@ -141,7 +141,8 @@ class NavigationConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.episodes)
-        check_run_steps(self.seeds, self.episodes, self.env.max_episode_steps)
+        check_run_steps(self.seeds, self.episodes, self.env.max_episode_steps, self.eval_every,
+                        self.eval_epsilon_episodes)
         count = Q_ALIASES.get(self.agent)
         if count is not None and self.q.commands not in (count, QConfig.commands):
             raise ConfigError(f"agent '{self.agent}' is q with q.commands = {count}, but q.commands is "

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rvq.config import from_mapping, load_toml
+from rvq.config import check_run_steps, from_mapping, load_toml
 from rvq.engine.runs import evaluate_team, map_team_seeds, train_team
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import CheckpointError, ConfigError
@@ -90,6 +90,7 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
         progress: bool = True) -> dict:
     cfg = check_source(folder)
     seeds = run_seeds(folder, cfg)
+    check_run_steps(len(seeds), trials + (cfg.pretrain_master if trials else 0) + 1, cfg.env.max_cycles)
     pretrains = trials > 0 and cfg.pretrain_master > 0
     rows = map_team_seeds(transfer_seed, seeds, folder, bar_scale, trials, engine, engine=engine, workers=workers,
                           label="transfer", progress=progress,
