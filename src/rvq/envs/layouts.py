@@ -37,8 +37,7 @@ MAX_FIELD_STEPS = 1_000_000
 """The most steps (``step_length``, ``master_step``, ``slave_step``) across a field's diagonal."""
 MAX_OBSTACLES = 128
 """The most obstacles a layout (navigation or bar) takes: checking a layout and finding its shortest path
-grow with the cube of the obstacles, so a few thousand would hang; ``tests/envs/test_layout_bounds.py`` times nothing
-but holds this bound."""
+grow with the cube of the obstacles, so a few thousand would seem to hang (tests/fuzz/fuzz_bounds.py holds the bound)."""
 
 
 @dataclass(frozen=True, kw_only=True)
