@@ -69,7 +69,7 @@ def test_save_load_round_trip_with_hashed_tiles(kind, tmp_path):
 
 
 def test_config_checks_say_what_is_wrong():
-    with pytest.raises(ConfigError, match="memory must be at least 1 table row, got 0"):
+    with pytest.raises(ConfigError, match=r"memory must be an integer in \[1, 16777216\] table rows \(MAX_MEMORY\), got 0"):
         CommandAgentConfig(memory=0)
     with pytest.raises(ConfigError, match="tile_groups 'pairs' needs features = tiles"):
         RVQConfig(tile_groups="pairs")
