@@ -173,11 +173,18 @@ BOUNDS_CLI_CASES = [
     ("shape-summary-list", plot_of(summary_text("[1, 2]")), "summary.json"),
     ("shape-summary-label-escape", plot_of(summary_edit(label="\x1b]0;owned\x07")), "summary.json"),
     ("shape-episodes-extra-seed", plot_of(extra_seed), "episodes.csv"),
+    ("shape-summary-nested", plot_of(summary_text("[" * 100_000 + "]" * 100_000)), "summary.json"),
+    ("shape-summary-wall-clock-text", plot_of(summary_edit(wall_clock_s="soon")), "summary.json"),
+    ("shape-timing-text", plot_of(lambda folder: (folder / "timing.json").write_text('{"wall_clock_s": "soon"}')),
+     "timing.json"),
+    ("shape-timing-nested", plot_of(lambda folder: (folder / "timing.json").write_text("[" * 100_000 + "]" * 100_000)),
+     "timing.json"),
     ("shape-transfer-summary-garbage", transfer_of(summary_text("{oops")), "summary.json"),
     ("shape-transfer-summary-wrong", transfer_of(summary_edit(final=[1, 2])), "summary.json"),
     ("shape-sweep-seeds-inf", sweep_summary_of('{"format": 1, "experiment": "funcmax", "seeds": 1e999, '
                                                '"base_seed": 0, "configurations": []}'), "sweep.json"),
     ("shape-sweep-list", sweep_summary_of("[1, 2, 3]"), "sweep.json"),
+    ("shape-sweep-nested", sweep_summary_of("[" * 100_000 + "]" * 100_000), "sweep.json"),
     ("shape-sweep-configurations", sweep_summary_of('{"format": 1, "experiment": "funcmax", "seeds": 1, '
                                                     '"base_seed": 0, "configurations": 7}'), "sweep.json"),
 ]

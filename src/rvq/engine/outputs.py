@@ -66,10 +66,17 @@ def read_timing(folder: Path, summary: dict) -> dict:
     if not path.is_file():
         return {}
     try:
-        timing = json.loads(path.read_text())
+        timing = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
-    return timing if isinstance(timing, dict) else {}
+    except (UnicodeDecodeError, RecursionError):
+        raise CheckpointError(f"{path}: not rvq's timing.json (not UTF-8 JSON of a plain table)") from None
+    if not isinstance(timing, dict):
+        return {}
+    seconds = timing.get("wall_clock_s")
+    if seconds is not None and (isinstance(seconds, bool) or not isinstance(seconds, (int, float))):
+        raise CheckpointError(f"{path}: wall_clock_s must be a number of seconds, got {seconds!r}")
+    return timing
 
 
 def _cell(value: Any) -> Any:

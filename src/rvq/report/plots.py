@@ -60,6 +60,8 @@ def read_summary(folder: Path) -> dict:
         raise CheckpointError(f"{path}: not UTF-8 text") from None
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    except RecursionError:
+        raise CheckpointError(f"{path}: not a summary of 'rvq train' or 'rvq baseline' (nested too deeply)") from None
     if not isinstance(summary, dict):
         raise CheckpointError(f"{path}: not a summary (a JSON object) of 'rvq train' or 'rvq baseline'")
     problem = summary_problem(summary)

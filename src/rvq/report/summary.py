@@ -100,6 +100,8 @@ def summary_problem(s: dict) -> str | None:
     for key, least in (("seeds", 1), ("episodes", 1), ("steps", 0), ("base_seed", 0)):
         if key in s and not whole(key, least):
             return f"{key} must be an integer of at least {least}, got {s[key]!r}"
+    if "wall_clock_s" in s and not (_number_or_none(s["wall_clock_s"]) and s["wall_clock_s"] is not None):
+        return f"wall_clock_s must be a number of seconds, got {s['wall_clock_s']!r}"
     for key in ("experiment", "agent", "algo", "episode_unit"):
         if key in s and not isinstance(s[key], str):
             return f"{key} must be a string, got {s[key]!r}"

@@ -32,6 +32,8 @@ def read_json(path: Path) -> Any:
         raise CheckpointError(f"missing file: {path}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise CheckpointError(f"corrupt JSON in {path}: {exc}") from None
+    except RecursionError:
+        raise CheckpointError(f"corrupt JSON in {path}: nested too deeply") from None
 
 
 def _whole(value: Any) -> bool:
