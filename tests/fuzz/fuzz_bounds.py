@@ -144,6 +144,9 @@ BOUNDS_CLI_CASES = [
     ("scale-distance-noise-huge", nav("--set", "env.distance_noise=1e308"), "distance_noise"),
     ("scale-bar-heading-noise-huge", bar("--set", "env.heading_noise=1e308"), "heading_noise"),
     ("scale-bar-master-step-tiny", bar("--set", "env.master_step=1e-300"), "master_step"),
+    ("scale-bar-start-noise-huge", bar("--set", "env.start_noise=1e308"), "start_noise"),
+    ("scale-goal-speed-huge", nav("--set", "env.goal_motion='path'", "--set", "env.observation='polar'",
+                                  "--set", "env.goal_speed=1e308"), "goal_speed"),
     ("scale-bar-goal-unreachable", with_layout(bar, "b.toml", UNREACHABLE_BAR), "goal"),
     # flags a task does not take
     ("flag-nav-grid", nav("--grid", "3,3"), "--grid"),

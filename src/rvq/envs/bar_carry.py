@@ -244,6 +244,10 @@ class BarCarryEnv(ParallelEnv):
         self.layout: BarLayout = load_bar_layout(cfg.layout)
         for name in ("master_step", "slave_step"):
             check_step_scale(f"layout '{self.layout.name}'", name, getattr(cfg, name), self.layout.field)
+        field = self.layout.field
+        if cfg.start_noise > math.hypot(field.x1 - field.x0, field.y1 - field.y0):
+            raise ConfigError(f"layout '{self.layout.name}': start_noise = {cfg.start_noise:g} is larger than the field: "
+                              "set start_noise to a few steps (0 starts at the layout's points)")
         self.bar_min = cfg.bar_min * cfg.bar_scale
         self.bar_max = cfg.bar_max * cfg.bar_scale
         self._max_cycles = cfg.max_cycles

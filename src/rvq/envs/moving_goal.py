@@ -21,7 +21,7 @@ from gymnasium import spaces
 
 from rvq.config import check_non_negative, check_unit_interval
 from rvq.envs.geometry import Rect
-from rvq.envs.layouts import NavigationLayout
+from rvq.envs.layouts import NavigationLayout, check_step_scale
 from rvq.envs.navigation import NavigationEnv, observe
 from rvq.envs.render import Canvas
 from rvq.errors import ConfigError
@@ -132,6 +132,8 @@ class MovingGoalEnv(NavigationEnv):
         check_non_negative("goal_speed", goal_speed)
         check_unit_interval("goal_jump_probability", goal_jump_probability)
         super().__init__(layout, observation="polar", **kwargs)
+        if goal_speed > 0:  # a goal that stands still (speed 0) is allowed; one faster than the field is not
+            check_step_scale(f"layout {self.layout.name!r}", "goal_speed", float(goal_speed), self.layout.field)
         self.observation = observation
         self.goal_motion, self.goal_start = goal_motion, goal_start
         self.goal_speed, self.goal_jump_probability = float(goal_speed), float(goal_jump_probability)
