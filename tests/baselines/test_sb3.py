@@ -247,7 +247,7 @@ def test_plot_draws_rvq_and_a_baseline_on_one_chart(nav_run, tmp_path):
     assert code == 0, stderr
     code, stdout, stderr = call(["plot", str(mine), str(out), "--out", str(tmp_path / "figs")])
     assert code == 0, stderr
-    assert "rvq[baselines]" not in stderr  # the baseline's greedy path was replayed from its model
+    assert "rvq[baselines]" not in stderr  # SB3 is installed: no missing-extra note (the model itself is never loaded by a plot)
     for name in ("greedy_paths.png", "learning_curves.png"):
         assert (tmp_path / "figs" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     row = stdout.strip().splitlines()[3]
