@@ -17,7 +17,7 @@ import numpy as np
 
 from cli_judge import CLEAN, SILENT, TRACEBACK
 from fuzz_cases import SPEC, copy_with, nav, bar, funcmax, write
-from fuzz_harness import NAV, BAR
+from fuzz_harness import NAV
 
 START_GOAL = 'start = [60, 250]\ngoal = [800, 200, 870, 300]\n'
 UNREACHABLE_BAR = ('field = [0, 0, 900, 500]\ngate = [420, 180, 480, 320]\ngoal = [780, 180, 880, 320]\n'
