@@ -264,6 +264,17 @@ def _nested_meta(tmp):
     _load(_rewritten(tmp, {"meta.npy": _npy(np.array("[" * 100_000 + "]" * 100_000))}))
 
 
+def _meta_claims(**config):
+    """An agent file whose description's config claims ``config``: the agent it describes must not be built."""
+    def fn(tmp):
+        _agent().save(tmp / "a.npz")
+        with np.load(tmp / "a.npz") as data:
+            meta = json.loads(str(data["meta"]))
+        meta["config"].update(config)
+        _load(_rewritten(tmp, {"meta.npy": _npy(np.array(json.dumps(meta)))}))
+    return fn
+
+
 def _all_neg_inf(tmp):
     agent = _agent()
     agent.save(tmp / "a.npz")
@@ -321,6 +332,9 @@ BOUNDS_FUNCTION_CASES = {
     "agent-bool-reward": _expect("ConfigError", _bool_reward, "reward"),
     "agentfile-huge-header": _expect("CheckpointError", _huge_header, "MAX_TABLE_ENTRIES"),
     "agentfile-nested-meta": _expect("CheckpointError", _nested_meta, "b.npz"),
+    "agentfile-claims-commands": _expect("RvqError", _meta_claims(commands=10**9), "commands"),
+    "agentfile-claims-table": _expect("RvqError", _meta_claims(grid=[4096, 4096], memory=1 << 24, commands=1024),
+                                      "MAX_TABLE_ENTRIES"),
     "agentfile-all-neg-inf": _expect("CheckpointError", _all_neg_inf, "'q'"),
     "barenv-step-none": _expect("ActionError", _bar_step(None), "dict"),
     "barenv-step-before-reset": _expect("RvqError", _bar_step({}, reset=False), "before reset"),
