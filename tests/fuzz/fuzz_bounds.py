@@ -169,6 +169,10 @@ BOUNDS_CLI_CASES = [
     ("list-agents-empty-item", lambda ws, tmp: ["suite", "--quick", "--agents", "rvq,,q", "--out", tmp / "s",
                                                 "--no-progress"], "--agents"),
     ("list-compile-workers-minus-one", lambda ws, tmp: ["compile", "--workers", "-1"], "workers"),
+    ("size-watch-fps-tiny", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "1e-300", "--gif", tmp / "w.gif"],
+     "--fps"),
+    ("size-watch-fps-huge", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "1e300", "--gif", tmp / "w.gif"],
+     "--fps"),
     # run folders of the wrong shape
     ("shape-summary-final-null", plot_of(summary_edit(final=None)), "summary.json"),
     ("shape-summary-seeds-inf", plot_of(summary_text('{"experiment": "navigation", "agent": "rvq", "seeds": 1e999, '

@@ -67,6 +67,19 @@ def with_step(frame: np.ndarray, step: int, total: int) -> np.ndarray:
     return np.asarray(image)
 
 
+MIN_FPS = 0.01
+"""The slowest film, a frame every 100 s: a GIF's frame delay is a 16-bit count of centiseconds (655 s at most)."""
+MAX_FPS = 1000.0
+"""The fastest film a user may ask for (a GIF shows at most 50 frames a second whatever it asks)."""
+
+
+def check_fps(fps: float) -> None:
+    """Refuse a frame rate no film can have, before any frame is drawn."""
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not MIN_FPS <= fps <= MAX_FPS:
+        raise ConfigError(f"--fps must lie in [{MIN_FPS:g}, {MAX_FPS:g}] frames per second (MIN_FPS, MAX_FPS), "
+                          f"got {fps!r}: set --fps 10, say")
+
+
 def write_gif(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10, scale: int = 1,
               max_frames: int | None = None, hold_last_s: float = 1.0) -> Path:
     """Frames (H x W x 3 uint8) as a looping GIF; ``scale`` keeps every scale-th pixel, ``max_frames`` thins.
@@ -75,6 +88,7 @@ def write_gif(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10, scal
     """
     from PIL import Image
 
+    check_fps(fps)
     if not frames:
         raise ConfigError("no frames to animate")
     total = len(frames) - 1
@@ -104,6 +118,7 @@ def write_mp4(frames: Sequence[np.ndarray], path: Path, *, fps: float = 10) -> P
     import matplotlib.pyplot as plt
     from matplotlib import animation
 
+    check_fps(fps)
     if not frames:
         raise ConfigError("no frames to animate")
     if not animation.writers.is_available("ffmpeg"):
