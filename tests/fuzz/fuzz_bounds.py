@@ -173,6 +173,10 @@ BOUNDS_CLI_CASES = [
      "--fps"),
     ("size-watch-fps-huge", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "1e300", "--gif", tmp / "w.gif"],
      "--fps"),
+    ("size-workers-huge", nav("--seeds", "3", "--workers", "100000000"), "MAX_WORKERS"),
+    ("size-sweep-workers-huge", lambda ws, tmp: [*sweep_with(SPEC)(ws, tmp), "--workers", "100000000"], "MAX_WORKERS"),
+    ("size-set-nested-value", nav("--set", "x=" + "[" * 5000 + "]" * 5000), "nested"),
+    ("size-set-deep-key", nav("--set", ".".join(["env"] * 20000) + "=1"), "env"),
     # run folders of the wrong shape
     ("shape-summary-final-null", plot_of(summary_edit(final=None)), "summary.json"),
     ("shape-summary-seeds-inf", plot_of(summary_text('{"experiment": "navigation", "agent": "rvq", "seeds": 1e999, '

@@ -81,7 +81,13 @@ def working_dir_importable() -> None:
         sys.path.insert(0, here)
 
 
+MAX_WORKERS = 1024
+"""The most processes a command starts: each is a whole Python with its imports, so more than this is a typo."""
+
+
 def check_workers(value: int | None, flag: str = "--workers", minimum: int = 0) -> None:
     if value is not None and value < minimum:
         what = "non-negative (0: every core)" if minimum == 0 else f"at least {minimum}"
         raise ConfigError(f"{flag} must be {what}, got {value}")
+    if value is not None and value > MAX_WORKERS:
+        raise ConfigError(f"{flag} must be at most {MAX_WORKERS} (MAX_WORKERS), got {value}: give 0 for every core")

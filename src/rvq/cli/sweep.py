@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rvq.cli.common import folder_arg
+from rvq.cli.common import check_workers, folder_arg
 from rvq.errors import ConfigError
 
 
@@ -33,8 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from rvq.sweep import SweepSpec, run_sweep
 
     check_out(args.out)
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    check_workers(args.workers, minimum=1)
 
     spec = SweepSpec.from_toml(args.spec, validate=validate)
     outcome = run_sweep(spec, JOB_FUNCTIONS[spec.experiment], args.out, backend=args.backend,
