@@ -96,10 +96,11 @@ def check_budget(seeds: int, episodes: int, bytes_per_episode: int = 200, bytes_
 
 MAX_EPISODE_STEPS = 1_000_000
 """The longest step limit of an episode or trial (``env.max_episode_steps``, ``env.max_cycles``): two thousand
-times the paper's, and short enough that an episode that never ends still reports within the hour."""
+times the paper's navigation limit (500), a thousand times its bar limit (1000)."""
 MAX_RUN_STEPS = 10**10
-"""The most environment steps one run may schedule (seeds x episodes x the step limit): a thousand times the
-paper's largest experiment, so a mistyped budget is refused before it starts rather than left running for years."""
+"""The most environment steps one run may schedule (seeds x episodes x the step limit): about a thousand times
+the paper's largest experiment (20 seeds x 600 trials x 1000 cycles), so a mistyped budget is refused before it
+starts instead of running without end in sight."""
 
 
 def check_step_limit(name: str, value: int) -> None:
