@@ -161,6 +161,12 @@ BOUNDS_CLI_CASES = [
     ("gymenv-kwarg-nan", lambda ws, tmp: [*PENDULUM, "--env-kwargs", "g=nan", "--out", tmp / "o"], "not finite"),
     ("gymenv-render-mode", lambda ws, tmp: [*PENDULUM, "--env-kwargs", 'render_mode="human"', "--out", tmp / "o"],
      "render_mode"),
+    ("gymenv-obs-low-equal-high", lambda ws, tmp: [*PENDULUM, "--set", "rvq.obs_low=[0, 0, 0]",
+                                                   "--set", "rvq.obs_high=[0, 0, 0]", "--out", tmp / "o"], "obs_low"),
+    ("gymenv-obs-low-short", lambda ws, tmp: [*PENDULUM, "--set", "rvq.obs_low=[0]", "--set", "rvq.obs_high=[1]",
+                                              "--out", tmp / "o"], "obs_low"),
+    ("gymenv-warmup-huge", lambda ws, tmp: [*PENDULUM, "--set", "warmup_episodes=1000000000000", "--out", tmp / "o"],
+     "warmup_episodes"),
     ("gymenv-no-module", lambda ws, tmp: ["train", "gym:nomod:Env-v0", "--out", tmp / "o", "--no-progress"], "nomod"),
     # text that would break a table or a terminal, lists with holes
     ("label-newline", nav("--label", "a\nb"), "--label"),

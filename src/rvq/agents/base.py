@@ -62,6 +62,23 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
+def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
+                action_space: spaces.Box) -> tuple[FCMAC, CommandSet]:
+    """The FCMAC and the commands a command agent of ``config`` has on these spaces, every bound checked (the
+    observation box, the cells excited, the table's size) before any table is allocated."""
+    low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
+    high = np.asarray(config.obs_high if config.obs_high is not None else observation_space.high, dtype=np.float64)
+    check_obs_bounds(config, low, high, observation_space.shape[0])
+    act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
+    if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
+        raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
+    fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
+                  max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
+    commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
+    check_table_size(fcmac.n_features, commands.n, commands.dims)
+    return fcmac, commands
+
+
 class CommandAgent(Sb3StyleMixin, BatchedSteps):
     """Q-learning over aggregated states with commands; subclasses add a refinement unit.
 
@@ -86,16 +103,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         self._config = config  # the setter below needs the tables; _init_units needs the config
         self.observation_space = box_space(observation_space, "observation")
         self.action_space = box_space(action_space, "action")
-        low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
-        high = np.asarray(config.obs_high if config.obs_high is not None else observation_space.high, dtype=np.float64)
-        check_obs_bounds(config, low, high, self.observation_space.shape[0])
-        act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
-        if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
-            raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
-        self.fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
-                           max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
-        self.commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
-        check_table_size(self.fcmac.n_features, self.commands.n, self.commands.dims)
+        self.fcmac, self.commands = aggregation(config, self.observation_space, self.action_space)
         self.rng = as_generator(seed)
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)
         self._init_units()

@@ -29,6 +29,10 @@ corrects whatever the observation's dimensions and tilings (the navigation and b
 plain LMS step, on which their results were measured); docs/gym.md explains both."""
 
 
+MAX_WARMUP_EPISODES = 1000
+"""The most random episodes the warm-up plays: its measures settle within a few, and it runs before training."""
+
+
 @dataclass(frozen=True)
 class EnvSetup:
     """What an agent takes from the task it is built for, and how ``learn`` trains it (docs/gym.md)."""
@@ -47,7 +51,8 @@ class EnvSetup:
     ``alpha_end`` does. 1: constant."""
     warmup_episodes: int = 5
     """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
-    observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high."""
+    observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high. At most
+    MAX_WARMUP_EPISODES."""
     max_episode_steps: int = 0
     """0: the environment's own time limit."""
     rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**GYM_AGENT))
@@ -56,9 +61,9 @@ class EnvSetup:
     """Grids of one entry are repeated over every observation dimension."""
 
     def __post_init__(self) -> None:
-        if self.warmup_episodes < 0:
-            raise ConfigError(f"warmup_episodes must be non-negative, got {self.warmup_episodes}: "
-                              "set warmup_episodes = 0 to skip the warm-up")
+        if not 0 <= self.warmup_episodes <= MAX_WARMUP_EPISODES:
+            raise ConfigError(f"warmup_episodes must lie in [0, {MAX_WARMUP_EPISODES}] (MAX_WARMUP_EPISODES), got "
+                              f"{self.warmup_episodes}: set warmup_episodes = 5, or 0 to skip the warm-up")
         if self.max_episode_steps < 0:
             raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}: "
                               "set max_episode_steps = 0 for the environment's own time limit")

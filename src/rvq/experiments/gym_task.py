@@ -25,7 +25,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from rvq.agents import CommandSet
+from rvq.agents.base import aggregation
 from rvq.agents.checked import load_run_agent
 from rvq.agents.from_env import EnvSetup
 from rvq.agents.gym_defaults import derive_agent_config, without_given
@@ -199,8 +199,9 @@ def resolve(cfg: GymTaskConfig) -> tuple[GymTaskConfig, list[str]]:
         agent_cfg, notes = derive_agent_config(cfg, env, agent_cfg)
     else:
         notes = []
-    # a count per dimension that does not fit the action is one line now, not an error in every seed's process
-    CommandSet.of_layout(agent_cfg.command_layout, agent_cfg.commands, env.action_space.low, env.action_space.high)
+    # what does not fit the spaces (a count per action dimension, obs bounds, a table too large) is one line
+    # now, before the notes are printed, not an error in every seed's process
+    aggregation(agent_cfg, env.observation_space, env.action_space)
     return dataclasses.replace(cfg, derive=(), **{cfg.agent: agent_cfg}), notes
 
 
