@@ -63,7 +63,7 @@ class EnvSetup:
     def __post_init__(self) -> None:
         if not 0 <= self.warmup_episodes <= MAX_WARMUP_EPISODES:
             raise ConfigError(f"warmup_episodes must lie in [0, {MAX_WARMUP_EPISODES}] (MAX_WARMUP_EPISODES), got "
-                              f"{self.warmup_episodes}: set warmup_episodes = 5, or 0 to skip the warm-up")
+                              f"{self.warmup_episodes}: set warmup_episodes = 0 to skip the warm-up (5 by default)")
         if self.max_episode_steps < 0:
             raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}: "
                               "set max_episode_steps = 0 for the environment's own time limit")
