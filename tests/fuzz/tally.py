@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cli_judge import OUTCOMES, TRACEBACK, Verdict, refuse  # noqa: E402
+from fuzz_bounds import BOUNDS_CLI_CASES, BOUNDS_FUNCTION_CASES  # noqa: E402
 from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
@@ -33,6 +34,10 @@ def all_cases():
     for module, cases in (("fuzz_folders", FUNCTION_CASES), ("fuzz_paths", PATH_FUNCTION_CASES)):
         for name, fn in cases.items():
             yield module, name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
+    for name, argv, needle in BOUNDS_CLI_CASES:
+        yield "fuzz_bounds", name, lambda ws, tmp, argv=argv, needle=needle: refuse(argv(ws, tmp), tmp, needle)
+    for name, fn in BOUNDS_FUNCTION_CASES.items():
+        yield "fuzz_bounds", name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
 
 
 def row(label: str, counts: Counter) -> str:

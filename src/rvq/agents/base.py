@@ -22,7 +22,8 @@ from rvq import fast
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
-from rvq.agents.config import CommandAgentConfig
+from rvq.agents.config import CommandAgentConfig, check_obs_bounds, check_table_size
+from rvq.agents.table_slot import Table, upgraded_tables
 from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
@@ -36,6 +37,8 @@ from rvq.units.qlearning import interpolated_value
 from rvq.units.traces import trace_capacity
 
 _NP_BOOL = np.bool_
+TABLE_NAMES = ("q", "srrv_mu", "srrv_v", "srrv_r_max", "srv_w", "srv_v", "ml_u", "ml_v")
+"""Every table an agent kind may learn (AgentTables' fields), each a Table attribute of its class."""
 
 
 @runtime_checkable
@@ -51,7 +54,29 @@ class Agent(Protocol):
 
 
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, bool) or (isinstance(seed, (int, np.integer)) and seed < 0):
+        raise ConfigError(f"seed must be a non-negative integer, a numpy Generator or None, got {seed!r}: "
+                          "set seed = 0, 1, 2, ...")
+    return np.random.default_rng(seed)
+
+
+def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
+                action_space: spaces.Box) -> tuple[FCMAC, CommandSet]:
+    """The FCMAC and the commands a command agent of ``config`` has on these spaces, every bound checked (the
+    observation box, the cells excited, the table's size) before any table is allocated."""
+    low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
+    high = np.asarray(config.obs_high if config.obs_high is not None else observation_space.high, dtype=np.float64)
+    check_obs_bounds(config, low, high, observation_space.shape[0])
+    act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
+    if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
+        raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
+    fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
+                  max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
+    commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
+    check_table_size(fcmac.n_features, commands.n, commands.dims)
+    return fcmac, commands
 
 
 class CommandAgent(Sb3StyleMixin, BatchedSteps):
@@ -64,6 +89,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
     kind: ClassVar[str] = "q"
     config_class: ClassVar[type] = CommandAgentConfig
+    q = Table()
+    """(rows, commands) Q-values: written in place, never rebound (rvq.agents.table_slot)."""
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
                  config: Any = None, *, seed: int | np.random.Generator | None = None, engine: str = "auto") -> None:
@@ -76,16 +103,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         self._config = config  # the setter below needs the tables; _init_units needs the config
         self.observation_space = box_space(observation_space, "observation")
         self.action_space = box_space(action_space, "action")
-        low = np.asarray(config.obs_low if config.obs_low is not None else observation_space.low, dtype=np.float64)
-        high = np.asarray(config.obs_high if config.obs_high is not None else observation_space.high, dtype=np.float64)
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
-            raise ConfigError("the observation space is unbounded: give obs_low and obs_high in the agent config")
-        act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
-        if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
-            raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
-        self.fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
-                           max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
-        self.commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
+        self.fcmac, self.commands = aggregation(config, self.observation_space, self.action_space)
         self.rng = as_generator(seed)
         self.q = np.full((self.fcmac.n_features, self.commands.n), config.q_init, dtype=np.float64)
         self._init_units()
@@ -141,7 +159,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state.setdefault("_broken", None)  # pickled before overflows were remembered
-        self.__dict__.update(upgraded_batch_state(state))
+        self.__dict__.update(upgraded_batch_state(upgraded_tables(state, TABLE_NAMES)))
 
     def _init_units(self) -> None:
         """Allocate the refinement units' tables."""
@@ -318,8 +336,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         scalar_flag(truncated, "truncated")
         try:
             a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
-            if isinstance(reward, (str, bytes)):
-                raise TypeError  # float("1.5") would read it
+            if isinstance(reward, (str, bytes, bool, np.bool_)):
+                raise TypeError  # float("1.5") would read it; a bool is a flag passed in the reward's place
             r = float(reward)
         except (TypeError, ValueError):
             raise ConfigError(f"update needs an action of {self.commands.dims} numbers and a numeric reward, "

@@ -33,6 +33,10 @@ into 2^16 rows, and Watkins's Q(lambda) at 0.9. ``grid = [9]`` is the FCMAC's, w
 ``features = fcmac``."""
 
 
+MAX_WARMUP_EPISODES = 1000
+"""The most random episodes the warm-up plays: its measures settle within a few, and it runs before training."""
+
+
 @dataclass(frozen=True)
 class EnvSetup:
     """What an agent takes from the task it is built for, and how ``learn`` trains it (docs/gym.md)."""
@@ -51,7 +55,8 @@ class EnvSetup:
     ``alpha_end`` does. 1: constant."""
     warmup_episodes: int = 5
     """Random-action episodes that measure the task before training (reward scale, optimistic Q, unbounded
-    observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high."""
+    observation bounds); 0 (``--no-warmup``): none, and an unbounded box needs obs_low / obs_high. At most
+    MAX_WARMUP_EPISODES."""
     max_episode_steps: int = 0
     """0: the environment's own time limit."""
     rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**GYM_AGENT))
@@ -60,9 +65,9 @@ class EnvSetup:
     """Grids of one entry are repeated over every observation dimension."""
 
     def __post_init__(self) -> None:
-        if self.warmup_episodes < 0:
-            raise ConfigError(f"warmup_episodes must be non-negative, got {self.warmup_episodes}: "
-                              "set warmup_episodes = 0 to skip the warm-up")
+        if not 0 <= self.warmup_episodes <= MAX_WARMUP_EPISODES:
+            raise ConfigError(f"warmup_episodes must lie in [0, {MAX_WARMUP_EPISODES}] (MAX_WARMUP_EPISODES), got "
+                              f"{self.warmup_episodes}: set warmup_episodes = 0 to skip the warm-up (5 by default)")
         if self.max_episode_steps < 0:
             raise ConfigError(f"max_episode_steps must be non-negative, got {self.max_episode_steps}: "
                               "set max_episode_steps = 0 for the environment's own time limit")

@@ -31,6 +31,7 @@ from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this mo
 )
 from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
 from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (its home before geometry)
+from rvq.envs.layouts import check_step_scale
 from rvq.envs.render import close_human, show_human
 from rvq.errors import ActionError, ConfigError, RvqError
 
@@ -178,6 +179,12 @@ class BarCarryEnv(ParallelEnv):
         self.render_mode = render_mode
         cfg = self.config
         self.layout: BarLayout = load_bar_layout(cfg.layout)
+        for name in ("master_step", "slave_step"):
+            check_step_scale(f"layout '{self.layout.name}'", name, getattr(cfg, name), self.layout.field)
+        field = self.layout.field
+        if cfg.start_noise > math.hypot(field.x1 - field.x0, field.y1 - field.y0):
+            raise ConfigError(f"layout '{self.layout.name}': start_noise = {cfg.start_noise:g} is larger than the field: "
+                              "set start_noise to a few steps (0 starts at the layout's points)")
         self.bar_min = cfg.bar_min * cfg.bar_scale
         self.bar_max = cfg.bar_max * cfg.bar_scale
         self._max_cycles = cfg.max_cycles
@@ -337,7 +344,13 @@ class BarCarryEnv(ParallelEnv):
 
     def step(self, actions: Mapping[str, Any]):
         if not self.agents:
-            raise RvqError("step() called on a finished episode; call reset() first")
+            when = "on a finished episode" if self.num_steps else "before reset()"
+            raise RvqError(f"step() called {when}; call reset() first")
+        if not isinstance(actions, Mapping):
+            text = repr(actions)
+            shown = text if len(text) <= 60 else text[:57] + "..."
+            raise ActionError(f"step() takes a dict of actions by agent ({', '.join(self.possible_agents)}), "
+                              f"got {type(actions).__name__} {shown}")
         unknown = [a for a in actions if a not in self.possible_agents]
         if unknown:
             raise ActionError(f"action given for unknown agent {unknown[0]!r} (agents: {', '.join(self.possible_agents)})")

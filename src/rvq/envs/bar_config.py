@@ -6,8 +6,9 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from rvq.config import check_finite, check_non_negative, check_positive
+from rvq.config import check_finite, check_noise, check_non_negative, check_positive, check_step_limit
 from rvq.envs.bar_layouts import DEFAULT_LAYOUT
+from rvq.envs.navigation import MAX_HEADING_NOISE
 from rvq.errors import ConfigError
 
 
@@ -32,11 +33,12 @@ class BarCarryConfig:
     step_reward: float = -0.01
     violation_reward: float = -0.1
     max_cycles: int = 1000
-    """Truncation of a trial."""
+    """Truncation of a trial, at most rvq.config.MAX_EPISODE_STEPS."""
     start_noise: float = 0.0
     """Each robot starts up to this far (uniformly, per coordinate) from its layout start (see reset)."""
     heading_noise: float = 0.0
-    """Standard deviation, in radians, of Gaussian noise added to each heading."""
+    """Standard deviation, in radians, of Gaussian noise added to each heading (at most
+    rvq.envs.navigation.MAX_HEADING_NOISE)."""
     slave_observation: Literal["full", "relative"] = "full"
     """``relative``: own position and the master's relative position (the paper's slave state)."""
     gate_y: tuple[float, float] | None = None
@@ -64,13 +66,12 @@ class BarCarryConfig:
             raise ConfigError(f"bar_max must exceed bar_min, got bar_min={self.bar_min}, bar_max={self.bar_max}")
         for name in ("goal_reward", "step_reward", "violation_reward"):
             check_finite(name, getattr(self, name))
-        for name in ("start_noise", "heading_noise"):
-            check_non_negative(name, getattr(self, name))
+        check_non_negative("start_noise", self.start_noise)
+        check_noise("heading_noise", self.heading_noise, MAX_HEADING_NOISE)
         if isinstance(self.n_robots, bool) or not isinstance(self.n_robots, int) or self.n_robots < 2:
             raise ConfigError(f"n_robots must be an integer of at least 2, got {self.n_robots!r}")
         check_non_negative("chain_stagger", self.chain_stagger)
-        if isinstance(self.max_cycles, bool) or not isinstance(self.max_cycles, int) or self.max_cycles < 1:
-            raise ConfigError(f"max_cycles must be a positive integer, got {self.max_cycles!r}")
+        check_step_limit("max_cycles", self.max_cycles)
         if self.slave_observation not in ("full", "relative"):
             raise ConfigError(f"slave_observation must be 'full' or 'relative', got {self.slave_observation!r}")
         for name in ("gate_y", "gate_width", "gate_y_held_out"):

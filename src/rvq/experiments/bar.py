@@ -24,7 +24,7 @@ from typing import Any, Literal
 
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
-from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
+from rvq.config import check_budget, check_run_steps, check_seed, check_unit_interval, from_mapping, load_toml, task_config
 from rvq.engine.bar import run_trial
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
@@ -139,6 +139,8 @@ class BarConfig:
         check_unit_interval("eval_epsilon", self.eval_epsilon)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials + self.pretrain_master)
+        check_run_steps(self.seeds, self.trials + self.pretrain_master, self.env.max_cycles, self.eval_every,
+                        self.eval_epsilon_episodes)
         if self.eval_held_out and self.env.gate_y_held_out is None:
             raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
         if self.env.draws_gate and self.pretrain_master:
@@ -162,14 +164,14 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
     ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
+    layout = load_bar_layout(cfg.env.layout)
+    min_steps = master_min_steps(layout, cfg.env.master_step)  # an unreachable goal is refused before training
     with output_folder(out, overwrite) as stage:
         agent_dir = stage / "agents" if stage is not None else None
         streams = live_streams(stage, note=to_stderr) if stream_metrics else []
         # the fast engine runs seeds on threads (its kernels release the GIL), the reference on processes
         runs = train_bar_seeds(cfg, range(cfg.seeds), engine, workers=workers, agent_dir=agent_dir,
                                progress=progress, streams=streams)
-        layout = load_bar_layout(cfg.env.layout)
-        min_steps = master_min_steps(layout, cfg.env.master_step)
         summary = summarise(cfg, runs, master_shortest_distance(layout), min_steps, "bar")
         summary["episode_unit"] = "trial"
         summary["pretrain_master"] = cfg.pretrain_master

@@ -14,11 +14,19 @@ from typing import Literal
 
 import numpy as np
 
-from rvq.config import check_budget, check_finite, check_positive, check_seed, check_unit_interval, task_config, to_dict
+from rvq.config import check_budget, check_finite, check_run_steps, check_positive, check_seed, check_unit_interval, task_config, to_dict
 from rvq.engine.seeding import run_generator
 from rvq.errors import ConfigError
 from rvq.files import write_json_atomic
 from rvq.units import SRRVState, map_reward, srrv_sigma, srrv_update, srv_sigma
+
+
+MAX_HIGH = 1000.0
+"""The largest right end of the domain: the global maximiser is refined to 1e-12 (golden-section search),
+and float64's spacing exceeds that a little above 4096, where the search would never end."""
+MAX_FREQUENCY = 1e6
+"""The largest 1 / (eta low), the function's angular frequency at the domain's left end: beyond it the peaks
+near low are finer than the grid that brackets the maximiser, and 1 / (eta x) overflows as eta nears 0."""
 
 
 @task_config("funcmax")
@@ -33,7 +41,7 @@ class FuncMaxConfig:
     low: float = 0.1
     """Left end of the domain (the function oscillates without bound near 0)."""
     high: float = 1.0
-    """Right end of the domain."""
+    """Right end of the domain, at most MAX_HIGH."""
     evals: int = 500
     """Function evaluations per seed."""
     seeds: int = 100
@@ -59,6 +67,11 @@ class FuncMaxConfig:
         check_positive("eta", self.eta)
         if not (math.isfinite(self.low) and math.isfinite(self.high) and 0 < self.low < self.high):
             raise ConfigError(f"domain must satisfy 0 < low < high, got low={self.low}, high={self.high}")
+        if self.high > MAX_HIGH:
+            raise ConfigError(f"high = {self.high:g} is more than {MAX_HIGH:g} (MAX_HIGH): set high to {MAX_HIGH:g} or less")
+        if not self.eta * self.low >= 1.0 / MAX_FREQUENCY:
+            raise ConfigError(f"eta x low = {self.eta * self.low:g} is below {1.0 / MAX_FREQUENCY:g} (1 / MAX_FREQUENCY): "
+                              f"y(x) = x sin(1 / (eta x)) oscillates too fast to maximise; set eta or low larger")
         if self.evals < 1:
             raise ConfigError(f"evals must be at least 1, got {self.evals}")
         if self.seeds < 1:
@@ -73,6 +86,7 @@ class FuncMaxConfig:
         check_seed("base_seed", self.base_seed)
         # every seed keeps its mean after each evaluation: seeds x evals float64s
         check_budget(self.seeds, self.evals, bytes_per_episode=16, bytes_per_seed=1_000)
+        check_run_steps(self.seeds, self.evals, 1)
 
 
 def objective(x: float, eta: float) -> float:

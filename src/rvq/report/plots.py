@@ -21,6 +21,7 @@ from rvq.engine.outputs import read_timing
 from rvq.errors import CheckpointError
 from rvq.report.env_steps import SUCCESS_FRACTION, checkpoint_env_steps, from_output_folder
 from rvq.report.labels import run_labels
+from rvq.report.summary import summary_problem
 
 
 def _pyplot():
@@ -59,8 +60,13 @@ def read_summary(folder: Path) -> dict:
         raise CheckpointError(f"{path}: not UTF-8 text") from None
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    except RecursionError:
+        raise CheckpointError(f"{path}: not a summary of 'rvq train' or 'rvq baseline' (nested too deeply)") from None
     if not isinstance(summary, dict):
         raise CheckpointError(f"{path}: not a summary (a JSON object) of 'rvq train' or 'rvq baseline'")
+    problem = summary_problem(summary)
+    if problem:
+        raise CheckpointError(f"{path}: not a summary of 'rvq train' or 'rvq baseline' ({problem})")
     return summary
 
 
@@ -116,6 +122,9 @@ def read_episode_seeds(folder: Path, column: str) -> list[np.ndarray]:
                 rows.setdefault(int(row["seed"]), []).append(float(row[column]) if row[column] != "" else np.nan)
         if not rows:
             raise ValueError("no rows")
+        seeds = read_summary(folder).get("seeds") if (folder / "summary.json").is_file() else None
+        if seeds is not None and sorted(rows) != list(range(seeds)):
+            raise ValueError(f"rows for seeds {sorted(rows)[:8]}, but the run has seeds 0 to {seeds - 1}")
         return [np.array(rows[s], dtype=np.float64) for s in sorted(rows)]
     except (KeyError, ValueError, TypeError, UnicodeDecodeError, csv.Error) as exc:
         detail = f"no column {exc}" if isinstance(exc, KeyError) else str(exc)
