@@ -6,6 +6,9 @@ each is called from one site, or builds a value that must not cross a call.
 
 ``leaf``: a small function of numbers and arrays, which LLVM inlines well by itself.
 
+``forceinline=False``: a leaf compiled while an ``"inlined"`` rule compiles would otherwise
+inherit that rule's ``forceinline`` (rvq.fast.rules) and be inlined everywhere too.
+
 ``kernel``: a loop over steps (an episode, a run, a trial), called once per episode or per run.
 ``_nrt=False`` turns off numba's reference counting: nothing in the engine allocates
 (its buffers come from Python), and with it every array of every tuple handed to a
@@ -21,5 +24,5 @@ The shared rules are compiled by rvq.fast.rules, each apart, most of them inline
 from numba import njit
 
 helper = njit(cache=True, inline="always")
-leaf = njit(cache=True, error_model="numpy", _nrt=False)
+leaf = njit(cache=True, error_model="numpy", _nrt=False, forceinline=False)
 kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
