@@ -107,30 +107,47 @@ def test_step_and_observe_match_the_environment(observation):
     assert bumps > 0
 
 
-def test_a_changed_fingerprint_drops_the_cached_kernels(tmp_path, monkeypatch):
-    # numba keys each cached function on its own file; rvq.fast.cache on all the engine's files
-    import importlib
+_KERNEL_OF_TWO_FILES = """
+import sys
+from pathlib import Path
+
+from rvq.fast.cache import cache_directory, caching_in, is_compiled
+
+here = Path(sys.argv[1])
+files = [here / "tiny_kernel.py", here / "tiny_rule.py"][: int(sys.argv[2])]
+directory = cache_directory(files)
+with caching_in(directory):
+    import tiny_kernel
+before = is_compiled(tiny_kernel.run, directory)
+print(tiny_kernel.run(), before, len(list(directory.parent.iterdir())))
+"""
+
+
+def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path):
+    """numba keys a cached kernel on its own file; rvq.fast.cache's directory on every file it compiles."""
+    import os
+    import subprocess
     import sys
 
-    from rvq.fast import cache
+    (tmp_path / "tiny_kernel.py").write_text("from numba import njit\nfrom tiny_rule import value\n\n"
+                                             "@njit(cache=True)\ndef run():\n    return value()\n")
+    script = tmp_path / "script.py"
+    script.write_text(_KERNEL_OF_TWO_FILES)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path), *sys.path])}
 
-    (tmp_path / "tiny_kernels.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef one():\n    return 1\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("tiny_kernels")
-    try:
-        module.one()
-        index = module.one._cache._cache_file
-        stamp = tmp_path / "__pycache__" / cache.FINGERPRINT_FILE
-        assert len(index._load_index()) == 1 and not stamp.exists()
-        cache.drop_stale_caches([module])  # no fingerprint yet: stale
-        assert len(index._load_index()) == 0
-        assert stamp.read_text() == cache.sources_fingerprint()
-        module.one.recompile()
-        module.one()
-        cache.drop_stale_caches([module])  # the same sources: kept
-        assert len(index._load_index()) == 1
-    finally:
-        sys.modules.pop("tiny_kernels", None)
+    def run(value, fingerprinted=2):
+        (tmp_path / "tiny_rule.py").write_text(f"from numba import njit\n\n@njit\ndef value():\n    return {value}\n")
+        out = subprocess.run([sys.executable, str(script), str(tmp_path), str(fingerprinted)], env=env,
+                             capture_output=True, text=True, check=True).stdout.split()
+        return int(out[0]), out[1] == "True", int(out[2])
+
+    assert run(1) == (1, False, 1)  # compiled and cached
+    assert run(1) == (1, True, 1)  # loaded
+    assert run(2) == (2, False, 1)  # the rule's file changed: compiled again, the old directory removed
+    # the same directory whatever the rule's file holds (the kernel's file alone): the old code loads
+    assert run(3, fingerprinted=1)[0] == 3
+    assert run(4, fingerprinted=1) == (3, True, 1)
 
 
 def test_an_inlined_rule_leaves_no_call_in_its_caller():

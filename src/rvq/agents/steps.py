@@ -23,7 +23,7 @@ from rvq.units.learner import AgentParams
 
 def note_first_compile(k: Any, *, batch: bool) -> None:
     """Say so, once, before the first step on a machine waits for numba to compile the agent's (batch) steps."""
-    from rvq.fast.cache import is_compiled  # numba's cache index: rvq.fast.kernels() imported numba already
+    from rvq.fast.cache import is_compiled  # rvq.fast.kernels() imported numba already
 
     kernels = (k.agent_act_batch, k.agent_update_batch) if batch else (k.agent_act, k.agent_update)
     if not all(is_compiled(kernel) for kernel in (k.agent_state, *kernels)):

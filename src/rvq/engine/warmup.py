@@ -1,7 +1,7 @@
 """Compiling the fast engine before a run needs it, one process per task.
 
 Numba compiles a kernel the first time it is called and caches the machine code on disk
-(rvq.fast.cache), so only the first run on a machine waits: about 45 s for the
+(in rvq.fast.cache's directory), so only the first run on a machine waits: about 45 s for the
 navigation kernels and a minute for the bar's, on one core each. A run that needs both
 (``rvq reproduce``, a bar run with a pretrained master) on more than one worker compiles
 them side by side, so on two cores it waits for the longer one only. ``rvq compile`` does
@@ -43,7 +43,7 @@ TASKS = tuple(KERNELS)
 
 def missing(tasks: Sequence[str] = TASKS) -> list[str]:
     """The tasks among ``tasks`` whose kernels would compile on their first call."""
-    k = fast.kernels()  # importing the kernels first drops a stale cache
+    k = fast.kernels()
     from rvq.fast.cache import is_compiled  # imports numba: after fast.kernels(), which needs it anyway
 
     return [task for task in tasks if not all(is_compiled(getattr(k, name)) for name in KERNELS[task])]

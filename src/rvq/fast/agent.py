@@ -24,11 +24,12 @@ from functools import partial
 from types import SimpleNamespace
 
 import numpy as np
-from numba import njit, typeof, types
+from numba import typeof, types
 from numba.core import cgutils
 from numba.experimental import structref
 from numba.extending import intrinsic
 
+from rvq.fast.jit import cached
 from rvq.units.batch import agent_act_batch as act_batch_step
 from rvq.units.batch import agent_reset_batch as reset_batch_step
 from rvq.units.batch import agent_update_batch as update_batch_step
@@ -55,8 +56,8 @@ FIELDS = ("p", "tables", "ws", "fc", "scratch", "pend", "rng", "x", "nx", "strea
 structref.define_proxy(AgentState, AgentStateType, list(FIELDS))
 
 # Building the structure needs numba's reference counting; the steps run without it (rvq.fast.jit).
-build = njit(cache=True, error_model="numpy")
-inner = njit(cache=True, error_model="numpy", _nrt=False)
+build = cached(error_model="numpy")
+inner = cached(error_model="numpy", _nrt=False)
 
 
 @build

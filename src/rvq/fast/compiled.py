@@ -5,8 +5,8 @@
 evaluations (both called by rvq.engine.fast_runs), ``navigation_steps`` and ``bar_joint_steps``
 step the native vector environments (rvq.vector); the smaller kernels are here for tests
 and benchmarks. Importing this module first compiles the shared rules'
-code (rvq.fast.rules) and drops any cached compiled code older than the sources
-(rvq.fast.cache).
+code (rvq.fast.rules); the kernels cache their machine code in the directory of their
+sources' fingerprint (rvq.fast.cache).
 """
 
 from rvq.fast import rules  # noqa: I001  (first: compiles the shared rules' code before any kernel)
@@ -14,11 +14,9 @@ from rvq.fast import agent, bar_trial, envs, episodes, numerics
 from rvq.fast.agent import (agent_act, agent_act_batch, agent_reset, agent_reset_batch, agent_state,  # noqa: F401
                             agent_update, agent_update_batch, batch_entries, entries, new_state)
 from rvq.fast.bar_trial import eval_trial, learn_trial, team, team_state  # noqa: F401
-from rvq.fast.cache import drop_stale_caches
 from rvq.fast.envs import bar_joint_steps, entry, navigation_steps  # noqa: F401
 from rvq.fast.episodes import eval_episode, learn_episode, train_run  # noqa: F401
 from rvq.fast.numerics import generator_table, hypot  # noqa: F401
 
 for _module in (agent, bar_trial, envs, episodes):
     rules.bind(_module)
-drop_stale_caches([agent, bar_trial, envs, episodes, numerics])

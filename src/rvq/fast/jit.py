@@ -1,4 +1,4 @@
-"""How the engine's functions are compiled (cached next to the sources, see rvq.fast.cache).
+"""How the engine's functions are compiled (cached in the directory of their sources' fingerprint, rvq.fast.cache).
 
 ``helper``: a piece of a kernel that takes the engine's tuples or structures (the bar's
 trial pieces of rvq.fast.bar_trial, rvq.fast.numerics.generator_at), inlined by numba itself:
@@ -23,6 +23,19 @@ The shared rules are compiled by rvq.fast.rules, each apart, most of them inline
 
 from numba import njit
 
-helper = njit(cache=True, inline="always")
-leaf = njit(cache=True, error_model="numpy", _nrt=False, forceinline=False)
-kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+from rvq.fast.cache import cache_directory, caching_in
+
+
+def cached(**options):
+    """``njit(cache=True, **options)``, caching in the directory of the sources' fingerprint (rvq.fast.cache)."""
+
+    def decorate(function):
+        with caching_in(cache_directory()):
+            return njit(cache=True, **options)(function)
+
+    return decorate
+
+
+helper = cached(inline="always")
+leaf = cached(error_model="numpy", _nrt=False, forceinline=False)
+kernel = cached(nogil=True, error_model="numpy", _nrt=False)

@@ -22,18 +22,14 @@ functions in :data:`EMULATED`, and compiled code runs its twin in rvq.fast.numer
 
 from __future__ import annotations
 
-import sys
 import types
-from pathlib import Path
 
 from numba import njit
 
-# importing these and what they import records every rule (tests/test_rule.py checks that none is left out)
-from rvq.envs import bar_joint, navigation  # noqa: F401
+# rvq.fast.numerics imports rvq.fast.cache, whose imports record every rule (tests/test_rule.py checks them)
 from rvq.fast import numerics
 from rvq.features import hashing
 from rvq.rule import RULES
-from rvq.units import batch  # noqa: F401
 from rvq.units import numerics as emulated
 
 EMULATED: dict = {
@@ -62,8 +58,8 @@ def _compile_rules() -> None:
         ns = namespaces.setdefault(rule.__module__, dict(rule.__globals__))
         copy = types.FunctionType(rule.__code__, ns, rule.__name__, rule.__defaults__, rule.__closure__)
         copy.__qualname__, copy.__doc__ = rule.__qualname__, rule.__doc__
-        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache); the apart
-        # ones take rvq.fast.jit's leaf options: with reference counting, each array row taken costs two atomics
+        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache); the apart ones take
+        # rvq.fast.jit's leaf options: with reference counting, each array row taken costs two atomics
         _COMPILED[rule] = njit(error_model="numpy", **OPTIONS[reach])(copy)
     for ns in namespaces.values():
         _replace_rules(ns)
@@ -83,13 +79,6 @@ def bind(module: types.ModuleType) -> None:
 def compiled(rule):
     """The compiled version of a rule, to call it from Python (tests compare it with the rule itself)."""
     return _COMPILED[rule]
-
-
-def source_files() -> list[Path]:
-    """The files whose functions the kernels compile besides rvq.fast's own (for rvq.fast.cache)."""
-    # rvq.rule too: a rule's reach is how the kernels compile it
-    modules = {rule.__module__ for rule in (*RULES, *EMULATED)} | {"rvq.rule"}
-    return sorted(Path(sys.modules[name].__file__) for name in modules)
 
 
 _compile_rules()
