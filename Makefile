@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP_RUN := $(VENV)/.installed-run
 STAMP_DEV := $(VENV)/.installed-dev
 
-.PHONY: demo test test-all test-baselines bench clean
+.PHONY: demo test test-all test-numba-floor test-baselines bench clean
 
 # The venv's own pip, not upgraded: Python 3.11 ships pip 22.3 or newer, and editable installs
 # from pyproject.toml need 21.3; the upgrade cost a fresh clone about 3 s before anything ran.
@@ -41,6 +41,25 @@ test: $(STAMP_DEV)
 test-all: $(STAMP_DEV)
 	$(BIN)/python -m pytest -m 'not baselines'
 
+# The engine-equivalence tests on the oldest numba that pyproject.toml allows, in a venv of its own
+# (numpy as pip picks it for that numba). Its kernels compile ahead, as for make test; each numba
+# release caches in a directory of its own (rvq.fast.cache), so the two venvs do not evict each other.
+NUMBA_FLOOR ?= 0.67.*
+FLOOR_VENV := .venv-numba067
+FLOOR_STAMP := $(FLOOR_VENV)/.installed
+ENGINE_EQUIVALENCE := tests/fast tests/agents/test_compiled_agent.py tests/agents/test_product_commands.py \
+	tests/units/test_learner_steps.py tests/units/test_traces.py tests/test_same_bits.py tests/test_golden.py
+
+$(FLOOR_STAMP): pyproject.toml
+	$(PYTHON) -m venv $(FLOOR_VENV)
+	$(FLOOR_VENV)/bin/python -m pip install --quiet -e '.[fast]' 'numba==$(NUMBA_FLOOR)' 'pytest>=8' 'hypothesis>=6.100'
+	$(FLOOR_VENV)/bin/rvq compile
+	touch $@
+
+test-numba-floor: $(FLOOR_STAMP)
+	$(FLOOR_VENV)/bin/python -c "import numba, numpy; print('numba', numba.__version__, 'numpy', numpy.__version__)"
+	$(FLOOR_VENV)/bin/python -m pytest $(ENGINE_EQUIVALENCE)
+
 # A CPU torch before the extra: PyPI's torch for Linux is the multi-GB CUDA build (docs/baselines.md).
 # The +cpu local version pins the CPU build: PyPI has no such file, so neither install below can fall
 # back to CUDA. The first finds it where pip's own configuration keeps wheels (find-links, as on the
@@ -58,4 +77,4 @@ bench: $(STAMP_RUN)
 	$(BIN)/python benchmarks/throughput.py
 
 clean:
-	rm -rf $(VENV) results build src/*.egg-info
+	rm -rf $(VENV) $(FLOOR_VENV) results build src/*.egg-info
