@@ -42,3 +42,20 @@ def test_json_keys_are_the_documented_ones(capsys):
     for key in bench.__doc__.split("``rows``")[1].split("``train_100_seeds``")[0].split("``")[1::2]:
         if key.isidentifier():
             assert all(key in row for row in result["rows"]), key
+
+
+def test_json_prints_every_row_the_table_prints(capsys, monkeypatch):
+    monkeypatch.setattr(bench, "QUICK", TINY)
+    assert main(["bench", "--json", "--quick", "--task", "navigation"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    cores = result["machine"]["cores"]
+    expected = [("rvq", "user loop", 1)]
+    for agent in bench.NAVIGATION_AGENTS:
+        expected.append((agent, "reference", 1))
+        if fast.available():
+            expected += [(agent, "fast", 1), (agent, "fast", cores)]
+    expected += [("random", "vector env", 1), ("rvq", "vector env + agent", 1)]
+    assert [(r["agent"], r["engine"], r["workers"]) for r in result["rows"]] == expected
+    table = bench.format_table(result).splitlines()
+    assert len(table) == 2 + len(result["rows"]) + len(result["train_100_seeds"])
+    assert [e["agent"] for e in result["train_100_seeds"]] == (["rvq", "srv", "q4", "q8"] if fast.available() else [])

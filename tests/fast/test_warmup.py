@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import re
 
 import pytest
 
@@ -73,8 +74,28 @@ def test_an_unknown_task_is_refused():
 
 def test_rvq_compile_says_what_it_did(compiled, capsys):
     assert main(["compile"]) == 0
-    assert capsys.readouterr().out.splitlines() == ["navigation: already compiled", "bar: already compiled", "agent: already compiled",
-                                                   "batch: already compiled", "vector: already compiled"]
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:-1] == ["navigation: already compiled", "bar: already compiled", "agent: already compiled",
+                          "batch: already compiled", "vector: already compiled"]
+    wall, cpu = re.fullmatch(r"total: (\d+) s wall, (\d+) s of CPU \(this process and its compiling processes\)",
+                             lines[-1]).groups()
+    assert int(wall) < 60 and int(cpu) < 60  # nothing compiled: only loaded
+
+
+def test_rvq_compile_counts_the_cpu_of_its_compiling_processes():
+    import os
+
+    from rvq.cli.compile_kernels import cpu_seconds
+
+    before = cpu_seconds()
+    pid = os.fork()
+    if pid == 0:
+        sum(i * i for i in range(2_000_000))  # CPU spent in the child only
+        os._exit(0)
+    os.waitpid(pid, 0)
+    assert cpu_seconds() > before
+    own = os.times()
+    assert cpu_seconds() - (own.user + own.system) > 0  # the child's share
 
 
 def test_the_smallest_runs_are_the_experiments_defaults():

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+import time
 
 from rvq.cli.common import check_workers
 
@@ -20,7 +22,16 @@ def run(args: argparse.Namespace) -> int:
     fast.resolve_engine("fast")  # a one-line error where it cannot run
     from rvq.engine.warmup import TASKS, ensure_compiled, to_stderr
 
+    started, cpu = time.perf_counter(), cpu_seconds()
     seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)
     for task in TASKS:
         print(f"{task}: " + (f"compiled in {seconds[task]:.0f} s" if task in seconds else "already compiled"))
+    print(f"total: {time.perf_counter() - started:.0f} s wall, {cpu_seconds() - cpu:.0f} s of CPU "
+          "(this process and its compiling processes)")
     return 0
+
+
+def cpu_seconds() -> float:
+    """CPU time of this process and of its children that have ended (the pool's, once it is shut down)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
