@@ -6,6 +6,8 @@ functions: a lazy import is still an arrow. Three rules:
 - no import cycle between modules;
 - an import goes down the layer table (or stays inside its own package), never up or sideways;
 - no module imports another package's private name (``from rvq.x import _name``).
+
+And no private part of numba is used but those listed in ``KNOWN_PRIVATE_NUMBA``.
 """
 
 from __future__ import annotations
@@ -149,6 +151,101 @@ def private_reads(imports_of: dict[str, list[tuple[str, str | None, int]]]) -> l
     return bad
 
 
+# --- numba's private parts ---------------------------------------------------------------------
+
+NUMBA = ("numba", "llvmlite")
+NAMED_TUPLE_API = frozenset({"_replace", "_fields", "_field_defaults", "_asdict", "_make"})
+"""Underscored by namedtuple so as not to clash with field names, yet public."""
+PRIVATE_CODEGEN = frozenset({"inttoptr", "create_struct_proxy"})
+"""Reading memory at a raw address as a numba structure: public names, a private layout."""
+
+KNOWN_PRIVATE_NUMBA: dict[tuple[str, str], str] = {
+    ("rvq/fast/jit.py", "_nrt"): "leaves and kernels run without reference counting (each array row taken cost two atomics)",
+    ("rvq/fast/rules.py", "_nrt"): "the inlined and called rules take the leaves' option",
+    ("rvq/fast/agent.py", "_nrt"): "the agent's steps run without reference counting",
+    ("rvq/fast/agent.py", "_meminfo"): "the structure's payload address, handed to the bound steps",
+    ("rvq/fast/agent.py", "inttoptr"): "the bound steps read the agent's structure at its payload address",
+    ("rvq/fast/agent.py", "create_struct_proxy"): "the same payload read as numba's structure model",
+    ("rvq/fast/agent.py", "numba.core.cgutils"): "the payload read's code generation",
+    ("rvq/fast/bar_trial.py", "_get_ptr_by_name"): "a robot's part chosen by pointer inside the team's payload",
+    ("rvq/fast/bar_trial.py", "numba.core.cgutils"): "the team's payload read's code generation",
+    ("rvq/fast/numerics.py", "_getvalue"): "the Generator model built field by field",
+    ("rvq/fast/numerics.py", "create_struct_proxy"): "the Generator model built field by field",
+    ("rvq/fast/numerics.py", "numba.core.cgutils"): "the Generator model's code generation",
+    ("rvq/fast/numerics.py", "numba.np.random.random_methods.buffered_bounded_lemire_uint32"):
+        "numpy's bounded integer draw, to the same bits as Generator.integers",
+}
+"""``(file under src, name)``: the private numba uses left, each with why; the list may only shrink."""
+
+
+def _numba_internal(name: str) -> bool:
+    """A module of numba's internals (numba.core, numba.np) other than numba's types."""
+    if name.split(".")[0] != "numba" or name.split(".")[1:2] not in (["core"], ["np"]):
+        return False
+    return not (name == "numba.core.types" or name.startswith("numba.core.types."))
+
+
+def private_numba_uses(tree: ast.Module) -> list[tuple[str, int]]:
+    """``(name, line)`` of each private numba use in a module: an import from numba's internals, an
+    underscored name taken from numba, and, in a module that imports numba, an underscored attribute
+    (not of ``self``), keyword or dict key or ``getattr`` name; ``inttoptr`` and ``create_struct_proxy`` anywhere."""
+    found: list[tuple[str, int]] = []
+    uses_numba = False
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                uses_numba |= alias.name.split(".")[0] in NUMBA
+                if _numba_internal(alias.name) or any(p.startswith("_") for p in alias.name.split(".")[1:]):
+                    found.append((alias.name, node.lineno))
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            if node.module.split(".")[0] not in NUMBA:
+                continue
+            uses_numba = True
+            for alias in node.names:
+                full = f"{node.module}.{alias.name}"
+                if alias.name.startswith("_"):
+                    found.append((alias.name, node.lineno))
+                elif _numba_internal(full):
+                    found.append((full, node.lineno))
+        elif isinstance(node, (ast.Attribute, ast.Name)):
+            name = node.attr if isinstance(node, ast.Attribute) else node.id
+            if name in PRIVATE_CODEGEN:
+                found.append((name, node.lineno))
+    if not uses_numba:
+        return found
+    for node in ast.walk(tree):
+        names: list[str] = []
+        if isinstance(node, ast.Attribute):
+            own = isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")
+            names = [] if own or node.attr in NAMED_TUPLE_API else [node.attr]
+        elif isinstance(node, ast.keyword) and node.arg:
+            names = [node.arg]
+        elif isinstance(node, ast.Dict):
+            names = [k.value for k in node.keys if isinstance(k, ast.Constant) and isinstance(k.value, str)]
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in (
+                "getattr", "hasattr", "setattr") and len(node.args) > 1 and isinstance(node.args[1], ast.Constant):
+            names = [str(node.args[1].value)]
+        found += [(n, node.lineno) for n in names if n.startswith("_") and not n.startswith("__")]
+    return found
+
+
+def private_numba_inventory(root: Path = SRC) -> dict[tuple[str, str], list[int]]:
+    """Every private numba use under ``root``: ``(file, name)`` and the lines it is on."""
+    uses: dict[tuple[str, str], list[int]] = {}
+    for path in sorted((root / "rvq").rglob("*.py")):
+        for name, line in private_numba_uses(ast.parse(path.read_text(), filename=str(path))):
+            uses.setdefault((path.relative_to(root).as_posix(), name), []).append(line)
+    for lines in uses.values():
+        lines.sort()
+    return uses
+
+
+def unlisted_and_gone(uses: dict[tuple[str, str], list[int]], known: dict[tuple[str, str], str]) -> list[str]:
+    new = [f"{file}:{uses[file, name][0]} uses numba's private {name}" for file, name in sorted(uses.keys() - known)]
+    gone = [f"{file} no longer uses {name}: take it off KNOWN_PRIVATE_NUMBA" for file, name in sorted(known.keys() - uses)]
+    return new + gone
+
+
 # --- the house -------------------------------------------------------------------------------
 
 
@@ -172,6 +269,10 @@ def test_imports_go_down_the_layers(house):
 
 def test_no_private_name_of_another_package(house):
     assert private_reads(house) == []
+
+
+def test_no_private_numba_use_but_the_known_ones():
+    assert unlisted_and_gone(private_numba_inventory(), KNOWN_PRIVATE_NUMBA) == []
 
 
 # --- the checks themselves can fail ----------------------------------------------------------
@@ -208,3 +309,29 @@ def test_function_level_and_relative_imports_are_read(tmp_path):
     found = {"rvq.engine", "rvq.engine.lazy", "rvq.engine.pool"}
     assert list(imports("rvq.engine.lazy", package / "lazy.py", found)) == [
         ("rvq.experiments", "bar", 2), ("rvq.engine.pool", None, 3)]
+
+
+def test_a_private_numba_use_is_found_and_a_gone_one_is_named(tmp_path):
+    package = tmp_path / "rvq" / "fast"
+    package.mkdir(parents=True)
+    (package / "kernels.py").write_text(
+        "import numba\nfrom numba.core import cgutils, types\nfrom numba.np.random import random_methods\n"
+        "from numba.core.types import float64\n"
+        "leaf = numba.njit(_nrt=False)\n"
+        "def f(kernel, state, self, row):\n"
+        "    kernel._cache.flush()\n"
+        "    getattr(kernel, '_cache')\n"
+        "    options = {'_dbg_optnone': True}\n"
+        "    return state._meminfo.data, self._own, row._replace(x=1)\n")
+    (package / "plain.py").write_text("import os\ndef g(builder, x):\n    os._exit(0)\n"
+                                      "    return builder.inttoptr(x)\n")
+    uses = private_numba_inventory(tmp_path)
+    assert {name: lines for (_, name), lines in uses.items()} == {
+        "numba.core.cgutils": [2], "numba.np.random.random_methods": [3], "_nrt": [5],
+        "_cache": [7, 8], "_dbg_optnone": [9], "_meminfo": [10], "inttoptr": [4]}
+    known = {("rvq/fast/kernels.py", name): "why" for name in ("_nrt", "_cache", "_dbg_optnone", "_meminfo",
+                                                                 "numba.core.cgutils", "numba.np.random.random_methods")}
+    known["rvq/fast/kernels.py", "_getvalue"] = "no longer there"
+    assert unlisted_and_gone(uses, known) == [
+        "rvq/fast/plain.py:4 uses numba's private inttoptr",
+        "rvq/fast/kernels.py no longer uses _getvalue: take it off KNOWN_PRIVATE_NUMBA"]

@@ -19,9 +19,8 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
-from numba import types
+from numba import TypingError, types
 from numba.core import cgutils
-from numba.core.errors import TypingError
 from numba.experimental import structref
 from numba.extending import intrinsic
 
