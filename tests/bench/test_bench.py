@@ -10,16 +10,20 @@ TINY = bench.Budgets(user_steps=40, navigation_reference_episodes=1, navigation_
                      vector_steps=2)
 
 
+def engine_rows(agents, cores):
+    """``(agent, engine, workers)`` of a task's rows up to its vector env ones."""
+    rows = [("rvq", "user loop", 1)]
+    for agent in agents:
+        rows.append((agent, "reference", 1))
+        if fast.available():
+            rows += [(agent, "fast", 1), (agent, "fast", cores)]
+    return rows
+
+
 def test_bar_rows_count_two_agent_steps_per_environment_step():
     result = bench.run(TINY, tasks=("bar",))
     rows = result["rows"]
-    cores = result["machine"]["cores"]
-    expected = [("rvq", "user loop", 1)]
-    for agent in bench.BAR_AGENTS:
-        expected.append((agent, "reference", 1))
-        if fast.available():
-            expected += [(agent, "fast", 1), (agent, "fast", cores)]
-    expected.append(("random", "vector env", 1))
+    expected = engine_rows(bench.BAR_AGENTS, result["machine"]["cores"]) + [("random", "vector env", 1)]
     assert [(r["agent"], r["engine"], r["workers"]) for r in rows] == expected
     user = rows[0]
     assert user["steps"] == 2 * (TINY.user_steps // 2)
@@ -48,13 +52,8 @@ def test_json_prints_every_row_the_table_prints(capsys, monkeypatch):
     monkeypatch.setattr(bench, "QUICK", TINY)
     assert main(["bench", "--json", "--quick", "--task", "navigation"]) == 0
     result = json.loads(capsys.readouterr().out)
-    cores = result["machine"]["cores"]
-    expected = [("rvq", "user loop", 1)]
-    for agent in bench.NAVIGATION_AGENTS:
-        expected.append((agent, "reference", 1))
-        if fast.available():
-            expected += [(agent, "fast", 1), (agent, "fast", cores)]
-    expected += [("random", "vector env", 1), ("rvq", "vector env + agent", 1)]
+    expected = engine_rows(bench.NAVIGATION_AGENTS, result["machine"]["cores"]) + [
+        ("random", "vector env", 1), ("rvq", "vector env + agent", 1)]
     assert [(r["agent"], r["engine"], r["workers"]) for r in result["rows"]] == expected
     table = bench.format_table(result).splitlines()
     assert len(table) == 2 + len(result["rows"]) + len(result["train_100_seeds"])
