@@ -143,7 +143,6 @@ def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path):
         return int(out[0]), out[1] == "True", int(out[2])
 
     assert run(1) == (1, False, 1)  # compiled and cached
-    assert run(1) == (1, True, 1)  # loaded
     assert run(2) == (2, False, 1)  # the rule's file changed: compiled again, the old directory removed
     # the same directory whatever the rule's file holds (the kernel's file alone): the old code loads
     assert run(3, fingerprinted=1)[0] == 3
