@@ -107,46 +107,43 @@ def test_step_and_observe_match_the_environment(observation):
     assert bumps > 0
 
 
-_KERNEL_OF_TWO_FILES = """
-import sys
-from pathlib import Path
-
-from rvq.fast.cache import cache_directory, caching_in, is_compiled
-
-here = Path(sys.argv[1])
-files = [here / "tiny_kernel.py", here / "tiny_rule.py"][: int(sys.argv[2])]
-directory = cache_directory(files)
-with caching_in(directory):
-    import tiny_kernel
-before = is_compiled(tiny_kernel.run, directory)
-print(tiny_kernel.run(), before, len(list(directory.parent.iterdir())))
-"""
-
-
-def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path):
-    """numba keys a cached kernel on its own file; rvq.fast.cache's directory on every file it compiles."""
-    import os
-    import subprocess
+def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path, monkeypatch):
+    """numba keys a cached kernel on its own file; rvq.fast.cache's directory on every file it compiles.
+    Each import below is a fresh one, as in a new process: its kernel loads from the disk cache or compiles."""
+    import importlib
     import sys
 
-    (tmp_path / "tiny_kernel.py").write_text("from numba import njit\nfrom tiny_rule import value\n\n"
-                                             "@njit(cache=True)\ndef run():\n    return value()\n")
-    script = tmp_path / "script.py"
-    script.write_text(_KERNEL_OF_TWO_FILES)
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "PYTHONPATH": os.pathsep.join(
-        [str(tmp_path), *sys.path])}
+    import numba
 
-    def run(value, fingerprinted=2):
-        (tmp_path / "tiny_rule.py").write_text(f"from numba import njit\n\n@njit\ndef value():\n    return {value}\n")
-        out = subprocess.run([sys.executable, str(script), str(tmp_path), str(fingerprinted)], env=env,
-                             capture_output=True, text=True, check=True).stdout.split()
-        return int(out[0]), out[1] == "True", int(out[2])
+    from rvq.fast.cache import cache_directory, caching_in, is_compiled
 
-    assert run(1) == (1, False, 1)  # compiled and cached
-    assert run(2) == (2, False, 1)  # the rule's file changed: compiled again, the old directory removed
-    # the same directory whatever the rule's file holds (the kernel's file alone): the old code loads
-    assert run(3, fingerprinted=1)[0] == 3
-    assert run(4, fingerprinted=1) == (3, True, 1)
+    monkeypatch.setattr(sys, "dont_write_bytecode", True)  # a rewritten file of the same size, in the same second
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "numba"))
+    kernel_file, rule_file = tmp_path / "tiny_kernel.py", tmp_path / "tiny_rule.py"
+    kernel_file.write_text("from numba import njit\nfrom tiny_rule import value\n\n"
+                           "@njit(cache=True)\ndef run():\n    return value()\n")
+
+    def run(value, files=(kernel_file, rule_file)):
+        rule_file.write_text(f"from numba import njit\n\n@njit\ndef value():\n    return {value}\n")
+        for name in ("tiny_kernel", "tiny_rule"):
+            sys.modules.pop(name, None)
+        importlib.invalidate_caches()
+        directory = cache_directory(list(files))
+        with caching_in(directory):
+            module = importlib.import_module("tiny_kernel")
+        loaded = is_compiled(module.run, directory)
+        return module.run(), loaded, len(list(directory.parent.iterdir()))
+
+    try:
+        assert run(1) == (1, False, 1)  # compiled and cached
+        assert run(2) == (2, False, 1)  # the rule's file changed: compiled again, the old directory removed
+        # the same directory whatever the rule's file holds (the kernel's file alone): the old code loads
+        assert run(3, files=(kernel_file,))[0] == 3
+        assert run(4, files=(kernel_file,)) == (3, True, 1)
+    finally:
+        for name in ("tiny_kernel", "tiny_rule"):
+            sys.modules.pop(name, None)
 
 
 def test_an_inlined_rule_leaves_no_call_in_its_caller():
