@@ -162,6 +162,8 @@ PRIVATE_CODEGEN = frozenset({"inttoptr", "create_struct_proxy"})
 KNOWN_PRIVATE_NUMBA: dict[tuple[str, str], str] = {
     ("rvq/fast/jit.py", "_nrt"): "leaves and kernels run without reference counting (each array row taken cost two atomics)",
     ("rvq/fast/rules.py", "_nrt"): "the inlined and called rules take the leaves' option",
+    ("rvq/fast/rules.py", "_get_module_for_linking"): "inlined rules marked alwaysinline where callers link them: "
+                                                      "public forceinline passes on to what compiles inside them",
     ("rvq/fast/agent.py", "_nrt"): "the agent's steps run without reference counting",
     ("rvq/fast/agent.py", "_meminfo"): "the structure's payload address, handed to the bound steps",
     ("rvq/fast/agent.py", "inttoptr"): "the bound steps read the agent's structure at its payload address",

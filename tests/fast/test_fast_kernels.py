@@ -147,7 +147,7 @@ def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path, m
 
 
 def test_an_inlined_rule_leaves_no_call_in_its_caller():
-    """rvq.fast.rules compiles ``"inlined"`` rules ``forceinline``, ``alwaysinline`` for LLVM: the caller
+    """rvq.fast.rules marks ``"inlined"`` rules ``alwaysinline`` for LLVM (on numba 0.67 and 0.68): the caller
     computes the same maximum, to the bit, with no call to the rule left in its machine code."""
     import numba
 
@@ -161,8 +161,9 @@ def test_an_inlined_rule_leaves_no_call_in_its_caller():
 
     values = np.array([0.5, -0.0, 3.0, 0.0, 2.5])
     assert caller(values) == largest(values, 5) + largest(values[1:], 4)
-    ir = next(iter(rule.inspect_llvm().values()))
-    assert any("alwaysinline" in line for line in ir.splitlines() if line.startswith("attributes #"))
+    for result in rule.overloads.values():
+        function = result.library._get_module_for_linking().get_function(result.fndesc.mangled_name)
+        assert any(b"alwaysinline" in group for group in function.attributes)
     asm = next(iter(caller.inspect_asm().values()))
     assert "7largest" in asm  # its environment's symbol: the name as numba mangles it
     assert not [line for line in asm.splitlines() if "call" in line and "7largest" in line]

@@ -6,9 +6,6 @@ each is called from one site, or builds a value that must not cross a call.
 
 ``leaf``: a small function of numbers and arrays, which LLVM inlines well by itself.
 
-``forceinline=False``: a leaf compiled while an ``"inlined"`` rule compiles would otherwise
-inherit that rule's ``forceinline`` (rvq.fast.rules) and be inlined everywhere too.
-
 ``kernel``: a loop over steps (an episode, a run, a trial), called once per episode or per run.
 ``_nrt=False`` turns off numba's reference counting: nothing in the engine allocates
 (its buffers come from Python), and with it every array of every tuple handed to a
@@ -37,5 +34,5 @@ def cached(**options):
 
 
 helper = cached(inline="always")
-leaf = cached(error_model="numpy", _nrt=False, forceinline=False)
+leaf = cached(error_model="numpy", _nrt=False)
 kernel = cached(nogil=True, error_model="numpy", _nrt=False)

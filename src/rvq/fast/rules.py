@@ -42,15 +42,6 @@ EMULATED: dict = {
 
 _COMPILED: dict = dict(EMULATED)
 
-OPTIONS: dict = {
-    "step": {"inline": "always"},
-    "inlined": {"_nrt": False, "forceinline": True},
-    "called": {"_nrt": False, "forceinline": False},
-}
-"""numba's options for each reach. ``forceinline`` marks the function ``alwaysinline`` for LLVM; a rule
-compiled while its caller compiles inherits the caller's option unless its own is set, so a called
-rule says False."""
-
 
 def _compile_rules() -> None:
     namespaces: dict[str, dict] = {}
@@ -58,11 +49,37 @@ def _compile_rules() -> None:
         ns = namespaces.setdefault(rule.__module__, dict(rule.__globals__))
         copy = types.FunctionType(rule.__code__, ns, rule.__name__, rule.__defaults__, rule.__closure__)
         copy.__qualname__, copy.__doc__ = rule.__qualname__, rule.__doc__
-        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache); the apart ones take
-        # rvq.fast.jit's leaf options: with reference counting, each array row taken costs two atomics
-        _COMPILED[rule] = njit(error_model="numpy", **OPTIONS[reach])(copy)
+        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache); the apart
+        # ones take rvq.fast.jit's leaf options: with reference counting, each array row taken costs two atomics
+        options = {"inline": "always"} if reach == "step" else {"_nrt": False}
+        _COMPILED[rule] = njit(error_model="numpy", **options)(copy)
+        if reach == "inlined":
+            _inline_in_llvm(_COMPILED[rule])
     for ns in namespaces.values():
         _replace_rules(ns)
+
+
+def _inline_in_llvm(dispatcher) -> None:
+    """Have each compiled version's function marked ``alwaysinline`` in the module numba links into its callers.
+
+    Not numba's public ``forceinline``: a function compiled while a ``forceinline`` one compiles (numba's
+    own implementations of numpy's and Generator's methods among them) inherits the option, and the
+    compiled code changes with it (the srv runs were slower).
+    """
+    own = dispatcher.compile
+
+    def compile(sig):
+        entry = own(sig)
+        for result in dispatcher.overloads.values():  # numba 0.67's and 0.68's CodeLibrary; another leaves a call
+            linked = getattr(result.library, "_get_module_for_linking", None)
+            try:
+                function = linked().get_function(result.fndesc.mangled_name)
+            except (TypeError, AttributeError, NameError):
+                continue
+            function.add_function_attribute("alwaysinline")  # adding it again changes nothing
+        return entry
+
+    dispatcher.compile = compile
 
 
 def _replace_rules(namespace: dict) -> None:
