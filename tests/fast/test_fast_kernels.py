@@ -107,34 +107,47 @@ def test_step_and_observe_match_the_environment(observation):
     assert bumps > 0
 
 
-def test_a_changed_fingerprint_drops_the_cached_kernels(tmp_path, monkeypatch):
-    # numba keys each cached function on its own file; rvq.fast.cache on all the engine's files
+def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path, monkeypatch):
+    """numba keys a cached kernel on its own file; rvq.fast.cache's directory on every file it compiles.
+    Each import below is a fresh one, as in a new process: its kernel loads from the disk cache or compiles."""
     import importlib
     import sys
 
-    from rvq.fast import cache
+    import numba
 
-    (tmp_path / "tiny_kernels.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef one():\n    return 1\n")
+    from rvq.fast.cache import cache_directory, caching_in, is_compiled
+
+    monkeypatch.setattr(sys, "dont_write_bytecode", True)  # a rewritten file of the same size, in the same second
     monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("tiny_kernels")
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "numba"))
+    kernel_file, rule_file = tmp_path / "tiny_kernel.py", tmp_path / "tiny_rule.py"
+    kernel_file.write_text("from numba import njit\nfrom tiny_rule import value\n\n"
+                           "@njit(cache=True)\ndef run():\n    return value()\n")
+
+    def run(value, files=(kernel_file, rule_file)):
+        rule_file.write_text(f"from numba import njit\n\n@njit\ndef value():\n    return {value}\n")
+        for name in ("tiny_kernel", "tiny_rule"):
+            sys.modules.pop(name, None)
+        importlib.invalidate_caches()
+        directory = cache_directory(list(files))
+        with caching_in(directory):
+            module = importlib.import_module("tiny_kernel")
+        loaded = is_compiled(module.run, directory)
+        return module.run(), loaded, len(list(directory.parent.iterdir()))
+
     try:
-        module.one()
-        index = module.one._cache._cache_file
-        stamp = tmp_path / "__pycache__" / cache.FINGERPRINT_FILE
-        assert len(index._load_index()) == 1 and not stamp.exists()
-        cache.drop_stale_caches([module])  # no fingerprint yet: stale
-        assert len(index._load_index()) == 0
-        assert stamp.read_text() == cache.sources_fingerprint()
-        module.one.recompile()
-        module.one()
-        cache.drop_stale_caches([module])  # the same sources: kept
-        assert len(index._load_index()) == 1
+        assert run(1) == (1, False, 1)  # compiled and cached
+        assert run(2) == (2, False, 1)  # the rule's file changed: compiled again, the old directory removed
+        # the same directory whatever the rule's file holds (the kernel's file alone): the old code loads
+        assert run(3, files=(kernel_file,))[0] == 3
+        assert run(4, files=(kernel_file,)) == (3, True, 1)
     finally:
-        sys.modules.pop("tiny_kernels", None)
+        for name in ("tiny_kernel", "tiny_rule"):
+            sys.modules.pop(name, None)
 
 
 def test_an_inlined_rule_leaves_no_call_in_its_caller():
-    """rvq.fast.rules marks ``"inlined"`` rules ``alwaysinline`` for LLVM (on the pinned numba): the caller
+    """rvq.fast.rules marks ``"inlined"`` rules ``alwaysinline`` for LLVM (on numba 0.67 and 0.68): the caller
     computes the same maximum, to the bit, with no call to the rule left in its machine code."""
     import numba
 

@@ -22,18 +22,14 @@ functions in :data:`EMULATED`, and compiled code runs its twin in rvq.fast.numer
 
 from __future__ import annotations
 
-import sys
 import types
-from pathlib import Path
 
 from numba import njit
 
-# importing these and what they import records every rule (tests/test_rule.py checks that none is left out)
-from rvq.envs import bar_joint, navigation  # noqa: F401
+# rvq.fast.numerics imports rvq.fast.cache, whose imports record every rule (tests/test_rule.py checks them)
 from rvq.fast import numerics
 from rvq.features import hashing
 from rvq.rule import RULES
-from rvq.units import batch  # noqa: F401
 from rvq.units import numerics as emulated
 
 EMULATED: dict = {
@@ -64,12 +60,17 @@ def _compile_rules() -> None:
 
 
 def _inline_in_llvm(dispatcher) -> None:
-    """Have each compiled version's function marked ``alwaysinline`` in the module numba links into its callers."""
+    """Have each compiled version's function marked ``alwaysinline`` in the module numba links into its callers.
+
+    Not numba's public ``forceinline``: a function compiled while a ``forceinline`` one compiles (numba's
+    own implementations of numpy's and Generator's methods among them) inherits the option, and the
+    compiled code changes with it (the srv runs were slower).
+    """
     own = dispatcher.compile
 
     def compile(sig):
         entry = own(sig)
-        for result in dispatcher.overloads.values():  # numba 0.68's CodeLibrary; another numba leaves a call
+        for result in dispatcher.overloads.values():  # numba 0.67's and 0.68's CodeLibrary; another leaves a call
             linked = getattr(result.library, "_get_module_for_linking", None)
             try:
                 function = linked().get_function(result.fndesc.mangled_name)
@@ -95,13 +96,6 @@ def bind(module: types.ModuleType) -> None:
 def compiled(rule):
     """The compiled version of a rule, to call it from Python (tests compare it with the rule itself)."""
     return _COMPILED[rule]
-
-
-def source_files() -> list[Path]:
-    """The files whose functions the kernels compile besides rvq.fast's own (for rvq.fast.cache)."""
-    # rvq.rule too: a rule's reach is how the kernels compile it
-    modules = {rule.__module__ for rule in (*RULES, *EMULATED)} | {"rvq.rule"}
-    return sorted(Path(sys.modules[name].__file__) for name in modules)
 
 
 _compile_rules()
