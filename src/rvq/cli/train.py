@@ -27,6 +27,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, help="navigation and gym: training episodes per seed (default 1000; gym 200)")
     p.add_argument("--trials", type=int, help="bar: training trials per seed (default 600)")
     p.add_argument("--pretrain-master", type=int, help="bar: trials of the master alone first (default 0)")
+    p.add_argument("--robots", type=int, help="bar: robots in the team, a chain for 3 or more (default 2)")
+    p.add_argument("--scheme", choices=("master-slave", "team-reward", "neighbours"),
+                   help="bar: how the team learns (default master-slave: each robot from its own reward; "
+                        "team-reward: all from one; neighbours: each also sees its follower)")
     p.add_argument("--base-seed", type=int, help="base seed (default 0)")
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
     p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
@@ -75,8 +79,8 @@ def run(args: argparse.Namespace) -> int:
 def _gym(args: argparse.Namespace) -> int:
     from rvq.experiments import gym_task
 
-    if args.trials is not None or args.pretrain_master is not None or args.layout:
-        raise ConfigError("--trials, --pretrain-master and --layout do not apply to gym tasks")
+    if any(v is not None for v in (args.trials, args.pretrain_master, args.robots, args.scheme)) or args.layout:
+        raise ConfigError("--trials, --pretrain-master, --robots, --scheme and --layout do not apply to gym tasks")
     explicit: dict = {"env_id": args.task[len("gym:"):], "agent": args.agent, "seeds": args.seeds,
                       "episodes": args.episodes, "base_seed": args.base_seed}
     if args.env_kwargs:
@@ -149,8 +153,8 @@ def _shown(value, digits: int | None = None) -> str:
 def _navigation(args: argparse.Namespace) -> int:
     from rvq.experiments import navigation
 
-    if args.trials is not None or args.pretrain_master is not None:
-        raise ConfigError("--trials and --pretrain-master belong to the bar task")
+    if any(v is not None for v in (args.trials, args.pretrain_master, args.robots, args.scheme)):
+        raise ConfigError("--trials, --pretrain-master, --robots and --scheme belong to the bar task")
     explicit = {"agent": args.agent, "seeds": args.seeds, "episodes": args.episodes, "base_seed": args.base_seed}
     if args.layout:
         explicit["env"] = {"layout": args.layout}
@@ -170,9 +174,10 @@ def _bar(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         raise ConfigError("the bar task counts trials: use --trials")
     explicit = {"agent": args.agent, "seeds": args.seeds, "trials": args.trials, "base_seed": args.base_seed,
-                "pretrain_master": args.pretrain_master}
-    if args.layout:
-        explicit["env"] = {"layout": args.layout}
+                "pretrain_master": args.pretrain_master, "scheme": args.scheme}
+    env = {"layout": args.layout, "n_robots": args.robots}
+    if any(v is not None for v in env.values()):
+        explicit["env"] = {k: v for k, v in env.items() if v is not None}
     cfg = resolve_config(bar.BarConfig, args, explicit)
     cfg.env.make()
     out = args.out or Path("results") / f"bar-{cfg.agent}"

@@ -11,6 +11,9 @@ Two remedies for the credit problem of Section V ("the master doesn't know the e
 of the slave") are options: ``pretrain_master`` trains the master alone first on the same
 field (the paper's own schedule: Q first, then cooperation), and ``master_shares_violations``
 charges the master for the team's bar faults too, so that it learns paths the slave can follow.
+
+``env.n_robots = N`` carries a chain (rvq.envs.bar_chain): robot ``k`` is the slave of robot
+``k - 1``, and ``scheme`` chooses what each robot learns from and sees (``BarConfig.scheme``).
 """
 
 from __future__ import annotations
@@ -25,14 +28,14 @@ from typing import Any, Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_seed, check_unit_interval, from_mapping, load_toml, task_config
-from rvq.engine.bar import run_trial
+from rvq.engine.bar import neighbour_scale, robot_configs, robot_file, robot_role, run_trial
 from rvq.engine.episodes import checkpoint_schedule
 from rvq.engine.folders import output_folder
 from rvq.engine.outputs import write_outputs, write_timing
 from rvq.engine.monitor import live_streams
 from rvq.engine.runs import engine_label, train_bar_seeds
 from rvq.engine.warmup import to_stderr
-from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
+from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv  # noqa: F401  (this module's names too)
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
 from rvq.envs.navigation import NavigationEnv
@@ -126,6 +129,14 @@ class BarConfig:
     eval_held_out: bool = False
     """Evaluate at the checkpoints on gates never seen in training: the evaluation environment draws
     its gate centres from ``env.gate_y_held_out`` alone (``env.gate_draw = held_out``), training from the rest."""
+    scheme: Literal["master-slave", "team-reward", "neighbours"] = "master-slave"
+    """How a team learns; with ``env.n_robots = N`` robot 0 is the master (``master``'s agents) and each
+    other robot a slave of the one ahead of it (``slave``'s). ``master-slave``: the paper's, extended,
+    each robot learning from its own reward (the master from reaching the goal, a slave from its link's
+    length). ``team-reward``: every robot learns at once from one reward, the master's with the
+    faults of the whole team charged (as ``master_shares_violations`` charges them). ``neighbours``:
+    master-slave, and each robot also observes its follower's offset from it (Section V's "the master
+    doesn't know the existence of the slave"), two numbers more for every robot but the last."""
     env: BarEnvConfig = field(default_factory=BarEnvConfig)
     master: RobotAgents = field(default_factory=lambda: _robot(_master_defaults(), MASTER_RVQ))
     slave: RobotAgents = field(default_factory=lambda: _robot(_slave_defaults()))
@@ -141,6 +152,8 @@ class BarConfig:
         check_budget(self.seeds, self.trials + self.pretrain_master)
         if self.eval_held_out and self.env.gate_y_held_out is None:
             raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
+        if self.scheme not in ("master-slave", "team-reward", "neighbours"):
+            raise ConfigError(f"scheme must be 'master-slave', 'team-reward' or 'neighbours', got {self.scheme!r}")
         if self.env.draws_gate and self.pretrain_master:
             raise ConfigError("pretrain_master trains the master on the layout's gate, blind to a drawn one: "
                               "give pretrain_master = 0 with env.gate_y or env.gate_width")
@@ -174,6 +187,8 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
         summary["episode_unit"] = "trial"
         summary["pretrain_master"] = cfg.pretrain_master
         summary["master_shares_violations"] = cfg.master_shares_violations
+        if cfg.env.n_robots > 2 or cfg.scheme != "master-slave":
+            summary["n_robots"], summary["scheme"] = cfg.env.n_robots, cfg.scheme
         if label:  # the name legends and tables show (rvq.report.labels); results do not depend on it
             summary["label"] = label
         if stage is not None:
@@ -195,33 +210,42 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}
     env = cfg.env.make(render_mode="rgb_array" if film else None, **overrides)
     # one episode: interpreted steps take a second at most, where compiling the agent's would take minutes
-    master, slave = load_team(folder, cfg, seed, engine="reference")
-    for agent in (master, slave):
+    team = load_robots(folder, cfg, seed, engine="reference")
+    for agent in team:
         agent.config = dataclasses.replace(agent.config, greedy_unstick=unstick)
     env.reset(seed=0)
     trace: list = FilmingTrace(env) if film else []
-    stats = run_trial(env, master, slave, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace, until=until)
+    stats = run_trial(env, *team, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace, until=until,
+                      neighbours=neighbour_scale(cfg, env))
     return trace, stats, env
 
 
 def run_seeds(folder: Path, cfg: BarConfig) -> list[int]:
     """The seeds whose teams a ``rvq train bar`` folder holds: exactly config.toml's, or a CheckpointError."""
     names = {p.name for p in (folder / "agents").glob("*.npz")} if (folder / "agents").is_dir() else set()
-    expected = {f"seed_{s:03d}_{role}.npz" for s in range(cfg.seeds) for role in ("master", "slave")}
+    expected = {robot_file(s, k) for s in range(cfg.seeds) for k in range(cfg.env.n_robots)}
     for name in sorted(names - expected):
         raise CheckpointError(f"{folder / 'agents' / name}: not an agent of this run (config.toml trains "
-                              f"seeds 0-{cfg.seeds - 1}, files seed_NNN_master.npz and seed_NNN_slave.npz)")
+                              f"seeds 0-{cfg.seeds - 1} of {cfg.env.n_robots} robots, files "
+                              f"{robot_file(0, 0)}, {robot_file(0, 1)}{', seed_NNN_robot_K.npz' if cfg.env.n_robots > 2 else ''})")
     for name in sorted(expected - names):
         raise CheckpointError(f"{folder / 'agents' / name} is missing: the folder does not hold the whole run")
     return list(range(cfg.seeds))
 
 
 def load_team(folder: Path, cfg: BarConfig, seed: int, seeds: tuple = (None, None), engine: str = "auto"):
-    """Seed ``seed``'s saved master and slave, each checked against config.toml (rvq.agents.checked)."""
+    """Seed ``seed``'s saved master and slave (and robots 2 on, of a chain), each checked against config.toml."""
+    return tuple(load_robots(folder, cfg, seed, seeds, engine))
+
+
+def load_robots(folder: Path, cfg: BarConfig, seed: int, seeds: tuple = (), engine: str = "auto") -> list:
+    """Seed ``seed``'s saved agents in chain order, each checked against config.toml (rvq.agents.checked).
+
+    ``seeds``: the agents' Generators' seeds, robot by robot (None, or left off, for a fresh one)."""
     env = cfg.env.make()
     team = []
-    for role, robot, agents, rng in (("master", MASTER, cfg.master, seeds[0]), ("slave", SLAVE, cfg.slave, seeds[1])):
-        team.append(load_run_agent(folder / "agents" / f"seed_{seed:03d}_{role}.npz", kind=cfg.agent, role=role,
-                                   config=agents.for_kind(cfg.agent), obs_dims=env.observation_space(robot).shape[0],
-                                   act_dims=env.action_space(robot).shape[0], seed=rng, engine=engine))
-    return tuple(team)
+    for k, (name, space, config) in enumerate(robot_configs(cfg, env)):
+        team.append(load_run_agent(folder / "agents" / robot_file(seed, k), kind=cfg.agent, role=robot_role(k),
+                                   config=config, obs_dims=space.shape[0], act_dims=env.action_space(name).shape[0],
+                                   seed=seeds[k] if k < len(seeds) else None, engine=engine))
+    return team
