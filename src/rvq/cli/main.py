@@ -12,13 +12,14 @@ from rvq.errors import RvqError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from rvq.cli import (baseline, bench, compile_kernels, config_show, funcmax, plot, reproduce, suite, sweep, train,
-                         transfer, watch)
+    from rvq.cli import (baseline, bench, compile_kernels, config_show, funcmax, plot, reproduce, scaling, suite, sweep,
+                         train, transfer, watch)
 
     parser = Parser(prog="rvq", description="Real-valued Q-learning and cooperative robot learning.")
     parser.add_argument("--version", action="version", version=f"rvq {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (reproduce, suite, funcmax, train, plot, watch, transfer, sweep, baseline, bench, compile_kernels, config_show):
+    for module in (reproduce, suite, funcmax, train, plot, watch, transfer, scaling, sweep, baseline, bench, compile_kernels,
+                   config_show):
         module.add_parser(sub)
     return parser
 

@@ -1,0 +1,161 @@
+"""How far the bar's team scales: greedy success and steps against the number of robots.
+
+Each cell is an ordinary ``rvq train bar`` run (``env.n_robots = N``, the chain of
+rvq.envs.bar_chain) of one agent kind under one learning scheme (rvq.experiments.bar.BarConfig.scheme),
+with the bar's defaults and the same budget for every N. The table reports, per cell, the share
+of seeds whose greedy policy (plain, then with the evaluation-time unstick aid) takes the whole
+team through the gate, its 95% Wilson interval, and the greedy steps against the master's
+geometric minimum; :data:`TARGETS` are the success rates a team of that size is held to.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from rvq.config import check_budget, check_seed, from_mapping
+from rvq.errors import ConfigError
+from rvq.experiments import bar
+from rvq.files import finite_json
+from rvq.stats.proportions import wilson_interval
+
+TARGETS = {3: (0.90, 1.5), 4: (0.80, None)}
+"""N -> (the greedy success rate a scheme should reach, the step ratio it should stay under, if any)."""
+
+
+@dataclass(frozen=True)
+class ScalingConfig:
+    """``rvq scaling``: the team sizes, agent kinds and schemes to cross, and one budget for all."""
+
+    robots: tuple[int, ...] = (2, 3, 4, 6)
+    """Team sizes: each a chain of that many robots (2 is the paper's bar)."""
+    agents: tuple[Literal["rvq", "srv", "q"], ...] = ("rvq", "srv", "q")
+    """Agent kinds, each for every robot of the team (rvq.experiments.bar.BarConfig.agent)."""
+    schemes: tuple[Literal["master-slave", "team-reward", "neighbours"], ...] = ("master-slave",)
+    """Learning schemes (rvq.experiments.bar.BarConfig.scheme)."""
+    seeds: int = 20
+    trials: int = 600
+    """Training trials per seed, the same for every N."""
+    eval_every: int = 100
+    """Trials between checkpoints; the table reads the last one."""
+    eval_epsilon_episodes: int = 10
+    base_seed: int = 0
+    max_cycles: int = 1000
+    """Truncation of a trial (env.max_cycles)."""
+
+    def __post_init__(self) -> None:
+        for name in ("robots", "agents", "schemes"):
+            if not getattr(self, name):
+                raise ConfigError(f"{name} must name at least one, got an empty list")
+        for n in self.robots:
+            if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+                raise ConfigError(f"robots must be integers of at least 2, got {n!r}")
+        for name in ("seeds", "trials", "eval_every", "eval_epsilon_episodes", "max_cycles"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        check_seed("base_seed", self.base_seed)
+        check_budget(self.seeds, self.trials)
+        for n in self.robots:  # a bad cell fails before the first one trains
+            for agent in self.agents:
+                for scheme in self.schemes:
+                    self.bar_config(n, agent, scheme).env.make()
+
+    def bar_config(self, n: int, agent: str, scheme: str) -> bar.BarConfig:
+        """The cell's ``rvq train bar`` configuration."""
+        return from_mapping(bar.BarConfig, {
+            "agent": agent, "scheme": scheme, "seeds": self.seeds, "trials": self.trials,
+            "eval_every": self.eval_every, "eval_epsilon_episodes": self.eval_epsilon_episodes,
+            "base_seed": self.base_seed, "env": {"n_robots": n, "max_cycles": self.max_cycles}})
+
+
+def cell_name(n: int, agent: str, scheme: str) -> str:
+    return f"n{n}-{scheme}-{agent}"
+
+
+def run(cfg: ScalingConfig, out: Path, *, workers: int = 1, engine: str = "auto", progress: bool = False,
+        overwrite: bool = False) -> list[dict]:
+    """Train every cell into ``out/CELL`` (an rvq train bar folder each), then write ``scaling.json`` and
+    ``scaling.md``; returns the table's rows. A cell already complete in ``out`` is read, not retrained,
+    unless ``overwrite``, so a long sweep resumes where it stopped."""
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for n in cfg.robots:
+        for scheme in cfg.schemes:
+            for agent in cfg.agents:
+                folder = out / cell_name(n, agent, scheme)
+                if (folder / "summary.json").is_file() and not overwrite:
+                    summary = json.loads((folder / "summary.json").read_text())
+                else:
+                    summary = bar.run(cfg.bar_config(n, agent, scheme), folder, workers=workers, engine=engine,
+                                      progress=progress, overwrite=overwrite)
+                rows.append(cell_row(n, agent, scheme, summary))
+    (out / "scaling.json").write_text(json.dumps(finite_json(rows), indent=2, allow_nan=False) + "\n")
+    (out / "scaling.md").write_text("\n".join(table(rows)) + "\n")
+    return rows
+
+
+def cell_row(n: int, agent: str, scheme: str, summary: dict) -> dict:
+    """One cell's figures from its run's summary: success rates with their intervals, steps and ratios."""
+    per, seeds = summary["final_per_seed"], summary["seeds"]
+    row = {"n_robots": n, "agent": agent, "scheme": scheme, "seeds": seeds, "trials": summary["episodes"],
+           "optimal_steps": summary["optimal_steps"]}
+    for key in ("greedy", "greedy_aided"):
+        wins = int(round(sum(per[f"{key}_success"])))
+        row[f"{key}_success"] = wins / seeds
+        row[f"{key}_ci"] = list(wilson_interval(wins, seeds))
+    steps = [s for s in per["greedy_steps"] if s is not None and math.isfinite(s)]
+    ratios = [r for r in per["greedy_step_ratio"] if r is not None and math.isfinite(r)]
+    row["greedy_steps_median"] = _median(steps)
+    row["greedy_step_ratio_median"] = _median(ratios)
+    row["verdict"] = verdict(n, row)
+    return row
+
+
+def verdict(n: int, row: dict) -> str:
+    """Against :data:`TARGETS`: ``met`` when the seeds' greedy success rate reaches the target (and the
+    median step ratio stays under its bound), ``missed`` when the rate's 95% interval lies below the
+    target or the team is too slow, else ``short`` (below, yet within the interval); ``no target``
+    for the sizes without one. Twenty seeds cannot put a Wilson interval's low end above 0.84, so
+    the target is read off the rate, with the interval beside it."""
+    if n not in TARGETS:
+        return "no target"
+    rate, ratio = TARGETS[n]
+    too_slow = ratio is not None and row["greedy_success"] > 0 and (row["greedy_step_ratio_median"] or math.inf) > ratio
+    if row["greedy_ci"][1] < rate or too_slow:
+        return "missed"
+    return "met" if row["greedy_success"] >= rate else "short"
+
+
+def _median(values: list[float]) -> float | None:
+    if not values:
+        return None
+    values = sorted(values)
+    mid = len(values) // 2
+    return values[mid] if len(values) % 2 else 0.5 * (values[mid - 1] + values[mid])
+
+
+def table(rows: list[dict]) -> list[str]:
+    """The rows as a Markdown table."""
+    lines = ["| N | scheme | agent | seeds | greedy success [95% CI] | aided success [95% CI] | greedy steps "
+             "(median) | x minimum (median) | target | verdict |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        rate, ratio = TARGETS.get(r["n_robots"], (None, None))
+        target = "-" if rate is None else f">= {rate:.2f}" + (f", <= {ratio}x" if ratio else "")
+        lines.append(
+            f"| {r['n_robots']} | {r['scheme']} | {r['agent']} | {r['seeds']} | {_rate(r, 'greedy')} | "
+            f"{_rate(r, 'greedy_aided')} | {_num(r['greedy_steps_median'], 1)} | {_num(r['greedy_step_ratio_median'], 2)} "
+            f"| {target} | {r['verdict']} |")
+    return lines
+
+
+def _rate(row: dict, key: str) -> str:
+    low, high = row[f"{key}_ci"]
+    return f"{row[f'{key}_success']:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def _num(value: float | None, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
