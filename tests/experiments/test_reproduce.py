@@ -19,7 +19,8 @@ from rvq.report.verdicts import TOO_FEW, judge
 TINY = dataclasses.replace(reproduce.QUICK, funcmax_seeds=3, navigation_seeds=2, navigation_episodes=20,
                            fig5_episodes=5, bar_seeds=2, bar_trials=4, bar_pretrain=3, bar_max_cycles=50,
                            bar_checkpoints=1, bar_eval_episodes=1, literal_bar_seeds=1, literal_bar_trials=2,
-                           transfer_trials=2, variant_seeds=1)
+                           transfer_trials=2, variant_seeds=1, scaling_seeds=1, scaling_trials=2,
+                           scaling_max_cycles=40)
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +71,12 @@ def test_reproduce_prints_each_sections_lines_and_the_report(tiny):
     # one line per claim, and after each robot section's claims a line of its own
     claimed = [c.section for c in CLAIMS]
     assert [line.split(":")[0] for line in lines] == [*claimed[:claimed.index("bar x1.5")], "bar",
-                                                      *claimed[claimed.index("bar x1.5"):], "bar x1.5", "variants"]
-    assert "fine-tuned, master frozen (2 trials)" in lines[-2]
+                                                      *claimed[claimed.index("bar x1.5"):], "bar x1.5", "variants",
+                                                      "scaling"]
+    assert "fine-tuned, master frozen (2 trials)" in lines[-3]
+    scaling = lines.pop()
+    assert re.fullmatch(r"scaling: best greedy success by team size N=2 [\d.]+, N=3 [\d.]+", scaling), scaling
+    assert (out / "scaling" / "n3-master-slave-rvq" / "agents" / "seed_000_robot_2.npz").is_file()
     assert re.fullmatch(r"variants: drawn gate, greedy success on held-out gates [\d.]+ \(plain\); moving goal, "
                         r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+; other layouts, P\(rvq fewer steps\) "
                         r"against srv / q8: empty [\d.]+ / [\d.]+, cluttered [\d.]+ / [\d.]+", lines[-1]), lines[-1]

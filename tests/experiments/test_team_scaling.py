@@ -59,6 +59,8 @@ def test_the_command_trains_each_cell_and_resumes(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out) == rows
     assert (tmp_path / "s" / "n3-master-slave-q" / "summary.json").stat().st_mtime_ns == stamp
     assert team_scaling.cell_name(3, "q", "master-slave") == "n3-master-slave-q"
+    assert main([*args, "--seeds", "2"]) == 0  # another budget: the cells are trained anew
+    assert [r["seeds"] for r in json.loads(capsys.readouterr().out)] == [2, 2]
 
 
 def test_bad_sizes_are_one_line_errors(capsys):

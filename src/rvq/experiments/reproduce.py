@@ -25,7 +25,7 @@ from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import FolderLock, check_out, holds_files
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
-from rvq.experiments import bar, funcmax, navigation, transfer, variants
+from rvq.experiments import bar, funcmax, navigation, team_scaling, transfer, variants
 from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
@@ -180,6 +180,7 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, engine, progress)
     blocks += variants.section(out / "variants", rc, workers=workers, engine=engine, progress=progress)
+    blocks += team_scaling.section(out / "scaling", rc, workers=workers, engine=engine, progress=progress)
     mine = {"navigation": {k: nav[k] for k in BASELINE_ROWS["navigation"]},
             "bar": {k: bars[k] for k in BASELINE_ROWS["bar"]}}
     blocks += baselines_report.section(out, mine, baselines, command)

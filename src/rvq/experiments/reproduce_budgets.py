@@ -41,6 +41,12 @@ class ReproduceConfig:
     0 leaves them out, as --quick does: they run the compiled agent in a Python loop (the
     fast loops do not move gates or goals), whose first compile alone would double a
     fresh machine's demo, and about 30 s more when compiled."""
+    scaling_robots: tuple[int, ...] = (2, 3, 4, 6)
+    """Team sizes of the scaling section (rvq.experiments.team_scaling), each a chain of that many robots."""
+    scaling_agents: tuple[str, ...] = ("rvq", "srv", "q")
+    scaling_seeds: int = 20
+    scaling_trials: int = 600
+    scaling_max_cycles: int = 1000
     base_seed: int = 0
     baseline_seeds: int = 3
     baseline_steps: int = 10_000
@@ -54,7 +60,8 @@ class ReproduceConfig:
 QUICK = ReproduceConfig(funcmax_seeds=100, navigation_seeds=6, navigation_episodes=300, fig5_episodes=95,
                         bar_seeds=2, bar_trials=40, bar_pretrain=100, bar_max_cycles=400, bar_checkpoints=2,
                         bar_eval_episodes=2, literal_bar_seeds=1, literal_bar_trials=4, transfer_trials=5,
-                        variant_seeds=0, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500, smoke=True)
+                        variant_seeds=0, scaling_robots=(2, 3), scaling_agents=("rvq",), scaling_seeds=2,
+                        scaling_trials=6, scaling_max_cycles=150, baseline_seeds=1, baseline_steps=2_000, baseline_eval_every=500, smoke=True)
 
 
 def banner(rc: ReproduceConfig) -> str:

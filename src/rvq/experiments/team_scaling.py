@@ -14,10 +14,10 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
-from rvq.config import check_budget, check_seed, from_mapping
-from rvq.errors import ConfigError
+from rvq.config import check_budget, check_seed, from_mapping, load_toml
+from rvq.errors import ConfigError, RvqError
 from rvq.experiments import bar
 from rvq.files import finite_json
 from rvq.stats.proportions import wilson_interval
@@ -78,23 +78,31 @@ def cell_name(n: int, agent: str, scheme: str) -> str:
 def run(cfg: ScalingConfig, out: Path, *, workers: int = 1, engine: str = "auto", progress: bool = False,
         overwrite: bool = False) -> list[dict]:
     """Train every cell into ``out/CELL`` (an rvq train bar folder each), then write ``scaling.json`` and
-    ``scaling.md``; returns the table's rows. A cell already complete in ``out`` is read, not retrained,
-    unless ``overwrite``, so a long sweep resumes where it stopped."""
+    ``scaling.md``; returns the table's rows. A cell already complete in ``out`` with the same configuration
+    is read, not retrained, unless ``overwrite``, so a long sweep resumes where it stopped."""
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in cfg.robots:
         for scheme in cfg.schemes:
             for agent in cfg.agents:
-                folder = out / cell_name(n, agent, scheme)
-                if (folder / "summary.json").is_file() and not overwrite:
+                folder, cell = out / cell_name(n, agent, scheme), cfg.bar_config(n, agent, scheme)
+                if not overwrite and trained(folder, cell):
                     summary = json.loads((folder / "summary.json").read_text())
-                else:
-                    summary = bar.run(cfg.bar_config(n, agent, scheme), folder, workers=workers, engine=engine,
-                                      progress=progress, overwrite=overwrite)
+                else:  # a cell of another budget is this sweep's own folder: it is replaced
+                    summary = bar.run(cell, folder, workers=workers, engine=engine, progress=progress,
+                                      overwrite=True)
                 rows.append(cell_row(n, agent, scheme, summary))
     (out / "scaling.json").write_text(json.dumps(finite_json(rows), indent=2, allow_nan=False) + "\n")
     (out / "scaling.md").write_text("\n".join(table(rows)) + "\n")
     return rows
+
+
+def trained(folder: Path, cell: bar.BarConfig) -> bool:
+    """Whether ``folder`` holds a complete run of exactly ``cell``."""
+    try:
+        return (folder / "summary.json").is_file() and from_mapping(bar.BarConfig, load_toml(folder / "config.toml")) == cell
+    except RvqError:  # an unreadable config.toml is no run of this cell
+        return False
 
 
 def cell_row(n: int, agent: str, scheme: str, summary: dict) -> dict:
@@ -137,19 +145,54 @@ def _median(values: list[float]) -> float | None:
     return values[mid] if len(values) % 2 else 0.5 * (values[mid - 1] + values[mid])
 
 
-def table(rows: list[dict]) -> list[str]:
-    """The rows as a Markdown table."""
-    lines = ["| N | scheme | agent | seeds | greedy success [95% CI] | aided success [95% CI] | greedy steps "
-             "(median) | x minimum (median) | target | verdict |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+HEADER = ["N", "scheme", "agent", "seeds", "greedy success [95% CI]", "aided success [95% CI]",
+          "greedy steps (median)", "x minimum (median)", "target", "verdict"]
+
+
+def table_rows(rows: list[dict]) -> list[list[str]]:
+    """The rows' cells under :data:`HEADER`."""
+    cells = []
     for r in rows:
         rate, ratio = TARGETS.get(r["n_robots"], (None, None))
         target = "-" if rate is None else f">= {rate:.2f}" + (f", <= {ratio}x" if ratio else "")
-        lines.append(
-            f"| {r['n_robots']} | {r['scheme']} | {r['agent']} | {r['seeds']} | {_rate(r, 'greedy')} | "
-            f"{_rate(r, 'greedy_aided')} | {_num(r['greedy_steps_median'], 1)} | {_num(r['greedy_step_ratio_median'], 2)} "
-            f"| {target} | {r['verdict']} |")
-    return lines
+        cells.append([str(r["n_robots"]), r["scheme"], r["agent"], str(r["seeds"]), _rate(r, "greedy"),
+                      _rate(r, "greedy_aided"), _num(r["greedy_steps_median"], 1),
+                      _num(r["greedy_step_ratio_median"], 2), target, r["verdict"]])
+    return cells
+
+
+def table(rows: list[dict]) -> list[str]:
+    """The rows as a Markdown table."""
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + " --- |" * len(HEADER)]
+    return lines + ["| " + " | ".join(cells) + " |" for cells in table_rows(rows)]
+
+
+def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) -> list:
+    """``rvq reproduce``'s section: the scaling cells on ``rc``'s budget (a
+    rvq.experiments.reproduce_budgets.ReproduceConfig), trained into ``out``; the report's blocks.
+
+    A smoke run's chains step interpreted agents: compiling the agent's steps for the Python loop
+    would cost a fresh machine more than its whole tiny budget."""
+    title = ("h2", "Teams of N robots: how the bar's cooperation scales")
+    cfg = ScalingConfig(robots=tuple(rc.scaling_robots), agents=tuple(rc.scaling_agents), seeds=rc.scaling_seeds,
+                        trials=rc.scaling_trials, eval_every=max(rc.scaling_trials // 2, 1),
+                        eval_epsilon_episodes=rc.bar_eval_episodes, base_seed=rc.base_seed,
+                        max_cycles=rc.scaling_max_cycles)
+    rows = run(cfg, out, workers=workers, engine="reference" if rc.smoke else engine, progress=progress)
+    best = {}
+    for r in rows:
+        best[r["n_robots"]] = max(best.get(r["n_robots"], 0.0), r["greedy_success"])
+    return [
+        title,
+        ("p", f"Each robot past the first is the slave of the one ahead of it, and learns from its own link "
+              f"(the master-slave scheme, extended); every cell is rvq train bar --robots N --agent A on "
+              f"{cfg.seeds} seeds x {cfg.trials} trials (max_cycles {cfg.max_cycles}), the same for every N. "
+              "Success is the share of seeds whose plain greedy policy takes the whole team through the gate, "
+              "with its 95% Wilson interval; steps are against the master's geometric minimum."),
+        ("table", HEADER, table_rows(rows)),
+        ("summary", "scaling: best greedy success by team size " + ", ".join(
+            f"N={n} {rate:.2f}" for n, rate in best.items())),
+    ]
 
 
 def _rate(row: dict, key: str) -> str:
