@@ -28,6 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="learning schemes among master-slave, team-reward, neighbours (default master-slave)")
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--trials", type=int, default=600, help="training trials per seed, every N alike (default 600)")
+    p.add_argument("--pretrain-master", type=int, default=0, help="trials of the master alone first (default 0)")
     p.add_argument("--eval-every", type=int, default=100, help="trials between checkpoints (default 100)")
     p.add_argument("--max-cycles", type=int, default=1000, help="a trial's step limit (default 1000)")
     p.add_argument("--base-seed", type=int, default=0)
@@ -52,8 +53,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.robots:
         raise ConfigError("--robots must name at least one team size")
     cfg = team_scaling.ScalingConfig(robots=args.robots, agents=args.agents, schemes=args.schemes, seeds=args.seeds,
-                                     trials=args.trials, eval_every=min(args.eval_every, args.trials),
-                                     base_seed=args.base_seed, max_cycles=args.max_cycles)
+                                     trials=args.trials, pretrain_master=args.pretrain_master,
+                                     eval_every=min(args.eval_every, args.trials), base_seed=args.base_seed,
+                                     max_cycles=args.max_cycles)
     rows = team_scaling.run(cfg, args.out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
                             overwrite=args.overwrite)
     if args.json:

@@ -37,12 +37,17 @@ class ScalingConfig:
     schemes: tuple[Literal["master-slave", "team-reward", "neighbours"], ...] = ("master-slave",)
     """Learning schemes (rvq.experiments.bar.BarConfig.scheme)."""
     seeds: int = 20
+    """Independent teams per cell (run i seeded from SeedSequence(base_seed, spawn_key=(i,)))."""
     trials: int = 600
     """Training trials per seed, the same for every N."""
+    pretrain_master: int = 0
+    """Trials of the master alone first (the paper's schedule: the master, then the team)."""
     eval_every: int = 100
     """Trials between checkpoints; the table reads the last one."""
     eval_epsilon_episodes: int = 10
+    """Epsilon-policy trials at each checkpoint."""
     base_seed: int = 0
+    """The seed every cell's runs descend from."""
     max_cycles: int = 1000
     """Truncation of a trial (env.max_cycles)."""
 
@@ -56,6 +61,8 @@ class ScalingConfig:
         for name in ("seeds", "trials", "eval_every", "eval_epsilon_episodes", "max_cycles"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.pretrain_master < 0:
+            raise ConfigError(f"pretrain_master must be non-negative, got {self.pretrain_master}")
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials)
         for n in self.robots:  # a bad cell fails before the first one trains
@@ -67,6 +74,7 @@ class ScalingConfig:
         """The cell's ``rvq train bar`` configuration."""
         return from_mapping(bar.BarConfig, {
             "agent": agent, "scheme": scheme, "seeds": self.seeds, "trials": self.trials,
+            "pretrain_master": self.pretrain_master,
             "eval_every": self.eval_every, "eval_epsilon_episodes": self.eval_epsilon_episodes,
             "base_seed": self.base_seed, "env": {"n_robots": n, "max_cycles": self.max_cycles}})
 
@@ -109,7 +117,7 @@ def cell_row(n: int, agent: str, scheme: str, summary: dict) -> dict:
     """One cell's figures from its run's summary: success rates with their intervals, steps and ratios."""
     per, seeds = summary["final_per_seed"], summary["seeds"]
     row = {"n_robots": n, "agent": agent, "scheme": scheme, "seeds": seeds, "trials": summary["episodes"],
-           "optimal_steps": summary["optimal_steps"]}
+           "optimal_steps": summary["optimal_steps"], "pretrain_master": summary.get("pretrain_master", 0)}
     for key in ("greedy", "greedy_aided"):
         wins = int(round(sum(per[f"{key}_success"])))
         row[f"{key}_success"] = wins / seeds
@@ -155,7 +163,8 @@ def table_rows(rows: list[dict]) -> list[list[str]]:
     for r in rows:
         rate, ratio = TARGETS.get(r["n_robots"], (None, None))
         target = "-" if rate is None else f">= {rate:.2f}" + (f", <= {ratio}x" if ratio else "")
-        cells.append([str(r["n_robots"]), r["scheme"], r["agent"], str(r["seeds"]), _rate(r, "greedy"),
+        scheme = r["scheme"] + (f", master first ({r['pretrain_master']})" if r.get("pretrain_master") else "")
+        cells.append([str(r["n_robots"]), scheme, r["agent"], str(r["seeds"]), _rate(r, "greedy"),
                       _rate(r, "greedy_aided"), _num(r["greedy_steps_median"], 1),
                       _num(r["greedy_step_ratio_median"], 2), target, r["verdict"]])
     return cells
