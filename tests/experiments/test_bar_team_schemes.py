@@ -156,3 +156,17 @@ def test_bad_schemes_and_flags_are_one_line_errors(capsys):
     assert "belong to the bar task" in capsys.readouterr().err
     assert main(["train", "bar", "--robots", "1", "--no-progress", "--seeds", "1"]) == 2
     assert "n_robots must be" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("scheme", ["master-slave", "neighbours"])
+def test_a_chains_compiled_agents_learn_the_reference_bits(scheme):
+    pytest.importorskip("numba", reason="the compiled agents need numba")
+    cfg = config(3, scheme=scheme, trials=2, eval_every=2)
+    run_ref, ref = bar_seed.train_robots(cfg, 1, agent_engine="reference")
+    run_fast, fast = bar_seed.train_robots(cfg, 1, agent_engine="fast")
+    for key, column in run_ref.episodes.items():
+        np.testing.assert_array_equal(column, run_fast.episodes[key])
+    for a, b in zip(run_ref.checkpoints, run_fast.checkpoints, strict=True):
+        assert a.keys() == b.keys() and all(a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])) for k in a)
+    for a, b in zip(ref, fast):
+        assert same_arrays(arrays(a), arrays(b))
