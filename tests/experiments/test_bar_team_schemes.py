@@ -170,3 +170,9 @@ def test_a_chains_compiled_agents_learn_the_reference_bits(scheme):
         assert a.keys() == b.keys() and all(a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])) for k in a)
     for a, b in zip(ref, fast):
         assert same_arrays(arrays(a), arrays(b))
+
+
+def test_a_chains_traces_are_drawn(tmp_path):
+    bar.run(config(3), tmp_path / "run", workers=1, engine="reference", progress=False)
+    assert main(["plot", str(tmp_path / "run"), "--out", str(tmp_path / "figs")]) == 0
+    assert (tmp_path / "figs" / "bar_traces.png").stat().st_size > 0

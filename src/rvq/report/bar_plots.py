@@ -1,4 +1,4 @@
-"""Traces of trained teams: both robots and the bar at every step of a greedy trial (Fig. 6)."""
+"""Traces of trained teams: every robot and the bar (a chain's links) at every step of a greedy trial (Fig. 6)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from rvq.report.nav_plots import _no_trace
 from rvq.report.plots import _pyplot, budget_text, draw_field, labels_of, read_summary
 
 TeamTracer = Callable[[Path, int], "tuple[list, object, object] | str"]
-"""``(per-step (master, slave) positions, EpisodeStats-like, env with .layout)``, or why there is none."""
+"""``(per-step (master, slave, ...) positions, EpisodeStats-like, env with .layout)``, or why there is none."""
 
 
 MASTER, SLAVE, BAR = "#1f5fbf", "#d2691e", "#888888"
@@ -17,7 +17,7 @@ MASTER, SLAVE, BAR = "#1f5fbf", "#d2691e", "#888888"
 
 def bar_traces(folders: list[Path], path: Path, replay: TeamTracer, seed: int = 0,
                tracers: Mapping[Path, TeamTracer] | None = None, labels: list[str] | None = None) -> None:
-    """One panel per run: master (solid), slave (dashed) and the bar at sampled steps, numbered.
+    """One panel per run: master (solid), slaves (dashed) and the bar or links at sampled steps, numbered.
 
     Seed ``seed``'s team is drawn in full; the other seeds' master tracks lie under it, faint.
     ``replay`` replays rvq's folders (rvq.experiments.bar.greedy_team_trace); ``tracers`` the
@@ -43,18 +43,22 @@ def bar_traces(folders: list[Path], path: Path, replay: TeamTracer, seed: int = 
             if isinstance(traced_other, str):
                 continue
             through += int(traced_other[1].success)
-            ax.plot(*zip(*(m for m, _ in traced_other[0])), lw=0.8, color=MASTER, alpha=0.2)
-        ax.plot(*zip(*(m for m, _ in trace)), lw=1.0, color=MASTER)
-        ax.plot(*zip(*(s for _, s in trace)), lw=1.0, color=SLAVE, ls="--")
+            ax.plot(*zip(*(points[0] for points in traced_other[0])), lw=0.8, color=MASTER, alpha=0.2)
+        ax.plot(*zip(*(points[0] for points in trace)), lw=1.0, color=MASTER)
+        for k in range(1, len(trace[0])):
+            ax.plot(*zip(*(points[k] for points in trace)), lw=1.0, color=SLAVE, ls="--")
         every = max(1, len(trace) // 20)
         numbered = max(1, len(trace) // 6)
-        for i, (m, s) in enumerate(trace):
+        for i, points in enumerate(trace):
             last = i == len(trace) - 1
             if i % every and not last:
                 continue
-            ax.plot([m[0], s[0]], [m[1], s[1]], color=BAR, lw=0.8)
+            m = points[0]
+            for a, b in zip(points, points[1:]):
+                ax.plot([a[0], b[0]], [a[1], b[1]], color=BAR, lw=0.8)
             ax.plot(*m, marker="s", ms=5, mfc="none", mec=MASTER)
-            ax.plot(*s, marker="s", ms=5, mfc="none", mec=SLAVE)
+            for point in points[1:]:
+                ax.plot(*point, marker="s", ms=5, mfc="none", mec=SLAVE)
             if i % numbered == 0 or last:
                 ax.annotate(str(i), m, textcoords="offset points", xytext=(0, 7), fontsize=7, ha="center",
                             bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
