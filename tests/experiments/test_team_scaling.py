@@ -24,6 +24,9 @@ def test_a_cells_rates_intervals_and_medians():
     assert row["greedy_aided_ci"][1] == 1.0
     assert row["greedy_steps_median"] == 40.0 and row["greedy_step_ratio_median"] == pytest.approx(40 / 33)
     assert row["verdict"] == "short"
+    assert team_scaling.table([row])[2].split(" | ")[4] == "0.75 (no interval under 5 seeds)"
+    five = cell_row(3, "rvq", "master-slave", summary([1.0] * 5, [1.0] * 5, [40.0] * 5, [40 / 33] * 5))
+    assert team_scaling.table([five])[2].split(" | ")[4] == "1.00 [0.57, 1.00]"
 
 
 @pytest.mark.parametrize("n, wins, ratio, expected", [
@@ -53,7 +56,7 @@ def test_the_command_trains_each_cell_and_resumes(tmp_path, capsys):
     assert [(r["n_robots"], r["agent"], r["scheme"]) for r in rows] == [(2, "q", "master-slave"), (3, "q", "master-slave")]
     assert (tmp_path / "s" / "n3-master-slave-q" / "agents" / "seed_000_robot_2.npz").is_file()
     table = (tmp_path / "s" / "scaling.md").read_text()
-    assert table.count("\n") == 4 and "| 3 | master-slave | q | 1 |" in table
+    assert table.count("\n") == 4 and "| 3 | master-slave | q | 1 | 0.00 (no interval under 5 seeds) |" in table
     stamp = (tmp_path / "s" / "n3-master-slave-q" / "summary.json").stat().st_mtime_ns
     assert main(args) == 0  # complete cells are read back, not retrained
     assert json.loads(capsys.readouterr().out) == rows

@@ -20,6 +20,7 @@ from rvq.config import check_budget, check_seed, from_mapping, load_toml
 from rvq.errors import ConfigError, RvqError
 from rvq.experiments import bar
 from rvq.files import finite_json
+from rvq.stats import MIN_INTERVAL_SEEDS
 from rvq.stats.proportions import wilson_interval
 
 TARGETS = {3: (0.90, 1.5), 4: (0.80, None)}
@@ -205,6 +206,8 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
 
 
 def _rate(row: dict, key: str) -> str:
+    if row["seeds"] < MIN_INTERVAL_SEEDS:  # as everywhere in the report: too few seeds for an interval
+        return f"{row[f'{key}_success']:.2f} (no interval under {MIN_INTERVAL_SEEDS} seeds)"
     low, high = row[f"{key}_ci"]
     return f"{row[f'{key}_success']:.2f} [{low:.2f}, {high:.2f}]"
 
