@@ -44,9 +44,12 @@ class ReproduceConfig:
     scaling_robots: tuple[int, ...] = (2, 3, 4, 6)
     """Team sizes of the scaling section (rvq.experiments.team_scaling), each a chain of that many robots."""
     scaling_agents: tuple[str, ...] = ("rvq", "srv", "q")
-    scaling_seeds: int = 20
-    scaling_trials: int = 600
-    scaling_max_cycles: int = 1000
+    scaling_seeds: int = 5
+    """Below the bar's 20: a chain steps the Python loop, far slower than the compiled trial of two
+    (docs/reproduction.md, teams of N robots, gives this budget's table)."""
+    scaling_trials: int = 200
+    scaling_max_cycles: int = 400
+    """A passing team takes under 60 steps; a failing one runs to this limit in every trial."""
     base_seed: int = 0
     baseline_seeds: int = 3
     baseline_steps: int = 10_000
