@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from rvq.config import check_budget, check_seed, from_mapping, load_toml
+from rvq.config import check_budget, check_non_negative, check_seed, from_mapping, load_toml
 from rvq.errors import ConfigError, RvqError
 from rvq.experiments import bar
 from rvq.files import finite_json
@@ -62,8 +62,7 @@ class ScalingConfig:
         for name in ("seeds", "trials", "eval_every", "eval_epsilon_episodes", "max_cycles"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
-        if self.pretrain_master < 0:
-            raise ConfigError(f"pretrain_master must be non-negative, got {self.pretrain_master}")
+        check_non_negative("pretrain_master", self.pretrain_master)
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials)
         for n in self.robots:  # a bad cell fails before the first one trains
