@@ -172,7 +172,18 @@ def test_a_chains_compiled_agents_learn_the_reference_bits(scheme):
         assert same_arrays(arrays(a), arrays(b))
 
 
-def test_a_chains_traces_are_drawn(tmp_path):
-    bar.run(config(3), tmp_path / "run", workers=1, engine="reference", progress=False)
-    assert main(["plot", str(tmp_path / "run"), "--out", str(tmp_path / "figs")]) == 0
+@pytest.fixture(scope="module")
+def chain_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("chain") / "run"
+    bar.run(config(3), folder, workers=1, engine="reference", progress=False)
+    return folder
+
+
+def test_a_chains_traces_are_drawn(chain_folder, tmp_path):
+    assert main(["plot", str(chain_folder), "--out", str(tmp_path / "figs")]) == 0
     assert (tmp_path / "figs" / "bar_traces.png").stat().st_size > 0
+
+
+def test_transfer_refuses_a_chain(chain_folder, tmp_path, capsys):
+    assert main(["transfer", str(chain_folder), "--trials", "0", "--no-progress", "--out", str(tmp_path / "t")]) == 2
+    assert "transfer takes a team of two" in capsys.readouterr().err

@@ -84,6 +84,8 @@ def check_source(folder: Path) -> BarConfig:
         cfg = from_mapping(BarConfig, data)
     except ConfigError as exc:
         raise CheckpointError(f"{folder / 'config.toml'} is not a 'rvq train bar' config ({exc})") from None
+    if cfg.env.n_robots != 2:  # the paper's retraining is a master and a slave's
+        raise ConfigError(f"{folder} holds teams of {cfg.env.n_robots} robots: transfer takes a team of two")
     for seed in run_seeds(folder, cfg):
         load_team(folder, cfg, seed, engine="reference")  # each file against config.toml, before any work
     return cfg
