@@ -26,15 +26,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--agents", type=_names, default=("rvq", "srv", "q"), help="agent kinds (default rvq,srv,q)")
     p.add_argument("--schemes", type=_names, default=("master-slave",),
                    help="learning schemes among master-slave, team-reward, neighbours (default master-slave)")
-    p.add_argument("--seeds", type=int, default=20)
+    p.add_argument("--seeds", type=int, default=20, help="independent teams per cell (default 20)")
     p.add_argument("--trials", type=int, default=600, help="training trials per seed, every N alike (default 600)")
     p.add_argument("--pretrain-master", type=int, default=0, help="trials of the master alone first (default 0)")
     p.add_argument("--eval-every", type=int, default=100, help="trials between checkpoints (default 100)")
     p.add_argument("--max-cycles", type=int, default=1000, help="a trial's step limit (default 1000)")
-    p.add_argument("--base-seed", type=int, default=0)
+    p.add_argument("--base-seed", type=int, default=0, help="the seed every cell's runs descend from (default 0)")
     p.add_argument("--out", type=folder_arg, default=Path("results") / "scaling",
                    help="output folder: one rvq train bar folder a cell, scaling.md and scaling.json "
-                        "(default results/scaling); cells already complete there are read, not retrained")
+                        "(default results/scaling); a cell already complete there with the same configuration is "
+                        "read, not retrained")
     p.add_argument("--overwrite", action="store_true", help="retrain the cells already in --out")
     p.add_argument("--workers", type=int, default=0, help="processes or threads a cell's seeds use (default: every core)")
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
