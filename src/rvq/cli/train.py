@@ -33,7 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "team-reward: all from one; neighbours: each also sees its follower)")
     p.add_argument("--base-seed", type=int, help="base seed (default 0)")
     p.add_argument("--layout", help="a built-in layout name or a layout TOML file")
-    p.add_argument("--grid", help="gym: cells per observation dimension, N or N,N,... (default 9)")
+    p.add_argument("--grid", help="gym: tiles (or FCMAC cells) per observation dimension, N or N,N,... "
+                   "(default: 8 up to 3-D, 6 in 4-D, 4 beyond; docs/gym.md)")
     p.add_argument("--commands", help="gym: commands the action box is split into, N or N,N,... parts per action "
                                       "dimension (default: 4 on a 1-D action, 3 per dimension of a 2-D or 3-D one; docs/gym.md)")
     p.add_argument("--env-kwargs", dest="env_kwargs", action="append", default=[], metavar="KEY=VALUE",
