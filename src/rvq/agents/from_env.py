@@ -42,7 +42,7 @@ class EnvSetup:
     """What an agent takes from the task it is built for, and how ``learn`` trains it (docs/gym.md)."""
 
     derive: tuple[str, ...] = DEFAULT_DERIVE
-    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings,
+    """Agent defaults derived from the task (docs/gym.md): gamma, reward_scale, q_init, obs_bounds, tilings, grid,
     commands (a product over every dimension of a d-D action).
     The CLI drops the ones the user sets; a run's config.toml holds the derived values and ``derive = []``."""
     alpha_end: float = 0.1
