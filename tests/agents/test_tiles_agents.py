@@ -92,8 +92,8 @@ def test_the_fcmac_takes_asymmetric_offsets_and_keeps_the_diagonal_by_default():
 def test_config_show_lists_the_encoding_keys():
     r = cli(["config", "show", "gym:Pendulum-v1"])
     assert r.code == 0, r.err
-    for line in ('rvq.features = "fcmac"', 'rvq.offsets = "auto"', 'rvq.tile_groups = "joint"',
-                 "rvq.memory = 1048576"):
+    for line in ('rvq.features = "tiles"', 'rvq.offsets = "auto"', 'rvq.tile_groups = "joint"',
+                 "rvq.memory = 65536", "rvq.trace_lambda = 0.9"):
         assert line in r.out
 
 
