@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -30,11 +31,20 @@ BAR = ["--trials", "1", "--seeds", "1", "--set", "env.max_cycles=10", "--set", "
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 
 
+def as_a_shell_starts_it() -> None:
+    """A child's Ctrl-C as a terminal gives it: not ignored, not blocked. An ignored SIGINT is inherited
+    across exec, and Python then installs no KeyboardInterrupt for it, so a test process that ignores it
+    (a pool worker's initializer run in-process) would make every kill case's run deaf to Ctrl-C."""
+    signal.pthread_sigmask(signal.SIG_SETMASK, set())
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def proc(argv: list[str], **kwargs) -> subprocess.Popen:
     """``rvq ARGV`` as its own process (the concurrency and kill cases need real ones)."""
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
     return subprocess.Popen([sys.executable, "-m", "rvq.cli.main", *map(str, argv)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=as_a_shell_starts_it, **kwargs)
 
 
 @functools.cache
