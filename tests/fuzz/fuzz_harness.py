@@ -42,9 +42,14 @@ def as_a_shell_starts_it() -> None:
 def proc(argv: list[str], **kwargs) -> subprocess.Popen:
     """``rvq ARGV`` as its own process (the concurrency and kill cases need real ones)."""
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    also = kwargs.pop("preexec_fn", None)
+
+    def start() -> None:
+        as_a_shell_starts_it()
+        if also is not None:
+            also()
     return subprocess.Popen([sys.executable, "-m", "rvq.cli.main", *map(str, argv)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=as_a_shell_starts_it, **kwargs)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=start, **kwargs)
 
 
 @functools.cache
