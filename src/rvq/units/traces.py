@@ -100,9 +100,7 @@ def bounded_norm(ws, weights, n):
     for k in range(1, int(t[0, 0]) + 1):
         if t[k, 2] > top:
             top = t[k, 2]
-    for i in range(n):
-        ws.products[i] = weights[i]
-    return top * pairwise_sum(ws.products, n)
+    return top * pairwise_sum(weights, n)
 
 
 @rule(reach="called")
