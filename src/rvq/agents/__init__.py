@@ -20,7 +20,9 @@ from rvq.config import from_mapping
 from rvq.errors import ConfigError
 
 QAgent = CommandAgent
+"""Q-learning over the commands alone (``make_agent("q", ...)``): RVQAgent and SRVQAgent add a refinement unit to it."""
 QConfig = CommandAgentConfig
+"""QAgent's config: the keys every agent kind has (RVQConfig and SRVQConfig add their unit's)."""
 
 __all__ = ["AGENT_KINDS", "GYM_AGENT", "Agent", "CommandSet", "EnvSetup", "LearnSchedule", "QAgent", "QConfig",
            "RVQAgent", "RVQConfig", "SRVQAgent", "SRVQConfig", "config_class", "config_for_env", "load_agent",
@@ -28,6 +30,7 @@ __all__ = ["AGENT_KINDS", "GYM_AGENT", "Agent", "CommandSet", "EnvSetup", "Learn
 
 
 def config_class(kind: str) -> type:
+    """The config dataclass of agent ``kind``: RVQConfig for ``rvq``, SRVQConfig for ``srv``, QConfig for ``q``."""
     if kind not in AGENT_KINDS:
         raise ConfigError(f"unknown agent '{kind}' (known: {', '.join(sorted(AGENT_KINDS))})")
     return AGENT_KINDS[kind].config_class

@@ -400,6 +400,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
 
 AGENT_KINDS: dict[str, type[CommandAgent]] = {}
+"""Each agent class by its kind (``q``, ``srv``, ``rvq``): the name ``make_agent`` takes and a saved agent records."""
 
 
 def register_kind(cls: type[CommandAgent]) -> type[CommandAgent]:

@@ -71,6 +71,9 @@ class RVQConfig(CommandAgentConfig):
 
 @register_kind
 class RVQAgent(CommandAgent):
+    """The paper's RVQ: Q-learning picks a command, and an SRRV unit per (cell, command) refines it into a
+    real-valued action (eqs. 17-22); ``make_agent("rvq", ...)`` builds one."""
+
     kind = "rvq"
     config_class = RVQConfig
 

@@ -63,6 +63,9 @@ class SRVQConfig(CommandAgentConfig):
 
 @register_kind
 class SRVQAgent(CommandAgent):
+    """SRV-Q, the paper's comparison method: Q-learning picks a command, and Gullapalli's SRV unit per
+    (cell, command) refines it (eqs. 3-8); ``make_agent("srv", ...)`` builds one."""
+
     kind = "srv"
     config_class = SRVQConfig
 
