@@ -4,8 +4,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP_RUN := $(VENV)/.installed-run
 STAMP_DEV := $(VENV)/.installed-dev
+STAMP_DOCS := $(VENV)/.installed-docs
 
-.PHONY: demo test test-all test-numba-floor test-baselines bench clean
+.PHONY: demo test test-all test-numba-floor test-baselines bench docs docs-check clean
 
 # The venv's own pip, not upgraded: Python 3.11 ships pip 22.3 or newer, and editable installs
 # from pyproject.toml need 21.3; the upgrade cost a fresh clone about 3 s before anything ran.
@@ -21,6 +22,10 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/rvq compile
+	touch $@
+
+$(STAMP_DOCS): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
 	touch $@
 
 demo: $(STAMP_RUN)
@@ -72,6 +77,15 @@ test-baselines: $(STAMP_DEV)
 		$(BIN)/python -m pip install --quiet '$(TORCH_CPU)' --extra-index-url $(TORCH_INDEX)
 	$(BIN)/python -m pip install --quiet -e '.[baselines]'
 	$(BIN)/python -m pytest -m baselines
+
+# The guide as a site in build/site (mkdocs.yml): strict, so a warning (a broken link or anchor, a
+# page left out of the nav, a docstring the API pages cannot read) fails the build.
+docs: $(STAMP_DOCS)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
+# The built site in headless Chromium (Debian's chromium; the test skips without it).
+docs-check: docs $(STAMP_DEV)
+	$(BIN)/python -m pytest -rA tests/docs/test_docs_site.py
 
 bench: $(STAMP_RUN)
 	$(BIN)/python benchmarks/throughput.py
