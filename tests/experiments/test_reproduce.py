@@ -15,6 +15,7 @@ from rvq.experiments import reproduce
 from rvq.report.claims import CLAIMS, NotJudged, claims_blocks
 from rvq.report.document import summary_lines, to_html, to_markdown
 from rvq.report.verdicts import TOO_FEW, judge
+from tests import browser
 
 TINY = dataclasses.replace(reproduce.QUICK, funcmax_seeds=3, navigation_seeds=2, navigation_episodes=20,
                            fig5_episodes=5, bar_seeds=2, bar_trials=4, bar_pretrain=3, bar_max_cycles=50,
@@ -159,10 +160,6 @@ def test_watch_films_a_trained_run_and_names_what_mp4_needs(tiny, tmp_path, caps
 
 # --- the page in a real browser -------------------------------------------------------------
 
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--enable-logging=stderr", "--v=0",
-                  "--virtual-time-budget=15000", "--dump-dom"]
-
 CHECK_SCRIPT = """<script>
 window.__rvqErrors = [];
 window.addEventListener('error', e => window.__rvqErrors.push(
@@ -181,32 +178,23 @@ window.addEventListener('load', () => {
 
 
 def _chromium() -> str:
-    import shutil
-
-    found = shutil.which("chromium") or shutil.which("chromium-browser")
-    if found is None:
-        pytest.skip("chromium is not installed (Debian: apt-get install chromium): the report's browser check "
-                    "needs it")
-    return found
+    return browser.chromium("the report's browser check")
 
 
 def browser_check(chromium: str, page, tmp_path) -> dict:
     """Load ``page`` in headless Chromium: each image's load state and width, the page's errors, its console."""
     import html
     import json
-    import subprocess
 
     checked = tmp_path / f"checked-{page.name}"
     text = page.read_text()
     checked.write_text(text.replace("<head>", "<head>" + CHECK_SCRIPT, 1))
-    profile = tmp_path / f"profile-{page.stem}"
-    run = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", checked.as_uri()],
-                         capture_output=True, text=True, timeout=180)
-    found = re.search(r'<pre id="rvq-check">(.*?)</pre>', run.stdout, re.S)
+    dom, console, run = browser.load(chromium, checked.as_uri(), tmp_path / f"profile-{page.stem}")
+    found = re.search(r'<pre id="rvq-check">(.*?)</pre>', dom, re.S)
     assert found, f"chromium printed no check result (exit {run.returncode}): {run.stderr[-2000:]}"
     result = json.loads(html.unescape(found.group(1)))
     # the page's console, as Chromium logs it; the check script itself writes nothing there
-    result["console"] = [line for line in run.stderr.splitlines() if ":CONSOLE" in line]
+    result["console"] = console
     return result
 
 
