@@ -127,7 +127,7 @@ def agent_update_batch(s, st, obs, actions, rewards, next_obs, terminated, done,
     return 0
 
 
-# Every batch takes these checks: one pass without a branch per number, so that the loops vectorise.
+# Every batch takes these checks: one pass with no if per number, so that the loops vectorise.
 # The search for the first bad input runs only when they answer False.
 
 @rule(reach="step")
