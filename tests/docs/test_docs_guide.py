@@ -23,8 +23,9 @@ DOCS = ROOT / "docs"
 SNIPPETS = DOCS / "snippets"
 SRC = Path(rvq.__file__).resolve().parents[1]  # the rvq these tests import, not another checkout's
 SCRIPT = Path(sys.executable).parent / "rvq"
-GUIDE = ["index.md", "getting-started.md", "reference/api.md", "reference/cli.md", "reference/config.md",
-         "reference/run-folder.md"]
+# the explanation and results pages, in the guide as they were written before it; every other page is the guide's
+AS_WRITTEN = {"architecture.md", "baselines.md", "gym.md", "performance.md", "reproduction.md"}
+GUIDE = sorted(str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md") if str(p.relative_to(DOCS)) not in AS_WRITTEN)
 FENCE = re.compile(r'^```(\w+)(?: title="([^"]*)")?\n(.*?)^```$', re.M | re.S)
 INCLUDE = re.compile(r'^--8<-- "([^"]+)"$', re.M)
 # lines of a page's shell blocks that set the machine up rather than use rvq: `make demo` is the
@@ -35,9 +36,15 @@ TINY = {"--seeds": "1", "--episodes": "2"}
 
 def blocks(page: str) -> list[tuple[str, str, str]]:
     """(language, title, text) of each fenced block of ``page``, its included files filled in."""
-    text = (DOCS / page).read_text()
-    return [(lang, title or "", INCLUDE.sub(lambda m: (SNIPPETS / m.group(1)).read_text().rstrip("\n"), body.rstrip("\n")))
-            for lang, title, body in FENCE.findall(text)]
+    def included(match: re.Match) -> str:
+        return snippet(match.group(1))
+
+    return [(lang, title or "", INCLUDE.sub(included, body.rstrip("\n")))
+            for lang, title, body in FENCE.findall((DOCS / page).read_text())]
+
+
+def snippet(name: str) -> str:
+    return (SNIPPETS / name).read_text().rstrip("\n")
 
 
 def environ() -> dict[str, str]:
@@ -88,7 +95,7 @@ def test_the_getting_started_page_has_its_blocks_and_included_files():
     found = blocks("getting-started.md")
     titles = [title for lang, title, _ in found if lang == "python"]
     assert titles == ["", "corridor.py", ""]
-    assert [body for _, title, body in found if title == "corridor.py"] == [(SNIPPETS / "corridor.py").read_text().rstrip("\n")]
+    assert [body for _, title, body in found if title == "corridor.py"] == [snippet("corridor.py")]
     assert sum(1 for lang, title, _ in found if (lang, title) == ("text", "It prints")) == 2
 
 
