@@ -13,9 +13,10 @@ import contextlib
 import io
 import os
 import re
+import textwrap
 
 MARKER = re.compile(r"^<!-- rvq:([a-z-]+) -->$", re.M)
-HELP_WIDTH = "80"  # argparse wraps help to the terminal's width: fixed, so the page builds the same anywhere
+HELP_WIDTH = "80"  # argparse wraps help to the terminal's width: fixed, so the page is the same from any terminal
 
 
 def config_show() -> str:
@@ -23,8 +24,17 @@ def config_show() -> str:
 
     blocks = []
     for task in show.TASKS:
-        blocks.append(f"## `rvq config show {task}`\n\n```text\n" + "\n".join(show.lines(task)) + "\n```\n")
+        text = "\n".join(wrapped(line) for line in show.lines(task))
+        blocks.append(f"## `rvq config show {task}`\n\n```text\n{text}\n```\n")
     return "\n".join(blocks)
+
+
+def wrapped(line: str) -> str:
+    # a key's docstring prints as one line, indented: wrapped here to the page's width, as a terminal would
+    if not line.startswith("    "):
+        return line
+    return textwrap.fill(line.strip(), int(HELP_WIDTH), initial_indent="    ", subsequent_indent="    ",
+                         break_long_words=False, break_on_hyphens=False)
 
 
 def subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

@@ -22,9 +22,15 @@ def generated():
 def test_the_config_page_is_every_task_as_config_show_prints_it(generated):
     page = generated.markdown_for("# Keys\n\n<!-- rvq:config-show -->\n", "reference/config.md")
     assert "<!--" not in page and page.startswith("# Keys\n\n## `rvq config show navigation`\n")
-    for task in config_show.TASKS:
-        block = f"## `rvq config show {task}`\n\n```text\n" + "\n".join(config_show.lines(task)) + "\n```\n"
-        assert block in page
+    sections = page.split("## `rvq config show ")[1:]
+    assert [s.split("`")[0] for s in sections] == list(config_show.TASKS)
+    for task, section in zip(config_show.TASKS, sections):
+        block = section.split("```text\n")[1].split("\n```")[0]
+        assert max((len(line) for line in block.splitlines() if line.startswith("    ")), default=0) <= 80
+        # the same words as the command prints, a docstring wrapped to the page's width
+        assert block.split() == "\n".join(config_show.lines(task)).split()
+        keys = [line for line in config_show.lines(task) if not line.startswith("    ")]
+        assert [line for line in block.splitlines() if not line.startswith("    ")] == keys
     assert "rvq.alpha = " in page and "sac.learning_rate" in page
 
 
