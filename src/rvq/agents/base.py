@@ -20,6 +20,7 @@ from gymnasium import spaces
 
 from rvq import fast
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
+from rvq.agents.background_compile import bound_steps
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig, check_obs_bounds, check_table_size
@@ -29,8 +30,7 @@ from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
 from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.agents.steps import CONSTRUCTION_FIELDS, note_first_compile, readable_entries, step_params, update_error
-from rvq.units.batch import streams
+from rvq.agents.steps import CONSTRUCTION_FIELDS, readable_entries, step_params, update_error
 from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, observations, workspace
 from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
@@ -85,6 +85,11 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
     ``engine``: ``auto`` runs act, greedy and update as compiled code over the agent's own
     arrays when numba is importable (``rvq[fast]``), ``fast`` insists on it, and
     ``reference`` runs the same rules interpreted. Both give the same numbers to the bit.
+    Where numba's cache lacks the compiled steps, ``auto`` does not wait for them: the agent
+    runs the readable steps while one background process compiles them, and switches to them,
+    loaded from the cache, once they are ready (``compiling`` says whether it still waits;
+    rvq.agents.background_compile, whose ``RVQ_BACKGROUND_COMPILE=0`` compiles at the first
+    step instead, as ``fast`` always does).
     """
 
     kind: ClassVar[str] = "q"
@@ -100,6 +105,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         if not isinstance(config, self.config_class):
             raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
         self.engine = fast.resolve_engine(engine)
+        self._compile_aside = engine == "auto"  # cold cache: readable steps while a process compiles the others
         self._config = config  # the setter below needs the tables; _init_units needs the config
         self.observation_space = box_space(observation_space, "observation")
         self.action_space = box_space(action_space, "action")
@@ -159,6 +165,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state.setdefault("_broken", None)  # pickled before overflows were remembered
+        state.setdefault("_compile_aside", False)  # pickled before: the engine it was built on is not known
         self.__dict__.update(upgraded_batch_state(upgraded_tables(state, TABLE_NAMES)))
 
     def _init_units(self) -> None:
@@ -222,15 +229,18 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
     def _steps(self) -> types.SimpleNamespace:
         """The single-observation steps bound to the agent's state (rvq.fast.agent.entries' interface)."""
         if self._single is None:
-            if self.engine == "reference":
-                self._single = readable_entries(self._state)
-            else:
-                k = fast.kernels()
-                note_first_compile(k, batch=False)
-                fc = self.fcmac
-                self._single = k.entries(k.new_state(self._state, streams(0, fc.n_dims, self.commands.dims,
-                                                                          fc.n_active, self.commands.n)))
+            self._single = bound_steps(self, None, self._unbind_single)
         return self._single
+
+    def _unbind_single(self) -> None:
+        self._single = None  # the next step binds them anew: compiled, once a background compile is done
+
+    @property
+    def compiling(self) -> bool:
+        """Whether some of the agent's steps run readable while their compiled twins build in a background
+        process (``engine="auto"`` on a cold cache: rvq.agents.background_compile); False once it runs them."""
+        return any(getattr(s, "compile", None) is not None and s.compile.state == "running"
+                   for s in (self._single, *self._batches.values()))
 
     def _observation(self, obs: Any, what: str) -> np.ndarray:
         """``obs`` as float64: one observation (d,), or a batch (N, d) of one per stream."""

@@ -3,7 +3,8 @@
 :class:`BatchedSteps` is the part of rvq.agents.base.CommandAgent that takes a batch (a vector
 environment's observations, shape (N, d)): the streams (rvq.units.batch.Streams) of each batch
 size, the batch steps bound to them, compiled (rvq.fast.agent.batch_entries) or readable
-(rvq.agents.steps.readable_batch_entries), and the checks of a batch's inputs. It reads the
+(rvq.agents.steps.readable_batch_entries; on ``auto``, while rvq.agents.background_compile
+compiles the others), and the checks of a batch's inputs. It reads the
 agent's ``fcmac``, ``commands``, ``engine``, ``kind``, its rules' state ``_state`` and its
 ``_refuse``, which CommandAgent has.
 """
@@ -15,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from rvq import fast
+from rvq.agents.background_compile import bound_steps
 from rvq.agents.inputs import F32, F64, batch_input, bool_flags, reset_mask
-from rvq.agents.steps import note_first_compile, readable_batch_entries, update_error
+from rvq.agents.steps import update_error
 from rvq.errors import ConfigError
 from rvq.units.batch import Streams, streams
 
@@ -66,12 +67,7 @@ class BatchedSteps:
                 fc = self.fcmac
                 st = self._streams[n] = streams(n, fc.n_dims, self.commands.dims, fc.n_active, self.commands.n,
                                                     len(self._ws.traces) - 1)
-            if self.engine == "reference":
-                b = readable_batch_entries(self._state, st)
-            else:
-                k = fast.kernels()
-                note_first_compile(k, batch=True)
-                b = k.batch_entries(k.new_state(self._state, st))
+            b = bound_steps(self, st, self._unbind_batches)
             # what a batch of n must look like to go straight to the steps, and the default ``learn``
             b.streams, b.obs_shape, b.action_shape = st, (n, self.fcmac.n_dims), (n, self.commands.dims)
             b.every_stream = np.ones(n, dtype=np.bool_)

@@ -9,7 +9,6 @@ config by field name. :func:`readable_entries` and :func:`readable_batch_entries
 from __future__ import annotations
 
 import functools
-import sys
 import types
 import typing
 from typing import Any, Literal
@@ -19,16 +18,6 @@ import numpy as np
 from rvq.errors import ConfigError, NumericError, RvqError
 from rvq.units import batch, learner, single
 from rvq.units.learner import AgentParams
-
-
-def note_first_compile(k: Any, *, batch: bool) -> None:
-    """Say so, once, before the first step on a machine waits for numba to compile the agent's (batch) steps."""
-    from rvq.fast.cache import is_compiled  # rvq.fast.kernels() imported numba already
-
-    kernels = (k.agent_act_batch, k.agent_update_batch) if batch else (k.agent_act, k.agent_update)
-    if not all(is_compiled(kernel) for kernel in (k.agent_state, *kernels)):
-        print(f"rvq: compiling the agent's {'batch ' if batch else ''}steps for this machine (a minute or two, "
-              "once; 'rvq compile' does it ahead)", file=sys.stderr, flush=True)
 
 
 def readable_entries(state: single.AgentState) -> types.SimpleNamespace:

@@ -24,6 +24,8 @@ import numpy as np
 
 from rvq import fast
 from rvq.agents import RVQConfig, make_agent
+from rvq.agents.background_compile import STEP_KERNELS
+from rvq.agents.compile_steps import compile_steps
 from rvq.engine import fast_runs
 from rvq.engine.pool import (available_cores, exit_with_parent, interrupts_not_inherited, stop_workers,
                              terminations_interrupt)
@@ -33,8 +35,8 @@ from rvq.envs.navigation import NavigationEnv
 KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
     "bar": ("team_state", "learn_trial", "eval_trial"),
-    "agent": ("agent_state", "agent_act", "agent_update", "agent_reset"),
-    "batch": ("agent_act_batch", "agent_update_batch", "agent_reset_batch"),
+    "agent": STEP_KERNELS["agent"],
+    "batch": STEP_KERNELS["batch"],
     "vector": ("navigation_steps", "bar_joint_steps"),
 }
 """Each task's entry kernels: compiling these compiles everything they call."""
@@ -93,10 +95,8 @@ def compile_task(task: str) -> float:
         _smallest_navigation_run()
     elif task == "bar":
         _smallest_bar_run()
-    elif task == "agent":
-        _smallest_agent_steps()
-    elif task == "batch":
-        _smallest_batch_steps()
+    elif task in STEP_KERNELS:
+        compile_steps(task)
     elif task == "vector":
         _smallest_vector_steps()
     else:
@@ -134,30 +134,6 @@ def _smallest_navigation_run() -> None:
     eval_env.reset(seed=1)
     fast_runs.run_navigation(agent, env, eval_env, np.random.default_rng(2), episodes=1, max_steps=2,
                              q_first_episodes=0, checkpoints=[1], eval_epsilon=0.05, eval_epsilon_episodes=1)
-
-
-def _smallest_agent_steps() -> None:
-    """The compiled agent's steps (rvq.fast.agent): one kernel serves every agent kind and space."""
-    env = NavigationEnv()
-    agent = make_agent("rvq", env.observation_space, env.action_space, NAVIGATION_AGENT, seed=0, engine="fast")
-    obs, _ = env.reset(seed=0)
-    action = agent.act(obs)
-    next_obs, reward, terminated, truncated, _ = env.step(action)
-    agent.update(obs, action, reward, next_obs, terminated, truncated)
-    agent.greedy(next_obs)
-    agent.reset()
-
-
-def _smallest_batch_steps() -> None:
-    """The compiled agent's steps on a batch of observations (rvq.units.batch), compiled apart from the single ones."""
-    env = NavigationEnv()
-    agent = make_agent("rvq", env.observation_space, env.action_space, NAVIGATION_AGENT, seed=0, engine="fast")
-    obs, _ = env.reset(seed=0)
-    batch = np.stack([obs, obs])
-    actions = agent.act(batch)
-    agent.update(batch, actions, np.zeros(2), batch, np.zeros(2, dtype=bool), np.zeros(2, dtype=bool))
-    agent.greedy(batch)
-    agent.reset(np.ones(2, dtype=bool))
 
 
 def _smallest_vector_steps() -> None:
