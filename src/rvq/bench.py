@@ -7,7 +7,9 @@ Rows, for each task:
 
 - ``user loop``: what a user writes: ``gymnasium.make("rvq/Navigation-v0")`` (or the bar's
   PettingZoo ``parallel_env()``) with ``agent.act`` / ``agent.update`` called from Python
-  every step (rvq agents as ``make_agent`` gives them: compiled steps when numba is importable);
+  every step (rvq agents as ``make_agent`` gives them: compiled steps when numba is importable,
+  compiled before the timing, so that no row times the readable steps an agent runs while a
+  background process compiles, rvq.agents.background_compile);
 - ``reference``: the experiment's own ``train_seed`` on one core;
 - ``fast``: the compiled engine, on one thread (seeds one after another) and on one
   thread per core;
@@ -60,6 +62,7 @@ from rvq.agents import make_agent
 from rvq.engine import bar, navigation
 from rvq.engine.pool import available_cores
 from rvq.engine.runs import train_bar_seeds, train_navigation_seeds
+from rvq.engine.warmup import ensure_compiled
 from rvq.envs import bar_carry_v0
 from rvq.envs.bar_carry import MASTER, SLAVE
 from rvq.experiments.bar import BarConfig
@@ -103,13 +106,20 @@ class Timer:
 
 # --- navigation ----------------------------------------------------------------------------
 
+def steps_compiled(task: str) -> None:
+    """Compile (or find cached) the agent's steps of ``task`` (rvq.engine.warmup's ``agent`` or ``batch``)."""
+    if fast.available():
+        ensure_compiled((task,), now=True)
+
+
 def navigation_user_loop(steps: int) -> tuple[int, Timer]:
     import gymnasium
 
+    steps_compiled("agent")
     env = gymnasium.make("rvq/Navigation-v0")
     agent = make_agent("rvq", env.observation_space, env.action_space, seed=0)
     obs, _ = env.reset(seed=0)
-    agent.greedy(obs)  # loads (or compiles) the agent's steps, untimed
+    agent.greedy(obs)  # loads the agent's steps, untimed
     with Timer() as timer:
         for _ in range(steps):
             action = agent.act(obs)
@@ -154,6 +164,7 @@ def train_100_seeds(agent: str, seeds: int) -> dict:
 
 def bar_user_loop(steps: int) -> tuple[int, Timer]:
     """Two rvq agents on ``bar_carry_v0.parallel_env(...)``; ``steps`` environment steps."""
+    steps_compiled("agent")
     cfg = BarConfig()
     env = bar_carry_v0.parallel_env(**dataclasses.asdict(cfg.env))  # the experiment's env: the paper's slave state
     master, slave = (make_agent(cfg.agent, env.observation_space(name), env.action_space(name), agents.for_kind(cfg.agent),
@@ -161,7 +172,7 @@ def bar_user_loop(steps: int) -> tuple[int, Timer]:
     team = ((MASTER, master), (SLAVE, slave))
     obs, _ = env.reset(seed=0)
     for name, agent in team:
-        agent.greedy(obs[name])  # loads (or compiles) the agent's steps, untimed
+        agent.greedy(obs[name])  # loads the agent's steps, untimed
     with Timer() as timer:
         for _ in range(steps):
             actions = {name: agent.act(obs[name]) for name, agent in team}
@@ -217,6 +228,7 @@ def vector_agent_start(num_envs: int):
     (one untimed update): ``(env, agent, obs, learn)``, ready for the loop of :func:`navigation_vector_agent`."""
     import gymnasium
 
+    steps_compiled("batch")
     # without infos, which an agent does not read (rvq.vector.navigation.NavigationVectorEnv)
     env = gymnasium.make_vec("rvq/Navigation-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
                              infos=False)
