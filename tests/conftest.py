@@ -13,11 +13,16 @@ numbers chosen so the expected figures are known by hand:
 
 import json
 import math
+import os
 
 import pytest
 
 from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig
 from rvq.config import dumps_toml, to_dict
+
+# the suite compiles in its own processes, as engine fast does, and leaves no compiling process behind
+# (tests/agents/test_background_compile.py turns the background compile on, its process stubbed)
+os.environ.setdefault("RVQ_BACKGROUND_COMPILE", "0")
 
 CHECKPOINTS = [1000, 2000, 3000]
 SUCCESS = {0: [False, True, True], 1: [False, False, True]}
