@@ -13,7 +13,8 @@ One compile per task runs on the machine at a time: its process holds an exclusi
 on ``compiling-TASK.lock`` in the cache directory, which the operating system releases when
 the process ends, however it ends, so a compile that died blocks no later one. An agent
 that finds the lock taken waits for that compile rather than starting its own; if it ends
-without the steps, the agent starts one itself, once. The process reads nothing from its
+without the steps, the agent starts one itself, once; when that one fails too, the agents of
+this process keep their readable steps and say so. The process reads nothing from its
 parent and writes to ``compiling-TASK.log`` beside the lock, never to the parent's stdout or
 stderr, so a CI step waiting for those to close does not wait for it. When the parent exits
 first, the process finishes its compile (ending itself after
@@ -22,6 +23,7 @@ steps at once; it is in the parent's process group, so Ctrl-C in a terminal ends
 
 ``RVQ_BACKGROUND_COMPILE=0`` turns this off: ``auto`` then compiles in the process at the
 first step, as ``engine="fast"`` always does. So does a system without ``fcntl`` (Windows).
+Under ``NUMBA_DISABLE_JIT``, ``auto`` is the reference engine and nothing compiles.
 """
 
 from __future__ import annotations
