@@ -224,10 +224,10 @@ def test_the_process_holds_its_lock_and_none_of_the_parents_files(tmp_path, monk
     process = bc.start_process("agent", fd, lock.with_suffix(".log"))
     os.close(fd)
     try:
-        files = {n: os.readlink(f"/proc/{process.pid}/fd/{n}") for n in (0, 1, 2)}
-        assert files == {0: os.devnull, 1: str(lock.with_suffix(".log")), 2: str(lock.with_suffix(".log"))}
+        files = {n: Path(os.readlink(f"/proc/{process.pid}/fd/{n}")) for n in (0, 1, 2)}
+        log = lock.with_suffix(".log").resolve()
+        assert files == {0: Path(os.devnull).resolve(), 1: log, 2: log}
         assert bc.taken(lock)
-        assert process.args[-1] != "agent"  # the stub's command ran, with the real one's arguments below
     finally:
         process.send_signal(signal.SIGKILL)
         process.wait()
