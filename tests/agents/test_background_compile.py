@@ -20,7 +20,7 @@ import pytest
 
 import rvq  # noqa: F401  (registers the environments)
 from rvq import fast
-from rvq.agents import RVQConfig, SRVQConfig, make_agent
+from rvq.agents import RVQConfig, SRVQConfig, load_agent, make_agent
 from rvq.agents import background_compile as bc
 from rvq.agents.compile_steps import smallest_agent
 from rvq.agents.inputs import F32
@@ -124,7 +124,7 @@ def test_an_agent_switches_to_its_compiled_steps_mid_episode_with_the_same_bits(
     assert "runs its readable steps while the agent's steps compile in a background process" in capsys.readouterr().err
 
 
-def test_a_batched_agent_pickled_while_it_waits_switches_with_the_same_bits(processes):
+def test_a_batched_agent_pickled_while_it_waits_switches_with_the_same_bits(processes, tmp_path):
     n, traces, agents = 4, [], []
     for engine in ("auto", "reference"):
         envs = gym.make_vec("rvq/Navigation-v0", num_envs=n, vectorization_mode="vector_entry_point",
@@ -136,6 +136,8 @@ def test_a_batched_agent_pickled_while_it_waits_switches_with_the_same_bits(proc
         for t in range(200):
             if engine == "auto" and t == 60:
                 assert agent.compiling
+                agent.save(tmp_path / "agent.npz")
+                assert_same_tables(load_agent(tmp_path / "agent.npz"), agent)
                 agent = pickle.loads(pickle.dumps(agent))  # the copy waits for the same compile
             if engine == "auto" and t == 130:
                 processes.end("batch")
