@@ -8,7 +8,6 @@ action and every table; batches run over the native vector environment with auto
 from __future__ import annotations
 
 import dataclasses
-import typing
 
 import gymnasium as gym
 import numpy as np
@@ -231,13 +230,11 @@ def test_every_config_field_reaches_the_rules_or_shapes_the_agent():
     for cls in AGENT_KINDS.values():
         config_fields |= {f.name for f in dataclasses.fields(cls.config_class)}
     assert config_fields - CONSTRUCTION_FIELDS == step_fields
-    # and a Literal field is the position of its value
+    # (tests/agents/test_options.py: each word of a Literal field reaches its rule as its declared number)
     env = gym.make("rvq/Navigation-v0")
     agent = make_agent("rvq", env.observation_space, env.action_space, RVQConfig(reinforcement="td", target="behaviour"))
     p = step_params(agent)
-    hints = typing.get_type_hints(RVQConfig)
-    assert p.reinforcement == typing.get_args(hints["reinforcement"]).index("td") == 1
-    assert p.target == 1 and p.kind == 2 and p.srrv_alpha == agent.config.srrv_alpha
+    assert p.kind == 2 and p.srrv_alpha == agent.config.srrv_alpha
 
 
 @pytest.mark.parametrize("engine", ["fast", "reference"])

@@ -9,6 +9,8 @@ from typing import Literal
 from rvq.agents.commands import check_counts
 from rvq.config import check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
+from rvq.units.learner import QUpdate
+from rvq.units.qlearning import Exploration, QFeatures, QStep, StuckTarget, Target
 
 
 MAX_GRID_CELLS = 1 << 20
@@ -69,27 +71,27 @@ class CommandAgentConfig:
     """Q-learning rate of eq. (20)."""
     gamma: float = 0.95
     """Discount of eq. (20)."""
-    exploration: Literal["epsilon", "boltzmann"] = "epsilon"
+    exploration: Exploration = "epsilon"
     """How the behaviour policy picks a command."""
     epsilon: float = 0.1
     """Exploration rate of the epsilon-greedy command choice."""
     temperature: float = 0.05
     """Temperature of the Boltzmann command choice."""
-    target: Literal["greedy", "behaviour"] = "greedy"
+    target: Target = "greedy"
     """V(X) of eqs. (20)-(21) under the greedy policy (Q-learning) or the behaviour policy."""
     q_init: float = 0.0
     """Initial Q-values."""
-    q_features: Literal["cell", "fcmac"] = "fcmac"
+    q_features: QFeatures = "fcmac"
     """``fcmac``: Q(x, a) = sum_i b_i Q_i(a) over the memberships; ``cell``: a table over the home cell, the
     paper's literal Q-table (it learns far more slowly on the robot tasks: docs/reproduction.md)."""
-    q_update: Literal["always", "moved"] = "always"
+    q_update: QUpdate = "always"
     """``moved``: skip the Q update when the observation did not change (the paper's remedy: update Q only when the move took effect)."""
     greedy_unstick: bool = False
     """An evaluation-time aid, off by default so that ``greedy()`` and ``predict(deterministic=True)`` are the
     policy as learned: when a greedy step left the observation unchanged (a deadlock against an obstacle),
     try the next-best command. The robot tasks report greedy success with it (``greedy_aided_*``) beside the
     plain figure (``greedy_*``), never instead of it; it changes no training step."""
-    q_step: Literal["lms", "normalised"] = "lms"
+    q_step: QStep = "lms"
     """How eq. (20)'s error is spread over the FCMAC memberships b_i: ``lms`` adds alpha * error * b_i to
     each active cell, so Q(x, a) itself moves by alpha * error * sum_i b_i^2, a fraction that shrinks with
     the number of active cells (1 / 2^n midway between centres in n dimensions, 1 / tilings more);
@@ -103,7 +105,7 @@ class CommandAgentConfig:
     sojourn: bool = False
     """The semi-Markov update (the paper's Section V, rvq.units.sojourn): Q learns once per stay in a cell
     with one command, toward the reward gathered there plus gamma^tau V(x'); ``q_update`` is then unused."""
-    stuck_target: Literal["bellman", "switch", "repeat"] = "bellman"
+    stuck_target: StuckTarget = "bellman"
     """How eq. (20) values the next state of a step that left the observation unchanged (a bump, a move
     the bar undid): ``bellman`` max Q(x, .) as any step (the paper); ``repeat`` reward / (1 - gamma),
     the value of repeating the command from that state for ever, as the greedy policy would; ``switch``

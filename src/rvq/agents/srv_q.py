@@ -7,8 +7,6 @@ the FCMAC memberships as its input vector, its mean being the offset inside the 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
-
 import numpy as np
 
 from rvq.agents.table_slot import Table
@@ -18,7 +16,7 @@ from rvq.config import check_reward_scale, check_finite, check_positive, check_u
 from rvq.errors import ConfigError
 from rvq.units import ml_variance
 from rvq.units.reinforcement import Reinforcement
-from rvq.units.srv import srv_inputs
+from rvq.units.srv import Critic, srv_inputs
 
 
 @dataclass(frozen=True)
@@ -40,7 +38,7 @@ class SRVQConfig(CommandAgentConfig):
     reward_scale: float = 1.0
     """The unit's reinforcement r_s is divided by this (1: the paper); ``rvq train gym:`` derives it from
     the task (docs/gym.md), since a unit's update is in reward units."""
-    critic: Literal["lms", "ml"] = "lms"
+    critic: Critic = "lms"
     """``lms``: r_hat by the delta rule of eq. (8); ``ml``: the maximum-likelihood unit of eqs. (9)-(15)."""
     ml_beta: float = 0.05
     """Learning rate of the ML critic's variance unit."""

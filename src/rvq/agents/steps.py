@@ -82,7 +82,7 @@ _KIND_CODES = {"q": learner.Q, "srv": learner.SRV, "rvq": learner.RVQ}
 def step_params(agent: Any) -> AgentParams:
     """AgentParams from the agent's structure and its config's fields of the same names.
 
-    A Literal field becomes the position of its value among the Literal's values; every
+    A Literal field becomes its value's number in rvq.units.learner.OPTION_CODES; every
     other config field that is not a construction field must be an AgentParams field
     (tests/agents check both, so a new option cannot be forgotten on the way to its rule).
     """
@@ -101,7 +101,7 @@ def step_params(agent: Any) -> AgentParams:
             continue
         value = getattr(cfg, name)
         if typing.get_origin(hints[name]) is Literal:
-            value = typing.get_args(hints[name]).index(value)
+            value = learner.OPTION_CODES[name][value]
         values[name] = type(defaults[name])(value)
     return AgentParams(**values)
 

@@ -19,7 +19,7 @@ rvq.fast.rules registers with numba.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -27,18 +27,26 @@ from rvq.features.fcmac import FcmacScratch, FcmacTables
 from rvq.rule import rule
 from rvq.units.commands import to_action
 from rvq.units.numerics import copy_into
-from rvq.units.qlearning import (BELLMAN, FCMAC, behaviour_command, greedy_command, interpolated_value,
+from rvq.units.qlearning import (BELLMAN, EXPLORATION_CODES, FCMAC, Q_FEATURES_CODES, Q_STEP_CODES,
+                                 STUCK_TARGET_CODES, TARGET_CODES, behaviour_command, greedy_command, interpolated_value,
                                  interpolated_values, learn_q, learn_q_stuck, q_row, q_row_after_learn_q)
-from rvq.units.reinforcement import ADVANTAGE, unit_reinforcement
+from rvq.units.reinforcement import ADVANTAGE, REINFORCEMENT_CODES, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
 from rvq.units.srrv import srrv_learn, srrv_sigma
-from rvq.units.srv import LMS, srv_inputs, srv_learn, srv_sigma, srv_unit_mean, srv_unit_r_hat
+from rvq.units.srv import CRITIC_CODES, LMS, srv_inputs, srv_learn, srv_sigma, srv_unit_mean, srv_unit_r_hat
 from rvq.units.traces import learn_q_traced, traces_buffer
 
 Q, SRV, RVQ = 0, 1, 2
 """AgentParams.kind: which unit refines the command."""
+QUpdate = Literal["always", "moved"]
 ALWAYS, MOVED = 0, 1
-"""AgentParams.q_update (CELL / FCMAC for q_features are rvq.units.qlearning's, LMS / ML for critic rvq.units.srv's)."""
+Q_UPDATE_CODES = {"always": ALWAYS, "moved": MOVED}
+"""AgentParams.q_update: learn Q on every step, or only on those that moved the observation."""
+
+OPTION_CODES = {"exploration": EXPLORATION_CODES, "target": TARGET_CODES, "q_features": Q_FEATURES_CODES,
+                "q_update": Q_UPDATE_CODES, "q_step": Q_STEP_CODES, "stuck_target": STUCK_TARGET_CODES,
+                "critic": CRITIC_CODES, "reinforcement": REINFORCEMENT_CODES}
+"""The AgentParams fields that a config names by word, each with the number its word becomes."""
 
 
 class AgentParams(NamedTuple):

@@ -10,6 +10,8 @@ functions (rvq.fast.rules).
 
 from __future__ import annotations
 
+from typing import Literal
+
 import math
 
 import numpy as np
@@ -18,13 +20,27 @@ from rvq.rule import rule
 from rvq.units.numerics import (copy_into, draw_index, largest, pairwise_sum, pairwise_sum4, weighted_column_gathered,
                                 weighted_rows_gathered, weighted_sum_gathered)
 
-# p.exploration, p.target and p.q_features: the positions of the config's Literal values
+# Each option a config names by word (CommandAgentConfig's field of the same name) and a step reads as
+# the number its code table gives, declared together so that the two cannot drift apart.
+Exploration = Literal["epsilon", "boltzmann"]
 EPSILON, BOLTZMANN = 0, 1
+EXPLORATION_CODES = {"epsilon": EPSILON, "boltzmann": BOLTZMANN}
+"""p.exploration: how the behaviour policy picks a command."""
+Target = Literal["greedy", "behaviour"]
 GREEDY_TARGET, BEHAVIOUR_TARGET = 0, 1
+TARGET_CODES = {"greedy": GREEDY_TARGET, "behaviour": BEHAVIOUR_TARGET}
+"""p.target: V(X) of eqs. (20)-(21) under the greedy or the behaviour policy."""
+QFeatures = Literal["cell", "fcmac"]
 CELL, FCMAC = 0, 1
+Q_FEATURES_CODES = {"cell": CELL, "fcmac": FCMAC}
+"""p.q_features: Q over the home cell or over the memberships."""
+QStep = Literal["lms", "normalised"]
 LMS_STEP, NORMALISED_STEP = 0, 1
-"""p.q_step: the positions of CommandAgentConfig.q_step's values."""
+Q_STEP_CODES = {"lms": LMS_STEP, "normalised": NORMALISED_STEP}
+"""p.q_step: how eq. (20)'s error is spread over the memberships."""
+StuckTarget = Literal["bellman", "switch", "repeat"]
 BELLMAN, SWITCH, REPEAT = 0, 1, 2
+STUCK_TARGET_CODES = {"bellman": BELLMAN, "switch": SWITCH, "repeat": REPEAT}
 """p.stuck_target: how eq. (20) values the next state of a step that left the observation unchanged."""
 
 

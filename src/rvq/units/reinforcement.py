@@ -16,7 +16,8 @@ from rvq.rule import rule
 
 Reinforcement = Literal["paper", "td", "advantage"]
 PAPER, TD, ADVANTAGE = 0, 1, 2
-"""The kinds as numbers, their positions in :data:`Reinforcement`."""
+REINFORCEMENT_CODES = {"paper": PAPER, "td": TD, "advantage": ADVANTAGE}
+"""p.reinforcement: the kinds as the steps read them."""
 
 
 @rule

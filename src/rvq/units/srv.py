@@ -7,6 +7,8 @@ unit, ``x = [1.0]``); weights are the matching gathered entries of a table.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
 from rvq.rule import rule
@@ -14,7 +16,9 @@ from rvq.units.ml_evaluation import ml_steps
 from rvq.units.numerics import copy_into, weighted_rows_gathered, weighted_sum_gathered
 from rvq.units.qlearning import CELL
 
+Critic = Literal["lms", "ml"]
 LMS, ML = 0, 1
+CRITIC_CODES = {"lms": LMS, "ml": ML}
 """p.critic: the SRV-Q agent's predicted reinforcement, by the delta rule or the ML unit."""
 
 
