@@ -1,4 +1,5 @@
-"""Shared test helpers: an ``rvq baseline`` output folder written by hand, without torch.
+"""Shared test helpers: an ``rvq baseline`` output folder written by hand, without torch, and a check
+that no test leaves Ctrl-C ignored or blocked in the test process (:func:`ctrl_c_left_as_found`).
 
 The default suite runs where Stable-Baselines3 is not installed, yet ``rvq plot`` and
 ``rvq reproduce --baselines`` must read baseline folders; this one has the files and keys
@@ -14,6 +15,7 @@ numbers chosen so the expected figures are known by hand:
 import json
 import math
 import os
+import signal
 
 import pytest
 
@@ -106,3 +108,27 @@ def write_fake_baseline(folder, task="navigation", algo="sac", env=None):
 @pytest.fixture
 def fake_baseline():
     return write_fake_baseline
+
+
+def ctrl_c_state():
+    """SIGINT's handler in this process, and whether this thread blocks it."""
+    return signal.getsignal(signal.SIGINT), signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set())
+
+
+CTRL_C_AT_START = ctrl_c_state()
+"""As the test process began: a shell's background job starts with SIGINT ignored, and that is not a test's doing."""
+
+
+@pytest.fixture(autouse=True)
+def ctrl_c_left_as_found():
+    """Fails a test that leaves SIGINT ignored, handled otherwise or blocked in this process: every process
+    a later test starts inherits an ignored or blocked SIGINT across exec, and is deaf to Ctrl-C."""
+    yield
+    left = ctrl_c_state()
+    if left == CTRL_C_AT_START:
+        return
+    handler, blocked = CTRL_C_AT_START
+    signal.signal(signal.SIGINT, handler)  # so that the tests after it start as the first one did
+    signal.pthread_sigmask(signal.SIG_BLOCK if blocked else signal.SIG_UNBLOCK, {signal.SIGINT})
+    pytest.fail(f"the test left SIGINT's handler {left[0]!r} (blocked: {left[1]}); it began as {handler!r} "
+                f"(blocked: {blocked})")
