@@ -316,12 +316,11 @@ PATH_FUNCTION_CASES = {
     "disk-full-transfer": full_disk(lambda ws, tmp: transfer(ws.folder("bar_rvq"), "--out", tmp / "X"), "X", 256),
     "disk-full-sweep": full_disk(lambda ws, tmp: ["sweep", write(tmp, "s.toml", SPEC), "--out", tmp / "X",
                                                   "--backend", "serial", "--no-progress"], "X", 256),
-    # derive=[]: the derived defaults' note would be a second line on stderr, before the run even starts
     "disk-full-gym": full_disk(lambda ws, tmp: ["train", "gym:Pendulum-v1", "--seeds", "1", "--set", "steps=400",
-                                                "--set", "derive=[]", "--engine", "reference", "--workers", "1",
+                                                "--engine", "reference", "--workers", "1",
                                                 "--no-progress", "--out", tmp / "X"], "X"),
     "disk-full-suite": full_disk(lambda ws, tmp: ["suite", "--quick", "--seeds", "1", "--agents", "q", "--workers", "1",
-                                                  "--set", "derive=[]", "--no-progress", "--out", tmp / "X"], "X"),
+                                                  "--no-progress", "--out", tmp / "X"], "X"),
     "disk-full-reproduce": full_disk(lambda ws, tmp: ["reproduce", "--quick", "--workers", "1", "--engine", "reference",
                                                       "--no-progress", "--out", tmp / "X"], "X"),
     "disk-full-watch": full_disk(lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--gif", tmp / "w.gif"], "w.gif"),
@@ -352,8 +351,8 @@ PATH_FUNCTION_CASES = {
         signal.SIGTERM, lambda ws: ["train", "bar", "--trials", "400", "--seeds", "2", "--set", "env.max_cycles=200",
                                     "--engine", "reference", "--workers", "2", "--no-progress"]),
     "kill-term-gym-pool": killed_pool_leaves_no_child(
-        signal.SIGTERM, lambda ws: ["train", "gym:Pendulum-v1", "--seeds", "2", "--set", "steps=1000000", "--set",
-                                    "derive=[]", "--engine", "reference", "--workers", "2", "--no-progress"]),
+        signal.SIGTERM, lambda ws: ["train", "gym:Pendulum-v1", "--seeds", "2", "--set", "steps=1000000",
+                                    "--engine", "reference", "--workers", "2", "--no-progress"]),
     "kill-term-transfer-pool": killed_pool_leaves_no_child(
         signal.SIGTERM, lambda ws: ["transfer", ws.folder("bar_rvq"), "--trials", "2000", "--engine", "reference",
                                     "--workers", "2", "--no-progress"]),

@@ -209,7 +209,9 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
         progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Every seed on ``workers`` processes; ``engine`` is the agents' (their steps compiled unless ``reference``).
 
-    The derived defaults are resolved first and printed; the summary's ``success_rule`` says
+    The derived defaults are resolved first; they are printed once the run has begun (its output
+    folder taken), before the progress bar, or without one after the run is written, so a run
+    refused or failed prints its error alone. The summary's ``success_rule`` says
     how success was judged (None: the task defines none, and only returns are reported).
     The loop is Python on either engine, so the bar counts episodes and ``stream_metrics`` writes
     each checkpoint as it is evaluated (rvq.engine.monitor.live_streams) into ``OUT.live`` beside
@@ -218,10 +220,11 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
     started = time.perf_counter()
     cfg.check_env()
     cfg, notes = resolve(cfg)
-    if notes:
-        print(f"{cfg.env_id} {cfg.agent}: derived " + "; ".join(notes), file=sys.stderr)
+    derived = f"{cfg.env_id} {cfg.agent}: derived " + "; ".join(notes) if notes else None
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
     with output_folder(out, overwrite) as stage:  # written whole or not at all (rvq.engine.folders)
+        if derived and progress:
+            print(derived, file=sys.stderr)
         agent_dir = stage / "agents" if stage is not None else None
         seeds = list(range(cfg.seeds))
         streams = live_streams(stage, note=to_stderr) if stream_metrics else []
@@ -243,6 +246,8 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
         if stage is not None:
             write_outputs(stage, cfg, runs, summary)
             write_timing(stage, time.perf_counter() - started, workers, engine)
+    if derived and not progress:
+        print(derived, file=sys.stderr)
     return summary
 
 
