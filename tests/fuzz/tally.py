@@ -24,6 +24,7 @@ from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
 from fuzz_paths import PATH_CASES, PATH_FUNCTION_CASES  # noqa: E402
+from fuzz_signals import SIGNAL_CASES  # noqa: E402
 
 
 def all_cases():
@@ -31,7 +32,8 @@ def all_cases():
     for module, cases in (("fuzz_cases", CLI_CASES), ("fuzz_paths", PATH_CASES)):
         for name, argv, needle in cases:
             yield module, name, lambda ws, tmp, argv=argv, needle=needle: refuse(argv(ws, tmp), tmp, needle)
-    for module, cases in (("fuzz_folders", FUNCTION_CASES), ("fuzz_paths", PATH_FUNCTION_CASES)):
+    for module, cases in (("fuzz_folders", FUNCTION_CASES), ("fuzz_paths", PATH_FUNCTION_CASES),
+                          ("fuzz_signals", SIGNAL_CASES)):
         for name, fn in cases.items():
             yield module, name, lambda ws, tmp, fn=fn: Verdict(fn(ws, tmp))
     for name, argv, needle in BOUNDS_CLI_CASES:

@@ -18,6 +18,7 @@ from fuzz_cases import CLI_CASES  # noqa: E402
 from fuzz_folders import FUNCTION_CASES  # noqa: E402
 from fuzz_harness import Workspace  # noqa: E402
 from fuzz_paths import PATH_CASES, PATH_FUNCTION_CASES  # noqa: E402
+from fuzz_signals import SIGNAL_CASES  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +27,7 @@ def ws(tmp_path_factory):
 
 
 REFUSALS = [*CLI_CASES, *PATH_CASES]
-CASES = {**FUNCTION_CASES, **PATH_FUNCTION_CASES}
+CASES = {**FUNCTION_CASES, **PATH_FUNCTION_CASES, **SIGNAL_CASES}
 
 
 @pytest.mark.parametrize(("argv", "needle"), [c[1:] for c in REFUSALS], ids=[c[0] for c in REFUSALS])

@@ -12,8 +12,10 @@ never two runs mixed nor half of one:
   at once. It refuses a folder that already holds a run unless ``overwrite``.
 - The run is written into a sibling ``.NAME.tmp-PID``; only when all of it is written does
   the sibling take the folder's name. With ``overwrite``, the previous run stays readable
-  until then and is removed after. A killed run leaves only its sibling, which the next
-  run into that folder removes (under the lock, so never another live run's).
+  until then and is removed after. A run stopped by Ctrl-C, SIGTERM or SIGHUP removes its
+  sibling before it ends, a second signal meanwhile notwithstanding (rvq.engine.signals);
+  one killed by SIGKILL leaves only its sibling, which the next run into that folder
+  removes (under the lock, so never another live run's).
 - What a run streams while it trains (``--stream-metrics``) cannot be in that hidden sibling,
   which vanishes: it goes to ``NAME.live/`` beside the folder (:func:`live_folder`). When the
   run is complete its files move into the folder and ``NAME.live`` becomes a link to it, so
@@ -29,6 +31,7 @@ import os
 import shutil
 from pathlib import Path
 
+from rvq.engine.signals import signals_held, terminations_interrupt
 from rvq.errors import ConfigError, os_failure, reporting
 from rvq.files import FILE_MODE
 
@@ -232,6 +235,17 @@ class OutputFolder:
         self.stage = self.parent / f".{self.name}.tmp-{os.getpid()}"
 
     def __enter__(self) -> Path:
+        # until the folder is committed or removed, kill PID and a closed terminal stop the run as Ctrl-C
+        # does, so that its cleanup runs and no hidden sibling is left for the next run to remove
+        self.stops = terminations_interrupt()
+        self.stops.__enter__()
+        try:
+            return self._begin()
+        except BaseException:
+            self.stops.__exit__(None, None, None)
+            raise
+
+    def _begin(self) -> Path:
         self.made = missing_folders(self.parent)
         try:
             with reporting("make the folder for", self.path):
@@ -240,32 +254,39 @@ class OutputFolder:
             with reporting("lock", self.path):
                 self.lock.__enter__()
         except BaseException:
-            remove_empty(self.made)
+            with signals_held():
+                remove_empty(self.made)
             raise
         try:
             self._check_previous()
             with reporting("make the folder for", self.path):
                 self._remove_stale()
                 os.mkdir(self.stage)
+            return self.stage
         except BaseException:
-            self.lock.__exit__(None, None, None)
-            remove_empty(self.made)
+            with signals_held():
+                shutil.rmtree(self.stage, ignore_errors=True)
+                self.lock.__exit__(None, None, None)
+                remove_empty(self.made)
             raise
-        return self.stage
 
     def __exit__(self, exc_type, exc, tb) -> None:
         committed = False
         try:
-            if exc_type is None:
-                with reporting("move the finished run into", self.path):
-                    self._commit()
-                committed = True
+            with signals_held():  # a second signal must not cut the commit or the removal short
+                try:
+                    if exc_type is None:
+                        with reporting("move the finished run into", self.path):
+                            self._commit()
+                        committed = True
+                finally:
+                    if not committed:
+                        shutil.rmtree(self.stage, ignore_errors=True)
+                    self.lock.__exit__(None, None, None)
+                    if not committed:
+                        remove_empty(self.made)
         finally:
-            if not committed:
-                shutil.rmtree(self.stage, ignore_errors=True)
-            self.lock.__exit__(None, None, None)
-            if not committed:
-                remove_empty(self.made)
+            self.stops.__exit__(None, None, None)
         if isinstance(exc, OSError):
             raise os_failure(exc, "write the run into", self.path) from None
 

@@ -4,7 +4,7 @@ Seeds are independent: each is a pure function of (config, seed index), so the r
 do not depend on how many processes ran them or in which order they finished.
 
 A run on processes stops whole: SIGTERM and SIGHUP are taken as SIGINT while it runs
-(:func:`terminations_interrupt`), an interrupt or a failed seed terminates the workers instead
+(rvq.engine.signals), an interrupt or a failed seed terminates the workers instead
 of waiting for their seeds (:func:`stop_workers`), workers leave a terminal's Ctrl-C to the
 parent (:func:`interrupts_not_inherited`), and a worker whose parent died, even by SIGKILL,
 exits (:func:`exit_with_parent`). No worker outlives the run, and none holds the
@@ -24,6 +24,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
 from rvq.engine.monitor import RunMonitor, drain, install, sink_to
+from rvq.engine.signals import signals_held, terminations_interrupt
 
 T = TypeVar("T")
 
@@ -33,32 +34,6 @@ def available_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
-
-
-TERMINATIONS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
-"""The signals that end a run the way Ctrl-C does: ``kill PID`` and a closed terminal."""
-
-
-@contextlib.contextmanager
-def terminations_interrupt() -> Iterator[None]:
-    """SIGTERM and SIGHUP raise KeyboardInterrupt while the block runs, so its cleanup stops its workers.
-
-    Their default ends the process at once, and its workers with no one to stop them. Off the
-    main thread, where no handler can be set, the block runs as it is.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    saved = {sig: signal.signal(sig, interrupt) for sig in TERMINATIONS}
-    try:
-        yield
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
 
 
 @contextlib.contextmanager
@@ -165,7 +140,8 @@ def _on_processes(fn: Callable[..., T], seeds: list[int], args: tuple, workers: 
             if finished:
                 _shut_down(pool, events, monitor)
             else:  # interrupted, or a seed failed: the other seeds' results would be thrown away
-                stop_workers(pool)
+                with signals_held():  # a second Ctrl-C would leave the workers not yet stopped running
+                    stop_workers(pool)
         return [results[s] for s in seeds]
 
 

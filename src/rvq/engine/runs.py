@@ -30,6 +30,7 @@ from rvq.engine.episodes import SeedRun
 from rvq.engine.monitor import RunMonitor
 from rvq.engine.navigation import train_seed
 from rvq.engine.pool import available_cores, map_seeds
+from rvq.engine.signals import signals_held
 from rvq.engine.warmup import ensure_compiled, to_stderr
 
 T = TypeVar("T")
@@ -92,17 +93,24 @@ def _on_threads(fn: Callable[..., T], seeds: list[int], before: tuple, after: tu
     """``[fn(*before, seed, *after) ...]`` on threads; a kernel call tells nothing until its seed is done."""
     workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
     monitor.start()
+    pool = ThreadPoolExecutor(workers)
     try:
-        with ThreadPoolExecutor(workers) as pool:
-            futures = {pool.submit(fn, *before, seed, *after): seed for seed in seeds}
-            pending = set(futures)
-            while pending:
-                # short waits: the kernels release the GIL, and the bar's clock moves between seeds
-                done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-                for future in done:
-                    monitor.seed_done(futures[future], future.result())
-                monitor.tick()
+        futures = {pool.submit(fn, *before, seed, *after): seed for seed in seeds}
+        pending = set(futures)
+        while pending:
+            # short waits: the kernels release the GIL, and the bar's clock moves between seeds
+            done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            for future in done:
+                monitor.seed_done(futures[future], future.result())
+            monitor.tick()
+        pool.shutdown()
         return [future.result() for future in futures]
+    except BaseException:
+        # interrupted, or a seed failed: the seeds not started never start, and those in a kernel call,
+        # which nothing stops, end theirs before the folder they write into is removed
+        with signals_held():
+            pool.shutdown(wait=True, cancel_futures=True)
+        raise
     finally:
         monitor.close()
 

@@ -27,8 +27,8 @@ from rvq.agents import RVQConfig, make_agent
 from rvq.agents.background_compile import STEP_KERNELS
 from rvq.agents.compile_steps import compile_steps
 from rvq.engine import fast_runs
-from rvq.engine.pool import (available_cores, exit_with_parent, interrupts_not_inherited, stop_workers,
-                             terminations_interrupt)
+from rvq.engine.pool import available_cores, exit_with_parent, interrupts_not_inherited, stop_workers
+from rvq.engine.signals import terminations_interrupt
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 

@@ -1,0 +1,66 @@
+"""The fuzz suite's signal cases off the process pool: a run on the compiled engine's threads (its seeds
+are kernel calls that nothing can stop mid-way) sent SIGTERM, SIGHUP or Ctrl-C, once or twice.
+
+A run so stopped ends with a non-zero status and no traceback, and leaves nothing where it ran:
+no output folder, no hidden ``.X.tmp-PID`` sibling, no lock. Each case returns an outcome as
+fuzz_folders' cases do (fuzz_paths has the pool's kill cases).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from cli_judge import CLEAN, SILENT, TRACEBACK
+from fuzz_harness import proc
+
+FAST_NAV = ["--episodes", "100000", "--seeds", "4", "--set", "env.max_episode_steps=150", "--set",
+            "eval_every=50000", "--engine", "fast", "--workers", "2", "--no-progress"]
+"""Four seeds on two threads of the compiled engine, each a kernel call of several seconds: a signal finds
+two of them in their call and two waiting."""
+
+
+def _staged(tmp: Path) -> bool:
+    return any(tmp.glob(".X.tmp-*"))
+
+
+def stopped_on_threads(*signals: signal.Signals, argv: list[str] = FAST_NAV):
+    """``rvq train navigation`` on the compiled engine's threads, sent ``signals`` one after another
+    once its run folder is staged: it ends, with nothing left in its folder."""
+    def case(ws, tmp):
+        p = proc(["train", "navigation", *argv, "--out", tmp / "X"], cwd=tmp, start_new_session=True)
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and p.poll() is None and not _staged(tmp):
+                time.sleep(0.02)
+            if p.poll() is not None or not _staged(tmp):
+                return SILENT  # never saw the run staged: the case tried nothing
+            time.sleep(1.0)  # past the setup: the seeds are in their kernel calls
+            for sig in signals:
+                os.kill(p.pid, sig)
+                time.sleep(0.3)  # the next one lands while the first one's cleanup waits for the kernels
+            try:
+                p.wait(timeout=120)
+            except subprocess.TimeoutExpired:
+                return SILENT  # the run went on: the signal stopped nothing
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+        if "Traceback" in p.stderr.read():
+            return TRACEBACK
+        left = sorted(q.name for q in tmp.iterdir())
+        return CLEAN if not left and p.returncode != 0 else SILENT
+    return case
+
+
+SIGNAL_CASES = {
+    "kill-term-navigation-threads": stopped_on_threads(signal.SIGTERM),
+    "kill-hup-navigation-threads": stopped_on_threads(signal.SIGHUP),
+    "kill-term-twice-navigation-threads": stopped_on_threads(signal.SIGTERM, signal.SIGTERM),
+    "kill-int-then-term-navigation-threads": stopped_on_threads(signal.SIGINT, signal.SIGTERM),
+}
