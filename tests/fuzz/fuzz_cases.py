@@ -77,6 +77,10 @@ def corrupt_master(folder: Path) -> None:
     (folder / "agents" / "seed_000_master.npz").write_bytes(b"PK\x03\x04 not really a zip")
 
 
+def corrupt_agent(folder: Path) -> None:
+    (folder / "agents" / "seed_000.npz").write_bytes(b"PK\x03\x04 not really a zip")
+
+
 def no_summary(folder: Path) -> None:
     (folder / "summary.json").unlink()
 
@@ -222,6 +226,15 @@ CLI_CASES = [
     ("watch-fps-0", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "0", "--gif", tmp / "w.gif"], "--fps"),
     ("watch-fps-nan", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "nan", "--gif", tmp / "w.gif"], "--fps"),
     ("watch-fps-inf", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "inf", "--gif", tmp / "w.gif"], "--fps"),
+    ("watch-fps-negative", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "-1", "--gif", tmp / "w.gif"],
+     "--fps"),
+    ("watch-fps-not-a-number", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--fps", "x", "--gif", tmp / "w.gif"],
+     "--fps"),
+    # the agent cannot be loaded: a flag refused only when the film is written would be refused too late to be seen
+    ("watch-fps-tiny-before-replay", lambda ws, tmp: ["watch", copy_with("nav_rvq", corrupt_agent)(ws, tmp),
+                                                      "--fps", "1e-300", "--gif", tmp / "w.gif"], "--fps"),
+    ("watch-fps-huge-before-replay", lambda ws, tmp: ["watch", copy_with("nav_rvq", corrupt_agent)(ws, tmp),
+                                                      "--fps", "5000", "--gif", tmp / "w.gif"], "--fps"),
     ("watch-seed-negative", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--seed", "-1", "--gif", tmp / "w.gif"],
      "--seed"),
     ("watch-seed-absent", lambda ws, tmp: ["watch", ws.folder("nav_rvq"), "--seed", "7", "--gif", tmp / "w.gif"],

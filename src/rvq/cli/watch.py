@@ -11,7 +11,6 @@ matplotlib brings; MP4s need ffmpeg, and without it the error says so.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -39,13 +38,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rvq.engine.episodes import CycleWatch
-    from rvq.report.animation import FFMPEG_HINT, write_gif, write_mp4
+    from rvq.report.animation import FFMPEG_HINT, check_fps, write_gif, write_mp4
     from rvq.report.plots import read_summary, run_kind
 
+    # every flag is checked here, before the replay: a film refused after it would have cost the episode
     if not args.run.is_dir():
         raise ConfigError(f"no such folder: {args.run}")
-    if not math.isfinite(args.fps) or args.fps <= 0:
-        raise ConfigError(f"--fps must be a positive number, got {args.fps}")
+    check_fps(args.fps)  # the bounds the film is written with
     if args.seed < 0:
         raise ConfigError(f"--seed must be non-negative, got {args.seed}")
     for flag, film in (("--gif", args.gif), ("--mp4", args.mp4)):
@@ -60,6 +59,11 @@ def run(args: argparse.Namespace) -> int:
     if run_kind(args.run, summary) == "baseline":
         raise ConfigError(f"{args.run} is a baseline's folder: rvq watch films rvq's own agents")
     experiment = summary["experiment"]
+    if experiment not in ("navigation", "bar", "gym"):
+        raise ConfigError(f"rvq watch films navigation, bar and gym runs; {args.run} is a {experiment} run")
+    if args.unstick and experiment == "gym":
+        raise ConfigError("--unstick is the navigation and bar agents' aid; a gym run is filmed as learned")
+    _check_seed(args.run, args.seed, experiment)
     film = args.mp4 or args.gif or args.run / f"watch_seed_{args.seed}.gif"
     _check_film(film, "--mp4" if args.mp4 is not None else "--gif")
     # written aside and renamed over the film at the end: a failed film leaves the old one whole
@@ -80,12 +84,8 @@ def run(args: argparse.Namespace) -> int:
             from rvq.experiments.gym_task import greedy_film
 
             working_dir_importable()  # a run of gym:MODULE:ID imports MODULE again
-            if args.unstick:
-                raise ConfigError("--unstick is the navigation and bar agents' aid; a gym run is filmed as learned")
             trace, stats, cfg = greedy_film(args.run, args.seed, until=watch)
             outcome = f"{cfg.env_id}: return {stats.episode_return:.4g} in {stats.steps} steps"
-        else:
-            raise ConfigError(f"rvq watch films navigation, bar and gym runs; {args.run} is a {experiment} run")
         if watch is not None and watch.cycle is not None:
             start, period = watch.cycle
             outcome += (f", stopped: from step {start} the same {period}-step loop came round twice (a greedy "
@@ -96,6 +96,16 @@ def run(args: argparse.Namespace) -> int:
             write_gif(trace.frames, temp, fps=args.fps)
     print(f"seed {args.seed}: {outcome}; wrote {film} ({len(trace.frames)} frames)", file=sys.stderr)
     return 0
+
+
+def _check_seed(run: Path, seed: int, experiment: str) -> None:
+    """Before the replay: the run saved an agent for ``--seed`` (a bar run saves a master and a slave)."""
+    names = [f"seed_{seed:03d}_master.npz", f"seed_{seed:03d}_slave.npz"] if experiment == "bar" \
+        else [f"seed_{seed:03d}.npz"]
+    for name in names:
+        if not (run / "agents" / name).is_file():
+            raise ConfigError(f"agent file not found: {run / 'agents' / name} (--seed {seed}: the run saved no "
+                              "agent for that seed)")
 
 
 def _check_film(path: Path, flag: str) -> None:
