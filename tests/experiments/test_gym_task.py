@@ -3,6 +3,7 @@
 import json
 import math
 import tomllib
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -168,10 +169,13 @@ def test_rank_2_observations_are_flattened_and_env_kwargs_reach_the_env(tmp_path
     assert cfg["env_kwargs"] == {"falls": True} and len(cfg["rvq"]["grid"]) == 4
 
 
-def test_an_unbounded_box_takes_the_warm_up_range_with_a_warning(tmp_path, capsys):
-    with pytest.warns(UserWarning, match="unbounded"):
+def test_an_unbounded_box_takes_the_warm_up_range_with_a_note(tmp_path, capsys):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gym_defaults.UnboundedBoxWarning)  # the run tells it in its note, not a second time
         code, out = train(tmp_path, "rvqtest/TinyOpen-v0")
-    assert code == 0, capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "unbounded dimensions 0, 1" in err.splitlines()[0]
     cfg = tomllib.loads((out / "config.toml").read_text())
     assert all(math.isfinite(v) for v in cfg["rvq"]["obs_low"] + cfg["rvq"]["obs_high"])
 

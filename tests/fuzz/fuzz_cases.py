@@ -133,6 +133,9 @@ CLI_CASES = [
     ("gym-unknown-env", lambda ws, tmp: ["train", "gym:Nope-v9", "--out", tmp / "o", "--no-progress"], "Nope-v9"),
     ("gym-out-holds-run", lambda ws, tmp: ["train", "gym:Pendulum-v1", "--seeds", "1", "--set", "steps=400",
                                            "--no-progress", "--out", ws.folder("nav_rvq")], "--overwrite"),
+    ("gym-unbounded-out-holds-run", lambda ws, tmp: ["train", "gym:rvq/CartPoleContinuous-v0", "--seeds", "1",
+                                                     "--set", "steps=400", "--no-progress", "--out",
+                                                     ws.folder("nav_rvq")], "--overwrite"),
     ("gym-bad-grid", lambda ws, tmp: ["train", "gym:Pendulum-v1", "--grid", "a,b", "--out", tmp / "o"], "--grid"),
     ("task-unknown", lambda ws, tmp: ["train", "walking", "--out", tmp / "o"], "walking"),
     # train bar

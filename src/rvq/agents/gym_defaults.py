@@ -55,6 +55,10 @@ BOUNDS_MARGIN = 0.1
 """Bounds seen in the warm-up rollout are widened by this fraction of their range on each side."""
 
 
+class UnboundedBoxWarning(UserWarning):
+    """An observation box unbounded in some dimension, aggregated over the range the warm-up rollout visited."""
+
+
 @dataclass(frozen=True)
 class Rollout:
     """What uniformly random actions met: per-step rewards, episode returns, observation range."""
@@ -172,11 +176,13 @@ def derive_agent_config(cfg: Any, env: Any, agent_cfg: Any) -> tuple[Any, list[s
         lo = np.where(unbounded, rollout.obs_min - margin, low)
         hi = np.where(unbounded, rollout.obs_max + margin, high)
         changes["obs_low"], changes["obs_high"] = tuple(map(float, lo)), tuple(map(float, hi))
-        warnings.warn(f"{cfg.env_id}: the observation box is unbounded in dimensions "
-                      f"{', '.join(str(i) for i in np.flatnonzero(unbounded))}; rvq aggregates the range "
-                      f"{cfg.warmup_episodes} random episodes visited (plus {BOUNDS_MARGIN:.0%} each side), "
-                      "and clamps what lies outside: give AGENT.obs_low / obs_high to choose", stacklevel=2)
-        notes.append("obs_low / obs_high from the warm-up rollout (unbounded space)")
+        where = ", ".join(str(i) for i in np.flatnonzero(unbounded))
+        warnings.warn(f"{cfg.env_id}: the observation box is unbounded in dimensions {where}; rvq aggregates the "
+                      f"range {cfg.warmup_episodes} random episodes visited (plus {BOUNDS_MARGIN:.0%} each side), "
+                      "and clamps what lies outside: give AGENT.obs_low / obs_high to choose", UnboundedBoxWarning,
+                      stacklevel=2)
+        notes.append(f"obs_low / obs_high from the warm-up rollout in the unbounded dimensions {where} (clamped "
+                     "outside it: give AGENT.obs_low / obs_high to choose)")
     dims = low.shape[0]
     if "tilings" in derive and agent_cfg.features == "tiles":
         changes["tilings"] = TILE_TILINGS

@@ -28,7 +28,7 @@ import numpy as np
 from rvq.agents.base import aggregation
 from rvq.agents.checked import load_run_agent
 from rvq.agents.from_env import EnvSetup
-from rvq.agents.gym_defaults import derive_agent_config, without_given
+from rvq.agents.gym_defaults import UnboundedBoxWarning, derive_agent_config, without_given
 from rvq.config import from_mapping, load_toml, task_config
 from rvq.engine.episodes import checkpoint_schedule, run_episode
 from rvq.engine.seeding import evaluation_resets, run_seeds
@@ -196,7 +196,9 @@ def resolve(cfg: GymTaskConfig) -> tuple[GymTaskConfig, list[str]]:
     env = cfg.make_env()
     agent_cfg = cfg.agent_config(env.observation_space.shape[0])
     if cfg.derive:
-        agent_cfg, notes = derive_agent_config(cfg, env, agent_cfg)
+        with warnings.catch_warnings():  # its note says it, printed with the others once the run has begun
+            warnings.simplefilter("ignore", UnboundedBoxWarning)
+            agent_cfg, notes = derive_agent_config(cfg, env, agent_cfg)
     else:
         notes = []
     # what does not fit the spaces (a count per action dimension, obs bounds, a table too large) is one line
