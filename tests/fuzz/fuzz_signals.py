@@ -1,5 +1,6 @@
 """The fuzz suite's signal cases off the process pool: a run on the compiled engine's threads (its seeds
-are kernel calls that nothing can stop mid-way) sent SIGTERM, SIGHUP or Ctrl-C, once or twice.
+are kernel calls that nothing can stop mid-way) sent SIGTERM, SIGHUP or Ctrl-C, once or twice, and
+``rvq watch`` sent SIGTERM while its film is written aside.
 
 A run so stopped ends with a non-zero status and no traceback, and leaves nothing where it ran:
 no output folder, no hidden ``.X.tmp-PID`` sibling, no lock. Each case returns an outcome as
@@ -15,8 +16,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from cli_judge import CLEAN, SILENT, TRACEBACK
-from fuzz_harness import proc
+from cli_judge import CLEAN, SILENT, TRACEBACK, cli
+from fuzz_harness import NAV, proc
 
 FAST_NAV = ["--episodes", "100000", "--seeds", "4", "--set", "env.max_episode_steps=150", "--set",
             "eval_every=50000", "--engine", "fast", "--workers", "2", "--no-progress"]
@@ -58,9 +59,40 @@ def stopped_on_threads(*signals: signal.Signals, argv: list[str] = FAST_NAV):
     return case
 
 
+def stopped_while_filming(sig: signal.Signals):
+    """``rvq watch`` of a long episode, sent ``sig`` while its film is written aside: no file is left beside it."""
+    def case(ws, tmp):
+        run = tmp / "run"
+        assert cli(["train", "navigation", *NAV, "--episodes", "1", "--set", "env.max_episode_steps=600",
+                    "--out", run]).code == 0
+        films = tmp / "films"
+        films.mkdir()
+        p = proc(["watch", run, "--whole", "--gif", films / "w.gif"], start_new_session=True)
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and p.poll() is None and not any(films.glob(".tmp-*")):
+                time.sleep(0.02)
+            if p.poll() is not None:
+                return SILENT  # the film was written before the signal: the case tried nothing
+            os.kill(p.pid, sig)
+            try:
+                p.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                return SILENT
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+        if "Traceback" in p.stderr.read():
+            return TRACEBACK
+        return CLEAN if not list(films.iterdir()) and p.returncode != 0 else SILENT
+    return case
+
+
 SIGNAL_CASES = {
     "kill-term-navigation-threads": stopped_on_threads(signal.SIGTERM),
     "kill-hup-navigation-threads": stopped_on_threads(signal.SIGHUP),
     "kill-term-twice-navigation-threads": stopped_on_threads(signal.SIGTERM, signal.SIGTERM),
     "kill-int-then-term-navigation-threads": stopped_on_threads(signal.SIGINT, signal.SIGTERM),
+    "kill-term-watch": stopped_while_filming(signal.SIGTERM),
 }

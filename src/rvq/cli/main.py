@@ -27,8 +27,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from rvq.engine.signals import terminations_interrupt
+
     try:
-        return int(args.handler(args) or 0)
+        # kill PID and a closed terminal stop any command as Ctrl-C does, so what it writes aside is removed
+        with terminations_interrupt():
+            return int(args.handler(args) or 0)
     except RvqError as exc:
         print(f"rvq: error: {exc}", file=sys.stderr)
         return 2
