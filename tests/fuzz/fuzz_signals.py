@@ -18,6 +18,7 @@ from pathlib import Path
 
 from cli_judge import CLEAN, SILENT, TRACEBACK, cli
 from fuzz_harness import NAV, proc
+from fuzz_paths import descendants
 
 FAST_NAV = ["--episodes", "100000", "--seeds", "4", "--set", "env.max_episode_steps=150", "--set",
             "eval_every=50000", "--engine", "fast", "--workers", "2", "--no-progress"]
@@ -89,10 +90,49 @@ def stopped_while_filming(sig: signal.Signals):
     return case
 
 
+POOL_NAV = ["--episodes", "400", "--seeds", "2", "--set", "env.max_episode_steps=150", "--set", "eval_every=50",
+            "--engine", "reference", "--workers", "2", "--no-progress"]
+"""Two seeds on two processes that train for minutes."""
+
+
+def _ignore_hangups() -> None:
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+
+def hangup_ignored_runs_on(ws, tmp):
+    """``nohup rvq train ...``: a run started with SIGHUP ignored goes on when its terminal closes, and a
+    SIGTERM then still stops it cleanly."""
+    p = proc(["train", "navigation", *POOL_NAV, "--out", tmp / "X"], cwd=tmp, start_new_session=True,
+             preexec_fn=_ignore_hangups)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and p.poll() is None and len(descendants(p.pid)) < 3:
+            time.sleep(0.05)
+        if p.poll() is not None or len(descendants(p.pid)) < 3:  # two workers and the resource tracker
+            return SILENT  # never saw the pool: the case tried nothing
+        os.kill(p.pid, signal.SIGHUP)
+        time.sleep(2.0)
+        if p.poll() is not None:
+            return SILENT  # the ignored hangup stopped the run
+        p.send_signal(signal.SIGTERM)
+        try:
+            p.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            return SILENT
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+    if "Traceback" in p.stderr.read():
+        return TRACEBACK
+    return CLEAN if not list(tmp.iterdir()) and p.returncode != 0 else SILENT
+
+
 SIGNAL_CASES = {
     "kill-term-navigation-threads": stopped_on_threads(signal.SIGTERM),
     "kill-hup-navigation-threads": stopped_on_threads(signal.SIGHUP),
     "kill-term-twice-navigation-threads": stopped_on_threads(signal.SIGTERM, signal.SIGTERM),
     "kill-int-then-term-navigation-threads": stopped_on_threads(signal.SIGINT, signal.SIGTERM),
     "kill-term-watch": stopped_while_filming(signal.SIGTERM),
+    "kill-hup-ignored-navigation-pool": hangup_ignored_runs_on,
 }
