@@ -33,8 +33,9 @@ SRC = str(Path(__file__).resolve().parents[2] / "src")
 
 def as_a_shell_starts_it() -> None:
     """A child's Ctrl-C as a terminal gives it: not ignored, not blocked. An ignored SIGINT is inherited
-    across exec, and Python then installs no KeyboardInterrupt for it, so a test process that ignores it
-    (a pool worker's initializer run in-process) would make every kill case's run deaf to Ctrl-C."""
+    across exec, and Python then installs no KeyboardInterrupt for it, so a test process started with it
+    ignored (a non-interactive shell's background job, ``make test &``) would make every kill case's run
+    deaf to Ctrl-C. No test leaves it so (tests/conftest.py's ``ctrl_c_left_as_found`` fails one that does)."""
     signal.pthread_sigmask(signal.SIG_SETMASK, set())
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
