@@ -8,6 +8,7 @@ and counts the outcomes; ``test_fuzz.py`` requires the cases listed clean to sta
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import shutil
@@ -51,6 +52,17 @@ def proc(argv: list[str], **kwargs) -> subprocess.Popen:
             also()
     return subprocess.Popen([sys.executable, "-m", "rvq.cli.main", *map(str, argv)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=start, **kwargs)
+
+
+def reap(p: subprocess.Popen) -> str:
+    """Kill what is left of ``p``'s session (started with ``start_new_session``), wait for ``p``; its stderr.
+
+    Before stderr is read: a surviving worker holds it open, and the read would wait for it.
+    """
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    return p.stderr.read()
 
 
 @functools.cache

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from cli_judge import CLEAN, SILENT, TRACEBACK, UNCLEAR, Result, cli, judge, refuse, snapshot
 from fuzz_cases import SPEC, write
-from fuzz_harness import BAR, NAV, proc
+from fuzz_harness import BAR, NAV, proc, reap
 
 LONG = "n" * 300
 """A file name over the 255 bytes a Linux file system takes."""
@@ -296,11 +296,8 @@ def killed_pool_leaves_no_child(sig: signal.Signals, argv_of, group: bool = Fals
                 alive = {pid: t for pid, t in alive.items() if _start_time(pid) == t}
                 time.sleep(0.05)
         finally:
-            # before stderr is read: a surviving worker holds it open, and the read would wait for it
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-        if "Traceback" in p.stderr.read():
+            err = reap(p)
+        if "Traceback" in err:
             return TRACEBACK
         # a SIGKILL leaves the hidden sibling the run was written in, which the next run into X removes
         leftovers = [q.name for q in tmp.iterdir() if not (sig == signal.SIGKILL and q.name.startswith(".X."))]

@@ -9,7 +9,6 @@ fuzz_folders' cases do (fuzz_paths has the pool's kill cases).
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import subprocess
@@ -17,7 +16,7 @@ import time
 from pathlib import Path
 
 from cli_judge import CLEAN, SILENT, TRACEBACK, cli
-from fuzz_harness import NAV, proc
+from fuzz_harness import NAV, proc, reap
 from fuzz_paths import descendants
 
 FAST_NAV = ["--episodes", "100000", "--seeds", "4", "--set", "env.max_episode_steps=150", "--set",
@@ -26,37 +25,42 @@ FAST_NAV = ["--episodes", "100000", "--seeds", "4", "--set", "env.max_episode_st
 two of them in their call and two waiting."""
 
 
-def _staged(tmp: Path) -> bool:
-    return any(tmp.glob(".X.tmp-*"))
+def signalled(argv: list, folder: Path, ready, act, **popen) -> str:
+    """Start ``rvq ARGV``, wait until ``ready(p)``, then ``act(p)``, which sends the signals (and returns False
+    where the command already misbehaved). Clean if it then ends, non-zero and without a traceback, leaving
+    ``folder`` empty."""
+    p = proc(argv, start_new_session=True, **popen)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and p.poll() is None and not ready(p):
+            time.sleep(0.02)
+        if p.poll() is not None or not ready(p):
+            return SILENT  # it never reached what the case waits for, or ended on its own: nothing was tried
+        if act(p) is False:
+            return SILENT
+        try:
+            p.wait(timeout=120)
+        except subprocess.TimeoutExpired:
+            return SILENT  # it went on: the signal stopped nothing
+    finally:
+        err = reap(p)
+    if "Traceback" in err:
+        return TRACEBACK
+    return CLEAN if not list(folder.iterdir()) and p.returncode != 0 else SILENT
 
 
-def stopped_on_threads(*signals: signal.Signals, argv: list[str] = FAST_NAV):
+def stopped_on_threads(*signals: signal.Signals):
     """``rvq train navigation`` on the compiled engine's threads, sent ``signals`` one after another
     once its run folder is staged: it ends, with nothing left in its folder."""
+    def send(p):
+        time.sleep(1.0)  # past the setup: the seeds are in their kernel calls
+        for sig in signals:
+            os.kill(p.pid, sig)
+            time.sleep(0.3)  # the next one lands while the first one's cleanup waits for the kernels
+
     def case(ws, tmp):
-        p = proc(["train", "navigation", *argv, "--out", tmp / "X"], cwd=tmp, start_new_session=True)
-        try:
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline and p.poll() is None and not _staged(tmp):
-                time.sleep(0.02)
-            if p.poll() is not None or not _staged(tmp):
-                return SILENT  # never saw the run staged: the case tried nothing
-            time.sleep(1.0)  # past the setup: the seeds are in their kernel calls
-            for sig in signals:
-                os.kill(p.pid, sig)
-                time.sleep(0.3)  # the next one lands while the first one's cleanup waits for the kernels
-            try:
-                p.wait(timeout=120)
-            except subprocess.TimeoutExpired:
-                return SILENT  # the run went on: the signal stopped nothing
-        finally:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-        if "Traceback" in p.stderr.read():
-            return TRACEBACK
-        left = sorted(q.name for q in tmp.iterdir())
-        return CLEAN if not left and p.returncode != 0 else SILENT
+        return signalled(["train", "navigation", *FAST_NAV, "--out", tmp / "X"], tmp,
+                         lambda p: any(tmp.glob(".X.tmp-*")), send, cwd=tmp)
     return case
 
 
@@ -68,25 +72,8 @@ def stopped_while_filming(sig: signal.Signals):
                     "--out", run]).code == 0
         films = tmp / "films"
         films.mkdir()
-        p = proc(["watch", run, "--whole", "--gif", films / "w.gif"], start_new_session=True)
-        try:
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline and p.poll() is None and not any(films.glob(".tmp-*")):
-                time.sleep(0.02)
-            if p.poll() is not None:
-                return SILENT  # the film was written before the signal: the case tried nothing
-            os.kill(p.pid, sig)
-            try:
-                p.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                return SILENT
-        finally:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-        if "Traceback" in p.stderr.read():
-            return TRACEBACK
-        return CLEAN if not list(films.iterdir()) and p.returncode != 0 else SILENT
+        return signalled(["watch", run, "--whole", "--gif", films / "w.gif"], films,
+                         lambda p: any(films.glob(".tmp-*")), lambda p: os.kill(p.pid, sig))
     return case
 
 
@@ -102,30 +89,16 @@ def _ignore_hangups() -> None:
 def hangup_ignored_runs_on(ws, tmp):
     """``nohup rvq train ...``: a run started with SIGHUP ignored goes on when its terminal closes, and a
     SIGTERM then still stops it cleanly."""
-    p = proc(["train", "navigation", *POOL_NAV, "--out", tmp / "X"], cwd=tmp, start_new_session=True,
-             preexec_fn=_ignore_hangups)
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and p.poll() is None and len(descendants(p.pid)) < 3:
-            time.sleep(0.05)
-        if p.poll() is not None or len(descendants(p.pid)) < 3:  # two workers and the resource tracker
-            return SILENT  # never saw the pool: the case tried nothing
+    def send(p):
         os.kill(p.pid, signal.SIGHUP)
         time.sleep(2.0)
         if p.poll() is not None:
-            return SILENT  # the ignored hangup stopped the run
+            return False  # the ignored hangup stopped the run
         p.send_signal(signal.SIGTERM)
-        try:
-            p.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            return SILENT
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(p.pid, signal.SIGKILL)
-        p.wait()
-    if "Traceback" in p.stderr.read():
-        return TRACEBACK
-    return CLEAN if not list(tmp.iterdir()) and p.returncode != 0 else SILENT
+
+    return signalled(["train", "navigation", *POOL_NAV, "--out", tmp / "X"], tmp,
+                     lambda p: len(descendants(p.pid)) >= 3, send, cwd=tmp,  # two workers and the resource tracker
+                     preexec_fn=_ignore_hangups)
 
 
 SIGNAL_CASES = {
