@@ -25,13 +25,13 @@ from typing import Any, TypeVar
 import numpy as np
 
 from rvq.engine import bar, fast_runs
-from rvq.engine.choice import Engine, resolve_engine
 from rvq.engine.episodes import SeedRun
 from rvq.engine.monitor import RunMonitor
 from rvq.engine.navigation import train_seed
 from rvq.engine.pool import available_cores, map_seeds
 from rvq.engine.signals import signals_held
 from rvq.engine.warmup import ensure_compiled, to_stderr
+from rvq.fast import Engine, resolve_engine
 
 T = TypeVar("T")
 

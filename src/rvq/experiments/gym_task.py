@@ -32,7 +32,6 @@ from rvq.agents.gym_defaults import UnboundedBoxWarning, derive_agent_config, wi
 from rvq.config import from_mapping, load_toml, task_config
 from rvq.engine.episodes import checkpoint_schedule, run_episode
 from rvq.engine.seeding import evaluation_resets, run_seeds
-from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import output_folder
 from rvq.engine.gym import train_gym_seed
 from rvq.engine.monitor import RunMonitor, live_streams
@@ -41,6 +40,7 @@ from rvq.engine.pool import map_seeds
 from rvq.config import check_budget, check_run_steps, check_seed
 from rvq.engine.warmup import to_stderr
 from rvq.errors import ConfigError, RvqError
+from rvq.fast import resolve_engine
 from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 

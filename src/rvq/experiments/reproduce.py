@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from rvq.config import from_mapping, merge
-from rvq.engine.choice import resolve_engine
 from rvq.engine.folders import OutputFolder, check_out, holds_files, lock_for, made_for
 from rvq.errors import ConfigError
 from rvq.engine.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, team_scaling, transfer, variants
 from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
+from rvq.fast import resolve_engine
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif

@@ -12,12 +12,16 @@ from __future__ import annotations
 import importlib.util
 from functools import cache
 from types import ModuleType
+from typing import Literal, get_args
 
 from rvq.errors import ConfigError
 
-__all__ = ["ENGINES", "available", "kernels", "resolve_engine", "unavailable"]
+__all__ = ["ENGINES", "Engine", "available", "kernels", "resolve_engine", "unavailable"]
 
-ENGINES = ("auto", "reference", "fast")
+Engine = Literal["auto", "reference", "fast"]
+"""The engine a run asks for: the readable ``reference``, the compiled ``fast``, or ``auto`` (:func:`resolve_engine`)."""
+
+ENGINES: tuple[str, ...] = get_args(Engine)
 
 
 @cache
