@@ -88,7 +88,7 @@ docs-check: docs $(STAMP_DEV)
 	$(BIN)/python -m pytest -rA tests/docs/test_docs_site.py
 
 bench: $(STAMP_RUN)
-	$(BIN)/python benchmarks/throughput.py
+	$(BIN)/rvq bench
 
 clean:
 	rm -rf $(VENV) $(FLOOR_VENV) results build src/*.egg-info

@@ -4,11 +4,11 @@
     python benchmarks/batch_costs.py --rates    # the two rates only (an A/B sample)
 
 The breakdown drives ``rvq bench``'s batched row (the native navigation vector env of 256
-robots and one batched rvq agent, rvq.bench.navigation_vector_agent) and times, with
+robots and one batched rvq agent, rvq.experiments.bench.navigation_vector_agent) and times, with
 ``time.process_time``, each call of the Python loop: ``agent.act``, ``env.step``,
 ``agent.update`` and the loop's own glue, in microseconds per batch (three repeats of 2,000
 batches). The rates are agent-steps per CPU-second of the fast engine on one core
-(rvq.bench.navigation_fast, two seeds of 2,000 episodes) and of the batched row, one
+(rvq.experiments.bench.navigation_fast, two seeds of 2,000 episodes) and of the batched row, one
 after the other in this process, and their ratio (issue 11's target: at least 2/3).
 On a shared machine compare versions by alternating runs of this script.
 """
@@ -20,7 +20,7 @@ import time
 
 
 def breakdown(num_envs: int = 256, steps: int = 2_000, repeats: int = 3) -> list[dict[str, float]]:
-    from rvq import bench
+    from rvq.experiments import bench
 
     env, agent, obs, learn = bench.vector_agent_start(num_envs)  # the batched row's own set-up, untimed
     clock, out = time.process_time, []
@@ -45,7 +45,7 @@ def breakdown(num_envs: int = 256, steps: int = 2_000, repeats: int = 3) -> list
 
 
 def rates() -> dict[str, float]:
-    from rvq import bench
+    from rvq.experiments import bench
 
     steps, timer = bench.navigation_fast("rvq", 2_000, 2, 1)
     fast = steps / timer.cpu

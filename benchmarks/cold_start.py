@@ -22,7 +22,7 @@ compiles. It prints, from the start of the agent's construction:
 
 ``single``: one agent on ``gymnasium.make("rvq/Navigation-v0")``, a step per observation;
 ``batch``: one batched agent on the native navigation vector env of 256 sub-envs
-(``rvq.bench.vector_agent_start``'s), a step per batch.
+(``rvq.experiments.bench.vector_agent_start``'s), a step per batch.
 """
 
 from __future__ import annotations

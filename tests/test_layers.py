@@ -31,7 +31,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("rvq.engine",),
     ("rvq.report",),
     ("rvq.experiments", "rvq.sweep"),
-    ("rvq.baselines", "rvq.bench"),
+    ("rvq.baselines",),
     ("rvq.cli",),
 ]
 """Bottom to top. A module may import from its own package and from the rows below its own."""
@@ -295,10 +295,10 @@ def test_an_upward_or_sideways_import_and_a_private_read_are_found():
         "rvq.sweep.jobs:4 imports rvq.experiments.jobs (rvq.experiments is not below rvq.sweep)",
     ]
     private = {"rvq.report.plots": [("rvq.engine.outputs", "_cell", 7), ("rvq.report.nav_plots", "_no_trace", 8)],
-               "rvq.bench": [("rvq.stats._checks", "finite_sample", 9)]}
+               "rvq.experiments.bench": [("rvq.stats._checks", "finite_sample", 9)]}
     assert private_reads(private) == [
         "rvq.report.plots:7 takes _cell from rvq.engine.outputs, private to another package",
-        "rvq.bench:9 takes finite_sample from rvq.stats._checks, private to another package",
+        "rvq.experiments.bench:9 takes finite_sample from rvq.stats._checks, private to another package",
     ]
 
 

@@ -2,7 +2,8 @@
 
 import json
 
-from rvq import bench, fast
+from rvq import fast
+from rvq.experiments import bench
 from rvq.cli.main import main
 
 TINY = bench.Budgets(user_steps=40, navigation_reference_episodes=1, navigation_fast_episodes=2,

@@ -1,4 +1,4 @@
-"""``rvq bench``: agent-steps per second on each engine (rvq.bench), as a table or JSON."""
+"""``rvq bench``: agent-steps per second on each engine (rvq.experiments.bench), as a table or JSON."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import sys
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="agent-steps per second, learning included, on each engine")
-    p.add_argument("--json", action="store_true", help="print JSON (keys documented in rvq.bench) instead of a table")
+    p.add_argument("--json", action="store_true",
+                   help="print JSON (keys documented in rvq.experiments.bench) instead of a table")
     p.add_argument("--quick", action="store_true", help="small budgets: a smoke test, noisy numbers")
     p.add_argument("--full", action="store_true", help="run all 100 seeds for the training-time estimate")
     p.add_argument("--task", choices=("navigation", "bar", "all"), default="all", help="which task's rows (default all)")
@@ -17,7 +18,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rvq import bench
+    from rvq.experiments import bench
 
     tasks = ("navigation", "bar") if args.task == "all" else (args.task,)
 

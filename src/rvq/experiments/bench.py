@@ -1,4 +1,4 @@
-"""Agent-steps per second, learning included, on each engine (``rvq bench``, benchmarks/throughput.py).
+"""Agent-steps per second, learning included, on each engine (``rvq bench``, ``make bench``).
 
 An agent-step is one agent's act and update on one environment step of a training
 episode: navigation has one agent, so one per step; the bar has two robots, so two per
