@@ -9,7 +9,7 @@ robots and one batched rvq agent, rvq.experiments.bench.navigation_vector_agent)
 ``agent.update`` and the loop's own glue, in microseconds per batch (three repeats of 2,000
 batches). The rates are agent-steps per CPU-second of the fast engine on one core
 (rvq.experiments.bench.navigation_fast, two seeds of 2,000 episodes) and of the batched row, one
-after the other in this process, and their ratio (issue 11's target: at least 2/3).
+after the other in this process, and their ratio (the aim: at least 2/3).
 On a shared machine compare versions by alternating runs of this script.
 """
 

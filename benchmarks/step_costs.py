@@ -1,4 +1,4 @@
-"""Where a navigation step's time goes, on each engine: the floor under issue 5's targets.
+"""Where a navigation step's time goes, on each engine: the floor under its speed targets.
 
     python benchmarks/step_costs.py
 
