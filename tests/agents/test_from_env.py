@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rvq.agents import EnvSetup, gym_defaults, LearnSchedule, load_agent, make_agent
-from rvq.agents.from_env import GYM_AGENT
+from rvq.agents.from_env import GYM_AGENT, GYM_RVQ
 from rvq.config import from_mapping
 from rvq.engine.seeding import run_seeds
 from rvq.errors import ConfigError
@@ -103,6 +103,8 @@ def test_the_gym_agents_own_defaults_are_the_cli_tables():
     for kind in ("rvq", "srv", "q"):
         table = getattr(cfg, kind)
         assert {k: getattr(table, k) for k in GYM_AGENT} == GYM_AGENT
+    assert {k: getattr(cfg.rvq, k) for k in GYM_RVQ} == GYM_RVQ
+    assert make_agent("rvq", gym.make(ENV_ID), seed=0, engine="reference").config.mean_offset_rate == GYM_RVQ["mean_offset_rate"]
 
 
 def test_a_mapping_overlays_the_setups_own_table():

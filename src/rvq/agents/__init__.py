@@ -11,7 +11,7 @@ from rvq.agents.agent_file import read_agent_file
 from rvq.agents.base import AGENT_KINDS, Agent, CommandAgent, build_from_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
-from rvq.agents.from_env import GYM_AGENT, EnvSetup, config_for_env
+from rvq.agents.from_env import GYM_AGENT, GYM_RVQ, EnvSetup, config_for_env
 from rvq.agents.inputs import is_env, is_space
 from rvq.agents.rvq_agent import RVQAgent, RVQConfig
 from rvq.agents.schedule import LearnSchedule
@@ -24,7 +24,7 @@ QAgent = CommandAgent
 QConfig = CommandAgentConfig
 """QAgent's config: the keys every agent kind has (RVQConfig and SRVQConfig add their unit's)."""
 
-__all__ = ["AGENT_KINDS", "GYM_AGENT", "Agent", "CommandSet", "EnvSetup", "LearnSchedule", "QAgent", "QConfig",
+__all__ = ["AGENT_KINDS", "GYM_AGENT", "GYM_RVQ", "Agent", "CommandSet", "EnvSetup", "LearnSchedule", "QAgent", "QConfig",
            "RVQAgent", "RVQConfig", "SRVQAgent", "SRVQConfig", "config_class", "config_for_env", "load_agent",
            "make_agent"]
 

@@ -1,7 +1,7 @@
 """An agent built from a Gymnasium environment, with the defaults and the schedule of ``rvq train gym:``.
 
-``EnvSetup`` holds what an agent takes from its task: the gym agents' own defaults (``GYM_AGENT``),
-which values are derived from the task (rvq.agents.gym_defaults), the warm-up rollout that measures
+``EnvSetup`` holds what an agent takes from its task: the gym agents' own defaults (``GYM_AGENT``, and
+``GYM_RVQ`` for RVQ's units), which values are derived from the task (rvq.agents.gym_defaults), the warm-up rollout that measures
 it, and the annealing of ``learn``. ``rvq train gym:``'s config (rvq.experiments.gym_task.GymTaskConfig)
 is an ``EnvSetup`` with a run's fields added, so ``make_agent(kind, env)`` and the CLI derive the same
 config from the same code.
@@ -32,6 +32,11 @@ were measured). Tile coding (``features = tiles``, its grid and tilings derived 
 into 2^16 rows, and Watkins's Q(lambda) at 0.9. ``grid = [9]`` is the FCMAC's, where a user sets
 ``features = fcmac``."""
 
+GYM_RVQ = {"mean_offset_rate": 0.5}
+"""The gym RVQ agent's own defaults beside ``GYM_AGENT``, chosen across the suite on its tuning seeds
+(docs/gym.md): half its exploring steps act at the unit's recorded action, so Q learns what a command does
+at the action the greedy policy takes, and the record is re-measured there."""
+
 
 MAX_WARMUP_EPISODES = 1000
 """The most random episodes the warm-up plays: its measures settle within a few, and it runs before training."""
@@ -59,7 +64,7 @@ class EnvSetup:
     MAX_WARMUP_EPISODES."""
     max_episode_steps: int = 0
     """0: the environment's own time limit."""
-    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**GYM_AGENT))
+    rvq: RVQConfig = field(default_factory=lambda: RVQConfig(**GYM_AGENT, **GYM_RVQ))
     srv: SRVQConfig = field(default_factory=lambda: SRVQConfig(**GYM_AGENT))
     q: CommandAgentConfig = field(default_factory=lambda: CommandAgentConfig(**GYM_AGENT))
     """Grids of one entry are repeated over every observation dimension."""
