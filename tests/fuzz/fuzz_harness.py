@@ -33,12 +33,15 @@ SRC = str(Path(__file__).resolve().parents[2] / "src")
 
 
 def as_a_shell_starts_it() -> None:
-    """A child's Ctrl-C as a terminal gives it: not ignored, not blocked. An ignored SIGINT is inherited
-    across exec, and Python then installs no KeyboardInterrupt for it, so a test process started with it
-    ignored (a non-interactive shell's background job, ``make test &``) would make every kill case's run
-    deaf to Ctrl-C. No test leaves it so (tests/conftest.py's ``ctrl_c_left_as_found`` fails one that does)."""
+    """A child's Ctrl-C, kill and hangup as a terminal gives them: not ignored, not blocked. An ignored
+    signal is inherited across exec, and rvq then leaves it ignored (Python installs no KeyboardInterrupt
+    for an ignored SIGINT, and a run under nohup is meant to outlive its terminal), so a test process
+    started with one ignored (a non-interactive shell's background job, ``make test &``, or ``nohup make
+    test``) would make every kill case's run deaf to it. No test leaves one so (tests/conftest.py's
+    ``ctrl_c_left_as_found`` fails one that does); a case that wants one ignored says so in its preexec_fn."""
     signal.pthread_sigmask(signal.SIG_SETMASK, set())
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
 
 
 def proc(argv: list[str], **kwargs) -> subprocess.Popen:
