@@ -46,7 +46,7 @@ class ReproduceConfig:
     scaling_agents: tuple[str, ...] = ("rvq", "srv", "q")
     scaling_seeds: int = 5
     """Below the bar's 20: a chain steps the Python loop, far slower than the compiled trial of two
-    (docs/reproduction.md, teams of N robots, gives this budget's table)."""
+    (docs/reproduction.md, teams of N robots, gives this budget's table on 20 seeds)."""
     scaling_trials: int = 200
     scaling_max_cycles: int = 400
     """A passing team takes under 60 steps; a failing one runs to this limit in every trial."""
