@@ -4,6 +4,7 @@
     python benchmarks/public_entries.py rate a        # ... on ordinary dispatchers taking the structure
     python benchmarks/public_entries.py rate b        # ... on their compiled overloads, fetched once
     python benchmarks/public_entries.py compile       # the cold compile of the candidates' steps
+    python benchmarks/public_entries.py calls         # CPU microseconds of one greedy act, each way
     python benchmarks/public_entries.py refusals      # what each candidate does with a wrong array
 
 A candidate's steps take the agent's AgentState structure (rvq.fast.agent) as an argument and
@@ -155,6 +156,21 @@ def cold_compile() -> None:
           f"structure's constructor), {time.perf_counter() - wall:.1f} s wall")
 
 
+def calls(n: int = 50_000) -> None:
+    from rvq.experiments import bench
+
+    bench.steps_compiled("agent")
+    state, env = smallest_state()
+    obs, _ = env.reset(seed=0)
+    # a greedy act on a fresh agent: almost all of it is the call's own cost
+    for name, steps in (("main", fast.kernels().entries(state)), ("a", entries_a(state)), ("b", entries_b(state))):
+        act = steps.act[obs.dtype]
+        cpu = time.process_time()
+        for _ in range(n):
+            act(obs, False)
+        print(f"{name}: a greedy act {(time.process_time() - cpu) / n * 1e6:.2f} us CPU")
+
+
 def refusals() -> None:
     state, env = smallest_state()
     obs, _ = env.reset(seed=0)
@@ -162,8 +178,10 @@ def refusals() -> None:
     for variant in ("a", "b"):
         act = globals()[f"entries_{variant}"](state).act[np.dtype(np.float32)]
         for what, wrong in (("float64", np.zeros(d)), ("2-D", np.zeros((2, d), dtype=np.float32))):
+            # (a) dispatches on the array's own type, so an answer there is its dtype's own step
+            verdict = "its own overload" if variant == "a" else "misread"
             try:
-                print(f"({variant}) float32 step given a {what} array: answered {act(wrong, True)}, misread")
+                print(f"({variant}) float32 step given a {what} array: answered {act(wrong, True)}, {verdict}")
             except TypeError as exc:
                 print(f"({variant}) float32 step given a {what} array: refused ({str(exc).splitlines()[0][:70]})")
 
@@ -173,6 +191,8 @@ def main(argv: list[str]) -> None:
         rate(argv[1], int(argv[2]) if len(argv) > 2 else 20_000)
     elif argv[:1] == ["compile"]:
         cold_compile()
+    elif argv[:1] == ["calls"]:
+        calls()
     elif argv[:1] == ["refusals"]:
         refusals()
     else:
