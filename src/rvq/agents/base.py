@@ -325,7 +325,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
                 entry = (self._single or self._steps()).update.get(obs.dtype)
                 if (entry is not None and action.shape == self._action_shape and isinstance(reward, float)
                         and math.isfinite(reward) and learn is None
-                        # identity, False first (the usual value): 17 ns where type() in a tuple took 45 (timeit)
+                        # identity, False first (the usual value): cheaper than type() in a tuple
                         and (terminated is False or terminated is True or type(terminated) is _NP_BOOL)
                         and (truncated is False or truncated is True or type(truncated) is _NP_BOOL)):
                     status = entry(obs, action, reward, next_obs, bool(terminated))

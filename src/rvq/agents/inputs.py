@@ -17,7 +17,7 @@ from rvq.errors import ConfigError
 F32, F64, BOOL = np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.bool_)
 
 # The fast paths compare dtypes by identity first: an array made here has numpy's one object for a
-# native dtype, and ``is`` costs less than ==, some 75 ns; an unpickled array has an equal one of its own.
+# native dtype, and ``is`` costs less than ==; an unpickled array has an equal one of its own.
 
 
 def is_dtype(dtype: np.dtype, native: np.dtype) -> bool:

@@ -9,11 +9,12 @@ the agent's own Generator, so the readable and the compiled steps of one agent c
 interleaved.
 
 :func:`entries` hands the agent the compiled steps for its structure's type, bound to it,
-which it calls without numba's dispatch (working out the structure's type took about 1 us
-a call). They run without reference counting and read the structure through
-:func:`_payload`: numba's own field access took a reference on each of its arrays
-(the parts' 58, and a batch's 19 streams), another 1 us a call, and a batch's streams
-handed over as an argument took 0.4 us to unbox. They take the observations as the
+which it calls without numba's dispatch (working out the structure's type at every call would
+cost several times a greedy act). They run without reference counting and read the structure
+through :func:`_payload`: numba's own field access takes a reference on each of its arrays
+(the parts' 58, and a batch's 19 streams), which again costs more than the act, and a batch's
+streams handed over as an argument would have to be unboxed at every call
+(benchmarks/public_entries.py measures the public routes against these entries). They take the observations as the
 environment gives them (float32 or float64, any strides) and copy them into the structure's
 float64 buffers, which is what converting them in Python did, for a tenth of the time.
 """
@@ -157,7 +158,7 @@ def bound(state):
 
 # The entries copy the observations into the structure's buffers and call one compiled body
 # for both dtypes. A body takes the structure's address, not its parts: handed over as
-# arguments, the parts' 58 arrays are some 400 numbers to pass, about 0.2 us a call.
+# arguments, the parts' 58 arrays are some 400 numbers to pass at every call.
 
 @inner
 def agent_act(t, address, obs, explore):

@@ -11,7 +11,7 @@ these trials): a kernel that called the trial kernels had numba optimise their c
 time, linked into its own (about 20 s of the bar's compile). The team's parts travel in one
 :class:`Team`, a numba structure built once a run (:func:`team`), and the trials read it at
 its payload's address, as rvq.fast.agent's steps do: unboxing both robots' hundreds of arrays
-at every call cost about 50 us, a tenth of a trial.
+at every call would cost about a tenth of a trial.
 """
 
 from __future__ import annotations

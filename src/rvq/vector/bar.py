@@ -117,7 +117,8 @@ class BarJointVectorEnv(RuleVectorEnv):
             if self._kernels is None:
                 step_teams(*args)
             else:
-                # without numba's dispatch (rvq.fast.envs.entry): typing the world's fields cost 3-4 us a step
+                # without numba's dispatch (rvq.fast.envs.entry): typing the world's fields at every
+                # step is the cost avoided
                 if "step" not in self._entries:
                     self._entries["step"] = self._kernels.entry(self._kernels.bar_joint_steps, args)
                 self._entries["step"](*args)

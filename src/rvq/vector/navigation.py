@@ -23,8 +23,8 @@ class NavigationVectorEnv(RuleVectorEnv):
     (``engine="auto"``; ``"reference"`` forces plain Python, ``"fast"`` requires numba).
     Infos are SyncVectorEnv's: ``position`` (an object array of ``(x, y)``), ``bumped``,
     ``steps``, ``distance_travelled`` and ``is_success``, each with its ``_key`` mask;
-    ``infos=False`` returns empty ones instead (building them is most of a compiled step's
-    cost: about 35 us of a 256-robot step, against 9 us for the step itself).
+    ``infos=False`` returns empty ones instead (building them costs several times the compiled
+    step itself).
     """
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, render_mode: str | None = None,
