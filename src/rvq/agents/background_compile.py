@@ -102,14 +102,17 @@ def bound_steps(agent: Any, st: Streams | None, switch: Callable[[], None]) -> t
     built on ``auto`` and :func:`aside` has a compile to wait for: then readable, and ``switch`` (which
     unbinds them) is called at an ``act`` once the compiled ones are ready."""
     state = agent._state
-    if agent.engine == "reference":
+
+    def readable() -> types.SimpleNamespace:
         return readable_entries(state) if st is None else readable_batch_entries(state, st)
+
+    if agent.engine == "reference":
+        return readable()
     task = "agent" if st is None else "batch"
     k = fast.kernels()
     compile_ = aside(k, task) if agent._compile_aside else None
     if compile_ is not None:
-        steps = readable_entries(state) if st is None else readable_batch_entries(state, st)
-        return watched(steps, compile_, k, switch)
+        return watched(readable(), compile_, k, switch)
     note_first_compile(k, batch=st is not None)
     if st is None:
         fc, commands = agent.fcmac, agent.commands

@@ -65,8 +65,6 @@ CONSTRUCTION_FIELDS = frozenset({"grid", "tilings", "obs_low", "obs_high", "comm
                                  "q_init", "v_init", "features", "offsets", "tile_groups", "memory"})
 """Config fields that shape the agent when it is built, rather than parameters of its steps."""
 
-_KIND_CODES = {"q": learner.Q, "srv": learner.SRV, "rvq": learner.RVQ}
-
 
 def step_params(agent: Any) -> AgentParams:
     """AgentParams from the agent's structure and its config's fields of the same names.
@@ -77,7 +75,7 @@ def step_params(agent: Any) -> AgentParams:
     """
     cfg, commands = agent.config, agent.commands
     values: dict[str, Any] = {
-        "kind": _KIND_CODES[agent.kind], "tilings": int(agent.fcmac.tilings),
+        "kind": learner.KIND_CODES[agent.kind], "tilings": int(agent.fcmac.tilings),
         "centres": np.ascontiguousarray(commands.centres, dtype=np.float64),
         "half_widths": np.ascontiguousarray(commands.half_widths, dtype=np.float64),
         "action_low": np.asarray(commands.low, dtype=np.float64),

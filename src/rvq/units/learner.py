@@ -37,7 +37,8 @@ from rvq.units.srv import CRITIC_CODES, LMS, srv_inputs, srv_learn, srv_sigma, s
 from rvq.units.traces import learn_q_traced, traces_buffer
 
 Q, SRV, RVQ = 0, 1, 2
-"""AgentParams.kind: which unit refines the command."""
+KIND_CODES = {"q": Q, "srv": SRV, "rvq": RVQ}
+"""AgentParams.kind: which unit refines the command, by the agent's kind."""
 QUpdate = Literal["always", "moved"]
 ALWAYS, MOVED = 0, 1
 Q_UPDATE_CODES = {"always": ALWAYS, "moved": MOVED}
