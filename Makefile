@@ -18,7 +18,7 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	touch $@
 
 # The tests run the fast engine: its kernels compile here, one process per task, instead of
-# one after another inside the test run (rvq.engine.warmup).
+# one after another inside the test run (rvq.runs.warmup).
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/rvq compile
@@ -32,11 +32,11 @@ demo: $(STAMP_RUN)
 	$(BIN)/rvq reproduce --quick --out results/demo
 
 # The default run compares the engines on short runs; then one full-length default run of each
-# paper task, the cheapest case of its full_equivalence tier (tests/fast), each named in the log
+# paper task, the cheapest case of its full_equivalence tier (tests/compiled), each named in the log
 # with its outcome (-rA). A case renamed here and not there is an error, not a silent skip.
 FULL_EQUIVALENCE_CASES := \
-	'tests/fast/test_fast_equivalence.py::test_fast_engine_matches_long_runs_on_many_seeds[q4]' \
-	'tests/fast/test_bar_equivalence.py::test_fast_engine_matches_the_paper_task_on_several_seeds[rvq]'
+	'tests/compiled/test_fast_equivalence.py::test_fast_engine_matches_long_runs_on_many_seeds[q4]' \
+	'tests/compiled/test_bar_equivalence.py::test_fast_engine_matches_the_paper_task_on_several_seeds[rvq]'
 
 test: $(STAMP_DEV)
 	$(BIN)/python -m pytest
@@ -48,11 +48,11 @@ test-all: $(STAMP_DEV)
 
 # The engine-equivalence tests on the oldest numba that pyproject.toml allows, in a venv of its own
 # (numpy as pip picks it for that numba). Its kernels compile ahead, as for make test; each numba
-# release caches in a directory of its own (rvq.fast.cache), so the two venvs do not evict each other.
+# release caches in a directory of its own (rvq.compiled.cache), so the two venvs do not evict each other.
 NUMBA_FLOOR ?= 0.67.*
 FLOOR_VENV := .venv-numba067
 FLOOR_STAMP := $(FLOOR_VENV)/.installed
-ENGINE_EQUIVALENCE := tests/fast tests/agents/test_compiled_agent.py tests/agents/test_product_commands.py \
+ENGINE_EQUIVALENCE := tests/compiled tests/agents/test_compiled_agent.py tests/agents/test_product_commands.py \
 	tests/units/test_learner_steps.py tests/units/test_traces.py tests/test_same_bits.py tests/test_golden.py
 
 $(FLOOR_STAMP): pyproject.toml

@@ -2,7 +2,7 @@
 
     python benchmarks/compile_times.py navigation      # or bar, agent, batch, vector
 
-Compiles the task's kernels (rvq.engine.warmup.compile_task) into a fresh, empty numba
+Compiles the task's kernels (rvq.runs.warmup.compile_task) into a fresh, empty numba
 cache directory, so nothing is loaded from the cache, and prints the CPU and wall seconds
 of the compile, then each compiled function's own numba timers (``compiler_lock``: its whole
 compile, the functions it calls included; ``llvm_lock``: the part in LLVM), slowest first.
@@ -26,17 +26,17 @@ def main(argv: list[str] | None = None) -> None:
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="rvq_cold_compile_")  # before numba is imported
     from numba.core.dispatcher import Dispatcher
 
-    from rvq import fast
-    from rvq.engine import warmup
+    from rvq import compiled
+    from rvq.runs import warmup
 
-    fast.kernels()
+    compiled.kernels()
     load = os.getloadavg()[0]
     wall, cpu = time.perf_counter(), time.process_time()
     warmup.compile_task(args.task)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     print(f"{args.task}: {cpu:.1f} s CPU, {wall:.1f} s wall (load average {load:.1f} before, "
           f"{os.getloadavg()[0]:.1f} after)")
-    from rvq.fast import rules
+    from rvq.compiled import rules
     from rvq.rule import RULES
 
     functions = [obj for name, m in list(sys.modules.items()) if name.startswith("rvq.") and m is not None

@@ -1,16 +1,16 @@
-"""The agent's single steps reached through numba's public interfaces, against rvq.fast.agent's bound entries.
+"""The agent's single steps reached through numba's public interfaces, against rvq.compiled.agent's bound entries.
 
-    python benchmarks/public_entries.py rate main     # the user loop on rvq.fast.agent.entries
+    python benchmarks/public_entries.py rate main     # the user loop on rvq.compiled.agent.entries
     python benchmarks/public_entries.py rate a        # ... on ordinary dispatchers taking the structure
     python benchmarks/public_entries.py rate b        # ... on their compiled overloads, fetched once
     python benchmarks/public_entries.py compile       # the cold compile of the candidates' steps
     python benchmarks/public_entries.py calls         # CPU microseconds of one greedy act, each way
     python benchmarks/public_entries.py refusals      # what each candidate does with a wrong array
 
-A candidate's steps take the agent's AgentState structure (rvq.fast.agent) as an argument and
+A candidate's steps take the agent's AgentState structure (rvq.compiled.agent) as an argument and
 read its fields through numba's own attribute access, with reference counting on: no payload
 address, no hand-built structure model. They run the same rules (rvq.units.single) as
-rvq.fast.agent's, so their bits are the same. ``rate`` prints agent-steps per second of
+rvq.compiled.agent's, so their bits are the same. ``rate`` prints agent-steps per second of
 rvq.experiments.bench.navigation_user_loop (``rvq bench``'s user-loop row), wall and CPU:
 alternate its runs between candidates on a shared machine, one core each (``taskset -c 1``).
 
@@ -35,8 +35,8 @@ if sys.argv[1:2] == ["compile"]:  # numba reads its cache directory when it is i
 import numpy as np  # noqa: E402
 from numba import njit, typeof, types  # noqa: E402
 
-from rvq import fast  # noqa: E402
-from rvq.fast import rules  # noqa: E402
+from rvq import compiled  # noqa: E402
+from rvq.compiled import rules  # noqa: E402
 from rvq.units.numerics import copy_into  # noqa: E402
 from rvq.units.single import AgentState as Parts  # noqa: E402
 from rvq.units.single import agent_act as act_step  # noqa: E402
@@ -46,7 +46,7 @@ from rvq.units.single import agent_update as update_step  # noqa: E402
 jit = njit(error_model="numpy", cache=True)
 
 
-# one body per step for both observation dtypes, as rvq.fast.agent's entries share theirs
+# one body per step for both observation dtypes, as rvq.compiled.agent's entries share theirs
 @jit
 def agent_act(state, obs, explore):
     x = state.x
@@ -93,7 +93,7 @@ def compiled(state):
     """The candidates' signatures for ``state``, compiled (or loaded) the first time."""
     reset, sigs = signatures(state)
     if reset not in agent_reset.overloads:
-        fast.kernels()
+        compiled.kernels()
         rules.bind(sys.modules[__name__])  # the steps call the compiled rules, as a kernel module does
         agent_reset.compile(reset)
         for act_sig, update_sig in sigs.values():
@@ -120,9 +120,9 @@ def entries_b(state):
 
 
 def use(variant: str) -> None:
-    """Make new agents bind ``variant``'s steps (``main``: rvq.fast.agent's)."""
+    """Make new agents bind ``variant``'s steps (``main``: rvq.compiled.agent's)."""
     if variant != "main":
-        fast.kernels().entries = globals()[f"entries_{variant}"]
+        compiled.kernels().entries = globals()[f"entries_{variant}"]
 
 
 def smallest_state():
@@ -131,13 +131,13 @@ def smallest_state():
 
     agent, env = smallest_agent()
     fc, c = agent.fcmac, agent.commands
-    return fast.kernels().new_state(agent._state, streams(0, fc.n_dims, c.dims, fc.n_active, c.n)), env
+    return compiled.kernels().new_state(agent._state, streams(0, fc.n_dims, c.dims, fc.n_active, c.n)), env
 
 
 def rate(variant: str, steps: int = 20_000) -> None:
     from rvq.experiments import bench
 
-    bench.steps_compiled("agent")  # rvq.fast.agent's, as the bench row needs them
+    bench.steps_compiled("agent")  # rvq.compiled.agent's, as the bench row needs them
     use(variant)
     if variant != "main":
         compiled(smallest_state()[0])  # compiled (or loaded) here, untimed
@@ -148,7 +148,7 @@ def rate(variant: str, steps: int = 20_000) -> None:
 
 def cold_compile() -> None:
     wall, cpu = time.perf_counter(), time.process_time()
-    fast.kernels()
+    compiled.kernels()
     state, _ = smallest_state()
     built = time.process_time() - cpu
     compiled(state)
@@ -163,7 +163,7 @@ def calls(n: int = 50_000) -> None:
     state, env = smallest_state()
     obs, _ = env.reset(seed=0)
     # a greedy act on a fresh agent: almost all of it is the call's own cost
-    for name, steps in (("main", fast.kernels().entries(state)), ("a", entries_a(state)), ("b", entries_b(state))):
+    for name, steps in (("main", compiled.kernels().entries(state)), ("a", entries_a(state)), ("b", entries_b(state))):
         act = steps.act[obs.dtype]
         cpu = time.process_time()
         for _ in range(n):

@@ -2,7 +2,7 @@
 
     python benchmarks/step_costs.py
 
-Fast engine: the kernels' pieces (rvq.fast), each timed alone in a compiled loop of two
+Fast engine: the kernels' pieces (rvq.compiled), each timed alone in a compiled loop of two
 million calls on an agent trained for 300 episodes: the environment's step, one FCMAC
 encoding, acting (encode, Q row, behaviour command, SRRV exploration, the action), and
 learning (two encodings, the Q update of eq. 20 and the SRRV update of eq. 22). A
@@ -24,15 +24,15 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
     from numba import njit
 
     from rvq.agents import make_agent
-    from rvq.engine import fast_runs
+    from rvq.runs import fast_runs
     from rvq.envs import navigation
     from rvq.experiments.navigation import NavigationConfig
-    from rvq.fast import kernels
+    from rvq.compiled import kernels
     from rvq.features import fcmac
     from rvq.units import learner
 
     kernels()  # compiles the rules' code
-    from rvq.fast.rules import compiled  # imports numba, as kernels() does
+    from rvq.compiled.rules import compiled  # imports numba, as kernels() does
 
     step_robot, observe = compiled(navigation.step_robot), compiled(navigation.observe)
     encode, act, learn = compiled(fcmac.encode_into), compiled(learner.act), compiled(learner.learn)
@@ -123,9 +123,9 @@ def python_env_step(calls: int = 50_000) -> float:
 
 
 def main() -> None:
-    from rvq import fast
+    from rvq import compiled
 
-    if fast.available():
+    if compiled.available():
         costs = fast_costs()
         for name, ns in costs.items():
             print(f"fast {name:9} {ns:7.1f} ns")

@@ -1,7 +1,7 @@
 """What the engine-equivalence tests assert: the compiled side is numba's code, and it gives the same bits.
 
 ``==`` on floats holds for -0.0 against 0.0 and ``equal_nan`` for any two NaNs, and with
-``NUMBA_DISABLE_JIT=1`` ``rvq.fast.rules.compiled(f)`` is f's own code run by Python, so a
+``NUMBA_DISABLE_JIT=1`` ``rvq.compiled.rules.compiled(f)`` is f's own code run by Python, so a
 comparison with f would compare f with itself. The assertions here see all three.
 """
 
@@ -28,12 +28,12 @@ def assert_jitted(*functions):
 
 
 def compiled_rule(rule):
-    """``rvq.fast.rules.compiled(rule)``, asserted to be numba's compiled code."""
-    from rvq.fast import kernels
+    """``rvq.compiled.rules.compiled(rule)``, asserted to be numba's compiled code."""
+    from rvq.compiled import kernels
 
     assert_jit_on()  # before the import, which fails on its own without the JIT
     kernels()  # compiles the rules' code
-    from rvq.fast.rules import compiled
+    from rvq.compiled.rules import compiled
 
     return assert_jitted(compiled(rule))
 

@@ -26,9 +26,9 @@ LAYERS: list[tuple[str, ...]] = [
     ("rvq.features", "rvq.stats"),
     ("rvq.units",),
     ("rvq.envs",),
-    ("rvq.fast",),
+    ("rvq.compiled",),
     ("rvq.agents", "rvq.vector"),
-    ("rvq.engine",),
+    ("rvq.runs",),
     ("rvq.report",),
     ("rvq.experiments", "rvq.sweep"),
     ("rvq.baselines",),
@@ -66,7 +66,7 @@ def imports(name: str, path: Path, known: set[str]) -> Iterator[tuple[str, str |
                 continue
             for alias in node.names:
                 sub = f"{base}.{alias.name}"
-                # ``from rvq import fast`` imports the module rvq.fast; ``from rvq.fast import kernels`` a name
+                # ``from rvq import compiled`` imports the module rvq.compiled; ``from rvq.compiled import kernels`` a name
                 yield (sub, None, node.lineno) if sub in known else (base, alias.name, node.lineno)
 
 
@@ -160,21 +160,21 @@ PRIVATE_CODEGEN = frozenset({"inttoptr", "create_struct_proxy"})
 """Reading memory at a raw address as a numba structure: public names, a private layout."""
 
 KNOWN_PRIVATE_NUMBA: dict[tuple[str, str], str] = {
-    ("rvq/fast/jit.py", "_nrt"): "leaves and kernels run without reference counting (each array row taken cost two atomics)",
-    ("rvq/fast/rules.py", "_nrt"): "the inlined and called rules take the leaves' option",
-    ("rvq/fast/rules.py", "_get_module_for_linking"): "inlined rules marked alwaysinline where callers link them: "
+    ("rvq/compiled/jit.py", "_nrt"): "leaves and kernels run without reference counting (each array row taken cost two atomics)",
+    ("rvq/compiled/rules.py", "_nrt"): "the inlined and called rules take the leaves' option",
+    ("rvq/compiled/rules.py", "_get_module_for_linking"): "inlined rules marked alwaysinline where callers link them: "
                                                       "public forceinline passes on to what compiles inside them",
-    ("rvq/fast/agent.py", "_nrt"): "the agent's steps run without reference counting",
-    ("rvq/fast/agent.py", "_meminfo"): "the structure's payload address, handed to the bound steps",
-    ("rvq/fast/agent.py", "inttoptr"): "the bound steps read the agent's structure at its payload address",
-    ("rvq/fast/agent.py", "create_struct_proxy"): "the same payload read as numba's structure model",
-    ("rvq/fast/agent.py", "numba.core.cgutils"): "the payload read's code generation",
-    ("rvq/fast/bar_trial.py", "_get_ptr_by_name"): "a robot's part chosen by pointer inside the team's payload",
-    ("rvq/fast/bar_trial.py", "numba.core.cgutils"): "the team's payload read's code generation",
-    ("rvq/fast/numerics.py", "_getvalue"): "the Generator model built field by field",
-    ("rvq/fast/numerics.py", "create_struct_proxy"): "the Generator model built field by field",
-    ("rvq/fast/numerics.py", "numba.core.cgutils"): "the Generator model's code generation",
-    ("rvq/fast/numerics.py", "numba.np.random.random_methods.buffered_bounded_lemire_uint32"):
+    ("rvq/compiled/agent.py", "_nrt"): "the agent's steps run without reference counting",
+    ("rvq/compiled/agent.py", "_meminfo"): "the structure's payload address, handed to the bound steps",
+    ("rvq/compiled/agent.py", "inttoptr"): "the bound steps read the agent's structure at its payload address",
+    ("rvq/compiled/agent.py", "create_struct_proxy"): "the same payload read as numba's structure model",
+    ("rvq/compiled/agent.py", "numba.core.cgutils"): "the payload read's code generation",
+    ("rvq/compiled/bar_trial.py", "_get_ptr_by_name"): "a robot's part chosen by pointer inside the team's payload",
+    ("rvq/compiled/bar_trial.py", "numba.core.cgutils"): "the team's payload read's code generation",
+    ("rvq/compiled/numerics.py", "_getvalue"): "the Generator model built field by field",
+    ("rvq/compiled/numerics.py", "create_struct_proxy"): "the Generator model built field by field",
+    ("rvq/compiled/numerics.py", "numba.core.cgutils"): "the Generator model's code generation",
+    ("rvq/compiled/numerics.py", "numba.np.random.random_methods.buffered_bounded_lemire_uint32"):
         "numpy's bounded integer draw, to the same bits as Generator.integers",
 }
 """``(file under src, name)``: the private numba uses left, each with why; the list may only shrink."""
@@ -287,34 +287,34 @@ def test_a_cycle_is_found():
 
 
 def test_an_upward_or_sideways_import_and_a_private_read_are_found():
-    upward = {"rvq.engine.runs": [("rvq.experiments.bar", "BarConfig", 3)],
+    upward = {"rvq.runs.engines": [("rvq.experiments.bar", "BarConfig", 3)],
               "rvq.sweep.jobs": [("rvq.experiments.jobs", None, 4)],
-              "rvq.report.plots": [("rvq.engine.outputs", "read_timing", 5)]}
+              "rvq.report.plots": [("rvq.runs.outputs", "read_timing", 5)]}
     assert layer_violations(upward) == [
-        "rvq.engine.runs:3 imports rvq.experiments.bar (rvq.experiments is not below rvq.engine)",
+        "rvq.runs.engines:3 imports rvq.experiments.bar (rvq.experiments is not below rvq.runs)",
         "rvq.sweep.jobs:4 imports rvq.experiments.jobs (rvq.experiments is not below rvq.sweep)",
     ]
-    private = {"rvq.report.plots": [("rvq.engine.outputs", "_cell", 7), ("rvq.report.nav_plots", "_no_trace", 8)],
+    private = {"rvq.report.plots": [("rvq.runs.outputs", "_cell", 7), ("rvq.report.nav_plots", "_no_trace", 8)],
                "rvq.experiments.bench": [("rvq.stats._checks", "finite_sample", 9)]}
     assert private_reads(private) == [
-        "rvq.report.plots:7 takes _cell from rvq.engine.outputs, private to another package",
+        "rvq.report.plots:7 takes _cell from rvq.runs.outputs, private to another package",
         "rvq.experiments.bench:9 takes finite_sample from rvq.stats._checks, private to another package",
     ]
 
 
 def test_function_level_and_relative_imports_are_read(tmp_path):
-    package = tmp_path / "rvq" / "engine"
+    package = tmp_path / "rvq" / "runs"
     package.mkdir(parents=True)
     (package / "__init__.py").write_text("")
     (package / "lazy.py").write_text("def f():\n    from rvq.experiments import bar\n    from . import pool\n")
     (package / "pool.py").write_text("")
-    found = {"rvq.engine", "rvq.engine.lazy", "rvq.engine.pool"}
-    assert list(imports("rvq.engine.lazy", package / "lazy.py", found)) == [
-        ("rvq.experiments", "bar", 2), ("rvq.engine.pool", None, 3)]
+    found = {"rvq.runs", "rvq.runs.lazy", "rvq.runs.pool"}
+    assert list(imports("rvq.runs.lazy", package / "lazy.py", found)) == [
+        ("rvq.experiments", "bar", 2), ("rvq.runs.pool", None, 3)]
 
 
 def test_a_private_numba_use_is_found_and_a_gone_one_is_named(tmp_path):
-    package = tmp_path / "rvq" / "fast"
+    package = tmp_path / "rvq" / "compiled"
     package.mkdir(parents=True)
     (package / "kernels.py").write_text(
         "import numba\nfrom numba.core import cgutils, types\nfrom numba.np.random import random_methods\n"
@@ -331,9 +331,9 @@ def test_a_private_numba_use_is_found_and_a_gone_one_is_named(tmp_path):
     assert {name: lines for (_, name), lines in uses.items()} == {
         "numba.core.cgutils": [2], "numba.np.random.random_methods": [3], "_nrt": [5],
         "_cache": [7, 8], "_dbg_optnone": [9], "_meminfo": [10], "inttoptr": [4]}
-    known = {("rvq/fast/kernels.py", name): "why" for name in ("_nrt", "_cache", "_dbg_optnone", "_meminfo",
+    known = {("rvq/compiled/kernels.py", name): "why" for name in ("_nrt", "_cache", "_dbg_optnone", "_meminfo",
                                                                  "numba.core.cgutils", "numba.np.random.random_methods")}
-    known["rvq/fast/kernels.py", "_getvalue"] = "no longer there"
+    known["rvq/compiled/kernels.py", "_getvalue"] = "no longer there"
     assert unlisted_and_gone(uses, known) == [
-        "rvq/fast/plain.py:4 uses numba's private inttoptr",
-        "rvq/fast/kernels.py no longer uses _getvalue: take it off KNOWN_PRIVATE_NUMBA"]
+        "rvq/compiled/plain.py:4 uses numba's private inttoptr",
+        "rvq/compiled/kernels.py no longer uses _getvalue: take it off KNOWN_PRIVATE_NUMBA"]

@@ -41,11 +41,11 @@ def test_the_rules_live_in_units_features_and_envs_which_import_no_numba():
 
 
 def test_fast_rules_imports_reach_every_rule():
-    """Importing every module of units/, features/ and envs/ records no rule that rvq.fast.rules's own
+    """Importing every module of units/, features/ and envs/ records no rule that rvq.compiled.rules's own
     imports left out: a rule there would not be compiled, and a kernel calling it would not type."""
     pytest.importorskip("numba")
     code = ("import importlib, pkgutil\n"
-            "import rvq.fast.rules\n"
+            "import rvq.compiled.rules\n"
             "from rvq.rule import RULES\n"
             "before = len(RULES)\n"
             "for name in ('rvq.units', 'rvq.features', 'rvq.envs'):\n"

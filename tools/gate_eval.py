@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from rvq.config import from_mapping, load_toml
-from rvq.engine.bar import run_trial
+from rvq.runs.bar import run_trial
 from rvq.experiments.bar import BarConfig, load_team
 
 if __name__ == "__main__":

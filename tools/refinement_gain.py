@@ -13,7 +13,7 @@ import numpy as np
 
 import rvq  # noqa: F401  (registers the environments)
 from rvq.agents import load_agent
-from rvq.engine.gym import greedy_metrics
+from rvq.runs.gym import greedy_metrics
 
 RESETS = list(range(10_000, 10_020))  # resets no training run of base seed 0 evaluates on
 

@@ -2,11 +2,11 @@
 
 A rule is a plain Python function in rvq.units, rvq.features or rvq.envs, in the subset of
 Python that numba compiles. ``@rule`` records it in :data:`RULES` and returns it unchanged:
-the readable path calls it as written, and nothing here imports numba. rvq.fast.rules
+the readable path calls it as written, and nothing here imports numba. rvq.compiled.rules
 compiles every recorded rule, each once, apart; ``reach`` says how compiled callers reach it:
 
 - ``"inlined"`` (the default): LLVM inlines it wherever it is called, and no call remains;
-- ``"step"``: one of the agent's steps, which numba inlines into rvq.fast.agent's entries;
+- ``"step"``: one of the agent's steps, which numba inlines into rvq.compiled.agent's entries;
 - ``"called"``: left a call, for the big rules that only one agent kind, option or rare
   step runs (inlined, every kernel would carry their code, whatever the agent).
 """

@@ -15,11 +15,11 @@ import pytest
 from gymnasium import spaces
 
 import rvq  # noqa: F401  (registers the environments)
-from rvq import fast
+from rvq import compiled
 from rvq.agents import RVQConfig, make_agent
 from rvq.errors import ConfigError, NumericError
 
-ENGINES = ["reference", pytest.param("fast", marks=pytest.mark.skipif(not fast.available(), reason="needs numba"))]
+ENGINES = ["reference", pytest.param("fast", marks=pytest.mark.skipif(not compiled.available(), reason="needs numba"))]
 N = 4
 OBS = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
 ACT = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import rvq  # noqa: F401  (registers the environments)
-from rvq import fast
+from rvq import compiled
 from rvq.agents import RVQConfig, SRVQConfig, load_agent, make_agent
 from rvq.agents import background_compile as bc
 from rvq.agents.compile_steps import smallest_agent
@@ -171,7 +171,7 @@ def test_learn_switches_inside_its_loop_with_the_same_bits(processes):
 
 
 def test_agents_and_processes_share_one_compile_and_a_failed_one_blocks_no_other(processes, capsys):
-    k = fast.kernels()
+    k = compiled.kernels()
     first = bc.aside(k, "agent")
     assert bc.aside(k, "agent") is first and processes.started == ["agent"]  # another agent of this process
     bc._COMPILES.clear()  # another process: it finds the lock taken and waits for that compile
@@ -187,13 +187,13 @@ def test_agents_and_processes_share_one_compile_and_a_failed_one_blocks_no_other
 
 
 def test_a_finished_compile_is_bound_at_once(processes):
-    k = fast.kernels()
+    k = compiled.kernels()
     processes.compiled.add("agent")
     assert bc.aside(k, "agent") is None and processes.started == []
 
 
 def test_the_switch_off_and_engine_fast_compile_in_the_process(processes, monkeypatch, capsys):
-    k = fast.kernels()
+    k = compiled.kernels()
     monkeypatch.setenv(bc.SWITCH, "0")
     assert not bc.enabled() and bc.aside(k, "agent") is None
     monkeypatch.setenv(bc.SWITCH, "1")
@@ -205,7 +205,7 @@ def test_the_switch_off_and_engine_fast_compile_in_the_process(processes, monkey
 
 
 def test_engine_reference_never_touches_the_compiled_engine(processes, monkeypatch):
-    monkeypatch.setattr(fast, "kernels", lambda: pytest.fail("the reference agent asked for the kernels"))
+    monkeypatch.setattr(compiled, "kernels", lambda: pytest.fail("the reference agent asked for the kernels"))
     env = gym.make("rvq/Navigation-v0")
     agent = make_agent("rvq", env.observation_space, env.action_space, seed=0, engine="reference")
     obs = env.reset(seed=0)[0]

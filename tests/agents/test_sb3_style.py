@@ -11,7 +11,7 @@ import pytest
 from gymnasium.wrappers import TimeLimit
 
 from rvq.agents import make_agent
-from rvq.engine.episodes import run_episode
+from rvq.runs.episodes import run_episode
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 

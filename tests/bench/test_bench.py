@@ -2,7 +2,7 @@
 
 import json
 
-from rvq import fast
+from rvq import compiled
 from rvq.experiments import bench
 from rvq.cli.main import main
 
@@ -16,7 +16,7 @@ def engine_rows(agents, cores):
     rows = [("rvq", "user loop", 1)]
     for agent in agents:
         rows.append((agent, "reference", 1))
-        if fast.available():
+        if compiled.available():
             rows += [(agent, "fast", 1), (agent, "fast", cores)]
     return rows
 
@@ -58,4 +58,4 @@ def test_json_prints_every_row_the_table_prints(capsys, monkeypatch):
     assert [(r["agent"], r["engine"], r["workers"]) for r in result["rows"]] == expected
     table = bench.format_table(result).splitlines()
     assert len(table) == 2 + len(result["rows"]) + len(result["train_100_seeds"])
-    assert [e["agent"] for e in result["train_100_seeds"]] == (["rvq", "srv", "q4", "q8"] if fast.available() else [])
+    assert [e["agent"] for e in result["train_100_seeds"]] == (["rvq", "srv", "q4", "q8"] if compiled.available() else [])

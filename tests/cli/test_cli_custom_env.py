@@ -15,7 +15,7 @@ import pytest
 from PIL import Image
 
 import rvq
-from rvq.engine.episodes import CycleWatch
+from rvq.runs.episodes import CycleWatch
 
 SCRIPT = Path(sys.executable).parent / "rvq"
 SRC = Path(rvq.__file__).resolve().parents[1]  # the rvq these tests import, not another checkout's

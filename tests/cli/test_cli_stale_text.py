@@ -50,8 +50,8 @@ def test_install_wording_installs_from_a_checkout_never_from_the_index():
     # rvq is not on the package index: 'pip install rvq[...]' would fetch whatever holds the name there
     texts = {p: p.read_text() for p in [ROOT / "README.md", *(ROOT / "docs").glob("*.md"),
                                          *(ROOT / "src" / "rvq").rglob("*.py")]}
-    # rvq.fast's docstring and rvq.vector's numba message are their owners' to reword (not this change's)
-    elsewhere = {ROOT / "src" / "rvq" / "fast" / "__init__.py", ROOT / "src" / "rvq" / "vector" / "base.py"}
+    # rvq.compiled's docstring and rvq.vector's numba message are their owners' to reword (not this change's)
+    elsewhere = {ROOT / "src" / "rvq" / "compiled" / "__init__.py", ROOT / "src" / "rvq" / "vector" / "base.py"}
     for path, text in texts.items():
         if path in elsewhere:
             continue

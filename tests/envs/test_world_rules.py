@@ -1,4 +1,4 @@
-"""The environments' rules and their public worlds, in plain Python (the compiled side: tests/fast/test_env_rules.py)."""
+"""The environments' rules and their public worlds, in plain Python (the compiled side: tests/compiled/test_env_rules.py)."""
 
 from __future__ import annotations
 

@@ -12,9 +12,9 @@ from gymnasium import spaces
 from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
 from rvq.errors import CheckpointError
-from rvq.engine import bar as bar_seed
-from rvq.engine import episodes
-from rvq.engine.bar import MASTER, SLAVE, run_trial, train_team
+from rvq.runs import bar as bar_seed
+from rvq.runs import episodes
+from rvq.runs.bar import MASTER, SLAVE, run_trial, train_team
 from rvq.experiments import bar, transfer
 from rvq.experiments.bar import BarConfig, greedy_team_trace
 

@@ -5,9 +5,9 @@ import pytest
 
 from rvq.cli.main import main
 from rvq.config import from_mapping
-from rvq.engine import bar as bar_seed
-from rvq.engine.runs import loop_engines
-from rvq.engine.seeding import run_seeds
+from rvq.runs import bar as bar_seed
+from rvq.runs.engines import loop_engines
+from rvq.runs.seeding import run_seeds
 from rvq.errors import ConfigError
 from rvq.experiments import bar
 from rvq.experiments.bar import BarConfig, greedy_team_trace

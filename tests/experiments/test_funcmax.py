@@ -9,7 +9,7 @@ from rvq.config import from_mapping
 from rvq.errors import ConfigError
 from rvq.experiments import funcmax
 from rvq.experiments.funcmax import FuncMaxConfig, global_maximiser, objective
-from rvq.engine.seeding import run_generator
+from rvq.runs.seeding import run_generator
 
 
 @pytest.mark.parametrize("eta", [0.2, 0.1, 0.05])

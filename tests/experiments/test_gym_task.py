@@ -11,8 +11,8 @@ import pytest
 
 from rvq.agents import load_agent
 from rvq.cli.main import main
-from rvq.engine.episodes import EpisodeStats
-from rvq.engine.gym import judged_success
+from rvq.runs.episodes import EpisodeStats
+from rvq.runs.gym import judged_success
 from rvq.agents import gym_defaults
 from rvq.config import from_mapping
 from rvq.experiments.gym_task import GymTaskConfig, resolve
@@ -207,7 +207,7 @@ def test_bad_gym_input_is_one_line_and_code_2(tmp_path, capsys, env_id, extra, n
 
 def test_alpha_and_epsilon_fall_linearly_to_their_end_fractions_and_q_steps_by_the_annealed_alpha():
     from rvq.agents import make_agent
-    from rvq.engine.gym import Anneal
+    from rvq.runs.gym import Anneal
 
     cfg, _ = resolve(GymTaskConfig(env_id="rvqtest/Tiny-v0", alpha_end=0.2, epsilon_end=0.0))
     env = cfg.make_env()
@@ -269,7 +269,7 @@ def test_a_step_budgets_checkpoints_do_not_depend_on_the_schedule(tmp_path):
 
 
 def test_each_mark_plays_its_own_evaluation_episodes():
-    from rvq.engine.seeding import evaluation_resets
+    from rvq.runs.seeding import evaluation_resets
 
     assert evaluation_resets(7, 10, 3) == evaluation_resets(7, 10, 5)[:3]  # more episodes extend, not reshuffle
     assert evaluation_resets(7, 10, 3) != evaluation_resets(7, 20, 3)

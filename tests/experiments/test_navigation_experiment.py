@@ -9,9 +9,9 @@ import pytest
 
 from rvq.agents import RVQAgent, load_agent
 from rvq.config import from_mapping, load_toml
-from rvq.engine import navigation as seed_run
-from rvq.engine.episodes import SeedRun
-from rvq.engine.navigation import train_seed
+from rvq.runs import navigation as seed_run
+from rvq.runs.episodes import SeedRun
+from rvq.runs.navigation import train_seed
 from rvq.experiments import navigation
 from rvq.experiments.navigation import NavigationConfig, greedy_trace
 from rvq.report.summary import summarise

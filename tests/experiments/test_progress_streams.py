@@ -7,10 +7,10 @@ import sys
 import pytest
 
 from rvq import progress
-from rvq.engine import bar as bar_engine
-from rvq.engine import monitor as monitor_module
-from rvq.engine.monitor import RunMonitor, TensorBoardStream, metric_streams
-from rvq.engine.pool import map_seeds
+from rvq.runs import bar as bar_engine
+from rvq.runs import monitor as monitor_module
+from rvq.runs.monitor import RunMonitor, TensorBoardStream, metric_streams
+from rvq.runs.pool import map_seeds
 from rvq.errors import ConfigError
 from rvq.experiments import bar, navigation
 from rvq.experiments.navigation import NavigationConfig

@@ -12,8 +12,8 @@ import json
 import pytest
 
 from rvq.config import from_mapping
-from rvq.engine import bar as bar_seed
-from rvq.engine.runs import loop_engines, train_bar_seeds, train_navigation_seeds
+from rvq.runs import bar as bar_seed
+from rvq.runs.engines import loop_engines, train_bar_seeds, train_navigation_seeds
 from rvq.errors import ConfigError
 from rvq.experiments.bar import BarConfig
 from rvq.experiments.navigation import NavigationConfig

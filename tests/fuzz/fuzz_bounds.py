@@ -328,7 +328,7 @@ class _InfiniteRewards:
 
 
 def _overflowing_return(tmp):
-    from rvq.engine.episodes import run_episode
+    from rvq.runs.episodes import run_episode
 
     run_episode(_InfiniteRewards(), _agent(), mode="greedy", max_steps=5)
 

@@ -1,4 +1,4 @@
-"""The shared arithmetic's rules against numpy, on the readable path (the compiled one: tests/fast)."""
+"""The shared arithmetic's rules against numpy, on the readable path (the compiled one: tests/compiled)."""
 
 from __future__ import annotations
 

@@ -18,12 +18,12 @@ from gymnasium.vector.utils import batch_space
 from gymnasium.vector.vector_env import AutoresetMode
 
 import rvq  # noqa: F401  (registers the environments)
-from rvq import fast
+from rvq import compiled
 from rvq.errors import ActionError, ConfigError
 from rvq.vector import BarJointVectorEnv, NavigationVectorEnv
 
-NEAR_GOAL = str(Path(__file__).parents[1] / "fast" / "near_goal.toml")
-ENGINES = ["reference", pytest.param("fast", marks=pytest.mark.skipif(not fast.available(), reason="needs numba"))]
+NEAR_GOAL = str(Path(__file__).parents[1] / "compiled" / "near_goal.toml")
+ENGINES = ["reference", pytest.param("fast", marks=pytest.mark.skipif(not compiled.available(), reason="needs numba"))]
 NAV, BAR = "rvq/Navigation-v0", "rvq/BarCarryJoint-v0"
 
 CASES = [

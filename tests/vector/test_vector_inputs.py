@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import rvq  # noqa: F401  (registers the environments)
-from rvq import fast
+from rvq import compiled
 from rvq.errors import ConfigError
 from rvq.vector import BarJointVectorEnv, NavigationVectorEnv
 
-ENGINES = ["reference", pytest.param("fast", marks=pytest.mark.skipif(not fast.available(), reason="needs numba"))]
+ENGINES = ["reference", pytest.param("fast", marks=pytest.mark.skipif(not compiled.available(), reason="needs numba"))]
 KINDS = [(NavigationVectorEnv, 1), (BarJointVectorEnv, 2)]
 
 

@@ -1,9 +1,9 @@
 """An agent on ``engine="auto"`` does not wait for numba: it runs its readable steps while a process compiles.
 
-The readable steps (rvq.agents.steps.readable_entries) and the compiled ones (rvq.fast.agent)
+The readable steps (rvq.agents.steps.readable_entries) and the compiled ones (rvq.compiled.agent)
 work over the same arrays and draw from the same Generator, to the same bits. So when an
 agent's first step finds its compiled steps missing from numba's cache
-(rvq.fast.cache.is_compiled), :func:`aside` starts one process that compiles them as
+(rvq.compiled.cache.is_compiled), :func:`aside` starts one process that compiles them as
 ``rvq compile`` does (``python -m rvq.agents.compile_steps TASK``) and the agent binds its
 readable steps. Every :data:`CHECK_SECONDS`, at an ``act``, :meth:`Compile.ready` looks whether
 that process has ended; once it has and the steps are cached, the agent binds the compiled
@@ -38,7 +38,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from rvq import fast
+from rvq import compiled
 from rvq.agents.inputs import F64
 from rvq.agents.steps import readable_batch_entries, readable_entries
 from rvq.units.batch import Streams, streams
@@ -58,7 +58,7 @@ STEP_KERNELS = {
     "agent": ("agent_state", "agent_act", "agent_update", "agent_reset"),
     "batch": ("agent_state", "agent_act_batch", "agent_update_batch", "agent_reset_batch"),
 }
-"""The kernels of the agent's single-observation steps and of its batch steps (rvq.fast.agent)."""
+"""The kernels of the agent's single-observation steps and of its batch steps (rvq.compiled.agent)."""
 
 _COMPILES: dict[str, Compile] = {}  # this process's view of each task's compile
 
@@ -69,14 +69,14 @@ def enabled() -> bool:
 
 
 def cached(k: Any, task: str) -> bool:
-    """Whether the kernels of ``task`` load from numba's cache (or are loaded), ``k`` being rvq.fast.kernels()."""
-    from rvq.fast.cache import is_compiled  # rvq.fast.kernels() imported numba already
+    """Whether the kernels of ``task`` load from numba's cache (or are loaded), ``k`` being rvq.compiled.kernels()."""
+    from rvq.compiled.cache import is_compiled  # rvq.compiled.kernels() imported numba already
 
     return all(is_compiled(getattr(k, name)) for name in STEP_KERNELS[task])
 
 
 def lock_path(task: str) -> Path:
-    from rvq.fast.cache import cache_directory
+    from rvq.compiled.cache import cache_directory
 
     return cache_directory() / f"compiling-{task}.lock"
 
@@ -98,7 +98,7 @@ def note_first_compile(k: Any, *, batch: bool) -> None:
 
 def bound_steps(agent: Any, st: Streams | None, switch: Callable[[], None]) -> types.SimpleNamespace:
     """The steps a command agent binds: its single-observation steps (``st`` None) or its batch steps on
-    ``st``, with rvq.fast.agent.entries' interface. On engine ``fast``, compiled, unless the agent was
+    ``st``, with rvq.compiled.agent.entries' interface. On engine ``fast``, compiled, unless the agent was
     built on ``auto`` and :func:`aside` has a compile to wait for: then readable, and ``switch`` (which
     unbinds them) is called at an ``act`` once the compiled ones are ready."""
     state = agent._state
@@ -109,7 +109,7 @@ def bound_steps(agent: Any, st: Streams | None, switch: Callable[[], None]) -> t
     if agent.engine == "reference":
         return readable()
     task = "agent" if st is None else "batch"
-    k = fast.kernels()
+    k = compiled.kernels()
     compile_ = aside(k, task) if agent._compile_aside else None
     if compile_ is not None:
         return watched(readable(), compile_, k, switch)

@@ -18,7 +18,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 from gymnasium import spaces
 
-from rvq import fast
+from rvq import compiled
 from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.background_compile import bound_steps
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
@@ -104,7 +104,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
             config = from_mapping(self.config_class, config)
         if not isinstance(config, self.config_class):
             raise ConfigError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
-        self.engine = fast.resolve_engine(engine)
+        self.engine = compiled.resolve_engine(engine)
         self._compile_aside = engine == "auto"  # cold cache: readable steps while a process compiles the others
         self._config = config  # the setter below needs the tables; _init_units needs the config
         self.observation_space = box_space(observation_space, "observation")
@@ -116,7 +116,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         fc = self.fcmac
         self._ws = self.new_workspace(config)
         self._pend = pending(fc.n_dims, self.commands.dims, fc.n_active)
-        # the steps bound to the agent's state, built at the first step: rvq.fast.agent.entries and
+        # the steps bound to the agent's state, built at the first step: rvq.compiled.agent.entries and
         # batch_entries (compiled, each over a structure of its own) or the readable ones (rvq.agents.steps)
         self._single: types.SimpleNamespace | None = None
         self._init_batches()  # rvq.agents.batched
@@ -227,7 +227,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
     # --- acting and learning ----------------------------------------------------------------
 
     def _steps(self) -> types.SimpleNamespace:
-        """The single-observation steps bound to the agent's state (rvq.fast.agent.entries' interface)."""
+        """The single-observation steps bound to the agent's state (rvq.compiled.agent.entries' interface)."""
         if self._single is None:
             self._single = bound_steps(self, None, self._unbind_single)
         return self._single

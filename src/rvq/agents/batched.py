@@ -2,7 +2,7 @@
 
 :class:`BatchedSteps` is the part of rvq.agents.base.CommandAgent that takes a batch (a vector
 environment's observations, shape (N, d)): the streams (rvq.units.batch.Streams) of each batch
-size, the batch steps bound to them, compiled (rvq.fast.agent.batch_entries) or readable
+size, the batch steps bound to them, compiled (rvq.compiled.agent.batch_entries) or readable
 (rvq.agents.steps.readable_batch_entries; on ``auto``, while rvq.agents.background_compile
 compiles the others), and the checks of a batch's inputs. It reads the
 agent's ``fcmac``, ``commands``, ``engine``, ``kind``, its rules' state ``_state`` and its
@@ -50,7 +50,7 @@ class BatchedSteps:
         self._batch, self._batches = None, {}
 
     def _batch_steps(self, n: int) -> tuple[types.SimpleNamespace, Streams]:
-        """The batch steps (rvq.fast.agent.batch_entries' interface) and the streams of a batch of ``n``.
+        """The batch steps (rvq.compiled.agent.batch_entries' interface) and the streams of a batch of ``n``.
 
         Compiled apart from the single steps, which a batch never builds: a user of a vector
         environment does not wait for both. Each batch size has streams of its own, and steps bound
@@ -128,7 +128,7 @@ class BatchedSteps:
         self._batch_status(steps.update[F64](x, a, r, nx, *flags), x, a, r, nx, flags[2])
 
     def _batch_status(self, status: int, obs, action, reward, next_obs, learn) -> None:
-        """Raise what a batched update answered (rvq.fast.agent.agent_update_batch), if anything."""
+        """Raise what a batched update answered (rvq.compiled.agent.agent_update_batch), if anything."""
         if status < 0:
             i = int(np.flatnonzero(learn & ~np.isfinite(reward))[0])
             raise ConfigError(f"stream {i} of the batch: reward must be finite, got {float(reward[i])!r} "

@@ -1,7 +1,7 @@
 """Compiling the agent's steps into numba's cache by taking them once: ``rvq compile``'s agent tasks.
 
 ``python -m rvq.agents.compile_steps TASK`` is the process rvq.agents.background_compile starts
-(TASK ``agent``, the single-observation steps, or ``batch``, the batch steps); rvq.engine.warmup
+(TASK ``agent``, the single-observation steps, or ``batch``, the batch steps); rvq.runs.warmup
 calls :func:`compile_steps` for ``rvq compile``. One compiled step serves every agent kind,
 config and space (the agent's structure has one numba type: tests/agents/test_background_compile.py
 checks it), so the smallest agent compiles the steps any agent loads.

@@ -1,6 +1,6 @@
 """What a command agent accepts from its caller: the checks and conversions of act / update / reset inputs.
 
-The steps read their arrays as declared (rvq.fast.agent.entries): a wrong shape or type would be
+The steps read their arrays as declared (rvq.compiled.agent.entries): a wrong shape or type would be
 read as the right one, so everything a user hands over is checked here first, and refused with
 a ConfigError of one line that names the argument, its expected shape and what came instead.
 """

@@ -1,6 +1,6 @@
 """The loop of ``learn`` (rvq.agents.sb3_style): its arguments, old and new forms, and the steps.
 
-It is the loop of ``rvq train gym:`` with a step budget (rvq.engine.gym.train_gym_seed): the
+It is the loop of ``rvq train gym:`` with a step budget (rvq.runs.gym.train_gym_seed): the
 schedule's annealing set before each episode from the share of the budget done, each episode cut
 at the schedule's time limit, and no evaluation inside it (a callback evaluates between episodes).
 """

@@ -2,7 +2,7 @@
 
 rvq.units.single's steps read an AgentParams; :func:`step_params` fills it from an agent's
 config by field name. :func:`readable_entries` and :func:`readable_batch_entries` are the steps as plain Python
-(``engine="reference"``), bound to an agent's state as rvq.fast.agent's compiled ones are, and
+(``engine="reference"``), bound to an agent's state as rvq.compiled.agent's compiled ones are, and
 :func:`update_error` turns a step's answer into the error the agent raises.
 """
 
@@ -21,7 +21,7 @@ from rvq.units.learner import AgentParams
 
 
 def readable_entries(state: single.AgentState) -> types.SimpleNamespace:
-    """rvq.fast.agent.entries' interface over the readable steps (``engine="reference"``), on float64 observations."""
+    """rvq.compiled.agent.entries' interface over the readable steps (``engine="reference"``), on float64 observations."""
     f64 = np.dtype(np.float64)
     return types.SimpleNamespace(act={f64: functools.partial(single.agent_act, state)},
                                  update={f64: functools.partial(single.agent_update, state)},
@@ -29,7 +29,7 @@ def readable_entries(state: single.AgentState) -> types.SimpleNamespace:
 
 
 def readable_batch_entries(state: single.AgentState, st: batch.Streams) -> types.SimpleNamespace:
-    """rvq.fast.agent.batch_entries' interface over the readable batch steps on ``st``, on float64 observations."""
+    """rvq.compiled.agent.batch_entries' interface over the readable batch steps on ``st``, on float64 observations."""
     f64 = np.dtype(np.float64)
     return types.SimpleNamespace(act={f64: functools.partial(batch.agent_act_batch, state, st)},
                                  update={f64: functools.partial(_update_batch, state, st)},
@@ -37,7 +37,7 @@ def readable_batch_entries(state: single.AgentState, st: batch.Streams) -> types
 
 
 def _update_batch(state, st, obs, actions, rewards, next_obs, terminated, truncated, learn) -> int:
-    """The readable twin of rvq.fast.agent.agent_update_batch (which copies the observations to float64 first)."""
+    """The readable twin of rvq.compiled.agent.agent_update_batch (which copies the observations to float64 first)."""
     if batch.batch_inputs(rewards, terminated, truncated, learn, st.done) < 0:
         return -1
     return batch.agent_update_batch(state, st, obs, actions, rewards, next_obs, terminated, st.done, learn)

@@ -2,7 +2,7 @@
 
 The environment is the one ``rvq train gym:`` builds (rvq.experiments.gym_task.GymTaskConfig.make_env,
 the env's own time limit), and each checkpoint is rvq's gym evaluation
-(rvq.engine.gym.greedy_metrics): the deterministic policy's mean return over ``eval_episodes``
+(rvq.runs.gym.greedy_metrics): the deterministic policy's mean return over ``eval_episodes``
 episodes, and success where the task defines it. The output folder has the layout of a
 step-budgeted ``rvq train gym:`` run, so rvq's reports read both. stable_baselines3 and torch are
 imported only when a seed starts (rvq.baselines.sb3.require_sb3).
@@ -22,11 +22,11 @@ from rvq.baselines.config import PPOConfig, SACConfig, TD3Config
 from rvq.baselines.sb3 import (DETERMINISM, DeterministicPolicy, SummaryView, build_model, checkpoint_callback,
                                learn_and_save, require_sb3)
 from rvq.config import check_seed
-from rvq.engine.episodes import SeedRun
-from rvq.engine.gym import greedy_metrics
-from rvq.engine.outputs import write_outputs
-from rvq.engine.pool import map_seeds
-from rvq.engine.seeding import evaluation_resets, run_seeds
+from rvq.runs.episodes import SeedRun
+from rvq.runs.gym import greedy_metrics
+from rvq.runs.outputs import write_outputs
+from rvq.runs.pool import map_seeds
+from rvq.runs.seeding import evaluation_resets, run_seeds
 from rvq.errors import ConfigError
 from rvq.experiments.gym_task import GymTaskConfig, success_rule
 from rvq.report.summary import summarise
@@ -88,7 +88,7 @@ def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaseli
 
     torch.set_num_threads(1)  # small networks: the cores belong to the seeds
     clock_start = time.perf_counter()
-    # the third stream is the evaluation seed of rvq's own run of this seed (rvq.engine.gym.train_gym_seed)
+    # the third stream is the evaluation seed of rvq's own run of this seed (rvq.runs.gym.train_gym_seed)
     algo_seed, _, eval_seed = run_seeds(cfg.base_seed, seed, 3)
     task = cfg.task
     train_env = Monitor(task.make_env())
@@ -96,7 +96,7 @@ def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaseli
     eval_env = task.make_env()
     cap, threshold = task.steps_cap(eval_env), task.reward_threshold(eval_env)
     policy = DeterministicPolicy(model)
-    # the same evaluation episodes at each mark as rvq's run of the same seed (rvq.engine.gym)
+    # the same evaluation episodes at each mark as rvq's run of the same seed (rvq.runs.gym)
     callback = checkpoint_callback(
         BaseCallback, cfg.checkpoints,
         lambda model: greedy_metrics(eval_env, policy, evaluation_resets(eval_seed, model.num_timesteps, cfg.eval_episodes),
@@ -115,7 +115,7 @@ def train_seed(cfg: GymBaselineConfig, out: Path | None, seed: int) -> GymBaseli
 def run(cfg: GymBaselineConfig, out: Path | None = None, *, workers: int = 1, progress: bool = True,
         overwrite: bool = False, label: str | None = None) -> dict:
     """Every seed, then the folder of a step-budgeted ``rvq train gym:`` run (written whole when ``out`` is given)."""
-    from rvq.engine.folders import output_folder
+    from rvq.runs.folders import output_folder
 
     sb3, torch = require_sb3()
     with output_folder(out, overwrite) as stage:

@@ -1,10 +1,10 @@
 """Stable-Baselines3's SAC, TD3 and PPO trained on rvq's tasks and evaluated with rvq's metrics.
 
 The environments are built from rvq's own configs (``NavigationEnvConfig``, ``BarEnvConfig``)
-and the evaluation runs rvq's :func:`rvq.engine.episodes.run_episode` on the model's
+and the evaluation runs rvq's :func:`rvq.runs.episodes.run_episode` on the model's
 deterministic policy, so a baseline's checkpoints carry the same metrics as an rvq agent's,
 plus the environment steps and seconds of training behind them. The output folder has the
-layout of ``rvq train`` (see :mod:`rvq.engine.outputs`), with ``agents/seed_NNN.zip``
+layout of ``rvq train`` (see :mod:`rvq.runs.outputs`), with ``agents/seed_NNN.zip``
 (SB3 models) and ``monitor/`` (SB3's per-episode logs) in place of rvq's agent files.
 
 stable_baselines3 and torch are imported only when a run starts: ``import rvq`` never
@@ -25,11 +25,11 @@ import numpy as np
 
 from rvq.baselines.config import ALGOS, BarBaselineConfig, NavigationBaselineConfig
 from rvq.config import from_mapping, load_toml
-from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode
-from rvq.engine.navigation import checkpoint_metrics
-from rvq.engine.outputs import write_outputs
-from rvq.engine.pool import map_seeds
-from rvq.engine.seeding import run_seeds
+from rvq.runs.episodes import EpisodeStats, SeedRun, run_episode
+from rvq.runs.navigation import checkpoint_metrics
+from rvq.runs.outputs import write_outputs
+from rvq.runs.pool import map_seeds
+from rvq.runs.seeding import run_seeds
 from rvq.envs.bar_carry import MASTER, SLAVE
 from rvq.envs.bar_joint import BarCarryJointEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
@@ -163,7 +163,7 @@ def evaluate(cfg: BaselineConfig, policy: DeterministicPolicy, env, rng: np.rand
 
 
 def _bar_greedy_metrics(greedy: EpisodeStats, min_steps: int) -> dict:
-    """The bar reports steps against the geometric minimum, as rvq.engine.bar.evaluate_team does."""
+    """The bar reports steps against the geometric minimum, as rvq.runs.bar.evaluate_team does."""
     ok = greedy.success
     return {"greedy_success": float(ok), "greedy_steps": float(greedy.steps) if ok else math.nan,
             "greedy_step_ratio": greedy.steps / min_steps if ok else math.nan}

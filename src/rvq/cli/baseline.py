@@ -44,7 +44,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rvq.baselines import sb3
-    from rvq.engine.folders import OutputFolder, check_out
+    from rvq.runs.folders import OutputFolder, check_out
 
     check_out(args.out)
     check_workers(args.workers, minimum=1)

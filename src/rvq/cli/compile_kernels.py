@@ -16,11 +16,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rvq import fast
+    from rvq import compiled
 
     check_workers(args.workers)
-    fast.resolve_engine("fast")  # a one-line error where it cannot run
-    from rvq.engine.warmup import TASKS, ensure_compiled, to_stderr
+    compiled.resolve_engine("fast")  # a one-line error where it cannot run
+    from rvq.runs.warmup import TASKS, ensure_compiled, to_stderr
 
     started, cpu = time.perf_counter(), cpu_seconds()
     seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)

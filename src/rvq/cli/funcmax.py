@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = resolve_config(funcmax.FuncMaxConfig, args, {
         "agent": args.agent, "eta": args.eta, "evals": args.evals, "seeds": args.seeds, "base_seed": args.base_seed})
-    from rvq.engine.folders import OutputFolder
+    from rvq.runs.folders import OutputFolder
 
     with OutputFolder(args.out, overwrite=args.overwrite) as stage:
         result = funcmax.run(cfg)

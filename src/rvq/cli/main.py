@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    from rvq.engine.signals import terminations_interrupt
+    from rvq.runs.signals import terminations_interrupt
 
     try:
         # kill PID and a closed terminal stop any command as Ctrl-C does, so what it writes aside is removed

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"the folders come from different experiments ({', '.join(sorted(experiments))}); plot them apart")
     experiment = experiments.pop()
     baselines = [f for f, kind in kinds.items() if kind == "baseline"]
-    from rvq.engine.folders import check_out, made_for
+    from rvq.runs.folders import check_out, made_for
 
     labels = plots.labels_of(args.folders, args.label)
     out = check_out(args.out or args.folders[0], "--out" if args.out else "the run folder")

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from rvq.experiments import reproduce
 
     from rvq.cli.common import check_workers
-    from rvq.engine.folders import check_out
+    from rvq.runs.folders import check_out
 
     check_out(args.out)
     check_workers(args.workers)

@@ -46,7 +46,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rvq.engine.folders import check_out
+    from rvq.runs.folders import check_out
     from rvq.experiments import team_scaling
 
     check_out(args.out)

@@ -40,7 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from rvq.engine.folders import check_out
+    from rvq.runs.folders import check_out
     from rvq.experiments import suite
     from rvq.report import suite as suite_report
 

@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
         return _summary(args)
     if args.spec is None or args.out is None:
         raise ConfigError("rvq sweep needs SPEC.toml and --out DIR (or --summary DIR)")
-    from rvq.engine.folders import check_out
+    from rvq.runs.folders import check_out
     from rvq.experiments.jobs import JOB_FUNCTIONS, validate
     from rvq.sweep import SweepSpec, run_sweep
 

@@ -63,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rvq.engine.folders import check_out
+    from rvq.runs.folders import check_out
 
     check_out(args.out)  # a folder that cannot be written fails now, not after the training
     check_workers(args.workers)

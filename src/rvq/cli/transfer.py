@@ -29,7 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from rvq.experiments import transfer
 
-    from rvq.engine.folders import OutputFolder, check_out
+    from rvq.runs.folders import OutputFolder, check_out
 
     check_positive("--bar-scale", args.bar_scale)
     if args.trials < 0:

@@ -4,7 +4,7 @@ The frames are the environment's own ``rgb_array`` renders of the saved agent of
 (the policy as learned; ``--unstick`` adds the evaluation-time deadlock aid), on the
 navigation and bar tasks and on any ``rvq train gym:`` task whose env renders ``rgb_array``.
 An episode (or the bar's trial) stops where it goes round a loop
-(rvq.engine.episodes.CycleWatch), and the line printed says so. GIFs need only Pillow, which
+(rvq.runs.episodes.CycleWatch), and the line printed says so. GIFs need only Pillow, which
 matplotlib brings; MP4s need ffmpeg, and without it the error says so.
 """
 
@@ -37,7 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rvq.engine.episodes import CycleWatch
+    from rvq.runs.episodes import CycleWatch
     from rvq.report.animation import FFMPEG_HINT, check_fps, write_gif, write_mp4
     from rvq.report.plots import read_summary, run_kind
 
@@ -110,7 +110,7 @@ def _check_seed(run: Path, seed: int, experiment: str) -> None:
 
 def _check_film(path: Path, flag: str) -> None:
     """Before the replay: a film's format follows its extension, and its folder must be writable."""
-    from rvq.engine.folders import check_lengths, check_out
+    from rvq.runs.folders import check_lengths, check_out
 
     check_lengths(path, flag)
     if path.is_dir():

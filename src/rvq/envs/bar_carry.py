@@ -269,7 +269,7 @@ class BarCarryEnv(ParallelEnv):
     def world(self) -> BarWorld:
         """This environment's geometry and parameters as the rules read them, rectangles as float64 arrays.
 
-        What the compiled engine (rvq.fast) and the native vector environment
+        What the compiled engine (rvq.compiled) and the native vector environment
         (rvq.vector) step; a fresh copy each call. With more robots, ``master_start`` and
         ``slave_start`` are robots 0 and 1's: the chain's starts are :attr:`starts`.
         """

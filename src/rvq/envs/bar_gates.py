@@ -8,8 +8,8 @@ training, asks whether the team learned to pass *a* gate or only *the* gate.
 :class:`GateDraw` is the draw's configuration as numbers; :func:`draw_gate` the draw,
 :func:`gate_wall` the wall's rows around a drawn gate and :func:`observe_gate` what a
 robot sees of it. They are rules over plain numbers like rvq.envs.bar_rules', but the
-compiled loops (rvq.fast) do not run them: a run with a drawn gate steps the environment
-in Python, with the agents' compiled steps (rvq.engine.runs), so these stay plain Python.
+compiled loops (rvq.compiled) do not run them: a run with a drawn gate steps the environment
+in Python, with the agents' compiled steps (rvq.runs.engines), so these stay plain Python.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ the goal), which Stable-Baselines3 logs as a success rate. Truncation at ``max_c
 comes from the wrapped environment, so the registration needs no ``max_episode_steps``.
 
 :func:`step_teams` is the rule the native vector environment (rvq.vector.bar) steps
-``n`` of these with, in plain Python or compiled (rvq.fast.rules); with more robots it steps
+``n`` of these with, in plain Python or compiled (rvq.compiled.rules); with more robots it steps
 them with :func:`rvq.envs.bar_chain.step_chains`, in plain Python.
 """
 
@@ -25,7 +25,7 @@ import numpy as np
 
 from rvq.config import check_finite
 from rvq.envs.bar_carry import BarCarryEnv
-from rvq.envs.bar_chain import step_chains  # noqa: F401  (imported here so that rvq.fast.rules reaches its rules)
+from rvq.envs.bar_chain import step_chains  # noqa: F401  (imported here so that rvq.compiled.rules reaches its rules)
 from rvq.envs.bar_rules import MASTER, bar_step, observe_master, observe_slave, team_start
 from rvq.errors import ActionError
 from rvq.rule import rule

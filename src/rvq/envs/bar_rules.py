@@ -2,7 +2,7 @@
 
 Written once, in the subset of Python numba compiles (numbers, tuples, NamedTuples of
 numbers and arrays, loops): :class:`rvq.envs.bar_carry.BarCarryEnv` calls them, and the
-compiled engine (rvq.fast, through rvq.fast.rules) compiles these same functions.
+compiled engine (rvq.compiled, through rvq.compiled.rules) compiles these same functions.
 """
 
 from __future__ import annotations

@@ -4,9 +4,9 @@ Registered as ``rvq/NavigationMovingGoal-v0``. The robot, the field and the move
 :class:`rvq.envs.navigation.NavigationEnv`'s; the goal region keeps its size but its centre
 travels along a configured path. The rules are :func:`goal_at` (the centre at a distance
 along the path) and :func:`next_goal` (one step of the goal's motion), plain Python over
-numbers like the navigation rules; the compiled loops (rvq.fast) do not run them, so a
+numbers like the navigation rules; the compiled loops (rvq.compiled) do not run them, so a
 run with a moving goal steps the environment in Python with the agent's compiled steps
-(rvq.engine.runs).
+(rvq.runs.engines).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The physics is written once, as rules over plain numbers and a :class:`World`:
 :func:`move`, :func:`step_robot`, :func:`observe`, :func:`in_goal`, and :func:`step_robots`
 for a batch of robots (the native vector environment, rvq.vector.navigation).
 :class:`NavigationEnv` calls them with the spaces, bookkeeping and rendering around them;
-the compiled engine (rvq.fast, through rvq.fast.rules) compiles the same functions. They
+the compiled engine (rvq.compiled, through rvq.compiled.rules) compiles the same functions. They
 use only what numba compiles: numbers, tuples, NamedTuples of numbers and arrays, loops.
 """
 
@@ -123,7 +123,7 @@ def step_robot(world: World, rng: np.random.Generator, x: float, y: float, fract
     Returns ``(x, y, reward, terminated, bumped, distance moved)``; the noise, when the
     world has any, is drawn from ``rng``: the heading's first, then the distance's. Without
     ``measure`` the distance is 0.0: a loop that measures the moves later, as
-    rvq.fast.episodes.learn_episode does, in batches.
+    rvq.compiled.episodes.learn_episode does, in batches.
     """
     # min(max(fraction, -1.0), 1.0), NaN and -0.0 alike, in branches: a fifth of the builtins' cost in Python
     if fraction > 1.0:
@@ -394,7 +394,7 @@ class NavigationEnv(gym.Env):
     def world(self) -> World:
         """This environment's geometry and parameters as the rules read them, rectangles as float64 arrays.
 
-        What the compiled engine (rvq.fast) and the native vector environment
+        What the compiled engine (rvq.compiled) and the native vector environment
         (rvq.vector) step; a fresh copy each call.
         """
         f, g = self.layout.field, self.layout.goal

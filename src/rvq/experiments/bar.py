@@ -1,6 +1,6 @@
 """Two robots joined by a bar pass a gate (Section IV, second half; Figs. 6-7).
 
-One team's seed is rvq.engine.bar's (reference) or rvq.engine.fast_runs' (compiled).
+One team's seed is rvq.runs.bar's (reference) or rvq.runs.fast_runs' (compiled).
 
 The master (``robot_0``) and the slave (``robot_1``) are independent learners acting and
 updating simultaneously, as in the paper. The master sees only its own position and is
@@ -28,13 +28,13 @@ from typing import Any, Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_run_steps, check_seed, check_unit_interval, from_mapping, load_toml, task_config
-from rvq.engine.bar import neighbour_scale, robot_configs, robot_file, robot_role, run_trial
-from rvq.engine.episodes import checkpoint_schedule
-from rvq.engine.folders import output_folder
-from rvq.engine.outputs import write_outputs, write_timing
-from rvq.engine.monitor import live_streams
-from rvq.engine.runs import engine_label, train_bar_seeds
-from rvq.engine.warmup import to_stderr
+from rvq.runs.bar import neighbour_scale, robot_configs, robot_file, robot_role, run_trial
+from rvq.runs.episodes import checkpoint_schedule
+from rvq.runs.folders import output_folder
+from rvq.runs.outputs import write_outputs, write_timing
+from rvq.runs.monitor import live_streams
+from rvq.runs.engines import engine_label, train_bar_seeds
+from rvq.runs.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv  # noqa: F401  (this module's names too)
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
@@ -173,7 +173,7 @@ def run(cfg: BarConfig, out: Path | None = None, *, workers: int = 0, engine: st
         progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Train every team; ``out`` is written whole or not at all, as in rvq.experiments.navigation.run.
 
-    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.live_streams), into
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.runs.monitor.live_streams), into
     ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
@@ -206,7 +206,7 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
     The replay of rvq's folders that rvq.report.bar_plots.bar_traces draws: the policy as
     learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
     is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
-    ``until``: run_trial's (a rvq.engine.episodes.CycleWatch ends the trial on a loop).
+    ``until``: run_trial's (a rvq.runs.episodes.CycleWatch ends the trial on a loop).
     """
     cfg = from_mapping(BarConfig, load_toml(folder / "config.toml"))
     overrides = {} if bar_scale is None else {"bar_scale": bar_scale}

@@ -57,12 +57,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rvq import fast
+from rvq import compiled
 from rvq.agents import make_agent
-from rvq.engine import bar, navigation
-from rvq.engine.pool import available_cores
-from rvq.engine.runs import train_bar_seeds, train_navigation_seeds
-from rvq.engine.warmup import ensure_compiled
+from rvq.runs import bar, navigation
+from rvq.runs.pool import available_cores
+from rvq.runs.engines import train_bar_seeds, train_navigation_seeds
+from rvq.runs.warmup import ensure_compiled
 from rvq.envs import bar_carry_v0
 from rvq.envs.bar_carry import MASTER, SLAVE
 from rvq.experiments.bar import BarConfig
@@ -107,8 +107,8 @@ class Timer:
 # --- navigation ----------------------------------------------------------------------------
 
 def steps_compiled(task: str) -> None:
-    """Compile (or find cached) the agent's steps of ``task`` (rvq.engine.warmup's ``agent`` or ``batch``)."""
-    if fast.available():
+    """Compile (or find cached) the agent's steps of ``task`` (rvq.runs.warmup's ``agent`` or ``batch``)."""
+    if compiled.available():
         ensure_compiled((task,), now=True)
 
 
@@ -263,7 +263,7 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
     cores = available_cores()
     machine = {"cores": cores, "load_average": os.getloadavg()[0], "python": platform.python_version(),
                "numpy": np.__version__, "numba": None}
-    if fast.available():
+    if compiled.available():
         import numba
 
         machine["numba"] = numba.__version__
@@ -282,7 +282,7 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
         add("navigation", "rvq", "user loop", 1, lambda: navigation_user_loop(b.user_steps))
         for agent in NAVIGATION_AGENTS:
             add("navigation", agent, "reference", 1, lambda: navigation_reference(agent, b.navigation_reference_episodes))
-            if fast.available():
+            if compiled.available():
                 for workers in (1, cores):
                     add("navigation", agent, "fast", workers, lambda: navigation_fast(
                         agent, b.navigation_fast_episodes, b.fast_seeds_per_core * cores, workers))
@@ -294,7 +294,7 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
         add("bar", "rvq", "user loop", 1, lambda: bar_user_loop(b.user_steps // 2))
         for agent in BAR_AGENTS:
             add("bar", agent, "reference", 1, lambda: bar_reference(agent, b.bar_reference_trials))
-            if fast.available():
+            if compiled.available():
                 for workers in (1, cores):
                     add("bar", agent, "fast", workers, lambda: bar_fast(
                         agent, b.bar_fast_trials, b.fast_seeds_per_core * cores, workers))
@@ -304,7 +304,7 @@ def run(budgets: Budgets = Budgets(), *, full: bool = False, tasks: tuple[str, .
         user = next(r for r in rows if r["task"] == row["task"] and r["engine"] == "user loop")
         row["vs_user_loop"] = row["steps_per_second"] / user["steps_per_second"]
     estimates = []
-    if fast.available() and "navigation" in tasks:
+    if compiled.available() and "navigation" in tasks:
         seeds = 100 if full else b.estimate_seeds_per_core * cores
         for agent in ("rvq", "srv", "q4", "q8"):
             if report is not None:

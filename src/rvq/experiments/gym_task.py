@@ -5,7 +5,7 @@ and the action box is cut into ``commands`` sub-boxes, over every dimension of a
 (the ``product`` layout, rvq.agents.gym_defaults.PRODUCT_PARTS). The
 values that depend on the task's scale are derived from it (rvq.agents.gym_defaults)
 unless given. The agent's part of the config, with the annealing, is rvq.agents.from_env.EnvSetup,
-which ``make_agent(kind, env)`` derives from as well. One seed's run is rvq.engine.gym's.
+which ``make_agent(kind, env)`` derives from as well. One seed's run is rvq.runs.gym's.
 """
 
 from __future__ import annotations
@@ -30,17 +30,17 @@ from rvq.agents.checked import load_run_agent
 from rvq.agents.from_env import EnvSetup
 from rvq.agents.gym_defaults import UnboundedBoxWarning, derive_agent_config, without_given
 from rvq.config import from_mapping, load_toml, task_config
-from rvq.engine.episodes import checkpoint_schedule, run_episode
-from rvq.engine.seeding import evaluation_resets, run_seeds
-from rvq.engine.folders import output_folder
-from rvq.engine.gym import train_gym_seed
-from rvq.engine.monitor import RunMonitor, live_streams
-from rvq.engine.outputs import write_outputs, write_timing
-from rvq.engine.pool import map_seeds
+from rvq.runs.episodes import checkpoint_schedule, run_episode
+from rvq.runs.seeding import evaluation_resets, run_seeds
+from rvq.runs.folders import output_folder
+from rvq.runs.gym import train_gym_seed
+from rvq.runs.monitor import RunMonitor, live_streams
+from rvq.runs.outputs import write_outputs, write_timing
+from rvq.runs.pool import map_seeds
 from rvq.config import check_budget, check_run_steps, check_seed
-from rvq.engine.warmup import to_stderr
+from rvq.runs.warmup import to_stderr
 from rvq.errors import ConfigError, RvqError
-from rvq.fast import resolve_engine
+from rvq.compiled import resolve_engine
 from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
 
@@ -216,15 +216,15 @@ def run(cfg: GymTaskConfig, out: Path | None = None, *, workers: int = 0, engine
     refused or failed prints its error alone. The summary's ``success_rule`` says
     how success was judged (None: the task defines none, and only returns are reported).
     The loop is Python on either engine, so the bar counts episodes and ``stream_metrics`` writes
-    each checkpoint as it is evaluated (rvq.engine.monitor.live_streams) into ``OUT.live`` beside
-    the folder, which links to it once the run is complete (rvq.engine.folders).
+    each checkpoint as it is evaluated (rvq.runs.monitor.live_streams) into ``OUT.live`` beside
+    the folder, which links to it once the run is complete (rvq.runs.folders).
     """
     started = time.perf_counter()
     cfg.check_env()
     cfg, notes = resolve(cfg)
     derived = f"{cfg.env_id} {cfg.agent}: derived " + "; ".join(notes) if notes else None
     engine = resolve_engine(engine)  # here, so that a missing numba is one line before any work
-    with output_folder(out, overwrite) as stage:  # written whole or not at all (rvq.engine.folders)
+    with output_folder(out, overwrite) as stage:  # written whole or not at all (rvq.runs.folders)
         if derived and progress:
             print(derived, file=sys.stderr)
         agent_dir = stage / "agents" if stage is not None else None
@@ -271,10 +271,10 @@ def on_steps(summary: dict, runs: list, steps: int) -> None:
 def greedy_film(folder: Path, seed: int = 0, *, until: Callable[[Any], bool] | None = None):
     """Seed ``seed``'s saved agent of a ``rvq train gym:`` folder in one greedy episode, filmed.
 
-    The episode is the first of the run's last evaluation (rvq.engine.seeding.evaluation_resets),
+    The episode is the first of the run's last evaluation (rvq.runs.seeding.evaluation_resets),
     so the film is one of the episodes the final greedy return averages. Returns the
     rvq.report.animation.FilmingTrace (its ``frames`` the env's rgb_array renders), the
-    episode's rvq.engine.episodes.EpisodeStats and the run's config. ``until``: run_episode's.
+    episode's rvq.runs.episodes.EpisodeStats and the run's config. ``until``: run_episode's.
     """
     cfg = from_mapping(GymTaskConfig, load_toml(folder / "config.toml"))
     env = cfg.make_env(render_mode="rgb_array")

@@ -3,7 +3,7 @@
 Each seed trains one agent for ``episodes`` episodes and, every ``eval_every`` episodes,
 evaluates the greedy policy (with and without the deadlock remedy) and an epsilon = 0.05
 policy. Seeds are independent runs drawn from SeedSequence(base_seed, spawn_key=(seed,)).
-One seed's run is rvq.engine.navigation's (reference) or rvq.engine.fast_runs' (compiled).
+One seed's run is rvq.runs.navigation's (reference) or rvq.runs.fast_runs' (compiled).
 """
 
 from __future__ import annotations
@@ -18,12 +18,12 @@ from typing import Any, Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_run_steps, check_seed, check_step_limit, check_unit_interval, from_mapping, load_toml, task_config
-from rvq.engine.episodes import run_episode
-from rvq.engine.folders import output_folder
-from rvq.engine.monitor import live_streams
-from rvq.engine.outputs import write_outputs, write_timing
-from rvq.engine.runs import engine_label, train_navigation_seeds
-from rvq.engine.warmup import to_stderr
+from rvq.runs.episodes import run_episode
+from rvq.runs.folders import output_folder
+from rvq.runs.monitor import live_streams
+from rvq.runs.outputs import write_outputs, write_timing
+from rvq.runs.engines import engine_label, train_navigation_seeds
+from rvq.runs.warmup import to_stderr
 from rvq.envs.moving_goal import MovingGoalEnv
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
@@ -90,7 +90,7 @@ class NavigationEnvConfig:
 
     @property
     def compiled_loop(self) -> bool:
-        """Whether rvq.fast's compiled loop runs this task: the layout's goal only (rvq.engine.runs)."""
+        """Whether rvq.compiled's compiled loop runs this task: the layout's goal only (rvq.runs.engines)."""
         return self.goal_motion == "none"
 
     def make(self, render_mode: str | None = None):
@@ -165,9 +165,9 @@ def run(cfg: NavigationConfig, out: Path | None = None, *, workers: int = 0, eng
         progress: bool = True, overwrite: bool = False, stream_metrics: bool = False, label: str | None = None) -> dict:
     """Train every seed, write the output folder (when ``out`` is given) and return the summary.
 
-    ``out`` is written whole or not at all (rvq.engine.folders); one that holds a run is
+    ``out`` is written whole or not at all (rvq.runs.folders); one that holds a run is
     refused before any training unless ``overwrite``, which replaces it once the new run is complete.
-    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.engine.monitor.live_streams),
+    ``stream_metrics``: write each checkpoint as it is evaluated (rvq.runs.monitor.live_streams),
     into ``OUT.live`` beside the folder, which links to it once the run is complete.
     """
     started = time.perf_counter()
@@ -194,7 +194,7 @@ def greedy_trace(folder: Path, seed: int = 0, *, unstick: bool = False, film: bo
     The replay of rvq's folders that rvq.report.nav_plots.greedy_paths draws: the policy as
     learned, unless ``unstick`` turns on the evaluation-time deadlock aid. ``film``: the trace
     is a rvq.report.animation.FilmingTrace, whose ``frames`` are the env's rgb_array renders.
-    ``until``: run_episode's (a rvq.engine.episodes.CycleWatch ends the episode on a loop).
+    ``until``: run_episode's (a rvq.runs.episodes.CycleWatch ends the episode on a loop).
     """
     cfg = from_mapping(NavigationConfig, load_toml(folder / "config.toml"))
     env = cfg.env.make(render_mode="rgb_array" if film else None)

@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from rvq.config import from_mapping, merge
-from rvq.engine.folders import OutputFolder, check_out, holds_files, lock_for, made_for
+from rvq.runs.folders import OutputFolder, check_out, holds_files, lock_for, made_for
 from rvq.errors import ConfigError
-from rvq.engine.warmup import ensure_compiled, to_stderr
+from rvq.runs.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, team_scaling, transfer, variants
 from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
-from rvq.fast import resolve_engine
+from rvq.compiled import resolve_engine
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
@@ -134,7 +134,7 @@ REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar
 def claim(out: Path, *, overwrite: bool = False):
     """Hold ``out`` for one reproduction: refused while another runs, or when it holds files, unless ``overwrite``.
 
-    Each run inside is written whole (rvq.engine.folders) and the report last, so a killed
+    Each run inside is written whole (rvq.runs.folders) and the report last, so a killed
     reproduction leaves complete runs and no report; ``overwrite`` clears it first.
     """
     out = check_out(out)

@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 
 from rvq.config import check_seed, from_mapping, load_toml, merge, parse_overrides
-from rvq.engine.folders import check_out, lock_for, made_for
+from rvq.runs.folders import check_out, lock_for, made_for
 from rvq.errors import ConfigError
-from rvq.engine.seeding import evaluation_resets, run_seeds
+from rvq.runs.seeding import evaluation_resets, run_seeds
 from rvq.experiments import gym_task
 
 RVQ_AGENTS = ("rvq", "srv", "q")
@@ -153,14 +153,14 @@ def plan(sc: SuiteConfig, out: Path) -> list[PlannedRun]:
 def random_returns(sc: SuiteConfig, task: SuiteTask) -> list[float]:
     """Per seed, the mean return of uniformly random actions over the final checkpoint's evaluation episodes.
 
-    The normalised score's zero: the same episodes (rvq.engine.seeding.evaluation_resets of the run's
+    The normalised score's zero: the same episodes (rvq.runs.seeding.evaluation_resets of the run's
     evaluation seed and its last mark) that every agent's final greedy return is measured on.
     """
     import gymnasium as gym
 
     out = []
     for seed in range(sc.seeds):
-        eval_seed = run_seeds(sc.base_seed, seed, 3)[2]  # rvq.engine.gym.train_gym_seed's evaluation seed
+        eval_seed = run_seeds(sc.base_seed, seed, 3)[2]  # rvq.runs.gym.train_gym_seed's evaluation seed
         rng = np.random.default_rng(np.random.SeedSequence(eval_seed, spawn_key=(task.steps, 1)))
         env = gym.make(task.env_id)
         low, high = env.action_space.low, env.action_space.high
@@ -180,7 +180,7 @@ def random_returns(sc: SuiteConfig, task: SuiteTask) -> list[float]:
 def kept(folder: Path, cls: type, wanted: Any) -> bool:
     """Whether ``folder`` already holds the complete run of ``wanted`` (its config.toml read back equals it).
 
-    A folder appears only when its run is complete (rvq.engine.folders), so a config.toml and a
+    A folder appears only when its run is complete (rvq.runs.folders), so a config.toml and a
     summary.json mean a whole run. One of another configuration is an error: it is not this suite's.
     """
     if not (folder / "summary.json").is_file() or not (folder / "config.toml").is_file():

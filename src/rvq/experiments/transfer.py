@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from rvq.config import check_run_steps, from_mapping, load_toml
-from rvq.engine.runs import evaluate_team, map_team_seeds, train_team
+from rvq.runs.engines import evaluate_team, map_team_seeds, train_team
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import CheckpointError, ConfigError
 from rvq.experiments.bar import BarConfig, load_team, run_seeds

@@ -245,7 +245,7 @@ class FCMAC:
         return self.low + (coords + 0.5) * self.width
 
 
-# --- the encoding, one rule for the readable path and the compiled engine (rvq.fast.rules) ---
+# --- the encoding, one rule for the readable path and the compiled engine (rvq.compiled.rules) ---
 
 
 @rule

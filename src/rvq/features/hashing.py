@@ -20,7 +20,7 @@ HASH_MULTIPLIERS = np.array(
 def hashed_index(multipliers: np.ndarray, n_features: int, tiling: int, coords: np.ndarray) -> int:
     """The slot of a hashed table's cell at integer ``coords`` in ``tiling``.
 
-    Emulated: Python's integers here, and in compiled code rvq.fast.numerics.hashed_index,
+    Emulated: Python's integers here, and in compiled code rvq.compiled.numerics.hashed_index,
     the same arithmetic on 64-bit unsigned integers (numpy's would warn on the overflow
     that the hash relies on).
     """

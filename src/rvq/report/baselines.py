@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from rvq.config import load_toml
-from rvq.engine.outputs import read_timing
+from rvq.runs.outputs import read_timing
 from rvq.errors import ConfigError
 from rvq.report.env_steps import SUCCESS_FRACTION, from_output_folder
 from rvq.report.plots import learning_curves, ratio_key, read_summary, run_kind, run_label

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from rvq.engine.outputs import read_timing
+from rvq.runs.outputs import read_timing
 from rvq.files import write_json_atomic, write_text_atomic
 from rvq.report.intervals import estimates
 from rvq.report.plots import _pyplot, limits, read_summary, run_label, two_lines

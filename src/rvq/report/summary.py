@@ -1,7 +1,7 @@
 """The summary of a training run over its seeds: what ``summary.json`` holds and ``--json`` prints.
 
 ``summarise`` reads of ``cfg`` (an experiment's config, duck-typed) its ``agent``, ``seeds``,
-``episodes``, ``base_seed`` and ``checkpoints``; of each run (a rvq.engine.episodes.SeedRun) its
+``episodes``, ``base_seed`` and ``checkpoints``; of each run (a rvq.runs.episodes.SeedRun) its
 ``checkpoints``, ``first_success`` and ``episodes["steps"]``.
 """
 

@@ -14,7 +14,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from rvq.engine.pool import exit_with_parent, interrupts_not_inherited, stop_workers
+from rvq.runs.pool import exit_with_parent, interrupts_not_inherited, stop_workers
 from rvq.sweep.execute import JobFn, error_outcome, execute_job
 from rvq.sweep.jobs import Job
 

@@ -18,7 +18,7 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
-from rvq.engine.signals import terminations_interrupt
+from rvq.runs.signals import terminations_interrupt
 from rvq.errors import ConfigError
 from rvq.sweep.backends import Completed
 from rvq.sweep.execute import JobFn, error_outcome, execute_job, one_line

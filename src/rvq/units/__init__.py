@@ -3,7 +3,7 @@
 A "unit" here is a row of a table addressed by index (for example every (cell, command)
 pair of an agent); these functions read and write table entries, never per-unit objects.
 Each is written once, in the subset of Python that numba compiles: the agents call them
-as they are, and the compiled engine (rvq.fast) compiles these same functions.
+as they are, and the compiled engine (rvq.compiled) compiles these same functions.
 """
 
 from rvq.units.ml_evaluation import ml_mean, ml_steps, ml_update, ml_variance

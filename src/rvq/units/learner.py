@@ -14,7 +14,7 @@ three tuples, built by rvq.agents from an agent's config and arrays:
 
 The readable agents call these functions as they are; every compiled loop (an episode,
 a trial, the agent a user calls: rvq.units.single) calls these same functions, which
-rvq.fast.rules registers with numba.
+rvq.compiled.rules registers with numba.
 """
 
 from __future__ import annotations
@@ -171,7 +171,7 @@ class Observations(NamedTuple):
 
 
 MOVES = 64
-"""How many moves a compiled navigation episode keeps before measuring them (rvq.fast.episodes)."""
+"""How many moves a compiled navigation episode keeps before measuring them (rvq.compiled.episodes)."""
 
 
 def observations(obs_dims: int, n_active: int, scratch: FcmacScratch) -> Observations:

@@ -5,13 +5,13 @@ weights go through these functions instead of ``@`` and ``np.exp``. BLAS picks i
 summation order and its use of fused multiply-adds by CPU, and numpy's vectorised
 ``exp`` (AVX-512 where the CPU has it) can differ from the C library's in the last bit;
 either would make a seed's run differ from machine to machine, and would leave the
-compiled engine (``rvq.fast``) nothing fixed to reproduce. Numpy's own reductions have one
+compiled engine (``rvq.compiled``) nothing fixed to reproduce. Numpy's own reductions have one
 order everywhere: pairwise summation along the contiguous axis, which for fewer than 8
 terms is plain left-to-right addition.
 
 The scalar functions in the first section are *emulated* rules: the rules of rvq.units,
 rvq.features and rvq.envs call them, here they are the library call the readable path
-makes, and rvq.fast.numerics registers, for each, a compiled implementation that gives
+makes, and rvq.compiled.numerics registers, for each, a compiled implementation that gives
 the same bits (numba's own ``hypot`` and ``integers`` do not). Numpy's summation order is
 not emulated but written out (:func:`pairwise_sum`), so both paths run the same code.
 """
@@ -39,16 +39,16 @@ def exp(values: np.ndarray) -> np.ndarray:
     return _libm_exp(values).astype(np.float64)
 
 
-# --- emulated scalar rules (compiled twins: rvq.fast.numerics) ----------------------------
+# --- emulated scalar rules (compiled twins: rvq.compiled.numerics) ----------------------------
 
 
 def hypot(x: float, y: float) -> float:
-    """CPython's ``math.hypot`` (compiled: rvq.fast.numerics.hypot, CPython's algorithm)."""
+    """CPython's ``math.hypot`` (compiled: rvq.compiled.numerics.hypot, CPython's algorithm)."""
     return math.hypot(x, y)
 
 
 def draw_index(rng: np.random.Generator, n: int) -> int:
-    """``rng.integers(n)`` (compiled: rvq.fast.numerics.draw_index, the same draw)."""
+    """``rng.integers(n)`` (compiled: rvq.compiled.numerics.draw_index, the same draw)."""
     return int(rng.integers(n))
 
 
@@ -239,7 +239,7 @@ def generator_at(generators, i: int) -> np.random.Generator:
     """``generators[i]``, for a rule stepping many environments, each with its own Generator.
 
     Compiled code cannot take a sequence of Generators: there ``generators`` is the table
-    rvq.fast.numerics.generator_table makes of them, and rvq.fast.numerics.generator_at
+    rvq.compiled.numerics.generator_table makes of them, and rvq.compiled.numerics.generator_at
     the same Generator rebuilt from it.
     """
     return generators[i]

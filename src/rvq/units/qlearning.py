@@ -5,7 +5,7 @@ row (the paper's literal table) or the FCMAC-weighted sum of the active cells' r
 functions take the learner's parameters ``p``, tables and workspace as documented in
 rvq.units.learner, and write into the workspace's buffers instead of allocating: the
 readable agents call them as they are and the compiled engine compiles these same
-functions (rvq.fast.rules).
+functions (rvq.compiled.rules).
 """
 
 from __future__ import annotations

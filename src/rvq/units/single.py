@@ -5,7 +5,7 @@ back in a :class:`Pending`, and runs :func:`agent_act` and :func:`agent_update` 
 :class:`AgentState` of its own parts. The steps are rvq.units.learner's act, greedy and
 learn, with what a caller's loop adds: checks of the inputs, and an observation encoded
 once when an update's next observation is the next act's. rvq.units.batch runs them for N
-streams; rvq.fast.agent compiles both.
+streams; rvq.compiled.agent compiles both.
 """
 
 from __future__ import annotations

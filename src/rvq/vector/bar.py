@@ -30,8 +30,8 @@ class BarJointVectorEnv(RuleVectorEnv):
     ``infos=False`` returns empty ones (most of a compiled step's cost, as for navigation).
 
     With ``n_robots >= 3`` a step is one call of :func:`rvq.envs.bar_chain.step_chains`. It is
-    compiled only on ``engine="fast"``: no kernel of rvq.fast holds it, so it is compiled from the
-    rule (rvq.fast.rules) anew in every process that asks, and ``"auto"`` steps it in plain Python.
+    compiled only on ``engine="fast"``: no kernel of rvq.compiled holds it, so it is compiled from the
+    rule (rvq.compiled.rules) anew in every process that asks, and ``"auto"`` steps it in plain Python.
     """
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None, engine: str = "auto",
@@ -106,7 +106,7 @@ class BarJointVectorEnv(RuleVectorEnv):
                 step_chains(*args)
             else:
                 if "chain" not in self._entries:
-                    from rvq.fast.rules import compiled  # imports numba, which only this engine needs
+                    from rvq.compiled.rules import compiled  # imports numba, which only this engine needs
 
                     self._entries["chain"] = compiled(step_chains)
                 self._entries["chain"](*args)
@@ -117,7 +117,7 @@ class BarJointVectorEnv(RuleVectorEnv):
             if self._kernels is None:
                 step_teams(*args)
             else:
-                # without numba's dispatch (rvq.fast.envs.entry): typing the world's fields at every
+                # without numba's dispatch (rvq.compiled.envs.entry): typing the world's fields at every
                 # step is the cost avoided
                 if "step" not in self._entries:
                     self._entries["step"] = self._kernels.entry(self._kernels.bar_joint_steps, args)

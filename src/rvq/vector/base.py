@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from rvq import fast
+from rvq import compiled
 from rvq.errors import ActionError, ConfigError
 
 
@@ -29,17 +29,17 @@ class RuleVectorEnv(VectorEnv):
         self._with_infos = bool(infos)
         if render_mode is not None:
             raise ConfigError(f"the native vector environment renders nothing: render_mode must be None, got {render_mode!r}")
-        chosen = fast.resolve_engine(engine)
+        chosen = compiled.resolve_engine(engine)
         self.num_envs = int(num_envs)
         self.render_mode = None
         self.metadata = dict(self.metadata)
         # compiled: the kernels' namespace; None steps the rules in plain Python
-        self._kernels = fast.kernels() if chosen == "fast" else None
+        self._kernels = compiled.kernels() if chosen == "fast" else None
         self.engine = "fast" if self._kernels is not None else "reference"
         self._generators: list[np.random.Generator | None] = [None] * self.num_envs
         self._table: np.ndarray | None = None
         self._ready = False  # every sub-environment reset once (and not closed since)
-        self._entries: dict = {}  # compiled steps, called without numba's dispatch (rvq.fast.envs.entry)
+        self._entries: dict = {}  # compiled steps, called without numba's dispatch (rvq.compiled.envs.entry)
 
     def __getstate__(self) -> dict[str, Any]:
         # the kernels' namespace is a module, and the compiled steps and Generator table are this process's
@@ -50,7 +50,7 @@ class RuleVectorEnv(VectorEnv):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         if self.engine == "fast":
-            self._kernels = fast.kernels()
+            self._kernels = compiled.kernels()
 
     def _seed(self, seed: int | Sequence[int | None] | None, mask: np.ndarray) -> None:
         """Seed the sub-environments in ``mask`` as SyncVectorEnv does: an int ``s`` gives sub-env ``i`` ``s + i``."""
@@ -86,7 +86,7 @@ class RuleVectorEnv(VectorEnv):
         return options, mask
 
     def _rng_argument(self):
-        """The sub-environments' Generators as the rule takes them: a table when compiled (rvq.fast.numerics)."""
+        """The sub-environments' Generators as the rule takes them: a table when compiled (rvq.compiled.numerics)."""
         if not self._ready:
             raise ConfigError("reset the vector environment (every sub-environment) before stepping it")
         if self._kernels is None:

@@ -1,4 +1,4 @@
-"""One trial of the bar team (rvq.engine.bar.run_trial) as numba kernels, called once a trial.
+"""One trial of the bar team (rvq.runs.bar.run_trial) as numba kernels, called once a trial.
 
 Each robot is an rvq.units.learner.Learner (CommandAgent.learner()): the agent's
 parameters and own arrays, which it trains in place, with buffers of its own. ``act``, ``greedy`` and
@@ -6,11 +6,11 @@ parameters and own arrays, which it trains in place, with buffers of its own. ``
 when observed, and reused by the next act (the reference encodes it twice, to the same
 result).
 
-A team's run is rvq.engine.bar's own loop over trials, in Python (rvq.engine.fast_runs hands it
+A team's run is rvq.runs.bar's own loop over trials, in Python (rvq.runs.fast_runs hands it
 these trials): a kernel that called the trial kernels had numba optimise their code a second
 time, linked into its own (about 20 s of the bar's compile). The team's parts travel in one
 :class:`Team`, a numba structure built once a run (:func:`team`), and the trials read it at
-its payload's address, as rvq.fast.agent's steps do: unboxing both robots' hundreds of arrays
+its payload's address, as rvq.compiled.agent's steps do: unboxing both robots' hundreds of arrays
 at every call would cost about a tenth of a trial.
 """
 
@@ -26,8 +26,8 @@ from numba.extending import intrinsic
 
 from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step,
                                 observe_master, observe_slave, team_start)
-from rvq.fast.agent import bound, build, payload_of
-from rvq.fast.jit import helper, kernel
+from rvq.compiled.agent import bound, build, payload_of
+from rvq.compiled.jit import helper, kernel
 from rvq.features.fcmac import encode_into
 from rvq.units.learner import act, greedy, learn, same_values
 from rvq.units.numerics import copy_into

@@ -21,9 +21,9 @@ import numpy as np
 
 from rvq.agents import make_agent
 from rvq.agents.schedule import Anneal
-from rvq.engine import monitor
-from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
-from rvq.engine.seeding import evaluation_resets, run_seeds
+from rvq.runs import monitor
+from rvq.runs.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
+from rvq.runs.seeding import evaluation_resets, run_seeds
 
 
 def judged_success(stats: EpisodeStats, threshold: float | None) -> float:
@@ -37,7 +37,7 @@ def judged_success(stats: EpisodeStats, threshold: float | None) -> float:
 
 def greedy_metrics(eval_env: Any, agent: Any, resets: list[int], cap: int, threshold: float | None) -> dict:
     """A checkpoint's metrics: the mean greedy return over one episode per seed of ``resets``
-    (rvq.engine.seeding.evaluation_resets), success where the task defines it.
+    (rvq.runs.seeding.evaluation_resets), success where the task defines it.
 
     ``agent`` needs ``reset()`` and ``greedy(obs)``: an rvq agent, or a baseline's deterministic policy.
     """
@@ -61,7 +61,7 @@ def train_gym_seed(cfg: Any, agent_dir: Path | None, engine: str, seed: int) -> 
     episode that reaches each of them (between episodes, so a training episode is never
     interrupted); each checkpoint records the ``env_steps`` actually taken by then. An episode
     that passes two checkpoints is followed by both evaluations, so every seed has every checkpoint.
-    Each checkpoint plays the evaluation episodes of its own mark (rvq.engine.seeding.evaluation_resets),
+    Each checkpoint plays the evaluation episodes of its own mark (rvq.runs.seeding.evaluation_resets),
     so its score does not depend on the schedule around it. An agent's ``learn`` runs the same budget
     a step at a time (rvq.agents.learn_loop.run_learn; tests/agents/test_from_env.py keeps them equal).
     """

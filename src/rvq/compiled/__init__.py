@@ -1,6 +1,6 @@
 """The compiled engine: numba kernels that compute what the readable reference computes.
 
-The reference (rvq.agents, rvq.envs, rvq.engine) is the specification;
+The reference (rvq.agents, rvq.envs, rvq.runs) is the specification;
 these kernels mirror it operation for operation and draw from the same
 ``numpy.random.Generator`` objects in the same order, so a seed's run is the same to the
 last bit on either engine. Numba is optional (``pip install 'rvq[fast]'``): importing
@@ -56,9 +56,9 @@ def resolve_engine(engine: str) -> str:
 
 
 def kernels() -> ModuleType:
-    """The kernels' namespace (the module rvq.fast.compiled); importing it imports numba.
+    """The kernels' namespace (the module rvq.compiled.kernel_set); importing it imports numba.
 
     Compiled code is cached next to the sources, so only the first use on a machine
     compiles.
     """
-    return importlib.import_module("rvq.fast.compiled")
+    return importlib.import_module("rvq.compiled.kernel_set")

@@ -2,7 +2,7 @@
 
 rvq.units.single's agent_act / agent_update / agent_reset are the steps, rvq.units.batch's
 the batch steps; here they are compiled (they and every rule they call are registered in
-rvq.fast.rules). The agent's parts travel in one :class:`AgentState`, a numba structure
+rvq.compiled.rules). The agent's parts travel in one :class:`AgentState`, a numba structure
 built from the agent's tuples and Generator (rvq.units.single.AgentState) and a batch's
 streams (rvq.units.batch.Streams): it holds the agent's arrays, not copies, and draws from
 the agent's own Generator, so the readable and the compiled steps of one agent can even be
@@ -30,7 +30,7 @@ from numba.core import cgutils
 from numba.experimental import structref
 from numba.extending import intrinsic
 
-from rvq.fast.jit import cached
+from rvq.compiled.jit import cached
 from rvq.units.batch import agent_act_batch as act_batch_step
 from rvq.units.batch import agent_reset_batch as reset_batch_step
 from rvq.units.batch import agent_update_batch as update_batch_step
@@ -56,7 +56,7 @@ class AgentState(structref.StructRefProxy):
 FIELDS = ("p", "tables", "ws", "fc", "scratch", "pend", "rng", "x", "nx", "streams")
 structref.define_proxy(AgentState, AgentStateType, list(FIELDS))
 
-# Building the structure needs numba's reference counting; the steps run without it (rvq.fast.jit).
+# Building the structure needs numba's reference counting; the steps run without it (rvq.compiled.jit).
 build = cached(error_model="numpy")
 inner = cached(error_model="numpy", _nrt=False)
 

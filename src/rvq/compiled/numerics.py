@@ -5,8 +5,8 @@ in the last bit about once in 200 calls); :func:`hypot` follows it for every res
 is not subnormal. ``draw_index`` is numpy's bounded integer draw. :func:`hashed_index` is
 the FCMAC's and the tiles' hash: the readable rule hashes with Python's integers masked to 64 bits, because
 numpy's 64-bit scalars warn on the overflow the hash relies on; numba's unsigned 64-bit
-integers wrap silently, to the same bits. rvq.fast.rules compiles every rule that calls the
-readable function with these in its place (rvq.fast.rules.EMULATED).
+integers wrap silently, to the same bits. rvq.compiled.rules compiles every rule that calls the
+readable function with these in its place (rvq.compiled.rules.EMULATED).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from numba.core import cgutils, types
 from numba.extending import intrinsic
 from numba.np.random.random_methods import buffered_bounded_lemire_uint32
 
-from rvq.fast.jit import helper, leaf
+from rvq.compiled.jit import helper, leaf
 
 _DBL_MIN = 2.2250738585072014e-308
 

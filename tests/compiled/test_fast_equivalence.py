@@ -17,7 +17,7 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq.engine.runs import train_navigation_seed, train_navigation_seeds  # noqa: E402
+from rvq.runs.engines import train_navigation_seed, train_navigation_seeds  # noqa: E402
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig  # noqa: E402
 from tests.same_bits import assert_same_bits  # noqa: E402
 

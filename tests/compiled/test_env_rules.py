@@ -1,4 +1,4 @@
-"""The environments' rules compiled (rvq.fast.rules) against the environments that call them, over random states.
+"""The environments' rules compiled (rvq.compiled.rules) against the environments that call them, over random states.
 
 Each environment is put in a random state through its public reset options, stepped, and
 the compiled rule, given the same state and a copy of its Generator, must give the same
@@ -17,7 +17,7 @@ pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'r
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryEnv  # noqa: E402
 from rvq.errors import ConfigError  # noqa: E402
 from rvq.envs.navigation import NavigationEnv  # noqa: E402
-from rvq.fast import kernels  # noqa: E402
+from rvq.compiled import kernels  # noqa: E402
 from rvq.envs import bar_rules, navigation  # noqa: E402
 from rvq.units import numerics  # noqa: E402
 from numba import njit  # noqa: E402, I001
@@ -25,7 +25,7 @@ from tests.same_bits import assert_jit_on, assert_jitted, assert_same_bits  # no
 
 assert_jit_on()  # the compiled side must be numba's code: fail, not compare Python with itself
 K = kernels()
-from rvq.fast.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
+from rvq.compiled.rules import compiled  # noqa: E402  (after kernels(): it needs numba)
 
 generator_at = compiled(numerics.generator_at)
 step_robot, observe = compiled(navigation.step_robot), compiled(navigation.observe)

@@ -4,12 +4,12 @@ The per-seed loops call :func:`episode_done` after every training episode (or tr
 :func:`checkpoint_done` after every evaluation. Both do nothing unless a sink is installed in
 their process: :func:`sink_to` in the main process (seeds one after another), or
 :func:`install` as a worker process's initializer, with a queue the main process drains
-(rvq.engine.pool). The main process's :class:`RunMonitor` turns those events into a progress
+(rvq.runs.pool). The main process's :class:`RunMonitor` turns those events into a progress
 bar that counts episodes across seeds and into metric streams: a CSV row per evaluation as it
 happens (:class:`CsvStream`) and TensorBoard scalars (:class:`TensorBoardStream`, the
 ``tensorboard`` extra, imported only when asked for).
 
-The compiled engine runs a seed's whole training as one kernel call (rvq.fast), which reports
+The compiled engine runs a seed's whole training as one kernel call (rvq.compiled), which reports
 nothing until it returns: there the bar advances by a seed's episodes, and its checkpoint rows
 are streamed, when the seed finishes. :meth:`RunMonitor.seed_done` is that path, and it also
 completes whatever a reference seed's events had not yet told.
@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from rvq.engine.folders import live_folder
+from rvq.runs.folders import live_folder
 from rvq.errors import ConfigError
 from rvq.progress import ProgressBar
 
@@ -238,7 +238,7 @@ def metric_streams(folder: Path | None, *, tensorboard: bool | None = None,
 
 def live_streams(stage: Path | None, note: Callable[[str], None] | None = None) -> list:
     """``--stream-metrics``: the streams of the run being written into ``stage`` (an OutputFolder's), in
-    ``NAME.live`` beside its folder, which outlives the run as a link to it (rvq.engine.folders)."""
+    ``NAME.live`` beside its folder, which outlives the run as a link to it (rvq.runs.folders)."""
     live = live_folder(stage)
     told = (lambda text: note(f"{text} (the path stays: once the run is complete, {live.name} links to its "
                               "folder)")) if note is not None and live is not None else note

@@ -13,7 +13,7 @@ never two runs mixed nor half of one:
 - The run is written into a sibling ``.NAME.tmp-PID``; only when all of it is written does
   the sibling take the folder's name. With ``overwrite``, the previous run stays readable
   until then and is removed after. A run stopped by Ctrl-C, SIGTERM or SIGHUP removes its
-  sibling before it ends, a second signal meanwhile notwithstanding (rvq.engine.signals);
+  sibling before it ends, a second signal meanwhile notwithstanding (rvq.runs.signals);
   one killed by SIGKILL leaves only its sibling, which the next run into that folder
   removes (under the lock, so never another live run's).
 - What a run streams while it trains (``--stream-metrics``) cannot be in that hidden sibling,
@@ -31,12 +31,12 @@ import os
 import shutil
 from pathlib import Path
 
-from rvq.engine.signals import signals_held, terminations_interrupt
+from rvq.runs.signals import signals_held, terminations_interrupt
 from rvq.errors import ConfigError, os_failure, reporting
 from rvq.files import FILE_MODE
 
 LIVE_FILES = frozenset({"checkpoints_live.csv", "tensorboard"})
-"""What a run streams while it trains (rvq.engine.monitor.metric_streams)."""
+"""What a run streams while it trains (rvq.runs.monitor.metric_streams)."""
 
 RUN_FILES = frozenset({"config.toml", "summary.json", "episodes.csv", "checkpoints.csv", "timing.json",
                        "agents", "transfer.json", "funcmax.png", "greedy_paths.png", "bar_traces.png",

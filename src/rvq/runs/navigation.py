@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 
 from rvq.agents import make_agent
-from rvq.engine import monitor
-from rvq.engine.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
-from rvq.engine.seeding import run_seeds
+from rvq.runs import monitor
+from rvq.runs.episodes import EpisodeStats, SeedRun, run_episode, save_seed_agent
+from rvq.runs.seeding import run_seeds
 
 
 def evaluate(cfg: Any, agent, env, optimal: float, rng: np.random.Generator) -> dict:
@@ -48,7 +48,7 @@ def evaluate(cfg: Any, agent, env, optimal: float, rng: np.random.Generator) -> 
 def checkpoint_metrics(greedy: dict[str, EpisodeStats], eps: list[EpisodeStats], optimal: float) -> dict:
     """A checkpoint's metrics from its greedy episodes (by label) and its epsilon-policy episodes.
 
-    Shared with the compiled engine (rvq.engine.fast_runs), which runs the same episodes.
+    Shared with the compiled engine (rvq.runs.fast_runs), which runs the same episodes.
     """
     out: dict = {}
     for label, g in greedy.items():
@@ -63,10 +63,10 @@ def checkpoint_metrics(greedy: dict[str, EpisodeStats], eps: list[EpisodeStats],
 
 
 def train_seed(cfg: Any, seed: int, agent_dir: Path | None = None, agent_engine: str = "reference") -> SeedRun:
-    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.fast.episodes.train_run.
+    """Train and evaluate one seed; deterministic given (cfg, seed). Compiled twin: rvq.compiled.episodes.train_run.
 
     ``agent_engine``: the agent's own steps, interpreted or compiled (``fast``, the same numbers),
-    for an environment the compiled loop does not run (a moving goal; rvq.engine.runs).
+    for an environment the compiled loop does not run (a moving goal; rvq.runs.engines).
     """
     env_seed, agent_seed, eval_seed, eval_policy_seed = run_seeds(cfg.base_seed, seed, 4)
     env, eval_env = cfg.env.make(), cfg.env.make()

@@ -4,7 +4,7 @@ Seeds are independent: each is a pure function of (config, seed index), so the r
 do not depend on how many processes ran them or in which order they finished.
 
 A run on processes stops whole: SIGTERM and SIGHUP are taken as SIGINT while it runs
-(rvq.engine.signals), an interrupt or a failed seed terminates the workers instead
+(rvq.runs.signals), an interrupt or a failed seed terminates the workers instead
 of waiting for their seeds (:func:`stop_workers`), workers leave a terminal's Ctrl-C to the
 parent (:func:`interrupts_not_inherited`), and a worker whose parent died, even by SIGKILL,
 exits (:func:`exit_with_parent`). No worker outlives the run, and none holds the
@@ -23,8 +23,8 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
-from rvq.engine.monitor import RunMonitor, drain, install, sink_to
-from rvq.engine.signals import signals_held, terminations_interrupt
+from rvq.runs.monitor import RunMonitor, drain, install, sink_to
+from rvq.runs.signals import signals_held, terminations_interrupt
 
 T = TypeVar("T")
 
@@ -93,7 +93,7 @@ def map_seeds(fn: Callable[..., T], seeds: Sequence[int], *args: Any, workers: i
     """``[fn(*args, seed) for seed in seeds]``, on ``workers`` processes (0: every core).
 
     ``fn`` must be a module-level function so spawned workers can import it. ``monitor``
-    (rvq.engine.monitor) collects the seeds' episode and checkpoint events while they run;
+    (rvq.runs.monitor) collects the seeds' episode and checkpoint events while they run;
     without one, the bar counts finished seeds.
     """
     seeds = list(seeds)

@@ -27,7 +27,7 @@ from rvq.files import write_json_atomic, write_text_atomic
 
 def write_outputs(out: Path, cfg: Any, runs: list, summary: dict) -> None:
     """``config.toml`` (``cfg``, a config dataclass), ``episodes.csv`` and ``checkpoints.csv`` (``runs``,
-    rvq.engine.episodes.SeedRun), and ``summary.json``."""
+    rvq.runs.episodes.SeedRun), and ``summary.json``."""
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "config.toml", dumps_toml(to_dict(cfg)))
     columns = list(runs[0].episodes)

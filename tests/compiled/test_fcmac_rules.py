@@ -1,4 +1,4 @@
-"""The FCMAC encoding's two paths compiled (rvq.fast.rules): the two-dimensional one gives the general one's bits."""
+"""The FCMAC encoding's two paths compiled (rvq.compiled.rules): the two-dimensional one gives the general one's bits."""
 
 from __future__ import annotations
 

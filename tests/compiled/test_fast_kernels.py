@@ -15,7 +15,7 @@ import pytest
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
 from rvq.envs.navigation import NavigationEnv, observe, step_robot  # noqa: E402
-from rvq.fast import kernels  # noqa: E402
+from rvq.compiled import kernels  # noqa: E402
 from rvq.features.fcmac import FCMAC, encode_into  # noqa: E402
 from rvq.units.numerics import pairwise_sum, weighted_sum  # noqa: E402
 from tests.same_bits import assert_jit_on, assert_jitted, assert_same_bits, compiled_rule  # noqa: E402
@@ -108,14 +108,14 @@ def test_step_and_observe_match_the_environment(observation):
 
 
 def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path, monkeypatch):
-    """numba keys a cached kernel on its own file; rvq.fast.cache's directory on every file it compiles.
+    """numba keys a cached kernel on its own file; rvq.compiled.cache's directory on every file it compiles.
     Each import below is a fresh one, as in a new process: its kernel loads from the disk cache or compiles."""
     import importlib
     import sys
 
     import numba
 
-    from rvq.fast.cache import cache_directory, caching_in, is_compiled
+    from rvq.compiled.cache import cache_directory, caching_in, is_compiled
 
     monkeypatch.setattr(sys, "dont_write_bytecode", True)  # a rewritten file of the same size, in the same second
     monkeypatch.syspath_prepend(str(tmp_path))
@@ -147,7 +147,7 @@ def test_an_edit_to_an_inlined_file_never_loads_the_old_machine_code(tmp_path, m
 
 
 def test_an_inlined_rule_leaves_no_call_in_its_caller():
-    """rvq.fast.rules marks ``"inlined"`` rules ``alwaysinline`` for LLVM (on numba 0.67 and 0.68): the caller
+    """rvq.compiled.rules marks ``"inlined"`` rules ``alwaysinline`` for LLVM (on numba 0.67 and 0.68): the caller
     computes the same maximum, to the bit, with no call to the rule left in its machine code."""
     import numba
 
@@ -173,7 +173,7 @@ def test_an_inlined_rule_leaves_no_call_in_its_caller():
 _TRIALS_OUTLIVE_THEIR_TEAM = """
 import gc
 import numpy as np
-from rvq.engine.warmup import smallest_bar_trials
+from rvq.runs.warmup import smallest_bar_trials
 
 learn = smallest_bar_trials().learn
 gc.collect()

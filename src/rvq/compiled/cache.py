@@ -2,15 +2,15 @@
 
 Numba keys a cached function on the contents of its own file only, yet a kernel's compiled
 code holds every helper it inlined from the other files, and every rule of rvq.units,
-rvq.features and rvq.envs it compiled (rvq.fast.rules): after an edit to one of them, a cache
-keyed on the kernel's file would still hand back the old ``train_run``. So rvq.fast.jit makes
+rvq.features and rvq.envs it compiled (rvq.compiled.rules): after an edit to one of them, a cache
+keyed on the kernel's file would still hand back the old ``train_run``. So rvq.compiled.jit makes
 every cached function inside :func:`caching_in` the directory that :func:`cache_directory`
 names after a digest of all those sources (and numba's version): after an edit, the kernels
 look in a new, empty directory, and nothing compiled from other sources can load. When a
 new directory is made, this checkout's directories of other digests are removed.
 
 The directories are kept under ``NUMBA_CACHE_DIR`` when it is set, else next to the sources
-(``rvq/fast/__pycache__``), else, where that is read-only, in the user's cache directory.
+(``rvq/compiled/__pycache__``), else, where that is read-only, in the user's cache directory.
 """
 
 from __future__ import annotations
@@ -34,11 +34,11 @@ from rvq.rule import RULES
 from rvq.units import batch  # noqa: F401
 
 HERE = Path(__file__).parent
-FOLDER = "rvq-fast"
+FOLDER = "rvq-compiled"
 
 
 def source_files() -> list[Path]:
-    """rvq.fast's files and those whose functions the kernels compile (``hashing``: its index is emulated)."""
+    """rvq.compiled's files and those whose functions the kernels compile (``hashing``: its index is emulated)."""
     # rvq.rule too: a rule's reach is how the kernels compile it
     modules = {rule.__module__ for rule in RULES} | {"rvq.rule", hashing.__name__}
     return sorted(HERE.glob("*.py")) + sorted(Path(sys.modules[name].__file__) for name in modules)

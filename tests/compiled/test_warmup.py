@@ -10,28 +10,28 @@ import pytest
 
 numba = pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq import fast  # noqa: E402
+from rvq import compiled  # noqa: E402
 from rvq.cli.main import main  # noqa: E402
-from rvq.engine import warmup  # noqa: E402
-from rvq.fast.cache import is_compiled  # noqa: E402
+from rvq.runs import warmup  # noqa: E402
+from rvq.compiled.cache import is_compiled  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def compiled():
+def all_compiled():
     for task in warmup.TASKS:
         warmup.compile_task(task)
 
 
 def test_every_entry_kernel_is_a_kernel_of_the_engine():
-    k = fast.kernels()
+    k = compiled.kernels()
     for names in warmup.KERNELS.values():
         for name in names:
             assert callable(getattr(k, name))
 
 
-def test_after_compiling_nothing_is_missing(compiled):
+def test_after_compiling_nothing_is_missing(all_compiled):
     assert warmup.missing() == []
-    assert all(is_compiled(getattr(fast.kernels(), n)) for names in warmup.KERNELS.values() for n in names)
+    assert all(is_compiled(getattr(compiled.kernels(), n)) for names in warmup.KERNELS.values() for n in names)
 
 
 def test_a_kernel_never_called_is_not_compiled():
@@ -44,13 +44,13 @@ def test_a_kernel_never_called_is_not_compiled():
     assert is_compiled(never_called)
 
 
-def test_nothing_to_compile_is_said_and_done_quietly(compiled):
+def test_nothing_to_compile_is_said_and_done_quietly(all_compiled):
     heard = []
     assert warmup.ensure_compiled(note=heard.append) == {}
     assert heard == []
 
 
-def test_several_tasks_compile_in_processes_of_their_own(compiled, monkeypatch):
+def test_several_tasks_compile_in_processes_of_their_own(all_compiled, monkeypatch):
     # the kernels are cached, so each process only loads them: this checks the processes' plumbing
     monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
     monkeypatch.setattr(warmup, "available_cores", lambda: 2)
@@ -61,7 +61,7 @@ def test_several_tasks_compile_in_processes_of_their_own(compiled, monkeypatch):
     assert len(heard) == 1 and "navigation and bar" in heard[0]
 
 
-def test_one_task_compiles_on_first_call_unless_asked_now(compiled, monkeypatch):
+def test_one_task_compiles_on_first_call_unless_asked_now(all_compiled, monkeypatch):
     monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
     assert warmup.ensure_compiled(("bar",)) == {}
     assert list(warmup.ensure_compiled(("bar",), now=True)) == ["bar"]
@@ -72,7 +72,7 @@ def test_an_unknown_task_is_refused():
         warmup.compile_task("gym")
 
 
-def test_rvq_compile_says_what_it_did(compiled, capsys):
+def test_rvq_compile_says_what_it_did(all_compiled, capsys):
     assert main(["compile"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[:-1] == ["navigation: already compiled", "bar: already compiled", "agent: already compiled",

@@ -1,7 +1,7 @@
 """Seeds on either engine: the readable reference or the compiled one, over threads or processes.
 
-``engine="reference"`` runs rvq.engine.navigation / rvq.engine.bar; ``engine="fast"`` runs
-rvq.engine.fast_runs, whose SeedRun (episode arrays, checkpoint metrics, first success) and
+``engine="reference"`` runs rvq.runs.navigation / rvq.runs.bar; ``engine="fast"`` runs
+rvq.runs.fast_runs, whose SeedRun (episode arrays, checkpoint metrics, first success) and
 saved agents are the reference's, bit for bit. ``engine="auto"`` is fast when numba is importable.
 
 Seeds run in parallel on threads for the fast engine (its kernels release the GIL, and
@@ -24,14 +24,14 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from rvq.engine import bar, fast_runs
-from rvq.engine.episodes import SeedRun
-from rvq.engine.monitor import RunMonitor
-from rvq.engine.navigation import train_seed
-from rvq.engine.pool import available_cores, map_seeds
-from rvq.engine.signals import signals_held
-from rvq.engine.warmup import ensure_compiled, to_stderr
-from rvq.fast import Engine, resolve_engine
+from rvq.runs import bar, fast_runs
+from rvq.runs.episodes import SeedRun
+from rvq.runs.monitor import RunMonitor
+from rvq.runs.navigation import train_seed
+from rvq.runs.pool import available_cores, map_seeds
+from rvq.runs.signals import signals_held
+from rvq.runs.warmup import ensure_compiled, to_stderr
+from rvq.compiled import Engine, resolve_engine
 
 T = TypeVar("T")
 
@@ -73,7 +73,7 @@ def train_navigation_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "aut
                            progress: bool = False, streams: Sequence[Any] = ()) -> list[SeedRun]:
     """``[train_navigation_seed(cfg, s, agent_dir, engine) for s in seeds]`` on ``workers`` cores (0: all).
 
-    The bar counts episodes across seeds; ``streams`` (rvq.engine.monitor) get each checkpoint's
+    The bar counts episodes across seeds; ``streams`` (rvq.runs.monitor) get each checkpoint's
     metrics, as it is evaluated on the reference engine and when its seed finishes on the compiled one.
     """
     seeds = list(seeds)
@@ -178,7 +178,7 @@ def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: En
                    monitor: RunMonitor | None = None) -> list[T]:
     """``[fn(*args, seed) for seed in seeds]``: on processes for the reference, on threads for the fast engine.
 
-    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.engine.warmup). Without a
+    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.runs.warmup). Without a
     ``monitor``, the bar counts finished seeds.
     """
     seeds = list(seeds)

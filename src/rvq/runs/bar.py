@@ -15,7 +15,7 @@ robot's agent config), and ``env``: a rvq.envs.bar_carry.BarCarryConfig with ``m
 (the team's environment) and ``master_alone()`` (the master's pretraining environment).
 
 ``agent_engine`` (``train_team``, ``train_seed``): the agents' own steps, ``reference`` or
-``fast`` (compiled, the same numbers): a drawn gate has no compiled loop (rvq.engine.runs),
+``fast`` (compiled, the same numbers): a drawn gate has no compiled loop (rvq.runs.engines),
 so its runs step this loop with compiled agents.
 """
 
@@ -31,9 +31,9 @@ import gymnasium
 import numpy as np
 
 from rvq.agents import make_agent
-from rvq.engine import episodes, monitor
-from rvq.engine.episodes import SeedRun
-from rvq.engine.seeding import run_seeds
+from rvq.runs import episodes, monitor
+from rvq.runs.episodes import SeedRun
+from rvq.runs.seeding import run_seeds
 from rvq.envs.bar_carry import MASTER, SLAVE  # noqa: F401  (this module's names too)
 from rvq.envs.bar_chain import agent_names
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
@@ -130,12 +130,12 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
     """One trial of the team (master, slave, ... in chain order); ``learn`` explores and updates every
     robot, ``greedy``/``epsilon`` evaluate.
 
-    Compiled twins (two robots): rvq.fast.bar_trial.learn_trial and eval_trial.
+    Compiled twins (two robots): rvq.compiled.bar_trial.learn_trial and eval_trial.
 
     ``master_fixed`` (learning mode only): the master acts greedily and does not learn.
     ``skip_team_undo``: the master does not learn from a step that the bar undid.
     ``until``: sees every robot's observation, one after the other, after the reset and every step,
-    and ends the trial (as a truncation) where it answers True (rvq.engine.episodes.CycleWatch).
+    and ends the trial (as a truncation) where it answers True (rvq.runs.episodes.CycleWatch).
     ``team_reward``: every robot learns from the master's reward with the team's faults charged
     (as ``shares_violations`` charges them), not from its own link's.
     ``neighbours``: each robot's observation gains its follower's offset over this length
@@ -231,7 +231,7 @@ def neighbour_scale(cfg: Any, env) -> float | None:
 def team_metrics(greedy: dict[str, tuple[int, bool]], eps: Sequence[tuple[int, bool]], min_steps: int) -> dict:
     """A checkpoint's metrics from its greedy trials' ``(steps, success)`` (by label) and its epsilon-policy ones.
 
-    Shared with the compiled engine (rvq.engine.fast_runs), which runs the same trials.
+    Shared with the compiled engine (rvq.runs.fast_runs), which runs the same trials.
     """
     out: dict = {}
     for label, (steps, success) in greedy.items():
@@ -257,8 +257,8 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
     """Train one team (a fresh one, or the given agents) for ``cfg.trials``; returns (SeedRun, master, slave).
 
     With ``cfg.env.n_robots`` above two, (SeedRun, master, slave, robot_2, ...): :func:`train_robots`.
-    The compiled engine runs the same :func:`trial_loop` (rvq.engine.fast_runs.train_team), with
-    the master's pretraining on rvq.fast.episodes."""
+    The compiled engine runs the same :func:`trial_loop` (rvq.runs.fast_runs.train_team), with
+    the master's pretraining on rvq.compiled.episodes."""
     run, team = train_robots(cfg, seed, None if master is None else (master, slave), env_overrides, agent_engine)
     return (run, *team)
 
@@ -303,7 +303,7 @@ def trial_loop(seed: int, trials: int, checkpoints: Sequence[int], learn: Callab
     """A team's run on either engine: ``trials`` calls of ``learn`` (a trial's TrialStats, or its
     tuple), and ``evaluate`` (a checkpoint's metrics) after each trial that ``checkpoints`` names.
 
-    The reference's trials are :func:`run_trial`'s; the compiled engine's are rvq.fast.bar_trial's.
+    The reference's trials are :func:`run_trial`'s; the compiled engine's are rvq.compiled.bar_trial's.
     """
     cols = {k: np.zeros(trials, dtype=dtype) for k, dtype in
             (("steps", np.int64), ("return", np.float64), ("slave_return", np.float64), ("success", np.bool_),

@@ -1,7 +1,7 @@
 """Compiling the fast engine before a run needs it, one process per task.
 
 Numba compiles a kernel the first time it is called and caches the machine code on disk
-(in rvq.fast.cache's directory), so only the first run on a machine waits: about 45 s for the
+(in rvq.compiled.cache's directory), so only the first run on a machine waits: about 45 s for the
 navigation kernels and a minute for the bar's, on one core each. A run that needs both
 (``rvq reproduce``, a bar run with a pretrained master) on more than one worker compiles
 them side by side, so on two cores it waits for the longer one only. ``rvq compile`` does
@@ -22,13 +22,13 @@ from dataclasses import dataclass, field
 import gymnasium
 import numpy as np
 
-from rvq import fast
+from rvq import compiled
 from rvq.agents import RVQConfig, make_agent
 from rvq.agents.background_compile import STEP_KERNELS
 from rvq.agents.compile_steps import compile_steps
-from rvq.engine import fast_runs
-from rvq.engine.pool import available_cores, exit_with_parent, interrupts_not_inherited, stop_workers
-from rvq.engine.signals import terminations_interrupt
+from rvq.runs import fast_runs
+from rvq.runs.pool import available_cores, exit_with_parent, interrupts_not_inherited, stop_workers
+from rvq.runs.signals import terminations_interrupt
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
 from rvq.envs.navigation import NavigationEnv
 
@@ -46,8 +46,8 @@ TASKS = tuple(KERNELS)
 
 def missing(tasks: Sequence[str] = TASKS) -> list[str]:
     """The tasks among ``tasks`` whose kernels would compile on their first call."""
-    k = fast.kernels()
-    from rvq.fast.cache import is_compiled  # imports numba: after fast.kernels(), which needs it anyway
+    k = compiled.kernels()
+    from rvq.compiled.cache import is_compiled  # imports numba: after compiled.kernels(), which needs it anyway
 
     return [task for task in tasks if not all(is_compiled(getattr(k, name)) for name in KERNELS[task])]
 
@@ -116,7 +116,7 @@ SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5, 5), commands=8, q_features="fcmac", st
 
 @dataclass(frozen=True)
 class SmallestBar:
-    """The smallest bar run: the attributes of a BarConfig that rvq.engine.fast_runs.bar_trials reads."""
+    """The smallest bar run: the attributes of a BarConfig that rvq.runs.fast_runs.bar_trials reads."""
 
     env: BarCarryConfig = field(default_factory=lambda: BarCarryConfig(max_cycles=2, slave_observation="full"))
     trials: int = 1
@@ -146,7 +146,7 @@ def _smallest_vector_steps() -> None:
 
 
 def smallest_bar_trials():
-    """The compiled trials (rvq.engine.fast_runs.bar_trials) of the smallest bar run, compiled or loaded here."""
+    """The compiled trials (rvq.runs.fast_runs.bar_trials) of the smallest bar run, compiled or loaded here."""
     cfg = SmallestBar()
     env, eval_env = BarCarryEnv(config=cfg.env), BarCarryEnv(config=cfg.env)
     master = make_agent("rvq", env.observation_space(MASTER), env.action_space(MASTER), MASTER_AGENT, seed=0)

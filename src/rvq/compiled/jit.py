@@ -1,7 +1,7 @@
-"""How the engine's functions are compiled (cached in the directory of their sources' fingerprint, rvq.fast.cache).
+"""How the engine's functions are compiled (cached in the directory of their sources' fingerprint, rvq.compiled.cache).
 
 ``helper``: a piece of a kernel that takes the engine's tuples or structures (the bar's
-trial pieces of rvq.fast.bar_trial, rvq.fast.numerics.generator_at), inlined by numba itself:
+trial pieces of rvq.compiled.bar_trial, rvq.compiled.numerics.generator_at), inlined by numba itself:
 each is called from one site, or builds a value that must not cross a call.
 
 ``leaf``: a small function of numbers and arrays, which LLVM inlines well by itself.
@@ -11,20 +11,20 @@ each is called from one site, or builds a value that must not cross a call.
 (its buffers come from Python), and with it every array of every tuple handed to a
 rule gets an atomic increment and decrement per call, which was most of a step's cost.
 (``_nrt`` is one of numba's private options, as is the bounded-integer draw that
-rvq.fast.numerics.draw_index calls; tests/fast would fail on a numba without them.)
+rvq.compiled.numerics.draw_index calls; tests/compiled would fail on a numba without them.)
 ``error_model="numpy"`` makes a division by zero give inf or nan, as the reference's
 numpy arithmetic does, instead of raising. ``nogil``: seeds run on threads.
 
-The shared rules are compiled by rvq.fast.rules, each apart, most of them inlined by LLVM.
+The shared rules are compiled by rvq.compiled.rules, each apart, most of them inlined by LLVM.
 """
 
 from numba import njit
 
-from rvq.fast.cache import cache_directory, caching_in
+from rvq.compiled.cache import cache_directory, caching_in
 
 
 def cached(**options):
-    """``njit(cache=True, **options)``, caching in the directory of the sources' fingerprint (rvq.fast.cache)."""
+    """``njit(cache=True, **options)``, caching in the directory of the sources' fingerprint (rvq.compiled.cache)."""
 
     def decorate(function):
         with caching_in(cache_directory()):

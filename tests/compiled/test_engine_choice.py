@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from rvq import fast
+from rvq import compiled
 from rvq.errors import ConfigError
-from rvq.engine import runs as engines
+from rvq.runs import engines as engines
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
 
 NO_NUMBA = "the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq"
@@ -19,7 +19,7 @@ TINY = NavigationConfig(agent="q4", episodes=2, eval_every=1, eval_epsilon_episo
 
 
 def test_importing_rvq_and_rvq_fast_does_not_import_numba():
-    code = ("import sys, rvq, rvq.fast, rvq.engine.runs, rvq.engine.warmup, rvq.experiments.navigation, "
+    code = ("import sys, rvq, rvq.compiled, rvq.runs.engines, rvq.runs.warmup, rvq.experiments.navigation, "
             "rvq.experiments.bar, rvq.experiments.transfer, rvq.report.plots; "
             "print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -27,7 +27,7 @@ def test_importing_rvq_and_rvq_fast_does_not_import_numba():
 
 
 def test_without_numba_auto_runs_the_reference_and_fast_is_an_error(monkeypatch):
-    monkeypatch.setattr(fast, "unavailable", lambda: NO_NUMBA)
+    monkeypatch.setattr(compiled, "unavailable", lambda: NO_NUMBA)
     ran = []
     monkeypatch.setattr(engines, "train_seed", lambda cfg, seed, agent_dir, agents="reference": ran.append(seed) or "reference run")
     assert engines.train_navigation_seed(TINY, 7, engine="auto") == "reference run"
@@ -37,10 +37,10 @@ def test_without_numba_auto_runs_the_reference_and_fast_is_an_error(monkeypatch)
 
 
 def test_without_numba_the_bar_runs_on_the_reference_and_fast_is_an_error(monkeypatch):
-    from rvq.engine import bar
+    from rvq.runs import bar
     from rvq.experiments.bar import BarConfig
 
-    monkeypatch.setattr(fast, "unavailable", lambda: NO_NUMBA)
+    monkeypatch.setattr(compiled, "unavailable", lambda: NO_NUMBA)
     ran = []
     monkeypatch.setattr(bar, "train_seed", lambda cfg, agent_dir, seed, agents="reference": ran.append(seed) or "reference run")
     assert engines.train_bar_seed(BarConfig(), 7, engine="auto") == "reference run"
@@ -55,7 +55,7 @@ def test_an_unknown_engine_is_a_config_error():
 
 
 def test_auto_is_fast_when_numba_is_there():
-    assert engines.resolve_engine("auto") == ("fast" if fast.available() else "reference")
+    assert engines.resolve_engine("auto") == ("fast" if compiled.available() else "reference")
 
 
 def test_with_numbas_jit_off_agents_run_the_reference_and_fast_is_one_line():

@@ -8,7 +8,7 @@ package that holds a rule never imports numba.
 
 Here each rule's code object is compiled: a copy of the function is made over a copy of
 its module's globals in which every other rule is replaced by its compiled version, and
-numba compiles that copy. :func:`bind` does the same to the kernel modules of rvq.fast,
+numba compiles that copy. :func:`bind` does the same to the kernel modules of rvq.compiled,
 so a kernel calls a rule by its own name (``from rvq.units.learner import learn``, then
 ``learn(...)``; a rule reached as a module attribute would not be replaced).
 
@@ -17,7 +17,7 @@ compiled once, apart. An ``"inlined"`` rule is marked ``alwaysinline`` for LLVM 
 called: inlined by numba, each cost the front end's copying, typing and lowering again at every
 site, which was most of the compile (the navigation compile took 65-67 s of CPU then, 46-47 s after).
 Where numba's arithmetic differs from CPython's or numpy's, the readable rules call one of the
-functions in :data:`EMULATED`, and compiled code runs its twin in rvq.fast.numerics instead.
+functions in :data:`EMULATED`, and compiled code runs its twin in rvq.compiled.numerics instead.
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ import types
 
 from numba import njit
 
-# rvq.fast.numerics imports rvq.fast.cache, whose imports record every rule (tests/test_rule.py checks them)
-from rvq.fast import numerics
+# rvq.compiled.numerics imports rvq.compiled.cache, whose imports record every rule (tests/test_rule.py checks them)
+from rvq.compiled import numerics
 from rvq.features import hashing
 from rvq.rule import RULES
 from rvq.units import numerics as emulated
@@ -49,8 +49,8 @@ def _compile_rules() -> None:
         ns = namespaces.setdefault(rule.__module__, dict(rule.__globals__))
         copy = types.FunctionType(rule.__code__, ns, rule.__name__, rule.__defaults__, rule.__closure__)
         copy.__qualname__, copy.__doc__ = rule.__qualname__, rule.__doc__
-        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.fast.cache); the apart
-        # ones take rvq.fast.jit's leaf options: with reference counting, each array row taken costs two atomics
+        # not cached on their own: each kernel's cache holds the rules it compiled (rvq.compiled.cache); the apart
+        # ones take rvq.compiled.jit's leaf options: with reference counting, each array row taken costs two atomics
         options = {"inline": "always"} if reach == "step" else {"_nrt": False}
         _COMPILED[rule] = njit(error_model="numpy", **options)(copy)
         if reach == "inlined":

@@ -111,7 +111,7 @@ def run_episode(env: Any, agent: Any, *, mode: Mode, max_steps: int, seed: int |
                 trace: list | None = None, until: Callable[[Any], bool] | None = None) -> EpisodeStats:
     """One episode; ``learn`` explores and updates, ``greedy`` and ``epsilon`` only evaluate.
 
-    The compiled twins of a navigation episode are rvq.fast.episodes.learn_episode and eval_episode.
+    The compiled twins of a navigation episode are rvq.compiled.episodes.learn_episode and eval_episode.
 
     ``epsilon`` replaces the greedy action by a uniform random one with that probability
     (drawn from ``rng``), the usual epsilon = 0.05 evaluation policy. ``trace``, when given,

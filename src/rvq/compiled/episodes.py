@@ -1,5 +1,5 @@
-"""Navigation episodes and a whole training run as numba kernels (rvq.engine.episodes.run_episode,
-rvq.engine.navigation.train_seed).
+"""Navigation episodes and a whole training run as numba kernels (rvq.runs.episodes.run_episode,
+rvq.runs.navigation.train_seed).
 
 ``learn_episode`` is ``mode="learn"`` (act, step, update), ``eval_episode`` is
 ``mode="greedy"`` and ``mode="epsilon"``. The robot's position is the environment's whole
@@ -8,7 +8,7 @@ and reused by the next act (the reference encodes it twice, to the same result).
 
 :func:`train_run` takes what a run is made of as plain tuples and Generators (the agent's
 parts, the environment's world, the environments' and the epsilon policy's Generators,
-the plan and the record of rvq.engine.fast_runs), trains the agent's own arrays in place
+the plan and the record of rvq.runs.fast_runs), trains the agent's own arrays in place
 and fills the record, which the engine layer turns into a SeedRun. It releases the GIL, so
 runs of different seeds can share a process, one thread each.
 """
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rvq.fast.jit import kernel, leaf
+from rvq.compiled.jit import kernel, leaf
 from rvq.envs.navigation import in_goal, observe, step_robot
 from rvq.features.fcmac import encode_into
 from rvq.units.learner import act, greedy, learn, same_values

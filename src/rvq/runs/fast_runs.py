@@ -1,14 +1,14 @@
-"""One seed on the compiled engine (rvq.fast): the reference's seed, bit for bit.
+"""One seed on the compiled engine (rvq.compiled): the reference's seed, bit for bit.
 
 Each function builds the same agents and environments from the same seeds as its reference
-counterpart (rvq.engine.navigation.train_seed, rvq.engine.bar.train_team / evaluate_team)
+counterpart (rvq.runs.navigation.train_seed, rvq.runs.bar.train_team / evaluate_team)
 and hands them to the numba kernels, which train the agents' own arrays with the same random
 draws; the SeedRun and the saved agents are the reference's. ``cfg`` is the same duck-typed
 config as the reference's (see those modules for what is read).
 
 The calls into the compiled engine are :func:`run_navigation`, :func:`bar_trials` and
 :func:`pretrain_master`, so a change of the kernels' signatures is adapted here alone. A bar
-team's run is rvq.engine.bar's own loop (``trial_loop``) over the compiled trials.
+team's run is rvq.runs.bar's own loop (``trial_loop``) over the compiled trials.
 """
 
 from __future__ import annotations
@@ -19,13 +19,13 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from rvq import fast
+from rvq import compiled
 from rvq.agents import make_agent
-from rvq.engine import bar
-from rvq.engine.bar import make_team
-from rvq.engine.episodes import EpisodeStats, SeedRun, save_seed_agent
-from rvq.engine.navigation import checkpoint_metrics
-from rvq.engine.seeding import run_seeds
+from rvq.runs import bar
+from rvq.runs.bar import make_team
+from rvq.runs.episodes import EpisodeStats, SeedRun, save_seed_agent
+from rvq.runs.navigation import checkpoint_metrics
+from rvq.runs.seeding import run_seeds
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import ConfigError
 
@@ -66,7 +66,7 @@ def run_record(episodes: int, checkpoints: int, eval_episodes: int) -> RunRecord
 
 
 class BarPlan(NamedTuple):
-    """What a compiled trial reads of a bar config's run (rvq.fast.bar_trial)."""
+    """What a compiled trial reads of a bar config's run (rvq.compiled.bar_trial)."""
 
     max_cycles: int
     """run_trial's bound on a trial (and a pretraining episode's); the environment may truncate sooner."""
@@ -80,7 +80,7 @@ def run_navigation(agent, env, eval_env, eval_rng: np.random.Generator, *, episo
                    q_first_episodes: int, checkpoints: Sequence[int], eval_epsilon: float,
                    eval_epsilon_episodes: int) -> RunRecord:
     """train_seed's loop on ``agent`` in place (both environments after their seeding reset); the kernel's record."""
-    k, box, a = fast.kernels(), env.action_space, agent.learner()
+    k, box, a = compiled.kernels(), env.action_space, agent.learner()
     plan = RunPlan(int(episodes), int(max_steps), int(q_first_episodes), np.asarray(checkpoints, dtype=np.int64),
                    float(eval_epsilon), int(eval_epsilon_episodes), np.asarray(box.low, dtype=np.float64),
                    np.asarray(box.high, dtype=np.float64))
@@ -101,9 +101,9 @@ def bar_plan(cfg: Any) -> BarPlan:
 
 
 def _check_compiled_loop(cfg: Any) -> None:
-    if not cfg.env.compiled_loop:  # rvq.engine.runs routes these to the Python loop; a direct call is refused
+    if not cfg.env.compiled_loop:  # rvq.runs.engines routes these to the Python loop; a direct call is refused
         raise ConfigError("the compiled loops run the paper's tasks only (no drawn gate, no moving goal); "
-                          "run this one through rvq.engine.runs")
+                          "run this one through rvq.runs.engines")
 
 
 def _check_learning(master, slave) -> None:
@@ -113,17 +113,17 @@ def _check_learning(master, slave) -> None:
 
 
 def bar_trials(master, slave, env, eval_env, eval_rng: np.random.Generator, cfg: Any, learners=None):
-    """The compiled trials of the team (rvq.fast.bar_trial.team) on ``env`` and ``eval_env`` (after their
+    """The compiled trials of the team (rvq.compiled.bar_trial.team) on ``env`` and ``eval_env`` (after their
     seeding resets); ``learners``: the agents' Learners, if already made. ``cfg``: see bar_plan."""
     _check_learning(master, slave)
     m, s = learners or (master.learner(), slave.learner())
-    return fast.kernels().team(env.world(), eval_env.world(), m, s, master.rng, slave.rng, env.np_random,
+    return compiled.kernels().team(env.world(), eval_env.world(), m, s, master.rng, slave.rng, env.np_random,
                                eval_env.np_random, eval_rng, bar_plan(cfg))
 
 
 def pretrain_master(master, m, pretrain_env, episodes: int, max_cycles: int) -> None:
     """bar.pretrain on the navigation kernel (``m`` the master's Learner), one call an episode."""
-    k, world = fast.kernels(), pretrain_env.world()
+    k, world = compiled.kernels(), pretrain_env.world()
     for _ in range(episodes):
         k.learn_episode(m.fc, m.p, m.tables, m.ws, world, master.rng, pretrain_env.np_random, max_cycles,
                         m.learn_units, m.o)
@@ -182,7 +182,7 @@ def _navigation_checkpoint(record, i: int, optimal: float) -> dict:
 
 
 def train_bar_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
-    """rvq.engine.bar.train_seed on the compiled engine."""
+    """rvq.runs.bar.train_seed on the compiled engine."""
     run, master, slave = train_team(cfg, seed)
     if agent_dir is not None:  # as bar.train_seed saves them
         agent_dir.mkdir(parents=True, exist_ok=True)
@@ -193,7 +193,7 @@ def train_bar_seed(cfg: Any, agent_dir: Path | None, seed: int) -> SeedRun:
 
 
 def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict | None = None):
-    """rvq.engine.bar.train_team on the compiled engine: the same (SeedRun, master, slave)."""
+    """rvq.runs.bar.train_team on the compiled engine: the same (SeedRun, master, slave)."""
     _check_compiled_loop(cfg)
     # the same objects, seeds and resets as bar.train_team, so the kernels draw the same numbers
     env_seed, agent_seed, slave_seed, eval_seed, eval_policy_seed, pre_seed = run_seeds(cfg.base_seed, seed, 6)
@@ -218,6 +218,6 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
-    """rvq.engine.bar.evaluate_team on the compiled engine (``env`` after its seeding reset)."""
+    """rvq.runs.bar.evaluate_team on the compiled engine (``env`` after its seeding reset)."""
     _check_compiled_loop(cfg)
     return _team_checkpoint(bar_trials(master, slave, env, env, rng, cfg), cfg, min_steps)
