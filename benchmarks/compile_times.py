@@ -19,6 +19,14 @@ import tempfile
 import time
 
 
+def default_sample(task: str):
+    """The experiment's default config, which the navigation and bar kernels compile for (rvq compile's)."""
+    from rvq.experiments.bar import BarConfig
+    from rvq.experiments.navigation import NavigationConfig
+
+    return {"navigation": NavigationConfig(), "bar": BarConfig()}.get(task)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("task", help="navigation, bar, agent, batch or vector")
@@ -32,7 +40,7 @@ def main(argv: list[str] | None = None) -> None:
     compiled.kernels()
     load = os.getloadavg()[0]
     wall, cpu = time.perf_counter(), time.process_time()
-    warmup.compile_task(args.task)
+    warmup.compile_task(args.task, default_sample(args.task))
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     print(f"{args.task}: {cpu:.1f} s CPU, {wall:.1f} s wall (load average {load:.1f} before, "
           f"{os.getloadavg()[0]:.1f} after)")

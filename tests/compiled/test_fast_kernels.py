@@ -173,9 +173,10 @@ def test_an_inlined_rule_leaves_no_call_in_its_caller():
 _TRIALS_OUTLIVE_THEIR_TEAM = """
 import gc
 import numpy as np
+from rvq.experiments.bar import BarConfig
 from rvq.runs.warmup import smallest_bar_trials
 
-learn = smallest_bar_trials().learn
+learn = smallest_bar_trials(BarConfig()).learn
 gc.collect()
 junk = [np.full(4096, 7.7e300) for _ in range(2000)]  # what reuses a freed structure's memory
 print(learn())

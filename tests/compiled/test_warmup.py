@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import re
 
 import pytest
@@ -14,12 +13,17 @@ from rvq import compiled  # noqa: E402
 from rvq.cli.main import main  # noqa: E402
 from rvq.runs import warmup  # noqa: E402
 from rvq.compiled.cache import is_compiled  # noqa: E402
+from rvq.experiments.bar import BarConfig  # noqa: E402
+from rvq.experiments.navigation import NavigationConfig  # noqa: E402
+
+
+SAMPLES = {"navigation": NavigationConfig(), "bar": BarConfig()}
 
 
 @pytest.fixture(scope="module")
 def all_compiled():
     for task in warmup.TASKS:
-        warmup.compile_task(task)
+        warmup.compile_task(task, SAMPLES.get(task))
 
 
 def test_every_entry_kernel_is_a_kernel_of_the_engine():
@@ -46,7 +50,7 @@ def test_a_kernel_never_called_is_not_compiled():
 
 def test_nothing_to_compile_is_said_and_done_quietly(all_compiled):
     heard = []
-    assert warmup.ensure_compiled(note=heard.append) == {}
+    assert warmup.ensure_compiled(samples=SAMPLES, note=heard.append) == {}
     assert heard == []
 
 
@@ -55,7 +59,7 @@ def test_several_tasks_compile_in_processes_of_their_own(all_compiled, monkeypat
     monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
     monkeypatch.setattr(warmup, "available_cores", lambda: 2)
     heard = []
-    seconds = warmup.ensure_compiled(note=heard.append)
+    seconds = warmup.ensure_compiled(samples=SAMPLES, note=heard.append)
     assert sorted(seconds) == sorted(warmup.TASKS)
     assert all(s > 0 for s in seconds.values())
     assert len(heard) == 1 and "navigation and bar" in heard[0]
@@ -63,8 +67,8 @@ def test_several_tasks_compile_in_processes_of_their_own(all_compiled, monkeypat
 
 def test_one_task_compiles_on_first_call_unless_asked_now(all_compiled, monkeypatch):
     monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
-    assert warmup.ensure_compiled(("bar",)) == {}
-    assert list(warmup.ensure_compiled(("bar",), now=True)) == ["bar"]
+    assert warmup.ensure_compiled(("bar",), samples=SAMPLES) == {}
+    assert list(warmup.ensure_compiled(("bar",), samples=SAMPLES, now=True)) == ["bar"]
 
 
 def test_an_unknown_task_is_refused():
@@ -96,27 +100,19 @@ def test_rvq_compile_counts_the_cpu_of_its_compiling_processes():
     assert cpu_seconds() - (own.user + own.system) > 0  # the child's share
 
 
-def test_the_smallest_runs_are_the_experiments_defaults():
-    # the engine cannot import the experiments, so it spells their defaults out: keep them in step
-    from rvq.experiments.bar import BarConfig, BarEnvConfig
-    from rvq.envs.navigation import NavigationEnv
-    from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
+def test_the_run_kernels_compile_for_a_run_given():
+    with pytest.raises(ValueError, match="the navigation and bar kernels compile for a run: pass its config"):
+        warmup.ensure_compiled(("navigation", "bar", "agent"), samples={})
+    with pytest.raises(ValueError, match="the bar kernels compile for a run"):
+        warmup.compile_task("bar")
 
-    assert warmup.NAVIGATION_AGENT == NavigationConfig().rvq and NavigationConfig().agent == "rvq"
-    env_defaults = dataclasses.asdict(NavigationEnvConfig())
-    del env_defaults["max_episode_steps"]
-    # the moving goal's keys are MovingGoalEnv's (rvq.envs.moving_goal), which goal_motion = "none" does not build
-    moving = {name: env_defaults.pop(name) for name in ("goal_motion", "goal_path", "goal_speed",
-                                                          "goal_jump_probability", "goal_start")}
-    signature = inspect.signature(NavigationEnv).parameters
-    assert env_defaults == {name: signature[name].default for name in env_defaults}  # so NavigationEnv() is it
-    from rvq.envs.moving_goal import MovingGoalEnv
-    assert moving.pop("goal_motion") == "none"
-    moving_signature = inspect.signature(MovingGoalEnv).parameters
-    assert moving == {name: moving_signature[name].default for name in moving}
-    bar = BarConfig()
-    assert (warmup.MASTER_AGENT, warmup.SLAVE_AGENT) == (bar.master.rvq, bar.slave.rvq) and bar.agent == "rvq"
-    smallest = warmup.SmallestBar()
-    assert dataclasses.asdict(smallest.env) == dataclasses.asdict(BarEnvConfig(max_cycles=2))
-    for name in ("eval_epsilon", "master_shares_violations", "freeze_master", "master_skips_team_undo"):
-        assert getattr(smallest, name) == getattr(bar, name)
+
+def test_a_bar_run_compiles_its_masters_navigation_kernels_from_its_own_config(all_compiled, monkeypatch):
+    # the master's pretraining runs the navigation kernels on the master alone: built from the bar's config
+    built = []
+    monkeypatch.setattr(warmup.fast_runs, "run_navigation", lambda agent, env, *a, **kw: built.append((agent, env)))
+    warmup.compile_task("navigation", BarConfig())
+    (agent, env), = built
+    assert agent.config == BarConfig().master.rvq and type(env).__name__ == "NavigationEnv"
+    warmup.compile_task("navigation", NavigationConfig(rvq=dataclasses.replace(NavigationConfig().rvq, commands=6)))
+    assert built[1][0].config.commands == 6

@@ -20,10 +20,14 @@ def run(args: argparse.Namespace) -> int:
 
     check_workers(args.workers)
     compiled.resolve_engine("fast")  # a one-line error where it cannot run
+    from rvq.experiments.bar import BarConfig
+    from rvq.experiments.navigation import NavigationConfig
     from rvq.runs.warmup import TASKS, ensure_compiled, to_stderr
 
     started, cpu = time.perf_counter(), cpu_seconds()
-    seconds = ensure_compiled(workers=args.workers, now=True, note=to_stderr)
+    # the experiments' default runs: any run of the same agent and environment kinds then loads these kernels
+    seconds = ensure_compiled(samples={"navigation": NavigationConfig(), "bar": BarConfig()}, workers=args.workers,
+                              now=True, note=to_stderr)
     for task in TASKS:
         print(f"{task}: " + (f"compiled in {seconds[task]:.0f} s" if task in seconds else "already compiled"))
     print(f"total: {time.perf_counter() - started:.0f} s wall, {cpu_seconds() - cpu:.0f} s of CPU "

@@ -166,7 +166,9 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     out.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
     if resolve_engine(engine) == "fast":  # both tasks' kernels side by side, not one after the other
-        ensure_compiled(("navigation", "bar"), workers=workers, note=to_stderr if progress else None)
+        ensure_compiled(("navigation", "bar"), samples={"navigation": navigation.NavigationConfig(),
+                                                        "bar": bar.BarConfig()},
+                        workers=workers, note=to_stderr if progress else None)
     blocks = head(rc)
     blocks += _funcmax_section(out / "funcmax", rc)
     nav = {name: _train(navigation, navigation.NavigationConfig, cfg, out / "navigation" / folder_name(name), workers,

@@ -96,7 +96,7 @@ def run(folder: Path, bar_scale: float, trials: int, out: Path, *, workers: int 
     pretrains = trials > 0 and cfg.pretrain_master > 0
     rows = map_team_seeds(transfer_seed, seeds, folder, bar_scale, trials, engine, engine=engine, workers=workers,
                           label="transfer", progress=progress,
-                          kernels=("bar", "navigation") if pretrains else ("bar",))
+                          kernels=("bar", "navigation") if pretrains else ("bar",), sample=cfg)
 
     def rate(part: str, key: str) -> float | None:
         values = [r[part][key] for r in rows if part in r]

@@ -84,7 +84,7 @@ def train_navigation_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "aut
             _say_loop(progress)
             ensure_compiled(("agent",), note=to_stderr if progress else None)
         return map_seeds(_reference_seed, seeds, cfg, agent_dir, agents, workers=workers, monitor=monitor)
-    ensure_compiled(("navigation",), note=to_stderr if progress else None)
+    ensure_compiled(("navigation",), samples={"navigation": cfg}, note=to_stderr if progress else None)
     return _on_threads(fast_runs.train_navigation_seed, seeds, (cfg,), (agent_dir,), workers, monitor)
 
 
@@ -165,7 +165,7 @@ def train_bar_seeds(cfg: Any, seeds: Sequence[int], engine: Engine = "auto", wor
             ensure_compiled(kernels, note=to_stderr if progress else None)
     monitor = RunMonitor(list(seeds), cfg.trials, label=f"bar {cfg.agent}", unit="trials", progress=progress,
                          streams=streams)
-    return map_team_seeds(fn, seeds, cfg, agent_dir, engine=loop, workers=workers, kernels=kernels,
+    return map_team_seeds(fn, seeds, cfg, agent_dir, engine=loop, workers=workers, kernels=kernels, sample=cfg,
                           monitor=monitor)
 
 
@@ -175,10 +175,11 @@ def _bar_seed_compiled_agents(cfg: Any, agent_dir: Path | None, seed: int) -> Se
 
 def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: Engine = "auto", workers: int = 0,
                    label: str = "seeds", progress: bool = False, kernels: Sequence[str] = ("bar",),
-                   monitor: RunMonitor | None = None) -> list[T]:
+                   sample: Any = None, monitor: RunMonitor | None = None) -> list[T]:
     """``[fn(*args, seed) for seed in seeds]``: on processes for the reference, on threads for the fast engine.
 
-    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.runs.warmup). Without a
+    ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.runs.warmup), compiled for ``sample``,
+    the bar config of the teams' run. Without a
     ``monitor``, the bar counts finished seeds.
     """
     seeds = list(seeds)
@@ -186,5 +187,6 @@ def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: En
     if resolve_engine(engine) == "reference":
         return map_seeds(fn, seeds, *args, workers=workers, monitor=monitor)
     workers = min(available_cores() if workers <= 0 else workers, max(len(seeds), 1))
-    ensure_compiled(kernels, workers=workers, note=to_stderr if monitor.progress else None)
+    ensure_compiled(kernels, samples={task: sample for task in kernels}, workers=workers,
+                    note=to_stderr if monitor.progress else None)
     return _on_threads(fn, seeds, args, (), workers, monitor)

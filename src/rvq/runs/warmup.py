@@ -7,7 +7,9 @@ navigation kernels and a minute for the bar's, on one core each. A run that need
 them side by side, so on two cores it waits for the longer one only. ``rvq compile`` does
 it ahead of time.
 
-Nothing here imports the experiments: the smallest runs are built from rvq.envs and rvq.agents.
+The navigation and bar kernels compile for the caller's own run: its config (``samples``) sets
+the agents and environments of the smallest run, so the types compiled are the run's. Nothing
+here imports the experiments; ``rvq compile`` hands over their defaults.
 """
 
 from __future__ import annotations
@@ -15,22 +17,22 @@ from __future__ import annotations
 import multiprocessing
 import sys
 import time
-from collections.abc import Callable, Sequence
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium
 import numpy as np
 
 from rvq import compiled
-from rvq.agents import RVQConfig, make_agent
+from rvq.agents import make_agent
 from rvq.agents.background_compile import STEP_KERNELS
 from rvq.agents.compile_steps import compile_steps
 from rvq.runs import fast_runs
+from rvq.runs.bar import make_team
 from rvq.runs.pool import available_cores, exit_with_parent, interrupts_not_inherited, stop_workers
 from rvq.runs.signals import terminations_interrupt
-from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv
-from rvq.envs.navigation import NavigationEnv
 
 KERNELS = {
     "navigation": ("train_run", "learn_episode", "eval_episode"),
@@ -42,6 +44,10 @@ KERNELS = {
 """Each task's entry kernels: compiling these compiles everything they call."""
 
 TASKS = tuple(KERNELS)
+
+FROM_A_RUN = ("navigation", "bar")
+"""The tasks whose kernels compile from a run's config: a navigation or bar config for ``navigation``
+(a bar config's master alone, as its pretraining runs), a bar config for ``bar``."""
 
 
 def missing(tasks: Sequence[str] = TASKS) -> list[str]:
@@ -56,15 +62,19 @@ def to_stderr(message: str) -> None:
     print(f"rvq: {message}", file=sys.stderr, flush=True)
 
 
-def ensure_compiled(tasks: Sequence[str] = TASKS, *, workers: int = 0, now: bool = False,
-                    note: Callable[[str], None] | None = None) -> dict[str, float]:
+def ensure_compiled(tasks: Sequence[str] = TASKS, *, samples: Mapping[str, Any] | None = None, workers: int = 0,
+                    now: bool = False, note: Callable[[str], None] | None = None) -> dict[str, float]:
     """Compile the kernels of ``tasks`` that are not cached yet; the seconds of each task compiled here.
 
-    Several tasks compile in parallel processes, one per task, on up to ``workers`` cores
+    ``samples`` maps each task of FROM_A_RUN among ``tasks`` to the config of the run it compiles for. Several tasks compile in parallel processes, one per task, on up to ``workers`` cores
     (0: all). One task, or one core, compiles in this process: at once with ``now``,
     otherwise on the kernels' first call, by the run that asked. ``note`` hears what is
     compiled, before the wait.
     """
+    samples = dict(samples or {})
+    absent = [task for task in tasks if task in FROM_A_RUN and task not in samples]
+    if absent:
+        raise ValueError(f"the {' and '.join(absent)} kernels compile for a run: pass its config in samples")
     todo = missing(tasks)
     if not todo:
         return {}
@@ -78,23 +88,28 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, workers: int = 0, now: bool
                                        initializer=exit_with_parent)
             try:
                 with interrupts_not_inherited():  # map submits every task, and the workers start, at once
-                    calls = pool.map(compile_task, todo)
+                    calls = pool.map(compile_task, todo, [samples.get(task) for task in todo])
                 seconds = dict(zip(todo, calls))
             except BaseException:
                 stop_workers(pool)  # an interrupt ends the compiling processes too, not only this one
                 raise
             pool.shutdown()
             return seconds
-    return {task: compile_task(task) for task in todo} if now else {}
+    return {task: compile_task(task, samples.get(task)) for task in todo} if now else {}
 
 
-def compile_task(task: str) -> float:
-    """Compile one task's kernels by running them on the smallest problem; the seconds it took."""
+def compile_task(task: str, sample: Any = None) -> float:
+    """Compile one task's kernels by running them on the smallest problem; the seconds it took.
+
+    ``sample``: for ``navigation`` and ``bar``, the config of the run to compile for (see FROM_A_RUN).
+    """
     started = time.perf_counter()
+    if task in FROM_A_RUN and sample is None:
+        raise ValueError(f"the {task} kernels compile for a run: pass its config")
     if task == "navigation":
-        _smallest_navigation_run()
+        _smallest_navigation_run(sample)
     elif task == "bar":
-        _smallest_bar_run()
+        smallest_bar_run(sample)
     elif task in STEP_KERNELS:
         compile_steps(task)
     elif task == "vector":
@@ -104,32 +119,17 @@ def compile_task(task: str) -> float:
     return time.perf_counter() - started
 
 
-# The smallest runs use the experiments' default environments and agents
-# (rvq.experiments.navigation.NavigationConfig(), rvq.experiments.bar.BarConfig()), built here
-# from rvq.envs and rvq.agents since the engine sits below the experiments. numba compiles
-# for argument types, not values, so any run of the same kinds then loads these kernels.
+# numba compiles for argument types, not values: one episode of two steps of the sample's own
+# agents and environments compiles what every run of the same kinds then loads.
 
-NAVIGATION_AGENT = RVQConfig(commands=8, grid=(15, 9), record_step=0.2)
-MASTER_AGENT = RVQConfig(grid=(9, 5), commands=4, q_features="fcmac", v_init=4.0, srrv_beta=0.0)
-SLAVE_AGENT = RVQConfig(grid=(9, 5, 5, 5, 5), commands=8, q_features="fcmac", stuck_target="repeat")
-
-
-@dataclass(frozen=True)
-class SmallestBar:
-    """The smallest bar run: the attributes of a BarConfig that rvq.runs.fast_runs.bar_trials reads."""
-
-    env: BarCarryConfig = field(default_factory=lambda: BarCarryConfig(max_cycles=2, slave_observation="full"))
-    trials: int = 1
-    eval_epsilon: float = 0.05
-    eval_epsilon_episodes: int = 1
-    master_shares_violations: bool = False
-    freeze_master: bool = False
-    master_skips_team_undo: bool = True
-
-
-def _smallest_navigation_run() -> None:
-    env, eval_env = NavigationEnv(), NavigationEnv()
-    agent = make_agent("rvq", env.observation_space, env.action_space, NAVIGATION_AGENT, seed=0)
+def _smallest_navigation_run(cfg: Any) -> None:
+    if hasattr(cfg, "agent_kind_and_config"):  # a navigation run's config
+        env, eval_env = cfg.env.make(), cfg.env.make()
+        kind, agent_cfg = cfg.agent_kind_and_config()
+        agent = make_agent(kind, env.observation_space, env.action_space, agent_cfg, seed=0)
+    else:  # a bar run's: its master alone, as the master's pretraining runs
+        env, eval_env = cfg.env.master_alone(), cfg.env.master_alone()
+        agent = make_team(cfg, cfg.env.make(), 0, 1)[0]
     env.reset(seed=0)
     eval_env.reset(seed=1)
     fast_runs.run_navigation(agent, env, eval_env, np.random.default_rng(2), episodes=1, max_steps=2,
@@ -145,18 +145,18 @@ def _smallest_vector_steps() -> None:
         envs.close()
 
 
-def smallest_bar_trials():
-    """The compiled trials (rvq.runs.fast_runs.bar_trials) of the smallest bar run, compiled or loaded here."""
-    cfg = SmallestBar()
-    env, eval_env = BarCarryEnv(config=cfg.env), BarCarryEnv(config=cfg.env)
-    master = make_agent("rvq", env.observation_space(MASTER), env.action_space(MASTER), MASTER_AGENT, seed=0)
-    slave = make_agent("rvq", env.observation_space(SLAVE), env.action_space(SLAVE), SLAVE_AGENT, seed=1)
+def smallest_bar_trials(cfg: Any):
+    """The compiled trials (rvq.runs.fast_runs.bar_trials) of a bar config's run, cut to trials of two
+    cycles, compiled or loaded here."""
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, max_cycles=2))
+    env, eval_env = cfg.env.make(), cfg.env.make()
+    master, slave = make_team(cfg, env, 0, 1)
     env.reset(seed=2)
     eval_env.reset(seed=3)
     return fast_runs.bar_trials(master, slave, env, eval_env, np.random.default_rng(4), cfg)
 
 
-def _smallest_bar_run() -> None:
-    trials = smallest_bar_trials()
+def smallest_bar_run(cfg: Any) -> None:
+    trials = smallest_bar_trials(cfg)
     trials.learn()
     trials.evaluate(-1.0, -1)
