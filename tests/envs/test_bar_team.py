@@ -45,6 +45,17 @@ def headless_matplotlib():
     plt.close("all")
 
 
+def _without_undone(event: dict) -> dict:
+    """``event`` with its infos' ``undone_by_bar`` taken out (added after the trace was recorded), each
+    checked against the rule the reference loop once read from the violation's names."""
+    infos = next(iter(event.values()))[-1]
+    for info in infos.values():
+        violation = info["violation"]
+        expected = violation is not None and all(v.startswith("bar_") for v in violation.split("+"))
+        assert info.pop("undone_by_bar") is expected, info
+    return event
+
+
 def test_two_robots_replay_the_recorded_trace_bit_for_bit():
     recorded = json.loads(TRACE.read_text(encoding="utf-8"))
     trace = _trace_module()
@@ -54,7 +65,7 @@ def test_two_robots_replay_the_recorded_trace_bit_for_bit():
         assert replayed["actions"] == case["actions"]
         assert len(replayed["events"]) == len(case["events"]) > trace.STEPS
         for t, (got, expected) in enumerate(zip(replayed["events"], case["events"])):
-            assert got == expected, (i, t)
+            assert _without_undone(got) == expected, (i, t)
     steps = [e["step"] for c in recorded["cases"] for e in c["events"] if "step" in e]
     # the trace is worth comparing: violations, rewards of both signs and episode ends are in it
     assert any(s[4][SLAVE]["violation"] for s in steps) and any(s[4][MASTER]["violation"] for s in steps)

@@ -24,8 +24,8 @@ from numba.core import cgutils
 from numba.experimental import structref
 from numba.extending import intrinsic
 
-from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT, MASTER_UNDONE, SLAVE_ANSWERS, bar_step,
-                                observe_master, observe_slave, team_start)
+from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_UNDONE_BITS, SLAVE_ANSWERS, bar_step,
+                                observe_master, observe_slave, team_start, undone_by_bar)
 from rvq.compiled.agent import bound, build, payload_of
 from rvq.compiled.jit import helper, kernel
 from rvq.features.fcmac import encode_into
@@ -203,8 +203,7 @@ def learn_trial(t, address):
             t, address, world, env_rng, mx, my, sx, sy, steps - 1)
         if plan.shares_violations and slave_fault and not master_fault:
             m_reward += plan.shares_reward
-        # _undone_by_bar: undone by a bar fault, and not refused for the master's own move
-        undone_by_bar = (flags & MASTER_UNDONE) != 0 and (flags & (MASTER_OUT | MASTER_BUMP)) == 0
+        master_undone = undone_by_bar(flags, MASTER_UNDONE_BITS[0], MASTER_UNDONE_BITS[1])
         for i in range(2):
             o = _o(t, address, i)
             if i == 0 and plan.master_fixed:
@@ -214,7 +213,7 @@ def learn_trial(t, address):
             ws = _ws(t, address, i)
             next_home = encode_into(_fc(t, address, i), o.next_obs, o.fcmac, o.next_indices, o.next_weights)
             row_kept = False
-            if i == 1 or not (plan.skip_team_undo and undone_by_bar):
+            if i == 1 or not (plan.skip_team_undo and master_undone):
                 row_kept = learn(_p(t, address, i), _tables(t, address, i), ws, homes[i], o.indices, o.weights,
                                 commands[i], ws.offset, m_reward if i == 0 else s_reward, next_home, o.next_indices,
                                 o.next_weights, terminated, not same_values(o.obs, o.next_obs), True,

@@ -26,8 +26,9 @@ from rvq.envs.bar_inputs import action_value, option_point, option_points
 from rvq.envs.bar_layouts import BarLayout, check_team_start, load_bar_layout, scaled_slave_start
 from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this module's public names too)
     AGENTS, BAR_FAULTS, BAR_OBSTACLE, BAR_TOO_LONG, BAR_TOO_SHORT, MASTER, MASTER_ANSWERS, MASTER_BUMP, MASTER_OUT,
-    MASTER_UNDONE, SLAVE, SLAVE_ANSWERS, SLAVE_BUMP, SLAVE_OUT, SLAVE_UNDONE, START_TRIES, BarWorld, bar_step,
-    bar_transition, describe_violation, observe_master, observe_slave, team_start,
+    MASTER_UNDONE, MASTER_UNDONE_BITS, SLAVE, SLAVE_ANSWERS, SLAVE_BUMP, SLAVE_OUT, SLAVE_UNDONE, SLAVE_UNDONE_BITS,
+    START_TRIES, BarWorld, bar_step,
+    bar_transition, describe_violation, observe_master, observe_slave, team_start, undone_by_bar,
 )
 from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
 from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (its home before geometry)
@@ -56,7 +57,9 @@ class BarCarryEnv(ParallelEnv):
     touches an obstacle or leaves its length range (the slave's move is undone, and if
     that is not enough, the master's too; see :func:`bar_transition`).
     ``infos[agent]["violation"]`` names it (``"out_of_field"``, ``"obstacle"``,
-    ``"bar_obstacle"``, ``"bar_too_short"``, ``"bar_too_long"``, joined by ``+``) or is None.
+    ``"bar_obstacle"``, ``"bar_too_short"``, ``"bar_too_long"``, joined by ``+``) or is None, and
+    ``infos[agent]["undone_by_bar"]`` says whether the bar alone undid that robot's move
+    (:func:`rvq.envs.bar_rules.undone_by_bar`).
 
     ## More robots
 
@@ -361,6 +364,7 @@ class BarCarryEnv(ParallelEnv):
              truncated) = bar_step(self._world, self.np_random, mx, my, sx, sy, self.num_steps, values[0], values[1])
             self._pos[:] = ((mx, my), (sx, sy))
             violations = [describe_violation(flags, MASTER), describe_violation(flags, SLAVE)]
+            undone = [undone_by_bar(flags, *MASTER_UNDONE_BITS), undone_by_bar(flags, *SLAVE_UNDONE_BITS)]
             reward_values = [master_reward, slave_reward]
         else:
             self._fractions[:] = values
@@ -368,6 +372,7 @@ class BarCarryEnv(ParallelEnv):
                                                self._fractions, self._headings, self._flags, self._faults, self._rewards)
             terminated, truncated = bool(terminated), bool(truncated)
             violations = [describe_robot(f) for f in self._flags.tolist()]
+            undone = [undone_by_bar(f, *MASTER_UNDONE_BITS) for f in self._flags.tolist()]  # a chain robot's bits
             reward_values = self._rewards.tolist()
         self.num_steps += 1
         if self.render_mode is not None:
@@ -379,7 +384,7 @@ class BarCarryEnv(ParallelEnv):
         rewards = dict(zip(agents, reward_values))
         terminations = {a: terminated for a in agents}
         truncations = {a: truncated for a in agents}
-        infos = {a: self._info(k, violations[k]) for k, a in enumerate(agents)}
+        infos = {a: self._info(k, violations[k], undone[k]) for k, a in enumerate(agents)}
         if terminated or truncated:
             self.agents = []
         if self.render_mode == "human":
@@ -403,10 +408,10 @@ class BarCarryEnv(ParallelEnv):
             observations[agent] = obs
         return observations
 
-    def _info(self, k: int, violation: str | None) -> dict[str, Any]:
+    def _info(self, k: int, violation: str | None, undone: bool = False) -> dict[str, Any]:
         x, y = self._pos[k].tolist()
-        info = {"violation": violation, "position": (x, y), "bar_length": self.link_lengths[max(k, 1) - 1],
-                "past_wall": x > self.layout.finish_x}
+        info = {"violation": violation, "undone_by_bar": undone, "position": (x, y),
+                "bar_length": self.link_lengths[max(k, 1) - 1], "past_wall": x > self.layout.finish_x}
         if self._gate_draw is not None:
             info["gate"] = (self.gate_centre, self.gate_width)
         return info

@@ -39,6 +39,9 @@ BAR_FAULTS = ((BAR_OBSTACLE, "bar_obstacle"), (BAR_TOO_SHORT, "bar_too_short"), 
 MASTER_ANSWERS = MASTER_OUT | MASTER_BUMP | MASTER_UNDONE
 SLAVE_ANSWERS = SLAVE_OUT | SLAVE_BUMP | SLAVE_UNDONE
 START_TRIES = 100
+# (undone, own_faults) of each robot, for undone_by_bar
+MASTER_UNDONE_BITS = (MASTER_UNDONE, MASTER_OUT | MASTER_BUMP)
+SLAVE_UNDONE_BITS = (SLAVE_UNDONE, SLAVE_OUT | SLAVE_BUMP)
 
 
 # --- the transition -------------------------------------------------------------------
@@ -182,6 +185,18 @@ def bar_step(world: BarWorld, rng: np.random.Generator, mx: float, my: float, sx
         mid = 0.5 * (world.bar_min + world.bar_max)
         slave_reward = max(0.0, 1.0 - abs(hypot(mx - sx, my - sy) - mid) / (world.bar_max - mid))
     return mx, my, sx, sy, flags, master_reward, slave_reward, terminated, truncated
+
+
+@rule(reach="called")
+def undone_by_bar(flags: int, undone: int, own_faults: int) -> bool:
+    """Whether a robot's move was undone by a bar (or link) fault alone, not refused for its own move.
+
+    ``undone`` and ``own_faults`` are the robot's bits: MASTER_UNDONE_BITS for the master (and every
+    robot of a chain), SLAVE_UNDONE_BITS for a pair's slave.
+    The environments report it as ``info["undone_by_bar"]``; a learner may skip a step that its team
+    undid (``master_skips_team_undo``), on either engine.
+    """
+    return (flags & undone) != 0 and (flags & own_faults) == 0
 
 
 @rule(reach="called")

@@ -174,7 +174,7 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
         follower_fault = any(infos[name]["violation"] is not None for name in names[1:])
         if (shares_violations or team_reward) and follower_fault and infos[MASTER]["violation"] is None:
             m_reward += violation_reward
-        if mode == "learn" and not master_fixed and not (skip_team_undo and _undone_by_bar(infos[MASTER]["violation"])):
+        if mode == "learn" and not master_fixed and not (skip_team_undo and infos[MASTER]["undone_by_bar"]):
             master.update(obs[MASTER], actions[MASTER], m_reward, next_obs[MASTER], terms[MASTER], truncs[MASTER])
         for k, (name, agent) in enumerate(zip(names[1:], followers)):
             reward = m_reward if team_reward else rewards[name]
@@ -193,11 +193,6 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
             break
     # the followers' mean: with one follower, the slave's return as it always was
     return TrialStats(steps, m_ret, float(f_ret.sum() / len(followers)), success, violations)
-
-
-def _undone_by_bar(violation: str | None) -> bool:
-    """The master's move was undone by a bar fault, not by its own bump or leaving the field."""
-    return violation is not None and all(v.startswith("bar_") for v in violation.split("+"))
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:

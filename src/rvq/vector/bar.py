@@ -9,7 +9,8 @@ from gymnasium.vector.utils import batch_space
 
 from rvq.envs.bar_chain import FLAG_VALUES, chain_start, describe_robot, observe_chain, step_chains
 from rvq.envs.bar_joint import BarCarryJointEnv, step_teams
-from rvq.envs.bar_rules import AGENTS, describe_violation, observe_master, observe_slave, team_start
+from rvq.envs.bar_rules import (AGENTS, MASTER, MASTER_UNDONE_BITS, SLAVE_UNDONE_BITS, describe_violation, observe_master,
+                                observe_slave, team_start, undone_by_bar)
 from rvq.errors import ConfigError
 from rvq.units.numerics import hypot
 from rvq.vector.base import RuleVectorEnv, masked, positions
@@ -18,6 +19,9 @@ _FLAGS = 512  # every combination of the nine violation flags
 # describe_violation of every flags value, per agent: the infos' violations in one gather
 _VIOLATIONS = {a: np.array([describe_violation(f, a) for f in range(_FLAGS)], dtype=object) for a in AGENTS}
 _CHAIN_VIOLATIONS = np.array([describe_robot(f) for f in range(FLAG_VALUES)], dtype=object)
+_UNDONE = {a: np.array([undone_by_bar(f, *(MASTER_UNDONE_BITS if a == MASTER else SLAVE_UNDONE_BITS))
+                        for f in range(_FLAGS)]) for a in AGENTS}
+_CHAIN_UNDONE = np.array([undone_by_bar(f, *MASTER_UNDONE_BITS) for f in range(FLAG_VALUES)])
 
 
 class BarJointVectorEnv(RuleVectorEnv):
@@ -26,7 +30,7 @@ class BarJointVectorEnv(RuleVectorEnv):
     Each step is one call of :func:`rvq.envs.bar_joint.step_teams`, compiled when numba
     is importable (``engine="auto"``; ``"reference"`` forces plain Python, ``"fast"``
     requires numba). Infos are SyncVectorEnv's batching of the joint env's: per robot
-    ``violation``, ``position``, ``bar_length`` and ``past_wall``, and ``is_success``;
+    ``violation``, ``undone_by_bar``, ``position``, ``bar_length`` and ``past_wall``, and ``is_success``;
     ``infos=False`` returns empty ones (most of a compiled step's cost, as for navigation).
 
     With ``n_robots >= 3`` a step is one call of :func:`rvq.envs.bar_chain.step_chains`. It is
@@ -139,9 +143,12 @@ class BarJointVectorEnv(RuleVectorEnv):
             x, y = team[:, k, 0], team[:, k, 1]
             if self._chain:
                 violation, length = _CHAIN_VIOLATIONS[self._flags[:, k]], lengths[:, max(k, 1) - 1].copy()
+                undone = _CHAIN_UNDONE[self._flags[:, k]]
             else:
                 violation, length = _VIOLATIONS[agent][self._flags], self._lengths.copy()
-            values = {"violation": violation, "position": positions(x, y), "bar_length": length, "past_wall": x > finish}
+                undone = _UNDONE[agent][self._flags]
+            values = {"violation": violation, "undone_by_bar": undone, "position": positions(x, y), "bar_length": length,
+                      "past_wall": x > finish}
             infos[agent], infos[f"_{agent}"] = masked(values, mask), mask.copy()
         infos.update(masked({"is_success": self._terminated.copy()}, mask))
         return infos
