@@ -29,6 +29,7 @@ nav:
   - Tutorial:
       - Getting started: getting-started.md
   - How-to:
+      - Recipes: how-to.md
       - Any Gymnasium task: gym.md
       - Deep RL baselines: baselines.md
   - Reference:

@@ -2,7 +2,7 @@
 command line runs (at a tiny budget), and the run folder the page describes is the one a run writes.
 
 Each page runs in a folder of its own, as a reader would in an empty folder: a block titled with a
-file name (``corridor.py``) is saved there, any other Python block runs there as a script, and a
+file name (``corridor.py``, ``my_field.toml``) is saved there, any other Python block runs there as a script, and a
 ``text`` block titled "It prints" right after a block is what that block must print.
 """
 
@@ -26,6 +26,7 @@ SCRIPT = Path(sys.executable).parent / "rvq"
 # the explanation and results pages, in the guide as they were written before it; every other page is the guide's
 AS_WRITTEN = {"architecture.md", "baselines.md", "gym.md", "performance.md", "reproduction.md"}
 GUIDE = sorted(str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md") if str(p.relative_to(DOCS)) not in AS_WRITTEN)
+FILE_NAME = re.compile(r"[\w.-]+\.\w+")  # a block titled so is a file the page's other blocks use
 FENCE = re.compile(r'^```(\w+)(?: title="([^"]*)")?\n(.*?)^```$', re.M | re.S)
 INCLUDE = re.compile(r'^--8<-- "([^"]+)"$', re.M)
 # lines of a page's shell blocks that set the machine up rather than use rvq: `make demo` is the
@@ -79,10 +80,10 @@ def shell_lines(page: str) -> list[str]:
 def test_every_python_block_of_a_page_runs_and_prints_what_the_page_shows(page, tmp_path):
     found = blocks(page)
     for i, (lang, title, body) in enumerate(found):
-        if lang != "python":
-            continue
-        if title.endswith(".py"):
+        if FILE_NAME.fullmatch(title):
             (tmp_path / title).write_text(body + "\n")
+            continue
+        if lang != "python":
             continue
         done = run([sys.executable, "-c", body], tmp_path)
         assert done.returncode == 0, f"{page}, block {i + 1}:\n{done.stderr[-3000:]}"
