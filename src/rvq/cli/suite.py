@@ -29,7 +29,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="rvq's agents: auto takes the compiled engine when numba is installed")
     p.add_argument("--overwrite", action="store_true",
-                   help="train every run again (without it, complete runs of the same configuration are kept)")
+                   help="train again the runs of another configuration than --out holds (rvq, srv and q runs of the "
+                        "same configuration are kept either way, as they would come out the same; SAC's are all trained "
+                        "again)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting of every rvq run, as rvq train gym: takes it (repeatable), e.g. "

@@ -8,7 +8,10 @@ function, rvq.experiments.gym_task.run, with the defaults it derives from the ta
 (tables and figures) is rvq.report.suite's.
 
 A run already in ``OUT`` with the same resolved configuration is kept, so a suite that was
-stopped resumes where it was; ``overwrite`` trains every run afresh.
+stopped resumes where it was. A run's configuration is its own agent's: ``--set rvq.KEY=...`` changes
+the rvq runs, not the srv and q runs beside them. ``overwrite`` trains again the runs whose
+configuration changed, and keeps those that did not (a run is a pure function of its
+configuration, so training one again would give the same bits).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from rvq.runs.folders import check_out, lock_for, made_for
 from rvq.errors import ConfigError
 from rvq.runs.seeding import evaluation_resets, run_seeds
 from rvq.experiments import gym_task
+from rvq.experiments.presets import KINDS as AGENT_KINDS
 
 RVQ_AGENTS = ("rvq", "srv", "q")
 BASELINE_AGENTS = ("sac",)
@@ -177,18 +181,30 @@ def random_returns(sc: SuiteConfig, task: SuiteTask) -> list[float]:
     return out
 
 
-def kept(folder: Path, cls: type, wanted: Any) -> bool:
-    """Whether ``folder`` already holds the complete run of ``wanted`` (its config.toml read back equals it).
+def own_part(cfg: Any) -> Any:
+    """``cfg`` with the tables of the agent kinds it does not train at their defaults: what its run depends on."""
+    if getattr(cfg, "agent", None) not in AGENT_KINDS:  # a baseline's config: no agent tables
+        return cfg
+    blank = type(cfg)()
+    return dataclasses.replace(cfg, **{kind: getattr(blank, kind) for kind in AGENT_KINDS if kind != cfg.agent})
+
+
+def kept(folder: Path, cls: type, wanted: Any, overwrite: bool = False) -> bool:
+    """Whether ``folder`` already holds the complete run of ``wanted`` (its config.toml read back, the
+    run's own agent's part of it, equals ``wanted``'s).
 
     A folder appears only when its run is complete (rvq.runs.folders), so a config.toml and a
-    summary.json mean a whole run. One of another configuration is an error: it is not this suite's.
+    summary.json mean a whole run. One of another configuration is an error, it is not this suite's,
+    unless ``overwrite``: then it is not kept, and is trained again.
     """
     if not (folder / "summary.json").is_file() or not (folder / "config.toml").is_file():
         return False
     try:
-        same = from_mapping(cls, load_toml(folder / "config.toml")) == wanted
+        same = own_part(from_mapping(cls, load_toml(folder / "config.toml"))) == own_part(wanted)
     except ConfigError:
         same = False
+    if not same and overwrite:
+        return False
     if not same:
         raise ConfigError(f"{folder} holds a run of another configuration (other budgets, seeds or defaults); "
                           "pass --overwrite to train it again, or choose another --out")
@@ -211,8 +227,8 @@ def run(sc: SuiteConfig, out: Path, *, workers: int = 0, engine: str = "auto", p
             continue
         cfg = gym_config(sc, planned.task, planned.agent)
         # the comparison is with the resolved run (its derived defaults), as its config.toml records it
-        if not overwrite and planned.folder.is_dir() and kept(planned.folder, gym_task.GymTaskConfig,
-                                                               gym_task.resolve(cfg)[0]):
+        if planned.folder.is_dir() and kept(planned.folder, gym_task.GymTaskConfig, gym_task.resolve(cfg)[0],
+                                            overwrite):
             print(f"{planned.task.env_id} {planned.agent}: kept the complete run in {planned.folder}", file=sys.stderr)
             continue
         gym_task.run(cfg, planned.folder, workers=workers, engine=engine, progress=progress, overwrite=overwrite)
