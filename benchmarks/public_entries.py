@@ -89,7 +89,7 @@ def signatures(state):
     return (t,), out
 
 
-def compiled(state):
+def candidates(state):
     """The candidates' signatures for ``state``, compiled (or loaded) the first time."""
     reset, sigs = signatures(state)
     if reset not in agent_reset.overloads:
@@ -105,14 +105,14 @@ def compiled(state):
 
 
 def entries_a(state):
-    _, sigs = compiled(state)
+    _, sigs = candidates(state)
     return SimpleNamespace(act={dt: partial(agent_act, state) for dt in sigs},
                            update={dt: partial(agent_update, state) for dt in sigs},
                            reset=partial(agent_reset, state))
 
 
 def entries_b(state):
-    reset, sigs = compiled(state)
+    reset, sigs = candidates(state)
     return SimpleNamespace(
         act={dt: partial(agent_act.overloads[a].entry_point, state) for dt, (a, _) in sigs.items()},
         update={dt: partial(agent_update.overloads[u].entry_point, state) for dt, (_, u) in sigs.items()},
@@ -140,7 +140,7 @@ def rate(variant: str, steps: int = 20_000) -> None:
     bench.steps_compiled("agent")  # rvq.compiled.agent's, as the bench row needs them
     use(variant)
     if variant != "main":
-        compiled(smallest_state()[0])  # compiled (or loaded) here, untimed
+        candidates(smallest_state()[0])  # compiled (or loaded) here, untimed
     n, timer = bench.navigation_user_loop(steps)
     print(f"{variant}: {n / timer.wall:,.0f} agent-steps/s wall, {n / timer.cpu:,.0f} per CPU second "
           f"(load average {os.getloadavg()[0]:.1f})")
@@ -151,7 +151,7 @@ def cold_compile() -> None:
     compiled.kernels()
     state, _ = smallest_state()
     built = time.process_time() - cpu
-    compiled(state)
+    candidates(state)
     print(f"candidates' single steps: {time.process_time() - cpu:.1f} s CPU ({built:.1f} s of it the rules and the "
           f"structure's constructor), {time.perf_counter() - wall:.1f} s wall")
 
