@@ -32,10 +32,10 @@ def fast_costs(calls: int = 2_000_000) -> dict[str, float]:
     from rvq.units import learner
 
     kernels()  # compiles the rules' code
-    from rvq.compiled.rules import compiled  # imports numba, as kernels() does
+    from rvq.compiled.rules import compiled as compile_rule  # imports numba, as kernels() does
 
-    step_robot, observe = compiled(navigation.step_robot), compiled(navigation.observe)
-    encode, act, learn = compiled(fcmac.encode_into), compiled(learner.act), compiled(learner.learn)
+    step_robot, observe = compile_rule(navigation.step_robot), compile_rule(navigation.observe)
+    encode, act, learn = compile_rule(fcmac.encode_into), compile_rule(learner.act), compile_rule(learner.learn)
     cfg = NavigationConfig(agent="rvq")
     env = cfg.env.make()
     env.reset(seed=0)

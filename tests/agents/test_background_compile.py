@@ -57,9 +57,9 @@ class Processes:
         self.held[task] = os.dup(lock_fd)  # as the process inherits it: the lock stays taken while it lives
         return Process()
 
-    def end(self, task: str, *, compiled: bool = True) -> None:
+    def end(self, task: str, *, cached: bool = True) -> None:
         os.close(self.held.pop(task))
-        if compiled:
+        if cached:
             self.compiled.add(task)
 
 
@@ -178,9 +178,9 @@ def test_agents_and_processes_share_one_compile_and_a_failed_one_blocks_no_other
     other = bc.aside(k, "agent")
     assert other is not first and processes.started == ["agent"]
     assert not other.ready(k)
-    processes.end("agent", compiled=False)  # the compile died: its lock went with it
+    processes.end("agent", cached=False)  # the compile died: its lock went with it
     assert not other.ready(k) and processes.started == ["agent", "agent"]  # so this one compiles, once
-    processes.end("agent", compiled=False)
+    processes.end("agent", cached=False)
     assert not other.ready(k) and other.state == "failed"
     assert "ended without them" in capsys.readouterr().err
     assert bc.aside(k, "agent") is other  # an agent built later keeps its readable steps too, without waiting

@@ -10,7 +10,7 @@ import pytest
 
 from rvq import compiled
 from rvq.errors import ConfigError
-from rvq.runs import engines as engines
+from rvq.runs import engines
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
 
 NO_NUMBA = "the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq"
@@ -18,7 +18,7 @@ TINY = NavigationConfig(agent="q4", episodes=2, eval_every=1, eval_epsilon_episo
                         env=NavigationEnvConfig(max_episode_steps=5))
 
 
-def test_importing_rvq_and_rvq_fast_does_not_import_numba():
+def test_importing_rvq_and_rvq_compiled_does_not_import_numba():
     code = ("import sys, rvq, rvq.compiled, rvq.runs.engines, rvq.runs.warmup, rvq.experiments.navigation, "
             "rvq.experiments.bar, rvq.experiments.transfer, rvq.report.plots; "
             "print('numba' in sys.modules)")

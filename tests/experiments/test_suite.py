@@ -124,7 +124,7 @@ def test_a_second_suite_keeps_the_complete_runs_and_refuses_other_budgets(quick_
     assert (quick_suite / "suite.json").read_text() == table
     assert main([*QUICK, "--seeds", "1", "--out", str(quick_suite)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "holds a run of another configuration" in err[0] and "--overwrite" in err[0]
+    assert len(err) == 1 and "holds a run of another configuration" in err[0] and "--replace-changed" in err[0]
 
 
 def test_a_setting_of_one_agent_retrains_that_agents_runs_only(quick_suite, tmp_path, capsys):
@@ -135,7 +135,7 @@ def test_a_setting_of_one_agent_retrains_that_agents_runs_only(quick_suite, tmp_
     assert main(changed) == 2  # the rvq runs of the old setting are not this suite's: nothing is lost
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "/rvq holds a run of another configuration" in err[-1]
-    assert main([*changed, "--overwrite"]) == 0
+    assert main([*changed, "--replace-changed"]) == 0
     assert capsys.readouterr().err.count("kept the complete run") == 2 * len(suite.DEFAULT_TASKS)  # srv and q
     after = {p: p.stat().st_mtime_ns for p in out.glob("*/*/summary.json")}
     assert {p for p in after if after[p] != before[p]} == set(out.glob("*/rvq/summary.json"))

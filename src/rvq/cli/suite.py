@@ -29,9 +29,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", choices=("auto", "reference", "fast"), default="auto",
                    help="rvq's agents: auto takes the compiled engine when numba is installed")
     p.add_argument("--overwrite", action="store_true",
-                   help="train again the runs of another configuration than --out holds (rvq, srv and q runs of the "
-                        "same configuration are kept either way, as they would come out the same; SAC's are all trained "
-                        "again)")
+                   help="train every run again (without it, complete runs of the same configuration are kept)")
+    p.add_argument("--replace-changed", action="store_true",
+                   help="train again the runs whose configuration differs from what --out holds, keep the others "
+                        "(a run's configuration is its own agent's: --set rvq.KEY changes the rvq runs only)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting of every rvq run, as rvq train gym: takes it (repeatable), e.g. "
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     with suite.claim(args.out, sc) as out:
         runs = suite.run(sc, out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
-                         overwrite=args.overwrite, baseline=baseline)
+                         overwrite=args.overwrite, replace_changed=args.replace_changed, baseline=baseline)
         thresholds = {t.env_id: _threshold(t.env_id) for t in sc.tasks}
         random = {t.env_id: float(np.mean(suite.random_returns(sc, t))) for t in sc.tasks}
         rows = [suite_report.row(r.task.env_id, r.folder, thresholds[r.task.env_id], held_out=r.task.held_out,
@@ -115,15 +116,15 @@ def _sac_runner(args: argparse.Namespace):
 
     require_sb3()
 
-    def train(agent: str, sc, task, folder: Path, overwrite: bool) -> dict | None:
+    def train(agent: str, sc, task, folder: Path, overwrite: bool, replace_changed: bool) -> dict | None:
         cfg = gym_baselines.GymBaselineConfig(env_id=task.env_id, algo=agent, seeds=sc.seeds, steps=task.steps,
                                               base_seed=sc.base_seed, eval_every_steps=task.eval_every_steps,
                                               eval_episodes=sc.eval_episodes)
-        if not overwrite and kept(folder, gym_baselines.GymBaselineConfig, cfg):
+        if not overwrite and kept(folder, gym_baselines.GymBaselineConfig, cfg, replace_changed):
             print(f"{task.env_id} {agent}: kept the complete run in {folder}", file=sys.stderr)
             return None
         return gym_baselines.run(cfg, folder, workers=args.workers, progress=not args.no_progress,
-                                 overwrite=overwrite)
+                                 overwrite=overwrite or replace_changed)
 
     return train
 

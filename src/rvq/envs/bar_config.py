@@ -96,7 +96,7 @@ class BarCarryConfig:
 
     @property
     def compiled_loop(self) -> bool:
-        """Whether rvq.compiled's compiled loops run this task: the layout's gate and two robots only (rvq.runs.engines)."""
+        """Whether the compiled loops (rvq.compiled) run this task: the layout's gate and two robots only (rvq.runs.engines)."""
         return not self.draws_gate and self.n_robots == 2
 
 

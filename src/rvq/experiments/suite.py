@@ -9,9 +9,9 @@ function, rvq.experiments.gym_task.run, with the defaults it derives from the ta
 
 A run already in ``OUT`` with the same resolved configuration is kept, so a suite that was
 stopped resumes where it was. A run's configuration is its own agent's: ``--set rvq.KEY=...`` changes
-the rvq runs, not the srv and q runs beside them. ``overwrite`` trains again the runs whose
-configuration changed, and keeps those that did not (a run is a pure function of its
-configuration, so training one again would give the same bits).
+the rvq runs, not the srv and q runs beside them. A run of another configuration is refused
+(nothing is lost); ``replace_changed`` trains those again and keeps the rest, and ``overwrite``
+trains every run afresh (after a change to rvq itself, whose version no config.toml records).
 """
 
 from __future__ import annotations
@@ -189,13 +189,13 @@ def own_part(cfg: Any) -> Any:
     return dataclasses.replace(cfg, **{kind: getattr(blank, kind) for kind in AGENT_KINDS if kind != cfg.agent})
 
 
-def kept(folder: Path, cls: type, wanted: Any, overwrite: bool = False) -> bool:
+def kept(folder: Path, cls: type, wanted: Any, replace_changed: bool = False) -> bool:
     """Whether ``folder`` already holds the complete run of ``wanted`` (its config.toml read back, the
     run's own agent's part of it, equals ``wanted``'s).
 
     A folder appears only when its run is complete (rvq.runs.folders), so a config.toml and a
     summary.json mean a whole run. One of another configuration is an error, it is not this suite's,
-    unless ``overwrite``: then it is not kept, and is trained again.
+    unless ``replace_changed``: then it is not kept, and is trained again.
     """
     if not (folder / "summary.json").is_file() or not (folder / "config.toml").is_file():
         return False
@@ -203,35 +203,37 @@ def kept(folder: Path, cls: type, wanted: Any, overwrite: bool = False) -> bool:
         same = own_part(from_mapping(cls, load_toml(folder / "config.toml"))) == own_part(wanted)
     except ConfigError:
         same = False
-    if not same and overwrite:
+    if not same and replace_changed:
         return False
     if not same:
         raise ConfigError(f"{folder} holds a run of another configuration (other budgets, seeds or defaults); "
-                          "pass --overwrite to train it again, or choose another --out")
+                          "pass --replace-changed to train such runs again, or choose another --out")
     return True
 
 
-Baseline = Callable[[str, SuiteConfig, SuiteTask, Path, bool], dict]
-"""``baseline(agent, suite, task, folder, overwrite)``: train a deep baseline's seeds into ``folder`` (or keep them)."""
+Baseline = Callable[[str, SuiteConfig, SuiteTask, Path, bool, bool], dict]
+"""``baseline(agent, suite, task, folder, overwrite, replace_changed)``: train a deep baseline's seeds into
+``folder`` (or keep them)."""
 
 
 def run(sc: SuiteConfig, out: Path, *, workers: int = 0, engine: str = "auto", progress: bool = True,
-        overwrite: bool = False, baseline: Baseline | None = None) -> list[PlannedRun]:
+        overwrite: bool = False, replace_changed: bool = False, baseline: Baseline | None = None) -> list[PlannedRun]:
     """Every planned run, one after another (each on ``workers`` processes), kept where already done."""
     runs = plan(sc, out)
     for planned in runs:
         if planned.agent in BASELINE_AGENTS:
             if baseline is None:
                 raise ConfigError(f"the suite has no runner for '{planned.agent}'")
-            baseline(planned.agent, sc, planned.task, planned.folder, overwrite)
+            baseline(planned.agent, sc, planned.task, planned.folder, overwrite, replace_changed)
             continue
         cfg = gym_config(sc, planned.task, planned.agent)
         # the comparison is with the resolved run (its derived defaults), as its config.toml records it
-        if planned.folder.is_dir() and kept(planned.folder, gym_task.GymTaskConfig, gym_task.resolve(cfg)[0],
-                                            overwrite):
+        if not overwrite and planned.folder.is_dir() and kept(planned.folder, gym_task.GymTaskConfig,
+                                                               gym_task.resolve(cfg)[0], replace_changed):
             print(f"{planned.task.env_id} {planned.agent}: kept the complete run in {planned.folder}", file=sys.stderr)
             continue
-        gym_task.run(cfg, planned.folder, workers=workers, engine=engine, progress=progress, overwrite=overwrite)
+        gym_task.run(cfg, planned.folder, workers=workers, engine=engine, progress=progress,
+                     overwrite=overwrite or replace_changed)
     return runs
 
 

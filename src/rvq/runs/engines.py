@@ -174,13 +174,12 @@ def _bar_seed_compiled_agents(cfg: Any, agent_dir: Path | None, seed: int) -> Se
 
 
 def map_team_seeds(fn: Callable[..., T], seeds: Sequence[int], *args, engine: Engine = "auto", workers: int = 0,
-                   label: str = "seeds", progress: bool = False, kernels: Sequence[str] = ("bar",),
-                   sample: Any = None, monitor: RunMonitor | None = None) -> list[T]:
+                   sample: Any, label: str = "seeds", progress: bool = False, kernels: Sequence[str] = ("bar",),
+                   monitor: RunMonitor | None = None) -> list[T]:
     """``[fn(*args, seed) for seed in seeds]``: on processes for the reference, on threads for the fast engine.
 
     ``kernels``: the tasks whose fast kernels ``fn`` runs (rvq.runs.warmup), compiled for ``sample``,
-    the bar config of the teams' run. Without a
-    ``monitor``, the bar counts finished seeds.
+    the bar config of the teams' run. Without a ``monitor``, the bar counts finished seeds.
     """
     seeds = list(seeds)
     monitor = monitor or RunMonitor(seeds, 1, label=label, unit="seeds", progress=progress, listens=False)

@@ -14,10 +14,10 @@ here imports the experiments; ``rvq compile`` hands over their defaults.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import sys
 import time
-import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -66,7 +66,8 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, samples: Mapping[str, Any] 
                     now: bool = False, note: Callable[[str], None] | None = None) -> dict[str, float]:
     """Compile the kernels of ``tasks`` that are not cached yet; the seconds of each task compiled here.
 
-    ``samples`` maps each task of FROM_A_RUN among ``tasks`` to the config of the run it compiles for. Several tasks compile in parallel processes, one per task, on up to ``workers`` cores
+    ``samples`` maps each task of FROM_A_RUN among ``tasks`` to the config of the run it compiles for.
+    Several tasks compile in parallel processes, one per task, on up to ``workers`` cores
     (0: all). One task, or one core, compiles in this process: at once with ``now``,
     otherwise on the kernels' first call, by the run that asked. ``note`` hears what is
     compiled, before the wait.
