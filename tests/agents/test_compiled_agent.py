@@ -45,6 +45,7 @@ CASES = {
                                                critic="ml")),
     "rvq-tiles8-normalised": ("rvq", RVQConfig(commands=8, features="tiles", tilings=8, q_step="normalised")),
     "rvq-tiles-cell": ("rvq", RVQConfig(commands=4, features="tiles", tilings=4, **CELL)),
+    "rvq-centre-gate": ("rvq", RVQConfig(commands=4, centre_rate=0.3, mean_offset_rate=0.3, centre_step=0.2)),
     "q-tiles8-traces": ("q", QConfig(commands=4, features="tiles", tilings=8, q_step="normalised", trace_lambda=0.8)),
 }
 

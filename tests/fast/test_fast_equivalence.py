@@ -83,6 +83,7 @@ CASES = {
     "q4-cell-stuck-switch": config("q4", q=dict(CELL, stuck_target="switch")),
     # exploring steps at the recorded action
     "rvq-mean-offset": config("rvq", rvq=dict(mean_offset_rate=0.3)),
+    "rvq-centre-gate": config("rvq", rvq=dict(centre_rate=0.3, mean_offset_rate=0.3)),
     # the units' reinforcement and the stale-record remedies
     "rvq-paper": config("rvq", rvq=dict(reinforcement="paper")),
     "rvq-td": config("rvq", rvq=dict(reinforcement="td")),

@@ -28,8 +28,8 @@ MAX_META_BYTES = 1 << 20
 REQUIRED_KEYS = ("kind", "config", "obs_low", "obs_high", "act_low", "act_high")
 
 
-MAY_HOLD_NEG_INF = ("srrv_r_max",)
-"""The tables where -inf is a legal entry (an SRRV record before its first reward); in any other it is an overflow."""
+MAY_HOLD_NEG_INF = ("srrv_r_max", "srrv_gate")
+"""The tables where -inf is a legal entry (an SRRV record, or its gate's mean, before its first reward); in any other it is an overflow."""
 
 
 def _not_finite(table: np.ndarray, name: str) -> bool:

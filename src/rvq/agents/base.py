@@ -37,7 +37,7 @@ from rvq.units.qlearning import interpolated_value
 from rvq.units.traces import trace_capacity
 
 _NP_BOOL = np.bool_
-TABLE_NAMES = ("q", "srrv_mu", "srrv_v", "srrv_r_max", "srv_w", "srv_v", "ml_u", "ml_v")
+TABLE_NAMES = ("q", "srrv_mu", "srrv_v", "srrv_r_max", "srrv_gate", "srv_w", "srv_v", "ml_u", "ml_v")
 """Every table an agent kind may learn (AgentTables' fields), each a Table attribute of its class."""
 
 
@@ -184,7 +184,8 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         arrays = self.arrays()
         none2, none3 = np.zeros((0, 0)), np.zeros((0, 0, 0))
         return AgentTables(q=self.q, srrv_mu=arrays.get("srrv_mu", none3), srrv_v=arrays.get("srrv_v", none3),
-                           srrv_r_max=arrays.get("srrv_r_max", none2), srv_w=arrays.get("srv_w", none3),
+                           srrv_r_max=arrays.get("srrv_r_max", none2), srrv_gate=arrays.get("srrv_gate", none3),
+                           srv_w=arrays.get("srv_w", none3),
                            srv_v=arrays.get("srv_v", none2), ml_u=arrays.get("ml_u", none2),
                            ml_v=arrays.get("ml_v", none2))
 

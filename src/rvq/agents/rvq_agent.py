@@ -48,6 +48,13 @@ class RVQConfig(CommandAgentConfig):
     (1: the paper's eq. 22, the record jumps to the trial). Below 1 the record averages the trials that beat
     it instead of keeping the luckiest, for a reinforcement as noisy as the navigation's (docs/reproduction.md,
     the record step)."""
+    centre_rate: float = 0.0
+    """The share of exploring steps taken at the command's centre (offset 0), beside ``mean_offset_rate``'s at
+    the record; above 0 the greedy policy acts at the record only once the record's running reinforcement
+    beats the centre's, each a mean of the trials taken there (rvq.units.srrv.gate_learn), and at the centre
+    until then (0: the paper, the greedy policy always acts at the record)."""
+    centre_step: float = 0.1
+    """The step of those two running means of the reinforcement, r <- r + centre_step (r_s - r)."""
     sigma_min: float = 0.0
     """Floor on the SRRV sigma, in units of the command half-width (0: the paper)."""
     reward_scale: float = 1.0
@@ -63,6 +70,12 @@ class RVQConfig(CommandAgentConfig):
         check_non_negative("r_max_refresh", self.r_max_refresh)
         check_unit_interval("sigma_min", self.sigma_min)
         check_unit_interval("mean_offset_rate", self.mean_offset_rate)
+        check_unit_interval("centre_rate", self.centre_rate)
+        if self.centre_rate + self.mean_offset_rate > 1.0:
+            raise ConfigError(f"centre_rate + mean_offset_rate must be at most 1, got {self.centre_rate} + "
+                              f"{self.mean_offset_rate}: they are shares of the same exploring steps")
+        if not 0.0 < self.centre_step <= 1.0:
+            raise ConfigError(f"centre_step must lie in (0, 1], got {self.centre_step}")
         if not 0.0 < self.record_step <= 1.0:
             raise ConfigError(f"record_step must lie in (0, 1], got {self.record_step}: set record_step = 1 (move the "
                               "record to a better trial) or a fraction of that")
@@ -80,12 +93,19 @@ class RVQAgent(CommandAgent):
     srrv_mu = Table()
     srrv_v = Table()
     srrv_r_max = Table()
+    srrv_gate = Table()
 
     def _init_units(self) -> None:
         rows, k, d = self.fcmac.n_features, self.commands.n, self.commands.dims
         self.srrv_mu = np.zeros((rows, k, d))
         self.srrv_v = np.full((rows, k, d), self.config.v_init)
         self.srrv_r_max = np.full((rows, k), -np.inf)
+        # only an agent with the gate holds its table, so an agent file written without one still loads
+        gated = self.config.centre_rate > 0.0
+        self.srrv_gate = np.full((rows, k, 2) if gated else (0, 0, 0), -np.inf)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"q": self.q, "srrv_mu": self.srrv_mu, "srrv_v": self.srrv_v, "srrv_r_max": self.srrv_r_max}
+        arrays = {"q": self.q, "srrv_mu": self.srrv_mu, "srrv_v": self.srrv_v, "srrv_r_max": self.srrv_r_max}
+        if self.config.centre_rate > 0.0:
+            arrays["srrv_gate"] = self.srrv_gate
+        return arrays

@@ -32,7 +32,7 @@ from rvq.units.qlearning import (BELLMAN, EXPLORATION_CODES, FCMAC, Q_FEATURES_C
                                  interpolated_values, learn_q, learn_q_stuck, q_row, q_row_after_learn_q)
 from rvq.units.reinforcement import ADVANTAGE, REINFORCEMENT_CODES, unit_reinforcement
 from rvq.units.sojourn import sojourn_learn
-from rvq.units.srrv import srrv_learn, srrv_sigma
+from rvq.units.srrv import gate_learn, record_beats_centre, srrv_learn, srrv_sigma
 from rvq.units.srv import CRITIC_CODES, LMS, srv_inputs, srv_learn, srv_sigma, srv_unit_mean, srv_unit_r_hat
 from rvq.units.traces import learn_q_traced, traces_buffer
 
@@ -88,6 +88,8 @@ class AgentParams(NamedTuple):
     r_max_refresh: float = 0.0
     mean_offset_rate: float = 0.0
     record_step: float = 1.0
+    centre_rate: float = 0.0
+    centre_step: float = 0.1
     # SRV units (SRVQConfig)
     reward_low: float = -1.0
     reward_high: float = 1.0
@@ -107,6 +109,9 @@ class AgentTables(NamedTuple):
     srrv_mu: np.ndarray
     srrv_v: np.ndarray
     srrv_r_max: np.ndarray
+    srrv_gate: np.ndarray
+    """(rows, commands, 2): the running reinforcement at each command's centre and at its record
+    (rvq.units.srrv.gate_learn), with ``centre_rate`` > 0; empty otherwise."""
     srv_w: np.ndarray
     srv_v: np.ndarray
     ml_u: np.ndarray
@@ -205,11 +210,21 @@ def explore_offset(p, tables, rng, home, indices, weights, command, ws):
 
     With ``p.mean_offset_rate`` > 0, an RVQ unit takes its recorded action mu instead, at that
     rate (one uniform per step): the greedy policy acts at mu, and only a trial at mu tells Q
-    what the command does there and re-measures the unit's record (``r_max_refresh``).
+    what the command does there and re-measures the unit's record (``r_max_refresh``). With
+    ``p.centre_rate`` > 0 the same uniform also sends that share of the steps to the command's
+    centre, which the greedy policy keeps until the record's reinforcement beats it there.
     """
     offset = ws.offset
-    if p.kind == RVQ and p.mean_offset_rate > 0.0 and rng.random() < p.mean_offset_rate:
-        mean_offset(p, tables, home, indices, weights, command, ws)
+    if p.kind == RVQ and p.centre_rate > 0.0:
+        u = rng.random()
+        if u < p.centre_rate:
+            offset[:] = 0.0
+            return
+        if u < p.centre_rate + p.mean_offset_rate:
+            copy_into(offset, tables.srrv_mu[home, command], offset.shape[0])
+            return
+    elif p.kind == RVQ and p.mean_offset_rate > 0.0 and rng.random() < p.mean_offset_rate:
+        copy_into(offset, tables.srrv_mu[home, command], offset.shape[0])
         return
     if p.kind == RVQ:
         mu, v = tables.srrv_mu[home, command], tables.srrv_v[home, command]
@@ -228,9 +243,15 @@ def explore_offset(p, tables, rng, home, indices, weights, command, ws):
 
 @rule
 def mean_offset(p, tables, home, indices, weights, command, ws):
-    """The greedy offset inside ``command`` into ws.offset: the recorded (SRRV) or mean (SRV) action."""
+    """The greedy offset inside ``command`` into ws.offset: the recorded (SRRV) or mean (SRV) action.
+
+    With ``p.centre_rate`` > 0 an RVQ unit's record is taken only once its running reinforcement
+    beats the centre's (rvq.units.srrv.record_beats_centre); until then the command's centre.
+    """
     offset = ws.offset
-    if p.kind == RVQ:
+    if p.kind == RVQ and p.centre_rate > 0.0 and not record_beats_centre(tables.srrv_gate[home, command]):
+        offset[:] = 0.0
+    elif p.kind == RVQ:
         copy_into(offset, tables.srrv_mu[home, command], offset.shape[0])  # eq. (17)
     elif p.kind == SRV:
         srv_unit_mean(tables, srv_inputs(p, home, indices, weights, ws), command, ws)
@@ -254,6 +275,8 @@ def learn_units(p, tables, home, indices, weights, command, offset, reward, next
     # collapse sigma at once, so r_s is divided by the task's reward scale (1: unchanged)
     r_s = unit_reinforcement(p.reinforcement, reward, v_next, v_here, p.gamma, terminated) / p.reward_scale
     if p.kind == RVQ:
+        if p.centre_rate > 0.0:
+            gate_learn(tables.srrv_gate[home, command], tables.srrv_mu[home, command], offset, r_s, p.centre_step)
         tables.srrv_r_max[home, command] = srrv_learn(
             tables.srrv_mu[home, command], tables.srrv_v[home, command], tables.srrv_r_max[home, command], offset,
             r_s, p.srrv_alpha, p.srrv_beta, p.r_max_decay, p.r_max_refresh, p.record_step)  # eq. (22)

@@ -165,6 +165,10 @@ def learnt_entries_finite(p, tables, home, indices, command):
             return UNIT_NOT_FINITE
         if not (all_finite(tables.srrv_mu[home, command]) and all_finite(tables.srrv_v[home, command])):
             return UNIT_NOT_FINITE
+        if p.centre_rate > 0.0:
+            for i in range(2):
+                if np.isnan(tables.srrv_gate[home, command, i]) or tables.srrv_gate[home, command, i] == np.inf:
+                    return UNIT_NOT_FINITE
     elif p.kind == SRV:
         rows = indices[:1] if p.q_features == CELL else indices
         for i in range(rows.shape[0]):

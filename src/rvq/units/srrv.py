@@ -87,6 +87,32 @@ def srrv_learn(mu: np.ndarray, v: np.ndarray, r_max: float, action: np.ndarray, 
     return r_max - r_max_decay * (r_max - r)
 
 
+@rule
+def gate_learn(gate: np.ndarray, mu: np.ndarray, offset: np.ndarray, r: float, step: float) -> None:
+    """A trial's reinforcement ``r`` joins the running mean of where it was tried, into ``gate``.
+
+    ``gate[0]`` is the mean r of the trials at the command's centre (offset 0), ``gate[1]`` of those at
+    the record ``mu`` (the record before this trial's update): each moves by ``step`` times its error,
+    and the first trial sets it (-inf: never tried there). A trial anywhere else leaves both; one at a
+    record that sits on the centre counts for both. The record's mean follows the record as it moves,
+    so a record that jumped to a lucky trial keeps the mean of the record it left until re-measured.
+    """
+    at_centre, at_record = True, True
+    for j in range(offset.shape[0]):
+        at_centre = at_centre and offset[j] == 0.0
+        at_record = at_record and offset[j] == mu[j]
+    if at_centre:
+        gate[0] = r if gate[0] == -math.inf else gate[0] + step * (r - gate[0])
+    if at_record:
+        gate[1] = r if gate[1] == -math.inf else gate[1] + step * (r - gate[1])
+
+
+@rule
+def record_beats_centre(gate: np.ndarray) -> bool:
+    """Whether the greedy policy may act at the record: both were tried and the record's mean r is higher."""
+    return gate[0] > -math.inf and gate[1] > gate[0]
+
+
 def srrv_update(state: SRRVState, action: float, r: float, alpha: float, beta: float, r_max_decay: float = 0.0,
                 r_max_refresh: float = 0.0, record_step: float = 1.0) -> SRRVState:
     """:func:`srrv_learn` for a lone unit with a one-dimensional action, as a new state."""
