@@ -101,3 +101,12 @@ def test_the_means_hold_the_reinforcement_of_the_trials_at_each_place_and_then_r
 def test_shares_above_one_or_a_step_outside_0_1_are_refused(bad):
     with pytest.raises(ConfigError):
         make_agent("rvq", Box(-1.0, 1.0, (2,)), Box(-1.0, 1.0, (1,)), bad, seed=0)
+
+
+def test_the_gate_table_is_saved_and_loaded_with_its_untried_entries(tmp_path):
+    a, home = agent(0.3)
+    a.srrv_gate[home, 1] = [0.25, NEVER]
+    a.save(tmp_path / "gated.npz")
+    loaded = type(a).load(tmp_path / "gated.npz", engine="reference")
+    np.testing.assert_array_equal(loaded.srrv_gate, a.srrv_gate)
+    assert loaded.srrv_gate[home, 1, 1] == NEVER and np.isneginf(loaded.srrv_gate).sum() == a.srrv_gate.size - 1
