@@ -19,7 +19,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from rvq.config import from_mapping
-from rvq.envs.bar_chain import agent_names, chain_start, chain_starts, chain_step, check_chain_start, describe_robot
+from rvq.envs.bar_chain import FOLLOW_CODES, agent_names, chain_start, chain_starts, chain_step, check_chain_start, describe_robot
 from rvq.envs.bar_config import BarCarryConfig
 from rvq.envs.bar_drawing import draw_team
 from rvq.envs.bar_inputs import action_value, option_point, option_points
@@ -289,6 +289,7 @@ class BarCarryEnv(ParallelEnv):
             max_cycles=int(self.max_cycles), start_noise=float(cfg.start_noise), heading_noise=float(cfg.heading_noise),
             full_slave=cfg.slave_observation == "full",
             x_scale=2.0 / (f.x1 - f.x0), y_scale=2.0 / (f.y1 - f.y0),
+            follower_reward=FOLLOW_CODES[cfg.follower_reward],
         )
 
     # --- episode ------------------------------------------------------------------------

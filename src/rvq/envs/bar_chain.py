@@ -34,6 +34,12 @@ _BY_NEXT = 512  # while stepping: undone for the link behind it (its follower co
 FLAG_VALUES = 512
 """Every robot's flags are below this (the describe table of rvq.vector.bar has one entry each)."""
 
+# A follower's reward rule (BarCarryConfig.follower_reward), as the int the compiled rules read.
+FOLLOW_LINK = 0  # the paper's slave reward for its link's length
+FOLLOW_ALIGNED = 1  # that reward times how directly its leader is ahead of it in +x
+FOLLOW_ALIGNED_TO_WALL = 2  # aligned until the follower is past the wall, the paper's reward after
+FOLLOW_CODES = {"link": FOLLOW_LINK, "aligned": FOLLOW_ALIGNED, "aligned-to-wall": FOLLOW_ALIGNED_TO_WALL}
+
 
 def agent_names(n_robots: int) -> tuple[str, ...]:
     """``robot_0`` (the master) to ``robot_{n-1}``, in chain order."""
@@ -103,8 +109,8 @@ def chain_step(world: BarWorld, rng: np.random.Generator, pos, prev, steps: int,
 
     ``fractions[k]`` is robot ``k``'s action (a fraction of pi); ``headings``, ``prev`` and ``faults``
     are scratch. Returns ``(terminated, truncated)``. The master's reward is the paper's; robot
-    ``k >= 1`` earns the paper's slave reward for link ``k``: 0 when any of its flags is set,
-    otherwise ``1 - |L_k - L_mid| / (L_max - L_mid)``.
+    ``k >= 1`` earns 0 when any of its flags is set, otherwise :func:`follower_reward` for link ``k``
+    (by default the paper's slave reward, ``1 - |L_k - L_mid| / (L_max - L_mid)``).
     """
     n = pos.shape[0]
     for k in range(n):
@@ -123,13 +129,31 @@ def chain_step(world: BarWorld, rng: np.random.Generator, pos, prev, steps: int,
         rewards[0] += world.violation_reward
     if terminated:
         rewards[0] += world.goal_reward
-    mid = 0.5 * (world.bar_min + world.bar_max)
     for k in range(1, n):
         rewards[k] = 0.0
         if flags[k] == 0:
-            length = hypot(pos[k - 1, 0] - pos[k, 0], pos[k - 1, 1] - pos[k, 1])
-            rewards[k] = max(0.0, 1.0 - abs(length - mid) / (world.bar_max - mid))
+            rewards[k] = follower_reward(world, pos[k - 1, 0], pos[k - 1, 1], pos[k, 0], pos[k, 1])
     return terminated, truncated
+
+
+@rule
+def follower_reward(world: BarWorld, lx: float, ly: float, x: float, y: float) -> float:
+    """The reward of a follower at ``(x, y)`` whose leader is at ``(lx, ly)``, its link valid and its flags clear.
+
+    ``link`` (the paper's): ``1 - |L - L_mid| / (L_max - L_mid)``, floored at 0. ``aligned`` multiplies
+    it by ``max(0, dx / L)``, ``dx = lx - x``: a chain is paid for lining up behind its master, the
+    one shape that goes through a gate narrower than a link. ``aligned-to-wall`` multiplies only
+    while the follower has not passed the wall (``x <= finish_x``): past it, the chain has to fold
+    on the far side to bring its tail through, which a straight line forbids.
+    """
+    dx = lx - x
+    length = hypot(dx, ly - y)
+    mid = 0.5 * (world.bar_min + world.bar_max)
+    reward = max(0.0, 1.0 - abs(length - mid) / (world.bar_max - mid))
+    rule_code = world.follower_reward
+    if rule_code == FOLLOW_ALIGNED or (rule_code == FOLLOW_ALIGNED_TO_WALL and x <= world.finish_x):
+        reward *= max(0.0, dx / length)
+    return reward
 
 
 @rule

@@ -148,6 +148,8 @@ class BarWorld(NamedTuple):
     full_slave: bool
     x_scale: float
     y_scale: float
+    follower_reward: int
+    """A chain follower's reward rule: one of rvq.envs.bar_chain's FOLLOW_ codes (BarCarryConfig.follower_reward)."""
 
     def plain(self) -> BarWorld:
         """The same world with its rectangles as tuples of Python floats (for the rules in plain Python)."""
