@@ -31,6 +31,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pretrain-master", type=int, default=0, help="trials of the master alone first (default 0)")
     p.add_argument("--eval-every", type=int, default=100, help="trials between checkpoints (default 100)")
     p.add_argument("--max-cycles", type=int, default=1000, help="a trial's step limit (default 1000)")
+    p.add_argument("--follower-reward", choices=("link", "aligned", "aligned-to-wall"), default="link",
+                   help="what a chain's followers are paid for (env.follower_reward; 'rvq config show bar' says each); "
+                        "two robots keep the paper's link reward (default link)")
+    p.add_argument("--freeze-master", action="store_true", help="the master stops learning after --pretrain-master")
     p.add_argument("--base-seed", type=int, default=0, help="the seed every cell's runs descend from (default 0)")
     p.add_argument("--out", type=folder_arg, default=Path("results") / "scaling",
                    help="output folder: one rvq train bar folder a cell, scaling.md and scaling.json "
@@ -56,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = team_scaling.ScalingConfig(robots=args.robots, agents=args.agents, schemes=args.schemes, seeds=args.seeds,
                                      trials=args.trials, pretrain_master=args.pretrain_master,
                                      eval_every=min(args.eval_every, args.trials), base_seed=args.base_seed,
-                                     max_cycles=args.max_cycles)
+                                     max_cycles=args.max_cycles, follower_reward=args.follower_reward,
+                                     freeze_master=args.freeze_master)
     rows = team_scaling.run(cfg, args.out, workers=args.workers, engine=args.engine, progress=not args.no_progress,
                             overwrite=args.overwrite)
     if args.json:

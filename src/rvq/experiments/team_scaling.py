@@ -51,6 +51,10 @@ class ScalingConfig:
     """The seed every cell's runs descend from."""
     max_cycles: int = 1000
     """Truncation of a trial (env.max_cycles)."""
+    follower_reward: Literal["link", "aligned", "aligned-to-wall"] = "link"
+    """What a chain's followers are paid for (env.follower_reward), for every N >= 3; two robots keep the paper's."""
+    freeze_master: bool = False
+    """Whether the master stops learning after its pretraining (rvq.experiments.bar.BarConfig.freeze_master)."""
 
     def __post_init__(self) -> None:
         for name in ("robots", "agents", "schemes"):
@@ -76,7 +80,9 @@ class ScalingConfig:
             "agent": agent, "scheme": scheme, "seeds": self.seeds, "trials": self.trials,
             "pretrain_master": self.pretrain_master,
             "eval_every": self.eval_every, "eval_epsilon_episodes": self.eval_epsilon_episodes,
-            "base_seed": self.base_seed, "env": {"n_robots": n, "max_cycles": self.max_cycles}})
+            "base_seed": self.base_seed, "freeze_master": self.freeze_master,
+            "env": {"n_robots": n, "max_cycles": self.max_cycles,
+                    "follower_reward": self.follower_reward if n >= 3 else "link"}})
 
 
 def cell_name(n: int, agent: str, scheme: str) -> str:
@@ -99,7 +105,9 @@ def run(cfg: ScalingConfig, out: Path, *, workers: int = 1, engine: str = "auto"
                 else:  # a cell of another budget is this sweep's own folder: it is replaced
                     summary = bar.run(cell, folder, workers=workers, engine=engine, progress=progress,
                                       overwrite=True)
-                rows.append(cell_row(n, agent, scheme, summary))
+                row = cell_row(n, agent, scheme, summary)
+                row["follower_reward"], row["freeze_master"] = cell.env.follower_reward, cell.freeze_master
+                rows.append(row)
     (out / "scaling.json").write_text(json.dumps(finite_json(rows), indent=2, allow_nan=False) + "\n")
     (out / "scaling.md").write_text("\n".join(table(rows)) + "\n")
     return rows
@@ -164,6 +172,8 @@ def table_rows(rows: list[dict]) -> list[list[str]]:
         rate, ratio = TARGETS.get(r["n_robots"], (None, None))
         target = "-" if rate is None else f">= {rate:.2f}" + (f", <= {ratio}x" if ratio else "")
         scheme = r["scheme"] + (f", master first ({r['pretrain_master']})" if r.get("pretrain_master") else "")
+        scheme += ", then frozen" if r.get("freeze_master") else ""
+        scheme += f", {r['follower_reward']} followers" if r.get("follower_reward", "link") != "link" else ""
         cells.append([str(r["n_robots"]), scheme, r["agent"], str(r["seeds"]), _rate(r, "greedy"),
                       _rate(r, "greedy_aided"), _num(r["greedy_steps_median"], 1),
                       _num(r["greedy_step_ratio_median"], 2), target, r["verdict"]])
