@@ -31,7 +31,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pretrain-master", type=int, default=0, help="trials of the master alone first (default 0)")
     p.add_argument("--eval-every", type=int, default=100, help="trials between checkpoints (default 100)")
     p.add_argument("--max-cycles", type=int, default=1000, help="a trial's step limit (default 1000)")
-    p.add_argument("--follower-reward", choices=("link", "aligned", "aligned-to-wall"), default="link",
+    p.add_argument("--follower-reward", choices=("link", "aligned", "aligned-to-wall", "close"), default="link",
                    help="what a chain's followers are paid for (env.follower_reward; 'rvq config show bar' says each); "
                         "two robots keep the paper's link reward (default link)")
     p.add_argument("--freeze-master", action="store_true", help="the master stops learning after --pretrain-master")

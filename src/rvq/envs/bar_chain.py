@@ -38,7 +38,9 @@ FLAG_VALUES = 512
 FOLLOW_LINK = 0  # the paper's slave reward for its link's length
 FOLLOW_ALIGNED = 1  # that reward times how directly its leader is ahead of it in +x
 FOLLOW_ALIGNED_TO_WALL = 2  # aligned until the follower is past the wall, the paper's reward after
-FOLLOW_CODES = {"link": FOLLOW_LINK, "aligned": FOLLOW_ALIGNED, "aligned-to-wall": FOLLOW_ALIGNED_TO_WALL}
+FOLLOW_CLOSE = 3  # paid for a short link, aligned until past the wall
+FOLLOW_CODES = {"link": FOLLOW_LINK, "aligned": FOLLOW_ALIGNED, "aligned-to-wall": FOLLOW_ALIGNED_TO_WALL,
+                "close": FOLLOW_CLOSE}
 
 
 def agent_names(n_robots: int) -> tuple[str, ...]:
@@ -144,14 +146,21 @@ def follower_reward(world: BarWorld, lx: float, ly: float, x: float, y: float) -
     it by ``max(0, dx / L)``, ``dx = lx - x``: a chain is paid for lining up behind its master, the
     one shape that goes through a gate narrower than a link. ``aligned-to-wall`` multiplies only
     while the follower has not passed the wall (``x <= finish_x``): past it, the chain has to fold
-    on the far side to bring its tail through, which a straight line forbids.
+    on the far side to bring its tail through, which a straight line forbids. ``close`` pays
+    ``(L_max - L) / (L_max - L_min)`` instead, most for the shortest link, times the same factor
+    until past the wall: a chain held at mid length reaches only ``(N - 1) L_mid`` behind a master
+    at the field's edge, short of the wall from three robots on, while one closed up on its leader
+    fits.
     """
     dx = lx - x
     length = hypot(dx, ly - y)
-    mid = 0.5 * (world.bar_min + world.bar_max)
-    reward = max(0.0, 1.0 - abs(length - mid) / (world.bar_max - mid))
     rule_code = world.follower_reward
-    if rule_code == FOLLOW_ALIGNED or (rule_code == FOLLOW_ALIGNED_TO_WALL and x <= world.finish_x):
+    if rule_code == FOLLOW_CLOSE:
+        reward = max(0.0, (world.bar_max - length) / (world.bar_max - world.bar_min))
+    else:
+        mid = 0.5 * (world.bar_min + world.bar_max)
+        reward = max(0.0, 1.0 - abs(length - mid) / (world.bar_max - mid))
+    if rule_code == FOLLOW_ALIGNED or (rule_code >= FOLLOW_ALIGNED_TO_WALL and x <= world.finish_x):
         reward *= max(0.0, dx / length)
     return reward
 

@@ -52,11 +52,12 @@ class BarCarryConfig:
     gate_draw: Literal["train", "held_out"] = "train"
     """``train`` draws centres from ``gate_y`` minus ``gate_y_held_out``; ``held_out`` from the band
     alone (the evaluation on gates never seen in training)."""
-    follower_reward: Literal["link", "aligned", "aligned-to-wall"] = "link"
+    follower_reward: Literal["link", "aligned", "aligned-to-wall", "close"] = "link"
     """With 3 or more robots, what each follower (robot k >= 1) is paid for when its flags are clear
     (rvq.envs.bar_chain.follower_reward): ``link``, the paper's slave reward for its link's length;
     ``aligned``, that times ``max(0, dx / L)``, how directly its leader is ahead of it in +x;
-    ``aligned-to-wall``, aligned until the follower is past the wall. Two robots keep the paper's
+    ``aligned-to-wall``, aligned until the follower is past the wall; ``close``, paid most for the
+    shortest link (``(L_max - L) / (L_max - L_min)``), aligned until past the wall. Two robots keep the paper's
     reward (any other value is refused)."""
     gate_frame: bool = True
     """With a drawn gate: each robot observes its height from the gate's centre instead of from the field's
@@ -78,8 +79,8 @@ class BarCarryConfig:
             raise ConfigError(f"n_robots must be an integer of at least 2, got {self.n_robots!r}")
         check_non_negative("chain_stagger", self.chain_stagger)
         check_step_limit("max_cycles", self.max_cycles)
-        if self.follower_reward not in ("link", "aligned", "aligned-to-wall"):
-            raise ConfigError(f"follower_reward must be 'link', 'aligned' or 'aligned-to-wall', "
+        if self.follower_reward not in ("link", "aligned", "aligned-to-wall", "close"):
+            raise ConfigError(f"follower_reward must be 'link', 'aligned', 'aligned-to-wall' or 'close', "
                               f"got {self.follower_reward!r}")
         if self.follower_reward != "link" and self.n_robots == 2:
             raise ConfigError(f"follower_reward = {self.follower_reward!r} needs n_robots >= 3: "

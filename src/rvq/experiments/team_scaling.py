@@ -51,7 +51,7 @@ class ScalingConfig:
     """The seed every cell's runs descend from."""
     max_cycles: int = 1000
     """Truncation of a trial (env.max_cycles)."""
-    follower_reward: Literal["link", "aligned", "aligned-to-wall"] = "link"
+    follower_reward: Literal["link", "aligned", "aligned-to-wall", "close"] = "link"
     """What a chain's followers are paid for (env.follower_reward), for every N >= 3; two robots keep the paper's."""
     freeze_master: bool = False
     """Whether the master stops learning after its pretraining (rvq.experiments.bar.BarConfig.freeze_master)."""
