@@ -39,6 +39,16 @@ def test_the_three_rules_by_hand():
     assert follower_reward(_world("aligned-to-wall"), 480.0, 490.0, 480.0, 250.0) == 0.0
 
 
+def test_close_pays_most_for_the_shortest_link_by_hand():
+    close = (282.8427 - 240.0) / (282.8427 - 200.0)  # a 240 link: 42.8427 / 82.8427
+    assert close == pytest.approx(0.5171573, abs=1e-7)
+    world = _world("close")
+    assert follower_reward(world, 400.0, 250.0, 160.0, 250.0) == pytest.approx(close, abs=1e-12)
+    assert follower_reward(world, 400.0, 250.0, 200.0, 250.0) == pytest.approx(1.0, abs=1e-12)  # L = L_min
+    assert follower_reward(world, 160.0, 250.0, 16.0, 58.0) == pytest.approx(0.6 * close, abs=1e-12)
+    assert follower_reward(world, 600.0, 490.0, 600.0, 250.0) == pytest.approx(close, abs=1e-12)  # past the wall
+
+
 def test_chain_step_pays_each_follower_its_rule():
     """A step of the chain from a start worked out by hand: every robot moves +x by its step, so robot 1's
     link stays (240, 0) apart plus 4 (24 - 20), robot 2's (144, 192) apart, its x gap unchanged."""

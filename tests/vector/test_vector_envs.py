@@ -35,7 +35,7 @@ CASES = [
     # teams of more robots: a chain of bars (rvq.envs.bar_chain)
     (BAR, {"n_robots": 3, "heading_noise": 0.2, "start_noise": 10.0, "max_cycles": 40}, 4, 200),
     (BAR, {"n_robots": 6, "slave_observation": "relative", "slave_reward_weight": 0.5, "bar_scale": 1.2,
-           "chain_stagger": 30.0, "start_noise": 5.0, "max_cycles": 30}, 4, 150),
+           "chain_stagger": 30.0, "start_noise": 5.0, "follower_reward": "close", "max_cycles": 30}, 4, 150),
     (BAR, {"n_robots": 4, "follower_reward": "aligned", "start_noise": 5.0, "max_cycles": 30}, 3, 120),
 ]
 
