@@ -70,3 +70,16 @@ def test_bad_sizes_are_one_line_errors(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["scaling", "--robots", "2,x"])
     assert exit_.value.code == 2 and "team sizes" in capsys.readouterr().err
+
+
+def test_the_follower_reward_and_the_frozen_master_reach_the_chains_only():
+    cfg = ScalingConfig(robots=(2, 3), agents=("q",), seeds=1, trials=2, pretrain_master=1,
+                        follower_reward="close", freeze_master=True)
+    two, three = cfg.bar_config(2, "q", "master-slave"), cfg.bar_config(3, "q", "master-slave")
+    assert two.env.follower_reward == "link" and three.env.follower_reward == "close"
+    assert two.freeze_master and three.freeze_master and three.pretrain_master == 1
+    row = cell_row(3, "q", "master-slave", summary([0.0] * 5, [0.0] * 5, [None] * 5, [None] * 5))
+    row.update(follower_reward="close", freeze_master=True, pretrain_master=1)
+    assert team_scaling.table_rows([row])[0][1] == "master-slave, master first (1), then frozen, close followers"
+    with pytest.raises(ConfigError, match="follower_reward must be"):
+        ScalingConfig(robots=(3,), follower_reward="ahead")
