@@ -148,9 +148,9 @@ def follower_reward(world: BarWorld, lx: float, ly: float, x: float, y: float) -
     while the follower has not passed the wall (``x <= finish_x``): past it, the chain has to fold
     on the far side to bring its tail through, which a straight line forbids. ``close`` pays
     ``(L_max - L) / (L_max - L_min)`` instead, most for the shortest link, times the same factor
-    until past the wall: a chain held at mid length reaches only ``(N - 1) L_mid`` behind a master
-    at the field's edge, short of the wall from three robots on, while one closed up on its leader
-    fits.
+    until past the wall: a straight chain held at mid length spans ``(N - 1) L_mid``, more than
+    the far side's width from three robots on; closed up, a chain of three fits (a longer one
+    still has to fold).
     """
     dx = lx - x
     length = hypot(dx, ly - y)
@@ -160,7 +160,8 @@ def follower_reward(world: BarWorld, lx: float, ly: float, x: float, y: float) -
     else:
         mid = 0.5 * (world.bar_min + world.bar_max)
         reward = max(0.0, 1.0 - abs(length - mid) / (world.bar_max - mid))
-    if rule_code == FOLLOW_ALIGNED or (rule_code >= FOLLOW_ALIGNED_TO_WALL and x <= world.finish_x):
+    aligned_here = rule_code == FOLLOW_ALIGNED_TO_WALL or rule_code == FOLLOW_CLOSE
+    if rule_code == FOLLOW_ALIGNED or (aligned_here and x <= world.finish_x):
         reward *= max(0.0, dx / length)
     return reward
 
