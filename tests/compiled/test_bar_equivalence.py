@@ -23,7 +23,7 @@ from rvq.agents import load_agent  # noqa: E402
 from rvq.runs import engines as bar_engine  # noqa: E402
 from rvq.experiments import bar, transfer  # noqa: E402
 from rvq.experiments.bar import BarConfig, BarEnvConfig  # noqa: E402
-from test_fast_equivalence import assert_same_agent_files, assert_same_run  # noqa: E402
+from test_fast_equivalence import assert_every_metric_is_compared, assert_same_agent_files, assert_same_run  # noqa: E402
 from tests.same_bits import assert_same_bits, compiled_rule  # noqa: E402
 
 # near_gate.toml: a wide gate a few steps ahead and the goal behind it, so that short
@@ -123,12 +123,7 @@ def test_fast_engine_trains_exactly_the_reference_team(name, runs):
 
 
 def test_cases_pass_the_gate_and_miss_it_so_every_metric_is_compared(runs):
-    fast_runs = [runs(name)[1] for name in CASES]
-    successes = np.concatenate([r.episodes["success"] for r in fast_runs])
-    assert successes.any() and not successes.all()
-    for policy in ("greedy_aided", "greedy", "epsilon"):
-        rates = {c[f"{policy}_success"] for r in fast_runs for c in r.checkpoints}
-        assert 0.0 in rates and max(rates) > 0.0, policy
+    assert_every_metric_is_compared([runs(name)[1] for name in CASES])
 
 
 def test_comparison_sees_a_one_seed_difference(runs):

@@ -150,14 +150,18 @@ def test_fast_engine_trains_exactly_the_reference_run(name, runs):
     assert_same_agent_files(reference.agent_path, fast.agent_path)
 
 
-def test_cases_reach_the_goal_and_miss_it_so_every_metric_is_compared(runs):
-    # a case that never succeeds compares only NaN with NaN at its checkpoints
-    fast_runs = [runs(name)[1] for name in CASES]
+def assert_every_metric_is_compared(fast_runs) -> None:
+    """The runs both succeed and fail, in training and under every evaluation policy: a case that never
+    succeeds compares only NaN with NaN at its checkpoints."""
     successes = np.concatenate([r.episodes["success"] for r in fast_runs])
     assert successes.any() and not successes.all()
     for policy in ("greedy_aided", "greedy", "epsilon"):
         rates = {c[f"{policy}_success"] for r in fast_runs for c in r.checkpoints}
         assert 0.0 in rates and max(rates) > 0.0, policy
+
+
+def test_cases_reach_the_goal_and_miss_it_so_every_metric_is_compared(runs):
+    assert_every_metric_is_compared([runs(name)[1] for name in CASES])
 
 
 def test_comparison_sees_a_one_seed_difference(runs):
