@@ -46,6 +46,8 @@ def test_bad_configs_fail_before_training():
         ScalingConfig(schemes=("all",))
     with pytest.raises(ConfigError, match="at least one"):
         ScalingConfig(agents=())
+    with pytest.raises(ConfigError, match="give pretrain_master > 0 too"):
+        ScalingConfig(freeze_master=True)
 
 
 def test_the_command_trains_each_cell_and_resumes(tmp_path, capsys):

@@ -67,6 +67,8 @@ class ScalingConfig:
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         check_non_negative("pretrain_master", self.pretrain_master)
+        if self.freeze_master and not self.pretrain_master:  # it would never learn at all
+            raise ConfigError("freeze_master fixes the master after its pretraining: give pretrain_master > 0 too")
         check_seed("base_seed", self.base_seed)
         check_budget(self.seeds, self.trials)
         for n in self.robots:  # a bad cell fails before the first one trains
