@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from rvq.config import from_mapping, load_toml
-from rvq.runs.bar import run_trial
 from rvq.experiments.bar import BarConfig, load_team
+from rvq.runs.bar import run_trial
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from rvq.agents.checked import load_run_agent
 from rvq.experiments.navigation import greedy_trace
 from rvq.units.srrv import srrv_sigma
-from rvq.agents.checked import load_run_agent
 
 
 def ideal_heading(x, y):

@@ -13,9 +13,9 @@ import pytest
 from rvq.agents import EnvSetup, gym_defaults, LearnSchedule, load_agent, make_agent
 from rvq.agents.from_env import GYM_AGENT, GYM_RVQ
 from rvq.config import from_mapping
-from rvq.runs.seeding import run_seeds
 from rvq.errors import ConfigError
 from rvq.experiments import gym_task
+from rvq.runs.seeding import run_seeds
 from tests.agents.point_mass4 import ENV_ID, LIMIT, PointMass4
 
 def cli_config(kind="rvq", **overrides):

@@ -11,9 +11,9 @@ import pytest
 from gymnasium.wrappers import TimeLimit
 
 from rvq.agents import make_agent
-from rvq.runs.episodes import run_episode
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
+from rvq.runs.episodes import run_episode
 
 CAP = 60
 

@@ -14,9 +14,9 @@ import sys
 import pytest
 
 from rvq.baselines.config import BarBaselineConfig, NavigationBaselineConfig, PPOConfig, SACConfig
-from rvq.report.env_steps import from_output_folder, greedy_success_env_steps
 from rvq.cli.main import main
 from rvq.errors import ConfigError
+from rvq.report.env_steps import from_output_folder, greedy_success_env_steps
 
 pytestmark = pytest.mark.baselines
 

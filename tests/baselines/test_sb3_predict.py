@@ -9,8 +9,8 @@ import pytest
 from gymnasium.wrappers import TimeLimit
 
 from rvq.agents import make_agent
-from rvq.runs.episodes import run_episode
 from rvq.envs.navigation import NavigationEnv
+from rvq.runs.episodes import run_episode
 
 pytestmark = pytest.mark.baselines
 

@@ -3,8 +3,8 @@
 import json
 
 from rvq import compiled
-from rvq.experiments import bench
 from rvq.cli.main import main
+from rvq.experiments import bench
 
 TINY = bench.Budgets(user_steps=40, navigation_reference_episodes=1, navigation_fast_episodes=2,
                      bar_reference_trials=1, bar_fast_trials=1, fast_seeds_per_core=1, estimate_seeds_per_core=1,

@@ -20,9 +20,9 @@ import pytest
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
 from rvq.agents import load_agent  # noqa: E402
-from rvq.runs import engines as bar_engine  # noqa: E402
 from rvq.experiments import bar, transfer  # noqa: E402
 from rvq.experiments.bar import BarConfig, BarEnvConfig  # noqa: E402
+from rvq.runs import engines as bar_engine  # noqa: E402
 from test_fast_equivalence import assert_every_metric_is_compared, assert_same_agent_files, assert_same_run  # noqa: E402
 from tests.same_bits import assert_same_bits, compiled_rule  # noqa: E402
 

@@ -10,8 +10,8 @@ import pytest
 
 from rvq import compiled
 from rvq.errors import ConfigError
-from rvq.runs import engines
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
+from rvq.runs import engines
 
 NO_NUMBA = "the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq"
 TINY = NavigationConfig(agent="q4", episodes=2, eval_every=1, eval_epsilon_episodes=1,

@@ -14,11 +14,11 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryEnv  # noqa: E402
-from rvq.errors import ConfigError  # noqa: E402
-from rvq.envs.navigation import NavigationEnv  # noqa: E402
 from rvq.compiled import kernels  # noqa: E402
 from rvq.envs import bar_rules, navigation  # noqa: E402
+from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryEnv  # noqa: E402
+from rvq.envs.navigation import NavigationEnv  # noqa: E402
+from rvq.errors import ConfigError  # noqa: E402
 from rvq.units import numerics  # noqa: E402
 from numba import njit  # noqa: E402, I001
 from tests.same_bits import assert_jit_on, assert_jitted, assert_same_bits  # noqa: E402

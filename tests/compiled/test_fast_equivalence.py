@@ -17,8 +17,8 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq.runs.engines import train_navigation_seed, train_navigation_seeds  # noqa: E402
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig  # noqa: E402
+from rvq.runs.engines import train_navigation_seed, train_navigation_seeds  # noqa: E402
 from tests.same_bits import assert_same_bits  # noqa: E402
 
 # Short runs on a short task (near_goal.toml: the default goal, a nearer start, one box),

@@ -14,8 +14,8 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
-from rvq.envs.navigation import NavigationEnv, observe, step_robot  # noqa: E402
 from rvq.compiled import kernels  # noqa: E402
+from rvq.envs.navigation import NavigationEnv, observe, step_robot  # noqa: E402
 from rvq.features.fcmac import FCMAC, encode_into  # noqa: E402
 from rvq.units.numerics import pairwise_sum, weighted_sum  # noqa: E402
 from tests.same_bits import assert_jit_on, assert_jitted, assert_same_bits, compiled_rule  # noqa: E402

@@ -11,10 +11,10 @@ numba = pytest.importorskip("numba", reason="the fast engine needs numba (pip in
 
 from rvq import compiled  # noqa: E402
 from rvq.cli.main import main  # noqa: E402
-from rvq.runs import warmup  # noqa: E402
 from rvq.compiled.cache import is_compiled  # noqa: E402
 from rvq.experiments.bar import BarConfig  # noqa: E402
 from rvq.experiments.navigation import NavigationConfig  # noqa: E402
+from rvq.runs import warmup  # noqa: E402
 
 
 SAMPLES = {"navigation": NavigationConfig(), "bar": BarConfig()}

@@ -12,11 +12,11 @@ from gymnasium import spaces
 from rvq.agents import load_agent
 from rvq.config import from_mapping, load_toml
 from rvq.errors import CheckpointError
+from rvq.experiments import bar, transfer
+from rvq.experiments.bar import BarConfig, greedy_team_trace
 from rvq.runs import bar as bar_seed
 from rvq.runs import episodes
 from rvq.runs.bar import MASTER, SLAVE, run_trial, train_team
-from rvq.experiments import bar, transfer
-from rvq.experiments.bar import BarConfig, greedy_team_trace
 
 VIOLATION = -0.1
 

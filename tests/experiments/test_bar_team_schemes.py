@@ -5,12 +5,12 @@ import pytest
 
 from rvq.cli.main import main
 from rvq.config import from_mapping
-from rvq.runs import bar as bar_seed
-from rvq.runs.engines import loop_engines
-from rvq.runs.seeding import run_seeds
 from rvq.errors import ConfigError
 from rvq.experiments import bar
 from rvq.experiments.bar import BarConfig, greedy_team_trace
+from rvq.runs import bar as bar_seed
+from rvq.runs.engines import loop_engines
+from rvq.runs.seeding import run_seeds
 
 VIOLATION = -0.1
 

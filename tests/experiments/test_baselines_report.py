@@ -9,11 +9,11 @@ import pytest
 from rvq.cli.main import main
 from rvq.errors import ConfigError
 from rvq.experiments import bar, navigation
-from rvq.report import baselines as baselines_report
 from rvq.experiments.bar import BarConfig, BarEnvConfig
-from rvq.report.env_steps import from_output_folder
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig
+from rvq.report import baselines as baselines_report
 from rvq.report.document import to_markdown
+from rvq.report.env_steps import from_output_folder
 
 
 def call(argv):

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from rvq.agents import load_agent
-from rvq.cli.main import main
-from rvq.runs.episodes import EpisodeStats
-from rvq.runs.gym import judged_success
 from rvq.agents import gym_defaults
+from rvq.cli.main import main
 from rvq.config import from_mapping
 from rvq.experiments.gym_task import GymTaskConfig, resolve
+from rvq.runs.episodes import EpisodeStats
+from rvq.runs.gym import judged_success
 
 
 class TinyEnv(gym.Env):

@@ -9,12 +9,12 @@ import pytest
 
 from rvq.agents import RVQAgent, load_agent
 from rvq.config import from_mapping, load_toml
-from rvq.runs import navigation as seed_run
-from rvq.runs.episodes import SeedRun
-from rvq.runs.navigation import train_seed
 from rvq.experiments import navigation
 from rvq.experiments.navigation import NavigationConfig, greedy_trace
 from rvq.report.summary import summarise
+from rvq.runs import navigation as seed_run
+from rvq.runs.episodes import SeedRun
+from rvq.runs.navigation import train_seed
 
 EPISODE_COLUMNS = ["seed", "episode", "steps", "return", "success", "path_length", "bumps"]
 CHECKPOINT_KEYS = ["episode", "greedy_success", "greedy_steps", "greedy_path_length", "greedy_path_ratio",

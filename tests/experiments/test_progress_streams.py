@@ -7,13 +7,13 @@ import sys
 import pytest
 
 from rvq import progress
+from rvq.errors import ConfigError
+from rvq.experiments import bar, navigation
+from rvq.experiments.navigation import NavigationConfig
 from rvq.runs import bar as bar_engine
 from rvq.runs import monitor as monitor_module
 from rvq.runs.monitor import RunMonitor, TensorBoardStream, metric_streams
 from rvq.runs.pool import map_seeds
-from rvq.errors import ConfigError
-from rvq.experiments import bar, navigation
-from rvq.experiments.navigation import NavigationConfig
 
 NAV = NavigationConfig(agent="q4", seeds=1, episodes=10, eval_every=3, eval_epsilon_episodes=1)
 BAR = bar.BarConfig(agent="q", seeds=1, trials=6, eval_every=2, eval_epsilon_episodes=1,

@@ -12,11 +12,11 @@ import json
 import pytest
 
 from rvq.config import from_mapping
-from rvq.runs import bar as bar_seed
-from rvq.runs.engines import loop_engines, train_bar_seeds, train_navigation_seeds
 from rvq.errors import ConfigError
 from rvq.experiments.bar import BarConfig
 from rvq.experiments.navigation import NavigationConfig
+from rvq.runs import bar as bar_seed
+from rvq.runs.engines import loop_engines, train_bar_seeds, train_navigation_seeds
 from tests.cli.test_cli_train import call
 from tests.same_bits import assert_same_bits
 

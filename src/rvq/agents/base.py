@@ -24,16 +24,16 @@ from rvq.agents.background_compile import bound_steps
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig, check_obs_bounds, check_table_size
-from rvq.agents.table_slot import Table, upgraded_tables
 from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
+from rvq.agents.steps import CONSTRUCTION_FIELDS, readable_entries, step_params, update_error
+from rvq.agents.table_slot import Table, upgraded_tables
 from rvq.config import from_mapping, to_dict
 from rvq.errors import CheckpointError, ConfigError, NumericError, RvqError
 from rvq.features.fcmac import FCMAC, grid_cells
-from rvq.agents.steps import CONSTRUCTION_FIELDS, readable_entries, step_params, update_error
 from rvq.units.learner import AgentParams, AgentTables, Learner, Workspace, observations, workspace
-from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.qlearning import interpolated_value
+from rvq.units.single import Q_LEARNS, UNITS_LEARN, AgentState, pending
 from rvq.units.traces import trace_capacity
 
 _NP_BOOL = np.bool_

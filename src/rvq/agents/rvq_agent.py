@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rvq.agents.table_slot import Table
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
+from rvq.agents.table_slot import Table
 from rvq.config import check_reward_scale, check_finite, check_non_negative, check_unit_interval
 from rvq.errors import ConfigError
 from rvq.units.reinforcement import Reinforcement

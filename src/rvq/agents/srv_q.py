@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 import numpy as np
 
-from rvq.agents.table_slot import Table
 from rvq.agents.base import CommandAgent, register_kind
 from rvq.agents.config import CommandAgentConfig
+from rvq.agents.table_slot import Table
 from rvq.config import check_reward_scale, check_finite, check_positive, check_unit_interval
 from rvq.errors import ConfigError
 from rvq.units import ml_variance

@@ -22,14 +22,14 @@ from rvq.baselines.config import PPOConfig, SACConfig, TD3Config
 from rvq.baselines.sb3 import (DETERMINISM, DeterministicPolicy, SummaryView, build_model, checkpoint_callback,
                                learn_and_save, require_sb3)
 from rvq.config import check_seed
+from rvq.errors import ConfigError
+from rvq.experiments.gym_task import GymTaskConfig, success_rule
+from rvq.report.summary import summarise
 from rvq.runs.episodes import SeedRun
 from rvq.runs.gym import greedy_metrics
 from rvq.runs.outputs import write_outputs
 from rvq.runs.pool import map_seeds
 from rvq.runs.seeding import evaluation_resets, run_seeds
-from rvq.errors import ConfigError
-from rvq.experiments.gym_task import GymTaskConfig, success_rule
-from rvq.report.summary import summarise
 
 
 @dataclass(frozen=True)

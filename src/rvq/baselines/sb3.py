@@ -25,11 +25,6 @@ import numpy as np
 
 from rvq.baselines.config import ALGOS, BarBaselineConfig, NavigationBaselineConfig
 from rvq.config import from_mapping, load_toml
-from rvq.runs.episodes import EpisodeStats, SeedRun, run_episode
-from rvq.runs.navigation import checkpoint_metrics
-from rvq.runs.outputs import write_outputs
-from rvq.runs.pool import map_seeds
-from rvq.runs.seeding import run_seeds
 from rvq.envs.bar_carry import MASTER, SLAVE
 from rvq.envs.bar_joint import BarCarryJointEnv
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
@@ -37,6 +32,11 @@ from rvq.errors import CheckpointError, ConfigError
 from rvq.report.env_steps import greedy_success_env_steps
 from rvq.report.plots import read_summary
 from rvq.report.summary import summarise
+from rvq.runs.episodes import EpisodeStats, SeedRun, run_episode
+from rvq.runs.navigation import checkpoint_metrics
+from rvq.runs.outputs import write_outputs
+from rvq.runs.pool import map_seeds
+from rvq.runs.seeding import run_seeds
 
 MISSING_EXTRA = ("deep baselines need the extra: pip install -e '.[baselines]' from a checkout of rvq "
                  "(and a CPU torch, see docs/baselines.md)")

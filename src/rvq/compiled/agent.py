@@ -35,11 +35,11 @@ from rvq.units.batch import agent_act_batch as act_batch_step
 from rvq.units.batch import agent_reset_batch as reset_batch_step
 from rvq.units.batch import agent_update_batch as update_batch_step
 from rvq.units.batch import batch_inputs
+from rvq.units.numerics import copy_into
 from rvq.units.single import AgentState as Parts
 from rvq.units.single import agent_act as act_step
 from rvq.units.single import agent_reset as reset_step
 from rvq.units.single import agent_update as update_step
-from rvq.units.numerics import copy_into
 
 
 @structref.register

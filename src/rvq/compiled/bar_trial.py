@@ -24,10 +24,10 @@ from numba.core import cgutils
 from numba.experimental import structref
 from numba.extending import intrinsic
 
-from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_UNDONE_BITS, SLAVE_ANSWERS, bar_step,
-                                observe_master, observe_slave, team_start, undone_by_bar)
 from rvq.compiled.agent import bound, build, payload_of
 from rvq.compiled.jit import helper, kernel
+from rvq.envs.bar_rules import (MASTER_ANSWERS, MASTER_UNDONE_BITS, SLAVE_ANSWERS, bar_step,
+                                observe_master, observe_slave, team_start, undone_by_bar)
 from rvq.features.fcmac import encode_into
 from rvq.units.learner import act, greedy, learn, same_values
 from rvq.units.numerics import copy_into

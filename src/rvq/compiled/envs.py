@@ -14,9 +14,9 @@ import math
 
 from numba import typeof
 
+from rvq.compiled.jit import kernel
 from rvq.envs.bar_joint import step_teams
 from rvq.envs.navigation import step_robots
-from rvq.compiled.jit import kernel
 
 
 def entry(dispatcher, args):

@@ -22,6 +22,7 @@ from rvq.config import from_mapping
 from rvq.envs.bar_chain import FOLLOW_CODES, agent_names, chain_start, chain_starts, chain_step, check_chain_start, describe_robot
 from rvq.envs.bar_config import BarCarryConfig
 from rvq.envs.bar_drawing import draw_team
+from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
 from rvq.envs.bar_inputs import action_value, option_point, option_points
 from rvq.envs.bar_layouts import BarLayout, check_team_start, load_bar_layout, scaled_slave_start
 from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this module's public names too)
@@ -30,7 +31,6 @@ from rvq.envs.bar_rules import (  # noqa: F401  (the flags and rules are this mo
     START_TRIES, BarWorld, bar_step,
     bar_transition, describe_violation, observe_master, observe_slave, team_start, undone_by_bar,
 )
-from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
 from rvq.envs.geometry import Point, Rect, segment_touches_box  # noqa: F401  (its home before geometry)
 from rvq.envs.layouts import check_step_scale
 from rvq.envs.render import close_human, show_human

@@ -29,9 +29,9 @@ from pathlib import Path
 from typing import Any
 
 from rvq.config import parse_toml, read_text_file
-from rvq.envs.layouts import check_obstacle_count
 from rvq.envs.geometry import (Point, Rect, segment_crosses_interior, segment_intersects_rect, segment_touches_any,
                                shortest_path)
+from rvq.envs.layouts import check_obstacle_count
 from rvq.errors import ConfigError
 from rvq.rule import rule
 from rvq.units.numerics import hypot

@@ -28,13 +28,6 @@ from typing import Any, Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_run_steps, check_seed, check_unit_interval, from_mapping, load_toml, task_config
-from rvq.runs.bar import neighbour_scale, robot_configs, robot_file, robot_role, run_trial
-from rvq.runs.episodes import checkpoint_schedule
-from rvq.runs.folders import output_folder
-from rvq.runs.outputs import write_outputs, write_timing
-from rvq.runs.monitor import live_streams
-from rvq.runs.engines import engine_label, train_bar_seeds
-from rvq.runs.warmup import to_stderr
 from rvq.envs.bar_carry import MASTER, SLAVE, BarCarryConfig, BarCarryEnv  # noqa: F401  (this module's names too)
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps, master_shortest_distance
 from rvq.envs.layouts import NavigationLayout
@@ -42,6 +35,13 @@ from rvq.envs.navigation import NavigationEnv
 from rvq.errors import CheckpointError, ConfigError
 from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
+from rvq.runs.bar import neighbour_scale, robot_configs, robot_file, robot_role, run_trial
+from rvq.runs.engines import engine_label, train_bar_seeds
+from rvq.runs.episodes import checkpoint_schedule
+from rvq.runs.folders import output_folder
+from rvq.runs.monitor import live_streams
+from rvq.runs.outputs import write_outputs, write_timing
+from rvq.runs.warmup import to_stderr
 
 
 @dataclass(frozen=True)

@@ -59,14 +59,14 @@ import numpy as np
 
 from rvq import compiled
 from rvq.agents import make_agent
-from rvq.runs import bar, navigation
-from rvq.runs.pool import available_cores
-from rvq.runs.engines import train_bar_seeds, train_navigation_seeds
-from rvq.runs.warmup import ensure_compiled
 from rvq.envs import bar_carry_v0
 from rvq.envs.bar_carry import MASTER, SLAVE
 from rvq.experiments.bar import BarConfig
 from rvq.experiments.navigation import NavigationConfig
+from rvq.runs import bar, navigation
+from rvq.runs.engines import train_bar_seeds, train_navigation_seeds
+from rvq.runs.pool import available_cores
+from rvq.runs.warmup import ensure_compiled
 
 NAVIGATION_AGENTS = ("rvq", "srv", "q4")
 VECTOR_ENVS = 256

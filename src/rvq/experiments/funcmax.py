@@ -15,9 +15,9 @@ from typing import Literal
 import numpy as np
 
 from rvq.config import check_budget, check_finite, check_run_steps, check_positive, check_seed, check_unit_interval, task_config, to_dict
-from rvq.runs.seeding import run_generator
 from rvq.errors import ConfigError
 from rvq.files import write_json_atomic
+from rvq.runs.seeding import run_generator
 from rvq.units import SRRVState, map_reward, srrv_sigma, srrv_update, srv_sigma
 
 

@@ -29,20 +29,20 @@ from rvq.agents.base import aggregation
 from rvq.agents.checked import load_run_agent
 from rvq.agents.from_env import EnvSetup
 from rvq.agents.gym_defaults import UnboundedBoxWarning, derive_agent_config, without_given
+from rvq.compiled import resolve_engine
 from rvq.config import from_mapping, load_toml, task_config
+from rvq.config import check_budget, check_run_steps, check_seed
+from rvq.errors import ConfigError, RvqError
+from rvq.report.animation import FilmingTrace
+from rvq.report.summary import summarise
 from rvq.runs.episodes import checkpoint_schedule, run_episode
-from rvq.runs.seeding import evaluation_resets, run_seeds
 from rvq.runs.folders import output_folder
 from rvq.runs.gym import train_gym_seed
 from rvq.runs.monitor import RunMonitor, live_streams
 from rvq.runs.outputs import write_outputs, write_timing
 from rvq.runs.pool import map_seeds
-from rvq.config import check_budget, check_run_steps, check_seed
+from rvq.runs.seeding import evaluation_resets, run_seeds
 from rvq.runs.warmup import to_stderr
-from rvq.errors import ConfigError, RvqError
-from rvq.compiled import resolve_engine
-from rvq.report.animation import FilmingTrace
-from rvq.report.summary import summarise
 
 
 @task_config("gym")

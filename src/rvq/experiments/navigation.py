@@ -18,17 +18,17 @@ from typing import Any, Literal
 from rvq.agents import QConfig, RVQConfig, SRVQConfig
 from rvq.agents.checked import load_run_agent
 from rvq.config import check_budget, check_run_steps, check_seed, check_step_limit, check_unit_interval, from_mapping, load_toml, task_config
-from rvq.runs.episodes import run_episode
-from rvq.runs.folders import output_folder
-from rvq.runs.monitor import live_streams
-from rvq.runs.outputs import write_outputs, write_timing
-from rvq.runs.engines import engine_label, train_navigation_seeds
-from rvq.runs.warmup import to_stderr
 from rvq.envs.moving_goal import MovingGoalEnv
 from rvq.envs.navigation import NavigationEnv
 from rvq.errors import ConfigError
 from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
+from rvq.runs.engines import engine_label, train_navigation_seeds
+from rvq.runs.episodes import run_episode
+from rvq.runs.folders import output_folder
+from rvq.runs.monitor import live_streams
+from rvq.runs.outputs import write_outputs, write_timing
+from rvq.runs.warmup import to_stderr
 
 AGENTS = ("rvq", "srv", "q", "q4", "q8")
 RVQ_GRID = (15, 9)

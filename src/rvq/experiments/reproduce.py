@@ -20,13 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from rvq.compiled import resolve_engine
 from rvq.config import from_mapping, merge
-from rvq.runs.folders import OutputFolder, check_out, holds_files, lock_for, made_for
 from rvq.errors import ConfigError
-from rvq.runs.warmup import ensure_compiled, to_stderr
 from rvq.experiments import bar, funcmax, navigation, team_scaling, transfer, variants
 from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
-from rvq.compiled import resolve_engine
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
 from rvq.report.animation import write_gif
@@ -38,6 +36,8 @@ from rvq.report.intervals import interval_plot
 from rvq.report.nav_plots import greedy_paths
 from rvq.report.plots import FIG7_MARKS, learning_curves, ratio_key
 from rvq.report.verdicts import fewer
+from rvq.runs.folders import OutputFolder, check_out, holds_files, lock_for, made_for
+from rvq.runs.warmup import ensure_compiled, to_stderr
 from rvq.stats import MIN_INTERVAL_SEEDS
 
 

@@ -29,11 +29,11 @@ from typing import Any
 import numpy as np
 
 from rvq.config import check_seed, from_mapping, load_toml, merge, parse_overrides
-from rvq.runs.folders import check_out, lock_for, made_for
 from rvq.errors import ConfigError
-from rvq.runs.seeding import evaluation_resets, run_seeds
 from rvq.experiments import gym_task
 from rvq.experiments.presets import KINDS as AGENT_KINDS
+from rvq.runs.folders import check_out, lock_for, made_for
+from rvq.runs.seeding import evaluation_resets, run_seeds
 
 RVQ_AGENTS = ("rvq", "srv", "q")
 BASELINE_AGENTS = ("sac",)

@@ -20,13 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from rvq.config import check_run_steps, from_mapping, load_toml
-from rvq.runs.engines import evaluate_team, map_team_seeds, train_team
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import CheckpointError, ConfigError
 from rvq.experiments.bar import BarConfig, load_team, run_seeds
 from rvq.files import write_json_atomic
 from rvq.report.plots import read_summary
 from rvq.report.summary import median_iqr
+from rvq.runs.engines import evaluate_team, map_team_seeds, train_team
 
 TRANSFER_STREAM = 1_000_001
 """Spawn-key entry that keeps the transfer's random streams apart from the training run's."""

@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from rvq.config import load_toml
-from rvq.runs.outputs import read_timing
 from rvq.errors import ConfigError
 from rvq.report.env_steps import SUCCESS_FRACTION, from_output_folder
 from rvq.report.plots import learning_curves, ratio_key, read_summary, run_kind, run_label
+from rvq.runs.outputs import read_timing
 
 HOW_TO = """\
 pip install torch --index-url https://download.pytorch.org/whl/cpu   # a CPU torch first (docs/baselines.md)

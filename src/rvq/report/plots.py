@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from rvq.runs.outputs import read_timing
 from rvq.errors import CheckpointError
 from rvq.report.env_steps import SUCCESS_FRACTION, checkpoint_env_steps, from_output_folder
 from rvq.report.labels import run_labels
 from rvq.report.summary import summary_problem
+from rvq.runs.outputs import read_timing
 
 
 def _pyplot():

@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from rvq.runs.outputs import read_timing
 from rvq.files import write_json_atomic, write_text_atomic
 from rvq.report.intervals import estimates
 from rvq.report.plots import _pyplot, limits, read_summary, run_label, two_lines
+from rvq.runs.outputs import read_timing
 from rvq.stats import MIN_INTERVAL_SEEDS, iqm
 
 COLUMNS = ("task", "held_out", "agent", "seeds", "env_steps", "training_env_steps_median", "return_median", "return_iqm",

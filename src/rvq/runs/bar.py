@@ -31,13 +31,13 @@ import gymnasium
 import numpy as np
 
 from rvq.agents import make_agent
-from rvq.runs import episodes, monitor
-from rvq.runs.episodes import SeedRun
-from rvq.runs.seeding import run_seeds
 from rvq.envs.bar_carry import MASTER, SLAVE  # noqa: F401  (this module's names too)
 from rvq.envs.bar_chain import agent_names
 from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
 from rvq.errors import ConfigError
+from rvq.runs import episodes, monitor
+from rvq.runs.episodes import SeedRun
+from rvq.runs.seeding import run_seeds
 
 
 def make_team(cfg: Any, env, agent_seed: int, slave_seed: int, agent_engine: str = "reference"):

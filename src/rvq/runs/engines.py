@@ -24,6 +24,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from rvq.compiled import Engine, resolve_engine
 from rvq.runs import bar, fast_runs
 from rvq.runs.episodes import SeedRun
 from rvq.runs.monitor import RunMonitor
@@ -31,7 +32,6 @@ from rvq.runs.navigation import train_seed
 from rvq.runs.pool import available_cores, map_seeds
 from rvq.runs.signals import signals_held
 from rvq.runs.warmup import ensure_compiled, to_stderr
-from rvq.compiled import Engine, resolve_engine
 
 T = TypeVar("T")
 

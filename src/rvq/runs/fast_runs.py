@@ -21,13 +21,13 @@ import numpy as np
 
 from rvq import compiled
 from rvq.agents import make_agent
+from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
+from rvq.errors import ConfigError
 from rvq.runs import bar
 from rvq.runs.bar import make_team
 from rvq.runs.episodes import EpisodeStats, SeedRun, save_seed_agent
 from rvq.runs.navigation import checkpoint_metrics
 from rvq.runs.seeding import run_seeds
-from rvq.envs.bar_layouts import load_bar_layout, master_min_steps
-from rvq.errors import ConfigError
 
 # --- the kernels: their plans and records, and the calls ---------------------------------------
 

@@ -31,9 +31,9 @@ import os
 import shutil
 from pathlib import Path
 
-from rvq.runs.signals import signals_held, terminations_interrupt
 from rvq.errors import ConfigError, os_failure, reporting
 from rvq.files import FILE_MODE
+from rvq.runs.signals import signals_held, terminations_interrupt
 
 LIVE_FILES = frozenset({"checkpoints_live.csv", "tensorboard"})
 """What a run streams while it trains (rvq.runs.monitor.metric_streams)."""

@@ -26,9 +26,9 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from rvq.runs.folders import live_folder
 from rvq.errors import ConfigError
 from rvq.progress import ProgressBar
+from rvq.runs.folders import live_folder
 
 Event = tuple  # ("episodes", seed, n) | ("checkpoint", seed, row)
 

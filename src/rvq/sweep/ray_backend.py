@@ -18,8 +18,8 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
-from rvq.runs.signals import terminations_interrupt
 from rvq.errors import ConfigError
+from rvq.runs.signals import terminations_interrupt
 from rvq.sweep.backends import Completed
 from rvq.sweep.execute import JobFn, error_outcome, execute_job, one_line
 from rvq.sweep.jobs import Job

@@ -7,10 +7,10 @@ from pathlib import Path
 from typing import Any
 
 from rvq.errors import ConfigError
+from rvq.progress import ProgressBar
 from rvq.sweep.backends import run_process, run_serial
 from rvq.sweep.execute import JobFn
 from rvq.sweep.jobs import Job
-from rvq.progress import ProgressBar
 from rvq.sweep.spec import SweepSpec
 from rvq.sweep.store import SweepFolder
 

@@ -15,9 +15,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from rvq.runs.folders import missing_folders, remove_empty
 from rvq.errors import CheckpointError, ConfigError, os_failure, reporting
 from rvq.files import TEMP_PREFIX, write_json_atomic
+from rvq.runs.folders import missing_folders, remove_empty
 from rvq.sweep.jobs import canonical_json
 
 SPEC_FILE = "sweep.json"
