@@ -113,6 +113,9 @@ def test_the_quick_suite_table_is_its_runs_summaries(quick_suite):
     assert "rvq train gym:Pendulum-v1 --agent srv --seeds 2 --base-seed 0 --set steps=1000" in text
     assert f"--out {quick_suite}/MountainCarContinuous-v0/q" in text
     assert (quick_suite / "returns.png").stat().st_size > 0 and (quick_suite / "final_returns.png").stat().st_size > 0
+    compared = json.loads((quick_suite / "suite.json").read_text())["comparisons"]
+    assert [(c["task"], c["against"]) for c in compared] == [(t.env_id, a) for t in suite.DEFAULT_TASKS for a in ("q", "srv")]
+    assert {c["verdict"] for c in compared} == {"too few seeds to judge"}  # 2 seeds a side: no interval
 
 
 def test_a_second_suite_keeps_the_complete_runs_and_refuses_other_budgets(quick_suite, capsys):
@@ -200,6 +203,37 @@ def test_normalised_scores_put_the_random_policy_at_0_and_sacs_iqm_at_1(tmp_path
     assert rvq["normalised_iqm"] == pytest.approx(0.75)
     assert rvq["normalised_ci_low"] <= 0.75 <= rvq["normalised_ci_high"]
     assert alone["normalised_iqm"] is None
+
+
+def test_rvq_is_judged_against_q_and_srv_by_the_probability_that_its_seed_scores_higher(tmp_path):
+    from rvq.report import suite as suite_report
+
+    def folder(name, returns):
+        path = tmp_path / name
+        path.mkdir()
+        summary = {"agent": name.split("-")[0], "seeds": len(returns),
+                   "final": {"greedy_return": {"median": float(np.median(returns))}},
+                   "final_per_seed": {"greedy_return": returns}}
+        (path / "summary.json").write_text(json.dumps(summary))
+        return path
+
+    rows = [suite_report.row("T", folder("rvq", [6.0, 7.0, 8.0, 9.0, 10.0]), None),
+            suite_report.row("T", folder("q", [1.0, 2.0, 3.0, 4.0, 5.0]), None),
+            suite_report.row("T", folder("srv", [6.0, 7.0, 8.0, 9.0, 10.0]), None),
+            suite_report.row("U", folder("rvq-u", [1.0, 2.0, 3.0, 4.0, 5.0]), None),
+            suite_report.row("U", folder("q-u", [6.0, 7.0, 8.0, 9.0, 10.0]), None),
+            suite_report.row("V", folder("rvq-v", [1.0, 2.0]), None),
+            suite_report.row("V", folder("q-v", [3.0, 4.0]), None)]
+    found = {(c["task"], c["against"]): c for c in suite_report.comparisons(rows)}
+    assert sorted(found) == [("T", "q"), ("T", "srv"), ("U", "q"), ("V", "q")]  # U and V ran no srv
+    # every rvq seed beats every q seed: P = 1 and so does every resample; identical seeds tie at 0.5
+    assert found["T", "q"]["p_improvement"] == 1.0 and found["T", "q"]["verdict"] == "rvq higher"
+    assert found["T", "srv"]["p_improvement"] == 0.5 and found["T", "srv"]["verdict"] == "no difference shown"
+    assert found["U", "q"]["p_improvement"] == 0.0 and found["U", "q"]["verdict"] == "rvq lower"
+    assert found["V", "q"]["verdict"] == "too few seeds to judge" and found["V", "q"]["ci_low"] is None
+    text = suite_report.markdown(rows)
+    assert "| T | q | 8.0 / 3.0 | 1.00 [1.00, 1.00] | rvq higher |" in text
+    assert "| V | q | 1.5 / 3.5 | 0.00 | too few seeds to judge |" in text
 
 
 def test_suite_settings_reach_every_run_of_their_agent_and_are_not_derived(tmp_path):

@@ -21,6 +21,7 @@ import numpy as np
 from rvq.files import write_json_atomic, write_text_atomic
 from rvq.report.intervals import estimates
 from rvq.report.plots import _pyplot, limits, read_summary, run_label, two_lines
+from rvq.report.verdicts import INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, TOO_FEW, higher
 from rvq.runs.outputs import read_timing
 from rvq.stats import MIN_INTERVAL_SEEDS, iqm
 
@@ -78,6 +79,44 @@ def normalise(rows: Sequence[dict], by: str = "sac", *, seed: int = 0) -> None:
             r["normalised_iqm"], r["normalised_ci_low"], r["normalised_ci_high"] = got
 
 
+COMPARED = ("q", "srv")
+"""The agents that rvq's own is judged against on each task: the refinement's claim is that it does at least
+as well as Q-learning over the same commands (q) and as SRV-Q's units (srv) on the same budget."""
+OUTCOMES = {REPRODUCED: "rvq higher", NOT_REPRODUCED: "rvq lower", INCONCLUSIVE: "no difference shown",
+            TOO_FEW: "too few seeds to judge"}
+"""rvq.report.verdicts' outcomes as a comparison of two agents reads them."""
+
+
+def comparisons(rows: Sequence[dict], *, seed: int = 0) -> list[dict[str, Any]]:
+    """Per task, rvq against each agent of ``COMPARED`` that ran beside it: P(a seed of rvq scores higher than a
+    seed of the other) over the seeds' final greedy returns, its 95% bootstrap interval, and the verdict of
+    rvq.report.verdicts' rule (decisive only when the interval lies wholly above or below 0.5)."""
+    out = []
+    for r in rows:
+        if r["agent"] != "rvq":
+            continue
+        for other in COMPARED:
+            o = next((x for x in rows if x["task"] == r["task"] and x["agent"] == other), None)
+            if o is None:
+                continue
+            v = higher(final_returns(Path(r["folder"])), final_returns(Path(o["folder"])), seed=seed)
+            out.append({"task": r["task"], "held_out": r["held_out"], "against": other,
+                        "rvq_iqm": r["return_iqm"], "other_iqm": o["return_iqm"],
+                        "p_improvement": v.p, "ci_low": None if v.verdict == TOO_FEW else v.low,
+                        "ci_high": None if v.verdict == TOO_FEW else v.high, "verdict": OUTCOMES[v.verdict]})
+    return out
+
+
+def _comparison_table(found: Sequence[dict]) -> list[str]:
+    lines = ["| task | rvq against | IQM: rvq / other | P(rvq higher) [95% CI] | verdict |", "|---|---|---|---|---|"]
+    for c in found:
+        p = _num(c["p_improvement"], 2) if c["ci_low"] is None else \
+            f"{_num(c['p_improvement'], 2)} [{_num(c['ci_low'], 2)}, {_num(c['ci_high'], 2)}]"
+        task = f"{c['task']} (held out)" if c["held_out"] else c["task"]
+        lines.append(f"| {task} | {c['against']} | {_num(c['rvq_iqm'])} / {_num(c['other_iqm'])} | {p} | {c['verdict']} |")
+    return lines
+
+
 def _num(value: float | None, digits: int = 1) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
@@ -113,6 +152,14 @@ def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "")
                   "of those episodes that succeed, where the task defines success (`-`: it does not). Random "
                   "policy: uniform random actions on the same evaluation episodes, mean over seeds. Normalised: "
                   "each seed's return with the random policy at 0 and SAC's IQM at 1, where SAC ran."]
+    found = comparisons(rows)
+    if found:
+        lines += ["", "rvq against the agents beside it, task by task:", "", *_comparison_table(found), "",
+                  "P(rvq higher) is the chance that a seed of rvq ends with a higher final greedy return than a seed of "
+                  "the other (ties half), with its 95% bootstrap interval over seeds: rvq higher only when the interval "
+                  "lies wholly above 0.5 (no effect), rvq lower only when it lies wholly below; an interval that holds "
+                  f"or touches 0.5 shows no difference at this budget; under {MIN_INTERVAL_SEEDS} seeds a side there is "
+                  "no interval and no verdict."]
     if commands:
         lines += ["", "Each row on its own:", "", "```sh", *commands, "```"]
     return "\n".join(lines) + "\n"
@@ -122,7 +169,7 @@ def write_table(out: Path, rows: Sequence[dict], commands: Sequence[str] = (), h
     """``suite.md``, ``suite.json`` and ``suite.csv`` in ``out``; the Markdown table is returned."""
     text = markdown(rows, commands, head)
     write_text_atomic(out / "suite.md", text)
-    write_json_atomic(out / "suite.json", {"rows": list(rows), "commands": list(commands)})
+    write_json_atomic(out / "suite.json", {"rows": list(rows), "comparisons": comparisons(rows), "commands": list(commands)})
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
