@@ -38,13 +38,17 @@ FULL_EQUIVALENCE_CASES := \
 	'tests/compiled/test_fast_equivalence.py::test_fast_engine_matches_long_runs_on_many_seeds[q4]' \
 	'tests/compiled/test_bar_equivalence.py::test_fast_engine_matches_the_paper_task_on_several_seeds[rvq]'
 
+# The default run spreads its test files over one process per core (pytest-xdist): a file's tests stay in
+# one process, so a fixture that trains runs (the quick suite, the quick reproduce) is built once.
+PARALLEL := -n auto --dist loadfile
+
 test: $(STAMP_DEV)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PARALLEL)
 	$(BIN)/python -m pytest -m full_equivalence -rA $(FULL_EQUIVALENCE_CASES)
 
 # Every tier but baselines: the full_equivalence cases and the slow statistical checks too (pyproject.toml).
 test-all: $(STAMP_DEV)
-	$(BIN)/python -m pytest -m 'not baselines'
+	$(BIN)/python -m pytest $(PARALLEL) -m 'not baselines'
 
 # The engine-equivalence tests on the oldest numba that pyproject.toml allows, in a venv of its own
 # (numpy as pip picks it for that numba). Its kernels compile ahead, as for make test; each numba
