@@ -32,10 +32,12 @@ were measured). Tile coding (``features = tiles``, its grid and tilings derived 
 into 2^16 rows, and Watkins's Q(lambda) at 0.9. ``grid = [9]`` is the FCMAC's, where a user sets
 ``features = fcmac``."""
 
-GYM_RVQ = {"mean_offset_rate": 0.5}
+GYM_RVQ = {"mean_offset_rate": 0.5, "record_step": 0.5}
 """The gym RVQ agent's own defaults beside ``GYM_AGENT``, chosen across the suite on its tuning seeds
 (docs/gym.md): half its exploring steps act at the unit's recorded action, so Q learns what a command does
-at the action the greedy policy takes, and the record is re-measured there."""
+at the action the greedy policy takes, and the record is re-measured there; a better trial moves the record
+half way to it, so the record averages the trials that beat it rather than keeping the luckiest of a noisy
+one-step advantage (the navigation agent's record moves 0.2 of the way, for the same reason)."""
 
 
 MAX_WARMUP_EPISODES = 1000
