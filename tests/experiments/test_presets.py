@@ -28,7 +28,7 @@ def test_config_show_presets_lists_every_key_with_each_presets_value():
     assert header == ["key", *PRESETS]
     rows = {line.split()[0]: line.split() for line in shown[2:] if line and line.split()[0] in RVQConfig.__dataclass_fields__}
     assert set(rows) == set(RVQConfig.__dataclass_fields__)
-    assert rows["record_step"][1:] == ["*", "1.0", "0.2", "1.0", "1.0", "1.0"]  # navigation's own, marked as differing
+    assert rows["record_step"][1:] == ["*", "1.0", "0.2", "1.0", "1.0", "0.5"]  # navigation's and gym's own, marked as differing
     assert rows["q_step"][-1] == '"normalised"' and rows["gamma"][-1] == "(derived)"
     assert rows["alpha"][1:] == ["0.5"] * 5  # no mark where they agree
 
