@@ -157,13 +157,19 @@ def test_schemes_other_than_the_papers_run_the_python_loop():
     assert loop_engines(config(3), "fast") == ("reference", "fast")
 
 
-def test_bad_schemes_and_flags_are_one_line_errors(capsys):
+def test_bad_schemes_and_flags_are_one_line_errors(capsys, tmp_path):
     with pytest.raises(ConfigError, match="scheme must be"):
         config(3, scheme="everyone")
     assert main(["train", "navigation", "--robots", "3", "--no-progress"]) == 2
     assert "belong to the bar task" in capsys.readouterr().err
     assert main(["train", "bar", "--robots", "1", "--no-progress", "--seeds", "1"]) == 2
     assert "n_robots must be" in capsys.readouterr().err
+    # a master pretrained alone has no follower to observe: refused before anything trains, in one line
+    assert main(["scaling", "--robots", "3", "--schemes", "neighbours", "--pretrain-master", "5", "--seeds", "1",
+                 "--trials", "2", "--no-progress", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "under scheme = 'neighbours' the master also observes its follower's offset" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("scheme", ["master-slave", "neighbours"])

@@ -156,6 +156,10 @@ class BarConfig:
             raise ConfigError("eval_held_out needs env.gate_y_held_out, the band of gate centres to hold out")
         if self.scheme not in ("master-slave", "team-reward", "neighbours"):
             raise ConfigError(f"scheme must be 'master-slave', 'team-reward' or 'neighbours', got {self.scheme!r}")
+        if self.scheme == "neighbours" and self.pretrain_master:
+            raise ConfigError("pretrain_master trains the master alone, and under scheme = 'neighbours' the master also "
+                              "observes its follower's offset, which a master alone does not have: give pretrain_master "
+                              "= 0 or another scheme")
         if self.env.draws_gate and self.pretrain_master:
             raise ConfigError("pretrain_master trains the master on the layout's gate, blind to a drawn one: "
                               "give pretrain_master = 0 with env.gate_y or env.gate_width")
