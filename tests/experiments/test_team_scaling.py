@@ -58,7 +58,8 @@ def test_the_command_trains_each_cell_and_resumes(tmp_path, capsys):
     assert [(r["n_robots"], r["agent"], r["scheme"]) for r in rows] == [(2, "q", "master-slave"), (3, "q", "master-slave")]
     assert (tmp_path / "s" / "n3-master-slave-q" / "agents" / "seed_000_robot_2.npz").is_file()
     table = (tmp_path / "s" / "scaling.md").read_text()
-    assert table.count("\n") == 4 and "| 3 | master-slave | q | 1 | 0.00 (no interval under 5 seeds) |" in table
+    assert table.count("\n") == 4
+    assert "| 3 | master-slave, far side for the chain | q | 1 | 0.00 (no interval under 5 seeds) |" in table
     stamp = (tmp_path / "s" / "n3-master-slave-q" / "summary.json").stat().st_mtime_ns
     assert main(args) == 0  # complete cells are read back, not retrained
     assert json.loads(capsys.readouterr().out) == rows
@@ -85,3 +86,13 @@ def test_the_follower_reward_and_the_frozen_master_reach_the_chains_only():
     assert team_scaling.table_rows([row])[0][1] == "master-slave, master first (1), then frozen, close followers"
     with pytest.raises(ConfigError, match="follower_reward must be"):
         ScalingConfig(robots=(3,), follower_reward="ahead")
+
+
+def test_the_commands_defaults_are_the_configs():
+    from rvq.cli.main import build_parser
+
+    args = build_parser().parse_args(["scaling"])
+    defaults = ScalingConfig()
+    for name in ("robots", "agents", "schemes", "seeds", "trials", "pretrain_master", "eval_every", "max_cycles",
+                 "follower_reward", "freeze_master", "far_side", "base_seed"):
+        assert getattr(args, name) == getattr(defaults, name), name

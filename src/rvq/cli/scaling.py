@@ -30,14 +30,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=int, default=600, help="training trials per seed, every N alike (default 600)")
     p.add_argument("--pretrain-master", type=int, default=0, help="trials of the master alone first (default 0)")
     p.add_argument("--eval-every", type=int, default=100, help="trials between checkpoints (default 100)")
-    p.add_argument("--max-cycles", type=int, default=1000, help="a trial's step limit (default 1000)")
+    p.add_argument("--max-cycles", type=int, default=400, help="a trial's step limit (default 400)")
     p.add_argument("--follower-reward", choices=("link", "aligned", "aligned-to-wall", "close"), default="link",
                    help="what a chain's followers are paid for (env.follower_reward; 'rvq config show bar' says each); "
                         "two robots keep the paper's link reward (default link)")
     p.add_argument("--freeze-master", action="store_true", help="the master stops learning after --pretrain-master")
-    p.add_argument("--far-side", choices=("layout", "chain"), default="layout",
-                   help="chain: a chain's far side lengthened so that it fits there straight (env.far_side; "
-                        "two robots keep the paper's field) (default layout)")
+    p.add_argument("--far-side", choices=("layout", "chain"), default="chain",
+                   help="chain: a chain's far side lengthened so that it fits there straight (env.far_side); layout: "
+                        "the paper's field for every N; two robots keep the paper's field (default chain)")
     p.add_argument("--base-seed", type=int, default=0, help="the seed every cell's runs descend from (default 0)")
     p.add_argument("--out", type=folder_arg, default=Path("results") / "scaling",
                    help="output folder: one rvq train bar folder a cell, scaling.md and scaling.json "

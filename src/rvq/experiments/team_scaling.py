@@ -49,14 +49,17 @@ class ScalingConfig:
     """Epsilon-policy trials at each checkpoint."""
     base_seed: int = 0
     """The seed every cell's runs descend from."""
-    max_cycles: int = 1000
-    """Truncation of a trial (env.max_cycles)."""
+    max_cycles: int = 400
+    """Truncation of a trial (env.max_cycles): a passing team of up to six takes under 90 steps (six robots' minimum
+    is 73), and a failing one runs to the limit in every trial, so a longer one costs time and teaches nothing."""
     follower_reward: Literal["link", "aligned", "aligned-to-wall", "close"] = "link"
     """What a chain's followers are paid for (env.follower_reward), for every N >= 3; two robots keep the paper's."""
     freeze_master: bool = False
     """Whether the master stops learning after its pretraining (rvq.experiments.bar.BarConfig.freeze_master)."""
-    far_side: Literal["layout", "chain"] = "layout"
-    """``chain``: a chain's far side lengthened so that it fits there straight (env.far_side); two robots keep the paper's."""
+    far_side: Literal["layout", "chain"] = "chain"
+    """``chain``: a chain's far side lengthened so that it fits there straight (env.far_side), the default, since on
+    the paper's field no straight chain of three fits past the wall with its master in the goal; ``layout``: the
+    paper's field for every N. Two robots keep the paper's field either way."""
 
     def __post_init__(self) -> None:
         for name in ("robots", "agents", "schemes"):
