@@ -48,10 +48,10 @@ class ReproduceConfig:
     """Below the bar's 20: a chain steps the Python loop, far slower than the compiled trial of two
     (docs/reproduction.md, teams of N robots, gives this budget's table on 20 seeds)."""
     scaling_trials: int = 600
-    """The bar's and ``rvq scaling``'s own budget: on the far side three-robot rvq teams (a pretrained, frozen
-    master) passed 0.70 of the time at 200 trials and 0.90 at 600 (docs/reproduction.md, teams of N robots)."""
+    """The bar's and ``rvq scaling``'s own budget: on ``rvq scaling``'s defaults three-robot rvq teams passed 0.60 of
+    the time at 200 trials and 0.90 at 600 (docs/reproduction.md, teams of N robots)."""
     scaling_max_cycles: int = 400
-    """A passing team takes under 60 steps; a failing one runs to this limit in every trial."""
+    """A passing team of up to six takes under 90 steps; a failing one runs to this limit in every trial."""
     base_seed: int = 0
     baseline_seeds: int = 3
     baseline_steps: int = 10_000

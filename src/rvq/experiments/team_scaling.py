@@ -58,8 +58,9 @@ class ScalingConfig:
     """Whether the master stops learning after its pretraining (rvq.experiments.bar.BarConfig.freeze_master)."""
     far_side: Literal["layout", "chain"] = "chain"
     """``chain``: a chain's far side lengthened so that it fits there straight (env.far_side), the default, since on
-    the paper's field no straight chain of three fits past the wall with its master in the goal; ``layout``: the
-    paper's field for every N. Two robots keep the paper's field either way."""
+    the paper's field a straight chain of three fits past the wall with its master in the goal only closed up to its
+    shortest links, and one of four not at all; ``layout``: the paper's field for every N. Two robots keep the
+    paper's field either way."""
 
     def __post_init__(self) -> None:
         for name in ("robots", "agents", "schemes"):

@@ -139,7 +139,8 @@ def _table(rows: Sequence[dict]) -> list[str]:
     return lines
 
 
-def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "") -> str:
+def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "",
+             found: Sequence[dict] | None = None) -> str:
     """The table as Markdown, held-out tasks apart; ``commands``: the ones that trained each row on its own."""
     lines = [head] if head else []
     lines += _table([r for r in rows if not r["held_out"]])
@@ -152,7 +153,7 @@ def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "")
                   "of those episodes that succeed, where the task defines success (`-`: it does not). Random "
                   "policy: uniform random actions on the same evaluation episodes, mean over seeds. Normalised: "
                   "each seed's return with the random policy at 0 and SAC's IQM at 1, where SAC ran."]
-    found = comparisons(rows)
+    found = comparisons(rows) if found is None else found
     if found:
         lines += ["", "rvq against the agents beside it, task by task:", "", *_comparison_table(found), "",
                   "P(rvq higher) is the chance that a seed of rvq ends with a higher final greedy return than a seed of "
@@ -167,9 +168,10 @@ def markdown(rows: Sequence[dict], commands: Sequence[str] = (), head: str = "")
 
 def write_table(out: Path, rows: Sequence[dict], commands: Sequence[str] = (), head: str = "") -> str:
     """``suite.md``, ``suite.json`` and ``suite.csv`` in ``out``; the Markdown table is returned."""
-    text = markdown(rows, commands, head)
+    found = comparisons(rows)
+    text = markdown(rows, commands, head, found)
     write_text_atomic(out / "suite.md", text)
-    write_json_atomic(out / "suite.json", {"rows": list(rows), "comparisons": comparisons(rows), "commands": list(commands)})
+    write_json_atomic(out / "suite.json", {"rows": list(rows), "comparisons": found, "commands": list(commands)})
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
