@@ -126,6 +126,10 @@ class BarConfig:
     """Credit remedy: no master update on a step whose move the bar undid (not the master's own bump),
     so the master does not learn that its good moves fail because the slave lagged. rvq's default;
     False is the paper's simultaneous learning as written (docs/reproduction.md measures both)."""
+    leaders_skip_team_undo: bool = False
+    """The same remedy for a chain's middle robots, each the leader of the next: no update of robot ``k``
+    (``1 <= k <= N - 2``) on a step whose move was undone for the link behind it, its follower having stood
+    (rvq.envs.bar_chain.undone_by_follower). Two robots have no such robot: the pair is unchanged."""
     eval_held_out: bool = False
     """Evaluate at the checkpoints on gates never seen in training: the evaluation environment draws
     its gate centres from ``env.gate_y_held_out`` alone (``env.gate_draw = held_out``), training from the rest."""

@@ -9,7 +9,7 @@ robots (rvq.envs.bar_chain) is N - 1 such pairs in a row: robot ``k`` is the sla
 
 ``cfg`` is duck-typed (rvq.experiments.bar.BarConfig is one); these read its ``agent``,
 ``base_seed``, ``trials``, ``checkpoints``, ``pretrain_master``, ``freeze_master``,
-``master_shares_violations``, ``master_skips_team_undo``, ``eval_epsilon``,
+``master_shares_violations``, ``master_skips_team_undo``, ``leaders_skip_team_undo`` (if it has one), ``eval_epsilon``,
 ``eval_epsilon_episodes``, ``eval_held_out``, ``scheme`` (if it has one), ``master`` and ``slave`` (each with ``for_kind(agent)``, the
 robot's agent config), and ``env``: a rvq.envs.bar_carry.BarCarryConfig with ``make(**overrides)``
 (the team's environment) and ``master_alone()`` (the master's pretraining environment).
@@ -125,6 +125,7 @@ class TrialStats(NamedTuple):
 def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = False,
               violation_reward: float = 0.0, rng: np.random.Generator | None = None, epsilon: float = 0.05,
               trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False,
+              leaders_skip_team_undo: bool = False,
               until: Callable[[Any], bool] | None = None, team_reward: bool = False,
               neighbours: float | None = None) -> TrialStats:
     """One trial of the team (master, slave, ... in chain order); ``learn`` explores and updates every
@@ -134,6 +135,8 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
 
     ``master_fixed`` (learning mode only): the master acts greedily and does not learn.
     ``skip_team_undo``: the master does not learn from a step that the bar undid.
+    ``leaders_skip_team_undo``: nor does a chain's robot that leads another (all but the master and the last)
+    from a step undone for the link behind it (``info["undone_by_bar"]``).
     ``until``: sees every robot's observation, one after the other, after the reset and every step,
     and ends the trial (as a truncation) where it answers True (rvq.runs.episodes.CycleWatch).
     ``team_reward``: every robot learns from the master's reward with the team's faults charged
@@ -178,7 +181,8 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
             master.update(obs[MASTER], actions[MASTER], m_reward, next_obs[MASTER], terms[MASTER], truncs[MASTER])
         for k, (name, agent) in enumerate(zip(names[1:], followers)):
             reward = m_reward if team_reward else rewards[name]
-            if mode == "learn":
+            skip = leaders_skip_team_undo and k + 2 < len(names) and infos[name]["undone_by_bar"]
+            if mode == "learn" and not skip:
                 agent.update(obs[name], actions[name], reward, next_obs[name], terms[name], truncs[name])
             f_ret[k] += reward
         m_ret += m_reward
@@ -286,6 +290,7 @@ def train_robots(cfg: Any, seed: int, team: Sequence | None = None, env_override
         return run_trial(env, *team, mode="learn", max_cycles=cfg.env.max_cycles,
                          shares_violations=cfg.master_shares_violations, violation_reward=cfg.env.violation_reward,
                          master_fixed=cfg.freeze_master, skip_team_undo=cfg.master_skips_team_undo,
+                         leaders_skip_team_undo=getattr(cfg, "leaders_skip_team_undo", False),
                          team_reward=scheme == "team-reward", neighbours=neighbours)
 
     run = trial_loop(seed, cfg.trials, cfg.checkpoints, learn,
