@@ -57,10 +57,14 @@ def robot_configs(cfg: Any, env) -> list[tuple[str, Any, Any]]:
 
     With ``cfg.scheme == "neighbours"`` a robot that has a follower observes its offset too
     (:func:`neighbour_spaces`), and a grid given for the plain observation is widened to it,
-    the offset as finely as a slave's leader's.
+    the offset as finely as a slave's leader's; with ``observe_stuck`` every robot's stall bit
+    (:func:`with_stuck`) comes last, in 2 cells.
     """
     spaces = neighbour_spaces(env) if scheme_of(cfg) == "neighbours" else [
         env.observation_space(name) for name in env.possible_agents]
+    stuck = observes_stuck(cfg)
+    if stuck:
+        spaces = [gymnasium.spaces.Box(-1.0, 1.0, (space.shape[0] + 1,), np.float32) for space in spaces]
     slave_grid = tuple(cfg.slave.for_kind(cfg.agent).grid)
     offset_grid = slave_grid[2:4] if len(slave_grid) >= 4 else slave_grid[:1] * 2
     out = []
@@ -68,8 +72,9 @@ def robot_configs(cfg: Any, env) -> list[tuple[str, Any, Any]]:
         role, agents = ("master", cfg.master) if k == 0 else ("slave", cfg.slave)
         config = agents.for_kind(cfg.agent)
         dims, plain = space.shape[0], env.observation_space(name).shape[0]
-        if dims > plain and len(config.grid) == plain > 1:
-            config = dataclasses.replace(config, grid=tuple(config.grid) + offset_grid)
+        if len(config.grid) == plain > 1:  # a grid for the plain observation, widened to what is appended
+            extra = offset_grid if dims - stuck > plain else ()
+            config = dataclasses.replace(config, grid=tuple(config.grid) + extra + ((2,) if stuck else ()))
         if len(config.grid) not in (1, dims):  # the slave's state depends on env.slave_observation: say so
             raise ConfigError(
                 f"{role}.{cfg.agent}.grid has {len(config.grid)} entries but {name} observes {dims} numbers "
@@ -112,6 +117,20 @@ def with_neighbours(obs: dict, infos: dict, names: Sequence[str], scale: float) 
     return out
 
 
+def with_stuck(obs: dict, infos: dict, names: Sequence[str], before: dict | None) -> dict:
+    """``obs`` with one number appended for each robot: 1 if its last move left it where it stood (its own bump,
+    or undone for a link), else -1 (and -1 after a reset, ``before`` None).
+
+    A stall is then a state of its own: Q learns there what repeating the refused command earns, so the greedy
+    policy can learn to leave a deadlock that the plain observation cannot tell from the moving state beside it.
+    """
+    out = {}
+    for name in names:
+        stood = before is not None and infos[name]["position"] == before[name]["position"]
+        out[name] = np.append(obs[name], np.float32(1.0 if stood else -1.0))
+    return out
+
+
 class TrialStats(NamedTuple):
     """A learning trial's outcome (a tuple, as the compiled trial returns it)."""
 
@@ -127,7 +146,7 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
               trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False,
               leaders_skip_team_undo: bool = False,
               until: Callable[[Any], bool] | None = None, team_reward: bool = False,
-              neighbours: float | None = None) -> TrialStats:
+              neighbours: float | None = None, stuck: bool = False) -> TrialStats:
     """One trial of the team (master, slave, ... in chain order); ``learn`` explores and updates every
     robot, ``greedy``/``epsilon`` evaluate.
 
@@ -143,6 +162,7 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
     (as ``shares_violations`` charges them), not from its own link's.
     ``neighbours``: each robot's observation gains its follower's offset over this length
     (:func:`with_neighbours`); None, the default, leaves the observations as the env gives them.
+    ``stuck``: each robot's observation gains whether its last move left it where it stood (:func:`with_stuck`).
     """
     names = agent_names(len(team))
     master, followers = team[0], team[1:]
@@ -151,6 +171,8 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
         agent.reset()
     if neighbours is not None:
         obs = with_neighbours(obs, infos, names, neighbours)
+    if stuck:
+        obs = with_stuck(obs, infos, names, None)
     if trace is not None:
         trace.append(tuple(infos[name]["position"] for name in names))
     if until is not None:
@@ -170,9 +192,12 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
                 actions[name] = rng.uniform(space.low, space.high).astype(np.float32)
             else:
                 actions[name] = agent.greedy(obs[name])
+        before = infos
         next_obs, rewards, terms, truncs, infos = env.step(actions)
         if neighbours is not None:
             next_obs = with_neighbours(next_obs, infos, names, neighbours)
+        if stuck:
+            next_obs = with_stuck(next_obs, infos, names, before)
         m_reward = rewards[MASTER]
         follower_fault = any(infos[name]["violation"] is not None for name in names[1:])
         if (shares_violations or team_reward) and follower_fault and infos[MASTER]["violation"] is None:
@@ -206,25 +231,30 @@ def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.G
 
 def evaluate_robots(cfg: Any, env, team: Sequence, min_steps: int, rng: np.random.Generator) -> dict:
     played = {}
-    neighbours = neighbour_scale(cfg, env)
+    neighbours, stuck = neighbour_scale(cfg, env), observes_stuck(cfg)
     # the aided trial first, as it always was, so the evaluation environment's draws are unchanged
     for label, flag in (("greedy_aided", True), ("greedy", False)):
         saved = [agent.config for agent in team]
         for agent in team:
             agent.config = dataclasses.replace(agent.config, greedy_unstick=flag)
-        g = run_trial(env, *team, mode="greedy", max_cycles=cfg.env.max_cycles, neighbours=neighbours)
+        g = run_trial(env, *team, mode="greedy", max_cycles=cfg.env.max_cycles, neighbours=neighbours, stuck=stuck)
         for agent, config in zip(team, saved):
             agent.config = config
         played[label] = (g.steps, g.success)
     greedy = {"greedy": played["greedy"], "greedy_aided": played["greedy_aided"]}  # the policy as learned first
     eps = [run_trial(env, *team, mode="epsilon", max_cycles=cfg.env.max_cycles, rng=rng, epsilon=cfg.eval_epsilon,
-                     neighbours=neighbours) for _ in range(cfg.eval_epsilon_episodes)]
+                     neighbours=neighbours, stuck=stuck) for _ in range(cfg.eval_epsilon_episodes)]
     return team_metrics(greedy, [(e.steps, e.success) for e in eps], min_steps)
 
 
 def neighbour_scale(cfg: Any, env) -> float | None:
     """run_trial's ``neighbours``: the longest link where robots see their followers, else None."""
     return float(env.bar_max) if scheme_of(cfg) == "neighbours" else None
+
+
+def observes_stuck(cfg: Any) -> bool:
+    """run_trial's ``stuck``: whether the robots observe their own stalls (rvq.experiments.bar.BarConfig.observe_stuck)."""
+    return bool(getattr(cfg, "observe_stuck", False))
 
 
 def team_metrics(greedy: dict[str, tuple[int, bool]], eps: Sequence[tuple[int, bool]], min_steps: int) -> dict:
@@ -291,7 +321,7 @@ def train_robots(cfg: Any, seed: int, team: Sequence | None = None, env_override
                          shares_violations=cfg.master_shares_violations, violation_reward=cfg.env.violation_reward,
                          master_fixed=cfg.freeze_master, skip_team_undo=cfg.master_skips_team_undo,
                          leaders_skip_team_undo=getattr(cfg, "leaders_skip_team_undo", False),
-                         team_reward=scheme == "team-reward", neighbours=neighbours)
+                         team_reward=scheme == "team-reward", neighbours=neighbours, stuck=observes_stuck(cfg))
 
     run = trial_loop(seed, cfg.trials, cfg.checkpoints, learn,
                      lambda: evaluate_robots(cfg, eval_env, team, min_steps, eval_rng))
