@@ -214,8 +214,6 @@ def test_the_chain_gives_way_at_its_tail_then_at_its_leader():
     assert env.positions[:2] == ((300.0, 400.0), (160.0, 160.0))  # robot_1 undone, still too long: the master too
     assert env.positions[2] == pytest.approx((120.0, 424.0))
     assert [infos[a]["violation"] for a in env.possible_agents] == ["bar_too_long", "bar_too_long", None]
-    # the master was undone for link 1, robot_1 for its own link: only the master's undo is its follower's
-    assert [infos[a]["undone_by_bar"] for a in env.possible_agents] == [True, False, False]
     mid = 0.5 * (200.0 + 282.8427)
     assert rewards["robot_0"] == pytest.approx(-0.11) and rewards["robot_1"] == 0.0
     assert rewards["robot_2"] == pytest.approx(1.0 - abs(math.hypot(40.0, 24.0 + 240.0) - mid) / (282.8427 - mid))
@@ -235,7 +233,6 @@ def test_a_robot_that_cannot_give_way_has_its_leader_give_way():
     _, rewards, _, _, infos = env.step(_acts(0.0, 0.9, 1.0))
     assert env.positions[1:] == ((200.0, 160.0), (0.0, 140.0)) and env.positions[0] == pytest.approx((260.0, 400.0))
     assert [infos[a]["violation"] for a in env.possible_agents] == [None, "bar_too_short", "out_of_field+bar_too_short"]
-    assert [infos[a]["undone_by_bar"] for a in env.possible_agents] == [False, True, False]
     assert rewards["robot_1"] == rewards["robot_2"] == 0.0
 
 

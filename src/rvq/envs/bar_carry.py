@@ -19,8 +19,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from rvq.config import from_mapping
-from rvq.envs.bar_chain import (FOLLOW_CODES, agent_names, chain_start, chain_starts, chain_step, check_chain_start,
-                                describe_robot, undone_by_follower)
+from rvq.envs.bar_chain import FOLLOW_CODES, agent_names, chain_start, chain_starts, chain_step, check_chain_start, describe_robot
 from rvq.envs.bar_config import BarCarryConfig
 from rvq.envs.bar_drawing import draw_team
 from rvq.envs.bar_gates import GateDraw, draw_gate, gate_observations, gate_wall, observe_gate, split_wall
@@ -60,8 +59,7 @@ class BarCarryEnv(ParallelEnv):
     ``infos[agent]["violation"]`` names it (``"out_of_field"``, ``"obstacle"``,
     ``"bar_obstacle"``, ``"bar_too_short"``, ``"bar_too_long"``, joined by ``+``) or is None, and
     ``infos[agent]["undone_by_bar"]`` says whether the bar alone undid that robot's move
-    (:func:`rvq.envs.bar_rules.undone_by_bar`; in a chain, the link behind the robot:
-    :func:`rvq.envs.bar_chain.undone_by_follower`).
+    (:func:`rvq.envs.bar_rules.undone_by_bar`).
 
     ## More robots
 
@@ -376,7 +374,7 @@ class BarCarryEnv(ParallelEnv):
                                                self._fractions, self._headings, self._flags, self._faults, self._rewards)
             terminated, truncated = bool(terminated), bool(truncated)
             violations = [describe_robot(f) for f in self._flags.tolist()]
-            undone = [undone_by_follower(f) for f in self._flags.tolist()]
+            undone = [undone_by_bar(f, *MASTER_UNDONE_BITS) for f in self._flags.tolist()]  # a chain robot's bits
             reward_values = self._rewards.tolist()
         self.num_steps += 1
         if self.render_mode is not None:

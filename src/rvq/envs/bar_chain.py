@@ -30,9 +30,8 @@ ROBOT_OUT = MASTER_OUT  # its move would leave the field: it stays
 ROBOT_BUMP = MASTER_BUMP  # its move would touch an obstacle: it stays
 ROBOT_UNDONE = MASTER_UNDONE  # a link fault undid its move
 LINK_FAULTS = BAR_OBSTACLE | BAR_TOO_SHORT | BAR_TOO_LONG
-ROBOT_UNDONE_BY_FOLLOWER = 512
-"""With ROBOT_UNDONE: undone for the link behind it, its follower having stood (the bar's ``undone_by_bar`` for a chain)."""
-FLAG_VALUES = 1024
+_BY_NEXT = 512  # while stepping: undone for the link behind it (its follower could not give way)
+FLAG_VALUES = 512
 """Every robot's flags are below this (the describe table of rvq.vector.bar has one entry each)."""
 
 # A follower's reward rule (BarCarryConfig.follower_reward), as the int the compiled rules read.
@@ -94,15 +93,15 @@ def chain_transition(world: BarWorld, pos, prev, headings, flags, faults) -> Non
             flags[k] |= ROBOT_UNDONE
         elif pos[k - 1, 0] != prev[k - 1, 0] or pos[k - 1, 1] != prev[k - 1, 1]:
             pos[k - 1, 0], pos[k - 1, 1] = prev[k - 1, 0], prev[k - 1, 1]
-            flags[k - 1] |= ROBOT_UNDONE | ROBOT_UNDONE_BY_FOLLOWER
+            flags[k - 1] |= ROBOT_UNDONE | _BY_NEXT
             k = max(k - 1, 1)
         else:  # both ends stand: the link was already so (a start no check refused); nothing to undo
             k += 1
     for k in range(n):
         if k > 0:
             flags[k] |= faults[k]  # a follower answers for its own link, as the paper's slave for the bar
-        if flags[k] & ROBOT_UNDONE_BY_FOLLOWER:
-            flags[k] |= faults[k + 1]
+        if flags[k] & _BY_NEXT:
+            flags[k] = (flags[k] ^ _BY_NEXT) | faults[k + 1]
 
 
 @rule
@@ -247,13 +246,6 @@ def step_chains(world, generators, slave_reward_weight, starts, fractions, posit
 
 
 # --- what the environment adds around the rules ---------------------------------------
-
-
-def undone_by_follower(flags: int) -> bool:
-    """A chain robot's ``info["undone_by_bar"]``: its move was undone for the link behind it, its follower having
-    stood. For the master that is every undo, as for the pair's (rvq.envs.bar_rules.undone_by_bar); for a follower
-    it leaves out an undo for its own link, whose fault follows its own move."""
-    return bool(flags & ROBOT_UNDONE_BY_FOLLOWER)
 
 
 def describe_robot(flags: int) -> str | None:

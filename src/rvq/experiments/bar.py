@@ -35,7 +35,7 @@ from rvq.envs.navigation import NavigationEnv
 from rvq.errors import CheckpointError, ConfigError
 from rvq.report.animation import FilmingTrace
 from rvq.report.summary import summarise
-from rvq.runs.bar import neighbour_scale, observes_stuck, robot_configs, robot_file, robot_role, run_trial
+from rvq.runs.bar import neighbour_scale, robot_configs, robot_file, robot_role, run_trial
 from rvq.runs.engines import engine_label, train_bar_seeds
 from rvq.runs.episodes import checkpoint_schedule
 from rvq.runs.folders import output_folder
@@ -126,14 +126,6 @@ class BarConfig:
     """Credit remedy: no master update on a step whose move the bar undid (not the master's own bump),
     so the master does not learn that its good moves fail because the slave lagged. rvq's default;
     False is the paper's simultaneous learning as written (docs/reproduction.md measures both)."""
-    leaders_skip_team_undo: bool = False
-    """The same remedy for a chain's middle robots, each the leader of the next: no update of robot ``k``
-    (``1 <= k <= N - 2``) on a step whose move was undone for the link behind it, its follower having stood
-    (rvq.envs.bar_chain.undone_by_follower). Two robots have no such robot: the pair is unchanged."""
-    observe_stuck: bool = False
-    """Each robot also observes whether its last move left it where it stood (its own bump, or undone for a
-    link; rvq.runs.bar.with_stuck), one more input in 2 cells: a deadlock is then a state of its own, whose
-    refused command Q can learn to leave. The greedy policy is still the policy as learned, over that input."""
     eval_held_out: bool = False
     """Evaluate at the checkpoints on gates never seen in training: the evaluation environment draws
     its gate centres from ``env.gate_y_held_out`` alone (``env.gate_draw = held_out``), training from the rest."""
@@ -168,9 +160,6 @@ class BarConfig:
             raise ConfigError("pretrain_master trains the master alone, and under scheme = 'neighbours' the master also "
                               "observes its follower's offset, which a master alone does not have: give pretrain_master "
                               "= 0 or another scheme")
-        if self.observe_stuck and self.pretrain_master:
-            raise ConfigError("pretrain_master trains the master alone, and observe_stuck gives every robot an input "
-                              "the master's pretraining does not have: give pretrain_master = 0 or observe_stuck = false")
         if self.env.draws_gate and self.pretrain_master:
             raise ConfigError("pretrain_master trains the master on the layout's gate, blind to a drawn one: "
                               "give pretrain_master = 0 with env.gate_y or env.gate_width")
@@ -233,7 +222,7 @@ def greedy_team_trace(folder: Path, seed: int = 0, bar_scale: float | None = Non
     env.reset(seed=0)
     trace: list = FilmingTrace(env) if film else []
     stats = run_trial(env, *team, mode="greedy", max_cycles=cfg.env.max_cycles, trace=trace, until=until,
-                      neighbours=neighbour_scale(cfg, env), stuck=observes_stuck(cfg))
+                      neighbours=neighbour_scale(cfg, env))
     return trace, stats, env
 
 

@@ -9,7 +9,7 @@ robots (rvq.envs.bar_chain) is N - 1 such pairs in a row: robot ``k`` is the sla
 
 ``cfg`` is duck-typed (rvq.experiments.bar.BarConfig is one); these read its ``agent``,
 ``base_seed``, ``trials``, ``checkpoints``, ``pretrain_master``, ``freeze_master``,
-``master_shares_violations``, ``master_skips_team_undo``, ``leaders_skip_team_undo`` (if it has one), ``eval_epsilon``,
+``master_shares_violations``, ``master_skips_team_undo``, ``eval_epsilon``,
 ``eval_epsilon_episodes``, ``eval_held_out``, ``scheme`` (if it has one), ``master`` and ``slave`` (each with ``for_kind(agent)``, the
 robot's agent config), and ``env``: a rvq.envs.bar_carry.BarCarryConfig with ``make(**overrides)``
 (the team's environment) and ``master_alone()`` (the master's pretraining environment).
@@ -57,14 +57,10 @@ def robot_configs(cfg: Any, env) -> list[tuple[str, Any, Any]]:
 
     With ``cfg.scheme == "neighbours"`` a robot that has a follower observes its offset too
     (:func:`neighbour_spaces`), and a grid given for the plain observation is widened to it,
-    the offset as finely as a slave's leader's; with ``observe_stuck`` every robot's stall bit
-    (:func:`with_stuck`) comes last, in 2 cells.
+    the offset as finely as a slave's leader's.
     """
     spaces = neighbour_spaces(env) if scheme_of(cfg) == "neighbours" else [
         env.observation_space(name) for name in env.possible_agents]
-    stuck = observes_stuck(cfg)
-    if stuck:
-        spaces = [gymnasium.spaces.Box(-1.0, 1.0, (space.shape[0] + 1,), np.float32) for space in spaces]
     slave_grid = tuple(cfg.slave.for_kind(cfg.agent).grid)
     offset_grid = slave_grid[2:4] if len(slave_grid) >= 4 else slave_grid[:1] * 2
     out = []
@@ -72,9 +68,8 @@ def robot_configs(cfg: Any, env) -> list[tuple[str, Any, Any]]:
         role, agents = ("master", cfg.master) if k == 0 else ("slave", cfg.slave)
         config = agents.for_kind(cfg.agent)
         dims, plain = space.shape[0], env.observation_space(name).shape[0]
-        if len(config.grid) == plain > 1:  # a grid for the plain observation, widened to what is appended
-            extra = offset_grid if dims - stuck > plain else ()
-            config = dataclasses.replace(config, grid=tuple(config.grid) + extra + ((2,) if stuck else ()))
+        if dims > plain and len(config.grid) == plain > 1:
+            config = dataclasses.replace(config, grid=tuple(config.grid) + offset_grid)
         if len(config.grid) not in (1, dims):  # the slave's state depends on env.slave_observation: say so
             raise ConfigError(
                 f"{role}.{cfg.agent}.grid has {len(config.grid)} entries but {name} observes {dims} numbers "
@@ -117,20 +112,6 @@ def with_neighbours(obs: dict, infos: dict, names: Sequence[str], scale: float) 
     return out
 
 
-def with_stuck(obs: dict, infos: dict, names: Sequence[str], before: dict | None) -> dict:
-    """``obs`` with one number appended for each robot: 1 if its last move left it where it stood (its own bump,
-    or undone for a link), else -1 (and -1 after a reset, ``before`` None).
-
-    A stall is then a state of its own: Q learns there what repeating the refused command earns, so the greedy
-    policy can learn to leave a deadlock that the plain observation cannot tell from the moving state beside it.
-    """
-    out = {}
-    for name in names:
-        stood = before is not None and infos[name]["position"] == before[name]["position"]
-        out[name] = np.append(obs[name], np.float32(1.0 if stood else -1.0))
-    return out
-
-
 class TrialStats(NamedTuple):
     """A learning trial's outcome (a tuple, as the compiled trial returns it)."""
 
@@ -144,9 +125,8 @@ class TrialStats(NamedTuple):
 def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = False,
               violation_reward: float = 0.0, rng: np.random.Generator | None = None, epsilon: float = 0.05,
               trace: list | None = None, master_fixed: bool = False, skip_team_undo: bool = False,
-              leaders_skip_team_undo: bool = False,
               until: Callable[[Any], bool] | None = None, team_reward: bool = False,
-              neighbours: float | None = None, stuck: bool = False) -> TrialStats:
+              neighbours: float | None = None) -> TrialStats:
     """One trial of the team (master, slave, ... in chain order); ``learn`` explores and updates every
     robot, ``greedy``/``epsilon`` evaluate.
 
@@ -154,15 +134,12 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
 
     ``master_fixed`` (learning mode only): the master acts greedily and does not learn.
     ``skip_team_undo``: the master does not learn from a step that the bar undid.
-    ``leaders_skip_team_undo``: nor does a chain's robot that leads another (all but the master and the last)
-    from a step undone for the link behind it (``info["undone_by_bar"]``).
     ``until``: sees every robot's observation, one after the other, after the reset and every step,
     and ends the trial (as a truncation) where it answers True (rvq.runs.episodes.CycleWatch).
     ``team_reward``: every robot learns from the master's reward with the team's faults charged
     (as ``shares_violations`` charges them), not from its own link's.
     ``neighbours``: each robot's observation gains its follower's offset over this length
     (:func:`with_neighbours`); None, the default, leaves the observations as the env gives them.
-    ``stuck``: each robot's observation gains whether its last move left it where it stood (:func:`with_stuck`).
     """
     names = agent_names(len(team))
     master, followers = team[0], team[1:]
@@ -171,8 +148,6 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
         agent.reset()
     if neighbours is not None:
         obs = with_neighbours(obs, infos, names, neighbours)
-    if stuck:
-        obs = with_stuck(obs, infos, names, None)
     if trace is not None:
         trace.append(tuple(infos[name]["position"] for name in names))
     if until is not None:
@@ -192,12 +167,9 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
                 actions[name] = rng.uniform(space.low, space.high).astype(np.float32)
             else:
                 actions[name] = agent.greedy(obs[name])
-        before = infos
         next_obs, rewards, terms, truncs, infos = env.step(actions)
         if neighbours is not None:
             next_obs = with_neighbours(next_obs, infos, names, neighbours)
-        if stuck:
-            next_obs = with_stuck(next_obs, infos, names, before)
         m_reward = rewards[MASTER]
         follower_fault = any(infos[name]["violation"] is not None for name in names[1:])
         if (shares_violations or team_reward) and follower_fault and infos[MASTER]["violation"] is None:
@@ -206,8 +178,7 @@ def run_trial(env, *team, mode: str, max_cycles: int, shares_violations: bool = 
             master.update(obs[MASTER], actions[MASTER], m_reward, next_obs[MASTER], terms[MASTER], truncs[MASTER])
         for k, (name, agent) in enumerate(zip(names[1:], followers)):
             reward = m_reward if team_reward else rewards[name]
-            skip = leaders_skip_team_undo and k + 2 < len(names) and infos[name]["undone_by_bar"]
-            if mode == "learn" and not skip:
+            if mode == "learn":
                 agent.update(obs[name], actions[name], reward, next_obs[name], terms[name], truncs[name])
             f_ret[k] += reward
         m_ret += m_reward
@@ -231,30 +202,25 @@ def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.G
 
 def evaluate_robots(cfg: Any, env, team: Sequence, min_steps: int, rng: np.random.Generator) -> dict:
     played = {}
-    neighbours, stuck = neighbour_scale(cfg, env), observes_stuck(cfg)
+    neighbours = neighbour_scale(cfg, env)
     # the aided trial first, as it always was, so the evaluation environment's draws are unchanged
     for label, flag in (("greedy_aided", True), ("greedy", False)):
         saved = [agent.config for agent in team]
         for agent in team:
             agent.config = dataclasses.replace(agent.config, greedy_unstick=flag)
-        g = run_trial(env, *team, mode="greedy", max_cycles=cfg.env.max_cycles, neighbours=neighbours, stuck=stuck)
+        g = run_trial(env, *team, mode="greedy", max_cycles=cfg.env.max_cycles, neighbours=neighbours)
         for agent, config in zip(team, saved):
             agent.config = config
         played[label] = (g.steps, g.success)
     greedy = {"greedy": played["greedy"], "greedy_aided": played["greedy_aided"]}  # the policy as learned first
     eps = [run_trial(env, *team, mode="epsilon", max_cycles=cfg.env.max_cycles, rng=rng, epsilon=cfg.eval_epsilon,
-                     neighbours=neighbours, stuck=stuck) for _ in range(cfg.eval_epsilon_episodes)]
+                     neighbours=neighbours) for _ in range(cfg.eval_epsilon_episodes)]
     return team_metrics(greedy, [(e.steps, e.success) for e in eps], min_steps)
 
 
 def neighbour_scale(cfg: Any, env) -> float | None:
     """run_trial's ``neighbours``: the longest link where robots see their followers, else None."""
     return float(env.bar_max) if scheme_of(cfg) == "neighbours" else None
-
-
-def observes_stuck(cfg: Any) -> bool:
-    """run_trial's ``stuck``: whether the robots observe their own stalls (rvq.experiments.bar.BarConfig.observe_stuck)."""
-    return bool(getattr(cfg, "observe_stuck", False))
 
 
 def team_metrics(greedy: dict[str, tuple[int, bool]], eps: Sequence[tuple[int, bool]], min_steps: int) -> dict:
@@ -320,8 +286,7 @@ def train_robots(cfg: Any, seed: int, team: Sequence | None = None, env_override
         return run_trial(env, *team, mode="learn", max_cycles=cfg.env.max_cycles,
                          shares_violations=cfg.master_shares_violations, violation_reward=cfg.env.violation_reward,
                          master_fixed=cfg.freeze_master, skip_team_undo=cfg.master_skips_team_undo,
-                         leaders_skip_team_undo=getattr(cfg, "leaders_skip_team_undo", False),
-                         team_reward=scheme == "team-reward", neighbours=neighbours, stuck=observes_stuck(cfg))
+                         team_reward=scheme == "team-reward", neighbours=neighbours)
 
     run = trial_loop(seed, cfg.trials, cfg.checkpoints, learn,
                      lambda: evaluate_robots(cfg, eval_env, team, min_steps, eval_rng))

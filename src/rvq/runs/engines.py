@@ -39,9 +39,8 @@ T = TypeVar("T")
 def loop_engines(cfg: Any, engine: Engine) -> tuple[str, str]:
     """``(loop, agents)``: the engine of the episode loop and that of the agents' steps."""
     chosen = resolve_engine(engine)
-    # the compiled trial knows the paper's two learners alone, not the other schemes or inputs
-    if chosen == "fast" and not (cfg.env.compiled_loop and bar.scheme_of(cfg) == "master-slave"
-                                 and not bar.observes_stuck(cfg)):
+    # the compiled trial knows the paper's two learners alone, not the other schemes
+    if chosen == "fast" and not (cfg.env.compiled_loop and bar.scheme_of(cfg) == "master-slave"):
         return "reference", "fast"
     return chosen, chosen
 

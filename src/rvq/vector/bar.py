@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector.utils import batch_space
 
-from rvq.envs.bar_chain import FLAG_VALUES, chain_start, describe_robot, observe_chain, step_chains, undone_by_follower
+from rvq.envs.bar_chain import FLAG_VALUES, chain_start, describe_robot, observe_chain, step_chains
 from rvq.envs.bar_joint import BarCarryJointEnv, step_teams
 from rvq.envs.bar_rules import (AGENTS, MASTER, MASTER_UNDONE_BITS, SLAVE_UNDONE_BITS, describe_violation, observe_master,
                                 observe_slave, team_start, undone_by_bar)
@@ -21,7 +21,7 @@ _VIOLATIONS = {a: np.array([describe_violation(f, a) for f in range(_FLAGS)], dt
 _CHAIN_VIOLATIONS = np.array([describe_robot(f) for f in range(FLAG_VALUES)], dtype=object)
 _UNDONE = {a: np.array([undone_by_bar(f, *(MASTER_UNDONE_BITS if a == MASTER else SLAVE_UNDONE_BITS))
                         for f in range(_FLAGS)]) for a in AGENTS}
-_CHAIN_UNDONE = np.array([undone_by_follower(f) for f in range(FLAG_VALUES)])
+_CHAIN_UNDONE = np.array([undone_by_bar(f, *MASTER_UNDONE_BITS) for f in range(FLAG_VALUES)])
 
 
 class BarJointVectorEnv(RuleVectorEnv):
