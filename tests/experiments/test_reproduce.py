@@ -78,6 +78,10 @@ def test_reproduce_prints_each_sections_lines_and_the_report(tiny):
     scaling = lines.pop()
     assert re.fullmatch(r"scaling: best greedy success by team size N=2 [\d.]+, N=3 [\d.]+", scaling), scaling
     assert (out / "scaling" / "n3-master-slave-rvq" / "agents" / "seed_000_robot_2.npz").is_file()
+    md = (out / "report.md").read_text()
+    for name in ("scaling_traces.png", "scaling_n2.gif", "scaling_n3.gif"):  # the traces, and a film per team size
+        assert (out / "figures" / name).stat().st_size > 1000 and f"figures/{name}" in md, name
+    assert re.search(r"N = 3: the rvq team of seed 0, greedy: (not )?through in \d+ steps", md)
     assert re.fullmatch(r"variants: drawn gate, greedy success on held-out gates [\d.]+ \(plain\); moving goal, "
                         r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+; other layouts, P\(rvq fewer steps\) "
                         r"against srv / q8: empty [\d.]+ / [\d.]+, cluttered [\d.]+ / [\d.]+", lines[-1]), lines[-1]

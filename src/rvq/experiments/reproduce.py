@@ -27,7 +27,7 @@ from rvq.experiments import bar, funcmax, navigation, team_scaling, transfer, va
 from rvq.experiments.reproduce_budgets import QUICK, ReproduceConfig, banner, head  # noqa: F401 - QUICK, banner: callers' names
 from rvq.files import write_text_atomic
 from rvq.report import baselines as baselines_report
-from rvq.report.animation import write_gif
+from rvq.report.animation import REPORT_GIF, write_gif
 from rvq.report.bar_plots import bar_traces
 from rvq.report.claims import (FIG7_WINDOWS, bar_claims, claims_blocks, funcmax_claims, navigation_claims,
                                transfer_claims, trial_steps, window_medians)
@@ -118,9 +118,6 @@ def folder_name(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name).strip("_").replace("__", "_")
 
 
-GIF = {"fps": 8, "scale": 1, "max_frames": 160}
-"""The report's animations: at most 20 s of the env's own frames; a few flat colours keep them small."""
-
 BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first", "rvq from scratch")}
 """This report's rvq runs that stand beside the baselines."""
 
@@ -182,7 +179,8 @@ def run(out: Path, rc: ReproduceConfig, *, workers: int = 0, engine: str = "auto
     blocks += _bar_section(out, bars)
     blocks += _transfer_section(out, rc, workers, engine, progress)
     blocks += variants.section(out / "variants", rc, workers=workers, engine=engine, progress=progress)
-    blocks += team_scaling.section(out / "scaling", rc, workers=workers, engine=engine, progress=progress)
+    blocks += team_scaling.section(out / "scaling", rc, workers=workers, engine=engine, progress=progress,
+                                   figures=out / "figures")
     mine = {"navigation": {k: nav[k] for k in BASELINE_ROWS["navigation"]},
             "bar": {k: bars[k] for k in BASELINE_ROWS["bar"]}}
     blocks += baselines_report.section(out, mine, baselines, command)
@@ -255,7 +253,7 @@ def _navigation_section(out: Path, nav: dict, fig5: dict) -> list:
     main = list(NAVIGATION_RUNS)
     interval_plot([nav[k] for k in main], main, figs / "nav_intervals.png")
     film = navigation.greedy_trace(rvq["folder"], 0, film=True)
-    write_gif(film[0].frames, figs / "nav_rvq.gif", **GIF)
+    write_gif(film[0].frames, figs / "nav_rvq.gif", **REPORT_GIF)
     film_text = f"{film[2]} steps, goal reached" if film[1] else f"no goal in {film[2]} steps"
     remedies = list(NAVIGATION_REMEDIES)
     judged = navigation_claims(rvq, srv, q4, fig5["rvq"], fig5["srv"])
@@ -298,7 +296,7 @@ def _bar_section(out: Path, bars: dict) -> list:
     learning_curves([b["folder"] for b in bars.values()], figs / "fig7_steps.png", marks=FIG7_MARKS)
     interval_plot(list(bars.values()), list(bars), figs / "bar_intervals.png")
     trace, stats, _ = bar.greedy_team_trace(bars["rvq master first"]["folder"], 0, film=True)
-    write_gif(trace.frames, figs / "bar_rvq.gif", **GIF)
+    write_gif(trace.frames, figs / "bar_rvq.gif", **REPORT_GIF)
     film_text = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
     rows, fig7, windows = [], [], {}
     for name, s in bars.items():

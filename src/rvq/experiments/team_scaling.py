@@ -197,9 +197,11 @@ def table(rows: list[dict]) -> list[str]:
     return lines + ["| " + " | ".join(cells) + " |" for cells in table_rows(rows)]
 
 
-def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) -> list:
+def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool, figures: Path | None = None) -> list:
     """``rvq reproduce``'s section: the scaling cells on ``rc``'s budget (a
     rvq.experiments.reproduce_budgets.ReproduceConfig), trained into ``out``; the report's blocks.
+    ``figures`` (the report's own folder, ``out``'s sibling by default) receives the traces of the first agent
+    kind's teams, one panel per N, and a GIF of each one's seed 0.
 
     A smoke run's chains step interpreted agents: compiling the agent's steps for the Python loop
     would cost a fresh machine more than its whole tiny budget."""
@@ -222,7 +224,29 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool) ->
         ("table", HEADER, table_rows(rows)),
         ("summary", "scaling: best greedy success by team size " + ", ".join(
             f"N={n} {rate:.2f}" for n, rate in best.items())),
+        *team_figures(out, cfg, figures if figures is not None else out.parent / "figures"),
     ]
+
+
+def team_figures(out: Path, cfg: ScalingConfig, figures: Path) -> list:
+    """The traces of the first agent kind's teams under the first scheme, one panel per N, and a GIF of each
+    one's seed 0 (the plain greedy policy, as the table counts it); the report's image blocks."""
+    from rvq.report.animation import REPORT_GIF, write_gif
+    from rvq.report.bar_plots import bar_traces
+
+    agent, scheme = cfg.agents[0], cfg.schemes[0]
+    folders = [out / cell_name(n, agent, scheme) for n in cfg.robots]
+    figures.mkdir(parents=True, exist_ok=True)
+    bar_traces(folders, figures / "scaling_traces.png", bar.greedy_team_trace,
+               labels=[f"N = {n}, {agent}" for n in cfg.robots])
+    blocks = [("img", "figures/scaling_traces.png", f"A greedy trial of each team size ({agent}, {scheme}): every "
+                                                    "robot's track and the links at sampled steps")]
+    for n, folder in zip(cfg.robots, folders):
+        trace, stats, _ = bar.greedy_team_trace(folder, 0, film=True)
+        write_gif(trace.frames, figures / f"scaling_n{n}.gif", **REPORT_GIF)
+        outcome = f"through in {stats.steps} steps" if stats.success else f"not through in {stats.steps} steps"
+        blocks.append(("img", f"figures/scaling_n{n}.gif", f"N = {n}: the {agent} team of seed 0, greedy: {outcome}"))
+    return blocks
 
 
 def _rate(row: dict, key: str) -> str:

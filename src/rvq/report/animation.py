@@ -67,6 +67,9 @@ def with_step(frame: np.ndarray, step: int, total: int) -> np.ndarray:
     return np.asarray(image)
 
 
+REPORT_GIF = {"fps": 8, "scale": 1, "max_frames": 160}
+"""The report's animations (write_gif's keywords): at most 20 s of the env's own frames; a few flat colours keep them small."""
+
 MIN_FPS = 0.01
 """The slowest film, a frame every 100 s: a GIF's frame delay is a 16-bit count of centiseconds (655 s at most)."""
 MAX_FPS = 1000.0
