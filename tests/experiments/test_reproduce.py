@@ -82,6 +82,8 @@ def test_reproduce_prints_each_sections_lines_and_the_report(tiny):
     for name in ("scaling_traces.png", "scaling_n2.gif", "scaling_n3.gif"):  # the traces, and a film per team size
         assert (out / "figures" / name).stat().st_size > 1000 and f"figures/{name}" in md, name
     assert re.search(r"N = 3: the rvq team of seed 0, greedy: (not )?through in \d+ steps", md)
+    # --overwrite clears a folder of these names only: every one a reproduction writes must be among them
+    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} <= reproduce.REPRODUCTION_FILES
     assert re.fullmatch(r"variants: drawn gate, greedy success on held-out gates [\d.]+ \(plain\); moving goal, "
                         r"greedy success rvq [\d.]+; srv [\d.]+; q8 [\d.]+; other layouts, P\(rvq fewer steps\) "
                         r"against srv / q8: empty [\d.]+ / [\d.]+, cluttered [\d.]+ / [\d.]+", lines[-1]), lines[-1]

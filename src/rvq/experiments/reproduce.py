@@ -122,8 +122,8 @@ BASELINE_ROWS = {"navigation": ("rvq", "srv", "q4"), "bar": ("rvq master first",
 """This report's rvq runs that stand beside the baselines."""
 
 
-REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "variants", "figures",
-                                "baselines", "report.md", "report.html", "summary.txt"})
+REPRODUCTION_FILES = frozenset({"funcmax", "navigation", "navigation-fig5", "bar", "transfer", "variants", "scaling",
+                                "figures", "baselines", "report.md", "report.html", "summary.txt"})
 """What ``run`` writes into its folder: ``overwrite`` clears a folder made of these only."""
 
 

@@ -200,7 +200,7 @@ def table(rows: list[dict]) -> list[str]:
 def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool, figures: Path | None = None) -> list:
     """``rvq reproduce``'s section: the scaling cells on ``rc``'s budget (a
     rvq.experiments.reproduce_budgets.ReproduceConfig), trained into ``out``; the report's blocks.
-    ``figures`` (the report's own folder, ``out``'s sibling by default) receives the traces of the first agent
+    ``figures`` (the report's ``figures`` folder, beside ``out`` by default) receives the traces of the first agent
     kind's teams, one panel per N, and a GIF of each one's seed 0.
 
     A smoke run's chains step interpreted agents: compiling the agent's steps for the Python loop
