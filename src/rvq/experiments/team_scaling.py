@@ -197,10 +197,10 @@ def table(rows: list[dict]) -> list[str]:
     return lines + ["| " + " | ".join(cells) + " |" for cells in table_rows(rows)]
 
 
-def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool, figures: Path | None = None) -> list:
+def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool, figures: Path) -> list:
     """``rvq reproduce``'s section: the scaling cells on ``rc``'s budget (a
     rvq.experiments.reproduce_budgets.ReproduceConfig), trained into ``out``; the report's blocks.
-    ``figures`` (the report's ``figures`` folder, beside ``out`` by default) receives the traces of the first agent
+    ``figures`` (the report's ``figures`` folder) receives the traces of the first agent
     kind's teams, one panel per N, and a GIF of each one's seed 0.
 
     A smoke run's chains step interpreted agents: compiling the agent's steps for the Python loop
@@ -224,7 +224,7 @@ def section(out: Path, rc: Any, *, workers: int, engine: str, progress: bool, fi
         ("table", HEADER, table_rows(rows)),
         ("summary", "scaling: best greedy success by team size " + ", ".join(
             f"N={n} {rate:.2f}" for n, rate in best.items())),
-        *team_figures(out, cfg, figures if figures is not None else out.parent / "figures"),
+        *team_figures(out, cfg, figures),
     ]
 
 
