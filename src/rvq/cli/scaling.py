@@ -21,6 +21,8 @@ def _sizes(text: str) -> tuple[int, ...]:
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    # the defaults are rvq.experiments.team_scaling.ScalingConfig's, written again so that building the parser imports
+    # no experiment; tests/experiments/test_team_scaling.py keeps the two equal
     p = sub.add_parser("scaling", help="train bar teams of 2, 3, 4, ... robots and tabulate how they scale")
     p.add_argument("--robots", type=_sizes, default=(2, 3, 4, 6), help="team sizes, e.g. 2,3,4 (default 2,3,4,6)")
     p.add_argument("--agents", type=_names, default=("rvq", "srv", "q"), help="agent kinds (default rvq,srv,q)")

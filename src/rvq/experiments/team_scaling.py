@@ -29,7 +29,8 @@ TARGETS = {3: (0.90, 1.5), 4: (0.80, None)}
 
 @dataclass(frozen=True)
 class ScalingConfig:
-    """``rvq scaling``: the team sizes, agent kinds and schemes to cross, and one budget for all."""
+    """``rvq scaling``: the team sizes, agent kinds and schemes to cross, and one budget for all (the command's
+    defaults, rvq.cli.scaling, repeat these; a test keeps them equal)."""
 
     robots: tuple[int, ...] = (2, 3, 4, 6)
     """Team sizes: each a chain of that many robots (2 is the paper's bar)."""
