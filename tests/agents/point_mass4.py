@@ -9,9 +9,13 @@ LIMIT = 60
 
 
 class PointMass4(gym.Env):
-    """A puck on [-1, 1]^2 pushed by a 2-D force toward the origin; reward minus the distance."""
+    """A puck on [-1, 1]^2 pushed by a 2-D force toward the origin; reward minus the distance.
 
-    def __init__(self):
+    Reaching the origin ends an episode unless ``terminates`` is False: then only the time limit does.
+    """
+
+    def __init__(self, terminates: bool = True):
+        self.terminates = terminates
         self.observation_space = gym.spaces.Box(np.array([-1, -1, -2, -2], np.float32), np.array([1, 1, 2, 2], np.float32))
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.state = np.zeros(4)
@@ -27,7 +31,7 @@ class PointMass4(gym.Env):
         pos = np.clip(pos + 0.1 * vel, -1, 1)
         self.state = np.concatenate([pos, vel])
         distance = float(np.hypot(*pos))
-        return self.state.astype(np.float32), -distance, distance < 0.05, False, {}
+        return self.state.astype(np.float32), -distance, self.terminates and distance < 0.05, False, {}
 
 
 if ENV_ID not in gym.registry:

@@ -13,8 +13,13 @@ from rvq.errors import CheckpointError, ConfigError
 from tests.agents.point_mass4 import ENV_ID, LIMIT, PointMass4
 
 
+def endless():
+    """The point mass whose episodes end at the time limit alone, so that the schedules below are worked by hand."""
+    return gym.make(ENV_ID, terminates=False)
+
+
 def env_agent(seed=0):
-    return make_agent("rvq", gym.make(ENV_ID), seed=seed, engine="reference")
+    return make_agent("rvq", endless(), seed=seed, engine="reference")
 
 
 def test_learn_takes_the_budget_first_and_the_env_from_construction():
@@ -83,7 +88,7 @@ def test_num_timesteps_and_the_schedule_are_saved_and_load_takes_the_env(tmp_pat
     agent = env_agent()
     agent.learn(70)
     agent.save(tmp_path / "a.npz")
-    env = gym.make(ENV_ID)
+    env = endless()
     again = RVQAgent.load(tmp_path / "a.npz", env=env, engine="reference")
     assert again.num_timesteps == 70 and again.schedule == agent.schedule != LearnSchedule()
     assert again.env is env and again.config == agent.config
@@ -118,7 +123,7 @@ def test_repr_shows_kind_shapes_and_the_fields_that_differ_from_the_defaults():
 
 def test_eval_callback_evaluates_between_episodes_and_keeps_the_best(tmp_path):
     agent = env_agent()
-    eval_env = gym.make(ENV_ID)
+    eval_env = endless()
     eval_env.reset(seed=5)
     callback = EvalCallback(eval_env, eval_freq=50, n_eval_episodes=2, best_model_save_path=tmp_path, log_path=tmp_path)
     ends = []
@@ -129,7 +134,7 @@ def test_eval_callback_evaluates_between_episodes_and_keeps_the_best(tmp_path):
     saved = np.load(tmp_path / "evaluations.npz")
     assert saved["results"].shape == (4, 2) and saved["timesteps"].tolist() == [e[0] for e in callback.evaluations]
     assert load_agent(tmp_path / "best_model.npz").num_timesteps in saved["timesteps"].tolist()
-    twin_env = gym.make(ENV_ID)
+    twin_env = endless()
     twin_env.reset(seed=5)
     twin = env_agent()
     twin.learn(LIMIT)  # the same training up to the first evaluation: the evaluation plays what evaluate plays
@@ -139,7 +144,7 @@ def test_eval_callback_evaluates_between_episodes_and_keeps_the_best(tmp_path):
 
 def test_evaluation_leaves_training_as_it_was():
     agent, twin = env_agent(), env_agent()
-    agent.learn(3 * LIMIT, callback=EvalCallback(gym.make(ENV_ID), eval_freq=LIMIT, n_eval_episodes=1))
+    agent.learn(3 * LIMIT, callback=EvalCallback(endless(), eval_freq=LIMIT, n_eval_episodes=1))
     twin.learn(3 * LIMIT)
     np.testing.assert_array_equal(agent.q, twin.q)
 
@@ -164,7 +169,7 @@ def test_a_callback_returning_false_stops_every_callback_after_that_step():
 def test_the_logger_writes_the_rollout_to_stdout_and_csv(tmp_path, capsys):
     agent = env_agent()
     agent.set_logger(configure(tmp_path, ["stdout", "csv"]))
-    agent.learn(5 * LIMIT, log_interval=2, callback=EvalCallback(gym.make(ENV_ID), eval_freq=2 * LIMIT, n_eval_episodes=1))
+    agent.learn(5 * LIMIT, log_interval=2, callback=EvalCallback(endless(), eval_freq=2 * LIMIT, n_eval_episodes=1))
     rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
     rollout = [r for r in rows if r["rollout/ep_len_mean"]]
     # episodes 2 and 4, then the fifth when learn returns; the evaluations at 120 and 240 steps in rows of their own

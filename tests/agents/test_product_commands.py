@@ -62,6 +62,30 @@ def test_one_integer_cuts_every_dimension_under_product_and_dimension_0_under_gr
     np.testing.assert_array_equal(grid.half_widths, [[0.25, 1.5]] * 4)
 
 
+def test_bounds_centres_span_each_cut_dimension_from_bound_to_bound_worked_by_hand():
+    # [-1, 1] x [0, 3], 2 x 3 commands: spacings 2 and 1.5, half a spacing wide; C order as for cells
+    cs = make_agent("q", OBS, PLANE, {"command_layout": "product", "commands": [2, 3],
+                                      "command_centres": "bounds"}).commands
+    np.testing.assert_allclose(cs.centres, [[-1.0, 0.0], [-1.0, 1.5], [-1.0, 3.0],
+                                            [1.0, 0.0], [1.0, 1.5], [1.0, 3.0]], atol=1e-15)
+    np.testing.assert_allclose(cs.half_widths, [[1.0, 0.75]] * 6)
+    # one integer under grid: four along dimension 0 (spacing 2/3), dimension 1 whole at its centre as for cells
+    grid = make_agent("q", OBS, PLANE, {"command_layout": "grid", "commands": 4, "command_centres": "bounds"}).commands
+    np.testing.assert_allclose(grid.centres, [[-1.0, 1.5], [-1 / 3, 1.5], [1 / 3, 1.5], [1.0, 1.5]], atol=1e-15)
+    np.testing.assert_allclose(grid.half_widths, [[1 / 3, 1.5]] * 4)
+    # the end commands' centres are the box's corners, reached at offset 0; their outer halves clip to the box
+    np.testing.assert_array_equal(grid.to_action(0, np.zeros(2)), np.float32([-1.0, 1.5]))
+    np.testing.assert_array_equal(grid.to_action(3, np.array([0.7, 0.0])), np.float32([1.0, 1.5]))
+    assert grid.locate(np.array([0.9, 1.5]))[0] == 3
+
+
+def test_bounds_centres_with_headings_are_refused_in_one_line():
+    with pytest.raises(ConfigError, match="command_centres 'bounds' needs command_layout 'grid' or 'product'"):
+        QConfig(command_layout="headings", command_centres="bounds")
+    with pytest.raises(ConfigError, match="command_centres must be one of 'cells', 'bounds'"):
+        from_mapping(QConfig, {"command_centres": "edges"})
+
+
 def test_on_a_one_dimensional_action_product_and_grid_are_the_same_commands():
     line = Box(-2.0, 2.0, (1,))
     a, b = (make_agent("rvq", OBS, line, {"command_layout": layout, "commands": 5}).commands

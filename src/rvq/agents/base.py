@@ -74,7 +74,8 @@ def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
         raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
     fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
                   max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
-    commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high)
+    commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high,
+                                    config.command_centres)
     check_table_size(fcmac.n_features, commands.n, commands.dims)
     return fcmac, commands
 

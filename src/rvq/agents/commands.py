@@ -58,21 +58,35 @@ class CommandSet:
         return cls(centres, np.full((n, 1), 0.5 * span / n), np.array([low]), np.array([high]), circular=True)
 
     @classmethod
-    def grid(cls, low: Sequence[float], high: Sequence[float], splits: Sequence[int]) -> CommandSet:
-        """The box cut into ``splits[i]`` equal parts along dimension i (C order)."""
+    def grid(cls, low: Sequence[float], high: Sequence[float], splits: Sequence[int],
+             centres: str = "cells") -> CommandSet:
+        """``splits[i]`` commands along dimension i (C order).
+
+        ``centres = "cells"``: the box cut into equal parts, a command at each part's centre.
+        ``"bounds"``: along a dimension of n >= 2 commands, centres spaced evenly from the low bound to the
+        high one, both included, each half a spacing wide (the end commands' outer halves are clipped to the
+        box); a dimension of one command keeps the box's centre.
+        """
         low_a, high_a = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
         if len(splits) != low_a.shape[0] or any(s < 1 for s in splits):
             raise ConfigError(f"command splits {list(splits)} do not fit a {low_a.shape[0]}-D action box: set commands to one "
                               "integer or one count per action dimension")
-        widths = (high_a - low_a) / np.asarray(splits)
+        n = np.asarray(splits)
         index = np.stack(np.meshgrid(*[np.arange(s) for s in splits], indexing="ij"), -1).reshape(-1, len(splits))
-        centres = low_a + (index + 0.5) * widths
-        return cls(centres, np.broadcast_to(0.5 * widths, centres.shape).copy(), low_a, high_a)
+        if centres == "bounds":
+            ends = n >= 2
+            widths = np.where(ends, (high_a - low_a) / np.maximum(n - 1, 1), high_a - low_a)
+            points = low_a + np.where(ends, index, 0.5) * widths
+        else:
+            widths = (high_a - low_a) / n
+            points = low_a + (index + 0.5) * widths
+        return cls(points, np.broadcast_to(0.5 * widths, points.shape).copy(), low_a, high_a)
 
     @classmethod
     def of_layout(cls, layout: str, commands: int | Sequence[int], low: Sequence[float],
-                  high: Sequence[float]) -> CommandSet:
-        """The commands of CommandAgentConfig's ``command_layout`` and ``commands`` over the box ``[low, high]``."""
+                  high: Sequence[float], centres: str = "cells") -> CommandSet:
+        """The commands of CommandAgentConfig's ``command_layout``, ``commands`` and ``command_centres``
+        over the box ``[low, high]``."""
         dims = len(low)
         if layout == "headings":
             check_counts(layout, commands)
@@ -80,7 +94,7 @@ class CommandSet:
                 raise ConfigError(f"command_layout 'headings' needs a 1-D action, this one has {dims} dimensions: "
                                   "set command_layout = 'product' (commands over every dimension) or 'grid'")
             return cls.headings(int(commands), float(low[0]), float(high[0]))  # type: ignore[arg-type]
-        return cls.grid(low, high, splits_of(layout, commands, dims))
+        return cls.grid(low, high, splits_of(layout, commands, dims), centres)
 
     def to_action(self, command: int, offset: np.ndarray) -> np.ndarray:
         """The action of ``command`` at normalised ``offset`` (each entry clipped to [-1, 1])."""

@@ -67,6 +67,11 @@ class CommandAgentConfig:
     ``commands[i]`` equal parts along dimension i, one integer n cutting dimension 0 alone (the other
     dimensions stay at their centre unless a unit refines them); ``product``: the same, one integer n
     cutting every dimension into n parts (n^d commands on a d-D action). A list means the same in both."""
+    command_centres: Literal["cells", "bounds"] = "cells"
+    """Where ``grid`` and ``product`` put the commands along a cut dimension: ``cells``, at the centres of
+    equal parts of the box; ``bounds``, evenly from its low bound to its high bound, both included, so that
+    the greedy policy can take the box's extremes (the saturated push a swing-up or a minimum-time task
+    wants) without a unit having to learn its way to the edge. ``headings`` takes ``cells``."""
     alpha: float = 0.5
     """Q-learning rate of eq. (20)."""
     gamma: float = 0.95
@@ -124,6 +129,9 @@ class CommandAgentConfig:
             raise ConfigError(f"tilings must be an integer in [1, {MAX_TILINGS}] (MAX_TILINGS), got {self.tilings!r}: "
                               "set tilings = 1 (one grid) or 8, say")
         check_counts(self.command_layout, self.commands)
+        if self.command_layout == "headings" and self.command_centres != "cells":
+            raise ConfigError("command_centres 'bounds' needs command_layout 'grid' or 'product': headings wrap "
+                              "around and have no bounds; set command_centres = 'cells'")
         check_unit_interval("alpha", self.alpha)
         check_unit_interval("gamma", self.gamma)
         check_unit_interval("epsilon", self.epsilon)

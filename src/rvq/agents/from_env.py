@@ -23,14 +23,15 @@ from rvq.agents.srv_q import SRVQConfig
 from rvq.config import from_mapping, to_dict
 from rvq.errors import ConfigError
 
-GYM_AGENT = {"command_layout": "grid", "q_features": "fcmac", "grid": (9,), "q_step": "normalised",
-             "features": "tiles", "memory": 1 << 16, "trace_lambda": 0.9}
+GYM_AGENT = {"command_layout": "grid", "command_centres": "bounds", "q_features": "fcmac", "grid": (9,),
+             "q_step": "normalised", "features": "tiles", "memory": 1 << 16, "trace_lambda": 0.9}
 """The gym agents' own defaults, chosen across the suite on its tuning seeds (docs/gym.md). ``q_step =
 normalised``: alpha is the fraction of its error that Q(x, a) corrects whatever the observation's dimensions
 and tilings (the navigation and bar agents keep the paper's plain LMS step and FCMAC, on which their results
 were measured). Tile coding (``features = tiles``, its grid and tilings derived from the dimensions) hashed
-into 2^16 rows, and Watkins's Q(lambda) at 0.9. ``grid = [9]`` is the FCMAC's, where a user sets
-``features = fcmac``."""
+into 2^16 rows, and Watkins's Q(lambda) at 0.9. Commands from bound to bound: a saturated push is then a
+command's centre, where the units would otherwise have to learn their way to the box's edge (docs/gym.md).
+``grid = [9]`` is the FCMAC's, where a user sets ``features = fcmac``."""
 
 GYM_RVQ = {"mean_offset_rate": 0.5, "record_step": 0.5}
 """The gym RVQ agent's own defaults beside ``GYM_AGENT``, chosen across the suite on its tuning seeds
