@@ -79,9 +79,12 @@ def test_bounds_centres_span_each_cut_dimension_from_bound_to_bound_worked_by_ha
     assert grid.locate(np.array([0.9, 1.5]))[0] == 3
 
 
-def test_bounds_centres_with_headings_are_refused_in_one_line():
-    with pytest.raises(ConfigError, match="command_centres 'bounds' needs command_layout 'grid' or 'product'"):
-        QConfig(command_layout="headings", command_centres="bounds")
+def test_headings_ignore_the_centres_and_a_wrong_word_is_refused_in_one_line():
+    line = Box(-1.0, 1.0, (1,))
+    a, b = (make_agent("q", OBS, line, {"command_layout": "headings", "command_centres": c}).commands
+            for c in ("cells", "bounds"))
+    np.testing.assert_array_equal(a.centres, b.centres)
+    np.testing.assert_array_equal(a.half_widths, b.half_widths)
     with pytest.raises(ConfigError, match="command_centres must be one of 'cells', 'bounds'"):
         from_mapping(QConfig, {"command_centres": "edges"})
 

@@ -71,7 +71,8 @@ class CommandAgentConfig:
     """Where ``grid`` and ``product`` put the commands along a cut dimension: ``cells``, at the centres of
     equal parts of the box; ``bounds``, evenly from its low bound to its high bound, both included, so that
     the greedy policy can take the box's extremes (the saturated push a swing-up or a minimum-time task
-    wants) without a unit having to learn its way to the edge. ``headings`` takes ``cells``."""
+    wants) without a unit having to learn its way to the edge. ``headings`` wrap around, have no bounds and
+    ignore it (so a gym agent set to headings needs no other change)."""
     alpha: float = 0.5
     """Q-learning rate of eq. (20)."""
     gamma: float = 0.95
@@ -129,9 +130,6 @@ class CommandAgentConfig:
             raise ConfigError(f"tilings must be an integer in [1, {MAX_TILINGS}] (MAX_TILINGS), got {self.tilings!r}: "
                               "set tilings = 1 (one grid) or 8, say")
         check_counts(self.command_layout, self.commands)
-        if self.command_layout == "headings" and self.command_centres != "cells":
-            raise ConfigError("command_centres 'bounds' needs command_layout 'grid' or 'product': headings wrap "
-                              "around and have no bounds; set command_centres = 'cells'")
         check_unit_interval("alpha", self.alpha)
         check_unit_interval("gamma", self.gamma)
         check_unit_interval("epsilon", self.epsilon)
