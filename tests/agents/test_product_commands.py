@@ -1,5 +1,7 @@
 """Commands over every action dimension: the ``product`` layout, per-dimension counts, their checks and files."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -180,6 +182,8 @@ def test_an_agent_with_a_list_of_counts_saves_and_loads(kind, tmp_path):
     assert load_run_agent(path, config=config, **checked).config.commands == (3, 2)
     with pytest.raises(CheckpointError, match="commands is \\[3, 2\\] in the agent file, \\[3, 3\\] in config.toml"):
         load_run_agent(path, config=KINDS[kind](commands=(3, 3), command_layout="product", grid=(5, 5)), **checked)
+    with pytest.raises(CheckpointError, match="command_centres is 'cells' in the agent file, 'bounds' in config.toml"):
+        load_run_agent(path, config=dataclasses.replace(config, command_centres="bounds"), **checked)
 
 
 # --- both engines -------------------------------------------------------------------------

@@ -145,6 +145,18 @@ def test_a_setting_of_one_agent_retrains_that_agents_runs_only(quick_suite, tmp_
     assert all("mean_offset_rate = 0.25" in p.read_text() for p in out.glob("*/rvq/config.toml"))
 
 
+def test_a_run_recorded_before_a_key_existed_is_not_kept_as_a_run_of_its_default(quick_suite, tmp_path, capsys):
+    out = tmp_path / "suite"
+    shutil.copytree(quick_suite, out)
+    old = out / "Pendulum-v1" / "q" / "config.toml"
+    lines = old.read_text().splitlines(keepends=True)
+    old.write_text("".join(line for line in lines if not line.startswith("command_centres")))
+    assert main([*QUICK, "--out", str(out)]) == 2  # read back, it would equal today's config: the key says otherwise
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "Pendulum-v1/q holds a run of another configuration" in err[-1]
+    assert sum("another configuration" in line for line in err) == 1  # the rvq and srv runs before it were kept
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--seeds", "0"], "--seeds must be at least 1, got 0"),
     (["--agents", "rvq,dqn"], "--agents: unknown agent 'dqn' (known: rvq, srv, q, sac)"),

@@ -19,7 +19,7 @@ from rvq.agents.base import CommandAgent, build_from_file
 from rvq.config import to_dict
 from rvq.errors import CheckpointError
 
-SHAPING_FIELDS = ("grid", "tilings", "commands", "command_layout")
+SHAPING_FIELDS = ("grid", "tilings", "commands", "command_layout", "command_centres")
 """Config fields that decide an agent's tables: a file that differs in one was trained for another run."""
 
 

@@ -71,6 +71,8 @@ class CommandSet:
         if len(splits) != low_a.shape[0] or any(s < 1 for s in splits):
             raise ConfigError(f"command splits {list(splits)} do not fit a {low_a.shape[0]}-D action box: set commands to one "
                               "integer or one count per action dimension")
+        if centres not in ("cells", "bounds"):
+            raise ConfigError(f"command_centres must be one of 'cells', 'bounds', got {centres!r}")
         n = np.asarray(splits)
         index = np.stack(np.meshgrid(*[np.arange(s) for s in splits], indexing="ij"), -1).reshape(-1, len(splits))
         if centres == "bounds":

@@ -63,8 +63,8 @@ class CommandAgentConfig:
     """How many commands Q-learning chooses between (4 headings for the robot, 8 for the slave): one
     integer, or a list of parts per action dimension (``grid`` and ``product`` only; at most 1024 in all)."""
     command_layout: Literal["headings", "grid", "product"] = "headings"
-    """``headings``: a circular 1-D action split into ``commands`` sectors; ``grid``: the box cut into
-    ``commands[i]`` equal parts along dimension i, one integer n cutting dimension 0 alone (the other
+    """``headings``: a circular 1-D action split into ``commands`` sectors; ``grid``: ``commands[i]`` commands
+    along dimension i (placed by ``command_centres``), one integer n cutting dimension 0 alone (the other
     dimensions stay at their centre unless a unit refines them); ``product``: the same, one integer n
     cutting every dimension into n parts (n^d commands on a d-D action). A list means the same in both."""
     command_centres: Literal["cells", "bounds"] = "cells"
