@@ -61,8 +61,8 @@ def _update_error_of(status: int, obs: Any, action: Any, next_obs: Any, kind: st
 
 # --- the config's step parameters, by field name ---------------------------------------------
 
-CONSTRUCTION_FIELDS = frozenset({"grid", "tilings", "obs_low", "obs_high", "commands", "command_layout", "command_centres",
-                                 "q_init", "v_init", "features", "offsets", "tile_groups", "memory"})
+CONSTRUCTION_FIELDS = frozenset({"grid", "tilings", "obs_low", "obs_high", "commands", "command_layout",
+                                 "command_centres", "q_init", "v_init", "features", "offsets", "tile_groups", "memory"})
 """Config fields that shape the agent when it is built, rather than parameters of its steps."""
 
 
