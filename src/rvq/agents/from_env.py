@@ -33,12 +33,14 @@ into 2^16 rows, and Watkins's Q(lambda) at 0.9. Commands from bound to bound: a 
 command's centre, where the units would otherwise have to learn their way to the box's edge (docs/gym.md).
 ``grid = [9]`` is the FCMAC's, where a user sets ``features = fcmac``."""
 
-GYM_RVQ = {"mean_offset_rate": 0.5, "record_step": 0.5}
+GYM_RVQ = {"mean_offset_rate": 0.5, "record_step": 0.5, "centre_rate": 0.25}
 """The gym RVQ agent's own defaults beside ``GYM_AGENT``, chosen across the suite on its tuning seeds
 (docs/gym.md): half its exploring steps act at the unit's recorded action, so Q learns what a command does
 at the action the greedy policy takes, and the record is re-measured there; a better trial moves the record
 half way to it, so the record averages the trials that beat it rather than keeping the luckiest of a noisy
-one-step advantage (the navigation agent's record moves 0.2 of the way, for the same reason)."""
+one-step advantage (the navigation agent's record moves 0.2 of the way, for the same reason); a quarter of
+them act at the command's centre, and the greedy policy leaves the centre only once the record beats it, since
+with commands from bound to bound the centre is often the best action already."""
 
 
 MAX_WARMUP_EPISODES = 1000
