@@ -268,6 +268,21 @@ def to_dict(config: Any) -> dict[str, Any]:
     return plain(config)
 
 
+def unrecorded(recorded: dict, written: dict) -> list[str]:
+    """The keys of ``written`` (a config as :func:`to_dict` gives it) that ``recorded`` (a config file read back)
+    lacks, dotted, tables included: keys added to rvq after the file was written, which read back as today's
+    defaults and so may not be what its run ran. A None is written as no key."""
+    missing = []
+    for key, value in written.items():
+        if value is None:
+            continue
+        if key not in recorded:
+            missing.append(key)
+        elif isinstance(value, dict) and isinstance(recorded[key], dict):
+            missing += [f"{key}.{k}" for k in unrecorded(recorded[key], value)]
+    return missing
+
+
 def parse_value(text: str) -> Any:
     """A ``--set`` value read as a TOML literal (``0.5``, ``true``, ``[1, 2]``), else a string."""
     try:

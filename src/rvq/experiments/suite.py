@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from rvq.config import check_seed, from_mapping, load_toml, merge, parse_overrides, to_dict
+from rvq.config import check_seed, from_mapping, load_toml, merge, parse_overrides, to_dict, unrecorded
 from rvq.errors import ConfigError
 from rvq.experiments import gym_task
 from rvq.experiments.presets import KINDS as AGENT_KINDS
@@ -212,20 +212,6 @@ def kept(folder: Path, cls: type, wanted: Any, replace_changed: bool = False) ->
         raise ConfigError(f"{folder} holds a run of another configuration (other budgets, seeds or defaults); "
                           "pass --replace-changed to train such runs again, or choose another --out")
     return True
-
-
-def unrecorded(recorded: dict, written: dict) -> list[str]:
-    """The keys of the config as it would be written that a recorded one lacks (dotted, tables included;
-    a None is written as no key)."""
-    missing = []
-    for key, value in written.items():
-        if value is None:
-            continue
-        if key not in recorded:
-            missing.append(key)
-        elif isinstance(value, dict) and isinstance(recorded[key], dict):
-            missing += [f"{key}.{k}" for k in unrecorded(recorded[key], value)]
-    return missing
 
 
 Baseline = Callable[[str, SuiteConfig, SuiteTask, Path, bool, bool], dict]
