@@ -65,6 +65,16 @@ def test_several_tasks_compile_in_processes_of_their_own(all_compiled, monkeypat
     assert len(heard) == 1 and "navigation and bar" in heard[0]
 
 
+def test_tasks_that_share_rules_share_a_process_when_cores_are_fewer_than_tasks():
+    every = list(warmup.TASKS)
+    assert warmup.processes(every, 2) == [["agent", "batch"], ["navigation", "bar", "vector"]]
+    assert warmup.processes(every, 5) == [[task] for task in every]
+    assert warmup.processes(every, 1) == [every]
+    assert warmup.processes(["bar", "agent"], 2) == [["bar"], ["agent"]]
+    assert warmup.processes(["bar", "agent", "navigation"], 2) == [["agent"], ["bar", "navigation"]]
+    assert sorted(t for group in warmup.GROUPS for t in group) == sorted(warmup.TASKS)
+
+
 def test_one_task_compiles_on_first_call_unless_asked_now(all_compiled, monkeypatch):
     monkeypatch.setattr(warmup, "missing", lambda tasks: list(tasks))
     assert warmup.ensure_compiled(("bar",), samples=SAMPLES) == {}

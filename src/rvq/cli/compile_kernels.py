@@ -11,7 +11,8 @@ from rvq.cli.common import check_workers
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compile", help="compile the fast engine's kernels ahead of the first run (needs rvq[fast])")
-    p.add_argument("--workers", type=int, default=0, help="processes, one per task (default: every core)")
+    p.add_argument("--workers", type=int, default=0,
+                   help="processes (default: every core); with fewer than tasks, tasks that share rules share one")
     p.set_defaults(handler=run)
 
 

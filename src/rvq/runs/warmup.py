@@ -1,11 +1,11 @@
-"""Compiling the fast engine before a run needs it, one process per task.
+"""Compiling the fast engine before a run needs it, in processes of their own.
 
 Numba compiles a kernel the first time it is called and caches the machine code on disk
-(in rvq.compiled.cache's directory), so only the first run on a machine waits: about 45 s for the
-navigation kernels and a minute for the bar's, on one core each. A run that needs both
-(``rvq reproduce``, a bar run with a pretrained master) on more than one worker compiles
-them side by side, so on two cores it waits for the longer one only. ``rvq compile`` does
-it ahead of time.
+(in rvq.compiled.cache's directory), so only the first run on a machine waits. A run that
+needs several tasks (``rvq reproduce``, a bar run with a pretrained master) on more than one
+worker compiles them side by side. A process compiles each shared rule once for every task it
+compiles, so with fewer cores than tasks, the tasks that share most of their rules
+(:data:`GROUPS`) compile in one process (:func:`processes`). ``rvq compile`` does it ahead of time.
 
 The navigation and bar kernels compile for the caller's own run: its config (``samples``) sets
 the agents and environments of the smallest run, so the types compiled are the run's. Nothing
@@ -45,6 +45,10 @@ KERNELS = {
 
 TASKS = tuple(KERNELS)
 
+GROUPS = (("agent", "batch"), ("navigation", "bar", "vector"))
+"""Tasks that share most of their rules: the agent's single and batch steps run the same steps on one
+structure; the navigation and bar runs, and the vector envs, the same learners and environment rules."""
+
 FROM_A_RUN = ("navigation", "bar")
 """The tasks whose kernels compile from a run's config: a navigation or bar config for ``navigation``
 (a bar config's master alone, as its pretraining runs), a bar config for ``bar``."""
@@ -67,8 +71,8 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, samples: Mapping[str, Any] 
     """Compile the kernels of ``tasks`` that are not cached yet; the seconds of each task compiled here.
 
     ``samples`` maps each task of FROM_A_RUN among ``tasks`` to the config of the run it compiles for.
-    Several tasks compile in parallel processes, one per task, on up to ``workers`` cores
-    (0: all). One task, or one core, compiles in this process: at once with ``now``,
+    Several tasks compile in parallel processes on up to ``workers`` cores (0: all), as :func:`processes`
+    shares them out. One task, or one core, compiles in this process: at once with ``now``,
     otherwise on the kernels' first call, by the run that asked. ``note`` hears what is
     compiled, before the wait.
     """
@@ -82,21 +86,39 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, samples: Mapping[str, Any] 
     if note is not None:
         note(f"compiling the fast engine for {' and '.join(todo)} (the first run on this machine; "
              "cached for the next)")
-    workers = min(available_cores() if workers <= 0 else workers, len(todo))
-    if workers >= 2:
+    cores = available_cores() if workers <= 0 else workers
+    plan = processes(todo, cores)
+    if len(plan) >= 2:
         with terminations_interrupt():
-            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+            pool = ProcessPoolExecutor(min(len(plan), cores), mp_context=multiprocessing.get_context("spawn"),
                                        initializer=exit_with_parent)
             try:
-                with interrupts_not_inherited():  # map submits every task, and the workers start, at once
-                    calls = pool.map(compile_task, todo, [samples.get(task) for task in todo])
-                seconds = dict(zip(todo, calls))
+                with interrupts_not_inherited():  # map submits every process's tasks, and the workers start, at once
+                    calls = pool.map(compile_tasks, [{t: samples.get(t) for t in tasks} for tasks in plan])
+                seconds = {task: s for done in calls for task, s in done.items()}
             except BaseException:
                 stop_workers(pool)  # an interrupt ends the compiling processes too, not only this one
                 raise
             pool.shutdown()
             return seconds
     return {task: compile_task(task, samples.get(task)) for task in todo} if now else {}
+
+
+def processes(todo: Sequence[str], workers: int) -> list[list[str]]:
+    """The tasks of ``todo`` each of at most ``workers`` processes compiles: one task each where there
+    are cores for all, else :data:`GROUPS` together, in ``todo``'s order; all in one on one core."""
+    if workers <= 1:
+        return [list(todo)]
+    if workers >= len(todo):
+        return [[task] for task in todo]
+    grouped = [[task for task in todo if task in group] for group in GROUPS]
+    ungrouped = [[task] for task in todo if not any(task in group for group in GROUPS)]
+    return [tasks for tasks in grouped + ungrouped if tasks]
+
+
+def compile_tasks(samples: Mapping[str, Any]) -> dict[str, float]:
+    """:func:`compile_task` for each task of ``samples`` (task to sample) in turn, in this process; their seconds."""
+    return {task: compile_task(task, sample) for task, sample in samples.items()}
 
 
 def compile_task(task: str, sample: Any = None) -> float:
