@@ -30,7 +30,7 @@ from numba.core import cgutils
 from numba.experimental import structref
 from numba.extending import intrinsic
 
-from rvq.compiled.jit import cached
+from rvq.compiled.jit import cached, leaf
 from rvq.units.batch import agent_act_batch as act_batch_step
 from rvq.units.batch import agent_reset_batch as reset_batch_step
 from rvq.units.batch import agent_update_batch as update_batch_step
@@ -99,6 +99,11 @@ def payload_of(context, builder, struct_type, address):
     return cgutils.create_struct_proxy(payload_type)(context, builder, ref=pointer)
 
 
+NO64_1, NO32_1 = np.empty(0), np.empty(0, dtype=np.float32)
+NO64_2, NO32_2 = np.empty((0, 0)), np.empty((0, 0), dtype=np.float32)
+"""The empty array a step takes in the slot of the dtype its observations are not (:func:`entries`)."""
+
+
 def entries(state) -> SimpleNamespace:
     """The compiled single steps for ``state``, bound to it, callable without numba's dispatch.
 
@@ -106,15 +111,23 @@ def entries(state) -> SimpleNamespace:
     and ``reset()`` take one observation (1-D, float32 or float64), a float32 action, a
     float and a bool. The caller checks the types and shapes (a wrong one would be read as
     the declared one); each step holds ``state``. Each is compiled, or loaded from the cache, here.
+
+    Each step is compiled once, for both dtypes: it takes a float64 and a float32 observation and
+    reads the one that is not empty. A step per dtype had numba optimise the whole step's code once
+    more for each (a third of the agent's compile).
     """
     s, bound_to = bound(state)
-    out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset.compile(s)))
-    for dtype in (np.float32, np.float64):
-        obs = types.Array(typeof(dtype(0)), 1, "A")
-        out.act[np.dtype(dtype)] = bound_to(agent_act.compile((*s, obs, types.boolean)))
-        out.update[np.dtype(dtype)] = bound_to(agent_update.compile(
-            (*s, obs, types.Array(types.float32, 1, "A"), types.float64, obs, types.boolean)))
-    return out
+    o64, o32 = types.Array(types.float64, 1, "A"), types.Array(types.float32, 1, "A")
+    act = agent_act.compile((*s, o64, o32, types.boolean))
+    update = agent_update.compile((*s, o64, o64, o32, types.Array(types.float32, 1, "A"), types.float64, o32,
+                                   types.boolean))
+    act64, update64 = bound_to(act), bound_to(update)
+    return SimpleNamespace(
+        act={F32: bound_to(act, NO64_1), F64: lambda obs, explore: act64(obs, NO32_1, explore)},
+        update={F32: bound_to(update, NO64_1, NO64_1),
+                F64: lambda obs, action, reward, next_obs, terminated: update64(obs, next_obs, NO32_1, action, reward,
+                                                                                NO32_1, terminated)},
+        reset=bound_to(agent_reset.compile(s)))
 
 
 def batch_entries(state) -> SimpleNamespace:
@@ -125,54 +138,81 @@ def batch_entries(state) -> SimpleNamespace:
     actions float32 (N, k) (act's C-contiguous), rewards float64 (N,), flags bool (N,), N the
     structure's own number of streams. The caller checks all of it: a wrong type would be
     read as the declared one, and a longer batch past the streams' ends. Compiled apart from
-    the single steps, at the first batch; one compiled step serves every N.
+    the single steps, at the first batch; one compiled step serves every N and both dtypes.
     """
     s, bound_to = bound(state)
     flags = types.Array(types.boolean, 1, "A")
-    out = SimpleNamespace(act={}, update={}, reset=bound_to(agent_reset_batch.compile((*s, flags))))
-    for dtype in (np.float32, np.float64):
-        obs = types.Array(typeof(dtype(0)), 2, "A")
-        out.act[np.dtype(dtype)] = bound_to(agent_act_batch.compile(
-            (*s, obs, types.boolean, types.Array(types.float32, 2, "C"))))
-        out.update[np.dtype(dtype)] = bound_to(agent_update_batch.compile(
-            (*s, obs, types.Array(types.float32, 2, "A"), types.Array(types.float64, 1, "A"), obs, flags, flags,
-             flags)))
-    return out
+    o64, o32 = types.Array(types.float64, 2, "A"), types.Array(types.float32, 2, "A")
+    act = agent_act_batch.compile((*s, o64, o32, types.boolean, types.Array(types.float32, 2, "C")))
+    update = agent_update_batch.compile((*s, o64, o64, o32, types.Array(types.float32, 2, "A"),
+                                         types.Array(types.float64, 1, "A"), o32, flags, flags, flags))
+    act64, update64 = bound_to(act), bound_to(update)
+    return SimpleNamespace(
+        act={F32: bound_to(act, NO64_2),
+             F64: lambda obs, explore, actions: act64(obs, NO32_2, explore, actions)},
+        update={F32: bound_to(update, NO64_2, NO64_2),
+                F64: lambda obs, actions, rewards, next_obs, terminated, truncated, learn: update64(
+                    obs, next_obs, NO32_2, actions, rewards, NO32_2, terminated, truncated, learn)},
+        reset=bound_to(agent_reset_batch.compile((*s, flags))))
+
+
+F32, F64 = np.dtype(np.float32), np.dtype(np.float64)
 
 
 def bound(state):
     """A step's first two argument types (the structure's type, a compile-time constant, and its
-    payload's address), and a function binding a step compiled for them to ``state``.
+    payload's address), and a function binding a step compiled for them, and any leading arguments
+    after them, to ``state``.
 
     A bound step holds ``state`` (``.state``): it reads the structure's memory at that address,
     so the structure must live as long as any step bound to it."""
     t = typeof(state)
 
-    def bind(entry):
-        step = partial(entry, t, state._meminfo.data)
+    def bind(entry, *leading):
+        step = partial(entry, t, state._meminfo.data, *leading)
         step.state = state
         return step
 
     return (types.TypeRef(t), types.uintp), bind
 
 
-# The entries copy the observations into the structure's buffers and call one compiled body
-# for both dtypes. A body takes the structure's address, not its parts: handed over as
-# arguments, the parts' 58 arrays are some 400 numbers to pass at every call.
+# A step takes the structure's address, not its parts: handed over as arguments, the parts' 58
+# arrays are some 400 numbers to pass at every call. It copies the observations into the
+# structure's float64 buffers, from whichever of its two observation arguments is not empty.
+
+@leaf
+def take(buffer, obs64, obs32):
+    """``obs32`` (float32 widened exactly) or, when it is empty, ``obs64`` into ``buffer``."""
+    if obs32.shape[0] > 0:
+        copy_into(buffer, obs32, buffer.shape[0])
+    else:
+        copy_into(buffer, obs64, buffer.shape[0])
+
+
+@leaf
+def take_rows(buffer, obs64, obs32):
+    """:func:`take` row by row, for a batch's first ``obs.shape[0]`` rows."""
+    if obs32.shape[0] > 0:
+        for i in range(obs32.shape[0]):
+            copy_into(buffer[i], obs32[i], obs32.shape[1])
+    else:
+        for i in range(obs64.shape[0]):
+            copy_into(buffer[i], obs64[i], obs64.shape[1])
+
 
 @inner
-def agent_act(t, address, obs, explore):
-    x = _payload(t, address)[1]
-    copy_into(x, obs, x.shape[0])
-    return _act(t, address, explore)
-
-
-@inner
-def agent_update(t, address, obs, action, reward, next_obs, terminated):
+def agent_act(t, address, obs64, obs32, explore):
     parts, x, nx, st = _payload(t, address)
-    copy_into(x, obs, x.shape[0])
-    copy_into(nx, next_obs, nx.shape[0])
-    return _update(t, address, action, reward, terminated)
+    take(x, obs64, obs32)
+    return act_step(parts, x, explore)
+
+
+@inner
+def agent_update(t, address, obs64, next64, obs32, action, reward, next32, terminated):
+    parts, x, nx, st = _payload(t, address)
+    take(x, obs64, obs32)
+    take(nx, next64, next32)
+    return update_step(parts, x, action, reward, nx, terminated)
 
 
 @inner
@@ -180,55 +220,29 @@ def agent_reset(t, address):
     reset_step(_payload(t, address)[0])
 
 
-@inner
-def _act(t, address, explore):
-    parts, x, nx, st = _payload(t, address)
-    return act_step(parts, x, explore)
-
-
-@inner
-def _update(t, address, action, reward, terminated):
-    parts, x, nx, st = _payload(t, address)
-    return update_step(parts, x, action, reward, nx, terminated)
-
-
 # --- a batch of streams (rvq.units.batch) --------------------------------------------------
 
 @inner
-def agent_act_batch(t, address, obs, explore, actions):
-    st = _payload(t, address)[3]
-    for i in range(obs.shape[0]):
-        copy_into(st.batch_obs[i], obs[i], obs.shape[1])
-    return _act_batch(t, address, explore, actions)
+def agent_act_batch(t, address, obs64, obs32, explore, actions):
+    parts, x, nx, st = _payload(t, address)
+    take_rows(st.batch_obs, obs64, obs32)
+    return act_batch_step(parts, st, st.batch_obs, explore, actions)
 
 
 @inner
-def agent_update_batch(t, address, obs, actions, rewards, next_obs, terminated, truncated, learn):
+def agent_update_batch(t, address, obs64, next64, obs32, actions, rewards, next32, terminated, truncated, learn):
     """-1 when a learning stream's reward is not finite (nothing learnt), else rvq.units.batch.agent_update_batch's
     answer. Readable twin: rvq.agents.steps' _update_batch, which takes float64 observations as they are."""
-    st = _payload(t, address)[3]
+    parts, x, nx, st = _payload(t, address)
     if batch_inputs(rewards, terminated, truncated, learn, st.done) < 0:
         return -1
-    for i in range(obs.shape[0]):
-        copy_into(st.batch_obs[i], obs[i], obs.shape[1])
-        copy_into(st.batch_next_obs[i], next_obs[i], obs.shape[1])
-    return _update_batch(t, address, actions, rewards, terminated, learn)
+    take_rows(st.batch_obs, obs64, obs32)
+    take_rows(st.batch_next_obs, next64, next32)
+    return update_batch_step(parts, st, st.batch_obs, actions, rewards, st.batch_next_obs, terminated, st.done,
+                             learn)
 
 
 @inner
 def agent_reset_batch(t, address, which):
     parts, x, nx, st = _payload(t, address)
     reset_batch_step(parts, st, which)
-
-
-@inner
-def _act_batch(t, address, explore, actions):
-    parts, x, nx, st = _payload(t, address)
-    return act_batch_step(parts, st, st.batch_obs, explore, actions)
-
-
-@inner
-def _update_batch(t, address, actions, rewards, terminated, learn):
-    parts, x, nx, st = _payload(t, address)
-    return update_batch_step(parts, st, st.batch_obs, actions, rewards, st.batch_next_obs, terminated, st.done,
-                             learn)
