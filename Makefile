@@ -17,8 +17,8 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[fast]'
 	touch $@
 
-# The tests run the fast engine: its kernels compile here, one process per task, instead of
-# one after another inside the test run (rvq.runs.warmup).
+# The tests run the fast engine: its kernels compile here, side by side in processes of their own
+# (rvq.runs.warmup), instead of one after another inside the test run.
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/rvq compile
