@@ -10,14 +10,16 @@ and reused by the next act (the reference encodes it twice, to the same result).
 parts, the environment's world, the environments' and the epsilon policy's Generators,
 the plan and the record of rvq.runs.fast_runs), trains the agent's own arrays in place
 and fills the record, which the engine layer turns into a SeedRun. It releases the GIL, so
-runs of different seeds can share a process, one thread each.
+runs of different seeds can share a process, one thread each. It is the one kernel: the
+episodes are inlined into it (as kernels of their own, each was optimised once alone and
+once more inside the run), and a bar master's pretraining is a run without checkpoints.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rvq.compiled.jit import kernel, leaf
+from rvq.compiled.jit import helper, kernel, leaf
 from rvq.envs.navigation import in_goal, observe, step_robot
 from rvq.features.fcmac import encode_into
 from rvq.units.learner import act, greedy, learn, same_values
@@ -33,7 +35,7 @@ def measured(moves, n, travelled):
     return travelled
 
 
-@kernel
+@helper
 def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units_learn, o):
     """One training episode: ``(steps, return, success, path_length, bumps)``."""
     obs, next_obs = o.obs, o.next_obs
@@ -70,7 +72,7 @@ def learn_episode(fc, p, tables, ws, world, agent_rng, env_rng, max_steps, units
     return steps, total, success, measured(moves, unmeasured, travelled), bumps
 
 
-@kernel
+@helper
 def eval_episode(fc, p, tables, ws, world, env_rng, policy_rng, max_steps, unstick, epsilon, random_low,
                  random_high, o):
     """One greedy (``epsilon < 0``) or epsilon-policy episode: ``(steps, success, path_length)``."""

@@ -15,7 +15,7 @@ from rvq.compiled.agent import (agent_act, agent_act_batch, agent_reset, agent_r
                             agent_update, agent_update_batch, batch_entries, entries, new_state)
 from rvq.compiled.bar_trial import eval_trial, learn_trial, team, team_state  # noqa: F401
 from rvq.compiled.envs import bar_joint_steps, entry, navigation_steps  # noqa: F401
-from rvq.compiled.episodes import eval_episode, learn_episode, train_run  # noqa: F401
+from rvq.compiled.episodes import train_run  # noqa: F401
 from rvq.compiled.numerics import generator_table, hypot  # noqa: F401
 
 for _module in (agent, bar_trial, envs, episodes):

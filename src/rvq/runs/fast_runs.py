@@ -122,11 +122,14 @@ def bar_trials(master, slave, env, eval_env, eval_rng: np.random.Generator, cfg:
 
 
 def pretrain_master(master, m, pretrain_env, episodes: int, max_cycles: int) -> None:
-    """bar.pretrain on the navigation kernel (``m`` the master's Learner), one call an episode."""
-    k, world = compiled.kernels(), pretrain_env.world()
-    for _ in range(episodes):
-        k.learn_episode(m.fc, m.p, m.tables, m.ws, world, master.rng, pretrain_env.np_random, max_cycles,
-                        m.learn_units, m.o)
+    """bar.pretrain on the navigation run's kernel (``m`` the master's Learner): its training episodes, no evaluation."""
+    box = pretrain_env.action_space
+    # units_learn is "episode >= q_first_episodes": always, or never, as the master's own setting says
+    plan = RunPlan(int(episodes), int(max_cycles), 0 if m.learn_units else int(episodes), np.zeros(0, dtype=np.int64),
+                   0.0, 0, np.asarray(box.low, dtype=np.float64), np.asarray(box.high, dtype=np.float64))
+    rng = pretrain_env.np_random  # the evaluations' Generators, never drawn from: there is no checkpoint
+    compiled.kernels().train_run(m.fc, m.p, m.tables, m.ws, pretrain_env.world(), master.rng, rng, rng, rng, plan,
+                                 m.o, run_record(plan.episodes, 0, 2))
 
 
 def _team_checkpoint(trials, cfg: Any, min_steps: int) -> dict:

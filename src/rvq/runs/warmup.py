@@ -35,7 +35,7 @@ from rvq.runs.pool import available_cores, exit_with_parent, interrupts_not_inhe
 from rvq.runs.signals import terminations_interrupt
 
 KERNELS = {
-    "navigation": ("train_run", "learn_episode", "eval_episode"),
+    "navigation": ("train_run",),
     "bar": ("team_state", "learn_trial", "eval_trial"),
     "agent": STEP_KERNELS["agent"],
     "batch": STEP_KERNELS["batch"],
