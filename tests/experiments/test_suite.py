@@ -64,7 +64,7 @@ def test_bad_step_budgets_are_one_line_errors(capsys):
 
 QUICK_CONFIG = suite.quick(suite.SuiteConfig(seeds=2))
 task_of = {t.env_id: t for t in QUICK_CONFIG.tasks}
-QUICK = ["suite", "--quick", "--agents", "rvq,srv,q", "--engine", "reference", "--workers", "1", "--no-progress"]
+QUICK = ["suite", "--quick", "--agents", "rvq,srv,q", "--engine", "auto", "--workers", "1", "--no-progress"]
 
 
 @pytest.fixture(scope="module")
