@@ -79,3 +79,22 @@ def test_with_numbas_jit_off_agents_run_the_reference_and_fast_is_one_line():
     assert cli.returncode == 2
     assert cli.stderr.strip().splitlines() == [
         "rvq: error: the fast engine needs numba's JIT, and NUMBA_DISABLE_JIT is set: use engine 'reference'"]
+
+
+def test_on_a_numba_without_a_part_the_kernels_use_auto_runs_the_reference_and_fast_is_one_line():
+    # a release that drops a private function the kernels import: the engine says so, it does not crash
+    pytest.importorskip("numba")
+    drop = ("import numba.np.random.random_methods as m; del m.buffered_bounded_lemire_uint32\n")
+    code = drop + ("from rvq import compiled\n"
+                   "print(compiled.resolve_engine('auto'))\n"
+                   "print(compiled.unavailable())\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    engine, reason = out.stdout.strip().splitlines()
+    assert engine == "reference"
+    assert reason.startswith("the fast engine does not build on numba ") and "buffered_bounded_lemire_uint32" in reason
+    assert reason.endswith("use engine 'reference'")
+    cli = subprocess.run([sys.executable, "-c", drop + "import sys; from rvq.cli.main import main; "
+                          "sys.exit(main(['compile']))"], capture_output=True, text=True, timeout=120)
+    assert cli.returncode == 2
+    assert cli.stderr.strip().splitlines() == [f"rvq: error: {reason}"]

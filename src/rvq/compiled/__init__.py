@@ -10,6 +10,7 @@ this package does not import it, :func:`kernels` does.
 from __future__ import annotations
 
 import importlib.util
+import re
 from functools import cache
 from types import ModuleType
 from typing import Literal, get_args
@@ -26,7 +27,8 @@ ENGINES: tuple[str, ...] = get_args(Engine)
 
 @cache
 def unavailable() -> str | None:
-    """Why the fast engine cannot run here, in one line, or None when it can (importing numba the first time)."""
+    """Why the fast engine cannot run here, in one line, or None when it can (importing numba and the kernels
+    the first time)."""
     if importlib.util.find_spec("numba") is None:
         return "the fast engine needs numba: pip install -e '.[fast]' from a checkout of rvq"
     try:
@@ -36,11 +38,24 @@ def unavailable() -> str | None:
     if numba.config.DISABLE_JIT:
         # the kernels build numba structures and call numba's intrinsics, which need the JIT
         return "the fast engine needs numba's JIT, and NUMBA_DISABLE_JIT is set: use engine 'reference'"
+    return _does_not_build(numba.__version__)
+
+
+def _does_not_build(version: str) -> str | None:
+    """Why the kernels' module does not import on this numba, or None. It imports the private parts of
+    numba the kernels use (tests/test_layers.py lists them): on a release that lacks one, ``auto`` takes
+    the reference, which computes the same bits, and ``fast`` says why in one line."""
+    try:
+        kernels()
+    except (ImportError, AttributeError, TypeError) as exc:
+        # the first line, without the file an ImportError names after it
+        reason = re.sub(r" \([^()]*\)$", "", (str(exc).strip().splitlines() or [type(exc).__name__])[0])[:160]
+        return f"the fast engine does not build on numba {version} ({reason}): use engine 'reference'"
     return None
 
 
 def available() -> bool:
-    """Whether the fast engine can run: numba imports, with its JIT on."""
+    """Whether the fast engine can run: numba imports, with its JIT on, and so do the kernels (:func:`unavailable`)."""
     return unavailable() is None
 
 
