@@ -98,3 +98,13 @@ def test_on_a_numba_without_a_part_the_kernels_use_auto_runs_the_reference_and_f
                           "sys.exit(main(['compile']))"], capture_output=True, text=True, timeout=120)
     assert cli.returncode == 2
     assert cli.stderr.strip().splitlines() == [f"rvq: error: {reason}"]
+
+
+def test_an_import_error_of_rvqs_own_kernels_is_raised_not_taken_for_numbas():
+    pytest.importorskip("numba")
+    code = ("import sys; sys.modules['rvq.compiled.episodes'] = None\n"  # importing it now raises ImportError
+            "from rvq import compiled\n"
+            "compiled.unavailable()\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    assert "rvq.compiled.episodes" in out.stderr.strip().splitlines()[-1]

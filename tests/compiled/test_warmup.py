@@ -73,6 +73,8 @@ def test_tasks_that_share_rules_share_a_process_when_cores_are_fewer_than_tasks(
     assert warmup.processes(["bar", "agent"], 2) == [["bar"], ["agent"]]
     assert warmup.processes(["bar", "agent", "navigation"], 2) == [["agent"], ["bar", "navigation"]]
     assert sorted(t for group in warmup.GROUPS for t in group) == sorted(warmup.TASKS)
+    assert warmup.processes(["agent", "agent"], 2) == [["agent"]]  # a task asked twice compiles once
+    assert warmup.processes([], 1) == warmup.processes([], 2) == []
 
 
 def test_one_task_compiles_on_first_call_unless_asked_now(all_compiled, monkeypatch):

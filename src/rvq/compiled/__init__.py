@@ -42,16 +42,28 @@ def unavailable() -> str | None:
 
 
 def _does_not_build(version: str) -> str | None:
-    """Why the kernels' module does not import on this numba, or None. It imports the private parts of
-    numba the kernels use (tests/test_layers.py lists them): on a release that lacks one, ``auto`` takes
-    the reference, which computes the same bits, and ``fast`` says why in one line."""
+    """Why the kernels' module does not import on this numba, or None. It imports some of the private parts
+    of numba the kernels use (tests/test_layers.py lists them all): on a release that lacks one of those,
+    ``auto`` takes the reference, which computes the same bits, and ``fast`` says why in one line. An
+    error of rvq's own is raised as it is."""
     try:
         kernels()
-    except (ImportError, AttributeError, TypeError) as exc:
+    except (ImportError, AttributeError) as exc:
+        if not _raised_by_numba(exc):
+            raise
         # the first line, without the file an ImportError names after it
         reason = re.sub(r" \([^()]*\)$", "", (str(exc).strip().splitlines() or [type(exc).__name__])[0])[:160]
         return f"the fast engine does not build on numba {version} ({reason}): use engine 'reference'"
     return None
+
+
+def _raised_by_numba(exc: ImportError | AttributeError) -> bool:
+    """Whether a name was missing from numba or llvmlite (not from rvq)."""
+    if isinstance(exc, ImportError):
+        where = exc.name or ""
+    else:
+        where = getattr(exc.obj, "__name__", None) or type(exc.obj).__module__
+    return where.split(".")[0] in ("numba", "llvmlite")
 
 
 def available() -> bool:

@@ -1,5 +1,5 @@
-"""Navigation episodes and a whole training run as numba kernels (rvq.runs.episodes.run_episode,
-rvq.runs.navigation.train_seed).
+"""A whole navigation training run as a numba kernel, its episodes inlined (rvq.runs.navigation.train_seed,
+rvq.runs.episodes.run_episode).
 
 ``learn_episode`` is ``mode="learn"`` (act, step, update), ``eval_episode`` is
 ``mode="greedy"`` and ``mode="epsilon"``. The robot's position is the environment's whole

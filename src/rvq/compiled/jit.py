@@ -1,12 +1,12 @@
 """How the engine's functions are compiled (cached in the directory of their sources' fingerprint, rvq.compiled.cache).
 
-``helper``: a piece of a kernel that takes the engine's tuples or structures (the bar's
-trial pieces of rvq.compiled.bar_trial, rvq.compiled.numerics.generator_at), inlined by numba itself:
-each is called from one site, or builds a value that must not cross a call.
+``helper``: a piece of a kernel that takes the engine's tuples or structures (the navigation run's
+episodes, the bar's trial pieces of rvq.compiled.bar_trial, rvq.compiled.numerics.generator_at), inlined
+by numba itself: each is called from one site, or builds a value that must not cross a call.
 
 ``leaf``: a small function of numbers and arrays, which LLVM inlines well by itself.
 
-``kernel``: a loop over steps (an episode, a run, a trial), called once per episode or per run.
+``kernel``: a loop over steps (a run, a trial, a vector env's batch), called once per run, trial or batch.
 ``_nrt=False`` turns off numba's reference counting: nothing in the engine allocates
 (its buffers come from Python), and with it every array of every tuple handed to a
 rule gets an atomic increment and decrement per call, which was most of a step's cost.

@@ -86,7 +86,7 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, samples: Mapping[str, Any] 
     if note is not None:
         note(f"compiling the fast engine for {' and '.join(todo)} (the first run on this machine; "
              "cached for the next)")
-    cores = available_cores() if workers <= 0 else workers
+    cores = available_cores() if workers <= 0 else min(workers, available_cores())
     plan = processes(todo, cores)
     if len(plan) >= 2:
         with terminations_interrupt():
@@ -105,10 +105,12 @@ def ensure_compiled(tasks: Sequence[str] = TASKS, *, samples: Mapping[str, Any] 
 
 
 def processes(todo: Sequence[str], workers: int) -> list[list[str]]:
-    """The tasks of ``todo`` each of at most ``workers`` processes compiles: one task each where there
-    are cores for all, else :data:`GROUPS` together, in ``todo``'s order; all in one on one core."""
+    """The tasks of ``todo`` (each once) each of at most ``workers`` processes compiles: one task each
+    where there are cores for all, else :data:`GROUPS` together (in their order, each group's tasks in
+    ``todo``'s); all in one on one core."""
+    todo = list(dict.fromkeys(todo))
     if workers <= 1:
-        return [list(todo)]
+        return [todo] if todo else []
     if workers >= len(todo):
         return [[task] for task in todo]
     grouped = [[task for task in todo if task in group] for group in GROUPS]
