@@ -14,6 +14,9 @@ rvq.compiled.agent's, so their bits are the same. ``rate`` prints agent-steps pe
 rvq.experiments.bench.navigation_user_loop (``rvq bench``'s user-loop row), wall and CPU:
 alternate its runs between candidates on a shared machine, one core each (``taskset -c 1``).
 
+Reference counting cannot be turned off for them: compiled without it, numba refuses to read a
+StructRef's field ("NRT required but not enabled"), which is why rvq.compiled.agent reads the payload.
+
 (a) calls the dispatchers: numba works out the structure's type at every call, through Python.
 (b) calls ``dispatcher.overloads[signature].entry_point``, which skips that; neither name is in
 numba's documented Dispatcher interface, and the entry point takes the signature on trust for
