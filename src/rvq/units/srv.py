@@ -111,7 +111,8 @@ def srv_unit_r_hat(p, tables, n, command, ws):
                                                    ws.products)))
 
 
-@rule(reach="called")
+# inlined, though only the srv agents run it: left a call inside their episode loop, it cost about half their step
+@rule
 def srv_learn(p, tables, home, indices, weights, command, offset, r_s, ws):
     """Eqs. (6)-(8), or the ML critic of eqs. (9)-(15), on the unit of (x, command).
 
