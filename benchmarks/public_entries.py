@@ -6,6 +6,7 @@
     python benchmarks/public_entries.py compile       # the cold compile of the candidates' steps
     python benchmarks/public_entries.py calls         # CPU microseconds of one greedy act, each way
     python benchmarks/public_entries.py refusals      # what each candidate does with a wrong array
+    python benchmarks/public_entries.py arguments     # CPU microseconds of a call that takes the state's parts
 
 A candidate's steps take the agent's AgentState structure (rvq.compiled.agent) as an argument and
 read its fields through numba's own attribute access, with reference counting on: no payload
@@ -174,6 +175,37 @@ def calls(n: int = 50_000) -> None:
         print(f"{name}: a greedy act {(time.process_time() - cpu) / n * 1e6:.2f} us CPU")
 
 
+@jit
+def _takes_int(i):
+    return i + 1
+
+
+@jit
+def _takes_generator(rng):
+    return 0
+
+
+@jit
+def _takes_parts(p, tables, ws, fc, scratch, pend):
+    return tables.q[0, 0]
+
+
+def arguments(n: int = 50_000) -> None:
+    """What a dispatcher costs per call to take the parts as arguments instead of a structure: the routes
+    with no structure at all. Each callee does nothing with what it is given."""
+    from rvq.agents.compile_steps import smallest_agent
+
+    s = smallest_agent()[0]._state
+    parts = s.p, s.tables, s.ws, s.fc, s.scratch, s.pend
+    for what, f, args in (("an int", _takes_int, (3,)), ("the agent's Generator", _takes_generator, (s.rng,)),
+                          ("the parts but the Generator (58 arrays)", _takes_parts, parts)):
+        f(*args)
+        cpu = time.process_time()
+        for _ in range(n):
+            f(*args)
+        print(f"a call taking {what}: {(time.process_time() - cpu) / n * 1e6:.2f} us CPU")
+
+
 def refusals() -> None:
     state, env = smallest_state()
     obs, _ = env.reset(seed=0)
@@ -198,6 +230,8 @@ def main(argv: list[str]) -> None:
         calls()
     elif argv[:1] == ["refusals"]:
         refusals()
+    elif argv[:1] == ["arguments"]:
+        arguments()
     else:
         sys.exit(__doc__)
 
