@@ -75,16 +75,17 @@ BAR_AGENTS = ("rvq", "srv", "q")
 
 @dataclass(frozen=True)
 class Budgets:
-    """How much each row runs: larger budgets give steadier numbers."""
+    """How much each row runs: larger budgets give steadier numbers. The defaults time each row for about
+    a second or more on a 2-core machine: shorter windows let the machine's own swings decide a ratio of two rows."""
 
-    user_steps: int = 20_000
+    user_steps: int = 100_000
     navigation_reference_episodes: int = 60
     navigation_fast_episodes: int = 16_000
     bar_reference_trials: int = 4
     bar_fast_trials: int = 300
     fast_seeds_per_core: int = 4
     estimate_seeds_per_core: int = 8
-    vector_steps: int = 2_000
+    vector_steps: int = 12_000
     """Steps of the whole vector environment (each VECTOR_ENVS sub-environment steps)."""
 
 
