@@ -18,9 +18,15 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	touch $@
 
 # The tests run the fast engine: its kernels compile here, side by side in processes of their own
-# (rvq.runs.warmup), instead of one after another inside the test run.
+# (rvq.runs.warmup), instead of one after another inside the test run. They compile while pip installs
+# the test tools: the fast extra goes first, as it is all a compile needs. The second rvq compile finds
+# every kernel cached (a second), unless the test tools' install changed numba.
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[fast]'
+	$(BIN)/rvq compile > $(VENV)/compile.log 2>&1 & compiling=$$!; \
+	$(BIN)/python -m pip install --quiet -e '.[dev]'; installed=$$?; \
+	wait $$compiling; compiled=$$?; cat $(VENV)/compile.log; \
+	test $$installed -eq 0 && test $$compiled -eq 0
 	$(BIN)/rvq compile
 	touch $@
 
