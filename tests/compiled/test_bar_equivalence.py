@@ -20,6 +20,7 @@ import pytest
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
 from rvq.agents import load_agent  # noqa: E402
+from rvq.errors import NumericError  # noqa: E402
 from rvq.experiments import bar, transfer  # noqa: E402
 from rvq.experiments.bar import BarConfig, BarEnvConfig  # noqa: E402
 from rvq.runs import engines as bar_engine  # noqa: E402
@@ -167,6 +168,12 @@ def test_output_folder_and_transfer_are_the_same_on_both_engines(tmp_path):
         assert reference == (tmp_path / "fast" / name).read_text().replace(str(tmp_path / "fast"), "OUT"), name
     for path in sorted((tmp_path / "reference" / "agents").iterdir()):
         assert_same_agent_files(str(path), str(tmp_path / "fast" / "agents" / path.name))
+
+
+@pytest.mark.parametrize("engine", ["reference", "fast"])
+def test_a_team_whose_tables_overflow_is_refused_on_either_engine(engine):
+    with pytest.raises(NumericError, match="table is no longer finite after this"):
+        bar_engine.train_bar_seeds(config("rvq", slave=dict(srrv_beta=1e308)), [SEED], engine=engine, workers=1)
 
 
 def test_seeds_do_not_depend_on_the_number_of_threads():

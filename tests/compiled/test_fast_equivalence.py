@@ -17,6 +17,7 @@ import pytest
 
 pytest.importorskip("numba", reason="the fast engine needs numba (pip install 'rvq[fast]')")
 
+from rvq.errors import NumericError  # noqa: E402
 from rvq.experiments.navigation import NavigationConfig, NavigationEnvConfig  # noqa: E402
 from rvq.runs.engines import train_navigation_seed, train_navigation_seeds  # noqa: E402
 from tests.same_bits import assert_same_bits  # noqa: E402
@@ -169,6 +170,13 @@ def test_comparison_sees_a_one_seed_difference(runs):
     other_seed = train_navigation_seed(CASES["rvq"], SEED + 1, engine="fast")
     with pytest.raises(AssertionError):
         assert_same_run(reference, dataclasses.replace(other_seed, seed=SEED))
+
+
+@pytest.mark.parametrize("engine", ["reference", "fast"])
+def test_a_run_whose_tables_overflow_is_refused_on_either_engine(engine):
+    """The reference refuses the overflowing update, the compiled engine the run at its end: neither returns results."""
+    with pytest.raises(NumericError, match="table is no longer finite after this"):
+        train_navigation_seed(config("rvq", rvq=dict(srrv_beta=1e308)), SEED, engine=engine)
 
 
 def test_seeds_do_not_depend_on_the_number_of_threads():

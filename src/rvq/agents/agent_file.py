@@ -32,7 +32,8 @@ MAY_HOLD_NEG_INF = ("srrv_r_max", "srrv_gate")
 """The tables where -inf is a legal entry (an SRRV record, or its gate's mean, before its first reward); in any other it is an overflow."""
 
 
-def _not_finite(table: np.ndarray, name: str) -> bool:
+def table_not_finite(table: np.ndarray, name: str) -> bool:
+    """Whether the table ``name`` holds a number a learnt table may not: NaN, or an infinity (-inf where MAY_HOLD_NEG_INF allows it)."""
     if name in MAY_HOLD_NEG_INF:
         return bool(np.isnan(table).any() or np.isposinf(table).any())
     return not bool(np.isfinite(table).all())
@@ -42,7 +43,7 @@ def write_agent_file(path: str | Path, meta: dict[str, Any], arrays: dict[str, n
     """Write ``meta`` (the description, which gains the format's version and the shapes) and ``arrays``."""
     path = Path(path)
     for name, table in arrays.items():
-        if _not_finite(table, name):
+        if table_not_finite(table, name):
             raise NumericError(f"cannot save {path}: the agent's '{name}' table holds NaN or an infinity "
                                "(a reward or value overflowed)")
     meta = {"format_version": FORMAT_VERSION, **meta,
@@ -121,7 +122,7 @@ def fill_tables(expected: dict[str, np.ndarray], arrays: dict[str, np.ndarray], 
         if got.shape != target.shape or got.dtype != target.dtype:
             raise CheckpointError(f"{path}: array '{name}' is {got.dtype}{list(got.shape)}, "
                                   f"expected {target.dtype}{list(target.shape)}")
-        if _not_finite(got, name):
+        if table_not_finite(got, name):
             allowed = "+inf" if name in MAY_HOLD_NEG_INF else "an infinity"
             raise CheckpointError(f"{path}: array '{name}' holds NaN or {allowed}: not a table rvq saves")
         target[...] = got

@@ -21,8 +21,9 @@ import numpy as np
 
 from rvq import compiled
 from rvq.agents import make_agent
+from rvq.agents.agent_file import table_not_finite
 from rvq.envs.bar_layouts import master_min_steps
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, NumericError
 from rvq.runs import bar
 from rvq.runs.bar import make_team
 from rvq.runs.episodes import EpisodeStats, SeedRun, save_seed_agent
@@ -159,6 +160,7 @@ def train_navigation_seed(cfg: Any, seed: int, agent_dir: Path | None) -> SeedRu
         agent, env, eval_env, eval_rng, episodes=cfg.episodes, max_steps=cfg.env.max_episode_steps,
         q_first_episodes=cfg.q_first_episodes, checkpoints=checkpoints, eval_epsilon=cfg.eval_epsilon,
         eval_epsilon_episodes=cfg.eval_epsilon_episodes)
+    check_finite(agent)
     episodes = {"steps": record.steps, "return": record.returns, "success": record.success,
                 "path_length": record.path_length, "bumps": record.bumps}
     wins = np.flatnonzero(record.success)
@@ -217,7 +219,20 @@ def train_team(cfg: Any, seed: int, master=None, slave=None, env_overrides: dict
     eval_env.reset(seed=eval_seed)
     trials = bar_trials(master, slave, env, eval_env, eval_rng, cfg, learners)
     run = bar.trial_loop(seed, cfg.trials, cfg.checkpoints, trials.learn, lambda: _team_checkpoint(trials, cfg, min_steps))
+    check_finite(master, slave)
     return run, master, slave
+
+
+def check_finite(*agents) -> None:
+    """Refuse a run whose tables overflowed, as the reference does (NumericError), so none of its results is kept.
+
+    The reference refuses the update that leaves a table not finite; the kernels' loops do not check at
+    every step, so the compiled engine refuses the run at its end instead."""
+    for agent in agents:
+        for name, table in agent.arrays().items():
+            if table_not_finite(table, name):
+                raise NumericError(f"the {agent.kind} agent's {name!r} table is no longer finite after this run "
+                                   "(a reward or value overflowed)")
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
