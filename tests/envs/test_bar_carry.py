@@ -307,12 +307,19 @@ def test_non_finite_action_raises_naming_the_agent(bad):
         env.step(act(E, bad))
 
 
-def test_non_finite_action_through_aec_is_an_action_error():
-    aec = bar_carry_v0.env()
+@pytest.mark.parametrize("make", [bar_carry_v0.env, bar_carry_v0.raw_env])
+@pytest.mark.parametrize("bad, why", [(np.array([np.nan], np.float32), "not finite"), (np.zeros(3), "shape")])
+def test_a_bad_action_through_aec_is_refused_at_its_own_turn_and_the_env_goes_on(make, bad, why):
+    aec = make()
     aec.reset(seed=0)
+    with pytest.raises(ActionError, match=f"robot_0.*{why}"):
+        aec.step(bad)
+    assert aec.agent_selection == MASTER
     aec.step(np.array([0.0], np.float32))
-    with pytest.raises(ActionError, match="robot_1.*not finite"):
-        aec.step(np.array([np.nan], np.float32))
+    with pytest.raises(ActionError, match=f"robot_1.*{why}"):
+        aec.step(bad)
+    aec.step(np.array([0.0], np.float32))  # the move happens: the next turn is the master's again
+    assert aec.agent_selection == MASTER and aec.unwrapped.num_steps == 1
 
 
 def test_malformed_actions_raise():

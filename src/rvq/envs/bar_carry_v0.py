@@ -13,12 +13,13 @@ from __future__ import annotations
 from typing import Any
 
 from pettingzoo import AECEnv
-from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils import OrderEnforcingWrapper
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
 from rvq.envs.bar_carry import BarCarryConfig, BarCarryEnv
+from rvq.envs.bar_inputs import action_value
 
-__all__ = ["BarCarryConfig", "BarCarryEnv", "env", "parallel_env", "raw_env"]
+__all__ = ["BarCarryConfig", "BarCarryEnv", "CheckedAEC", "env", "parallel_env", "raw_env"]
 
 
 def parallel_env(**kwargs: Any) -> BarCarryEnv:
@@ -26,11 +27,25 @@ def parallel_env(**kwargs: Any) -> BarCarryEnv:
     return BarCarryEnv(**kwargs)
 
 
+class CheckedAEC(parallel_to_aec_wrapper):
+    """PettingZoo's AEC view of the parallel environment, refusing a bad action at the turn it is given.
+
+    The view keeps each robot's action until the last robot's turn, when the parallel step checks them
+    all: an action refused only then would stay kept, and every later step would be refused until reset().
+    """
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if action is not None or not (self.terminations.get(agent) or self.truncations.get(agent)):
+            action_value(agent, {agent: action})  # a dead robot's turn takes None
+        super().step(action)
+
+
 def raw_env(**kwargs: Any) -> AECEnv:
     """The AEC view of the parallel environment, without wrappers."""
-    return parallel_to_aec_wrapper(BarCarryEnv(**kwargs))
+    return CheckedAEC(BarCarryEnv(**kwargs))
 
 
 def env(**kwargs: Any) -> AECEnv:
     """The AEC environment: robots act in turn (master first), the move happens after the last robot's turn."""
-    return parallel_to_aec(BarCarryEnv(**kwargs))
+    return OrderEnforcingWrapper(CheckedAEC(BarCarryEnv(**kwargs)))
