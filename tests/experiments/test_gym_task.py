@@ -13,6 +13,7 @@ from rvq.agents import load_agent
 from rvq.agents import gym_defaults
 from rvq.cli.main import main
 from rvq.config import from_mapping
+from rvq.errors import ConfigError
 from rvq.experiments.gym_task import GymTaskConfig, resolve
 from rvq.runs.episodes import EpisodeStats
 from rvq.runs.gym import judged_success
@@ -274,3 +275,11 @@ def test_each_mark_plays_its_own_evaluation_episodes():
     assert evaluation_resets(7, 10, 3) == evaluation_resets(7, 10, 5)[:3]  # more episodes extend, not reshuffle
     assert evaluation_resets(7, 10, 3) != evaluation_resets(7, 20, 3)
     assert evaluation_resets(7, 10, 3) != evaluation_resets(8, 10, 3)
+
+
+@pytest.mark.parametrize("value, arg", [(5, "5"), ([1, 2], "[1, 2]"), ("abc", '"abc"')])
+def test_env_kwargs_that_are_not_a_table_are_a_one_line_error(value, arg, capsys):
+    with pytest.raises(ConfigError, match="env_kwargs must be a table"):
+        GymTaskConfig(env_id="Pendulum-v1", env_kwargs=value)
+    assert main(["train", "gym:Pendulum-v1", "--seeds", "1", "--episodes", "1", "--set", f"env_kwargs={arg}"]) == 2
+    assert "env_kwargs must be a table" in capsys.readouterr().err
