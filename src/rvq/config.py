@@ -65,10 +65,11 @@ def check_noise(name: str, value: float, most: float) -> None:
         raise ConfigError(f"{name} must be at most {most:g}, got {value!r}: set {name} between 0 and {most:g}")
 
 
-def check_unit_interval(name: str, value: float, *, open_right: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and 0 <= value and (value < 1 if open_right else value <= 1)
+def check_unit_interval(name: str, value: float, *, open_left: bool = False, open_right: bool = False) -> None:
+    ok = isinstance(value, (int, float)) and (0 < value if open_left else 0 <= value) and (
+        value < 1 if open_right else value <= 1)
     if not ok:
-        bound = "[0, 1)" if open_right else "[0, 1]"
+        bound = ("(0" if open_left else "[0") + (", 1)" if open_right else ", 1]")
         raise ConfigError(f"{name} must lie in {bound}, got {value!r}: set {name} to a number in {bound}")
 
 

@@ -538,3 +538,11 @@ def test_bad_observation_and_reward_are_config_errors():
     a = agent.act(HERE)
     with pytest.raises(ConfigError, match="reward"):
         agent.update(HERE, a, float("nan"), THERE, False, False)
+
+
+def test_srv_sigma_min_of_zero_is_refused_since_eq7_divides_by_sigma():
+    from rvq.agents.srv_q import SRVQConfig
+
+    with pytest.raises(ConfigError, match=r"sigma_min must lie in \(0, 1\]"):
+        SRVQConfig(sigma_min=0.0)
+    assert SRVQConfig(sigma_min=1.0).sigma_min == 1.0

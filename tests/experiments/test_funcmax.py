@@ -79,6 +79,7 @@ def test_srrv_mean_is_the_best_point_tried():
         ({"tolerance": 0.0}, "tolerance"),
         ({"srrv_alpha": -1.0}, "srrv_alpha"),
         ({"srv_sigma_min": 2.0}, "srv_sigma_min"),
+        ({"srv_sigma_min": 0.0}, r"srv_sigma_min must lie in \(0, 1\]"),  # eq. (7) divides by sigma
     ],
 )
 def test_bad_config_names_the_field(kwargs, field):

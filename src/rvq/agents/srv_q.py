@@ -34,7 +34,7 @@ class SRVQConfig(CommandAgentConfig):
     srv_beta: float = 0.1
     """Learning rate of the predicted reinforcement, eq. (8) (or eta of eq. 15 with the ML critic)."""
     sigma_min: float = 0.05
-    """Floor on sigma = 1 - r_hat, which eq. (7) divides by."""
+    """Floor on sigma = 1 - r_hat, which eq. (7) divides by: above 0."""
     reward_scale: float = 1.0
     """The unit's reinforcement r_s is divided by this (1: the paper); ``rvq train gym:`` derives it from
     the task (docs/gym.md), since a unit's update is in reward units."""
@@ -54,7 +54,7 @@ class SRVQConfig(CommandAgentConfig):
                               "set reward_low below reward_high")
         check_positive("srv_alpha", self.srv_alpha)
         check_positive("srv_beta", self.srv_beta)
-        check_unit_interval("sigma_min", self.sigma_min)
+        check_unit_interval("sigma_min", self.sigma_min, open_left=True)  # eq. (7) divides by sigma
         check_reward_scale(self.reward_scale)
         check_positive("ml_beta", self.ml_beta)
 

@@ -61,7 +61,7 @@ class FuncMaxConfig:
     srv_beta: float = 0.1
     """SRV predicted-reinforcement learning rate, eq. (8)."""
     srv_sigma_min: float = 0.01
-    """SRV floor on sigma = 1 - r_hat."""
+    """SRV floor on sigma = 1 - r_hat, which eq. (7) divides by: above 0."""
 
     def __post_init__(self) -> None:
         check_positive("eta", self.eta)
@@ -81,7 +81,7 @@ class FuncMaxConfig:
         check_positive("srrv_beta", self.srrv_beta)
         check_positive("srv_alpha", self.srv_alpha)
         check_positive("srv_beta", self.srv_beta)
-        check_unit_interval("srv_sigma_min", self.srv_sigma_min)
+        check_unit_interval("srv_sigma_min", self.srv_sigma_min, open_left=True)  # eq. (7) divides by sigma
         check_finite("srrv_v_init", self.srrv_v_init)
         check_seed("base_seed", self.base_seed)
         # every seed keeps its mean after each evaluation: seeds x evals float64s
