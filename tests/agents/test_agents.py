@@ -501,11 +501,15 @@ def test_unbounded_observation_space():
     assert ACT.contains(agent.act(np.array([100.0, -100.0], np.float32)))
 
 
+@pytest.mark.parametrize("kind", ["q", "srv", "rvq"])
 @pytest.mark.parametrize("obs, act, field", [(Discrete(4), ACT, "observation"), (OBS, Discrete(4), "action"),
-                                             (OBS, Box(-np.inf, np.inf, (1,)), "action")])
-def test_unsupported_spaces(obs, act, field):
+                                             (OBS, Box(-np.inf, np.inf, (1,)), "action"),
+                                             (OBS, Box(1.0, 1.0, (1,)), "action space needs low < high"),
+                                             (OBS, Box(np.array([0.0, 1.0]), np.array([1.0, 1.0])),
+                                              "dimension 1 has low 1, high 1")])
+def test_unsupported_spaces(kind, obs, act, field):
     with pytest.raises(ConfigError, match=field):
-        make_agent("q", obs, act)
+        make_agent(kind, obs, act)
 
 
 def test_headings_need_a_one_dimensional_action():

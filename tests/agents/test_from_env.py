@@ -113,3 +113,9 @@ def test_a_mapping_overlays_the_setups_own_table():
     assert (agent.config.alpha, agent.config.epsilon) == (0.2, 0.3)
     with pytest.raises(ConfigError, match="unknown config key 'alpah'"):
         make_agent("rvq", gym.make(ENV_ID), {"alpah": 0.3}, seed=0)
+
+
+@pytest.mark.parametrize("env_id", ["MountainCar-v0", "CartPole-v1"])
+def test_make_agent_on_an_env_with_discrete_actions_is_a_one_line_error(env_id):
+    with pytest.raises(ConfigError, match="action space must be a Box, got Discrete"):
+        make_agent("rvq", gym.make(env_id))

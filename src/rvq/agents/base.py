@@ -72,6 +72,11 @@ def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
     act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
     if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
         raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
+    flat = np.flatnonzero(~(act_low < act_high))
+    if flat.size:
+        d = int(flat[0])
+        raise ConfigError(f"the action space needs low < high in every dimension; dimension {d} has low "
+                          f"{act_low[d]:g}, high {act_high[d]:g}: rvq splits the action box into commands")
     fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
                   max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
     commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high,

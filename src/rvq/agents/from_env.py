@@ -17,6 +17,7 @@ from typing import Any
 
 from rvq.agents.config import CommandAgentConfig
 from rvq.agents.gym_defaults import DEFAULT_DERIVE, derive_agent_config, without_given
+from rvq.agents.inputs import box_space
 from rvq.agents.rvq_agent import RVQConfig
 from rvq.agents.schedule import LearnSchedule
 from rvq.agents.srv_q import SRVQConfig
@@ -117,11 +118,9 @@ def config_for_env(kind: str, env: Any, config: Any = None, *, setup: EnvSetup |
     setup = setup if setup is not None else EnvSetup()
     if kind not in ("rvq", "srv", "q"):
         raise ConfigError(f"unknown agent '{kind}' (known: q, rvq, srv)")
-    space = getattr(env, "observation_space", None)
-    shape = getattr(space, "shape", None)
-    if not shape or len(shape) != 1:
-        raise ConfigError(f"the observation space must be a 1-D Box, got {space!r}: wrap the environment in "
-                          "gymnasium.wrappers.FlattenObservation")
+    # before the warm-up rollout, which reads both boxes' bounds
+    dims = box_space(getattr(env, "observation_space", None), "observation").shape[0]
+    box_space(getattr(env, "action_space", None), "action")
     if config is not None and not isinstance(config, Mapping):
         return config, []
     given = dict(config or {})
@@ -129,7 +128,7 @@ def config_for_env(kind: str, env: Any, config: Any = None, *, setup: EnvSetup |
         table = getattr(setup, kind)
         setup = dataclasses.replace(setup, derive=without_given(setup.derive, set(given)),
                                     **{kind: from_mapping(type(table), {**to_dict(table), **given})})
-    agent_cfg = setup.kind_config(kind, shape[0])
+    agent_cfg = setup.kind_config(kind, dims)
     if not setup.derive:
         return agent_cfg, []
     # derive_agent_config reads a run's config duck-typed; an agent's base seed is its own seed
