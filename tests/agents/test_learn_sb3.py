@@ -9,7 +9,7 @@ import pytest
 from rvq.agents import LearnSchedule, RVQAgent, load_agent, make_agent
 from rvq.agents.callbacks import CheckpointCallback, EvalCallback, evaluate
 from rvq.agents.logger import configure
-from rvq.errors import CheckpointError, ConfigError
+from rvq.errors import CheckpointError, ConfigError, PathError
 from tests.agents.point_mass4 import ENV_ID, LIMIT, PointMass4
 
 
@@ -215,3 +215,34 @@ def test_a_copy_leaves_the_env_and_the_logger_behind(tmp_path):
         assert twin.env is None and twin.logger is None and twin.num_timesteps == LIMIT // 2
         np.testing.assert_array_equal(twin.q, agent.q)
     assert agent.env is not None and agent.logger is not None
+
+
+@pytest.mark.parametrize("build, what", [
+    (lambda f: CheckpointCallback(50, f), "save_path"),
+    (lambda f: EvalCallback(gym.make(ENV_ID), log_path=f), "log_path"),
+    (lambda f: EvalCallback(gym.make(ENV_ID), best_model_save_path=f), "best_model_save_path"),
+    (lambda f: configure(f, ["csv"]), "the logger's folder"),
+])
+def test_a_folder_that_is_a_file_is_refused_when_given_not_mid_learn(build, what, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("kept")
+    with pytest.raises(PathError, match=f"{what} .*afile is a file, not a folder"):
+        build(afile)
+    assert afile.read_text() == "kept"
+
+
+def test_a_checkpoint_name_prefix_with_a_folder_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match="name_prefix must be a file name's start"):
+        CheckpointCallback(50, tmp_path, name_prefix="a/b")
+
+
+@pytest.mark.parametrize("where, why", [("d", "it is a folder"), ("missing/a.npz", "No such file"),
+                                        ("afile/a.npz", "Not a directory")])
+def test_save_to_a_path_it_cannot_write_is_a_path_error_and_leaves_no_file(where, why, tmp_path):
+    (tmp_path / "d").mkdir()
+    (tmp_path / "afile").write_text("kept")
+    nav = gym.make("rvq/Navigation-v0")
+    agent = make_agent("rvq", nav.observation_space, nav.action_space, engine="reference")
+    with pytest.raises(PathError, match=why):
+        agent.save(tmp_path / where)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["afile", "d"]

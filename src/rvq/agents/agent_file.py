@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from rvq.agents.config import MAX_TABLE_ENTRIES
-from rvq.errors import CheckpointError, NumericError
+from rvq.errors import CheckpointError, NumericError, PathError, reporting
+from rvq.files import staged_file
 
 FORMAT_VERSION = 2
 """2 records the agent's role (``master``, ``slave``, ``robot``) and its tables' shapes; 1 did not."""
@@ -48,14 +49,10 @@ def write_agent_file(path: str | Path, meta: dict[str, Any], arrays: dict[str, n
                                "(a reward or value overflowed)")
     meta = {"format_version": FORMAT_VERSION, **meta,
             "shapes": {name: list(table.shape) for name, table in arrays.items()}}
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with tmp.open("wb") as fh:
-            np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in arrays.items()})
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    if not path.name or path.is_dir():
+        raise PathError(f"cannot save the agent to {str(path)!r}: it is a folder; give a file name, such as agent.npz")
+    with reporting("save", path), staged_file(path) as temp, temp.open("wb") as fh:
+        np.savez(fh, meta=np.array(json.dumps(meta)), **{f"array_{k}": v for k, v in arrays.items()})
 
 
 def _check_sizes(path: Path) -> None:

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from rvq.errors import ConfigError
+from rvq.agents.inputs import folder_to_make, make_folder
+from rvq.errors import ConfigError, reporting
 
 
 def evaluate(agent: Any, env: Any, n_episodes: int = 10, *, deterministic: bool = True,
@@ -85,8 +86,9 @@ class EvalCallback(PeriodicCallback):
         if isinstance(n_eval_episodes, bool) or not isinstance(n_eval_episodes, int) or n_eval_episodes < 1:
             raise ConfigError(f"n_eval_episodes must be a positive integer, got {n_eval_episodes!r}")
         self.eval_env, self.n_eval_episodes, self.deterministic = eval_env, n_eval_episodes, deterministic
-        self.best_model_save_path = None if best_model_save_path is None else Path(best_model_save_path)
-        self.log_path = None if log_path is None else Path(log_path)
+        self.best_model_save_path = None if best_model_save_path is None else folder_to_make(
+            best_model_save_path, "best_model_save_path")
+        self.log_path = None if log_path is None else folder_to_make(log_path, "log_path")
         self.verbose = verbose
         self.evaluations: list[tuple[int, float, float]] = []
         self.results: list[list[float]] = []
@@ -110,13 +112,14 @@ class EvalCallback(PeriodicCallback):
             print(f"eval at {t} steps: mean return {mean_return:.4g} over {len(returns)} episodes, "
                   f"mean length {mean_length:.4g}")
         if self.log_path is not None:
-            self.log_path.mkdir(parents=True, exist_ok=True)
-            np.savez(self.log_path / "evaluations.npz", timesteps=np.array([e[0] for e in self.evaluations]),
-                     results=np.array(self.results), ep_lengths=np.array(self.ep_lengths))
+            make_folder(self.log_path)
+            with reporting("write", self.log_path / "evaluations.npz"):
+                np.savez(self.log_path / "evaluations.npz", timesteps=np.array([e[0] for e in self.evaluations]),
+                         results=np.array(self.results), ep_lengths=np.array(self.ep_lengths))
         if mean_return > self.best_mean_reward:
             self.best_mean_reward = mean_return
             if self.best_model_save_path is not None:
-                self.best_model_save_path.mkdir(parents=True, exist_ok=True)
+                make_folder(self.best_model_save_path)
                 agent.save(self.best_model_save_path / "best_model.npz")
 
 
@@ -125,11 +128,14 @@ class CheckpointCallback(PeriodicCallback):
 
     def __init__(self, save_freq: int, save_path: str | Path, name_prefix: str = "rvq_model", verbose: int = 0) -> None:
         super().__init__(_frequency("save_freq", save_freq))
-        self.save_path, self.name_prefix, self.verbose = Path(save_path), name_prefix, verbose
+        if not isinstance(name_prefix, str) or not name_prefix or Path(name_prefix).name != name_prefix:
+            raise ConfigError(f"name_prefix must be a file name's start, not a path, got {name_prefix!r}: put the "
+                              "folder in save_path")
+        self.save_path, self.name_prefix, self.verbose = folder_to_make(save_path, "save_path"), name_prefix, verbose
         self.saved: list[Path] = []
 
     def run(self, step: dict) -> None:
-        self.save_path.mkdir(parents=True, exist_ok=True)
+        make_folder(self.save_path)
         path = self.save_path / f"{self.name_prefix}_{int(step['num_timesteps'])}_steps.npz"
         step["agent"].save(path)
         self.saved.append(path)

@@ -7,12 +7,13 @@ a ConfigError of one line that names the argument, its expected shape and what c
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from rvq.errors import ConfigError
+from rvq.errors import ConfigError, PathError, reporting
 
 F32, F64, BOOL = np.dtype(np.float32), np.dtype(np.float64), np.dtype(np.bool_)
 
@@ -115,3 +116,17 @@ def box_space(space: Any, what: str) -> spaces.Box:
                else "rvq cuts a 1-D action box into commands")
         raise ConfigError(f"{what} space must be 1-D, got shape {space.shape}: {fix}")
     return space
+
+
+def folder_to_make(path: str | Path, what: str) -> Path:
+    """``path``, a folder made at the first write: refused in one line now where a file stands there."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise PathError(f"{what} {path} is a file, not a folder: give the path of a folder (made if missing)")
+    return path
+
+
+def make_folder(path: Path) -> None:
+    """``path`` and its parents made, an OSError as a one-line PathError."""
+    with reporting("make the folder", path):
+        path.mkdir(parents=True, exist_ok=True)

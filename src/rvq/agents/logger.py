@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from rvq.agents.inputs import folder_to_make, make_folder
 from rvq.errors import ConfigError
 
 FORMATS = ("stdout", "csv", "tensorboard")
@@ -116,9 +117,9 @@ def configure(folder: str | Path | None = None, format_strings: list[str] | tupl
     if folder is None and set(formats) - {"stdout"}:
         raise ConfigError(f"the {' and '.join(f for f in formats if f != 'stdout')} output writes files: "
                           "give configure a folder")
-    path = None if folder is None else Path(folder)
+    path = None if folder is None else folder_to_make(folder, "the logger's folder")
     if path is not None:
-        path.mkdir(parents=True, exist_ok=True)
+        make_folder(path)
     outputs: list = []
     for name in formats:
         if name == "stdout":
