@@ -119,3 +119,29 @@ def test_a_mapping_overlays_the_setups_own_table():
 def test_make_agent_on_an_env_with_discrete_actions_is_a_one_line_error(env_id):
     with pytest.raises(ConfigError, match="action space must be a Box, got Discrete"):
         make_agent("rvq", gym.make(env_id))
+
+
+class _BadRollout(gym.Env):
+    """An env whose steps give an observation of the wrong shape, or a reward that is not a number."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def __init__(self, mode: str) -> None:
+        self.mode = mode
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        obs = np.zeros(3 if self.mode == "shape" else 2, np.float32)
+        return obs, "x" if self.mode == "reward" else 0.0, False, False, {}
+
+
+@pytest.mark.parametrize("mode, why", [("shape", r"observation from step\(\) that is not numbers of the observation "
+                                                 r"space's shape \(2,\)"),
+                                       ("reward", "reward that is not a number: 'x'")])
+def test_an_env_that_steps_wrong_data_in_the_warmup_is_a_one_line_error(mode, why):
+    with pytest.raises(ConfigError, match=why):
+        make_agent("rvq", gym.wrappers.TimeLimit(_BadRollout(mode), 20), engine="reference")

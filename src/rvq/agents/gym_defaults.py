@@ -74,21 +74,41 @@ class Rollout:
 
 def random_rollout(env: Any, episodes: int, cap: int, rng: np.random.Generator) -> Rollout:
     low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+    shape = env.observation_space.shape
     rewards, returns, seen = [], [], []
     for _ in range(episodes):
         obs, _ = env.reset(seed=int(rng.integers(2**31)))
-        seen.append(np.asarray(obs, dtype=np.float64))
+        seen.append(_rollout_observation(obs, shape, "reset"))
         total = 0.0
         for _ in range(cap):
             obs, r, terminated, truncated, _ = env.step(rng.uniform(low, high).astype(np.float32))
-            rewards.append(float(r))
-            seen.append(np.asarray(obs, dtype=np.float64))
-            total += float(r)
+            rewards.append(_rollout_reward(r))
+            seen.append(_rollout_observation(obs, shape, "step"))
+            total += rewards[-1]
             if terminated or truncated:
                 break
         returns.append(total)
     obs_seen = np.stack(seen)
     return Rollout(np.array(rewards), np.array(returns), obs_seen.min(axis=0), obs_seen.max(axis=0))
+
+
+def _rollout_observation(obs: Any, shape: tuple, where: str) -> np.ndarray:
+    """An observation of the warm-up rollout as float64, refused in one line when it is not the space's shape."""
+    try:
+        x = np.asarray(obs, dtype=np.float64)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or x.shape != shape:
+        raise ConfigError(f"a random rollout of the environment got an observation from {where}() that is not numbers "
+                          f"of the observation space's shape {shape}: {obs!r:.80}")
+    return x
+
+
+def _rollout_reward(r: Any) -> float:
+    try:
+        return float(r)
+    except (TypeError, ValueError):
+        raise ConfigError(f"a random rollout of the environment got a reward that is not a number: {r!r:.80}") from None
 
 
 def gamma_for(time_limit: int) -> float:
