@@ -52,7 +52,15 @@ class Slide(gym.Env):
         return frame
 
 
+class NeedsRenderer(Slide):
+    """Slide whose frames need a package that is not installed, as classic_control's need pygame."""
+
+    def render(self):
+        raise gym.error.DependencyNotInstalled('pygame is not installed, run `pip install "gymnasium[classic_control]"`')
+
+
 gym.register("Slide-v0", entry_point=Slide, max_episode_steps=30)
+gym.register("NeedsRenderer-v0", entry_point=NeedsRenderer, max_episode_steps=30)
 gym.register("Stuck-v0", entry_point=Slide, kwargs={"frozen": True}, max_episode_steps=30)
 '''
 
@@ -115,6 +123,17 @@ def test_a_module_that_registers_another_id_is_one_line(user_folder, tmp_path):
 def frames_of(gif):
     with Image.open(gif) as im:
         return im.n_frames, im.size
+
+
+def test_watch_of_an_env_whose_renderer_is_missing_is_one_line_and_code_2(user_folder, tmp_path):
+    done = rvq_script(["train", "gym:slide:NeedsRenderer-v0", *BUDGET, "--out", "needs"], user_folder)
+    assert done.returncode == 0, done.stderr
+    watched = rvq_script(["watch", "needs", "--gif", str(tmp_path / "never.gif")], user_folder)
+    assert watched.returncode == 2 and "Traceback" not in watched.stderr
+    assert watched.stderr.strip().splitlines()[-1] == (
+        'rvq: error: slide:NeedsRenderer-v0 cannot draw its frames here: pygame is not installed, run '
+        '`pip install "gymnasium[classic_control]"`')
+    assert not (tmp_path / "never.gif").exists()
 
 
 def test_watch_films_a_gym_run(slide_run, tmp_path):

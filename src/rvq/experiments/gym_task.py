@@ -279,6 +279,8 @@ def greedy_film(folder: Path, seed: int = 0, *, until: Callable[[Any], bool] | N
     rvq.report.animation.FilmingTrace (its ``frames`` the env's rgb_array renders), the
     episode's rvq.runs.episodes.EpisodeStats and the run's config. ``until``: run_episode's.
     """
+    import gymnasium as gym
+
     cfg = from_mapping(GymTaskConfig, load_toml(folder / "config.toml"))
     env = cfg.make_env(render_mode="rgb_array")
     modes = env.metadata.get("render_modes", [])
@@ -292,7 +294,11 @@ def greedy_film(folder: Path, seed: int = 0, *, until: Callable[[Any], bool] | N
     eval_seed = run_seeds(cfg.base_seed, seed, 3)[2]
     first = evaluation_resets(eval_seed, cfg.checkpoints[-1], 1)[0]
     trace = FilmingTrace(env)
-    stats = run_episode(env, agent, mode="greedy", max_steps=cfg.steps_cap(env), seed=first, trace=trace, until=until)
+    try:
+        stats = run_episode(env, agent, mode="greedy", max_steps=cfg.steps_cap(env), seed=first, trace=trace,
+                            until=until)
+    except gym.error.DependencyNotInstalled as exc:  # a renderer's own package, imported at its first frame
+        raise ConfigError(f"{cfg.env_id} cannot draw its frames here: {_one_line(exc)}") from None
     return trace, stats, cfg
 
 
