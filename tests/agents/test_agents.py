@@ -550,3 +550,25 @@ def test_srv_sigma_min_of_zero_is_refused_since_eq7_divides_by_sigma():
     with pytest.raises(ConfigError, match=r"sigma_min must lie in \(0, 1\]"):
         SRVQConfig(sigma_min=0.0)
     assert SRVQConfig(sigma_min=1.0).sigma_min == 1.0
+
+
+@pytest.mark.parametrize("seed", ["x", -1, 1.5, True])
+def test_a_bad_seed_is_a_config_error_on_every_route_and_load_blames_the_argument(seed, tmp_path):
+    import gymnasium as gym
+
+    env = gym.make("rvq/Navigation-v0")
+    for build in (lambda: make_agent("rvq", OBS, ACT, seed=seed), lambda: make_agent("rvq", env, seed=seed)):
+        with pytest.raises(ConfigError, match="seed must be a non-negative integer"):
+            build()
+    make_agent("rvq", OBS, ACT, seed=0).save(tmp_path / "good.npz")
+    with pytest.raises(ConfigError, match="seed must be a non-negative integer"):
+        load_agent(tmp_path / "good.npz", seed=seed)
+    with pytest.raises(ConfigError, match="engine must be one of"):
+        load_agent(tmp_path / "good.npz", engine="turbo")
+
+
+def test_a_seed_sequence_seeds_an_agent_as_its_generator_does():
+    a = make_agent("rvq", OBS, ACT, seed=np.random.SeedSequence(7))
+    b = make_agent("rvq", OBS, ACT, seed=np.random.default_rng(np.random.SeedSequence(7)))
+    obs = np.zeros(2, np.float32)
+    assert np.array_equal(a.act(obs), b.act(obs))

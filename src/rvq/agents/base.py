@@ -53,13 +53,18 @@ class Agent(Protocol):
     def save(self, path: str | Path) -> None: ...
 
 
+def check_agent_seed(seed: Any) -> None:
+    """An agent's seed: a non-negative integer, a numpy Generator or SeedSequence, or None; else one ConfigError."""
+    if seed is None or isinstance(seed, (np.random.Generator, np.random.SeedSequence)):
+        return
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be a non-negative integer, a numpy Generator or SeedSequence, or None, got "
+                          f"{seed!r}: set seed = 0, 1, 2, ...")
+
+
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if isinstance(seed, bool) or (isinstance(seed, (int, np.integer)) and seed < 0):
-        raise ConfigError(f"seed must be a non-negative integer, a numpy Generator or None, got {seed!r}: "
-                          "set seed = 0, 1, 2, ...")
-    return np.random.default_rng(seed)
+    check_agent_seed(seed)
+    return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
 def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
