@@ -243,7 +243,9 @@ def _from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
     try:
         return cls(**kwargs)
     except ConfigError as exc:
-        if prefix and not str(exc).startswith(prefix):
+        # a message that opens with one of the class's fields names it in the table the user typed it in
+        opening = str(exc).split(" ", 1)[0].rstrip(":,")
+        if prefix and not str(exc).startswith(prefix) and opening in {f.name for f in dataclasses.fields(cls)}:
             raise ConfigError(prefix + str(exc)) from None
         raise
 

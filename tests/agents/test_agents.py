@@ -572,3 +572,11 @@ def test_a_seed_sequence_seeds_an_agent_as_its_generator_does():
     b = make_agent("rvq", OBS, ACT, seed=np.random.default_rng(np.random.SeedSequence(7)))
     obs = np.zeros(2, np.float32)
     assert np.array_equal(a.act(obs), b.act(obs))
+
+
+def test_load_agent_names_a_folder_as_a_folder_and_a_missing_file_as_missing(tmp_path):
+    (tmp_path / "somedir.npz").mkdir()
+    with pytest.raises(CheckpointError, match="somedir.npz is a folder, not an agent file"):
+        load_agent(tmp_path / "somedir.npz")
+    with pytest.raises(CheckpointError, match="agent file not found: .*absent.npz"):
+        load_agent(tmp_path / "absent.npz")

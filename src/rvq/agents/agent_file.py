@@ -77,6 +77,8 @@ def _check_sizes(path: Path) -> None:
 def read_agent_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The description and the tables of an agent file, checked as far as the file alone allows."""
     path = Path(path)
+    if path.is_dir():
+        raise CheckpointError(f"{path} is a folder, not an agent file: give the path of a .npz that save wrote")
     if not path.is_file():
         raise CheckpointError(f"agent file not found: {path}")
     try:
