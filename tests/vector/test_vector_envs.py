@@ -176,3 +176,11 @@ def test_chain_starts_option_and_auto_engine():
         env.reset(options={"master_start": (100.0, 100.0)})
     with pytest.raises(ConfigError, match="3 finite pairs"):
         env.reset(options={"starts": starts[:2]})
+
+
+@pytest.mark.parametrize("env_id", [NAV, BAR])
+@pytest.mark.parametrize("n, why", [(0, "a positive integer"), (2.0, "a positive integer"),
+                                    (10**9, r"at most 4,194,304 \(MAX_NUM_ENVS\)")])
+def test_a_num_envs_it_cannot_hold_is_refused_before_any_sub_environment_is_made(env_id, n, why):
+    with pytest.raises(ConfigError, match=f"num_envs must be {why}"):
+        gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", engine="reference")

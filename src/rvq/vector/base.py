@@ -13,6 +13,11 @@ from rvq import compiled
 from rvq.errors import ActionError, ConfigError
 
 
+MAX_NUM_ENVS = 1 << 22
+"""The most sub-environments one vector env takes: about 4 GiB of their Generators (a kilobyte each),
+refused before any is made instead of the process running out of memory."""
+
+
 class RuleVectorEnv(VectorEnv):
     """A VectorEnv whose step is one call of an environment rule over all sub-environments.
 
@@ -24,6 +29,9 @@ class RuleVectorEnv(VectorEnv):
     def _begin(self, num_envs: int, render_mode: str | None, engine: str, infos: bool) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if num_envs > MAX_NUM_ENVS:
+            raise ConfigError(f"num_envs must be at most {MAX_NUM_ENVS:,} (MAX_NUM_ENVS), got {num_envs:,}: each "
+                              "sub-environment holds a Generator of its own, about a kilobyte")
         if not isinstance(infos, (bool, np.bool_)):
             raise ConfigError(f"infos must be True or False, got {infos!r}")
         self._with_infos = bool(infos)
