@@ -283,3 +283,20 @@ def test_env_kwargs_that_are_not_a_table_are_a_one_line_error(value, arg, capsys
         GymTaskConfig(env_id="Pendulum-v1", env_kwargs=value)
     assert main(["train", "gym:Pendulum-v1", "--seeds", "1", "--episodes", "1", "--set", f"env_kwargs={arg}"]) == 2
     assert "env_kwargs must be a table" in capsys.readouterr().err
+
+
+class _NoRenderMode(gym.Env):
+    observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float64)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def __init__(self):  # takes no render_mode
+        pass
+
+
+def test_an_env_that_takes_no_render_mode_is_named_as_rejecting_it():
+    gym.register("rvq-test/NoRenderMode-v0", entry_point=_NoRenderMode, max_episode_steps=5)
+    try:
+        with pytest.raises(ConfigError, match="rejects no env kwargs with render_mode='rgb_array'"):
+            GymTaskConfig(env_id="rvq-test/NoRenderMode-v0").make_env(render_mode="rgb_array")
+    finally:
+        gym.registry.pop("rvq-test/NoRenderMode-v0")

@@ -105,7 +105,8 @@ class GymTaskConfig(EnvSetup):
         except gym.error.Error as exc:
             raise ConfigError(f"cannot make Gymnasium environment '{self.env_id}': {_one_line(exc)}") from None
         except (TypeError, ValueError) as exc:
-            raise ConfigError(f"{self.env_id} rejects {self.kwargs_text()}: {_one_line(exc)}") from None
+            given = self.kwargs_text() + (f" with render_mode={render_mode!r}" if render_mode else "")
+            raise ConfigError(f"{self.env_id} rejects {given}: {_one_line(exc)}") from None
         for what, space in (("observation", env.observation_space), ("action", env.action_space)):
             if not isinstance(space, gym.spaces.Box):
                 raise ConfigError(f"{self.env_id}: the {what} space is {type(space).__name__}, not a Box; "
