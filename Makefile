@@ -13,29 +13,19 @@ STAMP_DOCS := $(VENV)/.installed-docs
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-# --no-compile: pip byte-compiled every file it installed, ray's thousands among them, which took about half
-# of the dev install (39 s against 22 s here); Python compiles a module's bytecode when it is first imported.
-INSTALL := -m pip install --quiet --no-compile
-
 $(STAMP_RUN): pyproject.toml | $(BIN)/python
-	$(BIN)/python $(INSTALL) -e '.[fast]'
+	$(BIN)/python -m pip install --quiet -e '.[fast]'
 	touch $@
 
 # The tests run the fast engine: its kernels compile here, side by side in processes of their own
-# (rvq.runs.warmup), instead of one after another inside the test run. They compile while pip installs
-# the test tools: the fast extra goes first, as it is all a compile needs. The second rvq compile finds
-# every kernel cached (a second), unless the test tools' install changed numba.
+# (rvq.runs.warmup), instead of one after another inside the test run.
 $(STAMP_DEV): pyproject.toml | $(BIN)/python
-	$(BIN)/python $(INSTALL) -e '.[fast]'
-	$(BIN)/rvq compile > $(VENV)/compile.log 2>&1 & compiling=$$!; \
-	$(BIN)/python $(INSTALL) -e '.[dev]'; installed=$$?; \
-	wait $$compiling; compiled=$$?; cat $(VENV)/compile.log; \
-	test $$installed -eq 0 && test $$compiled -eq 0
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/rvq compile
 	touch $@
 
 $(STAMP_DOCS): pyproject.toml | $(BIN)/python
-	$(BIN)/python $(INSTALL) -e '.[docs]'
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
 	touch $@
 
 demo: $(STAMP_RUN)
@@ -71,7 +61,7 @@ ENGINE_EQUIVALENCE := tests/compiled tests/agents/test_compiled_agent.py tests/a
 
 $(FLOOR_STAMP): pyproject.toml
 	$(PYTHON) -m venv $(FLOOR_VENV)
-	$(FLOOR_VENV)/bin/python $(INSTALL) -e '.[fast]' 'numba==$(NUMBA_FLOOR)' 'pytest>=8' 'hypothesis>=6.100'
+	$(FLOOR_VENV)/bin/python -m pip install --quiet -e '.[fast]' 'numba==$(NUMBA_FLOOR)' 'pytest>=8' 'hypothesis>=6.100'
 	$(FLOOR_VENV)/bin/rvq compile
 	touch $@
 
@@ -87,9 +77,9 @@ TORCH_CPU ?= torch==2.13.0+cpu
 TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
 
 test-baselines: $(STAMP_DEV)
-	$(BIN)/python $(INSTALL) '$(TORCH_CPU)' 2>/dev/null || \
-		$(BIN)/python $(INSTALL) '$(TORCH_CPU)' --extra-index-url $(TORCH_INDEX)
-	$(BIN)/python $(INSTALL) -e '.[baselines]'
+	$(BIN)/python -m pip install --quiet '$(TORCH_CPU)' 2>/dev/null || \
+		$(BIN)/python -m pip install --quiet '$(TORCH_CPU)' --extra-index-url $(TORCH_INDEX)
+	$(BIN)/python -m pip install --quiet -e '.[baselines]'
 	$(BIN)/python -m pytest -m baselines
 
 # The guide as a site in build/site (mkdocs.yml): strict, so a warning (a broken link or anchor, a
