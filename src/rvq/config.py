@@ -182,6 +182,10 @@ def _coerce(name: str, tp: Any, value: Any) -> Any:
         if len(args) != len(value):
             raise ConfigError(f"{name} must have {len(args)} entries, got {len(value)}")
         return tuple(_coerce(f"{name}[{i}]", a, v) for i, (a, v) in enumerate(zip(args, value)))
+    if origin is dict:  # a table of named values (a gym task's env_kwargs)
+        if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+            raise ConfigError(f"{name} must be a table of named values ([{name}] in TOML), got {value!r}")
+        return dict(value)
     if dataclasses.is_dataclass(tp):
         if isinstance(value, tp):
             return value

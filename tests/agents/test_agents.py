@@ -504,7 +504,7 @@ def test_unbounded_observation_space():
 @pytest.mark.parametrize("kind", ["q", "srv", "rvq"])
 @pytest.mark.parametrize("obs, act, field", [(Discrete(4), ACT, "observation"), (OBS, Discrete(4), "action"),
                                              (OBS, Box(-np.inf, np.inf, (1,)), "action"),
-                                             (OBS, Box(1.0, 1.0, (1,)), "action space needs low < high"),
+                                             (OBS, Box(1.0, 1.0, (1,)), "action space.s bounds need low < high"),
                                              (OBS, Box(np.array([0.0, 1.0]), np.array([1.0, 1.0])),
                                               "dimension 1 has low 1, high 1")])
 def test_unsupported_spaces(kind, obs, act, field):
@@ -567,9 +567,10 @@ def test_a_bad_seed_is_a_config_error_on_every_route_and_load_blames_the_argumen
         load_agent(tmp_path / "good.npz", engine="turbo")
 
 
-def test_a_seed_sequence_seeds_an_agent_as_its_generator_does():
-    a = make_agent("rvq", OBS, ACT, seed=np.random.SeedSequence(7))
-    b = make_agent("rvq", OBS, ACT, seed=np.random.default_rng(np.random.SeedSequence(7)))
+@pytest.mark.parametrize("seed", [lambda: np.random.SeedSequence(7), lambda: np.random.PCG64(7), lambda: [7, 8]])
+def test_what_default_rng_takes_seeds_an_agent_as_default_rng_does(seed):
+    a = make_agent("rvq", OBS, ACT, seed=seed())
+    b = make_agent("rvq", OBS, ACT, seed=np.random.default_rng(seed()))
     obs = np.zeros(2, np.float32)
     assert np.array_equal(a.act(obs), b.act(obs))
 

@@ -136,12 +136,13 @@ class _BadRollout(gym.Env):
 
     def step(self, action):
         obs = np.zeros(3 if self.mode == "shape" else 2, np.float32)
-        return obs, "x" if self.mode == "reward" else 0.0, False, False, {}
+        return obs, {"reward": "1.5", "flag": True}.get(self.mode, 0.0), False, False, {}
 
 
 @pytest.mark.parametrize("mode, why", [("shape", r"observation from step\(\) that is not numbers of the observation "
                                                  r"space's shape \(2,\)"),
-                                       ("reward", "reward that is not a number: 'x'")])
+                                       ("reward", "reward that is not a number: '1.5'"),
+                                       ("flag", "reward that is not a number: True")])
 def test_an_env_that_steps_wrong_data_in_the_warmup_is_a_one_line_error(mode, why):
     with pytest.raises(ConfigError, match=why):
         make_agent("rvq", gym.wrappers.TimeLimit(_BadRollout(mode), 20), engine="reference")

@@ -228,6 +228,8 @@ def test_a_folder_that_is_a_file_is_refused_when_given_not_mid_learn(build, what
     afile.write_text("kept")
     with pytest.raises(PathError, match=f"{what} .*afile is a file, not a folder"):
         build(afile)
+    with pytest.raises(PathError, match=f"{what} .*afile/sub cannot be made: .*afile is a file, not a folder"):
+        build(afile / "sub")
     assert afile.read_text() == "kept"
 
 

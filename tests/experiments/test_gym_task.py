@@ -280,7 +280,7 @@ def test_each_mark_plays_its_own_evaluation_episodes():
 @pytest.mark.parametrize("value, arg", [(5, "5"), ([1, 2], "[1, 2]"), ("abc", '"abc"')])
 def test_env_kwargs_that_are_not_a_table_are_a_one_line_error(value, arg, capsys):
     with pytest.raises(ConfigError, match="env_kwargs must be a table"):
-        GymTaskConfig(env_id="Pendulum-v1", env_kwargs=value)
+        from_mapping(GymTaskConfig, {"env_id": "Pendulum-v1", "env_kwargs": value})
     assert main(["train", "gym:Pendulum-v1", "--seeds", "1", "--episodes", "1", "--set", f"env_kwargs={arg}"]) == 2
     assert "env_kwargs must be a table" in capsys.readouterr().err
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from rvq.agents.agent_file import read_agent_file
-from rvq.agents.base import AGENT_KINDS, Agent, CommandAgent, build_from_file, check_agent_seed
+from rvq.agents.base import AGENT_KINDS, Agent, CommandAgent, as_generator, build_from_file
 from rvq.agents.commands import CommandSet
 from rvq.agents.config import CommandAgentConfig
 from rvq.agents.from_env import GYM_AGENT, GYM_RVQ, EnvSetup, config_for_env
@@ -58,7 +58,7 @@ def make_agent(kind: str, env_or_observation_space: Any, action_space: Any = Non
     cls = AGENT_KINDS.get(kind)
     if cls is None:
         raise ConfigError(f"unknown agent '{kind}' (known: {', '.join(sorted(AGENT_KINDS))})")
-    check_agent_seed(seed)  # before an env's warm-up rollout takes it as its base seed
+    as_generator(seed)  # checks it, before an env's warm-up rollout takes it as its base seed
     if not is_env(env_or_observation_space):
         if action_space is None:
             raise ConfigError("make_agent takes an environment, or an observation space and an action space: "
@@ -89,7 +89,7 @@ def load_agent(path: str | Path, env: Any = None, *, seed: int | np.random.Gener
 
     ``env``: the environment ``learn`` trains on, whose spaces must be the file's.
     """
-    check_agent_seed(seed)  # the arguments' own errors, not the file's
+    as_generator(seed)  # the arguments' own errors, not the file's
     if engine not in ENGINES:
         resolve_engine(engine)
     meta, arrays = read_agent_file(path)

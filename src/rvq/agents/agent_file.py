@@ -40,13 +40,18 @@ def table_not_finite(table: np.ndarray, name: str) -> bool:
     return not bool(np.isfinite(table).all())
 
 
+def overflowed_table(arrays: dict[str, np.ndarray]) -> str | None:
+    """The name of the first of an agent's tables (``agent.arrays()``) that is not finite (table_not_finite), or None."""
+    return next((name for name, table in arrays.items() if table_not_finite(table, name)), None)
+
+
 def write_agent_file(path: str | Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
     """Write ``meta`` (the description, which gains the format's version and the shapes) and ``arrays``."""
     path = Path(path)
-    for name, table in arrays.items():
-        if table_not_finite(table, name):
-            raise NumericError(f"cannot save {path}: the agent's '{name}' table holds NaN or an infinity "
-                               "(a reward or value overflowed)")
+    name = overflowed_table(arrays)
+    if name is not None:
+        raise NumericError(f"cannot save {path}: the agent's '{name}' table holds NaN or an infinity "
+                           "(a reward or value overflowed)")
     meta = {"format_version": FORMAT_VERSION, **meta,
             "shapes": {name: list(table.shape) for name, table in arrays.items()}}
     if not path.name or path.is_dir():

@@ -23,8 +23,8 @@ from rvq.agents.agent_file import fill_tables, read_agent_file, write_agent_file
 from rvq.agents.background_compile import bound_steps
 from rvq.agents.batched import BatchedSteps, upgraded_batch_state
 from rvq.agents.commands import CommandSet
-from rvq.agents.config import CommandAgentConfig, check_obs_bounds, check_table_size
-from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, same_setting, scalar_flag
+from rvq.agents.config import CommandAgentConfig, check_low_below_high, check_obs_bounds, check_table_size
+from rvq.agents.inputs import F32, F64, box_space, describe, is_dtype, reward_number, same_setting, scalar_flag
 from rvq.agents.sb3_style import Sb3StyleMixin
 from rvq.agents.steps import CONSTRUCTION_FIELDS, readable_entries, step_params, update_error
 from rvq.agents.table_slot import Table, upgraded_tables
@@ -53,18 +53,18 @@ class Agent(Protocol):
     def save(self, path: str | Path) -> None: ...
 
 
-def check_agent_seed(seed: Any) -> None:
-    """An agent's seed: a non-negative integer, a numpy Generator or SeedSequence, or None; else one ConfigError."""
-    if seed is None or isinstance(seed, (np.random.Generator, np.random.SeedSequence)):
-        return
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError(f"seed must be a non-negative integer, a numpy Generator or SeedSequence, or None, got "
-                          f"{seed!r}: set seed = 0, 1, 2, ...")
-
-
-def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    check_agent_seed(seed)
-    return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+def as_generator(seed: Any) -> np.random.Generator:
+    """The agent's Generator: ``seed`` itself, or numpy's from what ``default_rng`` takes (a non-negative integer,
+    a list of them, a SeedSequence or BitGenerator, None); anything else is one ConfigError."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    try:
+        if isinstance(seed, (bool, np.bool_, str, bytes, float)):
+            raise TypeError  # numpy would take a bool as 0 or 1
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError):
+        raise ConfigError(f"seed must be a non-negative integer, a numpy Generator, SeedSequence or BitGenerator, or "
+                          f"None, got {seed!r}: set seed = 0, 1, 2, ...") from None
 
 
 def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
@@ -77,11 +77,7 @@ def aggregation(config: CommandAgentConfig, observation_space: spaces.Box,
     act_low, act_high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
     if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))):
         raise ConfigError("the action space is unbounded: rvq splits a bounded action box into commands")
-    flat = np.flatnonzero(~(act_low < act_high))
-    if flat.size:
-        d = int(flat[0])
-        raise ConfigError(f"the action space needs low < high in every dimension; dimension {d} has low "
-                          f"{act_low[d]:g}, high {act_high[d]:g}: rvq splits the action box into commands")
+    check_low_below_high(act_low, act_high, "the action space's bounds", "rvq splits the action box into commands")
     fcmac = FCMAC(low, high, grid_cells(config.grid, low.shape[0]), config.tilings, kind=config.features,
                   max_table_size=config.memory, offsets=config.offsets, groups=config.tile_groups)
     commands = CommandSet.of_layout(config.command_layout, config.commands, act_low, act_high,
@@ -358,9 +354,7 @@ class CommandAgent(Sb3StyleMixin, BatchedSteps):
         scalar_flag(truncated, "truncated")
         try:
             a = np.asarray(action, dtype=np.float32).reshape(self.commands.dims)
-            if isinstance(reward, (str, bytes, bool, np.bool_)):
-                raise TypeError  # float("1.5") would read it; a bool is a flag passed in the reward's place
-            r = float(reward)
+            r = reward_number(reward)
         except (TypeError, ValueError):
             raise ConfigError(f"update needs an action of {self.commands.dims} numbers and a numeric reward, "
                               f"got action {describe(action)} and reward {describe(reward)}") from None

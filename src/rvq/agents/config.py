@@ -179,7 +179,12 @@ def check_obs_bounds(config: CommandAgentConfig, low, high, dims: int) -> None:
     if not all(map(math.isfinite, [*map(float, low), *map(float, high)])):
         raise ConfigError("the observation space is unbounded: give obs_low and obs_high in the agent config" if not given
                           else "obs_low and obs_high must be finite numbers: give finite bounds")
+    check_low_below_high(low, high, names, "give obs_low below obs_high")
+
+
+def check_low_below_high(low, high, names: str, fix: str) -> None:
+    """Each dimension's low below its high, else one ConfigError naming the first that is not, and ``fix``."""
     for d, (lo, hi) in enumerate(zip(map(float, low), map(float, high))):
         if not lo < hi:
             raise ConfigError(f"{names} need low < high in every dimension; dimension {d} has low {lo:g}, high {hi:g}: "
-                              "give obs_low below obs_high")
+                              f"{fix}")

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from rvq.agents.inputs import reward_number
 from rvq.errors import ConfigError
 
 DERIVABLE = ("gamma", "reward_scale", "q_init", "obs_bounds", "tilings", "grid", "commands")
@@ -106,7 +107,7 @@ def _rollout_observation(obs: Any, shape: tuple, where: str) -> np.ndarray:
 
 def _rollout_reward(r: Any) -> float:
     try:
-        return float(r)
+        return reward_number(r)  # the agent's update takes a reward by the same rule
     except (TypeError, ValueError):
         raise ConfigError(f"a random rollout of the environment got a reward that is not a number: {r!r:.80}") from None
 

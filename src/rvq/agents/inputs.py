@@ -1,4 +1,5 @@
-"""What a command agent accepts from its caller: the checks and conversions of act / update / reset inputs.
+"""What a command agent accepts from its caller: the checks and conversions of act / update / reset inputs,
+and of the folders its callbacks and logger write to.
 
 The steps read their arrays as declared (rvq.compiled.agent.entries): a wrong shape or type would be
 read as the right one, so everything a user hands over is checked here first, and refused with
@@ -118,10 +119,21 @@ def box_space(space: Any, what: str) -> spaces.Box:
     return space
 
 
+def reward_number(reward: Any) -> float:
+    """A reward as a float; TypeError or ValueError where it is not a number (float("1.5") would read a string,
+    and a bool is a flag passed in the reward's place)."""
+    if isinstance(reward, (str, bytes, bool, np.bool_)):
+        raise TypeError(f"a reward must be a number, got {type(reward).__name__}")
+    return float(reward)
+
+
 def folder_to_make(path: str | Path, what: str) -> Path:
     """``path``, a folder made at the first write: refused in one line now where a file stands there."""
     path = Path(path)
-    if path.exists() and not path.is_dir():
+    standing = next((p for p in (path, *path.parents) if p.exists()), None)  # what the first write would meet
+    if standing is not None and not standing.is_dir():
+        if standing != path:
+            raise PathError(f"{what} {path} cannot be made: {standing} is a file, not a folder")
         raise PathError(f"{what} {path} is a file, not a folder: give the path of a folder (made if missing)")
     return path
 

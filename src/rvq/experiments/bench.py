@@ -75,8 +75,8 @@ BAR_AGENTS = ("rvq", "srv", "q")
 
 @dataclass(frozen=True)
 class Budgets:
-    """How much each row runs: larger budgets give steadier numbers. The defaults time each row for about
-    a second or more on a 2-core machine: shorter windows let the machine's own swings decide a ratio of two rows."""
+    """How much each row runs: larger budgets give steadier numbers. The defaults time each row for half a
+    second or more on a 2-core machine: shorter windows let the machine's own swings decide a ratio of two rows."""
 
     user_steps: int = 100_000
     navigation_reference_episodes: int = 60

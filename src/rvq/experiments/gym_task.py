@@ -82,9 +82,6 @@ class GymTaskConfig(EnvSetup):
             check_run_steps(self.seeds, 1, self.steps)
         # an episode's length is the env's: each counts as one step here, a bound from below
         check_run_steps(self.seeds, self.episodes, 1, self.eval_every, self.eval_episodes)
-        if not isinstance(self.env_kwargs, dict) or not all(isinstance(k, str) for k in self.env_kwargs):
-            raise ConfigError(f"env_kwargs must be a table of gymnasium.make's keyword arguments ([env_kwargs] in "
-                              f"TOML, --env-kwargs KEY=VALUE), got {self.env_kwargs!r}")
         if "render_mode" in self.env_kwargs:
             raise ConfigError("env_kwargs.render_mode is rvq's to set (training renders nothing; 'rvq watch' films "
                               "a run): leave render_mode out of --env-kwargs")

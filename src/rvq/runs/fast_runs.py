@@ -21,7 +21,7 @@ import numpy as np
 
 from rvq import compiled
 from rvq.agents import make_agent
-from rvq.agents.agent_file import table_not_finite
+from rvq.agents.agent_file import overflowed_table
 from rvq.envs.bar_layouts import master_min_steps
 from rvq.errors import ConfigError, NumericError
 from rvq.runs import bar
@@ -229,10 +229,10 @@ def check_finite(*agents) -> None:
     The reference refuses the update that leaves a table not finite; the kernels' loops do not check at
     every step, so the compiled engine refuses the run at its end instead."""
     for agent in agents:
-        for name, table in agent.arrays().items():
-            if table_not_finite(table, name):
-                raise NumericError(f"the {agent.kind} agent's {name!r} table is no longer finite after this run "
-                                   "(a reward or value overflowed)")
+        name = overflowed_table(agent.arrays())
+        if name is not None:
+            raise NumericError(f"the {agent.kind} agent's {name!r} table is no longer finite after this run "
+                               "(a reward or value overflowed)")
 
 
 def evaluate_team(cfg: Any, env, master, slave, min_steps: int, rng: np.random.Generator) -> dict:
