@@ -16,7 +16,7 @@ from rvq.agents.inputs import is_env, is_space
 from rvq.agents.rvq_agent import RVQAgent, RVQConfig
 from rvq.agents.schedule import LearnSchedule
 from rvq.agents.srv_q import SRVQAgent, SRVQConfig
-from rvq.compiled import ENGINES, resolve_engine
+from rvq.compiled import resolve_engine
 from rvq.config import from_mapping
 from rvq.errors import ConfigError
 
@@ -90,7 +90,6 @@ def load_agent(path: str | Path, env: Any = None, *, seed: int | np.random.Gener
     ``env``: the environment ``learn`` trains on, whose spaces must be the file's.
     """
     as_generator(seed)  # the arguments' own errors, not the file's
-    if engine not in ENGINES:
-        resolve_engine(engine)
+    resolve_engine(engine)
     meta, arrays = read_agent_file(path)
     return build_from_file(None, meta, arrays, path, seed, engine, env)

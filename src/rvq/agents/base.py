@@ -60,7 +60,7 @@ def as_generator(seed: Any) -> np.random.Generator:
         return seed
     try:
         if isinstance(seed, (bool, np.bool_, str, bytes, float)):
-            raise TypeError  # numpy would take a bool as 0 or 1
+            raise TypeError  # numpy would take a bool as 0 or 1, and refuses the others less plainly
         return np.random.default_rng(seed)
     except (TypeError, ValueError):
         raise ConfigError(f"seed must be a non-negative integer, a numpy Generator, SeedSequence or BitGenerator, or "
